@@ -1,0 +1,4 @@
+from modules.base_server.node import BaseServer
+from tcx.module import run_module
+
+run_module(BaseServer)

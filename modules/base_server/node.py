@@ -1,0 +1,56 @@
+"""The base server process: relays commands to the hardware and its state to everyone."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from modules.base_server.deadman import DeadMan
+from tcx import keys
+from tcx.messages import Battery, Bumpers, Odometry, Velocity
+from tcx.module import Module
+
+CMD_VEL = keys.data("base_server", "cmd_vel")
+ODOMETRY = keys.data("base_server", "odometry")
+BUMPERS = keys.data("base_server", "bumpers")
+BATTERY = keys.data("base_server", "battery")
+
+
+class BaseServer(Module):
+    """Velocity commands with a dead-man stop, odometry, bumpers and battery of the B21 base."""
+
+    NAME = "base_server"
+    PARAMS = {"deadman_timeout": 0.5, "max_speed": 0.95, "max_turn_rate": 1.5708}
+
+    def setup(self) -> None:
+        self.deadman = DeadMan(self.params["deadman_timeout"])
+        self.commands = 0
+        self.bus.subscribe(CMD_VEL, Velocity, self._on_cmd)
+        self.bus.subscribe(keys.HW_ODOMETRY, Odometry, self._on_odometry, latest=True)
+        self.bus.subscribe(keys.HW_BUMPERS, Bumpers, lambda m, _k: self.bus.publish(BUMPERS, m), latest=True)
+        self.bus.subscribe(keys.HW_BATTERY, Battery, lambda m, _k: self.bus.latch(BATTERY, m), latest=True)
+        self.bus.serve(keys.srv(self.NAME, "stop"), lambda _a: self._stop())
+
+    def _on_cmd(self, msg: Velocity, _key: str) -> None:
+        v = max(-self.params["max_speed"], min(self.params["max_speed"], msg.v))
+        w = max(-self.params["max_turn_rate"], min(self.params["max_turn_rate"], msg.w))
+        self.deadman.command(self.clock.now())
+        self.commands += 1
+        self.bus.publish(keys.HW_BASE_CMD, Velocity(v, w))
+        self.loop.call_later(self.clock.wall_delay(self.deadman.timeout) + 0.001, self._check_deadman)
+
+    def _check_deadman(self) -> None:
+        if self.deadman.check(self.clock.now()):
+            self.bus.publish(keys.HW_BASE_CMD, Velocity(0.0, 0.0))
+
+    def _stop(self) -> bool:
+        self.deadman.tripped = True
+        self.bus.publish(keys.HW_BASE_CMD, Velocity(0.0, 0.0))
+        return True
+
+    def _on_odometry(self, msg: Odometry, _key: str) -> None:
+        self.bus.publish(ODOMETRY, msg)
+        if not self.deadman.tripped:
+            self._check_deadman()
+
+    def info(self) -> dict[str, Any]:
+        return {"commands": self.commands, "deadman_trips": self.deadman.trips}

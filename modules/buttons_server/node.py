@@ -1,0 +1,82 @@
+"""The buttons server process.
+
+`srv/light` {colour, mode: off|on|blink}; presses are published on `press`; the action
+`act/wait_press` {colours, timeout} succeeds with the colour pressed, or fails with
+`timeout` after `timeout` sim seconds.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from maps.b21 import BUTTONS
+from tcx import keys
+from tcx.actions import ActionServer, GoalHandle
+from tcx.messages import ButtonLight, ButtonPress
+from tcx.module import Module
+
+PRESS = keys.data("buttons_server", "press")
+MODES = ("off", "on", "blink")
+
+
+class ButtonsServer(Module):
+    """Lights the robot's buttons and reports presses, also as a wait-for-press action."""
+
+    NAME = "buttons_server"
+
+    def setup(self) -> None:
+        self.lights = {c: "off" for c in BUTTONS}
+        self.presses = 0
+        self.waiting: dict[str, tuple[GoalHandle, set[str]]] = {}
+        self.bus.serve(keys.srv(self.NAME, "light"), self._light)
+        self.bus.subscribe(keys.HW_BUTTON_PRESS, ButtonPress, self._on_press)
+        self.actions = ActionServer(self.bus, self.NAME, "wait_press", self._on_goal, self._on_cancel)
+
+    def _light(self, args: dict[str, Any]) -> dict[str, str]:
+        colour, mode = args["colour"], args.get("mode", "on")
+        if colour not in BUTTONS:
+            raise ValueError(f"unknown button {colour!r}; the buttons are {', '.join(BUTTONS)}")
+        if mode not in MODES:
+            raise ValueError(f"unknown light mode {mode!r}; use {', '.join(MODES)}")
+        self.lights[colour] = mode
+        self.bus.publish(keys.HW_BUTTON_LIGHT, ButtonLight(colour, mode))
+        return dict(self.lights)
+
+    def _on_press(self, msg: ButtonPress, _key: str) -> None:
+        if msg.colour not in BUTTONS:
+            self.bus.count_malformed(keys.HW_BUTTON_PRESS, ValueError(f"unknown button {msg.colour!r}"))
+            return
+        self.presses += 1
+        self.bus.publish(PRESS, msg)
+        for goal_id, (handle, colours) in list(self.waiting.items()):
+            if not colours or msg.colour in colours:
+                del self.waiting[goal_id]
+                handle.succeed(colour=msg.colour, t=msg.t)
+
+    def _on_goal(self, handle: GoalHandle) -> None:
+        colours = set(handle.args.get("colours") or [])
+        if colours - set(BUTTONS):
+            raise ValueError(f"unknown buttons {sorted(colours - set(BUTTONS))}")
+        timeout = float(handle.args.get("timeout", 60.0))
+        self.waiting[handle.goal_id] = (handle, colours)
+        deadline = self.clock.now() + timeout
+        self._arm_timeout(handle, deadline)
+
+    def _arm_timeout(self, handle: GoalHandle, deadline: float) -> None:
+        def check() -> None:
+            if handle.done:
+                return
+            if self.clock.now() >= deadline:
+                self.waiting.pop(handle.goal_id, None)
+                handle.fail("timeout")
+            else:
+                self._arm_timeout(handle, deadline)
+
+        self.loop.call_later(self.clock.wall_delay(deadline - self.clock.now()) + 0.005, check)
+
+    def _on_cancel(self, handle: GoalHandle) -> None:
+        self.waiting.pop(handle.goal_id, None)
+        handle.cancelled()
+
+    def info(self) -> dict[str, Any]:
+        return {"presses": self.presses, "lights": self.lights, "waiting": len(self.waiting)}

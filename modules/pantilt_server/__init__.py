@@ -1,0 +1,1 @@
+"""pantilt_server: points the camera (pan, tilt) (§2.3.1)."""

@@ -1,0 +1,33 @@
+"""The sonar server process: forwards the ring's readings; can be switched off (travel modes)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from tcx import keys
+from tcx.messages import SonarScan
+from tcx.module import Module
+
+SCAN = keys.data("sonar_server", "scan")
+
+
+class SonarServer(Module):
+    """Publishes the 24 sonar ranges on rhino/sonar_server/scan while enabled."""
+
+    NAME = "sonar_server"
+    PARAMS = {"enabled": True}
+
+    def setup(self) -> None:
+        self.published = 0
+        self.bus.subscribe(keys.HW_SONAR, SonarScan, self._on_scan, latest=True)
+
+    def _on_scan(self, msg: SonarScan, _key: str) -> None:
+        if len(msg.ranges) != 24 * 4:
+            self.bus.count_malformed(keys.HW_SONAR, ValueError("expected 24 float32 ranges"))
+            return
+        if self.params["enabled"]:
+            self.published += 1
+            self.bus.publish(SCAN, msg)
+
+    def info(self) -> dict[str, Any]:
+        return {"enabled": self.params["enabled"], "published": self.published}

@@ -1,0 +1,1 @@
+"""The `rhino` command line: launch, inspect and drive the system (DESIGN.md §7)."""

@@ -1,0 +1,84 @@
+"""`rhino drive PLACE...`: drive the robot along a route of map places on odometry alone.
+
+A demonstration of the functional layer (world, base server, map) before the navigation
+skills run: it inserts the doorways between rooms into the route and steers towards each
+waypoint with a proportional controller on the base server's odometry. The skill modules
+(planner, colli, localization) are the real navigation; this only shows the hardware loop.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import threading
+import time
+
+from maps.satd import SatdMap
+from rhino_cli.client import BusClient
+from tcx import keys
+from tcx.messages import Odometry, Velocity
+
+CMD_VEL = keys.data("base_server", "cmd_vel")
+ODOMETRY = keys.data("base_server", "odometry")
+
+
+def route(satd: SatdMap, start: tuple[float, float], places: list[str]) -> list[tuple[float, float]]:
+    """Waypoints through the doorways between consecutive places."""
+    points: list[tuple[float, float]] = []
+    here = start
+    for name in places:
+        gx, gy, _ = satd.resolve_pose(name)
+        a, b = satd.room_of(*here), satd.room_of(gx, gy)
+        for room in (a, b) if a != b else ():
+            if room in satd.doors:
+                door = satd.doors[room]
+                cx, cy = door.centre
+                inside = (cx, cy - 1.0) if door.side == "south" else (cx, cy + 1.0)
+                hall = door.hallway_side(1.2)
+                points += [inside, hall] if room == a else [hall, inside]
+        points.append((gx, gy))
+        here = (gx, gy)
+    return points
+
+
+def drive(places: list[str], timeout: float = 120.0) -> int:
+    satd = SatdMap.load()
+    for name in places:
+        try:
+            satd.resolve_pose(name)
+        except ValueError as exc:
+            print(f"rhino drive: {exc}", file=sys.stderr)
+            return 2
+    done = threading.Event()
+    state: dict[str, object] = {"wps": None, "i": 0}
+    with BusClient("rhino-drive") as client:
+        bus = client.bus
+
+        def on_odom(msg: Odometry, _key: str) -> None:
+            if state["wps"] is None:
+                state["wps"] = route(satd, (msg.x, msg.y), places)
+                print(f"route: {[(round(x, 1), round(y, 1)) for x, y in state['wps']]}", file=sys.stderr)
+            wps = state["wps"]
+            i = int(state["i"])
+            if i >= len(wps):
+                bus.publish(CMD_VEL, Velocity(0.0, 0.0))
+                done.set()
+                return
+            gx, gy = wps[i]
+            dx, dy = gx - msg.x, gy - msg.y
+            dist = math.hypot(dx, dy)
+            if dist < (0.25 if i == len(wps) - 1 else 0.4):
+                print(f"t={msg.t:7.1f}  reached waypoint {i + 1}/{len(wps)} at ({msg.x:.2f}, {msg.y:.2f})", file=sys.stderr)
+                state["i"] = i + 1
+                return
+            err = math.atan2(math.sin(math.atan2(dy, dx) - msg.theta), math.cos(math.atan2(dy, dx) - msg.theta))
+            w = max(-1.2, min(1.2, 2.0 * err))
+            v = 0.0 if abs(err) > 0.6 else min(0.7, 0.8 * dist) * math.cos(err)
+            bus.publish(CMD_VEL, Velocity(v, w))
+
+        bus.subscribe(ODOMETRY, Odometry, on_odom, latest=True)
+        ok = done.wait(timeout)
+        bus.publish(CMD_VEL, Velocity(0.0, 0.0))
+        time.sleep(0.1)
+    print("arrived" if ok else "gave up: route not completed in time", file=sys.stderr)
+    return 0 if ok else 1

@@ -1,0 +1,213 @@
+"""`rhino up | down | status | kill`: the system's processes under supervisord."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+from rhino_cli import paths
+from rhino_cli.client import BusClient
+from rhino_cli.registry import MODULES
+from rhino_cli.supervisor_rpc import Supervisor, SupervisorDown
+from tcx import keys
+from tcx.messages import Status
+
+INFRA = ("router", "inproc")  # supervisord programs that are not modules themselves
+
+
+def _say(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def expected_modules(sup: Supervisor) -> list[str]:
+    """Module names that should be alive: every started program, inproc expanded."""
+    names: list[str] = []
+    for p in sup.processes():
+        if p["statename"] in ("STOPPED", "EXITED", "FATAL") and p["name"] == "inproc" and not p["pid"]:
+            continue
+        if p["name"] == "inproc":
+            if p["statename"] in ("RUNNING", "STARTING"):
+                names += list(MODULES)
+        elif p["name"] not in INFRA and p["statename"] in ("RUNNING", "STARTING", "BACKOFF", "EXITED", "FATAL"):
+            names.append(p["name"])
+    return names
+
+
+def up(speed: float | None, scenario: str | None, seed: int | None, inproc: bool, timeout: float = 20.0) -> int:
+    run = paths.run_dir()
+    sup = Supervisor(run)
+    if sup.running():
+        _say("rhino is already up (run `rhino down` first)")
+        return 1
+    if scenario:
+        from maps.satd import SatdMap
+        from world.scenario import ScenarioError, load_scenario
+
+        try:
+            load_scenario(scenario, SatdMap.load())
+        except (ScenarioError, OSError) as exc:
+            _say(f"rhino up: {exc}")
+            return 2
+    (run / "logs").mkdir(parents=True, exist_ok=True)
+    env = dict(os.environ)
+    env.update({
+        "RHINO_RUN": str(run), "RHINO_PYTHON": sys.executable,
+        "RHINO_SPEED": "" if speed is None else str(speed),
+        "RHINO_SCENARIO": str(Path(scenario).resolve()) if scenario else "",
+        "RHINO_SEED": "" if seed is None else str(seed),
+        "RHINO_SPLIT": "false" if inproc else "true", "RHINO_INPROC": "true" if inproc else "false",
+        "PYTHONPATH": os.pathsep.join(filter(None, [str(paths.ROOT), os.environ.get("PYTHONPATH")])),
+    })
+    t0 = time.monotonic()
+    _say(f"starting supervisord ({'in-process modules' if inproc else 'one process per module'})")
+    proc = subprocess.run([sys.executable, "-m", "supervisor.supervisord", "-c", str(paths.SUPERVISORD_CONF)], env=env, cwd=paths.ROOT)
+    if proc.returncode != 0:
+        _say("supervisord failed to start; see the run directory's supervisord.log")
+        return 1
+    while not sup.running():
+        if time.monotonic() - t0 > timeout:
+            _say("supervisord did not come up")
+            return 1
+        time.sleep(0.05)
+    expected = set(expected_modules(sup)) | {"world"}
+    with BusClient("rhino-up") as client:
+        alive: set[str] = set()
+        while True:
+            alive = set(client.bus.alive_modules(0.3))
+            missing = expected - alive
+            if not missing:
+                break
+            dead = [p["name"] for p in sup.processes() if p["statename"] in ("EXITED", "FATAL", "BACKOFF")]
+            if dead or time.monotonic() - t0 > timeout:
+                _say(f"not alive: {', '.join(sorted(missing))}" + (f"; exited: {', '.join(dead)}" if dead else ""))
+                for name in sorted(set(dead) | (missing & {p['name'] for p in sup.processes()})):
+                    _say(f"--- last lines of {name}'s log:\n{_tail(run / 'logs' / f'{name}.log')}")
+                return 1
+            time.sleep(0.1)
+    _say(f"rhino is up: {len(expected)} modules alive after {time.monotonic() - t0:.1f} s")
+    return 0
+
+
+def _tail(path: Path, n: int = 12) -> str:
+    try:
+        return "\n".join(path.read_text(errors="replace").splitlines()[-n:])
+    except OSError:
+        return "(no log)"
+
+
+def down(timeout: float = 10.0) -> int:
+    run = paths.run_dir()
+    sup = Supervisor(run)
+    try:
+        pids = [p["pid"] for p in sup.processes() if p["pid"]]
+        sup_pid = int((run / "supervisord.pid").read_text().strip())
+        sup.shutdown()
+    except SupervisorDown:
+        _say("rhino is not up")
+        return 0
+    except (OSError, ValueError):
+        sup_pid = None
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout and any(_exists(p) for p in pids + ([sup_pid] if sup_pid else [])):
+        time.sleep(0.05)
+    left = [p for p in pids if _exists(p)]
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)
+    _say(f"rhino is down ({len(pids)} processes stopped in {time.monotonic() - t0:.1f} s" + (f", {len(left)} killed" if left else "") + ")")
+    return 0
+
+
+def _exists(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:  # a zombie child of an exited supervisord counts as gone
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().split(")")[-1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def collect_status(listen: float = 1.3) -> dict[str, Any]:
+    """State of every module: supervisord's view, liveliness, and its last heartbeat."""
+    sup = Supervisor(paths.run_dir())
+    procs = {p["name"]: p for p in sup.processes()}
+    beats: dict[str, Status] = {}
+    lock = threading.Lock()
+    with BusClient("rhino-status") as client:
+
+        def on_status(msg: Status, _key: str) -> None:
+            with lock:
+                beats[msg.name] = msg
+
+        client.bus.subscribe(keys.STATUS_ALL, Status, on_status)
+        alive = set(client.bus.alive_modules(0.5))
+        time.sleep(listen)
+    inproc_pid = procs.get("inproc", {}).get("pid") or None
+    names = [n for n in procs if n not in INFRA] + (list(MODULES) if inproc_pid else [])
+    out: dict[str, Any] = {"up": True, "modules": []}
+    for name in dict.fromkeys(names):
+        p = procs.get(name) or procs["inproc"]
+        beat = beats.get(name)
+        out["modules"].append({
+            "name": name, "pid": (beat.pid if beat else p["pid"]) or None,
+            "process": p["statename"], "alive": name in alive,
+            "state": beat.state if beat else ("down" if name not in alive else "unknown"),
+            "heartbeat_seq": beat.seq if beat else None, "lag": round(beat.lag, 4) if beat else None,
+            "malformed": beat.malformed if beat else None, "host": "inproc" if name in MODULES and inproc_pid else "process",
+        })
+    return out
+
+
+def status(as_json: bool) -> int:
+    try:
+        st = collect_status()
+    except SupervisorDown:
+        st = {"up": False, "modules": []}
+    if as_json:
+        print(json.dumps(st, indent=2))
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    if not st["up"]:
+        Console(stderr=True).print("rhino is not up")
+        return 0
+    table = Table(title="rhino modules")
+    for col in ("module", "pid", "process", "alive", "state", "heartbeat", "lag ms", "malformed"):
+        table.add_column(col)
+    for m in st["modules"]:
+        table.add_row(m["name"], str(m["pid"] or "-"), m["process"], "yes" if m["alive"] else "NO", m["state"],
+                      str(m["heartbeat_seq"] or "-"), "-" if m["lag"] is None else f"{m['lag'] * 1000:.1f}", str(m["malformed"] or 0))
+    Console().print(table)
+    return 0
+
+
+def kill(module: str, sig: str = "KILL") -> int:
+    """Fault injection: send SIGKILL (or SIGSTOP/SIGCONT) to a module's process."""
+    sup = Supervisor(paths.run_dir())
+    try:
+        info = sup.process(module)
+    except SupervisorDown as exc:
+        _say(str(exc))
+        return 1
+    except Exception:  # noqa: BLE001 - supervisord's BAD_NAME fault
+        names = ", ".join(p["name"] for p in sup.processes())
+        _say(f"no module {module!r}; modules: {names}")
+        return 2
+    if not info["pid"]:
+        _say(f"{module} is not running ({info['statename']})")
+        return 1
+    os.kill(info["pid"], getattr(signal, f"SIG{sig}"))
+    _say(f"sent SIG{sig} to {module} (pid {info['pid']})")
+    return 0

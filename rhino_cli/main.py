@@ -1,0 +1,98 @@
+"""`rhino`: the command line of the Rhino SRC (DESIGN.md §7)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not 0 < value <= 1000:
+        raise argparse.ArgumentTypeError("must be in (0, 1000]")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="rhino", description="Rhino's plan-based controller over Eclipse Zenoh.")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    s = sub.add_parser("up", help="start world + modules under supervisord")
+    s.add_argument("--speed", type=_positive, help="sim seconds per wall second (a ceiling; default: the scenario's, else 10)")
+    s.add_argument("--scenario", help="scenario file for the world (see scenarios/)")
+    s.add_argument("--seed", type=int, help="seed of world noise and sampled events")
+    s.add_argument("--inproc", action="store_true", help="host all modules in one process (fast tests)")
+    s.add_argument("--timeout", type=float, default=20.0, help="seconds to wait for every module to be alive")
+
+    sub.add_parser("down", help="stop everything rhino up started")
+
+    s = sub.add_parser("status", help="state of every module")
+    s.add_argument("--json", action="store_true")
+
+    s = sub.add_parser("kill", help="fault injection: SIGKILL a module")
+    s.add_argument("module")
+    s.add_argument("--signal", default="KILL", choices=["KILL", "STOP", "CONT", "TERM"])
+
+    s = sub.add_parser("world", help="exogenous events in the world")
+    wsub = s.add_subparsers(dest="world_command", required=True, metavar="EVENT")
+    d = wsub.add_parser("door", help="a person moves a door")
+    d.add_argument("room")
+    d.add_argument("state", choices=["open", "close"])
+
+    s = sub.add_parser("drive", help="drive the robot along a route of map places (demo of the functional layer)")
+    s.add_argument("places", nargs="*", default=["A-117", "hallway-east", "parking"])
+
+    s = sub.add_parser("bus", help="bus introspection")
+    bsub = s.add_subparsers(dest="bus_command", required=True, metavar="VERB")
+    b = bsub.add_parser("list", help="alive modules and the keys seen")
+    b.add_argument("--duration", type=float, default=1.0)
+    b = bsub.add_parser("echo", help="print messages on KEY")
+    b.add_argument("key")
+    b.add_argument("--count", type=int)
+    b.add_argument("--timeout", type=float)
+    b = bsub.add_parser("hz", help="message rate on KEY")
+    b.add_argument("key")
+    b.add_argument("--duration", type=float, default=2.0)
+    b = bsub.add_parser("call", help="call a service: KEY JSON-ARGS")
+    b.add_argument("key")
+    b.add_argument("args", nargs="?", default="{}")
+    b.add_argument("--timeout", type=float, default=3.0)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    from rhino_cli import bus_tools, launch
+
+    if args.command == "up":
+        return launch.up(args.speed, args.scenario, args.seed, args.inproc, args.timeout)
+    if args.command == "down":
+        return launch.down()
+    if args.command == "status":
+        return launch.status(args.json)
+    if args.command == "kill":
+        return launch.kill(args.module, args.signal)
+    if args.command == "world":
+        import json
+
+        return bus_tools.call("rhino/world/srv/door", json.dumps({"room": args.room, "state": args.state}), 3.0)
+    if args.command == "drive":
+        from rhino_cli.drive import drive
+
+        return drive(args.places)
+    if args.command == "bus":
+        if args.bus_command == "list":
+            return bus_tools.list_keys(args.duration)
+        if args.bus_command == "echo":
+            return bus_tools.echo(args.key, args.count, args.timeout)
+        if args.bus_command == "hz":
+            return bus_tools.hz(args.key, args.duration)
+        return bus_tools.call(args.key, args.args, args.timeout)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,49 @@
+"""A client of supervisord's XML-RPC interface over its unix socket."""
+
+from __future__ import annotations
+
+import xmlrpc.client
+from pathlib import Path
+from typing import Any
+
+from supervisor.xmlrpc import SupervisorTransport
+
+
+class SupervisorDown(RuntimeError):
+    """supervisord is not running (no socket, or it does not answer)."""
+
+
+class Supervisor:
+    def __init__(self, run_dir: Path) -> None:
+        self.socket = run_dir / "supervisor.sock"
+        transport = SupervisorTransport(None, None, serverurl=f"unix://{self.socket}")
+        self.proxy = xmlrpc.client.ServerProxy("http://127.0.0.1", transport=transport)
+
+    def call(self, method: str, *args: Any) -> Any:
+        if not self.socket.exists():
+            raise SupervisorDown(f"supervisord is not running (no socket {self.socket.name} in the run directory)")
+        try:
+            return getattr(self.proxy.supervisor, method)(*args)
+        except (OSError, xmlrpc.client.ProtocolError) as exc:
+            raise SupervisorDown(f"supervisord does not answer: {exc}") from None
+
+    def running(self) -> bool:
+        try:
+            return self.call("getState")["statename"] == "RUNNING"
+        except SupervisorDown:
+            return False
+
+    def processes(self) -> list[dict[str, Any]]:
+        return self.call("getAllProcessInfo")
+
+    def process(self, name: str) -> dict[str, Any]:
+        return self.call("getProcessInfo", name)
+
+    def start(self, name: str, wait: bool = True) -> bool:
+        return self.call("startProcess", name, wait)
+
+    def stop(self, name: str, wait: bool = True) -> bool:
+        return self.call("stopProcess", name, wait)
+
+    def shutdown(self) -> None:
+        self.call("shutdown")

@@ -1,0 +1,43 @@
+"""Shared fixtures: an isolated router port and run directory for the whole test session."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from tests.support import TestBus, free_port, rhino, spawn, terminate
+
+
+@pytest.fixture(scope="session", autouse=True)
+def isolated_bus(tmp_path_factory: pytest.TempPathFactory) -> None:
+    """Every test session talks on its own router port and run directory."""
+    os.environ["RHINO_ROUTER"] = f"tcp/127.0.0.1:{free_port()}"
+    os.environ["RHINO_RUN_DIR"] = str(tmp_path_factory.mktemp("run"))
+    os.environ.setdefault("RHINO_LOG_LEVEL", "WARNING")
+
+
+@pytest.fixture(scope="module")
+def router():
+    """A loopback router process, for tests that start single modules by hand."""
+    proc = spawn("-m", "tcx.router")
+    yield proc
+    terminate(proc)
+
+
+@pytest.fixture()
+def test_bus():
+    tb = TestBus()
+    yield tb.bus
+    tb.close()
+
+
+@pytest.fixture(scope="module")
+def system():
+    """The whole functional layer under supervisord (`rhino up`), torn down with `rhino down`."""
+    up = rhino("up", "--speed", "10", "--timeout", "30")
+    if up.returncode != 0:
+        rhino("down")
+        pytest.fail(f"rhino up failed:\n{up.stderr}")
+    yield up
+    rhino("down")

@@ -1,0 +1,4 @@
+from tcx.module import run_module
+from world.node import WorldNode
+
+run_module(WorldNode)

@@ -1,0 +1,175 @@
+"""The world process: runs the pymunk emulation and talks to the hardware servers over the bus.
+
+It owns simulated time: it paces `World.step` against the wall clock at `speed` (a ceiling),
+publishes `rhino/clock`, the raw sensor streams on `rhino/hw/...` at their sim rates, ground
+truth on `rhino/world/truth` (for the recorder, tests and reports only) and world events.
+When the stepping cannot keep up, the achieved speed drops and is published; nothing is
+skipped or faked.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from typing import Any
+
+import numpy as np
+
+from maps import b21
+from maps.satd import SatdMap
+from tcx import keys
+from tcx.messages import (Battery, Bumpers, ButtonLight, ButtonPress, Clock, LaserScan, Odometry, PanTilt,
+                          SonarScan, Truth, Utterance, Velocity, WorldEvent, pack_floats)
+from tcx.module import Module
+from world.scenario import ScenarioError, load_scenario
+from world.sim import World
+
+log = logging.getLogger(__name__)
+
+ODOMETRY_RATE = 20.0  # Hz sim
+BUMPER_RATE = 10.0
+BATTERY_RATE = 1.0
+TRUTH_RATE = 5.0
+CLOCK_PERIOD = 0.02  # wall s
+
+
+class _Every:
+    """A sim-time schedule: `due(t)` is true once per period."""
+
+    def __init__(self, rate: float) -> None:
+        self.period, self.next = 1.0 / rate, 0.0
+
+    def due(self, t: float) -> bool:
+        if t + 1e-9 >= self.next:
+            self.next = max(self.next + self.period, t)
+            return True
+        return False
+
+
+class WorldNode(Module):
+    """The emulated B21 and the A-wing office, paced against the wall clock."""
+
+    NAME = "world"
+    PARAMS = {"speed": None, "scenario": None, "seed": 0, "map": "a-wing", "physics_dt": 0.02, "tick": 0.01}
+
+    def setup(self) -> None:
+        self.satd = SatdMap.load(self.params["map"])
+        scenario = None
+        if self.params["scenario"]:
+            try:
+                scenario = load_scenario(self.params["scenario"], self.satd)
+            except ScenarioError as exc:
+                raise SystemExit(f"world: {exc}") from None
+        speed = self.params["speed"] if self.params["speed"] not in (None, "") else (scenario.speed if scenario else 10.0)
+        self.speed = float(speed)
+        if not (0 < self.speed <= 1000):
+            raise SystemExit(f"world: speed must be in (0, 1000], got {self.speed}")
+        seed = int(self.params["seed"] or (scenario.seed if scenario else 0))
+        self.world = World(self.satd, scenario, seed=seed)
+        self.paused = False
+        self.achieved = self.speed
+        self._window: list[tuple[float, float]] = []
+        self._last_wall = time.monotonic()
+        self._last_clock = 0.0
+        self._image_id = 0
+        self._sched = {
+            "laser": _Every(b21.LASER_RATE), "sonar": _Every(b21.SONAR_RATE), "odom": _Every(ODOMETRY_RATE),
+            "bumpers": _Every(BUMPER_RATE), "battery": _Every(BATTERY_RATE), "truth": _Every(TRUTH_RATE),
+        }
+        self.bus.subscribe(keys.HW_BASE_CMD, Velocity, lambda m, _k: self.world.set_base_command(m.v, m.w))
+        self.bus.subscribe(keys.HW_PANTILT_CMD, PanTilt, lambda m, _k: self.world.set_pantilt(m.pan, m.tilt))
+        self.bus.subscribe(keys.HW_BUTTON_LIGHT, ButtonLight, lambda m, _k: self.world.set_button_light(m.colour, m.mode))
+        self.bus.subscribe(keys.HW_SPEECH, Utterance, lambda m, _k: self.world.say(m.text, m.act))
+        self.bus.serve(keys.HW_CAMERA_GRAB, self._grab)
+        self.bus.serve(keys.srv("world", "door"), self._door)
+        self.bus.serve(keys.srv("world", "pause"), self._pause)
+        self.bus.serve(keys.srv("world", "info"), lambda _a: self._info_service())
+        self.loop.call_every(self.params["tick"], self._tick, first=0.0)
+
+    # ------------------------------------------------------------------ pacing
+    def _tick(self) -> None:
+        now = time.monotonic()
+        wall_dt = min(now - self._last_wall, 0.1)
+        self._last_wall = now
+        if not self.paused:
+            budget_end = now + 0.8 * self.params["tick"] + 0.02
+            target = self.world.t + wall_dt * self.speed
+            dt = self.params["physics_dt"]
+            while self.world.t + dt / 2 < target and time.monotonic() < budget_end:
+                self.world.step(dt)
+                self._publish_sensors()
+            self._publish_events()
+        self._window.append((now, self.world.t))
+        while len(self._window) > 2 and now - self._window[0][0] > 1.0:
+            self._window.pop(0)
+        (w0, s0), (w1, s1) = self._window[0], self._window[-1]
+        if w1 - w0 > 0.2:
+            self.achieved = (s1 - s0) / (w1 - w0)
+        if now - self._last_clock >= CLOCK_PERIOD:
+            self._last_clock = now
+            self.bus.publish(keys.CLOCK, Clock(self.world.t, self.speed, self.achieved, time.time(), self.paused))
+            self.clock.update(self.world.t, max(self.achieved, 1e-3), self.speed, self.paused)
+
+    # ------------------------------------------------------------------ sensors
+    def _publish_sensors(self) -> None:
+        w, t, s = self.world, self.world.t, self._sched
+        if s["odom"].due(t):
+            x, y, th, v, om = w.odometry()
+            self.bus.publish(keys.HW_ODOMETRY, Odometry(t, x, y, th, v, om))
+        if s["laser"].due(t):
+            x, y, th, _v, _w = w.odometry()
+            ranges = w.laser_scan()
+            front, rear = ranges[90:270], np.concatenate([ranges[270:], ranges[:90]])
+            for side, half, a0 in (("front", front, -math.pi / 2), ("rear", rear, math.pi / 2)):
+                self.bus.publish(f"{keys.HW_LASER}/{side}", LaserScan(t, a0, b21.LASER_INCREMENT, b21.LASER_RANGE, pack_floats(half), [x, y, th]))
+        if s["sonar"].due(t):
+            x, y, th, _v, _w = w.odometry()
+            self.bus.publish(keys.HW_SONAR, SonarScan(t, 0.0, math.radians(15.0), b21.SONAR_RANGE, pack_floats(w.sonar_scan()), [x, y, th]))
+        if s["bumpers"].due(t):
+            self.bus.publish(keys.HW_BUMPERS, Bumpers(t, list(w.bumpers())))
+        if s["battery"].due(t):
+            level, charging = w.battery()
+            self.bus.publish(keys.HW_BATTERY, Battery(t, level, charging))
+            pan, tilt = w.pantilt()
+            self.bus.publish(keys.HW_PANTILT_STATE, PanTilt(pan, tilt))
+        if s["truth"].due(t):
+            self.bus.publish(keys.WORLD_TRUTH, Truth(t, w.truth()))
+
+    def _publish_events(self) -> None:
+        for t, colour in self.world.button_events():
+            self.bus.publish(keys.HW_BUTTON_PRESS, ButtonPress(t, colour))
+        for ev in self.world.drain_world_events():
+            self.bus.publish(keys.WORLD_EVENTS, WorldEvent(float(ev.get("t", self.world.t)), str(ev.get("kind", "?")), ev))
+        for ev in self.world.drain_external_events():
+            self.bus.publish(keys.WORLD_EVENTS, WorldEvent(self.world.t, f"scenario-{ev.kind}", ev.as_dict()))
+
+    # ------------------------------------------------------------------ services
+    def _grab(self, args: dict[str, Any]) -> dict[str, Any]:
+        width, height = int(args.get("width", 320)), int(args.get("height", 240))
+        colour = bool(args.get("colour", True))
+        img = self.world.grab_image(width, height, colour)
+        pan, tilt = self.world.pantilt()
+        self._image_id += 1
+        return {"t": self.world.t, "width": width, "height": height, "channels": 3 if colour else 1,
+                "data": img.tobytes(), "pan": pan, "tilt": tilt, "hw_id": self._image_id}
+
+    def _door(self, args: dict[str, Any]) -> dict[str, Any]:
+        room, state = str(args["room"]), args["state"]
+        if room not in self.satd.doors:
+            raise ValueError(f"no door {room!r}; doors: {', '.join(sorted(self.satd.doors))}")
+        if state not in ("open", "close", "closed") and not isinstance(state, (int, float)):
+            raise ValueError("state must be open, close or an angle in degrees")
+        self.world.set_door(room, "close" if state == "closed" else state)
+        return {"room": room, "state": state}
+
+    def _pause(self, args: dict[str, Any]) -> dict[str, Any]:
+        self.paused = bool(args.get("paused", True))
+        return {"paused": self.paused}
+
+    def _info_service(self) -> dict[str, Any]:
+        return {"t": self.world.t, "speed": self.speed, "achieved": self.achieved, "paused": self.paused,
+                "clock_of_day": self.world.clock_of_day(self.world.t)}
+
+    def info(self) -> dict[str, Any]:
+        return {"t": round(self.world.t, 3), "speed": self.speed, "achieved": round(self.achieved, 2)}
