@@ -103,25 +103,49 @@ def _tail(path: Path, n: int = 12) -> str:
 
 
 def down(timeout: float = 10.0) -> int:
+    """Stop everything: modules first (in parallel), then the world, then the router.
+
+    supervisord's own shutdown stops one process per second; signalling each tier at once
+    and then shutting supervisord down takes about as long as the slowest module needs.
+    """
     run = paths.run_dir()
     sup = Supervisor(run)
     try:
-        pids = [p["pid"] for p in sup.processes() if p["pid"]]
+        procs = [p for p in sup.processes() if p["pid"]]
         sup_pid = int((run / "supervisord.pid").read_text().strip())
-        sup.shutdown()
     except SupervisorDown:
         _say("rhino is not up")
         return 0
     except (OSError, ValueError):
         sup_pid = None
     t0 = time.monotonic()
-    while time.monotonic() - t0 < timeout and any(_exists(p) for p in pids + ([sup_pid] if sup_pid else [])):
-        time.sleep(0.05)
-    left = [p for p in pids if _exists(p)]
-    for pid in left:
-        os.kill(pid, signal.SIGKILL)
-    _say(f"rhino is down ({len(pids)} processes stopped in {time.monotonic() - t0:.1f} s" + (f", {len(left)} killed" if left else "") + ")")
-    return 0
+    tiers = [[p["pid"] for p in procs if p["name"] not in ("world", "router")],
+             [p["pid"] for p in procs if p["name"] == "world"], [p["pid"] for p in procs if p["name"] == "router"]]
+    for tier in tiers:
+        for pid in tier:
+            _signal(pid, signal.SIGTERM)
+        deadline = time.monotonic() + 3.0
+        while time.monotonic() < deadline and any(_exists(p) for p in tier):
+            time.sleep(0.02)
+        for pid in tier:
+            if _exists(pid):
+                _signal(pid, signal.SIGKILL)
+    try:
+        sup.shutdown()
+    except SupervisorDown:
+        pass
+    while time.monotonic() - t0 < timeout and sup_pid and _exists(sup_pid):
+        time.sleep(0.02)
+    left = [p["pid"] for p in procs if _exists(p["pid"])]
+    _say(f"rhino is down ({len(procs)} processes stopped in {time.monotonic() - t0:.1f} s" + (f", {len(left)} still running" if left else "") + ")")
+    return 0 if not left else 1
+
+
+def _signal(pid: int, sig: int) -> None:
+    try:
+        os.kill(pid, sig)
+    except ProcessLookupError:
+        pass
 
 
 def _exists(pid: int) -> bool:
@@ -150,8 +174,9 @@ def collect_status(listen: float = 1.3) -> dict[str, Any]:
             with lock:
                 beats[msg.name] = msg
 
+        alive: set[str] = set()
         client.bus.subscribe(keys.STATUS_ALL, Status, on_status)
-        alive = set(client.bus.alive_modules(0.5))
+        client.bus.watch_alive(lambda name, up: alive.add(name) if up else alive.discard(name))
         time.sleep(listen)
     inproc_pid = procs.get("inproc", {}).get("pid") or None
     names = [n for n in procs if n not in INFRA] + (list(MODULES) if inproc_pid else [])

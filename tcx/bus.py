@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import os
 import threading
+import time
 from collections import Counter
 from typing import Any, Callable, TypeVar
 
@@ -24,6 +25,9 @@ from tcx.schema import Message, is_message
 
 log = logging.getLogger(__name__)
 M = TypeVar("M", bound=Message)
+
+
+WARM_UP = 1.0  # s after opening during which an empty reply may just mean "routes not known yet"
 
 
 class Deferred:
@@ -71,6 +75,7 @@ class Bus:
         self._latched: dict[str, bytes] = {}
         self._lock = threading.Lock()
         self._closed = False
+        self._opened = time.monotonic()
 
     # ------------------------------------------------------------------ publish
     def publish(self, key: str, msg: Message) -> None:
@@ -176,10 +181,18 @@ class Bus:
             query.reply(key, encode(reply))
 
     def call(self, key: str, args: dict[str, Any] | Message | None = None, timeout: float = 2.0, cls: type[M] = Reply) -> M:  # type: ignore[assignment]
-        """Blocking request/reply; raises `Unavailable` when nobody answers."""
-        for data in self.get_raw(key, args, timeout):
-            return decode(data, cls)
-        raise Unavailable(f"no reply from {key} within {timeout:.1f} s (service unavailable)")
+        """Blocking request/reply; raises `Unavailable` when nobody answers.
+
+        A session that has just opened may not know the routes to queryables yet (an empty
+        answer comes back at once); during its first second it asks again before giving up.
+        """
+        deadline = time.monotonic() + timeout
+        while True:
+            for data in self.get_raw(key, args, max(deadline - time.monotonic(), 0.05)):
+                return decode(data, cls)
+            if time.monotonic() - self._opened > WARM_UP or time.monotonic() >= deadline:
+                raise Unavailable(f"no reply from {key} within {timeout:.1f} s (service unavailable)")
+            time.sleep(0.05)  # waiting for zenoh's routing to converge, not for plan time
 
     def get_raw(self, key: str, args: dict[str, Any] | Message | None = None, timeout: float = 2.0) -> list[bytes]:
         payload = None if args is None else encode(args if is_message(args) else Call(args=args))

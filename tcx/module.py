@@ -38,6 +38,7 @@ SHUTDOWN_GRACE = 1.8  # s: hard exit after this, so SIGTERM always ends a module
 class Module:
     NAME: ClassVar[str] = ""
     PARAMS: ClassVar[dict[str, Any]] = {}
+    OWNS_CLOCK: ClassVar[bool] = False  # the world: it makes sim time rather than reading it
 
     def __init__(self, bus: Bus, params: dict[str, Any] | None = None, name: str | None = None) -> None:
         self.name = name or self.NAME
@@ -47,7 +48,7 @@ class Module:
         self.params: dict[str, Any] = {**self.PARAMS, **(params or {})}
         self.bus = bus
         self.loop: EventLoop = bus.loop
-        self.clock = Clock(bus)
+        self.clock = Clock(None if self.OWNS_CLOCK else bus)
         self.state = "starting"
         self._seq = 0
         self._started = time.monotonic()

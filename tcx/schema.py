@@ -9,6 +9,7 @@ optional fields without breaking older receivers.
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
 from typing import Any, Callable, ClassVar, TypeVar, Union
@@ -78,7 +79,10 @@ def _checker(tp: Any, where: str) -> Callable[[Any], Any]:
         def check_float(v: Any) -> float:
             if isinstance(v, bool) or not isinstance(v, (int, float)):
                 raise SchemaError(f"{where}: expected a number, got {type(v).__name__}")
-            return float(v)
+            f = float(v)
+            if not math.isfinite(f):  # no message of ours carries NaN or infinity
+                raise SchemaError(f"{where}: expected a finite number, got {f}")
+            return f
 
         return check_float
     if tp is int:

@@ -6,7 +6,7 @@ import os
 
 import pytest
 
-from tests.support import TestBus, free_port, rhino, spawn, terminate
+from tests.support import BusThread, free_port, rhino, spawn, terminate
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -27,7 +27,7 @@ def router():
 
 @pytest.fixture()
 def test_bus():
-    tb = TestBus()
+    tb = BusThread()
     yield tb.bus
     tb.close()
 

@@ -43,7 +43,7 @@ def terminate(proc: subprocess.Popen, timeout: float = 3.0) -> float:
     return time.monotonic() - t0
 
 
-class TestBus:
+class BusThread:
     """A Bus whose loop runs on a thread, for the test's side of the conversation."""
 
     def __init__(self, name: str = "test") -> None:

@@ -51,6 +51,7 @@ class WorldNode(Module):
     """The emulated B21 and the A-wing office, paced against the wall clock."""
 
     NAME = "world"
+    OWNS_CLOCK = True
     PARAMS = {"speed": None, "scenario": None, "seed": 0, "map": "a-wing", "physics_dt": 0.02, "tick": 0.01}
 
     def setup(self) -> None:

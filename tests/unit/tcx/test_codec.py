@@ -68,3 +68,9 @@ def test_wellformed_msgpack_of_the_wrong_shape_only_raises_decode_error(value, k
             decode(msgpack.packb(payload, use_bin_type=True), cls)
         except DecodeError:
             pass
+
+
+def test_non_finite_numbers_are_rejected():
+    for bad in (float("nan"), float("inf"), -float("inf")):
+        with pytest.raises(DecodeError, match="finite"):
+            decode(msgpack.packb({"_k": "velocity", "_v": 1, "v": bad, "w": 0.0}), Velocity)

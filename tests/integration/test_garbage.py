@@ -1,0 +1,72 @@
+"""Garbage on every key a module listens to never kills it, and is counted."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import msgpack
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from tcx import keys
+from tcx.schema import REGISTRY
+from tests.support import BusThread, rhino, wait_until
+
+TOPICS = [
+    keys.CLOCK, keys.HW_BASE_CMD, keys.HW_PANTILT_CMD, keys.HW_BUTTON_LIGHT, keys.HW_SPEECH,
+    keys.data("base_server", "cmd_vel"), keys.HW_ODOMETRY, keys.HW_BUMPERS, keys.HW_BATTERY,
+    f"{keys.HW_LASER}/front", f"{keys.HW_LASER}/rear", keys.HW_SONAR, keys.HW_BUTTON_PRESS, keys.HW_PANTILT_STATE,
+]
+MODULES = ["world", "map_server", "base_server", "laser_server", "sonar_server", "camera_server",
+           "pantilt_server", "buttons_server", "speech_server"]
+SERVICES = [keys.HW_CAMERA_GRAB, keys.srv("world", "door"), keys.srv("map_server", "query"), keys.srv("map_server", "grid"),
+            keys.srv("map_server", "pose"), keys.srv("camera_server", "grab"), keys.srv("camera_server", "image"),
+            keys.srv("pantilt_server", "point"), keys.srv("buttons_server", "light"), keys.srv("speech_server", "say"),
+            keys.act("buttons_server", "wait_press", "goal"), keys.srv("base_server", "params")]
+
+plain = st.none() | st.booleans() | st.integers(-2**63, 2**63 - 1) | st.floats() | st.text(max_size=12) | st.binary(max_size=16)
+values = st.recursive(plain, lambda c: st.lists(c, max_size=3) | st.dictionaries(st.text(max_size=6), c, max_size=3), max_leaves=10)
+schema_shaped = st.builds(lambda kind, fields: msgpack.packb({"_k": kind, "_v": 1, **fields}, use_bin_type=True),
+                          st.sampled_from(sorted(REGISTRY)), st.dictionaries(st.sampled_from(["t", "v", "w", "x", "ranges", "args", "colour", "text", "odom", "data"]), values, max_size=6))
+call_shaped = st.builds(lambda args: msgpack.packb({"_k": "call", "_v": 1, "args": args}, use_bin_type=True),
+                        st.dictionaries(st.sampled_from(["query", "text", "act", "width", "height", "id", "room", "state", "pan", "colour", "set", "name"]), values, max_size=4))
+garbage = st.binary(max_size=200) | st.builds(lambda v: msgpack.packb(v, use_bin_type=True), values) | schema_shaped | call_shaped
+
+
+@pytest.fixture(scope="module")
+def system_bus():
+    res = rhino("up", "--speed", "10", "--timeout", "30")
+    if res.returncode != 0:
+        rhino("down")
+        pytest.fail(res.stderr)
+    tb = BusThread("garbage")
+    yield tb.bus
+    tb.close()
+    rhino("down")
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(payload=garbage, topic=st.sampled_from(TOPICS), service=st.sampled_from(SERVICES))
+def test_garbage_on_topics_and_services(system_bus, payload, topic, service):
+    system_bus.publish_raw(topic, payload)
+    list(system_bus.session.get(service, payload=payload, timeout=0.3))
+
+
+def test_every_module_survived_and_counted(system_bus):
+    time.sleep(1.5)
+    st_ = json.loads(rhino("status", "--json").stdout)
+    by_name = {m["name"]: m for m in st_["modules"]}
+    for name in MODULES:
+        m = by_name[name]
+        assert m["alive"] and m["process"] == "RUNNING" and m["state"] == "running", m
+    listeners = ["world", "base_server", "laser_server", "sonar_server", "buttons_server", "pantilt_server"]
+    assert all(by_name[n]["malformed"] > 0 for n in listeners), {n: by_name[n]["malformed"] for n in listeners}
+    # still working: the map server answers, the world's clock advances
+    reply = system_bus.call(keys.srv("map_server", "query"), {"query": "select d where d.category = desk and d.room = A-120"})
+    assert reply.ok and len(reply.data) == 2
+    t1 = json.loads(rhino("bus", "echo", keys.CLOCK, "--count", "1", "--timeout", "5").stdout)["msg"]["t"]
+    time.sleep(0.5)
+    t2 = json.loads(rhino("bus", "echo", keys.CLOCK, "--count", "1", "--timeout", "5").stdout)["msg"]["t"]
+    assert t2 > t1
