@@ -182,7 +182,7 @@ def collect_status(listen: float = 1.3) -> dict[str, Any]:
     names = [n for n in procs if n not in INFRA] + (list(MODULES) if inproc_pid else [])
     out: dict[str, Any] = {"up": True, "modules": []}
     for name in dict.fromkeys(names):
-        p = procs.get(name) or procs["inproc"]
+        p = procs["inproc"] if inproc_pid and name in MODULES else procs[name]
         beat = beats.get(name)
         out["modules"].append({
             "name": name, "pid": (beat.pid if beat else p["pid"]) or None,

@@ -15,7 +15,7 @@ from typing import Callable
 from tcx import keys
 from tcx.messages import Clock as ClockMsg
 
-MAX_EXTRAPOLATION = 0.25  # wall s: beyond this without a tick, sim time stands still
+MAX_EXTRAPOLATION = 0.06  # wall s (three clock periods): beyond this without a tick, sim time stands still
 
 
 class Clock:

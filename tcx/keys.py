@@ -9,6 +9,7 @@ ROOT = "rhino"
 CLOCK = "rhino/clock"
 ALIVE_ALL = "rhino/alive/*"
 STATUS_ALL = "rhino/*/status"
+PROGRESS_ALL = "rhino/*/progress"
 
 # The world's side of the emulated hardware (only world and the hardware servers use these).
 HW_BASE_CMD = "rhino/hw/base/cmd"
@@ -43,6 +44,10 @@ def act(module: str, name: str, part: str) -> str:
 
 def alive(module: str) -> str:
     return f"{ROOT}/alive/{module}"
+
+
+def progress(module: str) -> str:
+    return f"{ROOT}/{module}/progress"
 
 
 def status(module: str) -> str:

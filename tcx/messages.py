@@ -45,6 +45,14 @@ class Status:
     info: dict[str, Any] | None = None
 
 
+@message("progress")
+class Progress:
+    """How far (in sim time) a module has processed its inputs: the world's backpressure signal."""
+
+    name: str
+    t: float
+
+
 @message("call")
 class Call:
     """Generic request of a service: named arguments (what `rhino bus call KEY JSON` sends)."""

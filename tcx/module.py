@@ -28,10 +28,11 @@ from tcx import keys
 from tcx.bus import Bus
 from tcx.clock import Clock
 from tcx.loop import EventLoop
-from tcx.messages import Status
+from tcx.messages import Progress, Status
 
 log = logging.getLogger(__name__)
 HEARTBEAT_PERIOD = 1.0
+PROGRESS_PERIOD = 0.1  # sim s between progress reports
 SHUTDOWN_GRACE = 1.8  # s: hard exit after this, so SIGTERM always ends a module within 2 s
 
 
@@ -54,6 +55,7 @@ class Module:
         self._started = time.monotonic()
         self._next_beat = 0.0
         self.lag = 0.0
+        self._progress_t = -1e9
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:
@@ -73,6 +75,16 @@ class Module:
     def info(self) -> dict[str, Any]:
         """Module-specific status fields, published with the heartbeat (override)."""
         return {}
+
+    def report_progress(self, t: float) -> None:
+        """Tell the world this module has processed its inputs up to sim time `t`.
+
+        Modules that matter for behaviour (localization, colli, door estimator, the SRC) call
+        this after each input; the world holds sim time while one of them falls behind.
+        """
+        if t - self._progress_t >= PROGRESS_PERIOD or t < self._progress_t:
+            self._progress_t = t
+            self.bus.publish(keys.progress(self.name), Progress(self.name, t))
 
     def stop(self) -> None:
         self.state = "stopping"

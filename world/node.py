@@ -20,7 +20,7 @@ from maps import b21
 from maps.satd import SatdMap
 from tcx import keys
 from tcx.messages import (Battery, Bumpers, ButtonLight, ButtonPress, Clock, LaserScan, Odometry, PanTilt,
-                          SonarScan, Truth, Utterance, Velocity, WorldEvent, pack_floats)
+                          Progress, SonarScan, Truth, Utterance, Velocity, WorldEvent, pack_floats)
 from tcx.module import Module
 from world.scenario import ScenarioError, load_scenario
 from world.sim import World
@@ -52,7 +52,8 @@ class WorldNode(Module):
 
     NAME = "world"
     OWNS_CLOCK = True
-    PARAMS = {"speed": None, "scenario": None, "seed": 0, "map": "a-wing", "physics_dt": 0.02, "tick": 0.01}
+    PARAMS = {"speed": None, "scenario": None, "seed": 0, "map": "a-wing", "physics_dt": 0.02, "tick": 0.01,
+              "critical": ["localization", "colli", "door_estimator", "src_agent"], "max_lag": 0.5}
 
     def setup(self) -> None:
         self.satd = SatdMap.load(self.params["map"])
@@ -86,14 +87,34 @@ class WorldNode(Module):
         self.bus.serve(keys.srv("world", "door"), self._door)
         self.bus.serve(keys.srv("world", "pause"), self._pause)
         self.bus.serve(keys.srv("world", "info"), lambda _a: self._info_service())
+        self.progress: dict[str, float] = {}  # alive critical module -> sim time it has processed
+        self.held = 0.0  # wall seconds sim time was held back for a lagging module
+        self.bus.subscribe(keys.PROGRESS_ALL, Progress, self._on_progress)
+        self.bus.watch_alive(self._on_alive)
         self.loop.call_every(self.params["tick"], self._tick, first=0.0)
+
+    # ------------------------------------------------------------------ backpressure
+    def _on_progress(self, msg: Progress, _key: str) -> None:
+        if msg.name in self.params["critical"]:
+            self.progress[msg.name] = msg.t
+
+    def _on_alive(self, name: str, up: bool) -> None:
+        if not up:
+            self.progress.pop(name, None)  # a dead module does not hold the world; HLI restarts it
+
+    def lagging(self) -> list[str]:
+        """Critical modules that have fallen more than `max_lag` sim seconds behind."""
+        return [n for n, t in self.progress.items() if self.world.t - t > self.params["max_lag"]]
 
     # ------------------------------------------------------------------ pacing
     def _tick(self) -> None:
         now = time.monotonic()
         wall_dt = min(now - self._last_wall, 0.1)
         self._last_wall = now
-        if not self.paused:
+        held = bool(self.lagging())
+        if held:
+            self.held += wall_dt
+        elif not self.paused:
             budget_end = now + 0.8 * self.params["tick"] + 0.02
             target = self.world.t + wall_dt * self.speed
             dt = self.params["physics_dt"]
@@ -109,8 +130,9 @@ class WorldNode(Module):
             self.achieved = (s1 - s0) / (w1 - w0)
         if now - self._last_clock >= CLOCK_PERIOD:
             self._last_clock = now
-            self.bus.publish(keys.CLOCK, Clock(self.world.t, self.speed, self.achieved, time.time(), self.paused))
-            self.clock.update(self.world.t, max(self.achieved, 1e-3), self.speed, self.paused)
+            stopped = self.paused or held  # time stands still for everybody while it is held
+            self.bus.publish(keys.CLOCK, Clock(self.world.t, self.speed, self.achieved, time.time(), stopped))
+            self.clock.update(self.world.t, max(self.achieved, 1e-3), self.speed, stopped)
 
     # ------------------------------------------------------------------ sensors
     def _publish_sensors(self) -> None:
@@ -170,7 +192,9 @@ class WorldNode(Module):
 
     def _info_service(self) -> dict[str, Any]:
         return {"t": self.world.t, "speed": self.speed, "achieved": self.achieved, "paused": self.paused,
+                "held_for": self.lagging(), "held_seconds": self.held,
                 "clock_of_day": self.world.clock_of_day(self.world.t)}
 
     def info(self) -> dict[str, Any]:
-        return {"t": round(self.world.t, 3), "speed": self.speed, "achieved": round(self.achieved, 2)}
+        return {"t": round(self.world.t, 3), "speed": self.speed, "achieved": round(self.achieved, 2),
+                "held_for": self.lagging(), "held_seconds": round(self.held, 2)}

@@ -91,6 +91,18 @@ def test_up_brings_every_module_alive_status_lists_them_and_down_leaves_nothing(
         assert not Path(f"/proc/{pid}").exists() or "Z" in Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0]
 
 
+def test_inproc_hosts_every_module_in_one_process():
+    res = rhino("up", "--inproc", "--speed", "10", "--timeout", "30")
+    try:
+        assert res.returncode == 0, res.stderr
+        mods = {m["name"]: m for m in json.loads(rhino("status", "--json").stdout)["modules"]}
+        hosted = [m for n, m in mods.items() if n != "world"]
+        assert len(hosted) == 8 and all(m["alive"] and m["host"] == "inproc" and m["process"] == "RUNNING" for m in hosted), hosted
+        assert len({m["pid"] for m in hosted}) == 1 and mods["world"]["pid"] != hosted[0]["pid"]
+    finally:
+        assert rhino("down").returncode == 0
+
+
 def predicted_ranges(pose, doors):
     boxes = [b for b in SATD.boxes() if b.seen_at(LASER_HEIGHT)]
     segs = Segments.from_boxes(boxes)
@@ -250,3 +262,33 @@ def test_rhino_drive_takes_the_robot_along_a_route(up):
     res = rhino("drive", "hallway-east", "parking", timeout=120)
     assert res.returncode == 0, res.stderr
     assert "arrived" in res.stderr
+
+
+def test_the_world_holds_sim_time_while_a_critical_module_lags(up):
+    tb = up("robot:\n  pose: [15.0, 10.6, 0]\n")
+    from tcx.messages import Progress, Reply
+
+    def world_info():
+        return tb.bus.call(keys.srv("world", "info"), {}).data
+
+    wait_until(lambda: world_info()["t"] > 2.0, 10, "sim time to run")
+    slow = BusThread("slow-localization")
+    try:
+        slow.bus.declare_alive("localization")
+        behind = world_info()["t"] - 3.0
+
+        def report(t):  # re-sent: the first samples of a new peer may be lost
+            slow.bus.publish(keys.progress("localization"), Progress("localization", t))
+            return True
+
+        wait_until(lambda: report(behind) and world_info()["held_for"] == ["localization"], 5, "the world to hold for localization")
+        t1 = world_info()["t"]
+        time.sleep(0.5)
+        assert world_info()["t"] == t1  # held: time stands still while the module lags
+        # it catches up and keeps up: time runs again
+        wait_until(lambda: report(world_info()["t"]) and world_info()["t"] > t1 + 1.0, 5, "sim time to resume")
+        wait_until(lambda: report(0.0) and world_info()["held_for"] == ["localization"], 5, "the world to hold again")
+    finally:
+        slow.close()  # a module that dies does not hold the world
+    t2 = world_info()["t"]
+    wait_until(lambda: world_info()["t"] > t2 + 1.0, 5, "sim time to resume after the module died")

@@ -3,7 +3,7 @@
 import threading
 import time
 
-from tcx.clock import Clock
+from tcx.clock import MAX_EXTRAPOLATION, Clock
 from tcx.loop import EventLoop
 
 
@@ -67,11 +67,11 @@ def test_a_failing_handler_does_not_stop_the_loop():
 def test_sim_clock_extrapolates_with_the_achieved_speed_and_stalls_when_ticks_stop():
     clock = Clock(mode="sim")
     clock.update(100.0, speed=20.0)
-    time.sleep(0.05)
+    time.sleep(0.02)
     t = clock.now()
-    assert 100.5 < t < 102.0
-    time.sleep(0.3)  # beyond MAX_EXTRAPOLATION: time stands still without ticks
-    assert clock.now() <= 100.0 + 0.25 * 20.0 + 1e-6
+    assert 100.3 < t < 101.3
+    time.sleep(0.2)  # beyond MAX_EXTRAPOLATION: time stands still without ticks
+    assert clock.now() == 100.0 + MAX_EXTRAPOLATION * 20.0
     assert abs(clock.wall_delay(10.0) - 0.5) < 1e-9
 
 
