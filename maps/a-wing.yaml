@@ -43,8 +43,8 @@ furniture:
   - {name: jan-desk,       category: desk,  room: A-113, owner: jan,      pose: [17.20, 17.00, 0],  size: [1.4, 0.7, 0.75]}
   - {name: nobody-desk,    category: desk,  room: A-117,                  pose: [25.50, 3.00, 180], size: [1.4, 0.7, 0.75]}
   - {name: oleg-desk,      category: desk,  room: A-119, owner: oleg,     pose: [13.20, 3.50, 0],   size: [1.4, 0.7, 0.75]}
-  - {name: wastebasket-A-120, category: wastebasket, room: A-120,         pose: [12.25, 6.20, 0],   size: [0.3, 0.3, 0.4], movable: true}
-  - {name: wastebasket-A-111, category: wastebasket, room: A-111,         pose: [12.25, 14.00, 0],  size: [0.3, 0.3, 0.4], movable: true}
+  - {name: wastebasket-A-120, category: wastebasket, room: A-120,         pose: [12.25, 6.20, 180],   size: [0.3, 0.3, 0.4], movable: true}
+  - {name: wastebasket-A-111, category: wastebasket, room: A-111,         pose: [12.25, 14.00, 180],  size: [0.3, 0.3, 0.4], movable: true}
 approach_distance: 0.6
 places:
   - {name: parking, pose: [28.5, 10.6, 180], role: charger}

@@ -25,7 +25,8 @@ import yaml
 MAP_DIR = Path(__file__).resolve().parent
 
 LASER_HEIGHT = 0.25  # the B21's lasers are mounted low: they see table legs only
-SONAR_HEIGHT = 0.85  # the sonar ring sits at table-top height
+SONAR_HEIGHT = 0.85  # the sonar ring; its wide cones reach down to table tops
+TABLE_HEIGHT = 0.73  # the height at which table and desk tops are obstacles
 LEG_SIZE = 0.05
 
 
