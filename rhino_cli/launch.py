@@ -15,7 +15,7 @@ from typing import Any
 from rhino_cli import paths
 from rhino_cli.client import BusClient
 from rhino_cli.registry import MODULES
-from rhino_cli.supervisor_rpc import Supervisor, SupervisorDown
+from modules.hli.supervisor import Supervisor, SupervisorDown
 from tcx import keys
 from tcx.messages import Status
 

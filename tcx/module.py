@@ -28,7 +28,7 @@ from tcx import keys
 from tcx.bus import Bus
 from tcx.clock import Clock
 from tcx.loop import EventLoop
-from tcx.messages import Progress, Status
+from tcx.messages import Progress, Reply, Status
 
 log = logging.getLogger(__name__)
 HEARTBEAT_PERIOD = 1.0
@@ -60,6 +60,7 @@ class Module:
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:
         self.bus.serve(keys.srv(self.name, "params"), self._params_service)
+        self.bus.serve(keys.srv(self.name, "restore"), lambda args: self.restore(args["config"]) or True)
         self.setup()
         self.bus.declare_alive(self.name)
         self.state = "running"
@@ -75,6 +76,17 @@ class Module:
     def info(self) -> dict[str, Any]:
         """Module-specific status fields, published with the heartbeat (override)."""
         return {}
+
+    def publish_config(self, config: dict[str, Any]) -> None:
+        """Latch what other modules configured in this one (registrations, modes, estimates).
+
+        The HLI caches it and, after restarting this module, hands it back to `restore`, so
+        a restarted module resumes where it was instead of starting from scratch.
+        """
+        self.bus.latch(keys.data(self.name, "config"), Reply(ok=True, data=config))
+
+    def restore(self, config: dict[str, Any]) -> None:
+        """Take back a configuration published before a restart (override)."""
 
     def report_progress(self, t: float) -> None:
         """Tell the world this module has processed its inputs up to sim time `t`.

@@ -21,6 +21,12 @@ class SonarServer(Module):
         self.published = 0
         self.bus.subscribe(keys.HW_SONAR, SonarScan, self._on_scan, latest=True)
 
+    def on_params_changed(self, names: set[str]) -> None:
+        self.publish_config({"enabled": self.params["enabled"]})  # colli's travel mode switches sonars
+
+    def restore(self, config: dict[str, Any]) -> None:
+        self.params["enabled"] = bool(config.get("enabled", True))
+
     def _on_scan(self, msg: SonarScan, _key: str) -> None:
         if len(msg.ranges) != 24 * 4:
             self.bus.count_malformed(keys.HW_SONAR, ValueError("expected 24 float32 ranges"))

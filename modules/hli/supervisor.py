@@ -1,4 +1,4 @@
-"""A client of supervisord's XML-RPC interface over its unix socket."""
+"""A client of supervisord's XML-RPC interface over its unix socket (used by the HLI and the CLI)."""
 
 from __future__ import annotations
 

@@ -1,0 +1,139 @@
+"""The HLI process: watches liveliness and heartbeats, restarts modules through supervisord.
+
+Restarts run on a worker thread (XML-RPC calls block); decisions are the `Watchdog`'s. After a
+restart the HLI reconnects the module: it re-sends, through the module's `srv/restore`, the
+configuration the module had published on `rhino/<module>/config` before it died (door
+registrations, travel mode, last pose estimate, ...). Module states go out latched on
+`rhino/hli/modules`. The world (the hardware) and the router are never restarted.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import queue
+import signal
+import threading
+import time
+from typing import Any
+
+from modules.hli.supervisor import Supervisor, SupervisorDown
+from modules.hli.watchdog import Watchdog
+from tcx import keys
+from tcx.messages import Reply, Status
+from tcx.module import Module
+
+log = logging.getLogger(__name__)
+MODULES_KEY = keys.data("hli", "modules")
+NOT_WATCHED = ("router", "world", "hli", "inproc", "mail_stub")
+INPROC_PROGRAM = "inproc"
+
+
+class Hli(Module):
+    """Rhino's HLI: monitors module status, restarts and reconnects failed modules."""
+
+    NAME = "hli"
+    PARAMS = {"hang_after": 3.0, "tick": 0.1}
+
+    def setup(self) -> None:
+        from rhino_cli import paths, registry  # the run-directory and module conventions of the launch
+
+        self.supervisor = Supervisor(paths.run_dir())
+        procs = {p["name"]: p for p in self.supervisor.processes()}
+        self.program_of: dict[str, str] = {}
+        inproc = procs.get(INPROC_PROGRAM, {}).get("statename") == "RUNNING"
+        for name, p in procs.items():
+            if name not in NOT_WATCHED and not (inproc and name in registry.MODULES):
+                self.program_of[name] = name
+        if inproc:  # all hosted modules live and die with the one inproc process
+            self.program_of.update({name: INPROC_PROGRAM for name in registry.MODULES})
+        self.watchdog = Watchdog(list(self.program_of), self.params["hang_after"])
+        self.configs: dict[str, Any] = {}
+        self.pending_restore: set[str] = set()
+        self._jobs: queue.Queue = queue.Queue()
+        self._worker = threading.Thread(target=self._work, name="hli-restarts", daemon=True)
+        self._worker.start()
+        self.bus.watch_alive(self._on_alive)
+        self.bus.subscribe(keys.STATUS_ALL, Status, self._on_status)
+        self.bus.subscribe("rhino/*/config", Reply, self._on_config)
+        self.loop.call_every(self.params["tick"], self._tick)
+        self.loop.call_every(1.0, self._publish)
+        self._publish()
+
+    # ------------------------------------------------------------------ events
+    def _on_alive(self, name: str, up: bool) -> None:
+        if name not in self.watchdog.health:
+            return
+        before = self.watchdog.health[name].state
+        self.watchdog.on_alive(name, up, time.monotonic())
+        if up and name in self.pending_restore:
+            self.pending_restore.discard(name)
+            self._restore(name)
+        if before != self.watchdog.health[name].state:
+            log.info("%s: %s -> %s", name, before, self.watchdog.health[name].state)
+            self._publish()
+
+    def _on_status(self, msg: Status, _key: str) -> None:
+        self.watchdog.on_heartbeat(msg.name, time.monotonic())
+
+    def _on_config(self, msg: Reply, key: str) -> None:
+        self.configs[keys.module_of(key)] = msg.data
+
+    def _restore(self, name: str) -> None:
+        config = self.configs.get(name)
+        if config is None:
+            return
+        self.bus.call_async(keys.srv(name, "restore"), {"config": config},
+                            lambda r: log.info("%s reconnected: %s", name, "restored" if r and r.ok else f"restore failed ({r.error if r else 'no reply'})"))
+
+    # ------------------------------------------------------------------ decisions and actions
+    def _tick(self) -> None:
+        for action, name in self.watchdog.tick(time.monotonic()):
+            if action == "failed":
+                log.error("%s marked failed: %s", name, self.watchdog.health[name].reason)
+                self._publish()
+            else:
+                self._jobs.put((action, name))
+                if action == "restart":
+                    self.pending_restore.add(name)
+                self._publish()
+
+    def _work(self) -> None:
+        while True:
+            job = self._jobs.get()
+            if job is None:
+                return
+            action, name = job
+            program = self.program_of.get(name, name)
+            try:
+                info = self.supervisor.process(program)
+                if action == "kill":
+                    if info["pid"]:
+                        os.kill(info["pid"], signal.SIGKILL)
+                    continue
+                if info["statename"] in ("RUNNING", "STARTING", "STOPPING"):
+                    if info["pid"]:
+                        os.kill(info["pid"], signal.SIGKILL)
+                    self._wait_stopped(program)
+                self.supervisor.start(program, False)
+                log.info("restarted %s", name)
+            except (SupervisorDown, OSError) as exc:
+                log.warning("could not %s %s: %s", action, name, exc)
+            except Exception as exc:  # noqa: BLE001 - an XML-RPC fault (e.g. ALREADY_STARTED): logged, retried by the watchdog
+                log.warning("supervisord refused to %s %s: %s", action, name, exc)
+
+    def _wait_stopped(self, program: str, timeout: float = 3.0) -> None:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if self.supervisor.process(program)["statename"] not in ("RUNNING", "STARTING", "STOPPING"):
+                return
+            time.sleep(0.02)  # waiting for supervisord to reap the killed process
+
+    def _publish(self) -> None:
+        self.bus.latch(MODULES_KEY, Reply(ok=True, data=self.watchdog.summary()))
+
+    def teardown(self) -> None:
+        self._jobs.put(None)
+
+    def info(self) -> dict[str, Any]:
+        return {"modules": {n: h["state"] for n, h in self.watchdog.summary().items()}}

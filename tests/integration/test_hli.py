@@ -1,0 +1,78 @@
+"""The HLI watchdog: killed and hung modules come back, reconfigured, and it reports states."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import pytest
+
+from tcx import keys
+from tcx.messages import Reply
+from tests.support import BusThread, rhino, wait_until
+
+WATCHED = ["map_server", "base_server", "laser_server", "sonar_server", "camera_server", "pantilt_server",
+           "buttons_server", "speech_server"]
+
+
+@pytest.fixture(scope="module")
+def system():
+    res = rhino("up", "--speed", "10", "--timeout", "30")
+    if res.returncode != 0:
+        rhino("down")
+        pytest.fail(res.stderr)
+    tb = BusThread("hli-test")
+    yield tb.bus
+    tb.close()
+    rhino("down")
+
+
+def modules(bus) -> dict:
+    return bus.get_latched(keys.data("hli", "modules"), Reply).data
+
+
+def pid_of(name: str) -> int:
+    st = json.loads(rhino("status", "--json").stdout)
+    return next(m["pid"] for m in st["modules"] if m["name"] == name)
+
+
+@pytest.mark.parametrize("name", WATCHED)
+def test_a_killed_module_is_back_within_two_seconds(system, name):
+    wait_until(lambda: modules(system)[name]["state"] == "up", 10, f"{name} up")
+    before = modules(system)[name]["restarts"]
+    old = pid_of(name)
+    t0 = time.monotonic()
+    assert rhino("kill", name).returncode == 0
+    wait_until(lambda: modules(system)[name]["restarts"] > before and modules(system)[name]["state"] == "up", 5, f"{name} restarted")
+    took = time.monotonic() - t0
+    assert took < 2.0, f"{name} back after {took:.2f} s"
+    assert pid_of(name) != old
+    assert modules(system)[name]["last_restart_latency"] < 2.0
+
+
+def test_a_hung_module_is_detected_and_restarted(system):
+    wait_until(lambda: modules(system)["speech_server"]["state"] == "up", 10, "speech_server up")
+    before = modules(system)["speech_server"]["restarts"]
+    t0 = time.monotonic()
+    assert rhino("kill", "speech_server", "--signal", "STOP").returncode == 0
+    wait_until(lambda: modules(system)["speech_server"]["restarts"] > before and modules(system)["speech_server"]["state"] == "up", 10, "restart of the hung module")
+    took = time.monotonic() - t0
+    assert 3.0 <= took < 6.0, f"hang handled after {took:.2f} s (heartbeat timeout 3 s)"
+    reply = system.call(keys.srv("speech_server", "say"), {"text": "I am back"})
+    assert reply.ok
+
+
+def test_a_restarted_module_gets_its_configuration_back(system):
+    wait_until(lambda: modules(system)["sonar_server"]["state"] == "up", 10, "sonar_server up")
+    assert system.call(keys.srv("sonar_server", "params"), {"set": {"enabled": False}}).data["enabled"] is False
+    time.sleep(0.3)  # the HLI caches the published configuration
+    before = modules(system)["sonar_server"]["restarts"]
+    assert rhino("kill", "sonar_server").returncode == 0
+    wait_until(lambda: modules(system)["sonar_server"]["restarts"] > before and modules(system)["sonar_server"]["state"] == "up", 5, "restart")
+    wait_until(lambda: system.call(keys.srv("sonar_server", "params"), {}).data["enabled"] is False, 3, "the sonar to be switched off again")
+
+
+def test_the_hli_itself_is_restarted_by_supervisord(system):
+    old = pid_of("hli")
+    assert rhino("kill", "hli").returncode == 0
+    wait_until(lambda: "hli" in system.alive_modules(0.3) and pid_of("hli") != old, 10, "the HLI back")

@@ -1,0 +1,63 @@
+"""The HLI's restart decisions: crash, hang, back-off, budget."""
+
+from modules.hli.watchdog import BACKOFF, BUDGET, Watchdog
+
+
+def up(w, name, t):
+    w.on_alive(name, True, t)
+    w.on_heartbeat(name, t)
+
+
+def test_a_crash_is_restarted_at_once_and_latency_is_measured():
+    w = Watchdog(["colli"])
+    up(w, "colli", 0.0)
+    w.on_alive("colli", False, 10.0)
+    assert w.tick(10.01) == [("restart", "colli")]
+    assert w.tick(10.02) == []  # not twice
+    w.on_alive("colli", True, 10.8)
+    s = w.summary()["colli"]
+    assert s["state"] == "up" and s["restarts"] == 1 and abs(s["last_restart_latency"] - 0.8) < 1e-9
+
+
+def test_a_hang_is_a_stale_heartbeat_with_a_live_token():
+    w = Watchdog(["planner"], hang_after=3.0)
+    up(w, "planner", 0.0)
+    for t in (1.0, 2.0):
+        w.on_heartbeat("planner", t)
+        assert w.tick(t) == []
+    assert w.tick(5.1) == [("kill", "planner"), ("restart", "planner")]
+    assert w.health["planner"].state == "restarting"
+
+
+def test_repeated_crashes_back_off_then_fail_over_budget():
+    w = Watchdog(["laser"])
+    up(w, "laser", 0.0)
+    t, restarts = 1.0, []
+    for _ in range(BUDGET + 3):
+        w.on_alive("laser", False, t)
+        acts = []
+        for _ in range(200):  # advance until the watchdog acts
+            acts = w.tick(t)
+            if acts:
+                break
+            t += 0.1
+        restarts.append((t, acts))
+        if acts == [("failed", "laser")]:
+            break
+        w.on_alive("laser", True, t + 0.2)
+        t += 0.3
+    gaps = [b[0] - a[0] for a, b in zip(restarts, restarts[1:])]
+    assert gaps[-2] >= BACKOFF[2] - 0.05  # later restarts wait longer
+    assert restarts[-1][1] == [("failed", "laser")]
+    assert w.summary()["laser"]["state"] == "failed"
+
+
+def test_a_module_that_stays_up_forgets_its_back_off():
+    w = Watchdog(["map"])
+    up(w, "map", 0.0)
+    w.on_alive("map", False, 1.0)
+    w.tick(1.0)
+    w.on_alive("map", True, 1.5)
+    w.on_heartbeat("map", 20.0)  # stable for long
+    w.on_alive("map", False, 21.0)
+    assert w.tick(21.0) == [("restart", "map")]  # no back-off delay
