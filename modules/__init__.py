@@ -1,0 +1,1 @@
+"""Rhino's functional-layer modules: one package per module (algorithm + process wrapper)."""

@@ -1,0 +1,1 @@
+"""Door state estimation: opening angles from laser scans by template matching (book §2.3.1)."""

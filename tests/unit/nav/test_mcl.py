@@ -1,0 +1,148 @@
+"""Monte Carlo localization on synthetic noisy scans: tracking, global localization, kidnap recovery."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from maps.satd import SatdMap
+from modules.localization.mcl import Estimate, Mcl
+
+from . import synth
+
+ALL_OPEN = math.radians(90.0)
+
+
+def doors_open(satd: SatdMap, **overrides: float) -> dict[str, float]:
+    doors = {n: ALL_OPEN for n in satd.doors}
+    doors.update(overrides)
+    return doors
+
+
+def pose_error(e: Estimate, pose: tuple[float, float, float]) -> tuple[float, float]:
+    return math.hypot(e.x - pose[0], e.y - pose[1]), math.degrees(synth.angle_diff(e.theta, pose[2]))
+
+
+def confident(e: Estimate) -> bool:
+    """What the plans read as "localized": one maximum, and a narrow one."""
+    return e.ambiguity == 1 and e.accuracy < 0.3
+
+
+def test_tracking_hallway_into_office_with_odometry_drift(satd: SatdMap) -> None:
+    rng = np.random.default_rng(7)
+    segs = synth.segments(satd, doors_open(satd, **{"A-118": 0.0, "A-117": math.radians(75.0)}))
+    path = synth.waypoints_path([(19.0, 10.6), (24.0, 10.6), (24.0, 6.0), (22.0, 4.5)], 0.1)
+    mcl = Mcl.from_map(satd, seed=7)
+    mcl.init_pose(*path[0], sigma=(0.05, math.radians(2.0)))
+    odom = path[0]
+    errors, headings = [], []
+    for a, b in zip(path[:-1], path[1:]):
+        d = synth.relative(a, b)  # true motion; odometry: 1% scale bias, 2% noise, 1 deg/m heading drift
+        noisy = (d[0] * (1.01 + rng.normal(0, 0.02)), d[1] + rng.normal(0, 0.002),
+                 d[2] * (1 + rng.normal(0, 0.02)) + math.radians(1.0) * abs(d[0]))
+        odom = synth.compose(odom, noisy)
+        mcl.update_odometry(odom)
+        mcl.update_scan(*synth.scan(segs, b, rng))
+        err, herr = pose_error(mcl.estimate(), b)
+        errors.append(err)
+        headings.append(herr)
+    print(f"tracking over {len(errors)} steps: mean {np.mean(errors) * 100:.1f} cm, max {np.max(errors) * 100:.1f} cm, "
+          f"heading mean {np.mean(headings):.2f} deg, max {np.max(headings):.2f} deg")
+    assert np.mean(errors) <= 0.05
+    assert np.mean(headings) <= 2.0
+    assert np.max(errors) <= 0.15
+    e = mcl.estimate()
+    assert confident(e) and e.n_particles <= 1000  # KLD keeps few particles when converged
+
+
+def _rotate_in_place(mcl: Mcl, segs, pose, rng, steps: int):
+    """Global localization while turning on the spot, 10 degrees per scan; yields estimates."""
+    for i in range(steps):
+        if i:
+            d = (0.0, 0.0, math.radians(10.0))
+            pose = synth.compose(pose, d)
+            mcl.move(d)
+        mcl.update_scan(*synth.scan(segs, pose, rng))
+        yield pose, mcl.estimate()
+
+
+def test_global_localization_converges_in_an_office(satd: SatdMap) -> None:
+    rng = np.random.default_rng(3)
+    segs = synth.segments(satd, doors_open(satd, **{"A-120": 0.0}))  # a closed office: only its furniture tells
+    mcl = Mcl.from_map(satd, seed=3)
+    mcl.init_global()
+    assert mcl.xs.size > 50_000
+    first = mcl.estimate()
+    assert not confident(first)
+    found = None
+    for i, (pose, e) in enumerate(_rotate_in_place(mcl, segs, (10.6, 5.5, 0.3), rng, 15)):
+        err, herr = pose_error(e, pose)
+        if confident(e):
+            assert err < 0.1 and herr < 2.0, f"confidently wrong at update {i}: {err:.2f} m, {herr:.1f} deg"
+            found = i if found is None else found
+    print(f"office: localized after {found} updates, final error {err * 100:.1f} cm / {herr:.2f} deg, {e.n_particles} particles")
+    assert found is not None and found <= 10
+    assert err < 0.05 and herr < 1.0
+
+
+def test_global_localization_in_the_symmetric_hallway_is_honest(satd: SatdMap) -> None:
+    """Around x = 15 the hallway looks almost the same turned by 180 degrees: the belief may stay
+    ambiguous, but it must never claim a wrong pose."""
+    rng = np.random.default_rng(5)
+    segs = synth.segments(satd, doors_open(satd))
+    mcl = Mcl.from_map(satd, seed=5)
+    mcl.init_global()
+    ambiguous = 0
+    for pose, e in _rotate_in_place(mcl, segs, (15.0, 10.6, 0.0), rng, 25):
+        err, herr = pose_error(e, pose)
+        if confident(e):
+            assert err < 0.1 and herr < 2.0, f"confidently wrong: {err:.2f} m, {herr:.1f} deg"
+        else:
+            ambiguous += 1
+    print(f"hallway: {ambiguous} of 25 updates not localized; final ambiguity {e.ambiguity}, accuracy {e.accuracy:.2f} m")
+    assert ambiguous >= 3  # it does not pretend to know at once
+
+
+def test_kidnap_by_70_degrees_is_detected_and_recovered(satd: SatdMap) -> None:
+    rng = np.random.default_rng(11)
+    segs = synth.segments(satd, doors_open(satd))
+    mcl = Mcl.from_map(satd, seed=11)
+    pose = (24.0, 10.6, math.pi)
+    mcl.init_pose(*pose, sigma=(0.05, 0.03))
+    for _ in range(20):  # drive west, tracking
+        d = (0.1, 0.0, 0.0)
+        pose = synth.compose(pose, d)
+        mcl.move(d)
+        mcl.update_scan(*synth.scan(segs, pose, rng))
+    before = mcl.estimate()
+    assert confident(before) and pose_error(before, pose)[0] < 0.05
+    pose = (pose[0], pose[1], pose[2] - math.radians(70.0))  # turned by hand: odometry does not see it
+    detected = recovered = None
+    for i in range(40):
+        d = (0.0, 0.0, math.radians(3.0))
+        pose = synth.compose(pose, d)
+        mcl.move(d)
+        mcl.update_scan(*synth.scan(segs, pose, rng))
+        e = mcl.estimate()
+        err, herr = pose_error(e, pose)
+        if detected is None and not confident(e):
+            detected = i
+        if detected is not None and recovered is None and confident(e) and err < 0.1 and herr < 2.0:
+            recovered = i
+    print(f"kidnap: detected after {detected} updates, recovered after {recovered}; final {err * 100:.1f} cm / {herr:.2f} deg")
+    assert detected is not None and detected <= 5
+    assert recovered is not None and recovered <= 30
+    assert confident(e) and err < 0.1 and herr < 2.0
+
+
+def test_two_hypotheses_give_ambiguity_two_and_accuracy_is_the_maximum_diameter(satd: SatdMap) -> None:
+    mcl = Mcl.from_map(satd, seed=1)
+    mcl.init_hypotheses([(5.0, 10.6, 0.0, 0.6), (25.0, 10.6, math.pi, 0.4)], sigma=(0.1, math.radians(3.0)), n=4000)
+    e = mcl.estimate()
+    assert e.ambiguity == 2
+    assert e.best_weight == pytest.approx(0.6, abs=0.05)
+    assert (e.x, e.theta) == (pytest.approx(5.0, abs=0.02), pytest.approx(0.0, abs=0.01))
+    assert e.accuracy == pytest.approx(4 * 0.1, rel=0.15)  # 4 std along the major axis
+    assert e.cov.shape == (3, 3)
