@@ -1,0 +1,1 @@
+"""Structured Reactive Controller: plan language runtime, plans, adaptors, projection."""

@@ -1,0 +1,530 @@
+"""Executors: how each plan construct runs (the walker, separate from plans and tasks).
+
+An executor is a generator ``executor(ip, task)`` that reads its node from ``task.node``
+(re-read where a swapped-in plan must take effect), runs children inline with
+``yield from ip.run_child(task, slot, node)`` or concurrently in a :class:`~.sync.Group`,
+yields while it waits, returns the task's result or raises
+:class:`~.failures.PlanFailure`. Whatever it acquired it gives back in ``finally``, because
+evaporation closes the generator: that is how cleanups run on every exit path.
+
+Process-module calls and valves have their executors next to their runtime objects
+(``process_modules.py``, ``valves.py``); :data:`DEFAULT_EXECUTORS` collects them all.
+"""
+
+from __future__ import annotations
+
+from heapq import heappush
+from typing import TYPE_CHECKING, Any, Generator, Iterator
+
+from .failures import Failure, PlanFailure
+from .fluents import Fluent, truthy
+from .nodes import REDUCTION, Node
+from .process_modules import ex_pm_call
+from .query import find_named, walk
+from .sync import UNSET, Group, LatchWaiter, TriggerWaiter
+from .tasks import FAILED, SUCCEEDED, Task
+from .valves import ex_with_valve
+
+if TYPE_CHECKING:
+    from .interpreter import Interpreter
+    from .state import StateStore
+
+Gen = Generator[None, None, Any]
+
+
+class PrimitiveContext:
+    """What a registered primitive gets as its first argument."""
+
+    __slots__ = ("interpreter", "task")
+
+    def __init__(self, interpreter: "Interpreter", task: Task):
+        self.interpreter = interpreter
+        self.task = task
+
+    @property
+    def now(self) -> float:
+        return self.interpreter.now
+
+    def fluent(self, name: str) -> Fluent:
+        """The fluent ``name`` as seen from the calling task (local fluents first)."""
+        return self.interpreter.lookup(self.task, name)
+
+    @property
+    def state(self) -> "StateStore":
+        return self.interpreter.state
+
+    @property
+    def top(self) -> Task:
+        """The top-level task the primitive runs in (for plan adaptors that revise it)."""
+        return self.task.root
+
+
+def _branch_failure(task: Task) -> Failure:
+    if task.status is FAILED and task.failure is not None:
+        return task.failure
+    return Failure(":branch-evaporated", path=task.path)
+
+
+# ---- sequencing ----------------------------------------------------------------------------
+
+def ex_top_level(ip: "Interpreter", task: Task) -> Gen:
+    return (yield from ip.run_child(task, 0, task.node.children[0]))
+
+
+def ex_seq(ip: "Interpreter", task: Task) -> Gen:
+    result = None
+    i = 0
+    while True:
+        children = task.node.children
+        if i >= len(children):
+            return result
+        result = yield from ip.run_child(task, i, children[i])
+        i += 1
+
+
+def ex_if(ip: "Interpreter", task: Task) -> Gen:
+    node = task.node
+    taken = 0 if ip.truth(task, node.args[0]) else 1
+    for slot, branch in enumerate(node.children):
+        if slot != taken:
+            order_skipped(task, branch)
+    if taken < len(node.children):
+        return (yield from ip.run_child(task, taken, node.children[taken]))
+    return None
+
+
+def ex_n_times(ip: "Interpreter", task: Task) -> Gen:
+    n = ip.value_of(task, task.node.args[0])
+    until = task.node.get("until")
+    result = None
+    for i in range(int(n)):
+        task.iteration = i + 1
+        result = yield from ip.run_child(task, 0, task.node.children[0])
+        if until is not None and ip.truth(task, until):
+            break
+    return result
+
+
+def ex_loop(ip: "Interpreter", task: Task) -> Gen:
+    until = task.node.get("until")
+    while True:
+        task.iteration += 1
+        before = ip.dispatches
+        result = yield from ip.run_child(task, 0, task.node.children[0])
+        if until is not None and ip.truth(task, until):
+            return result
+        if ip.dispatches == before:  # the body never waited: let other threads run
+            ip._wake(task.thread)
+            yield
+
+
+# ---- concurrency ---------------------------------------------------------------------------
+
+def _all_succeed(ip: "Interpreter", task: Task) -> Gen:
+    group = Group(ip, task)
+    try:
+        for i, child in enumerate(task.node.children):
+            group.spawn(i, child)
+        results: dict[int, Any] = {}
+        while group.pending:
+            ended = group.take()
+            if ended is None:
+                yield
+                continue
+            if ended.status is not SUCCEEDED:
+                raise PlanFailure(_branch_failure(ended))
+            results[ended.slot] = ended.result
+        return tuple(results[i] for i in sorted(results))
+    finally:
+        group.close()
+
+
+def ex_par(ip: "Interpreter", task: Task) -> Gen:
+    return (yield from _all_succeed(ip, task))
+
+
+def ex_try_par(ip: "Interpreter", task: Task) -> Gen:
+    group = Group(ip, task)
+    try:
+        for i, child in enumerate(task.node.children):
+            group.spawn(i, child)
+        failures = []
+        while group.pending:
+            ended = group.take()
+            if ended is None:
+                yield
+                continue
+            if ended.status is SUCCEEDED:
+                return ended.result
+            failures.append(_branch_failure(ended))
+        raise PlanFailure(Failure(":all-alternatives-failed", causes=tuple(failures)))
+    finally:
+        group.close()
+
+
+def ex_pursue(ip: "Interpreter", task: Task) -> Gen:
+    group = Group(ip, task)
+    try:
+        for i, child in enumerate(task.node.children):
+            group.spawn(i, child)
+        while group.pending:
+            ended = group.take()
+            if ended is None:
+                yield
+                continue
+            if ended.status is SUCCEEDED:
+                return ended.result
+            raise PlanFailure(_branch_failure(ended))
+        return None
+    finally:
+        group.close()
+
+
+def ex_with_policy(ip: "Interpreter", task: Task) -> Gen:
+    policy, body = task.node.children
+    group = Group(ip, task)
+    try:
+        group.spawn(0, policy)
+        group.spawn(1, body)
+        while True:
+            ended = group.take()
+            if ended is None:
+                yield
+                continue
+            if ended.slot == 1:
+                if ended.status is SUCCEEDED:
+                    return ended.result
+                raise PlanFailure(_branch_failure(ended))
+            if ended.status is not SUCCEEDED:
+                raise PlanFailure(_branch_failure(ended))
+    finally:
+        group.close()
+
+
+def ex_interrupt_primary(ip: "Interpreter", task: Task) -> Gen:
+    primary = None
+    child = task
+    for ancestor in task.ancestors():
+        if ancestor.node.kind == "with-policy" and child.slot == 0:
+            primary = (ancestor.children or {}).get(1)
+            break
+        child = ancestor
+    if primary is None:
+        raise PlanFailure(Failure(":no-primary-to-interrupt", path=task.path))
+    ip.suspend(primary)
+    try:
+        return (yield from ip.run_child(task, 0, task.node.children[0]))
+    finally:
+        ip.resume(primary)
+
+
+# ---- partial order -------------------------------------------------------------------------
+
+class OrderScope:
+    """The ``:order`` constraints of one running ``plan``: which names wait for which."""
+
+    __slots__ = ("before", "done")
+
+    def __init__(self, ip: "Interpreter", order: tuple):
+        self.before: dict[str, list[str]] = {}
+        self.done: dict[str, Fluent] = {}
+        for first, second in order:
+            self.before.setdefault(second, []).append(first)
+            for name in (first, second):
+                if name not in self.done:
+                    self.done[name] = ip.new_fluent(f"{name}-DONE?", False)
+
+
+def _scopes(task: Task) -> Iterator[OrderScope]:
+    for ancestor in task.ancestors():
+        if ancestor.node.kind == "plan" and isinstance(ancestor.ext, OrderScope):
+            yield ancestor.ext
+
+
+def order_wait(ip: "Interpreter", task: Task, name: str) -> Gen:
+    """Block until every subplan ordered before ``name`` in an enclosing plan has completed."""
+    for scope in _scopes(task):
+        for first in scope.before.get(name, ()):
+            done = scope.done[first]
+            if done.value:
+                continue
+            waiter = LatchWaiter(ip, task.thread)
+            done.add_waiter(waiter)
+            try:
+                while waiter.value is UNSET:
+                    yield
+            finally:
+                done.remove_waiter(waiter)
+
+
+def order_done(task: Task, name: str) -> None:
+    for scope in _scopes(task):
+        done = scope.done.get(name)
+        if done is not None:
+            done.set(True)
+
+
+def order_skipped(task: Task, branch: Node) -> None:
+    """Subplans in a branch that will not run in this activation (a restartable step that is
+    already done) count as completed for ``:order``, so nothing waits for them forever."""
+    scopes = list(_scopes(task))
+    if not scopes:
+        return
+    for _, node in walk(branch):
+        if node.name is not None:
+            for scope in scopes:
+                done = scope.done.get(node.name)
+                if done is not None:
+                    done.set(True)
+
+
+def ex_plan(ip: "Interpreter", task: Task) -> Gen:
+    task.ext = OrderScope(ip, task.node.get("order", ()))
+    return (yield from _all_succeed(ip, task))
+
+
+def ex_named(ip: "Interpreter", task: Task) -> Gen:
+    name = task.node.args[0]
+    yield from order_wait(ip, task, name)
+    result = yield from ip.run_child(task, 0, task.node.children[0])
+    order_done(task, name)
+    return result
+
+
+# ---- waiting -------------------------------------------------------------------------------
+
+def ex_wait_for(ip: "Interpreter", task: Task) -> Gen:
+    fluent = ip.fluent_of(task, task.node.args[0])
+    value = fluent._value
+    if truthy(value):
+        return value
+    waiter = LatchWaiter(ip, task.thread)
+    fluent.add_waiter(waiter)
+    try:
+        while waiter.value is UNSET:
+            yield
+        return waiter.value
+    finally:
+        fluent.remove_waiter(waiter)
+
+
+def ex_wait_time(ip: "Interpreter", task: Task) -> Gen:
+    seconds = task.node.args[0]
+    if type(seconds) not in (int, float):
+        seconds = ip.value_of(task, seconds)
+    deadline = ip.now + seconds
+    heappush(ip._timers, (deadline, ip._timer_seq, task.thread))
+    ip._timer_seq += 1
+    while ip.now < deadline:
+        yield
+
+
+def ex_whenever(ip: "Interpreter", task: Task) -> Gen:
+    fluent = ip.fluent_of(task, task.node.args[0])
+    trigger = TriggerWaiter(ip, task.thread)
+    fluent.add_waiter(trigger)
+    try:
+        trigger.fired = truthy(fluent._value)
+        while True:
+            if not trigger.fired:
+                yield
+                continue
+            trigger.fired = False
+            task.iteration += 1
+            yield from ip.run_child(task, 0, task.node.children[0])
+    finally:
+        fluent.remove_waiter(trigger)
+
+
+# ---- scoping, cleanup, failures ------------------------------------------------------------
+
+def ex_with_cleanup(ip: "Interpreter", task: Task) -> Gen:
+    failure = None
+    result = None
+    try:
+        result = yield from ip.run_child(task, 0, task.node.children[0])
+    except PlanFailure as pf:
+        failure = pf.failure
+    except BaseException:  # evaporated or replaced: the cleanup runs on as a detached task
+        ip.spawn_detached(task, 1, task.node.children[1])
+        raise
+    cleanup = ip.spawn_detached(task, 1, task.node.children[1])
+    while not cleanup.done:
+        yield
+    if failure is not None:
+        raise PlanFailure(failure)
+    if cleanup.status is not SUCCEEDED:
+        raise PlanFailure(_branch_failure(cleanup))
+    return result
+
+
+def ex_with_local_fluents(ip: "Interpreter", task: Task) -> Gen:
+    env: dict[str, Fluent] = {}
+    task.env = env
+    for name, init in task.node.args[0]:
+        value = None if init is None else ip.evaluate(task, init)
+        if isinstance(value, Fluent):
+            if value.name is None:
+                value.name = name
+            env[name] = value
+        else:
+            env[name] = ip.new_fluent(name, value)
+    return (yield from ip.run_child(task, 0, task.node.children[0]))
+
+
+def ex_with_failure_handler(ip: "Interpreter", task: Task) -> Gen:
+    catch = task.node.get("catch")
+    try:
+        return (yield from ip.run_child(task, 0, task.node.children[0]))
+    except PlanFailure as pf:
+        if catch is not None and pf.failure.keyword not in catch:
+            raise
+        failure = pf.failure
+    task.env = {"FAILURE": ip.new_fluent("FAILURE", failure)}
+    return (yield from ip.run_child(task, 1, task.node.children[1]))
+
+
+def ex_fail(ip: "Interpreter", task: Task) -> Gen:
+    node = task.node
+    data = {k: ip.value_of(task, v) for k, v in node.kwargs}
+    raise PlanFailure(Failure(node.args[0], data, task.path))
+    yield  # noqa: unreachable – marks this executor as a generator
+
+
+# ---- goals, locations, plan swapping -------------------------------------------------------
+
+def ex_goal(ip: "Interpreter", task: Task) -> Gen:
+    goal = ip.value_of(task, task.node.args[0])
+    reduced = ip.library.reduce(task.node.kind, goal)
+    task.ext = reduced
+    return (yield from ip.run_child(task, REDUCTION, reduced))
+
+
+def ex_at_location(ip: "Interpreter", task: Task) -> Gen:
+    node = task.node
+    name = node.get("name")
+    if name is not None:
+        yield from order_wait(ip, task, name)
+    loc = ip.value_of(task, node.args[0])
+    reduced = ip.library.at_location_plan(loc, node.children[0], node.get("priority", 0))
+    task.ext = reduced
+    result = yield from ip.run_child(task, REDUCTION, reduced)
+    if name is not None:
+        order_done(task, name)
+    return result
+
+
+def ex_swap_plan(ip: "Interpreter", task: Task) -> Gen:
+    plan_arg, target = task.node.args
+    new = ip.value_of(task, plan_arg)
+    if not isinstance(new, Node):
+        raise PlanFailure(Failure(":not-a-plan", {"value": repr(new)}, task.path))
+    for ancestor in task.ancestors():
+        path = find_named(ancestor.node, target)
+        if path is not None:
+            ip.swap_plan(ancestor, new, path + (0,))
+            return new
+    raise PlanFailure(Failure(":unknown-subplan", {"name": target}, task.path))
+    yield  # noqa: unreachable – marks this executor as a generator
+
+
+# ---- primitive actions ---------------------------------------------------------------------
+
+def _target_fluent(ip: "Interpreter", task: Task, target: Any) -> Fluent:
+    return ip.lookup(task, target) if isinstance(target, str) else ip.fluent_of(task, target)
+
+
+def ex_prim(ip: "Interpreter", task: Task) -> Gen:
+    node = task.node
+    name = node.args[0]
+    fn = ip.primitive(name)
+    args = [ip.evaluate(task, a) for a in node.args[1:]]
+    kwargs = {k: ip.evaluate(task, v) for k, v in node.kwargs}
+    try:
+        return fn(PrimitiveContext(ip, task), *args, **kwargs)
+    except PlanFailure:
+        raise
+    except Exception as error:
+        raise PlanFailure(Failure(":primitive-error", {"primitive": name, "error": repr(error)},
+                                  task.path))
+    yield  # noqa: unreachable – marks this executor as a generator
+
+
+def ex_set_fluent(ip: "Interpreter", task: Task) -> Gen:
+    target, value = task.node.args
+    value = ip.value_of(task, value)
+    _target_fluent(ip, task, target).set(value)
+    return value
+    yield  # noqa: unreachable – marks this executor as a generator
+
+
+def ex_pulse(ip: "Interpreter", task: Task) -> Gen:
+    target, value = task.node.args
+    _target_fluent(ip, task, target).pulse(ip.value_of(task, value))
+    return None
+    yield  # noqa: unreachable – marks this executor as a generator
+
+
+def ex_set_state(ip: "Interpreter", task: Task) -> Gen:
+    key, value = task.node.args
+    value = ip.value_of(task, value)
+    ip.state.set(key, value, ip.now)
+    return value
+    yield  # noqa: unreachable – marks this executor as a generator
+
+
+def ex_drive(ip: "Interpreter", task: Task) -> Gen:
+    target = _target_fluent(ip, task, task.node.args[0])
+    source = _target_fluent(ip, task, task.node.args[1])
+
+    def follow(fluent: Fluent) -> None:
+        target.set(fluent._value)
+
+    target.set(source._value)
+    source.add_waiter(follow)
+    try:
+        return (yield from ip.run_child(task, 0, task.node.children[0]))
+    finally:
+        source.remove_waiter(follow)
+
+
+def ex_no_op(ip: "Interpreter", task: Task) -> Gen:
+    return None
+    yield  # noqa: unreachable – marks this executor as a generator
+
+
+DEFAULT_EXECUTORS = {
+    "top-level": ex_top_level,
+    "seq": ex_seq,
+    "par": ex_par,
+    "try-in-parallel": ex_try_par,
+    "try-all": ex_try_par,
+    "pursue": ex_pursue,
+    "with-policy": ex_with_policy,
+    "interrupt-primary": ex_interrupt_primary,
+    "plan": ex_plan,
+    "named": ex_named,
+    "if": ex_if,
+    "n-times": ex_n_times,
+    "loop": ex_loop,
+    "wait-for": ex_wait_for,
+    "wait-time": ex_wait_time,
+    "whenever": ex_whenever,
+    "with-cleanup": ex_with_cleanup,
+    "with-local-fluents": ex_with_local_fluents,
+    "with-failure-handler": ex_with_failure_handler,
+    "fail": ex_fail,
+    "achieve": ex_goal,
+    "perceive": ex_goal,
+    "maintain": ex_goal,
+    "at-location": ex_at_location,
+    "swap-plan": ex_swap_plan,
+    "prim": ex_prim,
+    "set-fluent": ex_set_fluent,
+    "pulse": ex_pulse,
+    "set-state": ex_set_state,
+    "drive": ex_drive,
+    "no-op": ex_no_op,
+    "pm-call": ex_pm_call,
+    "with-valve": ex_with_valve,
+}

@@ -1,0 +1,324 @@
+"""Plan nodes: a plan is a tree of plain data, never a Python closure.
+
+Every construct of the plan language is a :class:`Node` with a ``kind`` (``"seq"``,
+``"try-in-parallel"``, ``"with-valve"``, ...), positional ``args`` (conditions, names,
+numbers, goals – constants, fluents or :mod:`~.expr` expressions), ``children`` (sub-plans)
+and keyword parameters ``kwargs``. Nodes are immutable: revision rules build new trees that
+share unchanged subtrees, and the interpreter swaps them into running tasks. Primitive actions
+and process modules are referenced *by name* so a tree stays printable, matchable and
+rewritable, and the same tree runs in execution and in projection.
+
+The constructors below are the public way to build plans; their docstrings state the
+semantics that the interpreter implements (``executors.py``).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Iterable, Mapping, Sequence
+
+from .expr import _freeze
+
+#: Slot of the plan that a goal / at-location task was reduced to (not a child of the node).
+REDUCTION = -1
+
+
+class Node:
+    """One plan construct. Compare with ``==`` (structural); nodes are not hashable."""
+
+    __slots__ = ("kind", "args", "children", "kwargs")
+
+    def __init__(self, kind: str, args: Sequence[Any] = (), children: Sequence["Node"] = (),
+                 kwargs: Mapping[str, Any] | Iterable[tuple[str, Any]] | None = None):
+        for child in children:
+            if not isinstance(child, Node):
+                raise TypeError(f"{kind}: child {child!r} is not a plan node")
+        self.kind = kind
+        self.args = _freeze(tuple(args))
+        self.children = tuple(children)
+        items = kwargs.items() if isinstance(kwargs, dict) else (kwargs or ())
+        self.kwargs = tuple((k, _freeze(v)) for k, v in items)
+
+    @classmethod
+    def _make(cls, kind: str, args: tuple, children: tuple, kwargs: tuple) -> "Node":
+        """Build from parts that are already validated and frozen (tree rewriting)."""
+        node = object.__new__(cls)
+        node.kind, node.args, node.children, node.kwargs = kind, args, children, kwargs
+        return node
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def get(self, key: str, default: Any = None) -> Any:
+        """Keyword parameter ``key``."""
+        for k, v in self.kwargs:
+            if k == key:
+                return v
+        return default
+
+    @property
+    def params(self) -> dict[str, Any]:
+        return dict(self.kwargs)
+
+    @property
+    def name(self) -> str | None:
+        """The tag of a named subplan (or a named at-location / top-level node)."""
+        if self.kind in ("named", "top-level"):
+            return self.args[0]
+        if self.kind == "at-location":
+            return self.get("name")
+        return None
+
+    def replace(self, *, args: Sequence[Any] | None = None, children: Sequence["Node"] | None = None,
+                kwargs: Mapping[str, Any] | None = None) -> "Node":
+        return Node(self.kind, self.args if args is None else args,
+                    self.children if children is None else children,
+                    self.kwargs if kwargs is None else kwargs)
+
+    def with_child(self, index: int, child: "Node") -> "Node":
+        if not isinstance(child, Node):
+            raise TypeError(f"{self.kind}: child {child!r} is not a plan node")
+        children = list(self.children)
+        children[index] = child
+        return Node._make(self.kind, self.args, tuple(children), self.kwargs)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Node):
+            return NotImplemented
+        return (self is other) or (self.kind == other.kind and self.args == other.args
+                                   and self.kwargs == other.kwargs and self.children == other.children)
+
+    def __repr__(self) -> str:
+        from .printer import format_plan
+        return format_plan(self)
+
+
+# ---- composition -------------------------------------------------------------------------
+
+def seq(*steps: Node) -> Node:
+    """Run the steps one after the other; fail as soon as one fails. Result: the last step's."""
+    return Node("seq", (), steps)
+
+
+def par(*steps: Node) -> Node:
+    """In parallel do: start all steps at once; succeed when all succeeded; fail as soon as one
+    fails, evaporating the others."""
+    return Node("par", (), steps)
+
+
+def try_par(*alternatives: Node) -> Node:
+    """Try in parallel: the first alternative that succeeds wins and the others evaporate; fail
+    only when every alternative failed (with their failures as causes)."""
+    return Node("try-in-parallel", (), alternatives)
+
+
+def try_all(*alternatives: Node) -> Node:
+    """TRY-ALL, the book's other name for try-in-parallel (its image-processing example); kept as
+    a separate keyword so plans print the way they were written."""
+    return Node("try-all", (), alternatives)
+
+
+def pursue(*branches: Node) -> Node:
+    """Race: end as soon as the first branch ends, with that branch's outcome; evaporate the rest."""
+    return Node("pursue", (), branches)
+
+
+def with_policy(policy: Node, body: Node) -> Node:
+    """Run ``body`` constrained by the concurrent ``policy`` (with constraining plan P B).
+
+    The construct ends with the body's outcome and then evaporates the policy. A policy failure
+    fails the construct; a policy that succeeds just stops constraining. The policy may
+    suspend the body with :func:`interrupt_primary` or pre-empt its valves.
+    """
+    return Node("with-policy", (), (policy, body))
+
+
+def interrupt_primary(body: Node) -> Node:
+    """Inside a policy: suspend the primary of the enclosing with-policy, run ``body``, resume it."""
+    return Node("interrupt-primary", (), (body,))
+
+
+def whenever(cond: Any, body: Node) -> Node:
+    """Endless loop: run ``body`` each time ``cond`` becomes true (a change to a true value or a
+    pulse; true at the start counts). Triggers that come while the body runs are remembered
+    and cause one more run."""
+    return Node("whenever", (cond,), (body,))
+
+
+def wait_for(cond: Any) -> Node:
+    """Block until ``cond`` is true; result: the value that made it true."""
+    return Node("wait-for", (cond,))
+
+
+def wait_time(seconds: Any) -> Node:
+    """Block for ``seconds`` of the interpreter's clock (sim seconds)."""
+    return Node("wait-time", (seconds,))
+
+
+def n_times(n: Any, body: Node, until: Any = None) -> Node:
+    """Run ``body`` at most ``n`` times, stopping after an iteration that leaves ``until`` true."""
+    return Node("n-times", (n,), (body,), {"until": until} if until is not None else None)
+
+
+def loop(body: Node, until: Any = None) -> Node:
+    """Run ``body`` again and again; with ``until``, stop after an iteration that leaves it true."""
+    return Node("loop", (), (body,), {"until": until} if until is not None else None)
+
+
+def if_(cond: Any, then: Node, else_: Node | None = None) -> Node:
+    """Run ``then`` if ``cond`` is true when the node starts, else ``else_`` (if any)."""
+    return Node("if", (cond,), (then,) if else_ is None else (then, else_))
+
+
+def with_valve(valve: str, body: Node, priority: int = 0, interrupted: Any = None) -> Node:
+    """Own the semaphore ``valve`` (WHEELS, CAMERA, BUTTONS) while running ``body``.
+
+    A request with a strictly higher priority pre-empts the holder: the holder's body is
+    suspended and its ``interrupted`` fluent (a name or fluent) set true; when the valve comes
+    back the fluent is reset and the body resumes. Nested requests by the holder's own
+    sub-plans are granted at once.
+    """
+    kw: dict[str, Any] = {"priority": priority}
+    if interrupted is not None:
+        kw["interrupted"] = interrupted
+    return Node("with-valve", (valve,), (body,), kw)
+
+
+def with_cleanup(body: Node, cleanup: Node) -> Node:
+    """Run ``body``; run ``cleanup`` on every exit: success, failure and evaporation.
+
+    On success or failure the construct waits for the cleanup; on evaporation the cleanup runs on
+    as a detached task of its own.
+    """
+    return Node("with-cleanup", (), (body, cleanup))
+
+
+def with_local_fluents(decls: Any, body: Node) -> Node:
+    """Create local fluents for ``body``.
+
+    ``decls`` is a name, a list of names and ``(name, init)`` pairs, or a dict name → init.
+    ``init`` is evaluated in order; if it evaluates to a fluent (e.g. a network) the name is bound
+    to that fluent, otherwise a new fluent with that initial value is created.
+    """
+    if isinstance(decls, str):
+        items: list[tuple[str, Any]] = [(decls, None)]
+    elif isinstance(decls, Mapping):
+        items = list(decls.items())
+    else:
+        items = [(d, None) if isinstance(d, str) else (d[0], d[1]) for d in decls]
+    return Node("with-local-fluents", (tuple(items),), (body,))
+
+
+def named(name: str, body: Node) -> Node:
+    """Named subplan: a tag by which plans, rules and ``:order`` constraints address ``body``."""
+    return Node("named", (name,), (body,))
+
+
+def plan(*steps: Node, order: Iterable[tuple[str, str]] = ()) -> Node:
+    """Partial-order plan: run the steps in parallel except where ``order`` says
+    ``(a, b)`` – the subplan named ``a`` must be completed before the one named ``b`` starts.
+    The names may tag subplans anywhere inside the steps (e.g. at-location subplans)."""
+    if len(steps) == 1 and isinstance(steps[0], (list, tuple)):
+        steps = tuple(steps[0])
+    order = tuple((a, b) for a, b in order)
+    known = {n.name for s in steps for n in _walk(s) if n.name is not None}
+    for a, b in order:
+        for nm in (a, b):
+            if nm not in known:
+                raise ValueError(f"plan :order names unknown subplan {nm!r}")
+    return Node("plan", (), steps, {"order": order})
+
+
+def fail(description: str, **data: Any) -> Node:
+    """Signal a failure such as ``":nobody-loaded-a-letter"``; ``data`` values are evaluated."""
+    return Node("fail", (description,), (), data)
+
+
+def with_failure_handler(body: Node, handler: Node, catch: str | Iterable[str] | None = None) -> Node:
+    """Run ``body``; if it fails with a keyword in ``catch`` (any failure if None) run ``handler``
+    instead, with the failure in the local fluent ``FAILURE``."""
+    if isinstance(catch, str):
+        catch = (catch,)
+    kw = {"catch": tuple(catch)} if catch is not None else None
+    return Node("with-failure-handler", (), (body, handler), kw)
+
+
+def swap_plan(new_plan: Any, target: str) -> Node:
+    """SWAP-PLAN: evaluate ``new_plan`` (a node, or a call of a registered plan generator) and
+    install it as the body of the nearest named subplan ``target``; a running target is
+    evaporated and restarted with the new plan."""
+    return Node("swap-plan", (new_plan, target))
+
+
+def at_location(loc: Any, body: Node, name: str | None = None, priority: int = 0) -> Node:
+    """Perform ``body`` at location ``loc`` (at location ⟨x,y⟩ p): owns WHEELS, achieves
+    ``(LOC ROBOT loc)`` from the plan library, runs ``body``, and repeats both after an
+    interruption. ``name`` makes it addressable by ``:order`` constraints and schedulers."""
+    kw: dict[str, Any] = {"priority": priority}
+    if name is not None:
+        kw["name"] = name
+    return Node("at-location", (loc,), (body,), kw)
+
+
+def achieve(goal: Any) -> Node:
+    """Achieve ``goal`` with the plan the plan library has for it (reduce achieve g p)."""
+    return Node("achieve", (goal,))
+
+
+def perceive(goal: Any) -> Node:
+    """Perceive ``goal`` with the plan the plan library has for it."""
+    return Node("perceive", (goal,))
+
+
+def maintain(goal: Any) -> Node:
+    """Maintain ``goal`` with the plan the plan library has for it."""
+    return Node("maintain", (goal,))
+
+
+def pm_call(module: str, **params: Any) -> Node:
+    """Activate the process module registered as ``module`` and wait for its success or failure.
+
+    Parameters that are fluent expressions are passed as fluents (output/feedback fluents such as
+    ``:done``); wrap them in ``value_of`` to pass their current value. Evaporation deactivates
+    the module.
+    """
+    return Node("pm-call", (module,), (), params)
+
+
+def prim(name: str, *args: Any, **kwargs: Any) -> Node:
+    """Call the instantaneous primitive registered as ``name`` (e.g. ROBOT-STOP, UPDATE-DESIG)."""
+    return Node("prim", (name, *args), (), kwargs)
+
+
+def set_fluent(name: Any, value: Any) -> Node:
+    """Assign the value of ``value`` to the fluent ``name``."""
+    return Node("set-fluent", (name, value))
+
+
+def pulse(name: Any, value: Any = True) -> Node:
+    """Pulse the fluent ``name``: ``value`` for one interpreter cycle."""
+    return Node("pulse", (name, value))
+
+
+def set_state(key: Any, value: Any) -> Node:
+    """Record the execution state of restartable step ``key`` in the state store."""
+    return Node("set-state", (key, value))
+
+
+def drive(target: Any, source: Any, body: Node) -> Node:
+    """While ``body`` runs, the fluent ``target`` follows the fluent ``source`` (Fig. 3.12's DRIVE)."""
+    return Node("drive", (target, source), (body,))
+
+
+def no_op() -> Node:
+    """Do nothing and succeed (the book's DUMMY placeholder)."""
+    return Node("no-op")
+
+
+def top_level(name: str, body: Node) -> Node:
+    """The root of a spawned plan; its only child is the plan itself."""
+    return Node("top-level", (name,), (body,))
+
+
+def _walk(node: Node):
+    yield node
+    for child in node.children:
+        yield from _walk(child)

@@ -1,0 +1,131 @@
+"""Synchronisation helpers shared by the interpreter and the construct executors.
+
+* :class:`LatchWaiter` – what ``wait_for`` registers on a fluent: it remembers the first true
+  value it is notified of and wakes the waiting thread. Because it latches, a pulse that is reset
+  in the same instant still completes the wait, and a wake that arrives while the task is
+  suspended survives until it resumes.
+* :class:`TriggerWaiter` – what ``whenever`` registers: a sticky "became true" flag.
+* :class:`WakeWaiter` – wakes on any change (process-module calls watching an activation).
+* :class:`Group` – the children of a parallel construct (par, try-in-parallel, pursue,
+  with-policy, plan): one thread per child, completion events queued for the owner, and
+  replacement of a child by a swapped-in plan.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import TYPE_CHECKING, Any
+
+from .fluents import Fluent, truthy
+
+if TYPE_CHECKING:
+    from .interpreter import Interpreter
+    from .nodes import Node
+    from .tasks import Task
+
+UNSET: Any = object()
+
+
+class LatchWaiter:
+    """Fluent waiter that latches the first true value and wakes ``thread``."""
+
+    __slots__ = ("ip", "thread", "value")
+
+    def __init__(self, ip: "Interpreter", thread: Any):
+        self.ip = ip
+        self.thread = thread
+        self.value = UNSET
+
+    def __call__(self, fluent: Fluent) -> None:
+        if self.value is UNSET and truthy(fluent._value):
+            self.value = fluent._value
+            self.ip._wake(self.thread)
+
+
+class TriggerWaiter:
+    """Fluent waiter that sets ``fired`` whenever the fluent is notified with a true value."""
+
+    __slots__ = ("ip", "thread", "fired")
+
+    def __init__(self, ip: "Interpreter", thread: Any):
+        self.ip = ip
+        self.thread = thread
+        self.fired = False
+
+    def __call__(self, fluent: Fluent) -> None:
+        if truthy(fluent._value):
+            self.fired = True
+            self.ip._wake(self.thread)
+
+
+class WakeWaiter:
+    """Fluent waiter that wakes ``thread`` on every change (the thread re-checks what it needs)."""
+
+    __slots__ = ("ip", "thread")
+
+    def __init__(self, ip: "Interpreter", thread: Any):
+        self.ip = ip
+        self.thread = thread
+
+    def __call__(self, fluent: Fluent) -> None:
+        self.ip._wake(self.thread)
+
+
+class Group:
+    """Concurrent children of one owner task, one thread each.
+
+    ``pending`` counts children whose end the owner has not yet taken. The owner loops
+    ``take()``/``yield`` and must ``close()`` the group in a ``finally`` so that leaving the
+    construct for any reason evaporates the children still running.
+    """
+
+    __slots__ = ("ip", "owner", "slots", "events", "pending", "closed")
+
+    def __init__(self, ip: "Interpreter", owner: "Task"):
+        self.ip = ip
+        self.owner = owner
+        self.slots: dict[int, Task] = {}
+        self.events: deque[Task] = deque()
+        self.pending = 0
+        self.closed = False
+
+    def spawn(self, slot: int, node: "Node") -> "Task":
+        task = self.ip._spawn(node, self.owner, slot, self._ended)
+        task.group = self
+        self.slots[slot] = task
+        self.pending += 1
+        return task
+
+    def _ended(self, task: "Task") -> None:
+        if not self.closed and self.slots.get(task.slot) is task:
+            self.events.append(task)
+            self.ip._wake(self.owner.thread)
+
+    def take(self) -> "Task | None":
+        """The next child that ended and has not been taken yet, or None."""
+        while self.events:
+            task = self.events.popleft()
+            if self.slots.get(task.slot) is task and not task.reported:
+                task.reported = True
+                self.pending -= 1
+                return task
+        return None
+
+    def replace(self, slot: int, node: "Node") -> "Task":
+        """Run ``node`` in ``slot`` instead of the current child (which is evaporated if running)."""
+        old = self.slots.get(slot)
+        if old is not None and not old.reported:
+            self.pending -= 1
+        new = self.spawn(slot, node)
+        if old is not None and not old.done:
+            self.ip._kill(old.thread)
+        return new
+
+    def running(self) -> list["Task"]:
+        return [t for t in self.slots.values() if not t.done]
+
+    def close(self) -> None:
+        self.closed = True
+        for task in list(self.slots.values()):
+            if not task.done:
+                self.ip._kill(task.thread)
