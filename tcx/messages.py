@@ -6,6 +6,7 @@ carries them without a copy per element. Use `floats()`/`pack_floats()` to conve
 
 from __future__ import annotations
 
+from dataclasses import field
 from typing import Any
 
 import numpy as np
@@ -196,4 +197,106 @@ class Truth:
     """Ground truth: for the recorder, tests and reports only — never for the controller."""
 
     t: float
+    data: dict[str, Any]
+
+
+# ---------------------------------------------------------------- mail (mail_stub, email_server)
+@message("mail-delivered")
+class MailDelivered:
+    """The SMTP stub stored a message in a Maildir (a hint: the Maildir is the truth)."""
+
+    to: str  # the recipient's person name (the Maildir's folder)
+    id: str  # the message's Maildir unique name
+
+
+@message("email")
+class Email:
+    """A mail to the robot, decoded to plain text (LAST-EMAIL / NEW-EMAIL?, book §3.1.2)."""
+
+    id: str  # Maildir unique name: stable until acknowledged and after
+    sender: str  # address of the From header (or the envelope sender)
+    to: str
+    date: str  # the Date header as written (RFC 2822), or the delivery time
+    subject: str
+    body: str  # plain text: text/plain part, or text from HTML; attachments left out
+    timestamp: float | None = None  # epoch seconds of `date`, None when it has none
+    sender_name: str = ""
+    message_id: str = ""
+    in_reply_to: str = ""
+    notes: list[str] = field(default_factory=list)  # what the decoder had to repair or leave out
+    t: float = 0.0  # sim time at which the email server announced it
+
+
+@message("mail-sent")
+class MailSent:
+    """The robot sent a mail (EXECUTE-SPEECH-ACT on the :EMAIL channel)."""
+
+    t: float
+    to: str
+    subject: str
+    body: str
+    message_id: str
+    in_reply_to: str = ""
+
+
+# ---------------------------------------------------------------- navigation (localization, door estimator, planner)
+@message("pose-estimate")
+class PoseEstimate:
+    """Localization's belief: the book's ROBOT-X/Y/O, POS-ACCURACY and POS-AMBIGUITY."""
+
+    t: float
+    x: float
+    y: float
+    theta: float
+    cov: list[float]  # 3x3 row-major covariance of (x, y, theta)
+    accuracy: float  # diameter of the global maximum (m)
+    ambiguity: int  # number of local maxima above threshold
+    n_particles: int
+    hypotheses: list[list[float]]  # [x, y, theta, weight] per local maximum, best first
+    localized: bool
+
+
+@message("door-state")
+class DoorState:
+    """The door estimator's belief about one door (angle in radians, 0 closed)."""
+
+    t: float
+    door: str
+    angle: float
+    state: str  # open | closed | ajar
+    confidence: float
+    changed: bool
+
+
+@message("replan")
+class Replan:
+    """The planner's beliefs changed (a door): plans obtained before are out of date."""
+
+    t: float
+    reason: str
+    doors: dict[str, float]
+
+
+# ---------------------------------------------------------------- image processing (recipe)
+@message("visual-event")
+class VisualEvent:
+    """A visual event designator (§3.1.4): its local id, event class, where in which image, when."""
+
+    id: str  # local identifier of the watcher's event, e.g. "watch-1/7"
+    kind: str  # the event class, e.g. image-region-with-motion
+    bbox: list[int]  # x, y, w, h in image pixels
+    t: float
+    image: int  # Recipe image index
+    watch: int  # the watch that saw it
+    data: dict[str, Any] | None = None
+
+
+# ---------------------------------------------------------------- the SRC
+@message("src-event")
+class SrcEvent:
+    """One entry of the SRC's event trace (kinds of SCENARIOS.md: request-received, ...)."""
+
+    t: float  # sim time
+    wall: float  # wall clock (epoch s): reaction times are measured on it
+    kind: str
     data: dict[str, Any]

@@ -1,0 +1,1 @@
+"""The bus binding of the SRC: process modules as module requests and actions, bus keys as fluents."""

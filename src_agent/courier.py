@@ -1,0 +1,307 @@
+"""The office courier's Structured Reactive Controller, independent of the bus.
+
+`Courier` owns the interpreter's fluents, the plan library entries, the primitives the plans
+call, the request table and the plan adaptors (as revision rules over the running plan). The
+process modules it needs (ROBOT-GOTO, SET-TRAVEL-MODE, EXECUTE-SPEECH-ACT, WAIT-BUTTON,
+ACTIVE-LOCALIZE) are registered by whoever runs it: the bus binding in execution, simulated
+ones in projection and tests — the plans are the same.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable
+
+from src_agent.adaptors.scheduler import Step, generate_schedule
+from src_agent.knowledge import HALLWAY_Y, MapKnowledge
+from src_agent.plans.navigation import achieve_loc
+from src_agent.plans.top_level import active_primaries, office_courier, opportunistic_primaries
+from src_agent.requests import Request, parse_request
+from src_agent.rpl import (Failure, Interpreter, Match, PlanFailure, RevisionRule, Task, fl_and, fl_apply,
+                           fl_or, find_named, format_plan, get_at, revise_running)
+
+Tracer = Callable[..., None]  # trace(kind, **data)
+DOORWAY_RADIUS = 1.0
+LOST_ACCURACY = 1.0  # m: POS-ACCURACY beyond this means the robot must relocalize
+NAV_MODULES = ("colli", "planner", "localization", "laser_server", "base_server")
+
+
+class Courier:
+    def __init__(self, ip: Interpreter, km: MapKnowledge, trace: Tracer,
+                 clock_of_day: Callable[[str], float] | None = None) -> None:
+        self.ip, self.km, self.trace = ip, km, trace
+        self.clock_of_day = clock_of_day
+        self.requests: dict[str, Request] = {}
+        self.container: dict[str, str | None] = {}  # request id -> letter colour (None: unknown / not a letter)
+        self.schedule: list[str] = []
+        self.top: Task | None = None
+        self.parked = False
+        self.nav_goal: str | None = None  # where the robot is driving now
+        self._opportunities: tuple[tuple[str, str], ...] = ()
+        self._seq = 0
+        self._fluents()
+        self._register()
+
+    # ------------------------------------------------------------------ fluents
+    def _fluents(self) -> None:
+        ip = self.ip
+        x, y = ip.fluent("ROBOT-X", None), ip.fluent("ROBOT-Y", None)
+        ip.fluent("ROBOT-O", None)
+        acc, amb = ip.fluent("POS-ACCURACY", None), ip.fluent("POS-AMBIGUITY", 1)
+        battery = ip.fluent("BATTERY-LEVEL", 1.0)
+        ip.fluent("NR-OF-REMAINING-DESTS", 0)
+        ip.fluent("PRESSED-BUTTON", None)
+        for name in ("NEW-REQUEST?", "DOOR-BELIEF-CHANGED?", "SHUTDOWN?"):
+            ip.fluent(name, False)
+        ip.fluent("CLOSED-DOOR", None)
+        for room in self.km.doors:
+            ip.fluent(f"DOOR-{room}-STATE", None)
+            ip.fluent(f"DOOR-{room}-ANGLE", None)
+        for m in NAV_MODULES:
+            ip.fluent(f"MODULE-STATUS-{m}", "up")
+        doors = [(self.km.door_centre_x(r), d["hinge"][1]) for r, d in self.km.doors.items()]
+
+        def near_door(px: float | None, py: float | None) -> bool:
+            return px is not None and py is not None and any(math.hypot(px - dx, py - dy) < DOORWAY_RADIUS for dx, dy in doors)
+
+        in_doorway = fl_apply(near_door, x, y, name="IN-DOORWAY?", none_passthrough=False)
+        in_hallway = fl_and((y > HALLWAY_Y[0]), (y < HALLWAY_Y[1]), ~in_doorway)  # Fig. 2.11: 780 < y < 1330
+        in_hallway.name = "IN-HALLWAY?"
+        in_office = ~fl_or(in_hallway, in_doorway)
+        in_office.name = "IN-OFFICE?"
+        lost = fl_apply(lambda n, a: (n or 1) > 1 or (a is not None and a > LOST_ACCURACY), amb, acc, none_passthrough=False)
+        lost.name = "LOST?"
+        low, full = battery < 0.2, battery > 0.95
+        low.name, full.name = "BATTERY-LOW?", "BATTERY-FULL?"
+        holder = ip.valves["BUTTONS"].holder
+        buttons_free = fl_apply(lambda h: h is None, holder, name="BUTTONS-FREE?", none_passthrough=False)
+        modules_up = fl_apply(lambda *s: all(v == "up" for v in s), *[ip.fluents[f"MODULE-STATUS-{m}"] for m in NAV_MODULES],
+                              name="NAV-MODULES-UP?", none_passthrough=False)
+        for f in (in_doorway, in_hallway, in_office, lost, low, full, buttons_free, modules_up):
+            ip.fluents.add(f)
+        self._keep = [in_doorway, in_hallway, in_office, lost, low, full, buttons_free, modules_up]
+
+    # ------------------------------------------------------------------ library, primitives, functions
+    def _register(self) -> None:
+        ip = self.ip
+        ip.library.register("achieve", ("LOC", "ROBOT", "?loc"), achieve_loc, name="ACHIEVE-LOC")
+        ip.register_function("BELIEVED-CLOSED?", self._believed_closed, lifted=False)
+        ip.register_function("DOOR-OPEN?", lambda room: fl_apply(lambda s: s == "open", ip.fluents[f"DOOR-{room}-STATE"],
+                                                                 name=f"(DOOR-OPEN? {room})"), lifted=False)
+        prims = {
+            "P-1-REQUESTS": self._p1_requests, "P-3-ASSUMPTIONS": self._p3_assumptions,
+            "CLOSED-DOOR-TACTICS": self._closed_door_tactics, "REPORT-CLOSED-DOOR": self._report_closed_door,
+            "NAV-TROUBLE": self._nav_trouble, "UPDATE-CONTAINER": self._update_container,
+            "EMPTY-CONTAINER": self._empty_container, "PICKED-UP": self._picked_up, "DELIVERED": self._delivered,
+            "OPPORTUNITY-TAKEN": self._opportunity_taken, "GIVE-UP-IF-WAITING": self._give_up,
+            "PARKED": self._parked, "NAV-GOAL": self._nav_goal, "DELIVERY-FAILED": self._delivery_failed, "EVENT": lambda ctx, kind, **data: self.trace(kind, **data),
+        }
+        for name, fn in prims.items():
+            ip.register_primitive(name, fn)
+
+    def _believed_closed(self, place: str) -> bool:
+        room = self.km.room_of_place(place) if place in self.km.places or place in self.km.people else place
+        return self.ip.fluents[f"DOOR-{room}-STATE"].value == "closed" if f"DOOR-{room}-STATE" in self.ip.fluents else False
+
+    # ------------------------------------------------------------------ requests (called on the interpreter thread)
+    def add_request(self, args: dict[str, Any]) -> Request:
+        self._seq += 1
+        r = parse_request(args, f"r{self._seq}", self.ip.now, self.clock_of_day)
+        if r.id in self.requests:
+            raise ValueError(f"request id {r.id!r} exists; use revise")
+        for field in ("to", "at"):
+            place = getattr(r, field)
+            if place is not None and place not in self.km.places and place not in self.km.people:
+                r.status, r.reason = "rejected", f"unknown place {place!r}"
+        if r.at is None and r.status == "pending":
+            r.status, r.reason = "rejected", "where the item is was not said"
+        self.requests[r.id] = r
+        self.trace("request-received", request=r.id, item=r.item, to=r.to, at=r.at, deadline=r.deadline)
+        if r.status == "rejected":
+            self.trace("failure", request=r.id, reason=r.reason)
+        else:
+            self.parked = False
+            self.ip.fluents["NEW-REQUEST?"].set(True)
+        return r
+
+    def revise_request(self, rid: str, changes: dict[str, Any]) -> Request:
+        r = self._get(rid)
+        if r.ended:
+            raise ValueError(f"request {rid} has ended ({r.status})")
+        for key in ("to", "at"):
+            if key in changes:
+                if changes[key] not in self.km.places and changes[key] not in self.km.people:
+                    raise ValueError(f"unknown place {changes[key]!r}")
+                setattr(r, key, changes[key])
+        if "deadline" in changes:
+            r.deadline = None if changes["deadline"] is None else float(changes["deadline"])
+        if "before" in changes and self.clock_of_day is not None:
+            r.deadline = self.clock_of_day(str(changes["before"]))
+        self.trace("request-revised", request=rid, changes=changes)
+        self.ip.fluents["NEW-REQUEST?"].set(True)
+        return r
+
+    def cancel_request(self, rid: str) -> Request:
+        r = self._get(rid)
+        if not r.ended:
+            r.status, r.reason = "cancelled", "cancelled by the sender"
+            self.trace("request-cancelled", request=rid)
+            self.ip.fluents["NEW-REQUEST?"].set(True)
+        return r
+
+    def _get(self, rid: str) -> Request:
+        if rid not in self.requests:
+            raise ValueError(f"no request {rid!r}")
+        return self.requests[rid]
+
+    # ------------------------------------------------------------------ the plan
+    def start(self) -> Task:
+        self.top = self.ip.spawn(office_courier(active_primaries([], [], []), opportunistic_primaries([])), "OfficeCourier")
+        return self.top
+
+    def plan_text(self) -> str:
+        return format_plan(self.top.node) if self.top is not None else ""
+
+    def idle(self) -> bool:
+        """Every request ended and the robot parked."""
+        return self.parked and all(r.ended for r in self.requests.values())
+
+    def _active(self) -> list[Request]:
+        return [r for r in self.requests.values() if not r.ended and r.mode == "active"]
+
+    def _waiting(self) -> list[tuple[Request, str]]:
+        return [(r, r.waiting_for) for r in self.requests.values() if not r.ended and r.mode == "opportunity"]
+
+    def _robot(self) -> tuple[float, float, str]:
+        x, y = self.ip.fluents["ROBOT-X"].value, self.ip.fluents["ROBOT-Y"].value
+        if x is None:
+            p = self.km.place("parking")
+            return (p.x, p.y, p.room)
+        return (x, y, self.km.room_at(x, y) or "hallway")
+
+    def _steps(self) -> list[Step]:
+        steps = []
+        for r in self._active():
+            phase = self.ip.state.get(r.id, "to-be-acquired")
+            if phase == "to-be-acquired":
+                steps.append(Step(f"PICKUP-{r.id}", r.id, "pickup", r.at, r.colour, r.kind))
+            if phase in ("to-be-acquired", "loaded"):
+                steps.append(Step(f"PUTDOWN-{r.id}", r.id, "putdown", r.to, r.colour, r.kind, r.deadline))
+        return steps
+
+    def _new_schedule(self) -> list[str]:
+        closed = {room for room in self.km.doors if self.ip.fluents[f"DOOR-{room}-STATE"].value == "closed"}
+        order, ev = generate_schedule(self._steps(), self._robot(), self.ip.now, self.km, self.container, closed)
+        self.schedule = [s.name for s in order]
+        self.trace("schedule", order=self.schedule, cost=round(ev.cost, 1), violations=list(ev.violations))
+        return self.schedule
+
+    # ------------------------------------------------------------------ plan adaptors (revision rules)
+    def _unscheduled_plan(self, name: str = "UNSCHEDULED-PLAN") -> RevisionRule:
+        """P-2's rule UNSCHEDULED-PLAN: if the active primaries do not follow a schedule of the
+        current requests, replace them by the scheduled plan (and the opportunistic primaries
+        by the current opportunities, where those changed: a running opportunity is left alone)."""
+
+        def applicable(plan: Any) -> Match | None:
+            path = find_named(plan, "ACTIVE-PRIMARIES")
+            return Match(path, get_at(plan, path), {}) if path is not None else None
+
+        def transform(plan: Any, match: Match) -> list:
+            schedule = self._new_schedule()
+            waiting = self._waiting()
+            out = [(match.path, match.node.with_child(0, active_primaries(schedule, self._active(), waiting)))]
+            if tuple((r.id, room) for r, room in waiting) != self._opportunities:
+                self._opportunities = tuple((r.id, room) for r, room in waiting)
+                opp_path = find_named(plan, "OPPORTUNISTIC-PRIMARIES")
+                out.append((opp_path, get_at(plan, opp_path).with_child(0, opportunistic_primaries(waiting))))
+            return out
+
+        return RevisionRule(name, applicable, transform)
+
+    def _revise(self, adaptor: str, rule: RevisionRule, **data: Any) -> None:
+        assert self.top is not None
+        revise_running(self.ip, self.top, rule)
+        self.trace("plan-adaptation", adaptor=adaptor, rule=rule.name, order=self.schedule, **data)
+
+    def _p1_requests(self, ctx: Any) -> None:
+        """P-1: insert plans for new requests, revise changed ones, delete ended ones; then P-2."""
+        self.ip.fluents["NEW-REQUEST?"].set(False)
+        self._revise("P-2", self._unscheduled_plan(), requests=sorted(r.id for r in self._active()))
+
+    def _p3_assumptions(self, ctx: Any) -> None:
+        """P-3: the schedule assumes the doors on it open; a door of a later step seen closed →
+        reschedule. (The step under way meets the door itself: CLOSED-DOOR-TACTICS handles it.)"""
+        closed = {room for room in self.km.doors if self.ip.fluents[f"DOOR-{room}-STATE"].value == "closed"}
+        affected = [r.id for r in self._active()
+                    if {self.km.room_of_place(p) for p in (r.to, r.at) if p != self.nav_goal} & closed]
+        if affected:
+            self._revise("P-3", self._unscheduled_plan(), closed=sorted(closed), affected=affected)
+
+    def _report_closed_door(self, ctx: Any, place: str) -> None:
+        room = self.km.room_of_place(place)
+        rid = next((r.id for r in self._active() if r.to == place or r.at == place), None)
+        self.trace("failure", request=rid, reason="door-closed", door=room)
+        self.ip.fluents["CLOSED-DOOR"].set((rid, room))
+
+    def _closed_door_tactics(self, ctx: Any) -> None:
+        """CLOSED-DOOR-TACTICS (Fig. 3.15): a delivery that failed at a closed door becomes an
+        opportunistic primary, completed as soon as the robot learns that the door is open."""
+        rid, room = self.ip.fluents["CLOSED-DOOR"].value or (None, None)
+        self.ip.fluents["CLOSED-DOOR"].set(None)
+        if rid is None or self.requests[rid].ended:
+            return
+        r = self.requests[rid]
+        r.mode, r.waiting_for = "opportunity", room
+        self._revise("CLOSED-DOOR-TACTICS", self._unscheduled_plan("CLOSED-DOOR-TACTICS"), request=rid, door=room)
+        self.trace("opportunity", request=rid, trigger=f"open({room})")
+
+    # ------------------------------------------------------------------ primitives of the plans
+    def _nav_goal(self, ctx: Any, place: str) -> None:
+        self.nav_goal = place
+
+    def _nav_trouble(self, ctx: Any, place: str, failure: Any) -> None:
+        self.trace("nav-retry", place=place, reason=getattr(failure, "description", str(failure)))
+
+    def _update_container(self, ctx: Any, rid: str, colour: str | None) -> None:
+        r = self.requests[rid]
+        if colour and r.kind in (None, "letter"):
+            r.colour = r.colour or colour
+        same = [o for o, c in self.container.items() if r.kind == "letter" and c is not None and c == r.colour]
+        self.container[rid] = r.colour if r.kind == "letter" else None
+        if same:
+            raise PlanFailure(Failure("carrying two identical letters", {"requests": [rid, *same]}))
+
+    def _empty_container(self, ctx: Any, rid: str) -> None:
+        self.container.pop(rid, None)
+
+    def _picked_up(self, ctx: Any, rid: str) -> None:
+        self.requests[rid].picked_up_at = self.ip.now
+        self.trace("pickup", request=rid, item=self.requests[rid].item)
+
+    def _delivered(self, ctx: Any, rid: str) -> None:
+        r = self.requests[rid]
+        r.status, r.delivered_at, r.reason = "delivered", self.ip.now, None
+        self.trace("deliver", request=rid, item=r.item, to=r.to)
+
+    def _opportunity_taken(self, ctx: Any, rid: str, room: str) -> None:
+        self.trace("opportunity-taken", request=rid, door=room)
+
+    def _give_up(self, ctx: Any, rid: str) -> None:
+        r = self.requests[rid]
+        if not r.ended and r.mode == "opportunity":
+            r.status, r.reason = "failed", f"door {r.waiting_for} stayed closed"
+            self.trace("failure", request=rid, reason=r.reason)
+            self._revise("P-1", self._unscheduled_plan(), requests=sorted(x.id for x in self._active()))
+
+    def _delivery_failed(self, ctx: Any, rid: str, failure: Any) -> None:
+        r = self.requests[rid]
+        if not r.ended:
+            keyword = getattr(failure, "description", str(failure))
+            data = getattr(failure, "data", {}) or {}
+            r.status, r.reason = "failed", keyword.lstrip(":") + (f" ({data})" if data else "")
+            self.trace("failure", request=rid, reason=r.reason)
+
+    def _parked(self, ctx: Any) -> None:
+        self.parked = True
+        self.trace("parked")
+

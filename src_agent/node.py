@@ -1,0 +1,227 @@
+"""The `src_agent` process: the courier's Structured Reactive Controller on the bus.
+
+It runs the RPL interpreter on its own thread, on the world's sim clock, binds the fluent
+table and the process modules to the bus, and serves requests:
+
+    srv/request {item, to, at?, before?|deadline?, from?, id?}  → {id, status}
+    srv/revise {id, to?, at?, before?|deadline?}   srv/cancel {id}
+    srv/trace  → [events]     srv/fluents → {name: value}     srv/requests → [requests]
+    srv/plan   → the running plan as RPL text     srv/state → {idle, parked, t}
+
+and publishes `rhino/src_agent/trace` (every event), latched `requests` and `plan`. It
+perceives the world only through modules: never through `rhino/world/truth`.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+from typing import Any, Callable
+
+from src_agent.binding.fluent_map import courier_fluent_table
+from src_agent.binding.process_modules import ActionProcessModule, ServiceProcessModule
+from src_agent.courier import Courier
+from src_agent.knowledge import MapKnowledge
+from src_agent.rpl import Interpreter, RealtimeClock
+from tcx import keys
+from tcx.bus import Deferred, Unavailable
+from tcx.messages import (Battery, Bumpers, DoorState, PoseEstimate, Reply, SrcEvent)
+from tcx.module import Module
+from tcx.schema import to_dict
+
+log = logging.getLogger(__name__)
+TRACE = keys.data("src_agent", "trace")
+REQUESTS = keys.data("src_agent", "requests")
+PLAN = keys.data("src_agent", "plan")
+
+
+def clock_of_day_parser(start: str) -> Callable[[str], float]:
+    """'HH:MM' → sim seconds, given the clock of day at sim t = 0."""
+
+    def seconds(text: str) -> int:
+        hh, _, mm = text.partition(":")
+        if not (hh.isdigit() and mm.isdigit()) or int(hh) > 23 or int(mm) > 59:
+            raise ValueError(f"not a time of day: {text!r} (use HH:MM)")
+        return int(hh) * 3600 + int(mm) * 60
+
+    origin = seconds(start)
+    return lambda text: float(seconds(text) - origin)
+
+
+class SrcAgent(Module):
+    """The Structured Reactive Controller of the office courier."""
+
+    NAME = "src_agent"
+    PARAMS = {"clock": "12:00", "map_timeout": 30.0}
+
+    def setup(self) -> None:
+        self.km = MapKnowledge(self._map())
+        self.events: list[dict[str, Any]] = []
+        self.clock_rt = RealtimeClock(self.clock.now, rate_hint=max(self.clock.speed, 1e-3))
+        self.clock.on_tick(lambda _t: self._on_tick())
+        self.ip = Interpreter(self.clock_rt)
+        self.courier = Courier(self.ip, self.km, self.trace, clock_of_day_parser(self.params["clock"]))
+        self._process_modules()
+        self.table = courier_fluent_table(self.ip.fluents)
+        for key, cls in ((keys.data("localization", "pose"), PoseEstimate), ("rhino/door_estimator/door/*", DoorState),
+                         (keys.data("base_server", "battery"), Battery)):
+            self.bus.subscribe(key, cls, self._feed, latest=key.endswith("pose"))
+        self.bus.subscribe(keys.data("hli", "modules"), Reply, self._on_modules)
+        self.bus.subscribe(keys.data("base_server", "bumpers"), Bumpers, self._on_bumpers, latest=True)
+        self._bumped = False
+        self._module_states: dict[str, str] = {}
+        self._door_states: dict[str, str] = {}
+        for name, handler in (("request", self.courier.add_request), ("revise", self._revise), ("cancel", self._cancel)):
+            self.bus.serve(keys.srv(self.NAME, name), self._on_interpreter(handler))
+        self.bus.serve(keys.srv(self.NAME, "trace"), lambda _a: self.events)
+        self.bus.serve(keys.srv(self.NAME, "fluents"), self._on_interpreter(lambda _a: self._fluent_values()))
+        self.bus.serve(keys.srv(self.NAME, "requests"), self._on_interpreter(lambda _a: self._requests()))
+        self.bus.serve(keys.srv(self.NAME, "plan"), self._on_interpreter(lambda _a: self.courier.plan_text()))
+        self.bus.serve(keys.srv(self.NAME, "state"), self._on_interpreter(
+            lambda _a: {"idle": self.courier.idle(), "parked": self.courier.parked, "t": self.ip.now}))
+        self._register_doors()
+        self._thread = threading.Thread(target=self._run_interpreter, name="rpl", daemon=True)
+        self._thread.start()
+
+    # ------------------------------------------------------------------ start-up
+    def _map(self) -> dict[str, Any]:
+        deadline = time.monotonic() + self.params["map_timeout"]
+        while True:
+            try:
+                return self.bus.get_latched(keys.data("map_server", "map"), Reply, timeout=1.0).data
+            except Unavailable:
+                if time.monotonic() > deadline:
+                    raise SystemExit("src_agent: no map from the map server") from None
+                time.sleep(0.2)  # start-up: waiting for the map server to come up
+
+    def _process_modules(self) -> None:
+        km, bus, ip = self.km, self.bus, self.ip
+
+        def goto_args(params: dict[str, Any]) -> dict[str, Any]:
+            p = km.place(params["place"])
+            return {"goal": [p.x, p.y, p.theta], "via": []}
+
+        def nav_event(phase: str, _name: str, data: dict[str, Any]) -> None:
+            self.trace("nav-start" if phase == "start" else "nav-end", **data)
+
+        for pm in (
+            ActionProcessModule("ROBOT-GOTO", bus, "colli", "goto", goto_args, {"remaining": "NR-OF-REMAINING-DESTS"},
+                                exclusive=True, on_event=nav_event),
+            ActionProcessModule("ACTIVE-LOCALIZE", bus, "active_localization", "localize", lambda p: {"max_steps": 8}),
+            ServiceProcessModule("SET-TRAVEL-MODE", bus, keys.srv("colli", "set_travel_mode"), lambda p: {"mode": p["mode"]}),
+            ServiceProcessModule("EXECUTE-SPEECH-ACT", bus, keys.srv("speech_server", "say"), lambda p: {"text": p["text"], "act": p.get("act")}),
+            ActionProcessModule("WAIT-BUTTON", bus, "buttons_server", "wait_press",
+                                lambda p: {"colours": [], "timeout": float(p.get("timeout", 30.0))},
+                                result={"colour": "PRESSED-BUTTON"}),
+        ):
+            ip.register_process_module(pm)
+
+    def _register_doors(self) -> None:
+        def done(reply: Reply | None) -> None:
+            if reply is None or not reply.ok:
+                self.loop.call_later(1.0, self._register_doors)  # the door estimator is not up yet
+                return
+            for door, belief in (reply.data.get("doors") or {}).items():
+                self.ip.post(self.table.apply, f"rhino/door_estimator/door/{door}", {"door": door, **belief})
+
+        self.bus.call_async(keys.srv("door_estimator", "register"), {"client": self.NAME, "doors": "all"}, done)
+
+    def _run_interpreter(self) -> None:
+        self.courier.start()
+        self.ip.run_forever()
+
+    # ------------------------------------------------------------------ bus → interpreter
+    def _on_tick(self) -> None:
+        if abs(self.clock.speed - self.clock_rt.rate_hint) > 0.05 * self.clock_rt.rate_hint:
+            self.clock_rt.set_rate(max(self.clock.speed, 1e-3))
+        else:
+            self.clock_rt.wake()
+        t = self.clock.now()
+        self.ip.post(self.report_progress, t)  # the interpreter thread's responsiveness is what the world waits for
+
+    def _feed(self, msg: Any, key: str) -> None:
+        data = to_dict(msg)
+        if isinstance(msg, DoorState):
+            self.ip.post(self._door, msg.door, msg.state, msg.angle)
+        self.ip.post(self.table.apply, key, data)
+
+    def _door(self, door: str, state: str, angle: float) -> None:
+        if self._door_states.get(door) != state:
+            self._door_states[door] = state
+            self.trace("door-detected", door=door, angle=round(math.degrees(angle), 1), open=state == "open", state=state)
+            self.ip.fluents["DOOR-BELIEF-CHANGED?"].pulse()
+
+    def _on_modules(self, msg: Reply, key: str) -> None:
+        states = msg.data or {}
+        for name, info in states.items():
+            state = info.get("state") if isinstance(info, dict) else None
+            before = self._module_states.get(name)
+            if state is None or state == before:
+                continue
+            self._module_states[name] = state
+            if before is not None and (state == "up") != (before == "up"):
+                self.ip.post(self.trace, "module-up" if state == "up" else "module-down", module=name, state=state)
+        self.ip.post(self.table.apply, key, to_dict(msg))
+
+    def _on_bumpers(self, msg: Bumpers, _key: str) -> None:
+        bumped = any(msg.contacts)
+        if bumped and not self._bumped:
+            self.ip.post(self.trace, "collision", t_sensor=msg.t)
+        self._bumped = bumped
+
+    def _on_interpreter(self, handler: Callable[[dict[str, Any]], Any]) -> Callable[[dict[str, Any]], Deferred]:
+        """A service whose handler runs on the interpreter thread (the courier's state lives there)."""
+
+        def serve(args: dict[str, Any]) -> Deferred:
+            pending = Deferred()
+
+            def run() -> None:
+                try:
+                    result = handler(args)
+                    pending.resolve(result.result() if hasattr(result, "result") else result)
+                except ValueError as exc:
+                    pending.reject(str(exc))
+                self._publish_state()
+
+            self.ip.post(run)
+            return pending
+
+        return serve
+
+    def _revise(self, args: dict[str, Any]) -> Any:
+        return self.courier.revise_request(str(args["id"]), {k: v for k, v in args.items() if k != "id"})
+
+    def _cancel(self, args: dict[str, Any]) -> Any:
+        return self.courier.cancel_request(str(args["id"]))
+
+    # ------------------------------------------------------------------ interpreter → bus
+    def trace(self, kind: str, **data: Any) -> None:
+        """Record an event of the trace (runs on the interpreter thread)."""
+        clean = {k: v for k, v in data.items() if isinstance(v, (str, int, float, bool, list, dict, type(None)))}
+        event = {"t": round(self.ip.now, 3), "wall": time.time(), "kind": kind, **clean}
+        self.events.append(event)
+        self.bus.publish(TRACE, SrcEvent(event["t"], event["wall"], kind, clean))
+        if kind in ("plan-adaptation", "deliver", "pickup", "failure", "request-received", "parked", "request-cancelled"):
+            self._publish_state()
+
+    def _publish_state(self) -> None:
+        self.bus.latch(REQUESTS, Reply(ok=True, data={"requests": self._requests(), "idle": self.courier.idle()}))
+        self.bus.latch(PLAN, Reply(ok=True, data=self.courier.plan_text()))
+
+    def _requests(self) -> list[dict[str, Any]]:
+        return [r.result() for r in self.courier.requests.values()]
+
+    def _fluent_values(self) -> dict[str, Any]:
+        return {name: v if isinstance(v, (str, int, float, bool, type(None))) else repr(v)
+                for name, v in self.ip.fluents.snapshot().items()}
+
+    def info(self) -> dict[str, Any]:
+        return {"requests": len(self.courier.requests), "idle": self.courier.idle(), "events": len(self.events),
+                "table_dropped": sum(self.table.dropped.values())}
+
+    def teardown(self) -> None:
+        self.ip.stop()
+        self._thread.join(timeout=1.0)
+

@@ -1,0 +1,43 @@
+"""The restartable delivery plan (§3.3.2): pick-up and put-down as at-location subplans.
+
+Its execution state (to-be-acquired → loaded → delivered) lives in the interpreter's state
+store under the request id, not in the interpreter's stack, so a delivery plan swapped in
+after a revision, or re-activated after an interruption, skips what is already done.
+"""
+
+from __future__ import annotations
+
+from src_agent.plans.loading import load_item, unload_item
+from src_agent.requests import Request
+from src_agent.rpl import (Node, at_location, exec_state, fcall, if_, named, prim, ref, seq, set_state, wait_for,
+                           value_of, wait_time, with_failure_handler, with_valve)
+
+
+def describe(r: Request) -> str:
+    words = [w for w in (r.colour, r.kind) if w]
+    return "the " + (" ".join(words) if words else r.item.replace("-", " "))
+
+
+def delivery(r: Request) -> Node:
+    """The delivery of one request; its failure fails the request, never the whole tour."""
+    d = r.id
+    state = exec_state(d, "to-be-acquired")
+    pickup = named(f"PICKUP-{d}", if_(state.eq("to-be-acquired"), at_location(r.at, seq(
+        load_item(d, r.item, describe(r)), set_state(d, "loaded"), prim("PICKED-UP", d)))))
+    putdown = named(f"PUTDOWN-{d}", if_(state.eq("loaded"), at_location(r.to, seq(
+        unload_item(d, r.item, describe(r), r.to), set_state(d, "delivered"), prim("DELIVERED", d)))))
+    return named(d, with_failure_handler(if_(state.ne("delivered"), seq(pickup, putdown)),
+                                         prim("DELIVERY-FAILED", d, value_of(ref("FAILURE")))))
+
+
+def check_door(r: Request, room: str) -> Node:
+    """Pass by the door an opportunity waits for once more; give up if it stays closed."""
+    return named(f"CHECK-{r.id}", seq(at_location(f"door-{room}", wait_time(3.0)), prim("GIVE-UP-IF-WAITING", r.id)))
+
+
+def opportunity(r: Request, room: str) -> Node:
+    """The opportunistic primary CLOSED-DOOR-TACTICS installs: wait for open(room), then take WHEELS."""
+    return named(f"OPPORTUNITY-{r.id}", seq(
+        wait_for(fcall("DOOR-OPEN?", room) & ref("BUTTONS-FREE?")),
+        prim("OPPORTUNITY-TAKEN", r.id, room),
+        with_valve("WHEELS", delivery(r), priority=10)))

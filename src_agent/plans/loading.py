@@ -1,0 +1,44 @@
+"""LOAD and UNLOAD through people: speech acts on the sound channel and the robot's buttons.
+
+TRY-LOAD-LETTER of §3.2.4: ask (at most twice) somebody to put the item into the container
+and to press the button of its colour; wait for the press; fail with a reason when nobody
+answers. The pressed button tells the letter's colour (the robot has no other way to know it);
+LOAD-LETTER then refuses to carry two letters of the same colour. The plans hold the BUTTONS
+valve, so no other plan lights buttons or waits for presses meanwhile.
+"""
+
+from __future__ import annotations
+
+from src_agent.rpl import (Node, fail, if_, n_times, no_op, not_, pm_call, prim, ref, seq, set_fluent,
+                           value_of, with_failure_handler, with_local_fluents, with_valve)
+
+RESPONSE_WAIT = 30.0  # sim s to wait for a button press after asking
+ASKS = 2
+
+
+def _ask_and_wait(text: str, act: dict, done: str) -> Node:
+    return n_times(ASKS,
+                   seq(pm_call("EXECUTE-SPEECH-ACT", channel=":SOUND", text=text, act=act),
+                       with_failure_handler(seq(pm_call("WAIT-BUTTON", timeout=RESPONSE_WAIT), set_fluent(done, True)),
+                                            no_op(), catch=":timeout")),
+                   until=ref(done))
+
+
+def load_item(rid: str, item: str, description: str) -> Node:
+    """LOAD-LETTER(rid): the item into the container; the pressed button tells its colour."""
+    done = "button-pressed?"
+    text = f"Hello, I am here to pick up {description}. Please put it into my container and press the button of its colour."
+    return with_valve("BUTTONS", with_local_fluents([(done, False)], seq(
+        _ask_and_wait(text, {"act": "load", "item": item}, done),
+        if_(not_(ref(done)), fail(":nobody-loaded-a-letter", request=rid)),
+        prim("UPDATE-CONTAINER", rid, value_of(ref("PRESSED-BUTTON"))))))
+
+
+def unload_item(rid: str, item: str, description: str, to: str) -> Node:
+    """UNLOAD(rid): somebody takes the item out of the container and puts it on `to`."""
+    done = "button-pressed?"
+    text = f"Hello, I have {description} for you. Please take it out of my container, put it on the {to.replace('-', ' ')} and press a button."
+    return with_valve("BUTTONS", with_local_fluents([(done, False)], seq(
+        _ask_and_wait(text, {"act": "unload", "item": item, "to": to}, done),
+        if_(not_(ref(done)), fail(":nobody-unloaded", request=rid)),
+        prim("EMPTY-CONTAINER", rid))))

@@ -1,0 +1,46 @@
+"""ACHIEVE(LOC(ROBOT, place)): the courier's interruptible, embeddable navigation plan.
+
+It drives with the ROBOT-GOTO process module (colli's goto action) under a policy that switches
+the travel mode whenever the robot's estimated position enters a doorway, the hallway or an
+office (the fluent networks of Fig. 2.11/3.9). Navigation survives the restart of a module it
+needs (colli, planner, localization, a sensor server): the failure is caught, the plan waits
+until the modules are back and drives on. A destination that cannot be reached because its
+door is believed closed is reported (CLOSED-DOOR) and the plan blocks until a plan adaptor
+revises it away — the failure is not propagated blindly (CLOSED-DOOR-TACTICS, §3.4.2).
+"""
+
+from __future__ import annotations
+
+from src_agent.rpl import (Node, fail, fcall, if_, n_times, not_, par, pm_call, prim, ref, seq, set_fluent,
+                           value_of, wait_for, wait_time, whenever, with_failure_handler, with_local_fluents,
+                           with_policy)
+
+TRANSIENT = (":server-lost", ":module-down", ":unavailable", ":superseded")
+MAX_TRIES = 12
+BLOCKED_WAIT = 24 * 3600.0  # the plan waits this long for a revision before it fails
+
+
+def travel_mode_policy() -> Node:
+    return par(
+        whenever(ref("IN-DOORWAY?"), pm_call("SET-TRAVEL-MODE", mode="doorway")),
+        whenever(ref("IN-HALLWAY?"), pm_call("SET-TRAVEL-MODE", mode="hallway")),
+        whenever(ref("IN-OFFICE?"), pm_call("SET-TRAVEL-MODE", mode="office")))
+
+
+def achieve_loc(loc: str) -> Node:
+    done = "arrived?"
+    drive = seq(pm_call("ROBOT-GOTO", place=loc), set_fluent(done, True))
+    retry = seq(prim("NAV-TROUBLE", loc, value_of(ref("FAILURE"))),
+                wait_for(ref("NAV-MODULES-UP?")), wait_time(1.0))
+    closed = if_(fcall("BELIEVED-CLOSED?", loc),
+                 seq(prim("REPORT-CLOSED-DOOR", loc), wait_time(BLOCKED_WAIT), fail(":door-closed", place=loc)),
+                 fail(":unreachable", place=loc))
+    return with_local_fluents(
+        [(done, False)],
+        with_policy(travel_mode_policy(),
+                    seq(prim("NAV-GOAL", loc),
+                        n_times(MAX_TRIES,
+                                with_failure_handler(with_failure_handler(drive, retry, catch=TRANSIENT),
+                                                     closed, catch=":unreachable"),
+                                until=ref(done)),
+                        if_(not_(ref(done)), fail(":navigation-failed", place=loc)))))

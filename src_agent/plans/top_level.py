@@ -1,0 +1,60 @@
+"""The top-level plan of the office courier (Fig. 6.2).
+
+    (top-level OfficeCourier
+      (with-policy <stabilizers: relocalize when lost, reload the battery when low>
+        (with-policy <plan adaptors: P-1 requests + P-2 scheduler, P-3 assumptions, CLOSED-DOOR-TACTICS>
+          (in-parallel
+            (named ACTIVE-PRIMARIES (plan <deliveries> <checks> PARK :order <schedule>))
+            (named OPPORTUNISTIC-PRIMARIES (in-parallel <opportunities>))
+            (wait-for SHUTDOWN?)))))
+
+The stabilizers take WHEELS with a high priority: the active primary is interrupted, the
+robot relocalizes or recharges, and the primary resumes. The adaptors are primitives that
+revise the running plan (`revise_running` / `swap_named`): every revision is in the trace.
+"""
+
+from __future__ import annotations
+
+from src_agent.plans.delivery import check_door, delivery, opportunity
+from src_agent.requests import Request
+from src_agent.rpl import (Node, at_location, named, par, plan, pm_call, prim, ref, seq, wait_for, whenever,
+                           with_policy, with_valve)
+
+RELOCALIZE_PRIORITY = 50
+RECHARGE_PRIORITY = 40
+
+
+def stabilizers() -> Node:
+    relocalize = whenever(ref("LOST?"), with_valve("WHEELS", seq(
+        prim("EVENT", "relocalize-start"), pm_call("ACTIVE-LOCALIZE"), prim("EVENT", "relocalize-end")),
+        priority=RELOCALIZE_PRIORITY))
+    recharge = whenever(ref("BATTERY-LOW?"), with_valve("WHEELS", seq(
+        prim("EVENT", "battery-reload"), at_location("parking", wait_for(ref("BATTERY-FULL?"))), prim("EVENT", "battery-full")),
+        priority=RECHARGE_PRIORITY))
+    return par(relocalize, recharge)
+
+
+def adaptors() -> Node:
+    return par(
+        whenever(ref("NEW-REQUEST?"), seq(wait_for(ref("BUTTONS-FREE?")), prim("P-1-REQUESTS"))),
+        whenever(ref("DOOR-BELIEF-CHANGED?"), prim("P-3-ASSUMPTIONS")),
+        whenever(ref("CLOSED-DOOR"), prim("CLOSED-DOOR-TACTICS")))
+
+
+def active_primaries(schedule: list[str], requests: list[Request], waiting: list[tuple[Request, str]]) -> Node:
+    """The deliveries, the final door checks of waiting opportunities and parking, ordered."""
+    steps = [delivery(r) for r in requests] + [check_door(r, room) for r, room in waiting]
+    park = named("PARK", at_location("parking", prim("PARKED")))
+    chain = schedule + [f"CHECK-{r.id}" for r, _ in waiting] + ["PARK"]
+    return plan(*steps, park, order=list(zip(chain, chain[1:])))
+
+
+def opportunistic_primaries(waiting: list[tuple[Request, str]]) -> Node:
+    return par(*[opportunity(r, room) for r, room in waiting])
+
+
+def office_courier(active: Node, opportunistic: Node) -> Node:
+    return with_policy(stabilizers(), with_policy(adaptors(), par(
+        named("ACTIVE-PRIMARIES", active),
+        named("OPPORTUNISTIC-PRIMARIES", opportunistic),
+        wait_for(ref("SHUTDOWN?")))))

@@ -1,0 +1,80 @@
+"""Delivery requests and their life: what the courier was asked, and what became of it.
+
+A request names an item (a designator: an id and what is known of its colour and kind), where
+it lies (`at`, furniture), where it should go (`to`), an optional deadline (sim seconds) and
+the sender. Its status follows SCENARIOS.md: pending → delivered | failed | rejected (and
+cancelled); `phase` says where the courier is with it (to-be-acquired, loaded, delivered — the
+execution state of its restartable plan) and `mode` whether it is an active or an
+opportunistic primary.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+COLOURS = ("red", "yellow", "green", "blue")
+KINDS = ("letter", "book", "parcel", "folder")
+
+
+@dataclass
+class Request:
+    id: str
+    item: str
+    to: str
+    at: str | None = None
+    deadline: float | None = None
+    sender: str | None = None
+    source: str = "request"  # request | mail
+    text: str | None = None
+    colour: str | None = None
+    kind: str | None = None
+    status: str = "pending"  # pending | delivered | failed | rejected | cancelled
+    mode: str = "active"  # active | opportunity
+    waiting_for: str | None = None  # the door an opportunity waits for
+    reason: str | None = None
+    received_at: float = 0.0
+    picked_up_at: float | None = None
+    delivered_at: float | None = None
+    attempts: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def ended(self) -> bool:
+        return self.status != "pending"
+
+    def result(self) -> dict[str, Any]:
+        """The request as `rhino run --json` reports it."""
+        d = asdict(self)
+        return {k: d[k] for k in ("id", "source", "item", "to", "status", "reason", "picked_up_at", "delivered_at")} | {
+            "from": self.sender, "text": self.text, "deadline": self.deadline, "at": self.at}
+
+
+def designator(item: str, colour: str | None = None, kind: str | None = None) -> tuple[str | None, str | None]:
+    """Colour and kind of an item id like 'red-letter' when they are not given explicitly."""
+    words = re.split(r"[-_ ]", item.lower())
+    colour = colour or next((w for w in words if w in COLOURS), None)
+    kind = kind or next((w for w in words if w in KINDS), None)
+    return colour, kind
+
+
+def parse_request(args: dict[str, Any], rid: str, now: float, clock_of_day: "callable | None" = None) -> Request:
+    """Validate a request from the bus (`srv/request`); errors name the argument."""
+    for key in ("item", "to"):
+        if not isinstance(args.get(key), str) or not args[key]:
+            raise ValueError(f"request needs '{key}' (a name), got {args.get(key)!r}")
+    unknown = set(args) - {"item", "to", "at", "before", "deadline", "from", "id", "colour", "color", "kind", "text", "source"}
+    if unknown:
+        raise ValueError(f"unknown request fields {sorted(unknown)}")
+    deadline = args.get("deadline")
+    if deadline is not None and not isinstance(deadline, (int, float)):
+        raise ValueError("deadline must be sim seconds (a number); use 'before' for a time of day")
+    if args.get("before") is not None:
+        if clock_of_day is None:
+            raise ValueError("'before' needs the scenario clock; give 'deadline' in sim seconds")
+        deadline = clock_of_day(str(args["before"]))
+    colour, kind = designator(args["item"], args.get("colour") or args.get("color"), args.get("kind"))
+    return Request(id=str(args.get("id") or rid), item=args["item"], to=args["to"], at=args.get("at"),
+                   deadline=None if deadline is None else float(deadline), sender=args.get("from"),
+                   source=str(args.get("source", "request")), text=args.get("text"), colour=colour, kind=kind,
+                   received_at=now)
