@@ -45,6 +45,23 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("drive", help="drive the robot along a route of map places (demo of the functional layer)")
     s.add_argument("places", nargs="*", default=["A-117", "hallway-east", "parking"])
 
+    s = sub.add_parser("run", help="run a scenario headless to its end and print the result")
+    s.add_argument("scenario")
+    s.add_argument("--speed", type=_positive, help="sim seconds per wall second (default: the scenario's)")
+    s.add_argument("--seed", type=int)
+    s.add_argument("--json", action="store_true", help="print only the result JSON on stdout")
+    s.add_argument("--inproc", action="store_true", help="host all modules in one process")
+
+    s = sub.add_parser("request", help="give the running SRC a delivery request")
+    s.add_argument("item")
+    s.add_argument("to", help="destination (furniture, place, room or person)")
+    s.add_argument("--at", required=True, help="where the item lies now (furniture)")
+    s.add_argument("--before", help="deadline, time of day HH:MM")
+
+    for name, text in (("trace", "the SRC's event trace"), ("fluents", "the SRC's fluents"), ("plan", "the running plan as RPL text")):
+        s = sub.add_parser(name, help=text)
+        s.add_argument("--json", action="store_true")
+
     s = sub.add_parser("bus", help="bus introspection")
     bsub = s.add_subparsers(dest="bus_command", required=True, metavar="VERB")
     b = bsub.add_parser("list", help="alive modules and the keys seen")
@@ -83,6 +100,19 @@ def main(argv: list[str] | None = None) -> int:
         from rhino_cli.drive import drive
 
         return drive(args.places)
+    if args.command == "run":
+        from rhino_cli.run import run
+
+        return run(args.scenario, args.speed, args.json, args.seed, args.inproc)
+    if args.command == "request":
+        import json
+
+        req = {"item": args.item, "to": args.to, "at": args.at, **({"before": args.before} if args.before else {})}
+        return bus_tools.call("rhino/src_agent/srv/request", json.dumps(req), 5.0)
+    if args.command in ("trace", "fluents", "plan"):
+        from rhino_cli.src_views import show
+
+        return show(args.command, args.json)
     if args.command == "bus":
         if args.bus_command == "list":
             return bus_tools.list_keys(args.duration)

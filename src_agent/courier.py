@@ -297,9 +297,9 @@ class Courier:
         r = self.requests[rid]
         if not r.ended:
             keyword = getattr(failure, "description", str(failure))
-            data = getattr(failure, "data", {}) or {}
-            r.status, r.reason = "failed", keyword.lstrip(":") + (f" ({data})" if data else "")
-            self.trace("failure", request=rid, reason=r.reason)
+            r.status, r.reason = "failed", keyword.lstrip(":")
+            self.trace("failure", request=rid, reason=r.reason, data={k: str(v) for k, v in (getattr(failure, "data", {}) or {}).items()})
+            self.ip.fluents["NEW-REQUEST?"].set(True)  # P-1 takes the ended request out of the schedule
 
     def _parked(self, ctx: Any) -> None:
         self.parked = True

@@ -162,13 +162,14 @@ class SrcAgent(Module):
                 continue
             self._module_states[name] = state
             if before is not None and (state == "up") != (before == "up"):
-                self.ip.post(self.trace, "module-up" if state == "up" else "module-down", module=name, state=state)
+                kind = "module-up" if state == "up" else "module-down"
+                self.ip.post(lambda k=kind, n=name, st=state: self.trace(k, module=n, state=st))
         self.ip.post(self.table.apply, key, to_dict(msg))
 
     def _on_bumpers(self, msg: Bumpers, _key: str) -> None:
         bumped = any(msg.contacts)
         if bumped and not self._bumped:
-            self.ip.post(self.trace, "collision", t_sensor=msg.t)
+            self.ip.post(lambda: self.trace("collision", t_sensor=msg.t))
         self._bumped = bumped
 
     def _on_interpreter(self, handler: Callable[[dict[str, Any]], Any]) -> Callable[[dict[str, Any]], Deferred]:

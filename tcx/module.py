@@ -136,14 +136,16 @@ class Module:
         """React to parameters set at run time (override)."""
 
 
-def parse_params(pairs: list[str]) -> dict[str, Any]:
-    """`--set key=value` pairs; values are YAML scalars/lists (`speed=20`, `doors=[a, b]`)."""
+def parse_params(pairs: list[str], defaults: dict[str, Any] | None = None) -> dict[str, Any]:
+    """`--set key=value` pairs; values are YAML scalars/lists (`speed=20`, `doors=[a, b]`),
+    except for parameters whose default is a string: those keep the text as given
+    ("clock=12:00" stays "12:00", not YAML 1.1's sexagesimal 720)."""
     out: dict[str, Any] = {}
     for pair in pairs:
         key, sep, value = pair.partition("=")
         if not sep or not key:
             raise SystemExit(f"bad --set {pair!r}: expected key=value")
-        out[key] = yaml.safe_load(value)
+        out[key] = value if isinstance((defaults or {}).get(key), str) else yaml.safe_load(value)
     return out
 
 
@@ -157,7 +159,7 @@ def run_module(cls: type[Module], argv: list[str] | None = None) -> None:
     loop = EventLoop(cls.NAME)
     bus = Bus(cls.NAME, loop)
     try:
-        module = cls(bus, parse_params(args.set))
+        module = cls(bus, parse_params(args.set, cls.PARAMS))
     except ValueError as exc:
         bus.close()
         raise SystemExit(str(exc)) from None

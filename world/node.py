@@ -20,7 +20,7 @@ from maps import b21
 from maps.satd import SatdMap
 from tcx import keys
 from tcx.messages import (Battery, Bumpers, ButtonLight, ButtonPress, Clock, LaserScan, Odometry, PanTilt,
-                          Progress, SonarScan, Truth, Utterance, Velocity, WorldEvent, pack_floats)
+                          Progress, SonarScan, SrcEvent, Truth, Utterance, Velocity, WorldEvent, pack_floats)
 from tcx.module import Module
 from world.scenario import ScenarioError, load_scenario
 from world.sim import World
@@ -69,8 +69,9 @@ class WorldNode(Module):
             raise SystemExit(f"world: speed must be in (0, 1000], got {self.speed}")
         seed = int(self.params["seed"] or (scenario.seed if scenario else 0))
         self.world = World(self.satd, scenario, seed=seed)
-        self.paused = False
+        self.paused = True  # `rhino up` starts sim time once every module is alive
         self.achieved = self.speed
+        self.external_log: list[dict[str, Any]] = []
         self._window: list[tuple[float, float]] = []
         self._last_wall = time.monotonic()
         self._last_clock = 0.0
@@ -83,10 +84,13 @@ class WorldNode(Module):
         self.bus.subscribe(keys.HW_PANTILT_CMD, PanTilt, lambda m, _k: self.world.set_pantilt(m.pan, m.tilt))
         self.bus.subscribe(keys.HW_BUTTON_LIGHT, ButtonLight, lambda m, _k: self.world.set_button_light(m.colour, m.mode))
         self.bus.subscribe(keys.HW_SPEECH, Utterance, lambda m, _k: self.world.say(m.text, m.act))
+        # scenario triggers `when: {event: KIND}` follow the SRC's trace (the world reads it; never the reverse)
+        self.bus.subscribe(keys.data("src_agent", "trace"), SrcEvent, lambda m, _k: self.world.notify_event(m.kind))
         self.bus.serve(keys.HW_CAMERA_GRAB, self._grab)
         self.bus.serve(keys.srv("world", "door"), self._door)
         self.bus.serve(keys.srv("world", "pause"), self._pause)
         self.bus.serve(keys.srv("world", "info"), lambda _a: self._info_service())
+        self.bus.serve(keys.srv("world", "external_events"), lambda _a: self.external_log)
         self.progress: dict[str, float] = {}  # alive critical module -> sim time it has processed
         self.held = 0.0  # wall seconds sim time was held back for a lagging module
         self.bus.subscribe(keys.PROGRESS_ALL, Progress, self._on_progress)
@@ -165,7 +169,9 @@ class WorldNode(Module):
         for ev in self.world.drain_world_events():
             self.bus.publish(keys.WORLD_EVENTS, WorldEvent(float(ev.get("t", self.world.t)), str(ev.get("kind", "?")), ev))
         for ev in self.world.drain_external_events():
-            self.bus.publish(keys.WORLD_EVENTS, WorldEvent(self.world.t, f"scenario-{ev.kind}", ev.as_dict()))
+            entry = ev.as_dict()
+            self.external_log.append({"t": self.world.t, **entry})
+            self.bus.publish(keys.WORLD_EVENTS, WorldEvent(self.world.t, f"scenario-{ev.kind}", entry))
 
     # ------------------------------------------------------------------ services
     def _grab(self, args: dict[str, Any]) -> dict[str, Any]:

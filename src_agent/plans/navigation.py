@@ -15,7 +15,7 @@ from src_agent.rpl import (Node, fail, fcall, if_, n_times, not_, par, pm_call, 
                            value_of, wait_for, wait_time, whenever, with_failure_handler, with_local_fluents,
                            with_policy)
 
-TRANSIENT = (":server-lost", ":module-down", ":unavailable", ":superseded")
+TRANSIENT = (":server-lost", ":module-down", ":unavailable", ":superseded", ":bumper", ":blocked", ":localization-lost")
 MAX_TRIES = 12
 BLOCKED_WAIT = 24 * 3600.0  # the plan waits this long for a revision before it fails
 

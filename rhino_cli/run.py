@@ -1,0 +1,192 @@
+"""`rhino run SCENARIO [--speed K] [--json]`: run a scenario headless to its end, report.
+
+The harness plays the people and the operator of the scenario: it starts the system with the
+scenario's world, hands the SRC the `request:` events when the world fires them (saying where
+the item lies, as the person asking would), injects `kill:` faults, waits for the end
+condition (the SRC idle — every request ended, robot parked — with no request still to come;
+or `max_time`), collects the SRC's requests and trace, the world's ground truth and the HLI's
+restart counts, stops everything, and prints the result of SCENARIOS.md (JSON with `--json`,
+otherwise a table). Progress goes to stderr.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import threading
+import time
+from typing import Any
+
+from rhino_cli import launch
+from rhino_cli.client import BusClient
+from tcx import keys
+from tcx.bus import Unavailable
+from tcx.messages import Clock, Reply, SrcEvent, Truth, WorldEvent
+
+POLL = 0.5  # wall s between end-condition checks (the harness, not the robot)
+
+
+def _say(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+class Harness:
+    def __init__(self, scenario: Any, client: BusClient) -> None:
+        self.scenario, self.bus = scenario, client.bus
+        self.items_at = {i.id: i.at for i in scenario.items}
+        self.pending_inputs = sum(1 for e in scenario.events if e.kind in ("request", "mail") and type(e.trigger).__name__ == "AtTime")
+        self.truth: dict[str, Any] = {}
+        self.truth_log: list[dict[str, Any]] = []
+        self.clock: Clock | None = None
+        self.errors: list[str] = []
+        self.mail_out: list[dict[str, Any]] = []
+        self.lock = threading.Lock()
+        self.bus.subscribe(keys.WORLD_EVENTS, WorldEvent, self._on_world_event)
+        self.bus.subscribe(keys.WORLD_TRUTH, Truth, self._on_truth)
+        self.bus.subscribe(keys.CLOCK, Clock, lambda m, _k: setattr(self, "clock", m), latest=True)
+        self.bus.subscribe(keys.data("src_agent", "trace"), SrcEvent, self._on_trace)
+        self.seen: set[int] = set()
+        fired = self.bus.call(keys.srv("world", "external_events"), {}, timeout=3.0)  # those fired before we listened
+        for entry in fired.data or []:
+            self.bus.loop.post(lambda e=entry: self._on_world_event(WorldEvent(e["t"], f"scenario-{e['kind']}", e), ""))
+
+    def _on_truth(self, msg: Truth, _key: str) -> None:
+        with self.lock:
+            self.truth = msg.data
+            self.truth_log.append({"t": msg.t, "items": dict(msg.data.get("items", {}))})
+
+    def _on_trace(self, ev: SrcEvent, _key: str) -> None:
+        if ev.kind in ("pickup", "deliver", "failure", "opportunity", "opportunity-taken", "plan-adaptation", "door-detected",
+                       "module-down", "module-up", "relocalize-start"):
+            _say(f"  t={ev.t:7.1f}  {ev.kind:18s} {json.dumps({k: v for k, v in ev.data.items() if k != 'order'})[:110]}")
+
+    def _on_world_event(self, ev: WorldEvent, _key: str) -> None:
+        d = ev.data
+        if not ev.kind.startswith("scenario-") or d.get("index") in self.seen:
+            return
+        self.seen.add(d.get("index"))
+        if ev.kind == "scenario-request":
+            args = {"item": d["item"], "to": d["to"], "at": self.items_at.get(d["item"]), "from": d.get("sender"),
+                    "deadline": d.get("deadline")}
+            self.bus.call_async(keys.srv("src_agent", "request"), {k: v for k, v in args.items() if v is not None},
+                                lambda r, a=args: self._requested(a, r), timeout=5.0)
+        elif ev.kind == "scenario-kill":
+            _say(f"  t={ev.t:7.1f}  fault injection: kill {d['module']}")
+            threading.Thread(target=launch.kill, args=(d["module"],), daemon=True).start()
+        elif ev.kind == "scenario-mail":
+            self.errors.append("mail events need the mail issue (email_server/nl_server); this one was not delivered")
+            self.pending_inputs = max(0, self.pending_inputs - 1)
+
+    def _requested(self, args: dict[str, Any], reply: Reply | None) -> None:
+        self.pending_inputs = max(0, self.pending_inputs - 1)
+        if reply is None or not reply.ok:
+            self.errors.append(f"request {args} not accepted: {reply.error if reply else 'src_agent unavailable'}")
+        else:
+            _say(f"  request {reply.data['id']}: {args['item']} from {args.get('at')} to {args['to']}")
+
+    def sim_time(self) -> float:
+        return self.clock.t if self.clock else 0.0
+
+    def src(self, name: str, default: Any = None) -> Any:
+        try:
+            reply = self.bus.call(keys.srv("src_agent", name), {}, timeout=3.0)
+            return reply.data if reply.ok else default
+        except Unavailable:
+            return default
+
+    def wait_for_end(self, wall_limit: float) -> str:
+        end = self.scenario.end
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < wall_limit:
+            t = self.sim_time()
+            if t >= end.max_time:
+                return "max-time"
+            if end.when == "idle" and t > 1.0 and self.pending_inputs == 0:
+                state = self.src("state", {})
+                if state.get("idle"):
+                    return "idle"
+            time.sleep(POLL)
+        return "wall-timeout"
+
+
+def run(path: str, speed: float | None, as_json: bool, seed: int | None, inproc: bool) -> int:
+    from maps.satd import SatdMap
+    from world.scenario import ScenarioError, load_scenario
+
+    try:
+        scenario = load_scenario(path, SatdMap.load())
+    except (ScenarioError, OSError) as exc:
+        _say(f"rhino run: {exc}")
+        return 2
+    speed = speed or scenario.speed
+    wall0 = time.monotonic()
+    result: dict[str, Any] = {"scenario": scenario.name, "ok": False, "error": None, "speed": speed, "seed": seed or scenario.seed}
+    if launch.up(speed, path, seed, inproc) != 0:
+        launch.down()
+        result["error"] = "the system did not start (see the run directory's logs)"
+        return _finish(result, as_json, 1)
+    try:
+        with BusClient("rhino-run") as client:
+            h = Harness(scenario, client)
+            reason = h.wait_for_end(wall_limit=scenario.end.max_time / max(speed * 0.2, 0.5) + 120.0)
+            _say(f"end: {reason} at t={h.sim_time():.1f}")
+            requests = h.src("requests", None)
+            events = h.src("trace", None)
+            modules = client.bus.get_latched(keys.data("hli", "modules"), Reply).data if "hli" in client.bus.alive_modules(0.3) else {}
+            world = client.bus.call(keys.srv("world", "info"), {}).data
+            truth = h.truth
+            truth_log = h.truth_log
+    finally:
+        launch.down()
+    wall = time.monotonic() - wall0
+    if requests is None:
+        result["error"] = "the SRC did not answer at the end"
+        return _finish(result, as_json, 1)
+    result.update({
+        "ok": reason != "wall-timeout", "error": None if reason != "wall-timeout" else "the run did not end in time",
+        "end": reason, "sim_time": round(world["t"], 1), "wall_time": round(wall, 1),
+        "achieved_speed": round(world["t"] / max(wall, 1e-6), 2), "requests": requests, "events": events,
+        "mail_out": h.mail_out, "harness_errors": h.errors,
+        "robot": {"distance": truth.get("distance"), "collisions": truth.get("collisions"), "final_pose": truth.get("pose")},
+        "modules": {"restarts": {n: m["restarts"] for n, m in modules.items() if m.get("restarts")},
+                    "down_seconds": {n: m["down_seconds"] for n, m in modules.items() if m.get("down_seconds")}},
+        "items": truth.get("items", {}),
+        "same_colour_letters_on_board": _same_colour_on_board(truth_log, scenario),
+    })
+    return _finish(result, as_json, 0 if result["ok"] else 1)
+
+
+def _same_colour_on_board(log: list[dict[str, Any]], scenario: Any) -> int:
+    """Ground-truth snapshots in which two letters of one colour were in the robot together."""
+    colour = {i.id: i.color for i in scenario.items if i.kind == "letter"}
+    bad = 0
+    for snap in log:
+        on = [colour[i] for i, at in snap["items"].items() if at == "robot" and i in colour]
+        bad += len(on) != len(set(on))
+    return bad
+
+
+def _finish(result: dict[str, Any], as_json: bool, code: int) -> int:
+    if as_json:
+        print(json.dumps(result, indent=2))
+        return code
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    if result.get("error"):
+        console.print(f"[red]{result['error']}[/red]")
+    table = Table(title=f"{result['scenario']}: {result.get('end', '?')} after {result.get('sim_time', 0)} sim s "
+                        f"({result.get('wall_time', 0)} s wall, x{result.get('achieved_speed', 0)})")
+    for col in ("request", "item", "from", "to", "status", "picked up", "delivered", "reason"):
+        table.add_column(col)
+    for r in result.get("requests") or []:
+        table.add_row(r["id"], r["item"], str(r.get("at")), r["to"], r["status"], str(r["picked_up_at"] or "-"),
+                      str(r["delivered_at"] or "-"), r["reason"] or "")
+    console.print(table)
+    key = [e for e in result.get("events") or [] if e["kind"] in ("pickup", "deliver", "failure", "opportunity", "opportunity-taken")]
+    for e in key:
+        console.print(f"  t={e['t']:7.1f}  {e['kind']:17s} {e.get('request') or ''} {e.get('reason') or ''}")
+    robot = result.get("robot", {})
+    console.print(f"robot: {robot.get('distance')} m driven, {robot.get('collisions')} collisions; items: {result.get('items')}")
+    return code
