@@ -23,13 +23,17 @@ from src_agent.rpl import (Failure, Interpreter, Match, PlanFailure, RevisionRul
 Tracer = Callable[..., None]  # trace(kind, **data)
 DOORWAY_RADIUS = 1.0
 LOST_ACCURACY = 1.0  # m: POS-ACCURACY beyond this means the robot must relocalize
+PATIENCE = 600.0  # sim s an opportunity waits before the robot checks its door a last time
 NAV_MODULES = ("colli", "planner", "localization", "laser_server", "base_server")
 
 
 class Courier:
     def __init__(self, ip: Interpreter, km: MapKnowledge, trace: Tracer,
-                 clock_of_day: Callable[[str], float] | None = None) -> None:
+                 clock_of_day: Callable[[str], float] | None = None, adaptive: bool = True) -> None:
+        """`adaptive=False` is the baseline: first come, first served, no plan adaptation
+        beyond inserting new requests (no scheduling, no CLOSED-DOOR-TACTICS, no P-3)."""
         self.ip, self.km, self.trace = ip, km, trace
+        self.adaptive = adaptive
         self.clock_of_day = clock_of_day
         self.requests: dict[str, Request] = {}
         self.container: dict[str, str | None] = {}  # request id -> letter colour (None: unknown / not a letter)
@@ -169,8 +173,10 @@ class Courier:
     def _active(self) -> list[Request]:
         return [r for r in self.requests.values() if not r.ended and r.mode == "active"]
 
-    def _waiting(self) -> list[tuple[Request, str]]:
-        return [(r, r.waiting_for) for r in self.requests.values() if not r.ended and r.mode == "opportunity"]
+    def _waiting(self) -> list[tuple[Request, str, float]]:
+        """Opportunities: request, the door it waits for, the patience left before a last check."""
+        return [(r, r.waiting_for, max(0.0, r.waiting_since + PATIENCE - self.ip.now))
+                for r in self.requests.values() if not r.ended and r.mode == "opportunity"]
 
     def _robot(self) -> tuple[float, float, str]:
         x, y = self.ip.fluents["ROBOT-X"].value, self.ip.fluents["ROBOT-Y"].value
@@ -191,6 +197,10 @@ class Courier:
 
     def _new_schedule(self) -> list[str]:
         closed = {room for room in self.km.doors if self.ip.fluents[f"DOOR-{room}-STATE"].value == "closed"}
+        if not self.adaptive:  # first come, first served: the requests in the order they came
+            steps = self._steps()
+            self.schedule = [s.name for s in steps]
+            return self.schedule
         order, ev = generate_schedule(self._steps(), self._robot(), self.ip.now, self.km, self.container, closed)
         self.schedule = [s.name for s in order]
         self.trace("schedule", order=self.schedule, cost=round(ev.cost, 1), violations=list(ev.violations))
@@ -210,8 +220,8 @@ class Courier:
             schedule = self._new_schedule()
             waiting = self._waiting()
             out = [(match.path, match.node.with_child(0, active_primaries(schedule, self._active(), waiting)))]
-            if tuple((r.id, room) for r, room in waiting) != self._opportunities:
-                self._opportunities = tuple((r.id, room) for r, room in waiting)
+            if tuple((r.id, room) for r, room, _ in waiting) != self._opportunities:
+                self._opportunities = tuple((r.id, room) for r, room, _ in waiting)
                 opp_path = find_named(plan, "OPPORTUNISTIC-PRIMARIES")
                 out.append((opp_path, get_at(plan, opp_path).with_child(0, opportunistic_primaries(waiting))))
             return out
@@ -231,6 +241,8 @@ class Courier:
     def _p3_assumptions(self, ctx: Any) -> None:
         """P-3: the schedule assumes the doors on it open; a door of a later step seen closed →
         reschedule. (The step under way meets the door itself: CLOSED-DOOR-TACTICS handles it.)"""
+        if not self.adaptive:
+            return
         closed = {room for room in self.km.doors if self.ip.fluents[f"DOOR-{room}-STATE"].value == "closed"}
         affected = [r.id for r in self._active()
                     if {self.km.room_of_place(p) for p in (r.to, r.at) if p != self.nav_goal} & closed]
@@ -250,8 +262,11 @@ class Courier:
         self.ip.fluents["CLOSED-DOOR"].set(None)
         if rid is None or self.requests[rid].ended:
             return
+        if not self.adaptive:  # the baseline gives the delivery up at the closed door
+            self._delivery_failed(ctx, rid, Failure(":door-closed", {"door": room}))
+            return
         r = self.requests[rid]
-        r.mode, r.waiting_for = "opportunity", room
+        r.mode, r.waiting_for, r.waiting_since = "opportunity", room, self.ip.now
         self._revise("CLOSED-DOOR-TACTICS", self._unscheduled_plan("CLOSED-DOOR-TACTICS"), request=rid, door=room)
         self.trace("opportunity", request=rid, trigger=f"open({room})")
 

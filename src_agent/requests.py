@@ -33,6 +33,7 @@ class Request:
     status: str = "pending"  # pending | delivered | failed | rejected | cancelled
     mode: str = "active"  # active | opportunity
     waiting_for: str | None = None  # the door an opportunity waits for
+    waiting_since: float = 0.0
     reason: str | None = None
     received_at: float = 0.0
     picked_up_at: float | None = None

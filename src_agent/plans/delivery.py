@@ -30,9 +30,11 @@ def delivery(r: Request) -> Node:
                                          prim("DELIVERY-FAILED", d, value_of(ref("FAILURE")))))
 
 
-def check_door(r: Request, room: str) -> Node:
-    """Pass by the door an opportunity waits for once more; give up if it stays closed."""
-    return named(f"CHECK-{r.id}", seq(at_location(f"door-{room}", wait_time(3.0)), prim("GIVE-UP-IF-WAITING", r.id)))
+def check_door(r: Request, room: str, wait: float) -> Node:
+    """When nothing else is left: after `wait` more seconds of patience, pass by the door the
+    opportunity waits for once more, and give the delivery up if the door stays closed."""
+    return named(f"CHECK-{r.id}", seq(wait_time(wait), at_location(f"door-{room}", wait_time(3.0)),
+                                      prim("GIVE-UP-IF-WAITING", r.id)))
 
 
 def opportunity(r: Request, room: str) -> Node:

@@ -41,16 +41,17 @@ def adaptors() -> Node:
         whenever(ref("CLOSED-DOOR"), prim("CLOSED-DOOR-TACTICS")))
 
 
-def active_primaries(schedule: list[str], requests: list[Request], waiting: list[tuple[Request, str]]) -> Node:
-    """The deliveries, the final door checks of waiting opportunities and parking, ordered."""
-    steps = [delivery(r) for r in requests] + [check_door(r, room) for r, room in waiting]
+def active_primaries(schedule: list[str], requests: list[Request], waiting: list[tuple[Request, str, float]]) -> Node:
+    """The deliveries, the final door checks of waiting opportunities (after their remaining
+    patience) and parking, ordered."""
+    steps = [delivery(r) for r in requests] + [check_door(r, room, wait) for r, room, wait in waiting]
     park = named("PARK", at_location("parking", prim("PARKED")))
-    chain = schedule + [f"CHECK-{r.id}" for r, _ in waiting] + ["PARK"]
+    chain = schedule + [f"CHECK-{r.id}" for r, _, _ in waiting] + ["PARK"]
     return plan(*steps, park, order=list(zip(chain, chain[1:])))
 
 
-def opportunistic_primaries(waiting: list[tuple[Request, str]]) -> Node:
-    return par(*[opportunity(r, room) for r, room in waiting])
+def opportunistic_primaries(waiting: list[tuple[Request, str, float]]) -> Node:
+    return par(*[opportunity(r, room) for r, room, _ in waiting])
 
 
 def office_courier(active: Node, opportunistic: Node) -> Node:
