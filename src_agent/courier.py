@@ -10,6 +10,7 @@ ones in projection and tests — the plans are the same.
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
 from typing import Any, Callable
 
 from src_agent.adaptors.scheduler import Step, generate_schedule
@@ -29,11 +30,13 @@ NAV_MODULES = ("colli", "planner", "localization", "laser_server", "base_server"
 
 class Courier:
     def __init__(self, ip: Interpreter, km: MapKnowledge, trace: Tracer,
-                 clock_of_day: Callable[[str], float] | None = None, adaptive: bool = True) -> None:
+                 clock_of_day: Callable[[str], float] | None = None, adaptive: bool = True,
+                 journal: Callable[[dict[str, Any]], None] | None = None) -> None:
         """`adaptive=False` is the baseline: first come, first served, no plan adaptation
         beyond inserting new requests (no scheduling, no CLOSED-DOOR-TACTICS, no P-3)."""
         self.ip, self.km, self.trace = ip, km, trace
         self.adaptive = adaptive
+        self.journal = journal or (lambda record: None)
         self.clock_of_day = clock_of_day
         self.requests: dict[str, Request] = {}
         self.container: dict[str, str | None] = {}  # request id -> letter colour (None: unknown / not a letter)
@@ -120,6 +123,7 @@ class Courier:
         if r.at is None and r.status == "pending":
             r.status, r.reason = "rejected", "where the item is was not said"
         self.requests[r.id] = r
+        self._save(r)
         self.trace("request-received", request=r.id, item=r.item, to=r.to, at=r.at, deadline=r.deadline)
         if r.status == "rejected":
             self.trace("failure", request=r.id, reason=r.reason)
@@ -141,6 +145,7 @@ class Courier:
             r.deadline = None if changes["deadline"] is None else float(changes["deadline"])
         if "before" in changes and self.clock_of_day is not None:
             r.deadline = self.clock_of_day(str(changes["before"]))
+        self._save(r)
         self.trace("request-revised", request=rid, changes=changes)
         self.ip.fluents["NEW-REQUEST?"].set(True)
         return r
@@ -149,9 +154,28 @@ class Courier:
         r = self._get(rid)
         if not r.ended:
             r.status, r.reason = "cancelled", "cancelled by the sender"
+            self._save(r)
             self.trace("request-cancelled", request=rid)
             self.ip.fluents["NEW-REQUEST?"].set(True)
         return r
+
+    def _save(self, r: Request) -> None:
+        self.journal({"type": "request", "request": asdict(r)})
+
+    def restore(self, records: list[dict[str, Any]]) -> int:
+        """Take back the journal of a previous run of this controller (before `start`)."""
+        for rec in records:
+            if rec.get("type") == "request":
+                r = Request(**rec["request"])
+                self.requests[r.id] = r
+            elif rec.get("type") == "state":
+                self.ip.state.set(rec["key"], rec["value"], self.ip.now)
+            elif rec.get("type") == "container":
+                self.container = dict(rec["container"])
+        self._seq = max([int(i[1:]) for i in self.requests if i[1:].isdigit()] + [0])
+        if any(not r.ended for r in self.requests.values()):
+            self.ip.fluents["NEW-REQUEST?"].set(True)
+        return len(self.requests)
 
     def _get(self, rid: str) -> Request:
         if rid not in self.requests:
@@ -267,6 +291,7 @@ class Courier:
             return
         r = self.requests[rid]
         r.mode, r.waiting_for, r.waiting_since = "opportunity", room, self.ip.now
+        self._save(r)
         self._revise("CLOSED-DOOR-TACTICS", self._unscheduled_plan("CLOSED-DOOR-TACTICS"), request=rid, door=room)
         self.trace("opportunity", request=rid, trigger=f"open({room})")
 
@@ -283,19 +308,26 @@ class Courier:
             r.colour = r.colour or colour
         same = [o for o, c in self.container.items() if r.kind == "letter" and c is not None and c == r.colour]
         self.container[rid] = r.colour if r.kind == "letter" else None
+        self._save(r)
+        self.journal({"type": "container", "container": self.container})
         if same:
             raise PlanFailure(Failure("carrying two identical letters", {"requests": [rid, *same]}))
 
     def _empty_container(self, ctx: Any, rid: str) -> None:
         self.container.pop(rid, None)
+        self.journal({"type": "container", "container": self.container})
 
     def _picked_up(self, ctx: Any, rid: str) -> None:
         self.requests[rid].picked_up_at = self.ip.now
+        self._save(self.requests[rid])
+        self.journal({"type": "state", "key": rid, "value": "loaded"})
         self.trace("pickup", request=rid, item=self.requests[rid].item)
 
     def _delivered(self, ctx: Any, rid: str) -> None:
         r = self.requests[rid]
         r.status, r.delivered_at, r.reason = "delivered", self.ip.now, None
+        self.journal({"type": "state", "key": rid, "value": "delivered"})
+        self._save(r)
         self.trace("deliver", request=rid, item=r.item, to=r.to)
 
     def _opportunity_taken(self, ctx: Any, rid: str, room: str) -> None:
@@ -305,6 +337,7 @@ class Courier:
         r = self.requests[rid]
         if not r.ended and r.mode == "opportunity":
             r.status, r.reason = "failed", f"door {r.waiting_for} stayed closed"
+            self._save(r)
             self.trace("failure", request=rid, reason=r.reason)
             self._revise("P-1", self._unscheduled_plan(), requests=sorted(x.id for x in self._active()))
 
@@ -313,6 +346,7 @@ class Courier:
         if not r.ended:
             keyword = getattr(failure, "description", str(failure))
             r.status, r.reason = "failed", keyword.lstrip(":")
+            self._save(r)
             self.trace("failure", request=rid, reason=r.reason, data={k: str(v) for k, v in (getattr(failure, "data", {}) or {}).items()})
             self.ip.fluents["NEW-REQUEST?"].set(True)  # P-1 takes the ended request out of the schedule
 

@@ -23,6 +23,7 @@ from typing import Any, Callable
 from src_agent.binding.fluent_map import courier_fluent_table
 from src_agent.binding.process_modules import ActionProcessModule, ServiceProcessModule
 from src_agent.courier import Courier
+from src_agent.journal import Journal
 from src_agent.knowledge import MapKnowledge
 from src_agent.rpl import Interpreter, RealtimeClock
 from tcx import keys
@@ -33,6 +34,7 @@ from tcx.schema import to_dict
 
 log = logging.getLogger(__name__)
 TRACE = keys.data("src_agent", "trace")
+JOURNAL = "src_agent.journal"
 REQUESTS = keys.data("src_agent", "requests")
 PLAN = keys.data("src_agent", "plan")
 
@@ -62,7 +64,14 @@ class SrcAgent(Module):
         self.clock_rt = RealtimeClock(self.clock.now, rate_hint=max(self.clock.speed, 1e-3))
         self.clock.on_tick(lambda _t: self._on_tick())
         self.ip = Interpreter(self.clock_rt)
-        self.courier = Courier(self.ip, self.km, self.trace, clock_of_day_parser(self.params["clock"]))
+        from rhino_cli.paths import run_dir  # the run directory convention of the launch
+
+        self.journal = Journal(run_dir() / JOURNAL)
+        self.courier = Courier(self.ip, self.km, self.trace, clock_of_day_parser(self.params["clock"]), journal=self.journal.append)
+        recovered = self.courier.restore(list(self.journal.replay()))
+        if recovered:
+            log.info("recovered %d requests from the journal", recovered)
+            self.events.append({"t": 0.0, "wall": time.time(), "kind": "recovered", "requests": recovered})
         self._process_modules()
         self.table = courier_fluent_table(self.ip.fluents)
         for key, cls in ((keys.data("localization", "pose"), PoseEstimate), ("rhino/door_estimator/door/*", DoorState),
@@ -225,4 +234,5 @@ class SrcAgent(Module):
     def teardown(self) -> None:
         self.ip.stop()
         self._thread.join(timeout=1.0)
+        self.journal.close()
 

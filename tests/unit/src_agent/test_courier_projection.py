@@ -111,3 +111,30 @@ def test_unknown_places_are_rejected_with_a_reason():
     ip.post(courier.add_request, {"item": "x", "at": "the-moon", "to": "jan-desk"})
     ip.run_until(5)
     assert courier.requests["r1"].status == "rejected" and "the-moon" in courier.requests["r1"].reason
+
+
+def test_a_restarted_controller_resumes_from_its_journal_without_redelivering(tmp_path):
+    from src_agent.journal import Journal
+
+    world = fig_1_3_world()
+    journal = Journal(tmp_path / "j")
+    ip, courier, events = courier_in(world)
+    courier.journal = journal.append
+    give_fig_1_3_jobs(ip, courier)
+    ip.run_until(1.0)
+    while courier.requests["r1"].status != "delivered":
+        ip.run_until(ip.now + 1.0)
+    # the controller dies here; a new one starts from the journal, where the robot is now
+    x, y = ip.fluents["ROBOT-X"].value, ip.fluents["ROBOT-Y"].value
+    ip2 = Interpreter(VirtualClock(ip.now), seed=0)
+    events2: list[dict] = []
+    courier2 = Courier(ip2, KM, lambda kind, **d: events2.append({"kind": kind, **d}))
+    install(ip2, KM, world)
+    ip2.fluents["ROBOT-X"].set(x)
+    ip2.fluents["ROBOT-Y"].set(y)
+    assert courier2.restore(list(Journal(tmp_path / "j").replay())) == 2
+    courier2.start()
+    run_until_idle(ip2, courier2, limit=ip.now + 2000)
+    assert courier2.requests["r1"].status == "delivered" and courier2.requests["r2"].status == "delivered"
+    assert [e["request"] for e in events2 if e["kind"] == "deliver"] == ["r2"]  # r1 not again
+    assert world.items == {"red-letter": "michael-desk", "green-book": "jan-desk"}
