@@ -58,9 +58,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--at", required=True, help="where the item lies now (furniture)")
     s.add_argument("--before", help="deadline, time of day HH:MM")
 
-    for name, text in (("trace", "the SRC's event trace"), ("fluents", "the SRC's fluents"), ("plan", "the running plan as RPL text")):
+    for name, text in (("trace", "the SRC's event trace"), ("fluents", "the SRC's fluents"), ("plan", "the running plan as RPL text"), ("tasks", "the SRC's task tree with statuses")):
         s = sub.add_parser(name, help=text)
         s.add_argument("--json", action="store_true")
+
+    s = sub.add_parser("console", help="operator console (TUI): map, modules, fluents, plan, events; q quits")
+    s.add_argument("--duration", type=float, help="close after this many seconds")
 
     s = sub.add_parser("bus", help="bus introspection")
     bsub = s.add_subparsers(dest="bus_command", required=True, metavar="VERB")
@@ -109,10 +112,14 @@ def main(argv: list[str] | None = None) -> int:
 
         req = {"item": args.item, "to": args.to, "at": args.at, **({"before": args.before} if args.before else {})}
         return bus_tools.call("rhino/src_agent/srv/request", json.dumps(req), 5.0)
-    if args.command in ("trace", "fluents", "plan"):
+    if args.command in ("trace", "fluents", "plan", "tasks"):
         from rhino_cli.src_views import show
 
         return show(args.command, args.json)
+    if args.command == "console":
+        from rhino_cli.console import console
+
+        return console(args.duration)
     if args.command == "bus":
         if args.bus_command == "list":
             return bus_tools.list_keys(args.duration)

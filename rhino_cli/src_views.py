@@ -22,7 +22,7 @@ def show(what: str, as_json: bool) -> int:
     data = reply.data
     if as_json:
         print(json.dumps(data, indent=2))
-    elif what == "plan":
+    elif what in ("plan", "tasks"):
         print(data)
     elif what == "fluents":
         for name in sorted(data):

@@ -101,7 +101,8 @@ class Courier:
             "NAV-TROUBLE": self._nav_trouble, "UPDATE-CONTAINER": self._update_container,
             "EMPTY-CONTAINER": self._empty_container, "PICKED-UP": self._picked_up, "DELIVERED": self._delivered,
             "OPPORTUNITY-TAKEN": self._opportunity_taken, "GIVE-UP-IF-WAITING": self._give_up,
-            "PARKED": self._parked, "NAV-GOAL": self._nav_goal, "DELIVERY-FAILED": self._delivery_failed, "EVENT": lambda ctx, kind, **data: self.trace(kind, **data),
+            "PARKED": self._parked, "ADAPTOR-FAILED": lambda ctx, name, failure: self.trace(
+                "failure", adaptor=name, reason=getattr(failure, "description", str(failure))), "NAV-GOAL": self._nav_goal, "DELIVERY-FAILED": self._delivery_failed, "EVENT": lambda ctx, kind, **data: self.trace(kind, **data),
         }
         for name, fn in prims.items():
             ip.register_primitive(name, fn)

@@ -25,7 +25,7 @@ from src_agent.binding.process_modules import ActionProcessModule, ServiceProces
 from src_agent.courier import Courier
 from src_agent.journal import Journal
 from src_agent.knowledge import MapKnowledge
-from src_agent.rpl import Interpreter, RealtimeClock
+from src_agent.rpl import Interpreter, RealtimeClock, format_task_tree
 from tcx import keys
 from tcx.bus import Deferred, Unavailable
 from tcx.messages import (Battery, Bumpers, DoorState, PoseEstimate, Reply, SrcEvent)
@@ -88,6 +88,8 @@ class SrcAgent(Module):
         self.bus.serve(keys.srv(self.NAME, "fluents"), self._on_interpreter(lambda _a: self._fluent_values()))
         self.bus.serve(keys.srv(self.NAME, "requests"), self._on_interpreter(lambda _a: self._requests()))
         self.bus.serve(keys.srv(self.NAME, "plan"), self._on_interpreter(lambda _a: self.courier.plan_text()))
+        self.bus.serve(keys.srv(self.NAME, "tasks"), self._on_interpreter(
+            lambda _a: format_task_tree(self.courier.top) if self.courier.top else ""))
         self.bus.serve(keys.srv(self.NAME, "state"), self._on_interpreter(
             lambda _a: {"idle": self.courier.idle(), "parked": self.courier.parked, "t": self.ip.now}))
         self._register_doors()
@@ -138,8 +140,16 @@ class SrcAgent(Module):
         self.bus.call_async(keys.srv("door_estimator", "register"), {"client": self.NAME, "doors": "all"}, done)
 
     def _run_interpreter(self) -> None:
-        self.courier.start()
-        self.ip.run_forever()
+        """Run the top-level plan; should it ever end in a failure, report and start it anew
+        (requests and execution state live outside the plan, so nothing is lost)."""
+        top = self.courier.start()
+        while self.state != "stopping":
+            self.ip.run_until_complete(top)
+            if self.state == "stopping" or top.failure is None and top.status.name != "FAILED":
+                return
+            self.trace("failure", reason=f"top-level plan failed: {top.failure}", restart=True)
+            top = self.courier.start()
+            self.ip.fluents["NEW-REQUEST?"].set(True)
 
     # ------------------------------------------------------------------ bus → interpreter
     def _on_tick(self) -> None:

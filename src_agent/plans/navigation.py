@@ -20,11 +20,17 @@ MAX_TRIES = 12
 BLOCKED_WAIT = 24 * 3600.0  # the plan waits this long for a revision before it fails
 
 
+def _set_mode(mode: str) -> Node:
+    # colli may be restarting: a mode it missed does not stop the robot (its own default is
+    # the mode by position), so a refused or unanswered request is only noted
+    return with_failure_handler(pm_call("SET-TRAVEL-MODE", mode=mode), prim("NAV-TROUBLE", mode, value_of(ref("FAILURE"))))
+
+
 def travel_mode_policy() -> Node:
     return par(
-        whenever(ref("IN-DOORWAY?"), pm_call("SET-TRAVEL-MODE", mode="doorway")),
-        whenever(ref("IN-HALLWAY?"), pm_call("SET-TRAVEL-MODE", mode="hallway")),
-        whenever(ref("IN-OFFICE?"), pm_call("SET-TRAVEL-MODE", mode="office")))
+        whenever(ref("IN-DOORWAY?"), _set_mode("doorway")),
+        whenever(ref("IN-HALLWAY?"), _set_mode("hallway")),
+        whenever(ref("IN-OFFICE?"), _set_mode("office")))
 
 
 def achieve_loc(loc: str) -> Node:

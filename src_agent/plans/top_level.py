@@ -17,8 +17,8 @@ from __future__ import annotations
 
 from src_agent.plans.delivery import check_door, delivery, opportunity
 from src_agent.requests import Request
-from src_agent.rpl import (Node, at_location, named, par, plan, pm_call, prim, ref, seq, wait_for, whenever,
-                           with_policy, with_valve)
+from src_agent.rpl import (Node, at_location, named, par, plan, pm_call, prim, ref, seq, value_of, wait_for,
+                           whenever, with_failure_handler, with_policy, with_valve)
 
 RELOCALIZE_PRIORITY = 50
 RECHARGE_PRIORITY = 40
@@ -26,7 +26,7 @@ RECHARGE_PRIORITY = 40
 
 def stabilizers() -> Node:
     relocalize = whenever(ref("LOST?"), with_valve("WHEELS", seq(
-        prim("EVENT", "relocalize-start"), pm_call("ACTIVE-LOCALIZE"), prim("EVENT", "relocalize-end")),
+        prim("EVENT", "relocalize-start"), _guarded("RELOCALIZE", pm_call("ACTIVE-LOCALIZE")), prim("EVENT", "relocalize-end")),
         priority=RELOCALIZE_PRIORITY))
     recharge = whenever(ref("BATTERY-LOW?"), with_valve("WHEELS", seq(
         prim("EVENT", "battery-reload"), at_location("parking", wait_for(ref("BATTERY-FULL?"))), prim("EVENT", "battery-full")),
@@ -34,11 +34,16 @@ def stabilizers() -> Node:
     return par(relocalize, recharge)
 
 
+def _guarded(adaptor: str, body: Node) -> Node:
+    """A plan adaptor that fails is reported; it never takes the controller down."""
+    return with_failure_handler(body, prim("ADAPTOR-FAILED", adaptor, value_of(ref("FAILURE"))))
+
+
 def adaptors() -> Node:
     return par(
-        whenever(ref("NEW-REQUEST?"), seq(wait_for(ref("BUTTONS-FREE?")), prim("P-1-REQUESTS"))),
-        whenever(ref("DOOR-BELIEF-CHANGED?"), prim("P-3-ASSUMPTIONS")),
-        whenever(ref("CLOSED-DOOR"), prim("CLOSED-DOOR-TACTICS")))
+        whenever(ref("NEW-REQUEST?"), _guarded("P-1", seq(wait_for(ref("BUTTONS-FREE?")), prim("P-1-REQUESTS")))),
+        whenever(ref("DOOR-BELIEF-CHANGED?"), _guarded("P-3", prim("P-3-ASSUMPTIONS"))),
+        whenever(ref("CLOSED-DOOR"), _guarded("CLOSED-DOOR-TACTICS", prim("CLOSED-DOOR-TACTICS"))))
 
 
 def active_primaries(schedule: list[str], requests: list[Request], waiting: list[tuple[Request, str, float]]) -> Node:

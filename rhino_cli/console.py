@@ -1,0 +1,214 @@
+"""`rhino console`: the operator console (rich) of a running system.
+
+Panes: a map of the A-wing with the estimated robot pose and the doors as the robot believes
+them, the module states with restart counts, the fluents with their update rates, the running
+plan (RPL text), the requests and the event log. It only listens (subscriptions and latched
+values; the SRC's own fluents are asked for once every two seconds), so it never slows the
+system down. Refreshes at 4 Hz; fits 80×24; `q` quits.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import select
+import sys
+import termios
+import threading
+import time
+import tty
+from collections import defaultdict, deque
+from typing import Any
+
+from rich.console import Console, Group
+from rich.layout import Layout
+from rich.live import Live
+from rich.panel import Panel
+from rich.table import Table
+from rich.text import Text
+
+from rhino_cli.client import BusClient
+from tcx import keys
+from tcx.bus import Unavailable
+from tcx.messages import Battery, DoorState, PoseEstimate, Reply, SrcEvent
+
+REFRESH = 4.0  # Hz
+MAP_W, MAP_H = 38, 11
+FLUENTS = ("ROBOT-X", "ROBOT-Y", "ROBOT-O", "POS-ACCURACY", "POS-AMBIGUITY", "BATTERY-LEVEL", "NR-OF-REMAINING-DESTS",
+           "IN-HALLWAY?", "IN-DOORWAY?", "LOST?")
+
+
+class ConsoleState:
+    """Everything the panes show, fed by bus callbacks."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.pose: PoseEstimate | None = None
+        self.doors: dict[str, str] = {}
+        self.modules: dict[str, Any] = {}
+        self.plan = ""
+        self.requests: list[dict[str, Any]] = []
+        self.events: deque[str] = deque(maxlen=6)
+        self.fluents: dict[str, Any] = {}
+        self.stamps: dict[str, deque] = defaultdict(lambda: deque(maxlen=50))
+        self.battery: float | None = None
+        self.map: dict[str, Any] | None = None
+
+    def touch(self, name: str) -> None:
+        self.stamps[name].append(time.monotonic())
+
+    def rate(self, name: str) -> float:
+        s = self.stamps.get(name)
+        if not s or len(s) < 2 or time.monotonic() - s[-1] > 3.0:
+            return 0.0
+        return (len(s) - 1) / max(s[-1] - s[0], 1e-6)
+
+
+def _subscribe(bus: Any, st: ConsoleState) -> None:
+    def on_pose(m: PoseEstimate, _k: str) -> None:
+        with st.lock:
+            st.pose = m
+            for name in ("ROBOT-X", "ROBOT-Y", "ROBOT-O", "POS-ACCURACY", "POS-AMBIGUITY"):
+                st.touch(name)
+
+    def on_door(m: DoorState, _k: str) -> None:
+        with st.lock:
+            st.doors[m.door] = m.state
+
+    def on_event(m: SrcEvent, _k: str) -> None:
+        with st.lock:
+            detail = m.data.get("request") or m.data.get("door") or m.data.get("module") or ""
+            st.events.append(f"{m.t:7.1f} {m.kind} {detail}")
+
+    def on_latched(attr: str, m: Reply) -> None:
+        with st.lock:
+            if attr == "requests":
+                st.requests = (m.data or {}).get("requests", [])
+            else:
+                setattr(st, attr, m.data)
+
+    def on_battery(m: Battery, _k: str) -> None:
+        with st.lock:
+            st.battery = m.level
+            st.touch("BATTERY-LEVEL")
+
+    bus.subscribe(keys.data("localization", "pose"), PoseEstimate, on_pose, latest=True)
+    bus.subscribe("rhino/door_estimator/door/*", DoorState, on_door)
+    bus.subscribe(keys.data("src_agent", "trace"), SrcEvent, on_event)
+    bus.subscribe(keys.data("base_server", "battery"), Battery, on_battery, latest=True)
+    for attr, key in (("modules", keys.data("hli", "modules")), ("plan", keys.data("src_agent", "plan")),
+                      ("requests", keys.data("src_agent", "requests"))):
+        bus.subscribe(key, Reply, lambda m, _k, a=attr: on_latched(a, m))
+
+
+def _poll_latched(bus: Any, st: ConsoleState, stop: threading.Event) -> None:
+    """Latched state at start (late joiner) and the SRC's fluents every two seconds."""
+    for attr, key in (("map", keys.data("map_server", "map")), ("modules", keys.data("hli", "modules")),
+                      ("plan", keys.data("src_agent", "plan")), ("requests", keys.data("src_agent", "requests"))):
+        try:
+            reply = bus.get_latched(key, Reply, timeout=1.0)
+            with st.lock:
+                if attr == "requests":
+                    st.requests = (reply.data or {}).get("requests", [])
+                else:
+                    setattr(st, attr, reply.data)
+        except Unavailable:
+            pass
+    while not stop.wait(2.0):
+        try:
+            reply = bus.call(keys.srv("src_agent", "fluents"), {}, timeout=1.0)
+            if reply.ok:
+                with st.lock:
+                    for name, value in reply.data.items():
+                        if st.fluents.get(name) != value and name not in ("ROBOT-X", "ROBOT-Y", "ROBOT-O"):
+                            st.touch(name)
+                    st.fluents = reply.data
+        except Unavailable:
+            pass
+
+
+def render_map(st: ConsoleState) -> Text:
+    grid = [[" "] * MAP_W for _ in range(MAP_H)]
+    if st.map:
+        x0, y0, x1, y1 = st.map["bounds"]
+        sx, sy = MAP_W / (x1 - x0), MAP_H / (y1 - y0)
+
+        def cell(x: float, y: float) -> tuple[int, int]:
+            return min(MAP_H - 1, max(0, int((y1 - y) * sy))), min(MAP_W - 1, max(0, int((x - x0) * sx)))
+
+        for wx0, wy0, wx1, wy1 in st.map["walls"]:
+            for r in range(cell(wx0, wy1)[0], cell(wx1, wy0)[0] + 1):
+                for c in range(cell(wx0, wy0)[1], cell(wx1, wy1)[1] + 1):
+                    grid[r][c] = "·"
+        for d in st.map["doors"]:
+            r, c = cell(d["hinge"][0] + d["width"] / 2, d["hinge"][1])
+            grid[r][c] = {"open": "o", "closed": "X", "ajar": "/"}.get(st.doors.get(d["name"], ""), "?")
+        if st.pose is not None:
+            r, c = cell(st.pose.x, st.pose.y)
+            arrows = "→↗↑↖←↙↓↘"
+            grid[r][c] = arrows[int(round((st.pose.theta % (2 * math.pi)) / (math.pi / 4))) % 8]
+    return Text("\n".join("".join(row) for row in grid))
+
+
+def build(st: ConsoleState) -> Layout:
+    with st.lock:
+        layout = Layout()
+        layout.split_column(Layout(name="top", size=MAP_H + 2), Layout(name="mid", size=6), Layout(name="bottom"))
+        layout["top"].split_row(Layout(Panel(render_map(st), title="A-wing (o open, X closed)"), size=MAP_W + 4), Layout(name="modules"))
+        mods = Table.grid(padding=(0, 1))
+        for name, info in sorted(st.modules.items()):
+            state = info.get("state", "?")
+            colour = "green" if state == "up" else "red"
+            mods.add_row(name[:14], f"[{colour}]{state}[/]", str(info.get("restarts", 0)))
+        layout["modules"].update(Panel(mods, title="modules · restarts"))
+        fl = Table.grid(padding=(0, 1))
+        values = dict(st.fluents)
+        if st.pose is not None:
+            values.update({"ROBOT-X": round(st.pose.x, 2), "ROBOT-Y": round(st.pose.y, 2), "ROBOT-O": round(math.degrees(st.pose.theta)),
+                           "POS-ACCURACY": round(st.pose.accuracy, 3), "POS-AMBIGUITY": st.pose.ambiguity})
+        if st.battery is not None:
+            values["BATTERY-LEVEL"] = round(st.battery, 3)
+        cells = [f"{n} {values.get(n, '-')} [dim]{st.rate(n):.0f}Hz[/]" for n in FLUENTS]
+        for i in range(0, len(cells), 2):
+            fl.add_row(*cells[i:i + 2])
+        layout["mid"].update(Panel(fl, title="fluents · update rate"))
+        layout["bottom"].split_row(Layout(name="plan"), Layout(name="log"))
+        plan_lines = _active_part(st.plan)
+        layout["plan"].update(Panel(Text("\n".join(plan_lines)), title="plan"))
+        reqs = [f"{r['id']} {r['item'][:12]} → {r['to'][:12]} {r['status']}" for r in st.requests[-3:]]
+        layout["log"].update(Panel(Group(Text("\n".join(reqs)), Text("\n".join(st.events), style="dim")), title="requests · events"))
+        return layout
+
+
+def _active_part(plan: str) -> list[str]:
+    """The ACTIVE-PRIMARIES part of the plan text (what the robot does now), trimmed."""
+    lines = (plan or "").splitlines()
+    start = next((i for i, l in enumerate(lines) if "ACTIVE-PRIMARIES" in l), 0)
+    return [l.strip()[:38] for l in lines[start:start + 8]]
+
+
+def console(duration: float | None = None) -> int:
+    st = ConsoleState()
+    stop = threading.Event()
+    with BusClient("rhino-console") as client:
+        _subscribe(client.bus, st)
+        threading.Thread(target=_poll_latched, args=(client.bus, st, stop), daemon=True).start()
+        fd = sys.stdin.fileno() if sys.stdin.isatty() else None
+        old = termios.tcgetattr(fd) if fd is not None else None
+        try:
+            if fd is not None:
+                tty.setcbreak(fd)
+            with Live(build(st), console=Console(), refresh_per_second=REFRESH, screen=True) as live:
+                t0 = time.monotonic()
+                while duration is None or time.monotonic() - t0 < duration:
+                    if fd is not None and select.select([fd], [], [], 1.0 / REFRESH)[0]:
+                        if os.read(fd, 1) in (b"q", b"Q"):
+                            break
+                    elif fd is None:
+                        time.sleep(1.0 / REFRESH)  # pacing the display, not plan time
+                    live.update(build(st))
+        finally:
+            stop.set()
+            if old is not None:
+                termios.tcsetattr(fd, termios.TCSADRAIN, old)
+    return 0
