@@ -1,0 +1,1 @@
+"""Recipe's capture server (`python -m modules.recipe.capture`, module `recipe`)."""

@@ -1,0 +1,9 @@
+"""The book's vision tasks as plain functions over camera frames (no processes, no bus).
+
+* `furniture.recognize_furniture` — is a known piece of furniture where the pose estimate puts
+  it, and how is the pose off (§6.4.2, Fig. 6.11; FIND-A-PREDICTED-LINE).
+* `letter.check_letter_colour` — the colour of the letter on a desk, before loading it.
+* `motion.watch_for_motion` / `motion.MotionWatcher` — image-region-with-motion events.
+
+The `recognition` operator module exposes the first two to processing servers.
+"""
