@@ -100,6 +100,22 @@ class Bus:
             self._declared.append(self.session.declare_queryable(key, lambda q, k=key: self._answer_latched(q, k)))
         self.publish_raw(key, payload)
 
+    def watch_matching(self, key: str, on_change: Callable[[bool], Any]) -> bool:
+        """`on_change(matching)` on the loop when subscribers to `key` appear or all vanish.
+
+        Returns whether some subscriber matches already. A publication made before a new
+        peer's routes are known is lost; events that must reach someone (unacknowledged
+        mail) wait for a match instead of guessing with a delay.
+        """
+        pub = self._publishers.get(key)
+        if pub is None:
+            with self._lock:
+                pub = self._publishers.get(key) or self.session.declare_publisher(key)
+                self._publishers[key] = pub
+        listener = pub.declare_matching_listener(lambda status: self.loop.post(lambda: on_change(status.matching)))
+        self._declared.append(listener)
+        return bool(pub.matching_status.matching)
+
     def _answer_latched(self, query: zenoh.Query, key: str) -> None:
         # Replying needs no module state, so it is safe on zenoh's thread and never blocks.
         with query:

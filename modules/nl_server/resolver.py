@@ -1,0 +1,344 @@
+"""Reference resolution against the SATD map (book §3.1.2, step 3).
+
+The reference objects of a job — the furniture, rooms, doors and people its descriptions
+mention — must be objects of the map: exactly one object per description makes the job
+`resolved`; several make it `ambiguous`, with one reading per combination, each reading's
+term made specific ("the desk in room A-120" → "Michael's desk in room A-120") so that the
+robot can ask which one is meant; none makes it `impossible`, with the reason. The items to
+carry (the yellow book) are not map objects: they stay descriptions for the robot to find.
+
+An answer to the robot's question ("the first one", "Michael's desk") is resolved against
+the readings of that question (`context`). Times relative to the mail ("within ten minutes",
+"for 45 minutes") become absolute ones from the mail's date.
+
+The resolver takes a plain list of map objects (as `SatdMap.objects()` or the map server's
+`select` query give them), so tests and the CLI use it without a bus.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from datetime import datetime, timedelta
+from typing import Any, Iterable
+
+from modules.nl_server.generator import Generator, clock_text
+from modules.nl_server.terms import (
+    FURNITURE, Term, designator, is_designator, kind_group, kind_of, name_of, props, replace_at,
+)
+
+CATEGORIES = {"DESK": "desk", "TABLE": "table", "SHELF": "shelf", "WASTEBASKET": "wastebasket", "ROOM": "room",
+              "DOOR": "door", "PERSON": "person"}
+REFERENCE_KINDS = frozenset(CATEGORIES) | {"ROBOT", "ONE"}
+MAX_READINGS = 24
+_ROLES = {"PERSON": "person", "ROBOT": "person", "ROOM": "place", "DOOR": "door", "ONE": "answer"}
+_ANSWERS = frozenset({"CHOOSE", "YES", "NO"})
+
+
+@dataclass
+class Reading:
+    """One way to understand the mail: a specific term and the map objects it refers to."""
+
+    term: Term
+    refs: dict[str, str] = field(default_factory=dict)  # role (source, destination, person, ...) → map object
+    text: str = ""
+    times: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"term": str(self.term), "data": self.term.to_data(), "text": self.text, "refs": self.refs, "times": self.times}
+
+
+@dataclass
+class Resolution:
+    status: str  # resolved | ambiguous | impossible | unparsable
+    readings: list[Reading] = field(default_factory=list)
+    reason: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"status": self.status, "readings": [r.to_dict() for r in self.readings], "reason": self.reason}
+
+
+@dataclass(frozen=True)
+class Ref:
+    """A reference object's description inside a term: its role, where it is, what it says."""
+
+    role: str
+    path: tuple[int, ...]
+    designator: Term
+
+
+def references(term: Term) -> list[Ref]:
+    """The outermost reference descriptions in `term` (those nested in them only constrain them)."""
+    out: list[Ref] = []
+
+    def visit(t: Term, path: tuple[int, ...], role: str | None) -> None:
+        if is_designator(t):
+            kind = kind_of(t)
+            if kind == "LOC":
+                role = "destination"
+            elif kind in REFERENCE_KINDS:
+                out.append(Ref(role or _ROLES.get(kind, "furniture"), path, t))
+                return
+            for i, p in enumerate(t.args):
+                if isinstance(p, Term):
+                    sub = role if kind == "LOC" else ("owner" if p.head == "OWNER" else "source")
+                    for j, a in enumerate(p.args):
+                        if isinstance(a, Term):
+                            visit(a, path + (i, j), sub)
+            return
+        for i, a in enumerate(t.args):
+            if isinstance(a, Term):
+                visit(a, path + (i,), "destination" if t.head == "DESTINATION" else role if t.head in ("LOC", "ACHIEVE") else None)
+
+    visit(term, (), None)
+    seen: dict[str, int] = {}
+    named = []
+    for r in out:
+        seen[r.role] = seen.get(r.role, 0) + 1
+        named.append(r if seen[r.role] == 1 else Ref(f"{r.role}{seen[r.role]}", r.path, r.designator))
+    return named
+
+
+class Resolver:
+    def __init__(self, objects: Iterable[dict[str, Any]], robot: str = "rhino") -> None:
+        self.objects = [dict(o) for o in objects if isinstance(o, dict) and "name" in o and "category" in o]
+        self.by_name = {str(o["name"]): o for o in self.objects}
+        self.robot = {"name": robot, "category": "robot"}
+        self.people = sorted(str(o["name"]) for o in self.objects if o["category"] == "person")
+        self._memo: dict[Term, list[dict[str, Any]]] = {}
+
+    # ------------------------------------------------------------------ entry point
+    def resolve(self, content: Term | None, date: datetime | None = None, context: list[Term] | None = None) -> Resolution:
+        if content is None:
+            return Resolution("unparsable", [], "nothing to resolve")
+        date = date or datetime.now().astimezone()
+        if content.head in _ANSWERS or (context and is_designator(content)):
+            return self._answer(content, context or [], date)
+        if content.head == "AND":
+            return self._conjunction(content, date)
+        refs = references(content)
+        options: list[list[dict[str, Any]]] = []
+        for r in refs:
+            found = self.candidates(r.designator)
+            if not found:
+                return Resolution("impossible", [], self.explain(r.designator))
+            options.append(found)
+        times, late = self.times(content, date)
+        if late:
+            return Resolution("impossible", [], late)
+        readings: list[Reading] = []
+        same = ""
+        for combo in itertools.islice(itertools.product(*options), MAX_READINGS * 4):
+            bound = {r.role: str(o["name"]) for r, o in zip(refs, combo)}
+            if bound.get("source") and bound.get("source") == bound.get("destination"):
+                same = bound["source"]
+                continue  # the item would be where it already is
+            term = content
+            for r, o, found in zip(refs, combo, options):
+                if len(found) > 1:
+                    term = replace_at(term, r.path, self.specialize(r.designator, o, found))
+            readings.append(Reading(term, bound, Generator().text(term), times))
+            if len(readings) == MAX_READINGS:
+                break
+        if not readings:
+            return Resolution("impossible", [], f"the item would already be where it should go ({same})")
+        if len(readings) == 1:
+            return Resolution("resolved", readings)
+        vague = [f"{Generator().np(r.designator)} could be {' or '.join(str(o['name']) for o in found)}"
+                 for r, found in zip(refs, options) if len(found) > 1]
+        return Resolution("ambiguous", readings, "; ".join(vague))
+
+    # ------------------------------------------------------------------ map objects
+    def candidates(self, d: Term) -> list[dict[str, Any]]:
+        """The map objects a reference description fits (memoized: the map does not change)."""
+        if d in self._memo:
+            return self._memo[d]
+        kind = kind_of(d)
+        if kind == "ROBOT":
+            pool = [self.robot] if name_of(d) == self.robot["name"] else []
+        elif kind == "ONE":
+            pool = list(self.objects)
+        elif kind in CATEGORIES:
+            pool = [o for o in self.objects if o["category"] == CATEGORIES[kind]]
+        else:
+            pool = []
+        for p in props(d):
+            pool = [o for o in pool if self._fits(o, p)]
+        self._memo[d] = pool
+        return pool
+
+    def _fits(self, o: dict[str, Any], p: Term) -> bool:
+        value = p.args[0] if p.args else None
+        text = str(value).lower() if not isinstance(value, Term) else ""
+        name = str(o["name"]).lower()
+        if p.head == "COLOR":
+            return str(o.get("colour", "")).lower() == text
+        if p.head == "SIZE":
+            return str(o.get("size", "")).lower() == text
+        if p.head in ("NUMBER", "NAME"):
+            return name == text
+        if p.head == "FUNCTION":
+            room = self.by_name.get(str(o.get("room")), {})
+            return str(o.get("role", "")).lower() == text or text in name or str(room.get("role", "")).startswith(text)
+        if not isinstance(value, Term):
+            return False
+        if p.head == "OWNER":
+            if name_of(value) == "nobody":
+                return not o.get("owner") and o["category"] not in ("person", "room", "door") and "nobody" in name
+            owners = {str(c["name"]) for c in self.candidates(value)}
+            if o["category"] in ("room", "door"):
+                room = self.by_name.get(str(o.get("room")), o)
+                return bool(set(room.get("occupants") or []) & owners)
+            return o.get("owner") in owners
+        if p.head in ("IN", "OF"):
+            if o["category"] == "room":
+                return False
+            return o.get("room") in {str(c["name"]) for c in self.candidates(value)}
+        return False  # furniture is not on anything, nor with anyone
+
+    def specialize(self, d: Term, o: dict[str, Any], among: list[dict[str, Any]]) -> Term:
+        """A description of `o` that none of the other candidates fits."""
+        kind = kind_of(d)
+        if kind == "ROOM":
+            return designator("ROOM", Term("NUMBER", (str(o["name"]),)))
+        if kind == "DOOR":
+            return designator("DOOR", Term("OF", (designator("ROOM", Term("NUMBER", (str(o["room"]),))),)))
+        if kind in ("PERSON", "ROBOT"):
+            return d
+        if kind == "ONE" and str(o["category"]).upper() in FURNITURE:
+            d = designator(str(o["category"]).upper(), *props(d))
+        others = [c for c in among if c is not o]
+        have = {p.head for p in props(d)}
+        options = [("OWNER", o.get("owner"), lambda v: designator("PERSON", Term("NAME", (str(v).upper(),)))),
+                   ("COLOR", o.get("colour"), lambda v: str(v).upper()), ("SIZE", o.get("size"), lambda v: str(v).upper()),
+                   ("IN", o.get("room"), lambda v: designator("ROOM", Term("NUMBER", (str(v),))))]
+        key = {"OWNER": "owner", "COLOR": "colour", "SIZE": "size", "IN": "room"}
+        for head, value, make in options:
+            if value and head not in have and all(c.get(key[head]) != value for c in others):
+                return designator(kind_of(d), *props(d), Term(head, (make(value),)), det=d.head)
+        return designator(kind_of(d), *props(d), Term("NAME", (str(o["name"]).upper(),)), det=d.head)
+
+    def explain(self, d: Term) -> str:
+        """Why no map object fits a description, in words."""
+        for p in props(d):
+            for a in p.args:
+                if is_designator(a) and not self.candidates(a) and not (p.head == "OWNER" and name_of(a) == "nobody"):
+                    return self.explain(a)
+        kind = kind_of(d)
+        gen = Generator()
+        if kind in ("PERSON", "ROBOT"):
+            who = name_of(d) or "?"
+            known = ", ".join(self.people)
+            return f"I know no {kind.lower()} called {who.capitalize()} (the people I know: {known})"
+        place = next((p for p in props(d) if p.head in ("IN", "OF")), None)
+        loose = designator(kind, *(p for p in props(d) if p is not place))
+        found = self.candidates(loose) if place is not None else []
+        if found and len(props(loose)) == 0:
+            return f"there is no {kind.lower()} in {gen.np(_term0(place))}"
+        if found:
+            rooms = sorted({str(o.get("room")) for o in found if o.get("room")})
+            where = " and ".join(f"room {r}" for r in rooms)
+            return f"{gen.np(loose)} {'is' if len(found) == 1 else 'are'} in {where}, not in {gen.np(_term0(place))}"
+        phrase = gen.np(d)
+        return f"there is no {phrase[4:] if phrase.startswith('the ') else phrase} in my map"
+
+    # ------------------------------------------------------------------ answers and conjunctions
+    def _answer(self, content: Term, context: list[Term], date: datetime) -> Resolution:
+        if not context:
+            if content.head in _ANSWERS:
+                return Resolution("impossible", [], "this answers a question, but I have asked you none")
+            return self.resolve(content, date)
+        options: list[Reading] = []
+        for t in context:
+            options += self.resolve(t, date).readings
+        if not options:
+            return Resolution("impossible", [], "none of the options of my question can be done any more")
+        if content.head == "CHOOSE":
+            n = int(content.args[0])  # type: ignore[arg-type]
+            index = n - 1 if n > 0 else len(options) + n
+            if not 0 <= index < len(options):
+                return Resolution("impossible", [], f"there were only {len(options)} options")
+            return Resolution("resolved", [options[index]])
+        if content.head == "YES":
+            if len(options) == 1:
+                return Resolution("resolved", options)
+            return Resolution("ambiguous", options, "'yes' does not say which of the options you mean")
+        if content.head == "NO":
+            return Resolution("impossible", [], "you said no to every option")
+        fits = self._matching(content, options)
+        if len(fits) == 1:
+            return Resolution("resolved", fits)
+        if fits:
+            return Resolution("ambiguous", fits, f"{Generator().np(content)} fits {len(fits)} of the options")
+        return Resolution("impossible", [], f"none of the options fits {Generator().np(content)}")
+
+    def _matching(self, answer: Term, options: list[Reading]) -> list[Reading]:
+        """The options whose distinguishing objects `answer` describes."""
+        roles = {k for r in options for k in r.refs}
+        varying = [k for k in roles if len({r.refs.get(k) for r in options}) > 1] or sorted(roles)
+        described = [answer]
+        if kind_group(answer) == "one":  # "the one on Dieter's desk": the desk tells the options apart
+            described += [a for p in props(answer) if p.head in ("ON", "IN", "WITH") for a in p.args if is_designator(a)]
+        fitting = {str(o["name"]) for d in described if kind_group(d) != "item" for o in self.candidates(d)}
+        out = []
+        for r in options:
+            for k in varying:
+                o = self.by_name.get(r.refs.get(k, ""), {})
+                if o and (o["name"] in fitting or o.get("owner") in fitting or set(o.get("occupants") or []) & fitting):
+                    out.append(r)
+                    break
+        return out
+
+    def _conjunction(self, content: Term, date: datetime) -> Resolution:
+        parts = [self.resolve(t, date) for t in content.args if isinstance(t, Term)]
+        for i, part in enumerate(parts):
+            if part.status != "resolved" and part.status != "ambiguous":
+                return Resolution(part.status, [], f"sentence {i + 1}: {part.reason}")
+        readings = []
+        for combo in itertools.islice(itertools.product(*(p.readings for p in parts)), MAX_READINGS):
+            term = Term("AND", tuple(r.term for r in combo))
+            refs = {f"{i + 1}.{k}": v for i, r in enumerate(combo) for k, v in r.refs.items()}
+            times = {f"{i + 1}.{k}": v for i, r in enumerate(combo) for k, v in r.times.items()}
+            readings.append(Reading(term, refs, Generator().text(term), times))
+        reasons = "; ".join(p.reason for p in parts if p.reason)
+        return Resolution("resolved" if len(readings) == 1 else "ambiguous", readings, reasons)
+
+    # ------------------------------------------------------------------ time
+    @staticmethod
+    def times(content: Term, date: datetime) -> tuple[dict[str, Any], str]:
+        """Absolute times of the term's time specifications, and why a deadline is late (or '')."""
+        out: dict[str, Any] = {}
+        late = ""
+        for t in content.walk():
+            if t.head not in ("BEFORE", "WITHIN", "UNTIL", "FOR", "AT-TIME", "AFTER") or not t.args or not isinstance(t.args[0], Term):
+                continue
+            x = t.args[0]
+            when = _on_day(date, x) if x.head == "TIME" else date + _span(x) if x.head == "DURATION" else None
+            if when is None:
+                continue
+            key = {"BEFORE": "deadline", "WITHIN": "deadline", "UNTIL": "end", "FOR": "end", "AT-TIME": "at", "AFTER": "at"}[t.head]
+            out[key] = when.isoformat(timespec="seconds")
+            out[f"{key}_clock"] = when.strftime("%H:%M")
+            if t.head == "FOR":
+                out["start"] = date.isoformat(timespec="seconds")
+                out["duration_s"] = int(_span(x).total_seconds())
+            if key == "deadline" and when <= date:
+                late = f"the deadline {clock_text(x) if x.head == 'TIME' else out[f'{key}_clock']} had passed when the mail was sent ({date:%H:%M})"
+        if out:
+            out["mail_date"] = date.isoformat(timespec="seconds")
+        return out, late
+
+
+def _term0(p: Term | None) -> Term:
+    assert p is not None and isinstance(p.args[0], Term)
+    return p.args[0]
+
+
+def _on_day(date: datetime, t: Term) -> datetime:
+    hour, minute = (int(v) for v in str(t.args[0]).split(":"))
+    return date.replace(hour=hour, minute=minute, second=0, microsecond=0)
+
+
+def _span(d: Term) -> timedelta:
+    amount = int(d.args[0])  # type: ignore[arg-type]
+    return timedelta(hours=amount) if d.args[1] == "HOURS" else timedelta(minutes=amount)
