@@ -269,6 +269,12 @@ class Courier:
         if not self.adaptive:
             return
         closed = {room for room in self.km.doors if self.ip.fluents[f"DOOR-{room}-STATE"].value == "closed"}
+        goal = self.nav_goal
+        if goal is not None and self.km.room_of_place(goal) in closed and \
+                any(goal in (r.to, r.at) for r in self._active()) and self.ip.fluents["CLOSED-DOOR"].value is None:
+            # the door of the room the robot is driving to was just seen closed: do not wait
+            # for the navigation to fail, CLOSED-DOOR-TACTICS takes over at once
+            self._report_closed_door(ctx, goal)
         affected = [r.id for r in self._active()
                     if {self.km.room_of_place(p) for p in (r.to, r.at) if p != self.nav_goal} & closed]
         if affected:
@@ -329,6 +335,8 @@ class Courier:
         r.status, r.delivered_at, r.reason = "delivered", self.ip.now, None
         self.journal({"type": "state", "key": rid, "value": "delivered"})
         self._save(r)
+        if r.mode == "opportunity":
+            self.ip.fluents["NEW-REQUEST?"].set(True)  # P-1 drops its door check from the active plan
         self.trace("deliver", request=rid, item=r.item, to=r.to)
 
     def _opportunity_taken(self, ctx: Any, rid: str, room: str) -> None:
