@@ -283,6 +283,8 @@ class Courier:
     def _report_closed_door(self, ctx: Any, place: str) -> None:
         room = self.km.room_of_place(place)
         rid = next((r.id for r in self._active() if r.to == place or r.at == place), None)
+        if self.ip.fluents["CLOSED-DOOR"].value == (rid, room):
+            return  # already reported (by the assumption monitor or the navigation plan)
         self.trace("failure", request=rid, reason="door-closed", door=room)
         self.ip.fluents["CLOSED-DOOR"].set((rid, room))
 
