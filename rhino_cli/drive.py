@@ -1,9 +1,9 @@
-"""`rhino drive PLACE...`: drive the robot along a route of map places on odometry alone.
+"""`rhino drive PLACE...`: drive the robot along a route of map places.
 
-A demonstration of the functional layer (world, base server, map) before the navigation
-skills run: it inserts the doorways between rooms into the route and steers towards each
-waypoint with a proportional controller on the base server's odometry. The skill modules
-(planner, colli, localization) are the real navigation; this only shows the hardware loop.
+When colli is alive, every place is one ROBOT-GOTO of colli (`rhino/colli/act/goto`: planner,
+localization, dynamic window). Otherwise, as a demonstration of the functional layer alone, it
+inserts the doorways between rooms into the route and steers towards each waypoint with a
+proportional controller on the base server's odometry.
 """
 
 from __future__ import annotations
@@ -49,6 +49,9 @@ def drive(places: list[str], timeout: float = 120.0) -> int:
         except ValueError as exc:
             print(f"rhino drive: {exc}", file=sys.stderr)
             return 2
+    with BusClient("rhino-drive") as client:
+        if "colli" in client.bus.alive_modules(0.5):
+            return _drive_colli(client.bus, satd, places, timeout)
     done = threading.Event()
     state: dict[str, object] = {"wps": None, "i": 0}
     with BusClient("rhino-drive") as client:
@@ -82,3 +85,28 @@ def drive(places: list[str], timeout: float = 120.0) -> int:
         time.sleep(0.1)
     print("arrived" if ok else "gave up: route not completed in time", file=sys.stderr)
     return 0 if ok else 1
+
+
+def _drive_colli(bus, satd: SatdMap, places: list[str], timeout: float) -> int:
+    """One colli goto per place, in order; stops at the first failure."""
+    from tcx.actions import ActionClient
+
+    client = ActionClient(bus, "colli", "goto")
+    time.sleep(0.3)  # let the result and feedback subscriptions reach colli
+    deadline = time.monotonic() + timeout
+    for name in places:
+        x, y, th = satd.resolve_pose(name)
+        done = threading.Event()
+        out: list = []
+        client.send_goal({"goal": [x, y, th]}, lambda r: (out.append(r), done.set()))
+        if not done.wait(max(0.0, deadline - time.monotonic())):
+            print(f"gave up: {name} not reached in time", file=sys.stderr)
+            return 1
+        res = out[0]
+        if res.status != "succeeded":
+            print(f"goto {name} {res.status}: {res.reason} {res.data or ''}", file=sys.stderr)
+            return 1
+        d = res.data or {}
+        print(f"reached {name} at ({d.get('x', 0.0):.2f}, {d.get('y', 0.0):.2f}) with colli", file=sys.stderr)
+    print("arrived", file=sys.stderr)
+    return 0

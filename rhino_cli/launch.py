@@ -46,23 +46,27 @@ def up(speed: float | None, scenario: str | None, seed: int | None, inproc: bool
     if sup.running():
         _say("rhino is already up (run `rhino down` first)")
         return 1
+    clock_of_day = "12:00"
     if scenario:
         from maps.satd import SatdMap
         from world.scenario import ScenarioError, load_scenario
 
         try:
-            load_scenario(scenario, SatdMap.load())
+            clock_of_day = load_scenario(scenario, SatdMap.load()).clock_of_day(0)[:5]
         except (ScenarioError, OSError) as exc:
             _say(f"rhino up: {exc}")
             return 2
     (run / "logs").mkdir(parents=True, exist_ok=True)
+    (run / "src_agent.journal").unlink(missing_ok=True)  # a new system starts with no requests
     env = dict(os.environ)
     env.update({
         "RHINO_RUN": str(run), "RHINO_PYTHON": sys.executable,
         "RHINO_SPEED": "" if speed is None else str(speed),
         "RHINO_SCENARIO": str(Path(scenario).resolve()) if scenario else "",
         "RHINO_SEED": "" if seed is None else str(seed),
+        "RHINO_CLOCK_OF_DAY": clock_of_day,
         "RHINO_SPLIT": "false" if inproc else "true", "RHINO_INPROC": "true" if inproc else "false",
+        "RHINO_SRC": "false" if inproc or os.environ.get("RHINO_SRC", "true").lower() in ("0", "false", "no") else "true",
         "PYTHONPATH": os.pathsep.join(filter(None, [str(paths.ROOT), os.environ.get("PYTHONPATH")])),
     })
     t0 = time.monotonic()
@@ -91,8 +95,27 @@ def up(speed: float | None, scenario: str | None, seed: int | None, inproc: bool
                     _say(f"--- last lines of {name}'s log:\n{_tail(run / 'logs' / f'{name}.log')}")
                 return 1
             time.sleep(0.1)
+        if "localization" in expected:
+            _tell_start_pose(client.bus, scenario)
+        client.bus.call(keys.srv("world", "pause"), {"paused": False})  # sim time starts when everybody is there
     _say(f"rhino is up: {len(expected)} modules alive after {time.monotonic() - t0:.1f} s")
     return 0
+
+
+def _tell_start_pose(bus: Any, scenario: str | None) -> None:
+    """Tell the localization where the world put the robot: the scenario's start pose (or the default one)."""
+    from maps.satd import SatdMap
+    from world.scenario import load_scenario, parse_scenario
+
+    satd = SatdMap.load()
+    sc = load_scenario(scenario, satd) if scenario else parse_scenario("name: default\n", "<default>", satd)
+    x, y, th = sc.robot.pose
+    try:
+        reply = bus.call(keys.srv("localization", "set_pose"), {"x": x, "y": y, "theta": th}, timeout=3.0)
+        if not reply.ok:
+            _say(f"localization did not take the start pose: {reply.error}")
+    except Exception as exc:  # noqa: BLE001 - the system is up; the robot can still localize globally
+        _say(f"could not tell localization the start pose: {exc}")
 
 
 def _tail(path: Path, n: int = 12) -> str:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from rhino_cli import mail_cmd, nl_cmd
+
 
 def _positive(text: str) -> float:
     try:
@@ -80,6 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("key")
     b.add_argument("args", nargs="?", default="{}")
     b.add_argument("--timeout", type=float, default=3.0)
+    mail_cmd.add_parser(sub)
+    nl_cmd.add_parser(sub)
     return p
 
 
@@ -120,6 +124,10 @@ def main(argv: list[str] | None = None) -> int:
         from rhino_cli.console import console
 
         return console(args.duration)
+    if args.command == "mail":
+        return mail_cmd.run(args)
+    if args.command == "nl":
+        return nl_cmd.run(args)
     if args.command == "bus":
         if args.bus_command == "list":
             return bus_tools.list_keys(args.duration)

@@ -16,6 +16,16 @@ MODULES: dict[str, str] = {
     "pantilt_server": "modules.pantilt_server.node:PanTiltServer",
     "buttons_server": "modules.buttons_server.node:ButtonsServer",
     "speech_server": "modules.speech_server.node:SpeechServer",
+    "mail_stub": "modules.mail_stub.node:MailStub",
+    "email_server": "modules.email_server.node:EmailServer",
+    "nl_server": "modules.nl_server.node:NlServer",
+    "localization": "modules.localization.node:Localization",
+    "door_estimator": "modules.door_estimator.node:DoorEstimatorNode",
+    "planner": "modules.planner.node:PlannerNode",
+    "colli": "modules.colli.node:Colli",
+    "active_localization": "modules.active_localization.node:ActiveLocalization",
+    "recipe": "modules.recipe.capture.node:CaptureServer",
+    "src_agent": "src_agent.node:SrcAgent",
 }
 
 

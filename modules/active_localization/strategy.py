@@ -107,7 +107,9 @@ class ActiveLocalizer:
         self.resolution = resolution
         self.origin = (satd.bounds[0], satd.bounds[1])
         static = np.zeros_like(satd.occupancy_grid(LASER_HEIGHT, resolution))
-        for h in np.arange(0.05, params.robot_height, 0.05):
+        heights = {float(h) for h in np.arange(0.05, params.robot_height, 0.05)}  # plus the boxes' own extents:
+        heights |= {z for b in satd.boxes() for z in (b.z0, b.z1) if 0.0 < z < params.robot_height}  # desk tops fall between samples
+        for h in sorted(heights):
             static |= satd.occupancy_grid(float(h), resolution)
         self._static_grid = static
         self._static_segs = Segments.from_boxes([b for b in satd.boxes() if b.seen_at(LASER_HEIGHT)])

@@ -6,7 +6,8 @@ Every control cycle the collision avoidance picks a translational and rotational
 * the *dynamic window*: only velocities reachable from the current ones within one cycle under
   the acceleration limits (`maps.b21`), capped by the travel mode's speeds;
 * *admissible* velocities: the robot, driving the circular arc of (v, w), can still brake to a
-  stop before the first obstacle on that arc (v <= sqrt(2 a d));
+  stop before the first obstacle on that arc (v <= sqrt(2 a d); with a reaction `latency`, the
+  distance driven before the next command takes effect counts too);
 * the *objective*: progress along the planner's navigation function (the drop in cost-to-go
   from here to where the arc leads), alignment with the policy's heading there, clearance to
   obstacles, and speed; the travel mode sets the weights and the safety margin.
@@ -45,6 +46,7 @@ class NavigationFunction(Protocol):
 @dataclass(frozen=True)
 class DwaParams:
     dt: float = 0.1  # s: control cycle
+    latency: float = 0.0  # s from sensing to the next command taking effect: the robot drives on that long before it brakes
     horizon: float = 2.0  # s: arcs are checked this far ahead
     step: float = 0.1  # s: arc sampling
     lookahead: float = 1.0  # s: progress and heading are judged where the arc is after this
@@ -145,7 +147,8 @@ class Dwa:
         t_free = np.where(first > 0, self.times[np.maximum(first - 1, 0)], 0.0)
         t_free = np.where(first == len(self.times), p.horizon, t_free)
         free = V * t_free
-        admissible = (V <= np.sqrt(2.0 * p.accel * free) + 1e-9) & ((first > 0) | (V == 0.0))
+        stopping = V * p.latency + V**2 / (2.0 * p.accel)  # reaction distance plus braking distance
+        admissible = (stopping <= free + 1e-9) & ((first > 0) | (V == 0.0))
         if goal is not None:
             dist = math.hypot(goal[0] - x0, goal[1] - y0)
             if dist < p.stop_distance:

@@ -145,6 +145,7 @@ class Mcl:
         self.w_fast = 0.0
         self._spread = math.inf
         self._anchor: tuple[float, float, float] | None = None  # last confident pose, moved by odometry
+        self._hyps: list[Hypothesis] | None = None  # the maxima of the current particle set, once computed
 
     @classmethod
     def from_map(cls, satd: SatdMap, resolution: float = 0.05, params: MclParams = MclParams(),
@@ -204,6 +205,7 @@ class Mcl:
         self._set(x, y, th)
 
     def _set(self, x: np.ndarray, y: np.ndarray, th: np.ndarray) -> None:
+        self._hyps = None
         self.xs, self.ys, self.ths = x, y, wrap(th)
         self.w = np.full(x.size, 1.0 / x.size)
         self.w_slow = self.w_fast = 0.0
@@ -248,6 +250,7 @@ class Mcl:
         tr = trans + self.rng.normal(0, math.sqrt(a3 * trans**2 + a4 * (rot1**2 + rot2**2)), n)
         r2 = rot2 + self.rng.normal(0, math.sqrt(a1 * rot2**2 + a2 * trans**2), n)
         h = self.ths + r1
+        self._hyps = None
         self.xs = self.xs + tr * np.cos(h)
         self.ys = self.ys + tr * np.sin(h)
         self.ths = wrap(h + r2)
@@ -305,8 +308,13 @@ class Mcl:
         var = sum(h.weight * float(np.linalg.eigvalsh(h.cov[:2, :2])[-1]) for h in hyps)
         self._spread = math.sqrt(var + max(0.0, 1.0 - inside) * 1.0)
 
-    def update_scan(self, ranges: np.ndarray, angles: np.ndarray) -> None:
-        """Weight the particles by a laser scan, then resample / inject when needed."""
+    def update_scan(self, ranges: np.ndarray, angles: np.ndarray, weight: float = 1.0) -> None:
+        """Weight the particles by a laser scan, then resample / inject when needed.
+
+        `weight` (0..1] tempers the scan's evidence: a scan taken from the same standpoint as the
+        previous one is not independent of it (the same surfaces, the same systematic errors), so
+        a standing robot can give its repeated scans a small weight and still notice a change of
+        fit (the likelihood averages, and so the recovery, do not depend on it)."""
         # A large (spread-out) set is weighted with a third of the beams: the cost stays bounded
         # and, with at most `independent_beams` counted, the weights hardly change.
         step = self.p.beam_step * (3 if self.xs.size > self.p.n_max else 1)
@@ -320,7 +328,7 @@ class Mcl:
         else:
             self.w_slow += self.p.alpha_slow * (w_avg - self.w_slow)
             self.w_fast += self.p.alpha_fast * (w_avg - self.w_fast)
-        logw = np.log(self.w) + ll * self._beam_count(n_beams)
+        logw = np.log(self.w) + ll * self._beam_count(n_beams) * min(max(weight, 0.0), 1.0)
         logw -= logw.max()
         w = np.exp(logw)
         self.w = w / w.sum()
@@ -330,6 +338,7 @@ class Mcl:
         if n_eff < self.p.ess_threshold * self.xs.size or inject > 0.0:
             self._resample(inject)
         hyps = self._clusters()
+        self._hyps = hyps  # estimate() right after a scan reuses them (until the particles move)
         self._update_spread(hyps)
         best = hyps[0]
         if best.weight >= 0.9 and best.diameter <= self.p.anchor_diameter and self.w_fast >= 0.95 * self.w_slow:
@@ -387,7 +396,8 @@ class Mcl:
         """Pose of the global maximum, its accuracy, and the ambiguity of the belief."""
         if self.xs.size == 0:
             raise RuntimeError("the filter has no belief yet: call init_pose, init_hypotheses or init_global")
-        hyps = self._clusters()
+        hyps = self._hyps if self._hyps is not None else self._clusters()
+        self._hyps = hyps
         best = hyps[0]
         ambiguity = sum(1 for h in hyps if h.weight >= self.p.cluster_weight)
         ratio = self.w_fast / self.w_slow if self.w_slow > 0 else 1.0

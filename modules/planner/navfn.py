@@ -130,7 +130,10 @@ class NavGrid:
         self.params = params
         self.resolution = params.resolution
         self.origin = (satd.bounds[0], satd.bounds[1])
-        heights = np.arange(0.05, params.robot_height, 0.05)
+        # Sampled heights plus every box's own extent: a desk top (0.71..0.75 m) lies between
+        # samples 0.05 m apart (0.05 * 15 is 0.7500000000000001 in floating point).
+        heights = sorted({float(h) for h in np.arange(0.05, params.robot_height, 0.05)}
+                         | {z for b in satd.boxes() for z in (b.z0, b.z1) if 0.0 < z < params.robot_height})
         static = np.zeros_like(satd.occupancy_grid(LASER_HEIGHT, self.resolution))
         for h in heights:
             static |= satd.occupancy_grid(float(h), self.resolution)

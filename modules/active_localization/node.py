@@ -1,0 +1,211 @@
+"""The active localization process: moves that tell the pose hypotheses apart (book §3.1.1, §6.4.4).
+
+Action `rhino/active_localization/act/localize` {max_steps?: int} → feedback {step, ambiguity,
+accuracy, entropy, move?} → success {x, y, theta, steps} once the localization reports one
+narrow maximum (its `localized`), or failure `no-informative-move` | `max-steps` | `module-down`
+(data {module}).
+
+Each step reads the local maxima of the belief (`rhino/localization/pose` hypotheses), asks
+`ActiveLocalizer.next_move` for the relative move with the least expected entropy, and drives it
+leg by leg through colli's `goto` (each leg's target is the leg applied to the current best
+estimate; `require_localized: false`, since not being localized is the point). After a move the
+belief gets `settle` sim seconds of scans before the next decision. The door estimator's
+confident door angles go into the predicted scans and the safety check of the moves. With a
+single maximum that is not yet `localized` (too wide, or not confirmed from a second standpoint)
+no move tells hypotheses apart; the robot then turns on the spot by 90 degrees (a look-around
+step) so that the filter sees other surfaces.
+The map comes from `maps/<map>.yaml` directly.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from maps.satd import SatdMap
+from modules.active_localization.strategy import ActiveLocalizer, Decision, PoseHypothesis
+from tcx import keys
+from tcx.actions import ActionClient, ActionServer, GoalHandle
+from tcx.messages import ActionResult, DoorState, PoseEstimate
+from tcx.module import Module
+
+log = logging.getLogger(__name__)
+
+POSE = keys.data("localization", "pose")
+DOORS = keys.data("door_estimator", "door/*")
+LEG_TOLERANCE = 0.2  # m
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+@dataclass
+class Episode:
+    handle: GoalHandle
+    max_steps: int
+    started: float
+    step: int = 0
+    legs: list[tuple[float, float]] = dataclasses.field(default_factory=list)
+    goto_id: str | None = None
+    waiting_since: float | None = None  # sim time from which a fresh estimate is awaited
+    timer: Any = None
+
+
+class ActiveLocalization(Module):
+    """Relative moves that minimise the expected entropy of the pose belief, executed by colli."""
+
+    NAME = "active_localization"
+    PARAMS = {"map": "a-wing", "max_steps": 6, "settle": 1.5}
+
+    def setup(self) -> None:
+        self.satd = SatdMap.load(self.params["map"])
+        self.localizer = ActiveLocalizer(self.satd)
+        self.doors: dict[str, float] = {}
+        self.pose: PoseEstimate | None = None
+        self.episode: Episode | None = None
+        self.outcomes: dict[str, int] = {}
+        self.bus.subscribe(POSE, PoseEstimate, self._on_pose, latest=True)
+        self.bus.subscribe(DOORS, DoorState, self._on_door)
+        self.goto = ActionClient(self.bus, "colli", "goto")
+        self.server = ActionServer(self.bus, self.NAME, "localize", self._on_goal, self._on_cancel)
+        self.bus.watch_alive(self._on_alive)
+
+    # ------------------------------------------------------------------ inputs
+    def _on_alive(self, name: str, up: bool) -> None:
+        if name == "door_estimator" and up:
+            self.bus.call_async(keys.srv("door_estimator", "register"), {"client": self.NAME, "doors": "all"}, self._on_registered)
+        if not up and name == "localization" and self.episode is not None:
+            self._finish("failed", "module-down", module=name)
+
+    def _on_registered(self, reply: Any) -> None:
+        if reply is None or not reply.ok:
+            return
+        for name, b in ((reply.data or {}).get("doors") or {}).items():
+            if isinstance(b, dict) and b.get("state") in ("open", "closed", "ajar") and isinstance(b.get("angle"), (int, float)):
+                self.doors[name] = float(b["angle"])
+        self.localizer.set_door_angles(self.doors)
+
+    def _on_door(self, msg: DoorState, _key: str) -> None:
+        if msg.door in self.satd.doors and msg.state in ("open", "closed", "ajar"):
+            if abs(self.doors.get(msg.door, -1.0) - msg.angle) > math.radians(5.0):
+                self.doors[msg.door] = min(max(msg.angle, 0.0), math.pi / 2)
+                self.localizer.set_door_angles(self.doors)
+
+    def _on_pose(self, msg: PoseEstimate, _key: str) -> None:
+        self.pose = msg
+        ep = self.episode
+        if ep is not None and ep.waiting_since is not None and msg.t >= ep.waiting_since:
+            ep.waiting_since = None
+            self._decide()
+
+    # ------------------------------------------------------------------ the action
+    def _on_goal(self, handle: GoalHandle) -> None:
+        steps = handle.args.get("max_steps", self.params["max_steps"])
+        if isinstance(steps, bool) or not isinstance(steps, int) or not 0 <= steps <= 50:
+            raise ValueError("max_steps must be an integer between 0 and 50")
+        if self.episode is not None:
+            self._finish("cancelled")
+        self.localizer.reset()
+        self.localizer.p = dataclasses.replace(self.localizer.p, max_steps=steps)
+        now = self.clock.now()
+        self.episode = Episode(handle, steps, now, waiting_since=now)
+        log.info("active localization: up to %d moves", steps)
+
+    def _on_cancel(self, handle: GoalHandle) -> None:
+        if self.episode is not None and self.episode.handle is handle:
+            self._finish("cancelled")
+        else:
+            handle.cancelled()
+
+    def _finish(self, outcome: str, reason: str = "", **data: Any) -> None:
+        ep, self.episode = self.episode, None
+        if ep is None:
+            return
+        if ep.timer is not None:
+            ep.timer.cancel()
+        if ep.goto_id is not None:
+            self.goto.cancel(ep.goto_id)
+        key = reason or outcome
+        self.outcomes[key] = self.outcomes.get(key, 0) + 1
+        if outcome == "succeeded":
+            ep.handle.succeed(**data)
+        elif outcome == "cancelled":
+            ep.handle.cancelled()
+        else:
+            ep.handle.fail(reason, **data)
+        log.info("active localization %s%s after %d moves", outcome, f" ({reason})" if reason else "", ep.step)
+
+    def _decide(self) -> None:
+        ep, est = self.episode, self.pose
+        if ep is None or est is None:
+            return
+        hyps = [PoseHypothesis(*h[:4]) for h in est.hypotheses if len(h) >= 4]
+        decision: Decision = self.localizer.next_move(hyps, est.ambiguity, est.accuracy)
+        move = decision.move
+        legs = list(move.legs) if move is not None else []
+        if est.localized:
+            reason = "localized"
+        elif move is None and est.ambiguity == 1:
+            # One maximum, too wide or not yet tested from another standpoint: no move tells
+            # hypotheses apart, but turning on the spot (safe for a round robot anywhere) shows
+            # the filter new surfaces.
+            reason, legs = "look-around", [(math.copysign(math.pi / 2, 1 - 2 * (ep.step % 2)), 0.0)]
+        else:
+            reason = decision.reason
+        ep.handle.feedback(step=ep.step, ambiguity=est.ambiguity, accuracy=est.accuracy, entropy=decision.entropy,
+                           localized=est.localized, move=[[math.degrees(t), d] for t, d in legs] if legs else None)
+        if reason == "localized":
+            self._finish("succeeded", x=est.x, y=est.y, theta=est.theta, steps=ep.step)
+        elif ep.step >= ep.max_steps:
+            self._finish("failed", "max-steps", ambiguity=est.ambiguity, accuracy=est.accuracy, steps=ep.step)
+        elif not legs:
+            self._finish("failed", "no-informative-move" if reason != "max-steps" else reason,
+                         ambiguity=est.ambiguity, accuracy=est.accuracy, steps=ep.step)
+        else:
+            ep.step += 1
+            ep.legs = legs
+            log.info("move %d (%s): %s (entropy %.2f%s)", ep.step, reason, [(round(math.degrees(t)), d) for t, d in legs],
+                     decision.entropy, f" -> {move.expected_entropy:.2f} expected" if move is not None else "")
+            self._next_leg()
+
+    def _next_leg(self) -> None:
+        ep, est = self.episode, self.pose
+        if ep is None or est is None:
+            return
+        if not ep.legs:  # move done: let the belief take in a few scans, then decide again
+            delay = self.clock.wall_delay(self.params["settle"])
+            ep.timer = self.loop.call_later(delay, lambda e=ep: self._settled(e))
+            return
+        turn, dist = ep.legs.pop(0)
+        th = _wrap(est.theta + turn)
+        goal = [est.x + dist * math.cos(th), est.y + dist * math.sin(th), th]
+        ep.goto_id = self.goto.send_goal({"goal": goal, "tolerance": LEG_TOLERANCE, "require_localized": False},
+                                         lambda r, e=ep: self._on_leg(e, r))
+
+    def _on_leg(self, ep: Episode, res: ActionResult) -> None:
+        if ep is not self.episode:
+            return
+        ep.goto_id = None
+        if res.status == "succeeded":
+            self._next_leg()
+            return
+        if res.reason in ("server-lost", "unavailable", "module-down") or res.reason.startswith("rejected"):
+            self._finish("failed", "module-down", module=(res.data or {}).get("module", "colli"), detail=res.reason)
+            return
+        log.info("leg ended %s (%s): deciding again from here", res.status, res.reason)
+        ep.legs = []  # blocked or unreachable under the believed pose: what was seen still counts
+        self._next_leg()
+
+    def _settled(self, ep: Episode) -> None:
+        if ep is self.episode:
+            ep.timer = None
+            ep.waiting_since = self.clock.now()
+
+    def info(self) -> dict[str, Any]:
+        ep = self.episode
+        return {"active": ep is not None, "step": ep.step if ep else None, "outcomes": dict(self.outcomes),
+                "doors_known": len(self.doors)}

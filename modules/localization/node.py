@@ -1,0 +1,296 @@
+"""The localization process: Monte Carlo localization on every laser scan (book §2.3.1, §3.1.1).
+
+Input: the merged laser scan `rhino/laser_server/scan` (its `odom` is the odometry pose at the
+scan). On every scan the particles are moved by the odometry since the previous one and, when
+the robot has moved (or `idle_period` sim seconds have passed, so that a robot turned while
+standing is noticed), weighted by the scan. Output, for every scan: `rhino/localization/pose`
+(`PoseEstimate`: ROBOT-X/Y/O, POS-ACCURACY, POS-AMBIGUITY, the local maxima best first) and the
+progress report for the world's backpressure.
+
+Services: `srv/set_pose` {x, y, theta, sigma_xy?, sigma_theta?} (position tracking from a known
+pose: what `rhino up --scenario` tells it), `srv/global` {} (uniform belief: global
+localization). It starts globally unless `--set initial_pose=[x, y, theta]` says otherwise.
+
+Keeping up: the sensor update must fit the wall time one scan period takes at the current
+speed. The cost per update is measured; when it exceeds `budget` of that period the filter uses
+fewer beams and fewer particles (levels of `LEVELS`), when it is far below it goes back up.
+Lag (sim now − t of the last processed scan) and the level are in the status info.
+
+Reconnection: about once per sim second it publishes {"pose", "odom", "t"} (the estimate with
+the odometry pose it belongs to) as its configuration; after a restart the HLI hands it back
+and `restore` resumes tracking there, moved on by the odometry since — no global search.
+
+The map comes from `maps/<map>.yaml` directly (the SATD file is static), not over the bus.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import time
+from collections import deque
+from typing import Any
+
+import numpy as np
+
+from maps.satd import SatdMap
+from modules.localization.mcl import Estimate, Mcl, MclParams
+from tcx import keys
+from tcx.messages import LaserScan, PoseEstimate, floats
+from tcx.module import Module
+
+log = logging.getLogger(__name__)
+
+SCAN = keys.data("laser_server", "scan")
+POSE = keys.data("localization", "pose")
+BEAMS = 360
+# (beam_step, n_max): the cost levels of the sensor update, cheapest last.
+LEVELS = ((4, 5000), (6, 3000), (9, 2000), (12, 1500))
+MAX_HYPOTHESES = 10
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _compose(p: tuple[float, float, float], d: tuple[float, float, float]) -> tuple[float, float, float]:
+    c, s = math.cos(p[2]), math.sin(p[2])
+    return (p[0] + c * d[0] - s * d[1], p[1] + s * d[0] + c * d[1], _wrap(p[2] + d[2]))
+
+
+def _relative(a: tuple[float, float, float], b: tuple[float, float, float]) -> tuple[float, float, float]:
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return (c * dx + s * dy, -s * dx + c * dy, _wrap(b[2] - a[2]))
+
+
+def _pose3(value: Any, what: str) -> tuple[float, float, float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise ValueError(f"{what} must be [x, y, theta]")
+    out = tuple(float(v) for v in value)
+    if not all(math.isfinite(v) for v in out):
+        raise ValueError(f"{what} must be finite")
+    return out  # type: ignore[return-value]
+
+
+def _number(args: dict[str, Any], name: str, default: float | None = None) -> float:
+    v = args.get(name, default)
+    if v is None or isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ValueError(f"{name!r} must be a finite number")
+    return float(v)
+
+
+class Localization(Module):
+    """Monte Carlo localization: pose, accuracy and ambiguity from laser scans and odometry."""
+
+    NAME = "localization"
+    PARAMS = {
+        "map": "a-wing", "initial_pose": None, "seed": 0, "resolution": 0.05,
+        "localized_accuracy": 0.5,  # m: `localized` needs ambiguity 1 and accuracy below this
+        "lost_accuracy": 1.0,  # m: a maximum this wide (or several) means lost (see _localized)
+        "lost_ratio": 0.9,  # scans fitting this much worse than they used to (w_fast / w_slow) mean lost too
+        "min_move": 0.03, "min_turn": math.radians(1.5),  # motion that triggers a sensor update
+        "idle_period": 0.5,  # sim s: sensor update at least this often when standing (a turned robot is noticed)
+        "idle_weight": 0.25,  # evidence of a scan from the same standpoint as the last update
+        "retest_move": 0.5, "retest_turn": math.radians(45.0),  # motion that confirms a regained belief
+        "budget": 0.6,  # share of a scan period's wall time the sensor update may take
+        "config_period": 1.0,  # sim s between published configurations
+    }
+
+    def setup(self) -> None:
+        self.satd = SatdMap.load(self.params["map"])
+        self.level = 0
+        self.mcl = Mcl.from_map(self.satd, float(self.params["resolution"]), self._mcl_params(), seed=int(self.params["seed"]))
+        self.pending: tuple[str, Any] | None = None  # (set_pose|restore, pose) applied at the next scan
+        self.trusted = False  # the belief is a pose to act on (see _localized)
+        self.regained_at: tuple[float, float, float] | None = None
+        self.low_fit = False
+        self.mode = "global"
+        initial = self.params["initial_pose"]
+        if initial not in (None, "", []):
+            self.pending = ("set_pose", (_pose3(initial, "initial_pose"), (0.1, math.radians(5.0))))
+            self.mode = "tracking"
+        else:
+            self.mcl.init_global()
+        self.estimate: Estimate | None = None
+        self.last_update_odom: tuple[float, float, float] | None = None
+        self.last_update_t = -math.inf
+        self.last_t: float | None = None
+        self.last_odom: tuple[float, float, float] | None = None
+        self.last_config_t = -math.inf
+        self.scans = self.updates = self.dropped = 0
+        self.cost_ema = 0.0
+        self.costs: deque[float] = deque(maxlen=50)
+        self.lags: deque[float] = deque(maxlen=100)
+        self.sim_lag = 0.0
+        self.bus.subscribe(SCAN, LaserScan, self._on_scan, latest=True)
+        self.bus.serve(keys.srv(self.NAME, "set_pose"), self._set_pose)
+        self.bus.serve(keys.srv(self.NAME, "global"), self._global)
+
+    def _mcl_params(self) -> MclParams:
+        step, n_max = LEVELS[self.level]
+        return MclParams(beam_step=step, n_max=n_max)
+
+    # ------------------------------------------------------------------ services
+    def _set_pose(self, args: dict[str, Any]) -> dict[str, Any]:
+        pose = (_number(args, "x"), _number(args, "y"), _wrap(_number(args, "theta")))
+        sigma = (_number(args, "sigma_xy", 0.1), _number(args, "sigma_theta", math.radians(5.0)))
+        if not (0.0 < sigma[0] <= 20.0 and 0.0 < sigma[1] <= 2 * math.pi):
+            raise ValueError("sigma_xy must be in (0, 20] m and sigma_theta in (0, 2 pi] rad")
+        if not (self.satd.bounds[0] <= pose[0] <= self.satd.bounds[2] and self.satd.bounds[1] <= pose[1] <= self.satd.bounds[3]):
+            raise ValueError(f"pose ({pose[0]:.2f}, {pose[1]:.2f}) lies outside the map")
+        self.pending = ("set_pose", (pose, sigma))
+        self.mode = "tracking"
+        log.info("pose set to (%.2f, %.2f, %.1f deg)", pose[0], pose[1], math.degrees(pose[2]))
+        return {"pose": list(pose), "sigma": list(sigma)}
+
+    def _global(self, _args: dict[str, Any]) -> dict[str, Any]:
+        self.pending = None
+        self.mcl.init_global()
+        self.mode = "global"
+        self.trusted = False
+        self.last_update_t = -math.inf
+        log.info("global localization started (%d particles)", self.mcl.xs.size)
+        return {"particles": int(self.mcl.xs.size)}
+
+    def restore(self, config: dict[str, Any]) -> None:
+        pose, odom = config.get("pose"), config.get("odom")
+        if pose is None or odom is None:
+            return  # was not localized: a global search is what it was doing anyway
+        self.pending = ("restore", (_pose3(pose, "pose"), _pose3(odom, "odom")))
+        self.mode = "tracking"
+        log.info("restoring the pose (%.2f, %.2f, %.1f deg)", pose[0], pose[1], math.degrees(pose[2]))
+
+    # ------------------------------------------------------------------ scans
+    def _on_scan(self, msg: LaserScan, _key: str) -> None:
+        try:
+            ranges = floats(msg.ranges).astype(float)
+            odom = _pose3(msg.odom, "odom")
+            if ranges.shape[0] != BEAMS or not (0 < msg.increment < 0.1) or not (0 < msg.range_max <= 100):
+                raise ValueError(f"expected {BEAMS} beams with a sane geometry")
+        except ValueError as exc:
+            self.bus.count_malformed(SCAN, exc)
+            return
+        if self.last_t is not None and msg.t < self.last_t - 1.0:  # the world restarted: time went back
+            self.last_update_t = -math.inf
+        if self.last_t is not None and msg.t <= self.last_t and msg.t >= self.last_t - 1.0:
+            return  # an old scan delivered late
+        if self.last_t is not None and msg.t - self.last_t > 0.15:
+            self.dropped += int(round((msg.t - self.last_t) / 0.1)) - 1
+        self.last_t = msg.t
+        self.scans += 1
+        ranges = np.where(np.isfinite(ranges), np.clip(ranges, 0.0, msg.range_max), msg.range_max)
+        angles = msg.angle_min + msg.increment * np.arange(BEAMS)
+        moved = odom != self.last_odom
+        self.mcl.update_odometry(odom)
+        self.last_odom = odom
+        if self.pending is not None:
+            self._apply_pending(odom)
+            moved = True
+        due, moved_since = self._due(msg.t, odom)
+        if due:
+            t0 = time.perf_counter()
+            self.mcl.update_scan(ranges, angles, 1.0 if moved_since else self.params["idle_weight"])
+            self.estimate = self.mcl.estimate()
+            self._account(time.perf_counter() - t0)
+            self.last_update_odom, self.last_update_t = odom, msg.t
+            self.updates += 1
+        elif self.estimate is None or moved:
+            self.estimate = self.mcl.estimate()  # moved by odometry only
+        self._publish(msg.t, odom)
+        self.report_progress(msg.t)
+        self.sim_lag = max(0.0, self.clock.now() - msg.t)
+        self.lags.append(self.sim_lag)
+
+    def _apply_pending(self, odom: tuple[float, float, float]) -> None:
+        kind, data = self.pending  # type: ignore[misc]
+        self.pending = None
+        self.trusted = True  # told, not guessed
+        if kind == "set_pose":
+            pose, sigma = data
+            self.mcl.init_pose(*pose, sigma=sigma)
+        else:  # restore: the saved pose, moved on by the odometry since it was saved
+            pose, saved_odom = data
+            here = _compose(pose, _relative(saved_odom, odom))
+            self.mcl.init_pose(*here, sigma=(0.15, math.radians(5.0)))
+        self.last_update_t = -math.inf
+
+    def _due(self, t: float, odom: tuple[float, float, float]) -> tuple[bool, bool]:
+        """(update now, the robot moved since the last update)."""
+        if self.last_update_odom is None:
+            return True, True
+        d = _relative(self.last_update_odom, odom)
+        moved = math.hypot(d[0], d[1]) >= self.params["min_move"] or abs(d[2]) >= self.params["min_turn"]
+        return moved or t - self.last_update_t >= self.params["idle_period"], moved
+
+    def _account(self, cost: float) -> None:
+        """Adapt beams and particles to the wall time one scan period has at this speed."""
+        self.costs.append(cost)
+        if self.mcl.xs.size > LEVELS[0][1] * 2:
+            return  # a global belief costs what it costs; it shrinks by itself
+        self.cost_ema = cost if self.cost_ema == 0.0 else 0.9 * self.cost_ema + 0.1 * cost
+        period = 0.1 / max(self.clock.requested if self.clock.synced else 1.0, 1e-3)
+        budget = self.params["budget"] * period
+        level = self.level
+        if self.cost_ema > budget and level < len(LEVELS) - 1:
+            level += 1
+        elif self.cost_ema < 0.3 * budget and level > 0:
+            level -= 1
+        if level != self.level:
+            log.info("sensor update %.1f ms for a %.1f ms budget: level %d -> %d (beam step %d, at most %d particles)",
+                     self.cost_ema * 1e3, budget * 1e3, self.level, level, *LEVELS[level])
+            self.level = level
+            step, n_max = LEVELS[level]
+            self.mcl.p = dataclasses.replace(self.mcl.p, beam_step=step, n_max=n_max)
+            self.cost_ema = 0.5 * budget  # judge the new level by its own costs
+
+    def _localized(self, e: Estimate, odom: tuple[float, float, float]) -> bool:
+        """One narrow maximum (ambiguity 1, accuracy below `localized_accuracy`) that is trusted.
+
+        The belief loses the trust when it is really lost (several maxima, one wider than
+        `lost_accuracy`, or scans that fit much worse than they used to, as after a kidnap) and regains it only once it has been tested from
+        another standpoint (`retest_move` or `retest_turn` of motion since it narrowed again): a
+        belief that collapsed while standing in a look-alike place is not yet a pose to act on.
+        """
+        dropped = e.likelihood_ratio < self.params["lost_ratio"] and not self.low_fit  # the fit just got worse
+        self.low_fit = e.likelihood_ratio < self.params["lost_ratio"]
+        if e.ambiguity != 1 or e.accuracy >= self.params["lost_accuracy"] or dropped:
+            self.trusted, self.regained_at = False, None
+        narrow = e.ambiguity == 1 and e.accuracy < self.params["localized_accuracy"]
+        if not narrow:
+            self.regained_at = None
+            return False
+        if not self.trusted:
+            if self.regained_at is None:
+                self.regained_at = odom
+            d = _relative(self.regained_at, odom)
+            self.trusted = math.hypot(d[0], d[1]) >= self.params["retest_move"] or abs(d[2]) >= self.params["retest_turn"]
+        return self.trusted
+
+    def _publish(self, t: float, odom: tuple[float, float, float]) -> None:
+        e = self.estimate
+        if e is None:
+            return
+        hyps = [[h.x, h.y, h.theta, h.weight] for h in e.hypotheses[:MAX_HYPOTHESES]]
+        localized = self._localized(e, odom)
+        if localized:
+            self.mode = "tracking"
+        cov = [float(v) for v in np.nan_to_num(np.asarray(e.cov, dtype=float).ravel(), nan=1e3, posinf=1e3, neginf=-1e3)]
+        self.bus.publish(POSE, PoseEstimate(t, float(e.x), float(e.y), float(e.theta), cov, float(e.accuracy), int(e.ambiguity),
+                                            int(e.n_particles), hyps, localized))
+        if t - self.last_config_t >= self.params["config_period"] or t < self.last_config_t:
+            self.last_config_t = t
+            pose = [float(e.x), float(e.y), float(e.theta)] if localized else None
+            self.publish_config({"pose": pose, "odom": list(odom) if localized else None, "t": t})
+
+    def info(self) -> dict[str, Any]:
+        e = self.estimate
+        return {
+            "mode": self.mode, "scans": self.scans, "updates": self.updates, "dropped_scans": self.dropped,
+            "particles": int(self.mcl.xs.size), "level": self.level, "beam_step": LEVELS[self.level][0],
+            "update_ms": round(1e3 * float(np.mean(self.costs)), 2) if self.costs else None,
+            "sim_lag": round(self.sim_lag, 3), "sim_lag_max": round(max(self.lags), 3) if self.lags else None,
+            "ambiguity": e.ambiguity if e else None, "accuracy": round(e.accuracy, 3) if e else None,
+            "likelihood_ratio": round(e.likelihood_ratio, 3) if e else None, "trusted": self.trusted,
+        }

@@ -1,0 +1,214 @@
+"""The planner process: value-iteration navigation functions on the A-wing grid (book §2.3.1, §5.1).
+
+Services:
+
+* `srv/plan` {start: [x, y], goal: [x, y, theta|null], via: [[x, y], ...], values: bool} →
+  {reachable, cost, path: [[x, y], ...], stages}. With `values`, `stages` holds one entry per
+  navigation function (via-points first, the goal last): {rows, cols, resolution, origin,
+  goal, radius, data, target}, `data` the float32 cost-to-go grid (row-major, rows = y, inf =
+  unreachable), `target` the bit-packed mask of the stage's destination cells (what "reached"
+  means), `radius` the via-point radius (0 for the goal). The collision avoidance follows them.
+* `srv/cost` {from: [x, y], to: [[x, y], ...]} → {costs: [metres | null]}: travel costs for the
+  scheduler, from one value iteration seeded at `from` (the grid graph is symmetric).
+
+Door beliefs: it registers for all doors at the door estimator (again whenever the estimator
+comes back), follows their `DoorState`s, draws the believed leaves into the grid and publishes
+`rhino/planner/replan` (`Replan`) when a belief changes what it plans with. Doors never seen
+count as passable. The map comes from `maps/<map>.yaml` directly.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections import OrderedDict
+from typing import Any
+
+import numpy as np
+
+from maps.satd import SatdMap
+from modules.planner.navfn import NavFn, Plan, Planner, PlannerParams
+from tcx import keys
+from tcx.messages import DoorState, Replan
+from tcx.module import Module
+
+log = logging.getLogger(__name__)
+
+DOORS = keys.data("door_estimator", "door/*")
+REPLAN = keys.data("planner", "replan")
+START_RADIUS = 0.5  # m: a start estimate inside the inflated border still counts (it can drive out)
+CACHE = 8
+
+
+def _point(value: Any, what: str, n: tuple[int, ...] = (2,)) -> list[float | None]:
+    if not isinstance(value, (list, tuple)) or len(value) not in n:
+        raise ValueError(f"{what} must be a list of {' or '.join(map(str, n))} numbers")
+    out: list[float | None] = []
+    for i, v in enumerate(value):
+        if v is None and i == 2:
+            out.append(None)
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ValueError(f"{what} must hold finite numbers")
+        out.append(float(v))
+    return out
+
+
+class PlannerNode(Module):
+    """Navigation plans (value iteration) to destinations through via-points, and travel costs."""
+
+    NAME = "planner"
+    PARAMS = {"map": "a-wing", "resolution": 0.1, "angle_change": math.radians(10.0)}
+
+    def setup(self) -> None:
+        self.satd = SatdMap.load(self.params["map"])
+        self.planner = Planner(self.satd, PlannerParams(resolution=float(self.params["resolution"])))
+        self.beliefs: dict[str, tuple[str, float]] = {}  # door -> (state, angle) planned with
+        self.version = 0
+        self._plans: OrderedDict[tuple, Plan] = OrderedDict()
+        self._costs: OrderedDict[tuple, NavFn] = OrderedDict()
+        self.plans = self.cost_queries = self.replans = 0
+        self.plan_ms: list[float] = []
+        self._registered = False
+        self.bus.subscribe(DOORS, DoorState, self._on_door)
+        self.bus.serve(keys.srv(self.NAME, "plan"), self._plan)
+        self.bus.serve(keys.srv(self.NAME, "cost"), self._cost)
+        self.bus.watch_alive(self._on_alive)
+
+    # ------------------------------------------------------------------ door beliefs
+    def _on_alive(self, name: str, up: bool) -> None:
+        if name == "door_estimator":
+            if up:
+                self._register()
+            else:
+                self._registered = False
+
+    def _register(self, attempt: int = 0) -> None:
+        def done(reply: Any) -> None:
+            if reply is None or not reply.ok:
+                if attempt < 20:
+                    self.loop.call_later(0.5, lambda: self._register(attempt + 1))
+                else:
+                    log.warning("door estimator did not take the registration: %s", reply.error if reply else "no reply")
+                return
+            self._registered = True
+            doors = (reply.data or {}).get("doors") or {}
+            changed = [name for name, b in doors.items() if isinstance(b, dict) and self._believe(name, b.get("state"), b.get("angle"))]
+            if changed:
+                self._doors_changed(f"registered: {', '.join(sorted(changed))}")
+
+        self.bus.call_async(keys.srv("door_estimator", "register"), {"client": self.NAME, "doors": "all"}, done, timeout=2.0)
+
+    def _on_door(self, msg: DoorState, _key: str) -> None:
+        if self._believe(msg.door, msg.state, msg.angle):
+            self._doors_changed(f"door {msg.door} {msg.state} ({math.degrees(msg.angle):.0f} deg)")
+
+    def _believe(self, door: Any, state: Any, angle: Any) -> bool:
+        """Take a belief; True when it changes what the planner plans with."""
+        if door not in self.satd.doors or state not in ("open", "closed", "ajar"):
+            return False
+        if isinstance(angle, bool) or not isinstance(angle, (int, float)) or not math.isfinite(angle):
+            return False
+        angle = min(max(float(angle), 0.0), math.pi / 2)
+        old = self.beliefs.get(door)
+        if old is not None and old[0] == state and abs(old[1] - angle) <= self.params["angle_change"]:
+            return False
+        self.beliefs[door] = (state, angle)
+        return True
+
+    def _doors_changed(self, reason: str) -> None:
+        self.planner.set_door_beliefs({d: a for d, (_s, a) in self.beliefs.items()})
+        self.version += 1
+        self._plans.clear()
+        self._costs.clear()
+        self.replans += 1
+        log.info("replan: %s", reason)
+        self.bus.publish(REPLAN, Replan(self.clock.now(), reason, {d: a for d, (_s, a) in self.beliefs.items()}))
+
+    # ------------------------------------------------------------------ services
+    def _plan(self, args: dict[str, Any]) -> dict[str, Any]:
+        start = _point(args["start"], "start")
+        goal = _point(args["goal"], "goal", (2, 3))
+        via_arg = args.get("via") or []
+        if not isinstance(via_arg, list) or len(via_arg) > 20:
+            raise ValueError("via must be a list of at most 20 points")
+        via = [tuple(_point(v, "via point")) for v in via_arg]
+        for x, y in [start[:2], goal[:2], *via]:
+            if not (self.satd.bounds[0] <= x <= self.satd.bounds[2] and self.satd.bounds[1] <= y <= self.satd.bounds[3]):
+                raise ValueError(f"({x:.2f}, {y:.2f}) lies outside the map")
+        t0 = time.perf_counter()
+        key = (round(goal[0], 2), round(goal[1], 2), tuple((round(x, 2), round(y, 2)) for x, y in via), self.version)
+        plan = self._plans.get(key)
+        if plan is None:
+            plan = self.planner.plan((goal[0], goal[1]), via=via)
+            self._plans[key] = plan
+            while len(self._plans) > CACHE:
+                self._plans.popitem(last=False)
+        self._plans.move_to_end(key)
+        sx, sy = start
+        first = plan.stages[0]
+        snapped = self._snap(first, sx, sy)
+        reachable = snapped is not None
+        out: dict[str, Any] = {"reachable": reachable, "cost": None, "path": [], "doors": {d: s for d, (s, _a) in self.beliefs.items()}}
+        if reachable:
+            out["cost"] = round(float(first.values[snapped]), 3)
+            px, py = self.planner.grid.centre(*snapped)
+            path = plan.path(px, py)
+            out["path"] = [[round(float(x), 3), round(float(y), 3)] for x, y in path[:: max(1, len(path) // 400 + 1)]]
+            if len(path):
+                out["path"][-1] = [round(float(path[-1][0]), 3), round(float(path[-1][1]), 3)]
+        if args.get("values"):
+            radii = [self.planner.params.waypoint_radius] * len(via) + [0.0]
+            out["stages"] = [self._stage(nf, r) for nf, r in zip(plan.stages, radii)]
+        self.plans += 1
+        self.plan_ms.append(1e3 * (time.perf_counter() - t0))
+        del self.plan_ms[:-50]
+        return out
+
+    def _stage(self, nf: NavFn, radius: float) -> dict[str, Any]:
+        g = self.planner.grid
+        return {"rows": int(g.shape[0]), "cols": int(g.shape[1]), "resolution": g.resolution,
+                "origin": [float(g.origin[0]), float(g.origin[1])], "goal": [float(v) for v in nf.goal_xy], "radius": radius,
+                "data": nf.values.astype("<f4").tobytes(), "target": np.packbits(np.isfinite(nf.seeds)).tobytes()}
+
+    def _snap(self, nf: NavFn, x: float, y: float) -> tuple[int, int] | None:
+        """The cell of (x, y), or the cheapest reachable one within START_RADIUS; None if none."""
+        g = self.planner.grid
+        r, c = g.cell(x, y)
+        if g.inside(r, c) and math.isfinite(nf.values[r, c]):
+            return (r, c)
+        k = int(math.ceil(START_RADIUS / g.resolution))
+        r0, c0 = max(r - k, 0), max(c - k, 0)
+        win = nf.values[r0:max(r + k + 1, 0), c0:max(c + k + 1, 0)]
+        rr, cc = np.nonzero(np.isfinite(win))
+        if rr.size == 0:
+            return None
+        d = np.hypot(rr + r0 - r, cc + c0 - c)
+        i = int(np.argmin(d))
+        return (int(rr[i] + r0), int(cc[i] + c0)) if d[i] <= k else None
+
+    def _cost(self, args: dict[str, Any]) -> dict[str, Any]:
+        src = _point(args["from"], "from")
+        to = args["to"]
+        if not isinstance(to, list) or len(to) > 500:
+            raise ValueError("'to' must be a list of at most 500 points")
+        points = [_point(p, "to point") for p in to]
+        key = (round(src[0], 2), round(src[1], 2), self.version)
+        nf = self._costs.get(key)
+        if nf is None:
+            nf = self.planner.navfn((src[0], src[1]))
+            self._costs[key] = nf
+            while len(self._costs) > CACHE:
+                self._costs.popitem(last=False)
+        self.cost_queries += 1
+        costs: list[float | None] = []
+        for x, y in points:
+            cell = self._snap(nf, x, y)
+            costs.append(None if cell is None else round(float(nf.values[cell]), 3))
+        return {"costs": costs}
+
+    def info(self) -> dict[str, Any]:
+        return {"plans": self.plans, "cost_queries": self.cost_queries, "replans": self.replans,
+                "registered": self._registered, "doors": {d: s for d, (s, _a) in self.beliefs.items()},
+                "plan_ms": round(float(np.mean(self.plan_ms)), 1) if self.plan_ms else None}
