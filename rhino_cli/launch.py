@@ -43,7 +43,10 @@ def expected_modules(sup: Supervisor) -> list[str]:
 def up(speed: float | None, scenario: str | None, seed: int | None, inproc: bool, timeout: float = 20.0) -> int:
     run = paths.run_dir()
     sup = Supervisor(run)
-    if sup.running():
+    deadline = time.monotonic() + 10.0
+    while sup.state() == "SHUTDOWN" and time.monotonic() < deadline:
+        time.sleep(0.1)  # an earlier `rhino down` is still finishing
+    if sup.state() is not None:
         _say("rhino is already up (run `rhino down` first)")
         return 1
     clock_of_day = "12:00"
@@ -157,7 +160,7 @@ def down(timeout: float = 10.0) -> int:
         sup.shutdown()
     except SupervisorDown:
         pass
-    while time.monotonic() - t0 < timeout and sup_pid and _exists(sup_pid):
+    while time.monotonic() - t0 < timeout and ((sup_pid and _exists(sup_pid)) or sup.socket.exists()):
         time.sleep(0.02)
     left = [p["pid"] for p in procs if _exists(p["pid"])]
     _say(f"rhino is down ({len(procs)} processes stopped in {time.monotonic() - t0:.1f} s" + (f", {len(left)} still running" if left else "") + ")")

@@ -70,3 +70,4 @@ def wait_until(pred: Callable[[], Any], timeout: float, what: str, step: float =
 def rhino(*args: str, env: dict[str, str] | None = None, timeout: float = 60.0) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "rhino_cli.main", *args], cwd=ROOT, env={**os.environ, **(env or {})},
                           capture_output=True, text=True, timeout=timeout)
+

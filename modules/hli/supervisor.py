@@ -28,10 +28,16 @@ class Supervisor:
             raise SupervisorDown(f"supervisord does not answer: {exc}") from None
 
     def running(self) -> bool:
+        return self.state() == "RUNNING"
+
+    def state(self) -> str | None:
+        """supervisord's state (RUNNING, SHUTDOWN, ...), or None when it does not answer."""
         try:
-            return self.call("getState")["statename"] == "RUNNING"
+            return self.call("getState")["statename"]
         except SupervisorDown:
-            return False
+            return None
+        except xmlrpc.client.Fault as fault:  # SHUTDOWN_STATE: it is on its way out
+            return "SHUTDOWN" if "SHUTDOWN" in fault.faultString else None
 
     def processes(self) -> list[dict[str, Any]]:
         return self.call("getAllProcessInfo")

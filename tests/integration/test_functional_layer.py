@@ -56,7 +56,9 @@ def up(tmp_path):
     started: list[BusThread] = []
 
     def start(body: str, speed: float = 10.0) -> BusThread:
-        res = rhino("up", "--scenario", scenario_file(tmp_path, "t", body), "--speed", str(speed), "--timeout", "30")
+        # without the SRC: it would park the robot, and these tests drive it themselves
+        res = rhino("up", "--scenario", scenario_file(tmp_path, "t", body), "--speed", str(speed), "--timeout", "30",
+                    env={"RHINO_SRC": "false"})
         if res.returncode != 0:
             rhino("down")
             pytest.fail(f"rhino up failed:\n{res.stderr}")
@@ -96,8 +98,10 @@ def test_inproc_hosts_every_module_in_one_process():
     try:
         assert res.returncode == 0, res.stderr
         mods = {m["name"]: m for m in json.loads(rhino("status", "--json").stdout)["modules"]}
-        hosted = [m for n, m in mods.items() if n != "world"]
-        assert len(hosted) == 8 and all(m["alive"] and m["host"] == "inproc" and m["process"] == "RUNNING" for m in hosted), hosted
+        from rhino_cli.registry import MODULES
+
+        hosted = [m for n, m in mods.items() if n in MODULES]
+        assert len(hosted) == len(MODULES) and all(m["alive"] and m["host"] == "inproc" and m["process"] == "RUNNING" for m in hosted), hosted
         assert len({m["pid"] for m in hosted}) == 1 and mods["world"]["pid"] != hosted[0]["pid"]
     finally:
         assert rhino("down").returncode == 0
@@ -274,20 +278,20 @@ def test_the_world_holds_sim_time_while_a_critical_module_lags(up):
     wait_until(lambda: world_info()["t"] > 2.0, 10, "sim time to run")
     slow = BusThread("slow-localization")
     try:
-        slow.bus.declare_alive("localization")
+        slow.bus.declare_alive("src_agent")  # stands in for the (stopped) SRC, a module the world waits for
         behind = world_info()["t"] - 3.0
 
         def report(t):  # re-sent: the first samples of a new peer may be lost
-            slow.bus.publish(keys.progress("localization"), Progress("localization", t))
+            slow.bus.publish(keys.progress("src_agent"), Progress("src_agent", t))
             return True
 
-        wait_until(lambda: report(behind) and world_info()["held_for"] == ["localization"], 5, "the world to hold for localization")
+        wait_until(lambda: report(behind) and world_info()["held_for"] == ["src_agent"], 5, "the world to hold for the SRC")
         t1 = world_info()["t"]
         time.sleep(0.5)
         assert world_info()["t"] == t1  # held: time stands still while the module lags
         # it catches up and keeps up: time runs again
         wait_until(lambda: report(world_info()["t"]) and world_info()["t"] > t1 + 1.0, 5, "sim time to resume")
-        wait_until(lambda: report(0.0) and world_info()["held_for"] == ["localization"], 5, "the world to hold again")
+        wait_until(lambda: report(0.0) and world_info()["held_for"] == ["src_agent"], 5, "the world to hold again")
     finally:
         slow.close()  # a module that dies does not hold the world
     t2 = world_info()["t"]

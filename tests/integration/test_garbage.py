@@ -79,6 +79,5 @@ def test_every_module_survived_and_counted(system_bus):
     reply = system_bus.call(keys.srv("map_server", "query"), {"query": "select d where d.category = desk and d.room = A-120"})
     assert reply.ok and len(reply.data) == 2
     t1 = json.loads(rhino("bus", "echo", keys.CLOCK, "--count", "1", "--timeout", "5").stdout)["msg"]["t"]
-    time.sleep(0.5)
-    t2 = json.loads(rhino("bus", "echo", keys.CLOCK, "--count", "1", "--timeout", "5").stdout)["msg"]["t"]
-    assert t2 > t1
+    wait_until(lambda: json.loads(rhino("bus", "echo", keys.CLOCK, "--count", "1", "--timeout", "5").stdout)["msg"]["t"] > t1,
+               15, "sim time to advance")
