@@ -17,8 +17,13 @@ How a goto runs:
    reading); the scan's end points are placed with the pose at the scan, sonar echoes with the
    pose at the sonar reading (in the modes that use sonar); the tracker decides success, progress
    and failure; the dynamic window (or the final turn in place) gives (v, w) for
-   `rhino/base_server/cmd_vel`. The travel mode is `auto` (office / doorway / hallway by position,
-   the book's Fig. 3.9 plan) unless `srv/set_travel_mode` fixes one.
+   `rhino/base_server/cmd_vel`. The travel mode is `auto` (the book's Fig. 3.9 plan: doorway mode
+   near a doorway the route goes through, hallway mode in the hallway, office mode elsewhere; on
+   the way to a doorway the speed is capped so that the robot can slow down to doorway speed in
+   time) unless `srv/set_travel_mode` fixes one. The scans are processed as they come: when the
+   loop falls behind (a loaded machine, a high `--speed`) scans are skipped, and the dynamic
+   window then spans the real control period and counts the distance driven before the next
+   command as part of the stopping distance.
 3. Without an active goal it sends nothing: the base server's dead-man switch stops the robot.
 
 Failures because a module is down: localization, laser_server, sonar_server or base_server
@@ -50,6 +55,7 @@ from typing import Any
 
 import numpy as np
 
+from maps.poses import compose, relative, wrap
 from maps.satd import LASER_HEIGHT, SatdMap
 from modules.colli.dwa import Dwa, GotoParams, GotoTracker, laser_points, sonar_points
 from modules.colli.stages import GridNavFn, StageError
@@ -76,19 +82,6 @@ APPROACH_DECEL = 0.3  # m/s^2 planned when slowing down for a doorway (half the 
 BEAMS = 360
 
 
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
-def _compose(p: tuple[float, float, float], d: tuple[float, float, float]) -> tuple[float, float, float]:
-    c, s = math.cos(p[2]), math.sin(p[2])
-    return (p[0] + c * d[0] - s * d[1], p[1] + s * d[0] + c * d[1], _wrap(p[2] + d[2]))
-
-
-def _relative(a: tuple[float, float, float], b: tuple[float, float, float]) -> tuple[float, float, float]:
-    dx, dy = b[0] - a[0], b[1] - a[1]
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (c * dx + s * dy, -s * dx + c * dy, _wrap(b[2] - a[2]))
 
 
 def hidden_obstacles(satd: SatdMap, body_height: float = 1.2, spacing: float = 0.05) -> np.ndarray:
@@ -239,7 +232,7 @@ class Colli(Module):
             old.handle.cancelled()
             self.outcomes["preempted"] += 1
         t = self.clock.now()
-        self.goal = Goto(handle, (float(goal[0]), float(goal[1])), None if heading is None else _wrap(float(heading)), via,
+        self.goal = Goto(handle, (float(goal[0]), float(goal[1])), None if heading is None else wrap(float(heading)), via,
                          float(tol), bool(args.get("require_localized", True)), t, bumper_armed=not self.bumper)
         if self._watch is None:
             self._watch = self.loop.call_every(0.25, self._watchdog)
@@ -424,7 +417,7 @@ class Colli(Module):
         ref = self._odom_at(est.t)
         if ref is None:
             return None
-        return _compose((est.x, est.y, est.theta), _relative(ref, odom))
+        return compose((est.x, est.y, est.theta), relative(ref, odom))
 
     def _pose_now(self) -> tuple[float, float, float] | None:
         if self.odom is not None and (not self.odom_hist or self.odom.t >= self.odom_hist[-1][0]):

@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from maps.poses import compose, relative, wrap
 from maps.satd import SatdMap
 from modules.localization.mcl import Estimate, Mcl, MclParams
 from tcx import keys
@@ -50,19 +51,6 @@ LEVELS = ((4, 5000), (6, 3000), (9, 2000), (12, 1500))
 MAX_HYPOTHESES = 10
 
 
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
-def _compose(p: tuple[float, float, float], d: tuple[float, float, float]) -> tuple[float, float, float]:
-    c, s = math.cos(p[2]), math.sin(p[2])
-    return (p[0] + c * d[0] - s * d[1], p[1] + s * d[0] + c * d[1], _wrap(p[2] + d[2]))
-
-
-def _relative(a: tuple[float, float, float], b: tuple[float, float, float]) -> tuple[float, float, float]:
-    dx, dy = b[0] - a[0], b[1] - a[1]
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (c * dx + s * dy, -s * dx + c * dy, _wrap(b[2] - a[2]))
 
 
 def _pose3(value: Any, what: str) -> tuple[float, float, float]:
@@ -93,7 +81,7 @@ class Localization(Module):
         "min_move": 0.03, "min_turn": math.radians(1.5),  # motion that triggers a sensor update
         "idle_period": 0.5,  # sim s: sensor update at least this often when standing (a turned robot is noticed)
         "idle_weight": 0.25,  # evidence of a scan from the same standpoint as the last update
-        "retest_move": 0.5, "retest_turn": math.radians(45.0),  # motion that confirms a regained belief
+        "retest_move": 0.5,  # m driven that confirm a regained belief (turning does not: the lasers see all around)
         "budget": 0.6,  # share of a scan period's wall time the sensor update may take
         "config_period": 1.0,  # sim s between published configurations
     }
@@ -134,7 +122,7 @@ class Localization(Module):
 
     # ------------------------------------------------------------------ services
     def _set_pose(self, args: dict[str, Any]) -> dict[str, Any]:
-        pose = (_number(args, "x"), _number(args, "y"), _wrap(_number(args, "theta")))
+        pose = (_number(args, "x"), _number(args, "y"), wrap(_number(args, "theta")))
         sigma = (_number(args, "sigma_xy", 0.1), _number(args, "sigma_theta", math.radians(5.0)))
         if not (0.0 < sigma[0] <= 20.0 and 0.0 < sigma[1] <= 2 * math.pi):
             raise ValueError("sigma_xy must be in (0, 20] m and sigma_theta in (0, 2 pi] rad")
@@ -212,7 +200,7 @@ class Localization(Module):
             self.mcl.init_pose(*pose, sigma=sigma)
         else:  # restore: the saved pose, moved on by the odometry since it was saved
             pose, saved_odom = data
-            here = _compose(pose, _relative(saved_odom, odom))
+            here = compose(pose, relative(saved_odom, odom))
             self.mcl.init_pose(*here, sigma=(0.15, math.radians(5.0)))
         self.last_update_t = -math.inf
 
@@ -220,7 +208,7 @@ class Localization(Module):
         """(update now, the robot moved since the last update)."""
         if self.last_update_odom is None:
             return True, True
-        d = _relative(self.last_update_odom, odom)
+        d = relative(self.last_update_odom, odom)
         moved = math.hypot(d[0], d[1]) >= self.params["min_move"] or abs(d[2]) >= self.params["min_turn"]
         return moved or t - self.last_update_t >= self.params["idle_period"], moved
 
@@ -250,7 +238,7 @@ class Localization(Module):
 
         The belief loses the trust when it is really lost (several maxima, one wider than
         `lost_accuracy`, or scans that fit much worse than they used to, as after a kidnap) and regains it only once it has been tested from
-        another standpoint (`retest_move` or `retest_turn` of motion since it narrowed again): a
+        another standpoint (`retest_move` driven since it narrowed again): a
         belief that collapsed while standing in a look-alike place is not yet a pose to act on.
         """
         dropped = e.likelihood_ratio < self.params["lost_ratio"] and not self.low_fit  # the fit just got worse
@@ -264,8 +252,8 @@ class Localization(Module):
         if not self.trusted:
             if self.regained_at is None:
                 self.regained_at = odom
-            d = _relative(self.regained_at, odom)
-            self.trusted = math.hypot(d[0], d[1]) >= self.params["retest_move"] or abs(d[2]) >= self.params["retest_turn"]
+            d = relative(self.regained_at, odom)
+            self.trusted = math.hypot(d[0], d[1]) >= self.params["retest_move"]
         return self.trusted
 
     def _publish(self, t: float, odom: tuple[float, float, float]) -> None:
