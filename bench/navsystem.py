@@ -49,6 +49,27 @@ def isolate() -> None:
     os.environ.setdefault("RHINO_SRC", "false")  # the functional layer alone: the SRC would park the robot
 
 
+def _stop_on_sigterm() -> None:
+    """A benchmark stopped by SIGTERM (timeout, CI) still runs its `finally: down()`; it says who sent it."""
+    if getattr(_stop_on_sigterm, "done", False):
+        return
+    _stop_on_sigterm.done = True  # type: ignore[attr-defined]
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})  # threads started from now on inherit the mask
+
+    def wait() -> None:
+        info = signal.sigwaitinfo({signal.SIGTERM})
+        try:
+            sender = Path(f"/proc/{info.si_pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            sender = "?"
+        print(f"SIGTERM from pid {info.si_pid} ({sender.strip()[:200]}): stopping", file=sys.stderr, flush=True)
+        import _thread
+
+        _thread.interrupt_main()
+
+    threading.Thread(target=wait, daemon=True, name="sigterm").start()
+
+
 def rhino(*args: str, timeout: float = 90.0) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "rhino_cli.main", *args], cwd=ROOT, capture_output=True, text=True, timeout=timeout)
 
@@ -64,8 +85,7 @@ def angle_diff(a: float, b: float) -> float:
 class System:
     def __init__(self, scenario_yaml: str, speed: float, name: str = "bench") -> None:
         isolate()
-        # a benchmark stopped by SIGTERM (timeout, CI) still runs its `finally: down()`
-        signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(SystemExit("terminated")))
+        _stop_on_sigterm()
         self.path = Path(os.environ["RHINO_RUN_DIR"]) / f"{name}.yaml"
         self.path.write_text(scenario_yaml)
         res = rhino("up", "--scenario", str(self.path), "--speed", str(speed), "--timeout", "40")

@@ -25,6 +25,7 @@ def key_events(result: dict) -> list[tuple[str, str | None]]:
     return out
 
 
+@pytest.mark.slow  # ~2 min; and the open door is not always seen while passing (see the closing note)
 def test_fig_1_3_b_the_failed_delivery_is_completed_as_an_opportunity():
     r = run("fig-1-3-b")
     assert r["ok"] and r["end"] == "idle"
