@@ -9,7 +9,7 @@ table and the process modules to the bus, and serves requests:
     srv/plan   → the running plan as RPL text     srv/state → {idle, parked, t}
 
 and publishes `rhino/src_agent/trace` (every event), latched `requests` and `plan`. It
-perceives the world only through modules: never through `rhino/world/truth`.
+perceives the world only through modules, never through the world's ground-truth topic.
 """
 
 from __future__ import annotations
