@@ -22,9 +22,19 @@ def system():
         rhino("down")
         pytest.fail(res.stderr)
     tb = BusThread("hli-test")
+    # the HLI has seen every module once before the first kill (start-up under load is slow)
+    wait_until(lambda: _all_up(tb.bus), 30, "the HLI to report every module up")
     yield tb.bus
     tb.close()
     rhino("down")
+
+
+def _all_up(bus) -> bool:
+    try:
+        states = modules(bus)
+    except Exception:  # noqa: BLE001 - not latched yet
+        return False
+    return all(states.get(n, {}).get("state") == "up" for n in WATCHED)
 
 
 def modules(bus) -> dict:
