@@ -26,7 +26,7 @@ from tcx import keys
 TOUR = ["michael-desk", "oleg-desk", "hanno-desk", "wolfram-desk", "jan-desk", "nobody-desk", "parking"]
 
 
-def tour(speed: float, places: list[str]) -> None:
+def tour(speed: float, places: list[str], global_trials: bool = True) -> None:
     from maps.satd import SatdMap
 
     satd = SatdMap.load()
@@ -56,7 +56,7 @@ def tour(speed: float, places: list[str]) -> None:
             print(f"localization status: {st.info}")
         print(f"lag: {sys_.lag_report()}")
 
-        for label, place in (("office A-120 (at Michael's desk)", "michael-desk"), ("hallway middle (x = 14.7)", None)):
+        for label, place in (("office A-120 (at Michael's desk)", "michael-desk"), ("hallway middle (x = 14.7)", None)) if global_trials else ():
             if place is not None:
                 goal = list(satd.resolve_pose(place))
             else:
@@ -171,10 +171,11 @@ def main() -> None:
     ap.add_argument("--tour", default=",".join(TOUR))
     ap.add_argument("--skip-tour", action="store_true")
     ap.add_argument("--skip-kidnap", action="store_true")
+    ap.add_argument("--skip-global", action="store_true")
     args = ap.parse_args()
     print(f"localization benchmark at --speed {args.speed:g}")
     if not args.skip_tour:
-        tour(args.speed, args.tour.split(","))
+        tour(args.speed, args.tour.split(","), not args.skip_global)
     if not args.skip_kidnap:
         kidnap(args.speed)
 

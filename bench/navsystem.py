@@ -40,12 +40,14 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def isolate() -> None:
-    """Own router port and run directory for this benchmark (unless the caller chose them)."""
-    os.environ.setdefault("RHINO_ROUTER", f"tcp/127.0.0.1:{_free_port()}")
-    os.environ.setdefault("RHINO_RUN_DIR", tempfile.mkdtemp(prefix="rhino-bench-"))
+def isolate(fresh: bool = False) -> None:
+    """Own router port and run directory for this benchmark (unless the caller chose them);
+    `fresh`: new ones in any case (a system started again after it was killed)."""
+    put = os.environ.__setitem__ if fresh else os.environ.setdefault
+    put("RHINO_ROUTER", f"tcp/127.0.0.1:{_free_port()}")
+    put("RHINO_RUN_DIR", tempfile.mkdtemp(prefix="rhino-bench-"))
+    put("RHINO_SMTP_PORT", str(_free_port()))  # the mail stub's port, away from other systems
     os.environ.setdefault("RHINO_LOG_LEVEL", "WARNING")
-    os.environ.setdefault("RHINO_SMTP_PORT", str(_free_port()))  # the mail stub's port, away from other systems
     os.environ.setdefault("RHINO_SRC", "false")  # the functional layer alone: the SRC would park the robot
 
 
@@ -83,8 +85,8 @@ def angle_diff(a: float, b: float) -> float:
 
 
 class System:
-    def __init__(self, scenario_yaml: str, speed: float, name: str = "bench") -> None:
-        isolate()
+    def __init__(self, scenario_yaml: str, speed: float, name: str = "bench", fresh: bool = False) -> None:
+        isolate(fresh)
         _stop_on_sigterm()
         self.path = Path(os.environ["RHINO_RUN_DIR"]) / f"{name}.yaml"
         self.path.write_text(scenario_yaml)
@@ -92,7 +94,6 @@ class System:
         if res.returncode != 0:
             rhino("down")
             raise SystemExit(f"rhino up failed:\n{res.stderr}")
-        self.without_src()
         self.loop = EventLoop(name)
         self.bus = Bus(name, self.loop)
         self._thread = threading.Thread(target=self.loop.run, daemon=True)
@@ -104,13 +105,15 @@ class System:
         self.events: list[WorldEvent] = []
         self.status: dict[str, Status] = {}
         self.lag_samples: dict[str, list[float]] = defaultdict(list)
+        self.pids: dict[str, set[int]] = {}
         self.bus.subscribe(keys.WORLD_TRUTH, Truth, self._on_truth)
         self.bus.subscribe(keys.data("localization", "pose"), PoseEstimate, self._on_pose)
         self.bus.subscribe(keys.data("door_estimator", "door/*"), DoorState, self._on_door)
         self.bus.subscribe(keys.WORLD_EVENTS, WorldEvent, lambda m, _k: self._add(self.events, m))
         self.bus.subscribe(keys.STATUS_ALL, Status, self._on_status)
         self.goto = ActionClient(self.bus, "colli", "goto")
-        time.sleep(1.0)  # routes of the new session
+        self.without_src()
+        time.sleep(0.5)  # routes of the new session
         self.t_up = self.sim_time()
 
     @staticmethod
@@ -122,12 +125,12 @@ class System:
 
         sup = Supervisor(paths.run_dir())
         procs = {p["name"]: p for p in sup.processes()}
-        if procs.get("src_agent", {}).get("statename") in ("RUNNING", "STARTING"):
+        if procs.get("src_agent", {}).get("statename") in ("RUNNING", "STARTING"):  # RHINO_SRC=false did not take
             sup.stop("hli")
             sup.stop("src_agent")
             sup.start("hli")
-        rhino("bus", "call", keys.srv("colli", "stop"), "{}")
-        rhino("bus", "call", keys.srv("colli", "set_travel_mode"), '{"mode": "auto"}')  # the SRC may have fixed one
+            rhino("bus", "call", keys.srv("colli", "stop"), "{}")
+            rhino("bus", "call", keys.srv("colli", "set_travel_mode"), '{"mode": "auto"}')  # the SRC may have fixed one
 
     # ------------------------------------------------------------------ recording
     def _add(self, lst: list, item: Any) -> None:
@@ -146,6 +149,7 @@ class System:
 
     def _on_status(self, m: Status, _k: str) -> None:
         with self.lock:
+            self.pids.setdefault(m.name, set()).add(m.pid)
             self.status[m.name] = m
             lag = (m.info or {}).get("sim_lag")
             if isinstance(lag, (int, float)):
@@ -198,7 +202,22 @@ class System:
                      f"(ceiling {info['speed']:.0f}x)")
         return "; ".join(parts)
 
+    def foreign(self) -> dict[str, set[int]]:
+        """Modules heard on this bus whose pids are not this system's processes (another system leaking in)."""
+        from modules.hli.supervisor import Supervisor
+        from rhino_cli import paths
+
+        try:
+            ours = {p["pid"] for p in Supervisor(paths.run_dir()).processes() if p["pid"]}
+        except Exception:  # noqa: BLE001
+            return {}
+        with self.lock:
+            return {n: ps - ours for n, ps in self.pids.items() if ps - ours and not n.startswith("recipe_")}
+
     def down(self) -> None:
+        leak = self.foreign()
+        if leak:
+            print(f"  WARNING: heartbeats from processes of another system on this bus: {leak}", file=sys.stderr)
         self.loop.stop()
         self._thread.join(1.0)
         self.bus.close()

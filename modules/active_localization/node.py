@@ -10,10 +10,12 @@ Each step reads the local maxima of the belief (`rhino/localization/pose` hypoth
 leg by leg through colli's `goto` (each leg's target is the leg applied to the current best
 estimate; `require_localized: false`, since not being localized is the point). After a move the
 belief gets `settle` sim seconds of scans before the next decision. The door estimator's
-confident door angles go into the predicted scans and the safety check of the moves. With a
-single maximum that is not yet `localized` (too wide, or not confirmed from a second standpoint)
-no move tells hypotheses apart; the robot then turns on the spot by 90 degrees (a look-around
-step) so that the filter sees other surfaces.
+confident door angles go into the predicted scans and the safety check of the moves. When no
+move is expected to tell hypotheses apart — a single maximum that is not yet `localized` (too
+wide, or not confirmed from a second standpoint), or no informative move safe under every
+hypothesis — the step is an exploring move: 1 m (or 0.5 m) straight, in a direction safe under
+the likely hypotheses, so that the filter sees more. (Turning on the spot would not do: the
+B21's two lasers already see all around.)
 The map comes from `maps/<map>.yaml` directly.
 """
 
@@ -26,7 +28,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from maps.satd import SatdMap
-from modules.active_localization.strategy import ActiveLocalizer, Decision, PoseHypothesis
+from modules.active_localization.strategy import ActiveLocalizer, Decision, PoseHypothesis, RelativeMove
 from tcx import keys
 from tcx.actions import ActionClient, ActionServer, GoalHandle
 from tcx.messages import ActionResult, DoorState, PoseEstimate
@@ -149,11 +151,12 @@ class ActiveLocalization(Module):
         legs = list(move.legs) if move is not None else []
         if est.localized:
             reason = "localized"
-        elif move is None and est.ambiguity == 1:
-            # One maximum, too wide or not yet tested from another standpoint: no move tells
-            # hypotheses apart, but turning on the spot (safe for a round robot anywhere) shows
-            # the filter new surfaces.
-            reason, legs = "look-around", [(math.copysign(math.pi / 2, 1 - 2 * (ep.step % 2)), 0.0)]
+        elif move is None and decision.reason != "max-steps":
+            # No move is expected to tell the hypotheses apart (a single maximum, too wide or not yet
+            # confirmed from a second standpoint; or no move safe under every hypothesis): explore,
+            # with a short move that is safe under the likely ones, so that the filter sees more.
+            legs = self._explore(hyps, ep.step)
+            reason = "explore" if legs else decision.reason
         else:
             reason = decision.reason
         ep.handle.feedback(step=ep.step, ambiguity=est.ambiguity, accuracy=est.accuracy, entropy=decision.entropy,
@@ -171,6 +174,21 @@ class ActiveLocalization(Module):
             log.info("move %d (%s): %s (entropy %.2f%s)", ep.step, reason, [(round(math.degrees(t)), d) for t, d in legs],
                      decision.entropy, f" -> {move.expected_entropy:.2f} expected" if move is not None else "")
             self._next_leg()
+
+    def _explore(self, hyps: list[PoseHypothesis], step: int) -> list[tuple[float, float]]:
+        """A straight move of 1 m (or 0.5 m) in the first direction that is safe under every
+        hypothesis of some weight (at least the best one); directions rotate with the step."""
+        likely = sorted((h for h in hyps if h.weight >= 0.1), key=lambda h: -h.weight) or sorted(hyps, key=lambda h: -h.weight)[:1]
+        if not likely:
+            return []
+        turns = [0.0, math.pi / 2, -math.pi / 2, math.pi]
+        turns = turns[step % 4:] + turns[:step % 4]
+        for dist in (1.0, 0.5):
+            for turn in turns:
+                legs = ((turn, dist),)
+                if all(self.localizer._safe((h.x, h.y), RelativeMove(legs, 0.0, dist).poses((h.x, h.y, h.theta))) for h in likely):
+                    return list(legs)
+        return []
 
     def _next_leg(self) -> None:
         ep, est = self.episode, self.pose

@@ -77,8 +77,8 @@ REPLAN = keys.data("planner", "replan")
 PLAN = keys.srv("planner", "plan")
 NEEDED = ("localization", "laser_server", "sonar_server", "base_server")
 TRAVEL_MODES = ("auto", *MODES)
-DOORWAY_RADIUS = 1.0  # m from a doorway's centre where doorway mode starts (Fig. 3.9)
-APPROACH_DECEL = 0.3  # m/s^2 planned when slowing down for a doorway (half the B21's, for latency)
+DOORWAY_RADIUS = 0.8  # m from a doorway's centre where doorway mode starts (Fig. 3.9)
+APPROACH_DECEL = 0.45  # m/s^2 planned when slowing down for a doorway (3/4 of the B21's: latency)
 BEAMS = 360
 
 

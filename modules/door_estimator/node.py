@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from maps.satd import SatdMap
-from modules.door_estimator.templates import DoorEstimator, DoorUpdate
+from modules.door_estimator.templates import DoorEstimator, DoorParams, DoorUpdate
 from tcx import keys
 from tcx.messages import DoorState, LaserScan, PoseEstimate, floats
 from tcx.module import Module
@@ -59,7 +59,9 @@ class DoorEstimatorNode(Module):
 
     def setup(self) -> None:
         self.satd = SatdMap.load(self.params["map"])
-        self.estimator = DoorEstimator(self.satd)
+        # The localization is good to a few cm and a fraction of a degree: a 3 x 3 grid of pose
+        # corrections (instead of 5 x 3) is enough, and cheaper by 40 %.
+        self.estimator = DoorEstimator(self.satd, DoorParams(heading_offsets_deg=(-1.0, 0.0, 1.0), lateral_offsets=(-0.03, 0.0, 0.03)))
         self.registrations: dict[str, list[str] | str] = {}
         self.published: dict[str, DoorState] = {}
         self.scans: deque[tuple[float, np.ndarray, np.ndarray]] = deque(maxlen=30)

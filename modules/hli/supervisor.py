@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import http.client
 import xmlrpc.client
 from pathlib import Path
 from typing import Any
@@ -16,6 +17,9 @@ class SupervisorDown(RuntimeError):
 class Supervisor:
     def __init__(self, run_dir: Path) -> None:
         self.socket = run_dir / "supervisor.sock"
+        self._connect()
+
+    def _connect(self) -> None:
         transport = SupervisorTransport(None, None, serverurl=f"unix://{self.socket}")
         self.proxy = xmlrpc.client.ServerProxy("http://127.0.0.1", transport=transport)
 
@@ -24,7 +28,9 @@ class Supervisor:
             raise SupervisorDown(f"supervisord is not running (no socket {self.socket.name} in the run directory)")
         try:
             return getattr(self.proxy.supervisor, method)(*args)
-        except (OSError, xmlrpc.client.ProtocolError) as exc:
+        except (OSError, xmlrpc.client.ProtocolError, http.client.HTTPException) as exc:
+            # a request cut off half-way leaves the connection unusable ("Request-sent"): start afresh
+            self._connect()
             raise SupervisorDown(f"supervisord does not answer: {exc}") from None
 
     def running(self) -> bool:

@@ -20,10 +20,13 @@ are the connected regions of a weighted (x, y, theta) histogram of the particles
   headings), so that no place's basin is left empty by chance.
 * Recovery: augmented MCL. Short- and long-term averages of the scan likelihood (w_fast,
   w_slow) give the share of random particles injected, so a kidnapped robot (the book's 70°
-  turn, §6.4.4) shows up as a drop in likelihood, a wider belief, and relocalizes. Half of the
-  injected particles are drawn near the last confident pose (moved on by odometry) with any
-  heading, so a turned or pushed robot is found quickly; half uniformly over free space, so a
-  carried robot is found eventually.
+  turn, §6.4.4) shows up as a drop in likelihood, a wider belief, and relocalizes. At first the
+  injected particles are all drawn near the last confident pose (moved on by odometry) with any
+  heading, so a turned or pushed robot is found quickly; only when the fit stays bad for
+  `local_first` resamplings does half of them go uniformly over free space, so a carried robot
+  is found eventually. Searching near the anchor first matters in the A-wing: its hallway is
+  nearly point-symmetric, and uniform particles injected at once can settle in the mirror
+  image of a robot that was merely turned.
 
 Everything is vectorised over particles and beams; the class imports no middleware.
 """
@@ -77,6 +80,7 @@ class MclParams:
     alpha_fast: float = 0.1
     inject_local_sigma: float = 0.5  # m: spread of injected particles around the estimate
     min_inject: float = 0.02  # ignore injection ratios below this (likelihood jitter)
+    local_first: int = 15  # resamplings of a lost spell that inject near the anchor only
     anchor_diameter: float = 0.3  # m: a maximum this tight (and heavy) is a pose to search around when lost
     cluster_bin: tuple[float, float] = (0.5, math.radians(30.0))
     cluster_bin_mass: float = 0.002  # histogram bins lighter than this belong to no maximum
@@ -145,6 +149,7 @@ class Mcl:
         self.w_fast = 0.0
         self._spread = math.inf
         self._anchor: tuple[float, float, float] | None = None  # last confident pose, moved by odometry
+        self._lost_spell = 0  # consecutive resamplings with injection
         self._hyps: list[Hypothesis] | None = None  # the maxima of the current particle set, once computed
 
     @classmethod
@@ -364,8 +369,9 @@ class Mcl:
         y = self.ys[idx] + self.rng.normal(0, jitter, n)
         th = self.ths[idx] + self.rng.normal(0, jitter / 4.0, n)  # ~1 degree per 5 cm
         k = int(round(inject * n))
+        self._lost_spell = self._lost_spell + 1 if k else 0
         if k:
-            local = k // 2 if self._anchor is not None else 0
+            local = 0 if self._anchor is None else k if self._lost_spell <= self.p.local_first else k // 2
             if local:
                 x[:local] = self._anchor[0] + self.rng.normal(0, self.p.inject_local_sigma, local)
                 y[:local] = self._anchor[1] + self.rng.normal(0, self.p.inject_local_sigma, local)
