@@ -4,12 +4,17 @@ Prints publish→callback latency p50/p99 of a 3 KB scan at 100 Hz, request/repl
 p50/p99, and the sustained rate of 230 KB images (no backlog = latency stays flat).
 Targets (issue 2): p50 ≤ 0.3 ms, p99 ≤ 2 ms, round trip p50 ≤ 1 ms, images ≥ 30/s.
 
+For scale it first measures bare zenoh between the same two sessions — raw bytes, the callback
+on zenoh's own thread, no msgpack, no hand-off to the module's loop — and prints what the tcx
+layer adds on top. On a machine where bare zenoh already misses a target, tcx cannot meet it.
+
     .venv/bin/python bench/bus.py
 """
 
 from __future__ import annotations
 
 import os
+import struct
 import socket
 import subprocess
 import sys
@@ -26,6 +31,8 @@ from tcx.loop import EventLoop  # noqa: E402
 from tcx.messages import Image, LaserScan, pack_floats  # noqa: E402
 
 SCAN_KEY, IMAGE_KEY, ECHO_SRV = "rhino/bench/scan", "rhino/bench/image", "rhino/bench/srv/echo"
+RAW_KEY = "rhino/bench/raw"
+SCAN_BYTES = 2900
 
 
 def peer() -> None:
@@ -40,6 +47,8 @@ def peer() -> None:
     def run(args: dict) -> bool:
         kind, rate, n = args["kind"], float(args["rate"]), int(args["n"])
 
+        raw = bus.session.declare_publisher(RAW_KEY) if kind == "raw" else None
+
         def go() -> None:
             period = 1.0 / rate
             start = time.monotonic()
@@ -48,7 +57,9 @@ def peer() -> None:
                 delay = target - time.monotonic()
                 if delay > 0:
                     time.sleep(delay)  # pacing the benchmark's sender, not plan semantics
-                if kind == "scan":
+                if raw is not None:
+                    raw.put(struct.pack("<d", time.monotonic()) + bytes(SCAN_BYTES))
+                elif kind == "scan":
                     bus.publish(SCAN_KEY, LaserScan(time.monotonic(), 0.0, 0.0, 8.19, scan_ranges, [0.0, 0.0, 0.0]))
                 else:
                     bus.publish(IMAGE_KEY, Image(i, time.monotonic(), 320, 240, 3, image_data, 0.0, 0.0))
@@ -83,11 +94,23 @@ def main() -> None:
         bus.subscribe(IMAGE_KEY, Image, lambda m, _k: img_lat.append(time.monotonic() - m.t))
         time.sleep(0.3)
 
+        raw_lat: list[float] = []
+        raw_sub = bus.session.declare_subscriber(
+            RAW_KEY, lambda s: raw_lat.append(time.monotonic() - struct.unpack_from("<d", s.payload.to_bytes())[0]))
+        time.sleep(0.3)
+        bus.call("rhino/bench/srv/run", {"kind": "raw", "rate": 100, "n": 1000})
+        time.sleep(10.5)
+        raw_sub.undeclare()
+        q50, q99 = pct(raw_lat[50:], 50), pct(raw_lat[50:], 99)
+        print(f"bare zenoh, 2.9 KB @100 Hz, callback on zenoh's thread: received {len(raw_lat)}/1000, "
+              f"latency p50 {q50:.3f} ms, p99 {q99:.3f} ms (this machine's floor)")
+
         bus.call("rhino/bench/srv/run", {"kind": "scan", "rate": 100, "n": 1000})
         time.sleep(10.5)
         p50, p99 = pct(lat[50:], 50), pct(lat[50:], 99)
-        print(f"scan 2.9 KB @100 Hz: received {len(lat)}/1000, latency p50 {p50:.3f} ms (target ≤ 0.3) "
-              f"{'PASS' if p50 <= 0.3 else 'MISS'}, p99 {p99:.3f} ms (target ≤ 2) {'PASS' if p99 <= 2 else 'MISS'}")
+        print(f"scan 2.9 KB @100 Hz through tcx: received {len(lat)}/1000, latency p50 {p50:.3f} ms (target ≤ 0.3) "
+              f"{'PASS' if p50 <= 0.3 else 'MISS'}, p99 {p99:.3f} ms (target ≤ 2) {'PASS' if p99 <= 2 else 'MISS'}; "
+              f"tcx adds {p50 - q50:+.3f} ms at p50 ({p50 / max(q50, 1e-9):.2f}x bare zenoh)")
 
         rtt: list[float] = []
         for i in range(1000):
