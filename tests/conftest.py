@@ -10,12 +10,15 @@ from tests.support import BusThread, free_port, rhino, spawn, terminate
 
 
 @pytest.fixture(scope="session", autouse=True)
-def isolated_bus(tmp_path_factory: pytest.TempPathFactory) -> None:
-    """Every test session talks on its own router port and run directory."""
+def isolated_bus(tmp_path_factory: pytest.TempPathFactory):
+    """Every test session talks on its own router port and run directory; a system a failed test
+    left running is stopped at the end, so no processes outlive the session."""
     os.environ["RHINO_ROUTER"] = f"tcp/127.0.0.1:{free_port()}"
     os.environ["RHINO_RUN_DIR"] = str(tmp_path_factory.mktemp("run"))
     os.environ["RHINO_SMTP_PORT"] = str(free_port())  # the mail stub of this session's `rhino up`
     os.environ.setdefault("RHINO_LOG_LEVEL", "WARNING")
+    yield
+    rhino("down")
 
 
 @pytest.fixture(scope="module")
