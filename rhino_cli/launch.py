@@ -18,6 +18,7 @@ from rhino_cli.registry import MODULES
 from modules.hli.supervisor import Supervisor, SupervisorDown
 from tcx import keys
 from tcx.messages import Status
+from tcx.process import pid_alive
 
 INFRA = ("router", "inproc")  # supervisord programs that are not modules themselves
 
@@ -68,6 +69,7 @@ def up(speed: float | None, scenario: str | None, seed: int | None, inproc: bool
         "RHINO_SCENARIO": str(Path(scenario).resolve()) if scenario else "",
         "RHINO_SEED": "" if seed is None else str(seed),
         "RHINO_CLOCK_OF_DAY": clock_of_day,
+        "RHINO_SRC_ADAPTIVE": "false" if os.environ.get("RHINO_SRC_ADAPTIVE", "true").lower() in ("0", "false", "no") else "true",
         "RHINO_SPLIT": "false" if inproc else "true", "RHINO_INPROC": "true" if inproc else "false",
         "RHINO_SRC": "false" if inproc or os.environ.get("RHINO_SRC", "true").lower() in ("0", "false", "no") else "true",
         "PYTHONPATH": os.pathsep.join(filter(None, [str(paths.ROOT), os.environ.get("PYTHONPATH")])),
@@ -151,18 +153,18 @@ def down(timeout: float = 10.0) -> int:
         for pid in tier:
             _signal(pid, signal.SIGTERM)
         deadline = time.monotonic() + 3.0
-        while time.monotonic() < deadline and any(_exists(p) for p in tier):
+        while time.monotonic() < deadline and any(pid_alive(p) for p in tier):
             time.sleep(0.02)
         for pid in tier:
-            if _exists(pid):
+            if pid_alive(pid):
                 _signal(pid, signal.SIGKILL)
     try:
         sup.shutdown()
     except SupervisorDown:
         pass
-    while time.monotonic() - t0 < timeout and ((sup_pid and _exists(sup_pid)) or sup.socket.exists()):
+    while time.monotonic() - t0 < timeout and ((sup_pid and pid_alive(sup_pid)) or sup.socket.exists()):
         time.sleep(0.02)
-    left = [p["pid"] for p in procs if _exists(p["pid"])]
+    left = [p["pid"] for p in procs if pid_alive(p["pid"])]
     _say(f"rhino is down ({len(procs)} processes stopped in {time.monotonic() - t0:.1f} s" + (f", {len(left)} still running" if left else "") + ")")
     return 0 if not left else 1
 
@@ -172,20 +174,6 @@ def _signal(pid: int, sig: int) -> None:
         os.kill(pid, sig)
     except ProcessLookupError:
         pass
-
-
-def _exists(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    try:  # a zombie child of an exited supervisord counts as gone
-        with open(f"/proc/{pid}/stat") as fh:
-            return fh.read().split(")")[-1].split()[0] != "Z"
-    except OSError:
-        return False
 
 
 def collect_status(listen: float = 1.3) -> dict[str, Any]:

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tcx.process import pid_alive
+
 SHM_DIR = Path("/dev/shm")
 SEGMENT_NAME = re.compile(r"^[A-Za-z0-9_.-]{1,200}$")
 PREFIX = "rhino-recipe-"
@@ -77,20 +79,10 @@ def remove_stale_segments(prefix: str = PREFIX) -> list[str]:
     removed = []
     for path in SHM_DIR.glob(f"{prefix}*"):
         pid = path.name.removeprefix(prefix).split("-")[0]
-        if pid.isdigit() and not _alive(int(pid)):
+        if pid.isdigit() and not pid_alive(int(pid)):
             path.unlink(missing_ok=True)
             removed.append(path.name)
     return removed
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def frame_shape(height: int, width: int, channels: int) -> tuple[int, ...]:

@@ -143,7 +143,9 @@ def ex_par(ip: "Interpreter", task: Task) -> Gen:
     return (yield from _all_succeed(ip, task))
 
 
-def ex_try_par(ip: "Interpreter", task: Task) -> Gen:
+def _first_success(ip: "Interpreter", task: Task, first_failure_ends: bool) -> Gen:
+    """The first branch to succeed ends the group (the rest evaporate). A failed branch ends it
+    too with `first_failure_ends` (pursue: a race); otherwise only when all failed (try)."""
     group = Group(ip, task)
     try:
         for i, child in enumerate(task.node.children):
@@ -156,28 +158,22 @@ def ex_try_par(ip: "Interpreter", task: Task) -> Gen:
                 continue
             if ended.status is SUCCEEDED:
                 return ended.result
+            if first_failure_ends:
+                raise PlanFailure(_branch_failure(ended))
             failures.append(_branch_failure(ended))
+        if first_failure_ends:
+            return None
         raise PlanFailure(Failure(":all-alternatives-failed", causes=tuple(failures)))
     finally:
         group.close()
 
 
+def ex_try_par(ip: "Interpreter", task: Task) -> Gen:
+    return (yield from _first_success(ip, task, first_failure_ends=False))
+
+
 def ex_pursue(ip: "Interpreter", task: Task) -> Gen:
-    group = Group(ip, task)
-    try:
-        for i, child in enumerate(task.node.children):
-            group.spawn(i, child)
-        while group.pending:
-            ended = group.take()
-            if ended is None:
-                yield
-                continue
-            if ended.status is SUCCEEDED:
-                return ended.result
-            raise PlanFailure(_branch_failure(ended))
-        return None
-    finally:
-        group.close()
+    return (yield from _first_success(ip, task, first_failure_ends=True))
 
 
 def ex_with_policy(ip: "Interpreter", task: Task) -> Gen:
