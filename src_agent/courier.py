@@ -19,7 +19,7 @@ from src_agent.plans.navigation import achieve_loc
 from src_agent.plans.top_level import active_primaries, office_courier, opportunistic_primaries
 from src_agent.requests import Request, parse_request
 from src_agent.rpl import (Failure, Interpreter, Match, PlanFailure, RevisionRule, Task, fl_and, fl_apply,
-                           fl_or, find_named, format_plan, get_at, revise_running)
+                           fl_or, find_named, format_plan, get_at, revise_running, with_policy)
 
 Tracer = Callable[..., None]  # trace(kind, **data)
 DOORWAY_RADIUS = 1.0
@@ -46,6 +46,8 @@ class Courier:
         self.nav_goal: str | None = None  # where the robot is driving now
         self._opportunities: tuple[tuple[str, str], ...] = ()
         self._seq = 0
+        self.policies: list[Any] = []  # further plan adaptors around the top-level plan (the NEW-EMAIL dialogue)
+        self.on_saved: list[Callable[[Request], None]] = []  # told of every change of a request (mail replies)
         self._fluents()
         self._register()
 
@@ -125,7 +127,8 @@ class Courier:
             r.status, r.reason = "rejected", "where the item is was not said"
         self.requests[r.id] = r
         self._save(r)
-        self.trace("request-received", request=r.id, item=r.item, to=r.to, at=r.at, deadline=r.deadline)
+        self.trace("request-received", request=r.id, item=r.item, to=r.to, at=r.at, deadline=r.deadline, source=r.source,
+                   **({"from": r.sender, "mail": r.mail} if r.source == "mail" else {}))
         if r.status == "rejected":
             self.trace("failure", request=r.id, reason=r.reason)
         else:
@@ -160,8 +163,31 @@ class Courier:
             self.ip.fluents["NEW-REQUEST?"].set(True)
         return r
 
+    def fail_request(self, rid: str, reason: str, **data: Any) -> Request:
+        """A job found impossible by what the robot learned (e.g. the person is away): it ends now."""
+        r = self._get(rid)
+        if not r.ended:
+            r.status, r.reason = "failed", reason
+            self._save(r)
+            self.trace("failure", request=rid, reason=reason, **data)
+            self.ip.fluents["NEW-REQUEST?"].set(True)  # P-1 takes it out of the schedule
+        return r
+
+    def record_rejected(self, args: dict[str, Any], reason: str) -> Request:
+        """A job that could not be understood or cannot be done: on record, never scheduled."""
+        self._seq += 1
+        r = parse_request({"item": "?", "to": "?", **args}, f"r{self._seq}", self.ip.now, self.clock_of_day)
+        r.status, r.reason = "rejected", reason
+        self.requests[r.id] = r
+        self._save(r)
+        self.trace("request-received", request=r.id, item=r.item, to=r.to, at=r.at, deadline=r.deadline, source=r.source)
+        self.trace("failure", request=r.id, reason=reason)
+        return r
+
     def _save(self, r: Request) -> None:
         self.journal({"type": "request", "request": asdict(r)})
+        for listener in self.on_saved:
+            listener(r)
 
     def restore(self, records: list[dict[str, Any]]) -> int:
         """Take back the journal of a previous run of this controller (before `start`)."""
@@ -185,7 +211,10 @@ class Courier:
 
     # ------------------------------------------------------------------ the plan
     def start(self) -> Task:
-        self.top = self.ip.spawn(office_courier(active_primaries([], [], []), opportunistic_primaries([])), "OfficeCourier")
+        top = office_courier(active_primaries([], [], []), opportunistic_primaries([]))
+        for policy in self.policies:
+            top = with_policy(policy, top)
+        self.top = self.ip.spawn(top, "OfficeCourier")
         return self.top
 
     def plan_text(self) -> str:

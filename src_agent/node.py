@@ -6,7 +6,10 @@ table and the process modules to the bus, and serves requests:
     srv/request {item, to, at?, before?|deadline?, from?, id?}  → {id, status}
     srv/revise {id, to?, at?, before?|deadline?}   srv/cancel {id}
     srv/trace  → [events]     srv/fluents → {name: value}     srv/requests → [requests]
-    srv/plan   → the running plan as RPL text     srv/state → {idle, parked, t}
+    srv/plan   → the running plan as RPL text     srv/state → {idle, parked, t, mail_waiting}
+
+Mail comes from `rhino/email_server/mail` (NEW-EMAIL?) and is answered through the
+NEW-EMAIL plan adaptor (src_agent/adaptors/new_email.py) and the bus mail channel.
 
 and publishes `rhino/src_agent/trace` (every event), latched `requests` and `plan`. It
 perceives the world only through modules, never through the world's ground-truth topic.
@@ -20,15 +23,18 @@ import threading
 import time
 from typing import Any, Callable
 
+from src_agent.adaptors.new_email import NewEmailAdaptor
 from src_agent.binding.fluent_map import courier_fluent_table
 from src_agent.binding.process_modules import ActionProcessModule, ServiceProcessModule
 from src_agent.courier import Courier
+from src_agent.dialogue.channel import BusMailChannel
+from src_agent.dialogue.jobs import Calendar
 from src_agent.journal import Journal
 from src_agent.knowledge import MapKnowledge
 from src_agent.rpl import Interpreter, RealtimeClock, format_task_tree
 from tcx import keys
 from tcx.bus import Deferred, Unavailable
-from tcx.messages import (Battery, Bumpers, DoorState, PoseEstimate, Reply, SrcEvent)
+from tcx.messages import (Battery, Bumpers, DoorState, Email, PoseEstimate, Reply, SrcEvent)
 from tcx.module import Module
 from tcx.schema import to_dict
 
@@ -37,6 +43,7 @@ TRACE = keys.data("src_agent", "trace")
 JOURNAL = "src_agent.journal"
 REQUESTS = keys.data("src_agent", "requests")
 PLAN = keys.data("src_agent", "plan")
+MAIL = keys.data("email_server", "mail")
 
 
 def clock_of_day_parser(start: str) -> Callable[[str], float]:
@@ -56,7 +63,7 @@ class SrcAgent(Module):
     """The Structured Reactive Controller of the office courier."""
 
     NAME = "src_agent"
-    PARAMS = {"clock": "12:00", "map_timeout": 30.0}
+    PARAMS = {"clock": "12:00", "map_timeout": 30.0, "adaptive": True}  # adaptive=false: the FCFS baseline
 
     def setup(self) -> None:
         self.km = MapKnowledge(self._map())
@@ -67,7 +74,8 @@ class SrcAgent(Module):
         from rhino_cli.paths import run_dir  # the run directory convention of the launch
 
         self.journal = Journal(run_dir() / JOURNAL)
-        self.courier = Courier(self.ip, self.km, self.trace, clock_of_day_parser(self.params["clock"]), journal=self.journal.append)
+        self.courier = Courier(self.ip, self.km, self.trace, clock_of_day_parser(self.params["clock"]),
+                               adaptive=bool(self.params["adaptive"]), journal=self.journal.append)
         recovered = self.courier.restore(list(self.journal.replay()))
         if recovered:
             log.info("recovered %d requests from the journal", recovered)
@@ -79,6 +87,8 @@ class SrcAgent(Module):
             self.bus.subscribe(key, cls, self._feed, latest=key.endswith("pose"))
         self.bus.subscribe(keys.data("hli", "modules"), Reply, self._on_modules)
         self.bus.subscribe(keys.data("base_server", "bumpers"), Bumpers, self._on_bumpers, latest=True)
+        self.bus.subscribe(MAIL, Email, lambda msg, _k: self.ip.post(self.dialogue.receive, to_dict(msg)))
+        self.bus.watch_alive(self._on_alive)
         self._bumped = False
         self._module_states: dict[str, str] = {}
         self._door_states: dict[str, str] = {}
@@ -91,7 +101,8 @@ class SrcAgent(Module):
         self.bus.serve(keys.srv(self.NAME, "tasks"), self._on_interpreter(
             lambda _a: format_task_tree(self.courier.top) if self.courier.top else ""))
         self.bus.serve(keys.srv(self.NAME, "state"), self._on_interpreter(
-            lambda _a: {"idle": self.courier.idle(), "parked": self.courier.parked, "t": self.ip.now}))
+            lambda _a: {"idle": self.courier.idle() and not self._mail_waiting(), "parked": self.courier.parked, "t": self.ip.now,
+                        "mail_waiting": self._mail_waiting()}))
         self._register_doors()
         self._thread = threading.Thread(target=self._run_interpreter, name="rpl", daemon=True)
         self._thread.start()
@@ -185,6 +196,17 @@ class SrcAgent(Module):
                 self.ip.post(lambda k=kind, n=name, st=state: self.trace(k, module=n, state=st))
         self.ip.post(self.table.apply, key, to_dict(msg))
 
+    def _on_alive(self, module: str, up: bool) -> None:
+        """The email server (re)started: take the mail it still holds; the language server is back: interpret what waits."""
+        if up and module == "email_server":
+            def got(reply: Reply | None) -> None:
+                for mail in (reply.data or {}).get("mails", []) if reply is not None and reply.ok else []:
+                    self.ip.post(self.dialogue.receive, mail)
+
+            self.bus.call_async(keys.srv("email_server", "unacked"), {}, got, timeout=5.0)
+        elif up and module == "nl_server":
+            self.ip.post(self.dialogue.retry)
+
     def _on_bumpers(self, msg: Bumpers, _key: str) -> None:
         bumped = any(msg.contacts)
         if bumped and not self._bumped:
@@ -229,6 +251,11 @@ class SrcAgent(Module):
     def _publish_state(self) -> None:
         self.bus.latch(REQUESTS, Reply(ok=True, data={"requests": self._requests(), "idle": self.courier.idle()}))
         self.bus.latch(PLAN, Reply(ok=True, data=self.courier.plan_text()))
+
+    def _mail_waiting(self) -> int:
+        """Mails not yet handled, questions not yet answered, replies not yet sent: the dialogue is not idle."""
+        d = self.dialogue
+        return len(d.inbox) + sum(q.open for q in d.questions.values()) + self.mail.pending()
 
     def _requests(self) -> list[dict[str, Any]]:
         return [r.result() for r in self.courier.requests.values()]

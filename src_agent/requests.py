@@ -27,7 +27,10 @@ class Request:
     deadline: float | None = None
     sender: str | None = None
     source: str = "request"  # request | mail
-    text: str | None = None
+    text: str | None = None  # the mail's words, for a request given by mail
+    mail: str | None = None  # the id of that mail (what makes a re-announced mail no second request)
+    address: str | None = None  # where replies about the request go
+    term: str | None = None  # the reading accepted (Lisp text): what the robot's replies quote
     colour: str | None = None
     kind: str | None = None
     status: str = "pending"  # pending | delivered | failed | rejected | cancelled
@@ -64,7 +67,8 @@ def parse_request(args: dict[str, Any], rid: str, now: float, clock_of_day: "cal
     for key in ("item", "to"):
         if not isinstance(args.get(key), str) or not args[key]:
             raise ValueError(f"request needs '{key}' (a name), got {args.get(key)!r}")
-    unknown = set(args) - {"item", "to", "at", "before", "deadline", "from", "id", "colour", "color", "kind", "text", "source"}
+    unknown = set(args) - {"item", "to", "at", "before", "deadline", "from", "id", "colour", "color", "kind", "text", "source",
+                           "mail", "address", "term"}
     if unknown:
         raise ValueError(f"unknown request fields {sorted(unknown)}")
     deadline = args.get("deadline")
@@ -77,5 +81,5 @@ def parse_request(args: dict[str, Any], rid: str, now: float, clock_of_day: "cal
     colour, kind = designator(args["item"], args.get("colour") or args.get("color"), args.get("kind"))
     return Request(id=str(args.get("id") or rid), item=args["item"], to=args["to"], at=args.get("at"),
                    deadline=None if deadline is None else float(deadline), sender=args.get("from"),
-                   source=str(args.get("source", "request")), text=args.get("text"), colour=colour, kind=kind,
-                   received_at=now)
+                   source=str(args.get("source", "request")), text=args.get("text"), mail=args.get("mail"),
+                   address=args.get("address"), term=args.get("term"), colour=colour, kind=kind, received_at=now)

@@ -1,0 +1,414 @@
+"""The NEW-EMAIL plan adaptor: jobs and news by mail, and the conversations they need (§3.1.2, §6.4.1).
+
+    (with-policy (in-parallel (whenever NEW-EMAIL? (NEW-EMAIL))
+                              (named CONVERSATIONS (in-parallel (named QUERY-q1 (seq (wait-time 600) (REMIND q1))))))
+      <the office courier>)
+
+Every mail announced by the email server is interpreted by the language server (INTERPRET-
+SPEECH-ACT) and answered by mail (EXECUTE-SPEECH-ACT on the :EMAIL channel):
+
+- a request with one reading becomes a courier request (the path of `srv/request` and P-1) and
+  is acknowledged ("I will deliver ..."); with several readings the sender gets a QUERY
+  listing every reading, and a thread under CONVERSATIONS reminds them when no answer comes
+  (sim time) and finally drops the job; the answer selects the reading; an impossible or
+  unparsable request is rejected with the reason (and example sentences);
+- cancellations and revisions go to the courier's cancel and revise paths;
+- an inform about an absence becomes a belief about the person; a job that needs that person
+  before its deadline is then impossible, and its sender gets the book's failure mail;
+- completion and failure of every mail request are mailed to its sender.
+
+Nothing is lost or done twice: a mail is acknowledged to the email server only once what it
+caused is in the journal, and a re-announced mail whose outcome is journaled is only
+acknowledged again. The bus is behind a `MailChannel`; this class runs on the interpreter thread.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any, Callable, Protocol
+
+from src_agent.courier import Courier
+from src_agent.dialogue.jobs import Calendar, JobError, matches, place_of, request_args
+from src_agent.requests import Request
+from src_agent.rpl import (Match, Node, RevisionRule, find_named, get_at, named, par, prim, ref, revise_running, seq,
+                           value_of, wait_time, whenever, with_failure_handler)
+
+REMIND_AFTER = 600.0  # sim s without an answer before the robot reminds the sender of its question
+REMINDERS = 2  # reminders before the robot drops the job
+RETRY_AFTER = 5.0  # sim s before a mail the language server could not take is interpreted again
+
+Done = Callable[[dict[str, Any] | None, str | None], None]
+
+
+class MailChannel(Protocol):
+    """The bus side: callbacks come back on the interpreter thread."""
+
+    def interpret(self, mail: dict[str, Any], date: str, context: list[str] | None, done: Done) -> None: ...
+
+    def say(self, to: str, subject: str, in_reply_to: str = "", *, term: str | None = None, text: str = "",
+            examples: bool = False, done: Callable[[str], None] | None = None) -> None: ...
+
+    def ack(self, mail_id: str) -> None: ...
+
+
+@dataclass
+class Question:
+    """A QUERY the robot sent to make a request unambiguous, and what it waits for."""
+
+    id: str
+    mail: str  # the request mail
+    address: str
+    subject: str
+    message_id: str  # of the request mail: the QUERY answers it
+    text: str
+    readings: list[dict[str, Any]]
+    asked_at: float
+    reminders: int = 0
+    asked: list[str] = field(default_factory=list)  # Message-IDs of the QUERY and its reminders
+    open: bool = True
+
+    @property
+    def query(self) -> str:
+        return "(OR " + " ".join(str(r["term"]) for r in self.readings) + ")"
+
+
+class NewEmailAdaptor:
+    def __init__(self, courier: Courier, channel: MailChannel, calendar: Calendar,
+                 journal: Callable[[dict[str, Any]], None]) -> None:
+        self.courier, self.ip, self.km = courier, courier.ip, courier.km
+        self.channel, self.calendar, self.journal = channel, calendar, journal
+        self.trace = courier.trace
+        self.inbox: dict[str, dict[str, Any]] = {}  # announced, not yet handled
+        self.in_flight: set[str] = set()
+        self.handled: dict[str, str] = {}  # mail id → outcome (journaled)
+        self.questions: dict[str, Question] = {}
+        self.absent: dict[str, float] = {}  # person → sim time they are back
+        self.notified: set[str] = set()  # requests whose end was mailed
+        self._failure_reasons: dict[str, list[str]] = {}
+        self._conversations: tuple[tuple[str, float], ...] = ()
+        self.ip.fluent("NEW-EMAIL?", False)
+        self.ip.fluent("LAST-EMAIL", None)
+        self.ip.register_primitive("NEW-EMAIL", self._new_email)
+        self.ip.register_primitive("REMIND", self._remind)
+        courier.on_saved.append(self._request_saved)
+        courier.policies.append(self.policy())
+
+    # ------------------------------------------------------------------ the plan
+    @staticmethod
+    def policy() -> Node:
+        adaptor = with_failure_handler(prim("NEW-EMAIL"), prim("ADAPTOR-FAILED", "NEW-EMAIL", value_of(ref("FAILURE"))))
+        return par(whenever(ref("NEW-EMAIL?"), adaptor), named("CONVERSATIONS", par()))
+
+    def _thread(self, q: Question) -> Node:
+        left = max(0.0, round(q.asked_at + REMIND_AFTER - self.ip.now, 1))
+        return named(f"QUERY-{q.id}", seq(wait_time(left), prim("REMIND", q.id)))
+
+    def _open_questions_rule(self) -> RevisionRule:
+        """OPEN-QUESTIONS: CONVERSATIONS holds one waiting thread per open question."""
+
+        def applicable(plan: Node) -> Match | None:
+            path = find_named(plan, "CONVERSATIONS")
+            return Match(path, get_at(plan, path), {}) if path is not None else None
+
+        def transform(plan: Node, match: Match) -> Node:
+            return match.node.with_child(0, par(*[self._thread(q) for q in self.questions.values() if q.open]))
+
+        return RevisionRule("OPEN-QUESTIONS", applicable, transform)
+
+    def _revise_conversations(self) -> None:
+        state = tuple((q.id, q.asked_at) for q in self.questions.values() if q.open)
+        if state == self._conversations or self.courier.top is None:
+            return
+        self._conversations = state
+        revise_running(self.ip, self.courier.top, self._open_questions_rule())
+        self.trace("plan-adaptation", adaptor="NEW-EMAIL", rule="OPEN-QUESTIONS", questions=[q for q, _ in state])
+
+    # ------------------------------------------------------------------ mail in (interpreter thread)
+    def receive(self, mail: dict[str, Any]) -> None:
+        """NEW-EMAIL? / LAST-EMAIL: the email server announced a mail (maybe again)."""
+        mid = str(mail.get("id") or "")
+        if not mid:
+            return
+        if mid in self.handled:
+            self.channel.ack(mid)  # re-announced after a restart: its outcome is journaled already
+            return
+        if mid in self.inbox:
+            return
+        self.inbox[mid] = mail
+        self.ip.fluents["LAST-EMAIL"].set({k: mail.get(k) for k in ("id", "sender", "subject", "body")})
+        self.trace("mail-received", mail=mid, sender=mail.get("sender"), subject=mail.get("subject"))
+        self.ip.fluents["NEW-EMAIL?"].set(True)
+
+    def retry(self) -> None:
+        """The language server is back: interpret what waits."""
+        if set(self.inbox) - self.in_flight:
+            self.ip.fluents["NEW-EMAIL?"].set(True)
+
+    def _new_email(self, ctx: Any) -> None:
+        """The adaptor: interpret every waiting mail; install the open conversations."""
+        self.ip.fluents["NEW-EMAIL?"].set(False)
+        for mid, mail in list(self.inbox.items()):
+            if mid in self.in_flight:
+                continue
+            self.in_flight.add(mid)
+            q = self._question_answered_by(mail)
+            context = [str(r["term"]) for r in q.readings] if q else None
+            self.channel.interpret(mail, self.calendar.iso(self.ip.now), context,
+                                   lambda result, error, m=mid: self._interpreted(m, result, error))
+        self._revise_conversations()
+
+    def _question_answered_by(self, mail: dict[str, Any]) -> Question | None:
+        sender = str(mail.get("sender", "")).lower()
+        open_ = [q for q in self.questions.values() if q.open and q.address.lower() == sender]
+        replying = str(mail.get("in_reply_to") or "").strip()
+        return next((q for q in open_ if replying in q.asked), open_[-1] if open_ else None)
+
+    def _interpreted(self, mid: str, result: dict[str, Any] | None, error: str | None) -> None:
+        self.in_flight.discard(mid)
+        mail = self.inbox.get(mid)
+        if mail is None or mid in self.handled:
+            return
+        if result is None and error is None:  # the language server is down: the mail waits, unacknowledged
+            self.ip.call_later(RETRY_AFTER, self.retry)
+            return
+        if result is None:
+            outcome = self._unparsable(mail, error or "the language server refused it")
+        else:
+            act, res = result["speech_act"], result["resolution"]
+            self.trace("speech-act", mail=mid, performative=act["performative"], status=res["status"],
+                       term=result["parse"]["text"], reason=res["reason"] or None)
+            outcome = self._answer(mail, act, result["parse"], res)
+        self.handled[mid] = outcome
+        self.journal({"type": "mail", "id": mid, "outcome": outcome})
+        self.inbox.pop(mid, None)
+        self.channel.ack(mid)
+        self.ip.fluents["NEW-EMAIL?"].set(True)  # conversations may have changed
+
+    # ------------------------------------------------------------------ what a mail means
+    def _answer(self, mail: dict[str, Any], act: dict[str, Any], parse: dict[str, Any], res: dict[str, Any]) -> str:
+        data = parse.get("data")
+        head = data[0] if isinstance(data, list) and data else None
+        q = self._question_answered_by(mail)
+        if res["status"] == "unparsable":
+            return self._unparsable(mail, res["reason"])
+        if q is not None and (act["performative"] == "REPLY" or str(mail.get("in_reply_to") or "").strip() in q.asked):
+            return self._reply_to_question(mail, q, res)
+        if head == "AND":
+            return self._reject(mail, "please send me one job per mail")
+        if head == "ACHIEVE":
+            if res["status"] == "resolved":
+                return self._accept(mail, res["readings"][0], mail)
+            if res["status"] == "ambiguous":
+                return self._ask(mail, res["readings"])
+            return self._reject(mail, res["reason"])
+        if head in ("CANCEL", "REVISE"):
+            return self._change(mail, data, res)
+        if head == "HOLDS" and res["status"] == "resolved":
+            return self._inform(mail, res["readings"][0])
+        if act["performative"] == "QUERY":
+            return self._status(mail)
+        if res["status"] == "impossible":
+            return self._reject(mail, res["reason"])
+        self._say(mail, text="OK.")
+        return "noted"
+
+    def _accept(self, mail: dict[str, Any], reading: dict[str, Any], original: dict[str, Any]) -> str:
+        try:
+            args = request_args(reading, self.km, self.calendar)
+        except JobError as exc:
+            return self._reject(original, str(exc))
+        r = self.courier.add_request({**args, "from": mail["sender"], "address": mail["sender"], "source": "mail",
+                                      "text": original.get("body", "").strip(), "mail": original["id"]})
+        if r.status == "rejected":
+            self._say(original, text=f"I can't do that: {r.reason}.")
+            return f"rejected {r.id}"
+        self._say(original, term=f"(COMMIT {reading['term']})")
+        self._check_absences()
+        return f"request {r.id}"
+
+    def _reject(self, mail: dict[str, Any], reason: str, examples: bool = False) -> str:
+        r = self.courier.record_rejected({"from": mail.get("sender"), "address": mail.get("sender"), "source": "mail",
+                                          "text": str(mail.get("body", "")).strip()[:2000], "mail": mail["id"]}, reason)
+        self.notified.add(r.id)
+        self._say(mail, text=f"I can't do what you asked: {reason}.", examples=examples)
+        return f"rejected {r.id}"
+
+    def _unparsable(self, mail: dict[str, Any], reason: str) -> str:
+        return self._reject(mail, f"I did not understand your mail ({reason})", examples=True)
+
+    def _ask(self, mail: dict[str, Any], readings: list[dict[str, Any]]) -> str:
+        qid = f"q{len(self.questions) + 1}"
+        q = Question(qid, mail["id"], mail["sender"], str(mail.get("subject", "")), str(mail.get("message_id", "")),
+                     str(mail.get("body", "")).strip(), readings, self.ip.now)
+        self.questions[qid] = q
+        self._save_question(q)
+        self.trace("query", question=qid, mail=mail["id"], to=q.address, readings=[r["text"] for r in readings])
+        self._send_query(q)
+        return f"question {qid}"
+
+    def _send_query(self, q: Question, prefix: str = "") -> None:
+        def sent(message_id: str) -> None:
+            q.asked.append(message_id)
+            self._save_question(q)
+
+        self.channel.say(q.address, f"Re: {q.subject}".strip(), q.message_id, term=q.query, text=prefix, done=sent)
+
+    def _reply_to_question(self, mail: dict[str, Any], q: Question, res: dict[str, Any]) -> str:
+        original = {"id": q.mail, "sender": q.address, "subject": q.subject, "message_id": q.message_id, "body": q.text}
+        if res["status"] == "resolved":
+            q.open = False
+            self._save_question(q)
+            self.trace("query-answered", question=q.id, reading=res["readings"][0]["text"])
+            outcome = self._accept(mail, res["readings"][0], original | {"message_id": str(mail.get("message_id", ""))})
+            return f"answer {q.id}: {outcome}"
+        if res["status"] == "ambiguous" and res["readings"]:
+            q.readings, q.asked_at = res["readings"], self.ip.now
+            self._save_question(q)
+            self._send_query(q, prefix=f"Sorry, {res['reason']}.")
+            return f"answer {q.id}: asked again"
+        self._say(mail, text=f"Sorry, I did not understand which one you mean ({res['reason']}). Please answer my question.")
+        return f"answer {q.id}: not understood"
+
+    def _remind(self, ctx: Any, qid: str) -> None:
+        """REMIND: no answer came in time. Ask again, or after REMINDERS reminders drop the job."""
+        q = self.questions[qid]
+        if not q.open:
+            return
+        if q.reminders < REMINDERS:
+            q.reminders += 1
+            q.asked_at = self.ip.now
+            self._save_question(q)
+            self.trace("query-reminder", question=qid, to=q.address, reminder=q.reminders)
+            self._send_query(q, prefix="I am still waiting for your answer to my question.")
+        else:
+            q.open = False
+            self._save_question(q)
+            original = {"id": q.mail, "sender": q.address, "subject": q.subject, "message_id": q.message_id, "body": q.text}
+            self._reject(original, "you did not tell me which of the jobs you meant, so I dropped it")
+        self.ip.fluents["NEW-EMAIL?"].set(True)
+
+    def _change(self, mail: dict[str, Any], data: list[Any], res: dict[str, Any]) -> str:
+        """Cancellations and revisions: of the sender's pending mail requests, the one the item fits (the newest for 'it')."""
+        mine = [r for r in self.courier.requests.values() if r.source == "mail" and not r.ended
+                and (r.address or "").lower() == str(mail["sender"]).lower() and matches(r, data[1])]
+        if not mine:
+            self._say(mail, text="I have no job of yours that this could be about.")
+            return "no such request"
+        r = mine[-1]
+        if data[0] == "CANCEL":
+            self.courier.cancel_request(r.id)
+            self.notified.add(r.id)
+            self._say(mail, text=f"OK. I will not deliver the {' '.join(w for w in (r.colour, r.kind) if w)}.")
+            return f"cancelled {r.id}"
+        reading = res["readings"][0] if res["readings"] else {}
+        changes: dict[str, Any] = {}
+        deadline = (reading.get("times") or {}).get("deadline")
+        if deadline:
+            changes["deadline"] = self.calendar.sim_time(deadline)
+        try:
+            dest = (reading.get("refs") or {}).get("destination")
+            if dest:
+                changes["to"] = place_of(dest, self.km)
+            self.courier.revise_request(r.id, changes)
+        except (JobError, ValueError) as exc:
+            self._say(mail, text=f"I can't change that job: {exc}.")
+            return f"revision refused {r.id}"
+        when = f" before {self.calendar.clock(r.deadline)}" if r.deadline is not None else ""
+        self._say(mail, text=f"OK. I will deliver the {' '.join(w for w in (r.colour, r.kind) if w)} to the "
+                             f"{r.to.replace('-', ' ')}{when}.")
+        return f"revised {r.id}"
+
+    def _inform(self, mail: dict[str, Any], reading: dict[str, Any]) -> str:
+        state = reading["data"][1] if isinstance(reading.get("data"), list) and len(reading["data"]) > 1 else []
+        times = reading.get("times") or {}
+        person = (reading.get("refs") or {}).get("person")
+        if state and state[0] in ("OUT-OF", "AWAY") and person and times.get("end"):
+            back = self.calendar.sim_time(times["end"])
+            self.absent[person] = back
+            self.journal({"type": "absence", "person": person, "until": back})
+            self.trace("belief", person=person, absent_until=round(back, 1), clock=times.get("end_clock"))
+            self._say(mail, term=f"(AND (OK) (HOLDS (BACK (THE PERSON (NAME {person.upper()}))) "
+                                 f"(AT-TIME (TIME {self.calendar.clock(back)}))))")
+            self._check_absences()
+            return f"absent {person}"
+        self._say(mail, text="OK. Thank you for telling me.")
+        return "noted"
+
+    def _status(self, mail: dict[str, Any]) -> str:
+        mine = [r for r in self.courier.requests.values() if (r.address or "").lower() == str(mail["sender"]).lower()]
+        lines = [f"- the {' '.join(w for w in (r.colour, r.kind) if w) or r.item} to the {r.to.replace('-', ' ')}: {r.status}"
+                 for r in mine if r.item != "?"]
+        self._say(mail, text="Your jobs:\n" + "\n".join(lines) if lines else "I have no job of yours.")
+        return "status"
+
+    # ------------------------------------------------------------------ beliefs about people
+    def _check_absences(self) -> None:
+        """A job that needs an absent person before its deadline cannot be done: it fails now, and the sender hears why."""
+        for person, back in self.absent.items():
+            if back <= self.ip.now:
+                continue
+            theirs = {o["name"] for o in self.km.objects if o.get("owner") == person}
+            for r in list(self.courier.requests.values()):
+                phase = self.ip.state.get(r.id, "to-be-acquired")
+                needed = (r.at in theirs and phase == "to-be-acquired") or (r.to in theirs and phase != "delivered")
+                if r.ended or not needed or r.deadline is None or r.deadline >= back:
+                    continue
+                self._failure_reasons[r.id] = self._absence_reasons(person, back)
+                self.courier.fail_request(r.id, f"{person} is away until {self.calendar.clock(back)}", person=person)
+
+    def _absence_reasons(self, person: str, back: float) -> list[str]:
+        reasons = []
+        room = self.km.place(person).room
+        door = f"DOOR-{room}-STATE"
+        if door in self.ip.fluents and self.ip.fluents[door].value == "closed":
+            role = str(self.km.rooms.get(room, {}).get("role") or "")
+            name = f"(FUNCTION {role.upper()})" if role and role != "office" else f"(NUMBER {room})"
+            reasons.append(f"(HOLDS (CLOSED (THE ROOM {name})))")
+        reasons.append(f"(HOLDS (AWAY (THE PERSON (NAME {person.upper()}))) (UNTIL (TIME {self.calendar.clock(back)})))")
+        return reasons
+
+    # ------------------------------------------------------------------ mail out
+    def _say(self, mail: dict[str, Any], *, term: str | None = None, text: str = "", examples: bool = False) -> None:
+        subject = str(mail.get("subject") or "your mail")
+        self.channel.say(str(mail["sender"]), subject if subject.lower().startswith("re:") else f"Re: {subject}",
+                         str(mail.get("message_id") or ""), term=term, text=text, examples=examples)
+
+    def _request_saved(self, r: Request) -> None:
+        """Completion and failure of every mail request are mailed to its sender (once)."""
+        if r.source != "mail" or r.status not in ("delivered", "failed") or r.id in self.notified or not r.address:
+            return
+        self.notified.add(r.id)
+        self.journal({"type": "notified", "request": r.id})
+        what = f"the {' '.join(w for w in (r.colour, r.kind) if w) or r.item}"
+        subject = f"Your job {r.id}: {'done' if r.status == 'delivered' else 'failed'}"
+        if r.status == "delivered":
+            self.channel.say(r.address, subject, text=f"I have delivered {what} to the {r.to.replace('-', ' ')} "
+                                                      f"at {self.calendar.clock(r.delivered_at or self.ip.now)}.")
+            return
+        reasons = self._failure_reasons.pop(r.id, [])
+        if r.term and reasons:
+            self.channel.say(r.address, subject, term=f"(FAILED {r.term} {' '.join(reasons)})")
+        else:
+            self.channel.say(r.address, subject, text=f"I could not deliver {what} to the {r.to.replace('-', ' ')}: {r.reason}.")
+
+    # ------------------------------------------------------------------ the journal
+    def _save_question(self, q: Question) -> None:
+        self.journal({"type": "question", "question": asdict(q)})
+
+    def restore(self, records: list[dict[str, Any]]) -> None:
+        """Take back what a previous run of the controller journaled (after `Courier.restore`)."""
+        self.handled.update({r.mail: f"request {r.id}" for r in self.courier.requests.values() if r.mail})
+        for rec in records:
+            kind = rec.get("type")
+            if kind == "mail":
+                self.handled[rec["id"]] = rec["outcome"]
+            elif kind == "question":
+                q = Question(**rec["question"])
+                self.questions[q.id] = q
+            elif kind == "absence":
+                self.absent[rec["person"]] = float(rec["until"])
+            elif kind == "notified":
+                self.notified.add(rec["request"])
+        self.notified |= {r.id for r in self.courier.requests.values() if r.ended and r.status not in ("delivered", "failed")}
+        if any(q.open for q in self.questions.values()):
+            self.ip.fluents["NEW-EMAIL?"].set(True)

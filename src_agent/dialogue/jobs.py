@@ -1,0 +1,108 @@
+"""From a resolved reading of a mail to a courier job the plans can carry out.
+
+The language server resolves the reference objects (where the item lies, where it goes) to
+map objects; the courier needs places with approach poses (furniture) and an item designator.
+A room as the destination means the desk of the person working there ("to the library" → the
+librarian's desk), or the room's only desk or table; a person means their desk. The item is
+named by its designator, `<colour>-<kind>` ("yellow-book"): the robot has no other name for a
+thing it has never seen.
+"""
+
+from __future__ import annotations
+
+from datetime import datetime, timedelta
+from typing import Any
+
+from src_agent.knowledge import MapKnowledge
+
+COURIER_DAY = datetime(1997, 10, 24)  # the date of the book's mail (Fig. 3.3): mail times are read on it
+
+
+class Calendar:
+    """Sim seconds ↔ dates: what the mail's times ('before 12:30', 'for 45 minutes') mean in sim time."""
+
+    def __init__(self, clock_seconds_at_zero: float) -> None:
+        self.origin = COURIER_DAY + timedelta(seconds=clock_seconds_at_zero)
+
+    def date(self, t: float) -> datetime:
+        return self.origin + timedelta(seconds=t)
+
+    def iso(self, t: float) -> str:
+        return self.date(t).isoformat(timespec="seconds")
+
+    def sim_time(self, iso: str) -> float:
+        when = datetime.fromisoformat(iso).replace(tzinfo=None)
+        return (when - self.origin).total_seconds()
+
+    def clock(self, t: float) -> str:
+        return self.date(t).strftime("%H:%M")
+
+
+class JobError(ValueError):
+    """The reading names no job the courier can do; the text says why (it goes to the sender)."""
+
+
+def item_designator(term: Any) -> tuple[str | None, str | None]:
+    """Colour and kind of an item description in term data: ['THE', 'BOOK', ['COLOR', 'YELLOW'], ...]."""
+    if not isinstance(term, list) or len(term) < 2 or term[0] not in ("THE", "A") or not isinstance(term[1], str):
+        return None, None
+    colour = next((p[1].lower() for p in term[2:] if isinstance(p, list) and len(p) == 2 and p[0] == "COLOR"
+                   and isinstance(p[1], str)), None)
+    return colour, term[1].lower()
+
+
+def item_id(colour: str | None, kind: str | None) -> str:
+    return "-".join(w for w in (colour, kind) if w) or "item"
+
+
+def place_of(ref: str | None, km: MapKnowledge) -> str | None:
+    """A map object of the reading → a place the robot can drive to and hand things over at."""
+    if ref is None:
+        return None
+    if ref in km.places:
+        return ref
+    if ref in km.people:
+        return str(km.people[ref]["desk"])
+    room = km.rooms.get(ref)
+    if room is None:
+        raise JobError(f"I cannot go to {ref}")
+    desks = [o for o in km.objects if o.get("room") == ref and o["category"] in ("desk", "table") and o["name"] in km.places]
+    owned = [o for o in desks if o.get("owner") in (room.get("occupants") or [])]
+    if len(owned) >= 1:
+        return str(owned[0]["name"])
+    if len(desks) == 1:
+        return str(desks[0]["name"])
+    raise JobError(f"please tell me where in room {ref} it should go")
+
+
+def request_args(reading: dict[str, Any], km: MapKnowledge, calendar: Calendar) -> dict[str, Any]:
+    """The courier request of an ACHIEVE (LOC item destination) reading; `JobError` if there is none."""
+    data = reading.get("data")
+    if not (isinstance(data, list) and len(data) >= 2 and data[0] == "ACHIEVE" and isinstance(data[1], list)
+            and len(data[1]) == 3 and data[1][0] == "LOC"):
+        raise JobError("I can only deliver things: say what to bring from where to where")
+    colour, kind = item_designator(data[1][1])
+    if kind is None or kind == "one":
+        raise JobError("please say what I should deliver (a letter, a book, ...)")
+    refs = reading.get("refs") or {}
+    at = place_of(refs.get("source"), km)
+    to = place_of(refs.get("destination") or refs.get("person"), km)
+    if to is None:
+        raise JobError("please say where it should go")
+    if at is None:
+        raise JobError(f"please say where the {' '.join(w for w in (colour, kind) if w)} is")
+    args: dict[str, Any] = {"item": item_id(colour, kind), "to": to, "at": at, "kind": kind, "term": reading.get("term")}
+    if colour:
+        args["colour"] = colour
+    deadline = (reading.get("times") or {}).get("deadline")
+    if deadline:
+        args["deadline"] = calendar.sim_time(deadline)
+    return args
+
+
+def matches(request: Any, designator: Any) -> bool:
+    """Does the item description of a cancellation or revision ('the green book', 'it') fit the request?"""
+    if designator == ["IT"]:
+        return True
+    colour, kind = item_designator(designator)
+    return (kind in (None, "one") or request.kind == kind) and (colour is None or request.colour == colour)
