@@ -1,18 +1,26 @@
 """Courier benchmark: random scenarios, the SRC against a first-come-first-served baseline.
 
     .venv/bin/python bench/courier.py [--n 20] [--seed 0] [--mode projection|system]
+                                      [--start K] [--results FILE] [--summarise FILE]
 
 `projection` runs the real plans and adaptors on the causal models on a virtual clock (seconds
-for all scenarios); `system` writes each scenario to a file and runs it with `rhino run --json`
-on the whole distributed system (about two minutes of wall time per run at speed 20). Both
-print, per controller, the success rate, mean tour time and the safety figures (items at a
-wrong place, requests left pending, same-coloured letters on board, collisions).
+for all scenarios). `system` writes each scenario to a file and runs it with `rhino run --json`
+on the whole distributed system twice: once with the SRC as it is, once with the src_agent
+started as the baseline (`RHINO_SRC_ADAPTIVE=false`: requests in the order they came, no
+scheduling, no CLOSED-DOOR-TACTICS, no assumption monitor) — same scenario file, same seed.
+Each run gets its own router port and run directory. `--start K` skips the first K scenarios
+of the series and `--results FILE` appends every run as a JSON line, so a long series can be
+run in chunks and summarised at the end with `--summarise FILE`. Both modes print, per
+controller, the success rate, mean tour time and the safety figures (items at a wrong place,
+requests left pending, same-coloured letters on board — ground truth over time — collisions).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import socket
 import statistics
 import subprocess
 import sys
@@ -27,54 +35,95 @@ sys.path.insert(0, str(ROOT))
 from src_agent.knowledge import MapKnowledge  # noqa: E402
 from src_agent.projection.random_scenarios import random_scenario, run_projected  # noqa: E402
 
+CONTROLLERS = (("SRC", True), ("FCFS", False))
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
 
 def run_system(scn: dict, adaptive: bool, tmp: Path) -> dict:
+    """One `rhino run --json` of the scenario on an isolated system; the figures of the run."""
     path = tmp / f"{scn['name']}.yaml"
     path.write_text(yaml.safe_dump(scn, sort_keys=False))
-    if not adaptive:
-        raise SystemExit("the baseline runs in projection mode only (the src_agent process is always adaptive)")
-    out = subprocess.run([sys.executable, "-m", "rhino_cli.main", "run", str(path), "--json"], cwd=ROOT,
-                         capture_output=True, text=True, timeout=900)
-    res = json.loads(out.stdout)
+    run_dir = Path(tempfile.mkdtemp(prefix="run-", dir=tmp))
+    env = {**os.environ, "RHINO_ROUTER": f"tcp/127.0.0.1:{_free_port()}", "RHINO_RUN_DIR": str(run_dir),
+           "RHINO_SMTP_PORT": str(_free_port()), "RHINO_SRC_ADAPTIVE": "true" if adaptive else "false",
+           "RHINO_LOG_LEVEL": os.environ.get("RHINO_LOG_LEVEL", "WARNING")}
+    cmd = [sys.executable, "-m", "rhino_cli.main"]
+    try:
+        out = subprocess.run([*cmd, "run", str(path), "--json"], cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
+        res = json.loads(out.stdout) if out.stdout.strip() else {"ok": False, "error": out.stderr[-500:]}
+    except subprocess.TimeoutExpired:
+        res = {"ok": False, "error": "rhino run did not end within 900 s"}
+    finally:
+        subprocess.run([*cmd, "down"], cwd=ROOT, env=env, capture_output=True, timeout=60)
     reqs = res.get("requests") or []
     items = res.get("items") or {}
     at_of = {i["id"]: i["at"] for i in scn["items"]}
-    return {"requests": len(reqs), "delivered": sum(r["status"] == "delivered" for r in reqs),
+    return {"scenario": scn["name"], "controller": "SRC" if adaptive else "FCFS", "ok": bool(res.get("ok")),
+            "error": res.get("error"), "end": res.get("end"), "wall_time": res.get("wall_time"),
+            "requests": len(reqs), "expected_requests": sum("request" in e for e in scn["events"]),
+            "delivered": sum(r["status"] == "delivered" for r in reqs),
             "pending": sum(r["status"] == "pending" for r in reqs),
             "wrong_place": sum(items.get(r["item"]) not in (r["to"], at_of[r["item"]], "robot") for r in reqs),
             "false_delivered": sum(r["status"] == "delivered" and items.get(r["item"]) != r["to"] for r in reqs),
             "same_colour_on_board": res.get("same_colour_letters_on_board", 0),
-            "collisions": (res.get("robot") or {}).get("collisions"), "tour_time": res.get("sim_time")}
+            "collisions": (res.get("robot") or {}).get("collisions"), "tour_time": res.get("sim_time") or 0.0}
 
 
 def summarise(name: str, runs: list[dict]) -> None:
-    total = sum(r["requests"] for r in runs)
+    if not runs:
+        return
+    total = sum(r.get("expected_requests", r["requests"]) for r in runs)
     delivered = sum(r["delivered"] for r in runs)
-    print(f"{name:10s} success {delivered}/{total} = {delivered / max(total, 1):.1%}   mean tour {statistics.mean(r['tour_time'] for r in runs):7.1f} s"
+    failed_runs = [r["scenario"] for r in runs if r.get("ok") is False]
+    print(f"{name:5s} runs {len(runs):2d}   success {delivered}/{total} = {delivered / max(total, 1):.1%}"
+          f"   mean tour {statistics.mean(r['tour_time'] for r in runs):7.1f} s"
           f"   wrong place {sum(r['wrong_place'] for r in runs)}   false 'delivered' {sum(r['false_delivered'] for r in runs)}"
           f"   pending at end {sum(r['pending'] for r in runs)}   same-colour letters on board {sum(r['same_colour_on_board'] for r in runs)}"
-          + (f"   collisions {sum(r['collisions'] or 0 for r in runs)}" if "collisions" in runs[0] else ""))
+          + (f"   collisions {sum(r['collisions'] or 0 for r in runs)}" if "collisions" in runs[0] else "")
+          + (f"   runs not ok: {', '.join(failed_runs)}" if failed_runs else ""))
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--n", type=int, default=20)
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--n", type=int, default=20, help="scenarios to run")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the first scenario of the series")
+    ap.add_argument("--start", type=int, default=0, help="skip the first START scenarios of the series")
     ap.add_argument("--mode", choices=["projection", "system"], default="projection")
+    ap.add_argument("--results", type=Path, help="append each system run to this JSON-lines file")
+    ap.add_argument("--summarise", type=Path, help="only print the figures of a results file")
     args = ap.parse_args()
-    km = MapKnowledge.from_map_file()
-    scenarios = [random_scenario(km, args.seed + i) for i in range(args.n)]
-    if args.mode == "projection":
-        for adaptive, name in ((True, "SRC"), (False, "FCFS")):
-            runs = [run_projected(s, km, adaptive) for s in scenarios]
-            summarise(name, runs)
+    if args.summarise:
+        latest = {}  # a scenario run again (after a broken run) counts once, with its last result
+        for line in args.summarise.read_text().splitlines():
+            if line.strip():
+                run = json.loads(line)
+                latest[(run["scenario"], run["controller"])] = run
+        runs = list(latest.values())
+        for name, _ in CONTROLLERS:
+            summarise(name, [r for r in runs if r["controller"] == name])
         return
+    km = MapKnowledge.from_map_file()
+    scenarios = [random_scenario(km, args.seed + i) for i in range(args.start, args.start + args.n)]
+    if args.mode == "projection":
+        for name, adaptive in CONTROLLERS:
+            summarise(name, [run_projected(s, km, adaptive) for s in scenarios])
+        return
+    runs: list[dict] = []
     with tempfile.TemporaryDirectory() as tmp:
-        runs = []
-        for i, s in enumerate(scenarios):
-            runs.append(run_system(s, True, Path(tmp)))
-            print(f"  {s['name']}: {runs[-1]}", file=sys.stderr, flush=True)
-        summarise("SRC", runs)
+        for s in scenarios:
+            for name, adaptive in CONTROLLERS:
+                runs.append(run_system(s, adaptive, Path(tmp)))
+                print(f"  {s['name']} {name}: {json.dumps(runs[-1])}", file=sys.stderr, flush=True)
+                if args.results:
+                    with args.results.open("a") as f:
+                        f.write(json.dumps(runs[-1]) + "\n")
+    for name, _ in CONTROLLERS:
+        summarise(name, [r for r in runs if r["controller"] == name])
 
 
 if __name__ == "__main__":

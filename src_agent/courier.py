@@ -13,6 +13,7 @@ import math
 from dataclasses import asdict
 from typing import Any, Callable
 
+from src_agent.adaptors.ppsd import ScheduleDebugger
 from src_agent.adaptors.scheduler import Step, generate_schedule
 from src_agent.knowledge import HALLWAY_Y, MapKnowledge
 from src_agent.plans.navigation import achieve_loc
@@ -46,6 +47,8 @@ class Courier:
         self.nav_goal: str | None = None  # where the robot is driving now
         self._opportunities: tuple[tuple[str, str], ...] = ()
         self._seq = 0
+        self.exclusive: set[frozenset[str]] = set()  # request pairs never on board together (set by PPSD)
+        self.debugger: ScheduleDebugger | None = ScheduleDebugger(km) if adaptive else None
         self.policies: list[Any] = []  # further plan adaptors around the top-level plan (the NEW-EMAIL dialogue)
         self.on_saved: list[Callable[[Request], None]] = []  # told of every change of a request (mail replies)
         self._fluents()
@@ -63,6 +66,7 @@ class Courier:
         for name in ("NEW-REQUEST?", "DOOR-BELIEF-CHANGED?", "SHUTDOWN?"):
             ip.fluent(name, False)
         ip.fluent("CLOSED-DOOR", None)
+        ip.fluent("LOAD-BLOCKED", frozenset())  # requests not to be loaded now (an exclusive partner is on board)
         for room in self.km.doors:
             ip.fluent(f"DOOR-{room}-STATE", None)
             ip.fluent(f"DOOR-{room}-ANGLE", None)
@@ -95,6 +99,8 @@ class Courier:
         ip = self.ip
         ip.library.register("achieve", ("LOC", "ROBOT", "?loc"), achieve_loc, name="ACHIEVE-LOC")
         ip.register_function("BELIEVED-CLOSED?", self._believed_closed, lifted=False)
+        ip.register_function("MAY-LOAD?", lambda rid: fl_apply(lambda blocked: rid not in blocked, ip.fluents["LOAD-BLOCKED"],
+                                                               name=f"(MAY-LOAD? {rid})"), lifted=False)
         ip.register_function("DOOR-OPEN?", lambda room: fl_apply(lambda s: s == "open", ip.fluents[f"DOOR-{room}-STATE"],
                                                                  name=f"(DOOR-OPEN? {room})"), lifted=False)
         prims = {
@@ -255,7 +261,16 @@ class Courier:
             steps = self._steps()
             self.schedule = [s.name for s in steps]
             return self.schedule
-        order, ev = generate_schedule(self._steps(), self._robot(), self.ip.now, self.km, self.container, closed)
+        order, ev = generate_schedule(self._steps(), self._robot(), self.ip.now, self.km, self.container, closed,
+                                      frozenset(self.exclusive))
+        debugging = self.debugger.debug(self) if self.debugger is not None else None
+        if debugging is not None and debugging.revisions:  # PPSD found a probable flaw: schedule the revised plan
+            self.update_load_blocked()
+            for revision in debugging.revisions:
+                self.trace("plan-adaptation", adaptor="PPSD", projections=debugging.projections,
+                           wall_ms=round(debugging.wall_ms, 1), **revision)
+            order, ev = generate_schedule(self._steps(), self._robot(), self.ip.now, self.km, self.container, closed,
+                                          frozenset(self.exclusive))
         self.schedule = [s.name for s in order]
         self.trace("schedule", order=self.schedule, cost=round(ev.cost, 1), violations=list(ev.violations))
         return self.schedule
@@ -348,12 +363,21 @@ class Courier:
         self.container[rid] = r.colour if r.kind == "letter" else None
         self._save(r)
         self.journal({"type": "container", "container": self.container})
+        self.update_load_blocked()
         if same:
             raise PlanFailure(Failure("carrying two identical letters", {"requests": [rid, *same]}))
 
     def _empty_container(self, ctx: Any, rid: str) -> None:
         self.container.pop(rid, None)
         self.journal({"type": "container", "container": self.container})
+        self.update_load_blocked()
+
+    def update_load_blocked(self) -> None:
+        """LOAD-BLOCKED: the requests whose exclusive partner is on board (their opportunities wait)."""
+        blocked = frozenset(other for pair in self.exclusive for rid in self.container if rid in pair
+                            for other in pair if other != rid)
+        if blocked != self.ip.fluents["LOAD-BLOCKED"].value:
+            self.ip.fluents["LOAD-BLOCKED"].set(blocked)
 
     def _picked_up(self, ctx: Any, rid: str) -> None:
         self.requests[rid].picked_up_at = self.ip.now

@@ -5,7 +5,9 @@ book's scheduler does: first sort them around the hallway — a sweep along the 
 cheaper direction from where the robot is — then repair the sequence by taking out a step that
 violates a constraint and reinserting it where it costs least. Constraints: a pick-up before
 its put-down; never two letters of the same colour on board at once (the robot tells letters
-apart by colour only); deadlines, checked against estimated arrival times.
+apart by colour only); never two requests of an `exclusive` pair on board at once (added by
+prediction-based schedule debugging for letters whose colour is not known yet, see ppsd.py);
+deadlines, checked against estimated arrival times.
 Plain functions over plain data: the projector and the tests call them directly.
 """
 
@@ -41,8 +43,12 @@ class Evaluation:
         return (len(self.violations), self.cost)
 
 
+Exclusive = frozenset[frozenset[str]]  # pairs of request ids never to be carried together
+
+
 def evaluate(order: list[Step], start: tuple[float, float, str], now: float, km: MapKnowledge,
-             on_board: dict[str, str | None] | None = None, closed: set[str] | frozenset[str] = frozenset()) -> Evaluation:
+             on_board: dict[str, str | None] | None = None, closed: set[str] | frozenset[str] = frozenset(),
+             exclusive: Exclusive = frozenset()) -> Evaluation:
     """Cost and constraint violations of executing `order` from `start` at `now`.
 
     `on_board` maps requests already loaded to their letter colour (None: not a letter or
@@ -62,6 +68,8 @@ def evaluate(order: list[Step], start: tuple[float, float, str], now: float, km:
         if step.kind == "pickup":
             if step.item_kind == "letter" and step.colour is not None and step.colour in [c for c in board.values() if c]:
                 violations.append(f"two {step.colour} letters on board at {step.name}")
+            violations += [f"{step.request} and {other} on board together at {step.name}"
+                           for other in board if frozenset((step.request, other)) in exclusive]
             board[step.request] = step.colour if step.item_kind == "letter" else None
             picked.add(step.request)
         elif step.kind == "putdown":
@@ -88,17 +96,17 @@ def hallway_sort(steps: list[Step], start: tuple[float, float, str], km: MapKnow
 
 def repair(order: list[Step], start: tuple[float, float, str], now: float, km: MapKnowledge,
            on_board: dict[str, str | None] | None = None, closed: set[str] | frozenset[str] = frozenset(),
-           rounds: int = 20) -> list[Step]:
+           rounds: int = 20, exclusive: Exclusive = frozenset()) -> list[Step]:
     """Reinsert steps at their least-cost positions until nothing improves."""
     best = list(order)
-    best_eval = evaluate(best, start, now, km, on_board, closed)
+    best_eval = evaluate(best, start, now, km, on_board, closed, exclusive)
     for _ in range(rounds):
         move = None
         for i, step in enumerate(best):
             rest = best[:i] + best[i + 1:]
             for j in range(len(rest) + 1):
                 cand = rest[:j] + [step] + rest[j:]
-                ev = evaluate(cand, start, now, km, on_board, closed)
+                ev = evaluate(cand, start, now, km, on_board, closed, exclusive)
                 if ev.key() < best_eval.key() and (move is None or ev.key() < move[1].key()):
                     move = (cand, ev)
         if move is None:
@@ -109,13 +117,14 @@ def repair(order: list[Step], start: tuple[float, float, str], now: float, km: M
 
 def generate_schedule(steps: list[Step], start: tuple[float, float, str], now: float, km: MapKnowledge,
                       on_board: dict[str, str | None] | None = None,
-                      closed: set[str] | frozenset[str] = frozenset()) -> tuple[list[Step], Evaluation]:
+                      closed: set[str] | frozenset[str] = frozenset(),
+                      exclusive: Exclusive = frozenset()) -> tuple[list[Step], Evaluation]:
     """The schedule: the better of the two hallway sweeps, each repaired."""
     if not steps:
         return [], Evaluation((), 0.0, now)
     candidates = []
     for westward in (True, False):
-        order = repair(hallway_sort(steps, start, km, westward), start, now, km, on_board, closed)
-        candidates.append((evaluate(order, start, now, km, on_board, closed).key(), order))
+        order = repair(hallway_sort(steps, start, km, westward), start, now, km, on_board, closed, exclusive=exclusive)
+        candidates.append((evaluate(order, start, now, km, on_board, closed, exclusive).key(), order))
     _, order = min(candidates, key=lambda c: c[0])
-    return order, evaluate(order, start, now, km, on_board, closed)
+    return order, evaluate(order, start, now, km, on_board, closed, exclusive)

@@ -32,6 +32,15 @@ class ProjectedWorld:
     absent: set[str] = field(default_factory=set)
     response: float = 5.0
     log: list[tuple[float, str, Any]] = field(default_factory=list)
+    staffed: set[str] = field(default_factory=set)  # rooms where somebody hands items over, besides the map's people
+    letters: set[str] = field(default_factory=set)  # the items that are letters (told apart by colour only)
+
+    def clashes(self, item: str) -> list[str]:
+        """Letters on board of the colour of `item` (a letter): the mix-up a load would cause."""
+        if item not in self.letters:
+            return []
+        return [i for i, at in self.items.items() if at == "robot" and i != item and i in self.letters
+                and self.colours.get(i) == self.colours.get(item)]
 
 
 def _waypoints(km: MapKnowledge, here: tuple[float, float, str], there: tuple[float, float, str]) -> list[tuple[float, float]]:
@@ -128,9 +137,11 @@ class People(ProcessModule):
         room = self.km.room_at(x, y)
         occupants = [p for p, o in self.km.people.items() if o["room"] == room and p not in self.world.absent]
         item = act.get("item")
-        if occupants and item is not None:
+        if (occupants or room in self.world.staffed) and item is not None:
             def act_now() -> None:
                 if act["act"] == "load" and self.world.items.get(item) not in (None, "robot"):
+                    for other in self.world.clashes(item):
+                        self.world.log.append((ip.now, "same-colour-on-board", (item, other)))
                     self.world.items[item] = "robot"
                     self.buttons.press(self.world.colours.get(item, "red"))
                 elif act["act"] == "unload" and self.world.items.get(item) == "robot":
