@@ -74,9 +74,14 @@ class SrcAgent(Module):
         from rhino_cli.paths import run_dir  # the run directory convention of the launch
 
         self.journal = Journal(run_dir() / JOURNAL)
-        self.courier = Courier(self.ip, self.km, self.trace, clock_of_day_parser(self.params["clock"]),
+        clock_of_day = clock_of_day_parser(self.params["clock"])
+        self.courier = Courier(self.ip, self.km, self.trace, clock_of_day,
                                adaptive=bool(self.params["adaptive"]), journal=self.journal.append)
-        recovered = self.courier.restore(list(self.journal.replay()))
+        self.mail = BusMailChannel(self.bus, self.loop, self.ip.post, self.trace)
+        self.dialogue = NewEmailAdaptor(self.courier, self.mail, Calendar(-clock_of_day("00:00")), self.journal.append)
+        records = list(self.journal.replay())
+        recovered = self.courier.restore(records)
+        self.dialogue.restore(records)
         if recovered:
             log.info("recovered %d requests from the journal", recovered)
             self.events.append({"t": 0.0, "wall": time.time(), "kind": "recovered", "requests": recovered})
