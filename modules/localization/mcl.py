@@ -81,7 +81,7 @@ class MclParams:
     inject_local_sigma: float = 0.5  # m: spread of injected particles around the estimate
     min_inject: float = 0.02  # ignore injection ratios below this (likelihood jitter)
     local_first: int = 15  # resamplings of a lost spell that inject near the anchor only
-    anchor_diameter: float = 0.3  # m: a maximum this tight (and heavy) is a pose to search around when lost
+    anchor_diameter: float = 0.5  # m: a maximum this tight (and heavy) is a pose to search around when lost
     cluster_bin: tuple[float, float] = (0.5, math.radians(30.0))
     cluster_bin_mass: float = 0.002  # histogram bins lighter than this belong to no maximum
     cluster_weight: float = 0.05  # a maximum counts towards the ambiguity above this mass
@@ -183,6 +183,8 @@ class Mcl:
         k = self.rng.choice(len(arr), size=n, p=arr[:, 3] / arr[:, 3].sum())
         self._set(arr[k, 0] + self.rng.normal(0, sigma[0], n), arr[k, 1] + self.rng.normal(0, sigma[0], n),
                   arr[k, 2] + self.rng.normal(0, sigma[1], n))
+        if len(arr) == 1 and sigma[0] <= self.p.anchor_diameter:  # a pose told, not guessed: search there if lost
+            self._anchor = (float(arr[0, 0]), float(arr[0, 1]), float(wrap(arr[0, 2])))
 
     def init_global(self, free_cells: np.ndarray | None = None) -> None:
         """A uniform belief over the free cells (global localization, e.g. after a kidnap).

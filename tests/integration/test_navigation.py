@@ -181,7 +181,7 @@ def test_active_localization_repairs_a_70_degree_kidnap(tmp_path, while_driving)
     try:
         if while_driving:
             res = goto(client, [27.5, 10.6, 0.0])  # fails (localization-lost) or succeeds once the filter recovers
-            how = f"during a goto ({res.status} {res.reason})"
+            how = f"during a goto ({res.status} {res.reason}{'' if res.status == 'succeeded' else ' ' + str(res.data)})"
         else:
             def kick() -> bool:  # re-sent: the first samples of a new publisher may be lost
                 tb.bus.publish(keys.data("src_agent", "trace"), SrcEvent(rec.last_pose().t, time.time(), "test-kidnap", {}))
@@ -189,7 +189,7 @@ def test_active_localization_repairs_a_70_degree_kidnap(tmp_path, while_driving)
 
             wait_until(kick, 10, "the kidnap", step=0.3)
             how = "standing"
-        wait_until(lambda: any(e.kind == "kidnap" for e in rec.events), 30, "the kidnap")
+        wait_until(lambda: any(e.kind == "kidnap" for e in rec.events), 30, f"the kidnap ({how})")
         t_k = next(e.t for e in rec.events if e.kind == "kidnap")
         wait_until(lambda: rec.last_pose().t > t_k + 3.0, 20, "estimates after the kidnap")
         loc = ActionClient(tb.bus, "active_localization", "localize")

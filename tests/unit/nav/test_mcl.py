@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -146,3 +147,27 @@ def test_two_hypotheses_give_ambiguity_two_and_accuracy_is_the_maximum_diameter(
     assert (e.x, e.theta) == (pytest.approx(5.0, abs=0.02), pytest.approx(0.0, abs=0.01))
     assert e.accuracy == pytest.approx(4 * 0.1, rel=0.15)  # 4 std along the major axis
     assert e.cov.shape == (3, 3)
+
+
+def test_a_robot_told_its_pose_and_turned_while_standing_is_searched_for_where_it_stands(satd: SatdMap) -> None:
+    """Real scans of the world (its noise, dropouts and spurious readings), recorded in the standing
+    kidnap of tests/integration/test_navigation.py: the robot, told it stands at (20, 10.6, 180 deg),
+    is turned to -110 deg right after the first scan and then stands still.
+
+    The told pose is the place to search: a filter that injects its recovery particles uniformly
+    (as it did while a standing robot's maximum stayed just wider than the anchor criterion) rarely
+    samples the true pose and settles in a look-alike stretch of the hallway or its mirror image.
+    """
+    data = np.load(Path(__file__).parent / "data" / "kidnap_standing_scans.npz")
+    angles = -math.pi + math.radians(1.0) * np.arange(360)
+    truth = (20.0, 10.6, math.radians(-110.0))
+    for seed in range(4):
+        mcl = Mcl.from_map(satd, seed=seed)
+        mcl.init_pose(20.0, 10.6, math.pi, sigma=(0.1, math.radians(5.0)))  # what `rhino up --scenario` tells it
+        for ranges in data["ranges"][::5]:  # the node's standing cadence: a scan every 0.5 s, weight 0.25
+            mcl.update_scan(ranges.astype(float), angles, 0.25)
+            e = mcl.estimate()
+            err, herr = pose_error(e, truth)
+            assert not (confident(e) and (err > 0.2 or herr > 5.0)), f"seed {seed}: confidently wrong, {err:.2f} m, {herr:.0f} deg"
+        print(f"seed {seed}: {err:.2f} m, {herr:.1f} deg off; ambiguity {e.ambiguity}, accuracy {e.accuracy:.2f} m")
+        assert err < 0.3 and herr < 5.0
