@@ -10,7 +10,7 @@ line with prefix sums S of the edge costs, V_j = S_j + min_{i<=j} (V_i - S_i), w
 `np.minimum.accumulate`. Eight passes (rows, columns and both diagonals, each both ways) make
 one iteration; iterating to the fixed point gives the same values as Dijkstra on the same graph
 (the tests check this against `scipy.sparse.csgraph.dijkstra`); on the A-wing that takes about
-ten iterations, ~50 ms (bench/planner.py).
+ten iterations (bench/planner.py prints the CPU time).
 
 Blocked cells get a huge but finite cost so that prefix sums stay finite; any value above
 `unreachable_threshold` therefore means "no path". The grid (0.1 m cells) is the robot-height occupancy
@@ -69,14 +69,12 @@ class ValueIteration:
         ny, nx = cost.shape
         n = ny * nx
         padded = np.append(cost.ravel(), BLOCK_COST)  # index n is the padding cell
-        self._lines: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self._lines: list[tuple[np.ndarray, np.ndarray]] = []
         for idx, step in _line_layouts(ny, nx):
             c = padded[idx]
             e = np.zeros(idx.shape)
             e[:, 1:] = step * resolution * 0.5 * (c[:, 1:] + c[:, :-1])
-            s = np.cumsum(e, axis=1)
-            valid = idx < n
-            self._lines.append((idx, s, valid))
+            self._lines.append((idx, np.cumsum(e, axis=1)))
 
     def solve(self, seeds: np.ndarray) -> tuple[np.ndarray, int, bool]:
         """Values from `seeds` (cost-to-go at goal cells, inf elsewhere).
@@ -91,13 +89,14 @@ class ValueIteration:
         while it < self.max_iterations and not converged:
             it += 1
             before = v.copy()
-            for idx, s, valid in self._lines:
+            for idx, s in self._lines:
                 line = v[idx]
                 fwd = s + np.minimum.accumulate(line - s, axis=1)
-                line = np.minimum(line, fwd)
+                np.minimum(line, fwd, out=line)
                 bwd = np.minimum.accumulate((line + s)[:, ::-1], axis=1)[:, ::-1] - s
-                line = np.minimum(line, bwd)
-                v[idx[valid]] = line[valid]
+                np.minimum(line, bwd, out=line)
+                v[idx] = line  # the padding cell is written too (by many lines) and reset: cheaper than masking
+                v[-1] = np.inf
             converged = not np.any(v < before - CONVERGED)
         out = v[:-1].reshape(ny, nx)
         out[out >= unreachable_threshold(self.resolution)] = np.inf
