@@ -1,7 +1,7 @@
 """Courier benchmark: random scenarios, the SRC against a first-come-first-served baseline.
 
-    .venv/bin/python bench/courier.py [--n 20] [--seed 0] [--mode projection|system]
-                                      [--start K] [--results FILE] [--summarise FILE]
+    .venv/bin/python bench/courier.py [--n 20] [--seed 0] [--mode projection|system|reaction]
+                                      [--start K] [--results FILE] [--summarise FILE] [--trace RUN.json ...]
 
 `projection` runs the real plans and adaptors on the causal models on a virtual clock (seconds
 for all scenarios). `system` writes each scenario to a file and runs it with `rhino run --json`
@@ -13,6 +13,14 @@ of the series and `--results FILE` appends every run as a JSON line, so a long s
 run in chunks and summarised at the end with `--summarise FILE`. Both modes print, per
 controller, the success rate, mean tour time and the safety figures (items at a wrong place,
 requests left pending, same-coloured letters on board — ground truth over time — collisions).
+
+`reaction` drives fluent changes into the courier's running plan in process, on the realtime
+clock, from another thread (as the bus binding does): the robot's estimated position flipping
+between office and hallway (the travel-mode policy reacts), and a door of a later step of the
+schedule seen closed (the assumption monitor P-3 revises the plan). It prints the rate at
+which the plan loop reacts and the wall latencies. `--trace RUN.json ...` reads the results of
+`rhino run --json` and prints, from the real src_agent's trace, the wall time from each
+door-detected event to the plan adaptation it caused.
 """
 
 from __future__ import annotations
@@ -25,6 +33,8 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import threading
+import time
 from pathlib import Path
 
 import yaml
@@ -88,12 +98,111 @@ def summarise(name: str, runs: list[dict]) -> None:
           + (f"   runs not ok: {', '.join(failed_runs)}" if failed_runs else ""))
 
 
+def _wait(cond: threading.Condition, pred, what: str, timeout: float = 5.0) -> None:
+    with cond:
+        if not cond.wait_for(pred, timeout):
+            raise SystemExit(f"the plan did not react: {what}")
+
+
+def bench_reaction(km: MapKnowledge, n: int) -> None:
+    """The courier's plan on the realtime clock, fluent changes posted from this thread."""
+    from src_agent.courier import Courier
+    from src_agent.projection.models import Instant
+    from src_agent.rpl import Interpreter, RealtimeClock
+
+    changed = threading.Condition()
+    adaptations: list[tuple[float, str]] = []
+    modes: list[float] = []
+
+    class TravelMode(Instant):  # SET-TRAVEL-MODE that notes when the policy called it
+        def activate(self, activation) -> None:
+            with changed:
+                modes.append(time.perf_counter())
+                changed.notify_all()
+            super().activate(activation)
+
+    def trace(kind: str, **data) -> None:
+        if kind == "plan-adaptation":
+            with changed:
+                adaptations.append((time.perf_counter(), data["adaptor"]))
+                changed.notify_all()
+
+    ip = Interpreter(RealtimeClock(rate_hint=20.0))  # sim speed of the scenarios
+    courier = Courier(ip, km, trace)
+    for pm in (Instant("ROBOT-GOTO", 1e9), TravelMode("SET-TRAVEL-MODE"), Instant("EXECUTE-SPEECH-ACT", 1.0),
+               Instant("WAIT-BUTTON", 1e9), Instant("ACTIVE-LOCALIZE", 5.0)):
+        ip.register_process_module(pm)  # the robot drives (and never arrives): the plan stays in ACHIEVE-LOC
+    office, hallway = (24.0, 5.0), (24.0, 10.6)
+    ip.fluents["ROBOT-X"].set(office[0])
+    ip.fluents["ROBOT-Y"].set(office[1])
+    top = courier.start()
+    runner = threading.Thread(target=ip.run_until_complete, args=(top,), daemon=True)
+    runner.start()
+    ip.post(courier.add_request, {"item": "blue-book", "at": "jan-desk", "to": "michael-desk"})
+    _wait(changed, lambda: adaptations and modes, "the first schedule")
+
+    def move(y: float) -> None:
+        ip.fluents["ROBOT-Y"].set(y)
+
+    latencies = []
+    t_start = time.perf_counter()
+    for i in range(n):
+        before = len(modes)
+        t0 = time.perf_counter()
+        ip.post(move, (hallway if i % 2 == 0 else office)[1])
+        _wait(changed, lambda: len(modes) > before, "travel mode")
+        latencies.append(modes[before] - t0)
+    span = time.perf_counter() - t_start
+    latencies.sort()
+    print(f"plan loop: {n} position changes, each answered by the travel-mode policy: {n / span:,.0f} reactions/s"
+          f" (target >= 10 Hz); latency p50 {statistics.median(latencies) * 1e3:.2f} ms,"
+          f" p99 {latencies[int(0.99 * (n - 1))] * 1e3:.2f} ms, max {latencies[-1] * 1e3:.2f} ms")
+
+    def door(state: str) -> None:  # what the bus binding does with a door estimator message
+        ip.fluents["DOOR-A-120-STATE"].set(state)
+        ip.fluents["DOOR-BELIEF-CHANGED?"].pulse()
+
+    delays = []
+    for i in range(max(n // 10, 5)):
+        before = len(adaptations)
+        t0 = time.perf_counter()
+        ip.post(door, "closed")
+        _wait(changed, lambda: len(adaptations) > before, "P-3")
+        delays.append(adaptations[before][0] - t0)
+        ip.post(door, "open")
+    ip.post(ip.fluents["SHUTDOWN?"].set, True)
+    ip.stop()
+    runner.join(2.0)
+    print(f"door seen closed -> P-3 plan adaptation, in process: mean {statistics.mean(delays) * 1e3:.2f} ms,"
+          f" max {max(delays) * 1e3:.2f} ms over {len(delays)} (target <= 100 ms)")
+
+
+def trace_reactions(paths: list[Path]) -> None:
+    """From the real src_agent's trace: door-detected → the plan adaptation it caused (wall ms)."""
+    delays = []
+    for path in paths:
+        events = json.loads(path.read_text()).get("events") or []
+        for i, e in enumerate(events):
+            if e["kind"] != "door-detected":
+                continue
+            nxt = next((f for f in events[i + 1:] if f["kind"] in ("plan-adaptation", "door-detected")), None)
+            if nxt is not None and nxt["kind"] == "plan-adaptation" and nxt["t"] - e["t"] < 1.0:
+                delays.append((nxt["wall"] - e["wall"]) * 1e3)
+    if not delays:
+        print("no door-detected event followed by a plan adaptation in these traces")
+        return
+    print(f"door-detected -> plan-adaptation in the src_agent process ({len(paths)} runs, {len(delays)} reactions):"
+          f" mean {statistics.mean(delays):.1f} ms, max {max(delays):.1f} ms (target <= 100 ms)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=20, help="scenarios to run")
     ap.add_argument("--seed", type=int, default=0, help="seed of the first scenario of the series")
     ap.add_argument("--start", type=int, default=0, help="skip the first START scenarios of the series")
-    ap.add_argument("--mode", choices=["projection", "system"], default="projection")
+    ap.add_argument("--mode", choices=["projection", "system", "reaction"], default="projection")
+    ap.add_argument("--changes", type=int, default=200, help="reaction mode: fluent changes to drive")
+    ap.add_argument("--trace", type=Path, nargs="+", help="only print door reactions from `rhino run --json` results")
     ap.add_argument("--results", type=Path, help="append each system run to this JSON-lines file")
     ap.add_argument("--summarise", type=Path, help="only print the figures of a results file")
     args = ap.parse_args()
@@ -107,7 +216,13 @@ def main() -> None:
         for name, _ in CONTROLLERS:
             summarise(name, [r for r in runs if r["controller"] == name])
         return
+    if args.trace:
+        trace_reactions(args.trace)
+        return
     km = MapKnowledge.from_map_file()
+    if args.mode == "reaction":
+        bench_reaction(km, args.changes)
+        return
     scenarios = [random_scenario(km, args.seed + i) for i in range(args.start, args.start + args.n)]
     if args.mode == "projection":
         for name, adaptive in CONTROLLERS:

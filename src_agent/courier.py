@@ -19,7 +19,7 @@ from src_agent.knowledge import HALLWAY_Y, MapKnowledge
 from src_agent.plans.navigation import achieve_loc
 from src_agent.plans.top_level import active_primaries, office_courier, opportunistic_primaries
 from src_agent.requests import Request, parse_request
-from src_agent.rpl import (Failure, Interpreter, Match, PlanFailure, RevisionRule, Task, fl_and, fl_apply,
+from src_agent.rpl import (Failure, Interpreter, Match, PlanFailure, RealtimeClock, RevisionRule, Task, fl_and, fl_apply,
                            fl_or, find_named, format_plan, get_at, revise_running, with_policy)
 
 Tracer = Callable[..., None]  # trace(kind, **data)
@@ -48,7 +48,8 @@ class Courier:
         self._opportunities: tuple[tuple[str, str], ...] = ()
         self._seq = 0
         self.exclusive: set[frozenset[str]] = set()  # request pairs never on board together (set by PPSD)
-        self.debugger: ScheduleDebugger | None = ScheduleDebugger(km) if adaptive else None
+        self.debugger: ScheduleDebugger | None = \
+            ScheduleDebugger(km, background=isinstance(ip.clock, RealtimeClock)) if adaptive else None
         self.policies: list[Any] = []  # further plan adaptors around the top-level plan (the NEW-EMAIL dialogue)
         self.on_saved: list[Callable[[Request], None]] = []  # told of every change of a request (mail replies)
         self._fluents()
@@ -263,12 +264,7 @@ class Courier:
             return self.schedule
         order, ev = generate_schedule(self._steps(), self._robot(), self.ip.now, self.km, self.container, closed,
                                       frozenset(self.exclusive))
-        debugging = self.debugger.debug(self) if self.debugger is not None else None
-        if debugging is not None and debugging.revisions:  # PPSD found a probable flaw: schedule the revised plan
-            self.update_load_blocked()
-            for revision in debugging.revisions:
-                self.trace("plan-adaptation", adaptor="PPSD", projections=debugging.projections,
-                           wall_ms=round(debugging.wall_ms, 1), **revision)
+        if self.debugger is not None and self.debugger.debug(self):  # PPSD revised the plan: schedule it
             order, ev = generate_schedule(self._steps(), self._robot(), self.ip.now, self.km, self.container, closed,
                                           frozenset(self.exclusive))
         self.schedule = [s.name for s in order]
@@ -371,6 +367,17 @@ class Courier:
         self.container.pop(rid, None)
         self.journal({"type": "container", "container": self.container})
         self.update_load_blocked()
+
+    def schedule_debugged(self, revisions: list[dict[str, Any]], projections: int, wall_ms: float,
+                          reschedule: bool) -> None:
+        """Schedule debugging (PPSD) made request pairs exclusive: trace each revision; if it
+        came from the background, have P-1/P-2 schedule anew."""
+        for revision in revisions:
+            self.exclusive.add(frozenset(revision["exclusive"]))
+            self.trace("plan-adaptation", adaptor="PPSD", projections=projections, wall_ms=round(wall_ms, 1), **revision)
+        self.update_load_blocked()
+        if reschedule:
+            self.ip.fluents["NEW-REQUEST?"].set(True)
 
     def update_load_blocked(self) -> None:
         """LOAD-BLOCKED: the requests whose exclusive partner is on board (their opportunities wait)."""

@@ -22,12 +22,17 @@ of unknown colour turns out yellow.
 
 The debugger runs only when such a flaw is possible at all (two pending letters whose colours
 may be equal), and remembers the situation it last debugged, so the projections are not
-repeated on every door seen while nothing changed.
+repeated on every door seen while nothing changed. On the realtime clock it projects on a
+worker thread from a snapshot (the book: PPSD is too slow to be a plan adaptation tactic):
+the heuristic schedule is installed at once, the plan loop keeps reacting, and a revision
+found later is handed to the interpreter thread, which schedules anew. On the virtual clock
+(projection, tests) it projects in line, so runs stay deterministic.
 """
 
 from __future__ import annotations
 
 import random
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -118,25 +123,44 @@ def ppsd(snap: Snapshot, km: MapKnowledge, rng: random.Random, samples: int = SA
 class ScheduleDebugger:
     """PPSD as part of the courier's plan adaptor P-2: called whenever a schedule is made."""
 
-    def __init__(self, km: MapKnowledge, seed: int = 0, samples: int = SAMPLES, threshold: float = THRESHOLD) -> None:
+    def __init__(self, km: MapKnowledge, seed: int = 0, samples: int = SAMPLES, threshold: float = THRESHOLD,
+                 background: bool = False) -> None:
         self.km, self.rng, self.samples, self.threshold = km, random.Random(seed), samples, threshold
+        self.background = background
         self._last: tuple | None = None
+        self._worker: threading.Thread | None = None
 
     def situation(self, snap: Snapshot) -> tuple:
         """What the debugging depends on, short of the robot's exact position."""
         return (tuple((r.id, r.mode, r.colour, snap.phases[r.id], r.at, r.to) for r in snap.requests),
                 tuple(sorted(snap.closed())), snap.exclusive, tuple(sorted(snap.container.items())))
 
-    def debug(self, courier: Any) -> Debugging | None:
-        """Run PPSD on the courier's plan if a flaw is possible and the situation is new; a
-        revision adds exclusive pairs to `courier.exclusive`."""
+    def debug(self, courier: Any) -> bool:
+        """Run PPSD on the courier's plan if a flaw is possible and the situation is new. A
+        revision goes to `courier.schedule_debugged`; True if that happened already (in line)."""
         if not flaw_possible(list(courier.requests.values()), courier.container):
-            return None
+            return False
         snap = Snapshot.of(courier)
         key = self.situation(snap)
-        if key == self._last:
-            return None
-        result = ppsd(snap, self.km, self.rng, self.samples, self.threshold)
-        courier.exclusive |= set(result.exclusive)
+        if key == self._last or (self._worker is not None and self._worker.is_alive()):
+            return False  # debugged already, or being debugged (the next schedule looks again)
+        self._last = key
+        if not self.background:
+            return self._adopt(courier, ppsd(snap, self.km, self.rng, self.samples, self.threshold), reschedule=False)
+
+        def work() -> None:
+            result = ppsd(snap, self.km, self.rng, self.samples, self.threshold)
+            courier.ip.post(self._adopt, courier, result, True)
+
+        self._worker = threading.Thread(target=work, name="ppsd", daemon=True)
+        self._worker.start()
+        return False
+
+    def _adopt(self, courier: Any, result: Debugging, reschedule: bool) -> bool:
+        pending = {r.id for r in courier.requests.values() if not r.ended}
+        revisions = [rev for rev in result.revisions if set(rev["exclusive"]) <= pending]  # still about pending requests
+        if not revisions:
+            return False
+        courier.schedule_debugged(revisions, result.projections, result.wall_ms, reschedule)
         self._last = self.situation(Snapshot.of(courier))
-        return result
+        return True

@@ -49,3 +49,53 @@ def test_fig_1_3_c_the_red_letter_fails_after_the_green_book_and_the_robot_parks
     assert r["items"]["green-book"] == "jan-desk" and r["items"]["red-letter"] == "robot"
     assert [e["kind"] for e in r["events"]][-1] == "parked"
     assert r["robot"]["collisions"] == 0
+
+
+def carrying(result: dict) -> dict[str, tuple[float, float]]:
+    """Request id → (pick-up, delivery) sim times from the trace."""
+    out: dict[str, list[float]] = {}
+    for e in result["events"]:
+        if e["kind"] in ("pickup", "deliver"):
+            out.setdefault(e["request"], [None, None])[e["kind"] == "deliver"] = e["t"]
+    return {k: (v[0], v[1]) for k, v in out.items()}
+
+
+def test_chapter_6_1_4_three_requests_and_the_a113_opportunity_taken_when_passing():
+    r = run("chapter-6-1-4")
+    assert r["ok"] and r["end"] == "idle"
+    assert {q["id"]: q["status"] for q in r["requests"]} == {"r1": "delivered", "r2": "delivered", "r3": "delivered"}
+    assert r["items"] == {"blue-book": "jan-desk", "yellow-letter": "librarian-desk", "red-letter": "michael-desk"}
+    ev = r["events"]
+    assert any(e["kind"] == "opportunity" and e["request"] == "r1" and e["trigger"] == "open(A-113)" for e in ev)
+    taken = next(e for e in ev if e["kind"] == "opportunity-taken")
+    seen_open = [e["t"] for e in ev if e["kind"] == "door-detected" and e["door"] == "A-113" and e["open"]]
+    assert taken["request"] == "r1" and any(0 <= taken["t"] - t < 2.0 for t in seen_open)  # taken when it saw the door open
+    assert next(e["t"] for e in ev if e["kind"] == "request-received" and e["request"] == "r3") < taken["t"]
+    assert r["robot"]["collisions"] == 0 and r["same_colour_letters_on_board"] == 0
+
+
+@pytest.mark.slow
+def test_chapter_6_1_5_schedule_debugging_keeps_two_yellow_letters_apart():
+    r = run("chapter-6-1-5")
+    assert r["ok"] and r["end"] == "idle"
+    assert {q["id"]: q["status"] for q in r["requests"]} == {"r1": "delivered", "r2": "delivered"}
+    assert r["items"] == {"yellow-letter": "nobody-desk", "letter-a113": "michael-desk"}
+    ppsd = [e for e in r["events"] if e["kind"] == "plan-adaptation" and e["adaptor"] == "PPSD"]
+    assert ppsd and ppsd[0]["rule"] == "SEPARATE-LETTERS" and sorted(ppsd[0]["exclusive"]) == ["r1", "r2"]
+    (a0, a1), (b0, b1) = carrying(r)["r1"], carrying(r)["r2"]
+    assert a1 <= b0 or b1 <= a0  # never both on board
+    assert r["same_colour_letters_on_board"] == 0  # ground truth over the whole run
+    assert r["robot"]["collisions"] == 0
+
+
+@pytest.mark.slow
+def test_chapter_6_4_4_turned_by_70_degrees_the_robot_relocalizes_and_completes_its_navigation():
+    r = run("chapter-6-4-4")
+    assert r["ok"] and r["end"] == "idle"
+    ev = r["events"]
+    start = next(e["t"] for e in ev if e["kind"] == "relocalize-start")
+    end = next(e["t"] for e in ev if e["kind"] == "relocalize-end")
+    assert 60 <= start < end
+    assert [q["status"] for q in r["requests"]] == ["delivered"] and r["items"] == {"blue-letter": "hanno-desk"}
+    assert next(e["t"] for e in ev if e["kind"] == "deliver") > end
+    assert r["robot"]["collisions"] == 0

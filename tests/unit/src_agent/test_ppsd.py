@@ -89,7 +89,7 @@ def test_ppsd_finds_the_probable_flaw_and_separates_the_letters():
 def test_no_projection_when_no_mix_up_is_possible():
     _, courier, _ = courier_at("nobody-desk", YELLOW, {"item": "red-letter", "at": "jan-desk", "to": "michael-desk"})
     assert not flaw_possible(list(courier.requests.values()), courier.container)
-    assert ScheduleDebugger(KM).debug(courier) is None
+    assert ScheduleDebugger(KM).debug(courier) is False
     _, courier, _ = courier_at("nobody-desk", YELLOW, {"item": "yellow-letter-2", "at": "jan-desk", "to": "michael-desk"})
     assert flaw_possible(list(courier.requests.values()), courier.container)  # two known yellow letters
 
@@ -145,3 +145,17 @@ def test_an_opportunity_waits_while_its_exclusive_partner_is_on_board():
     assert not any(kind == "same-colour-on-board" for _, kind, _ in world.log)
     door_seen_open = next(t for t, kind, data in world.log if kind == "door" and data == ("A-113", "open"))
     assert door_seen_open < courier.requests["r1"].delivered_at  # the door was open while the yellow letter was carried
+
+
+def test_in_the_background_the_revision_reaches_the_interpreter_thread_and_reschedules():
+    ip, courier, events = courier_at("nobody-desk", YELLOW, UNKNOWN, debugging=False)
+    debugger = ScheduleDebugger(KM, background=True)
+    ip.fluents["NEW-REQUEST?"].set(False)
+    assert debugger.debug(courier) is False  # nothing adopted yet: the projections run on a worker thread
+    debugger._worker.join(30.0)
+    assert courier.exclusive == set()  # not before the interpreter thread takes the result
+    ip.run_until(ip.now + 0.1)
+    assert courier.exclusive == {frozenset({"r1", "r2"})}
+    assert ip.fluents["NEW-REQUEST?"].value is True  # P-1/P-2 will schedule the revised plan
+    assert [e["adaptor"] for e in events if e["kind"] == "plan-adaptation"] == ["PPSD"]
+    assert debugger.debug(courier) is False and not debugger._worker.is_alive()  # the same situation is not debugged again
