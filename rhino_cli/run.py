@@ -2,7 +2,9 @@
 
 The harness plays the people and the operator of the scenario: it starts the system with the
 scenario's world, hands the SRC the `request:` events when the world fires them (saying where
-the item lies, as the person asking would), injects `kill:` faults, waits for the end
+the item lies, as the person asking would), sends the `mail:` events as real mail through the
+SMTP stub (a `reply: true` mail answers the robot's last mail to its sender, quoting it, as a
+mail client's reply does), injects `kill:` faults, waits for the end
 condition (the SRC idle — every request ended, robot parked — with no request still to come;
 or `max_time`), collects the SRC's requests and trace, the world's ground truth and the HLI's
 restart counts, stops everything, and prints the result of SCENARIOS.md (JSON with `--json`,
@@ -39,7 +41,7 @@ class Harness:
         self.truth_log: list[dict[str, Any]] = []
         self.clock: Clock | None = None
         self.errors: list[str] = []
-        self.mail_out: list[dict[str, Any]] = []
+        self.mail_seen: list[dict[str, Any]] = []  # the robot's mail as it goes out (for replies)
         self.lock = threading.Lock()
         self.bus.subscribe(keys.WORLD_EVENTS, WorldEvent, self._on_world_event)
         self.bus.subscribe(keys.WORLD_TRUTH, Truth, self._on_truth)
@@ -56,6 +58,10 @@ class Harness:
             self.truth_log.append({"t": msg.t, "items": dict(msg.data.get("items", {}))})
 
     def _on_trace(self, ev: SrcEvent, _key: str) -> None:
+        if ev.kind == "mail-sent":
+            with self.lock:
+                self.mail_seen.append(dict(ev.data))
+            _say(f"  t={ev.t:7.1f}  mail to {ev.data.get('to')}: {str(ev.data.get('body'))[:140]}")
         if ev.kind in ("pickup", "deliver", "failure", "opportunity", "opportunity-taken", "plan-adaptation", "door-detected",
                        "module-down", "module-up", "relocalize-start"):
             _say(f"  t={ev.t:7.1f}  {ev.kind:18s} {json.dumps({k: v for k, v in ev.data.items() if k != 'order'})[:110]}")
@@ -74,8 +80,37 @@ class Harness:
             _say(f"  t={ev.t:7.1f}  fault injection: kill {d['module']}")
             threading.Thread(target=launch.kill, args=(d["module"],), daemon=True).start()
         elif ev.kind == "scenario-mail":
-            self.errors.append("mail events need the mail issue (email_server/nl_server); this one was not delivered")
+            counted = d.get("trigger", {}).get("type") == "AtTime"
+            threading.Thread(target=self._mail, args=(ev.t, d, counted), daemon=True).start()  # SMTP off the bus loop
+
+    def _mail(self, t: float, d: dict[str, Any], counted: bool) -> None:
+        from modules.email_server.outbox import SendError, compose, send
+        from modules.mail_stub.config import smtp_port
+
+        subject, body, in_reply_to = d.get("subject") or "", d["body"], ""
+        if d.get("reply"):
+            last = self._last_mail_to(d["sender"])
+            if last is not None:
+                subject = subject or (last["subject"] if last["subject"].lower().startswith("re:") else f"Re: {last['subject']}")
+                in_reply_to = last["message_id"]
+                body += "\n\n> " + "\n> ".join(last["body"].splitlines())
+        try:
+            send(compose(d["sender"], d["to"], subject, body, in_reply_to), "127.0.0.1", smtp_port())
+            _say(f"  t={t:7.1f}  mail from {d['sender']}: {d['body'][:90]}")
+        except (SendError, ValueError) as exc:
+            self.errors.append(f"mail from {d['sender']} not delivered: {exc}")
+        if counted:
             self.pending_inputs = max(0, self.pending_inputs - 1)
+
+    def _last_mail_to(self, address: str, wait: float = 10.0) -> dict[str, Any] | None:
+        """The robot's newest mail to `address`; the event that triggers a reply may come just before the mail leaves."""
+        t0 = time.monotonic()
+        while True:
+            with self.lock:
+                last = next((m for m in reversed(self.mail_seen) if str(m.get("to", "")).lower() == address.lower()), None)
+            if last is not None or time.monotonic() - t0 > wait:
+                return last
+            time.sleep(0.2)  # the harness thread of one scenario mail, not the robot
 
     def _requested(self, args: dict[str, Any], reply: Reply | None) -> None:
         self.pending_inputs = max(0, self.pending_inputs - 1)
@@ -146,7 +181,8 @@ def run(path: str, speed: float | None, as_json: bool, seed: int | None, inproc:
         "ok": reason != "wall-timeout", "error": None if reason != "wall-timeout" else "the run did not end in time",
         "end": reason, "sim_time": round(world["t"], 1), "wall_time": round(wall, 1),
         "achieved_speed": round(world["t"] / max(wall, 1e-6), 2), "requests": requests, "events": events,
-        "mail_out": h.mail_out, "harness_errors": h.errors,
+        "mail_out": [{k: e.get(k) for k in ("t", "to", "subject", "body")} for e in events or [] if e["kind"] == "mail-sent"],
+        "harness_errors": h.errors,
         "robot": {"distance": truth.get("distance"), "collisions": truth.get("collisions"), "final_pose": truth.get("pose")},
         "modules": {"restarts": {n: m["restarts"] for n, m in modules.items() if m.get("restarts")},
                     "down_seconds": {n: m["down_seconds"] for n, m in modules.items() if m.get("down_seconds")}},
@@ -178,15 +214,20 @@ def _finish(result: dict[str, Any], as_json: bool, code: int) -> int:
         console.print(f"[red]{result['error']}[/red]")
     table = Table(title=f"{result['scenario']}: {result.get('end', '?')} after {result.get('sim_time', 0)} sim s "
                         f"({result.get('wall_time', 0)} s wall, x{result.get('achieved_speed', 0)})")
-    for col in ("request", "item", "from", "to", "status", "picked up", "delivered", "reason"):
+    for col in ("request", "by", "item", "from", "to", "status", "picked up", "delivered", "reason"):
         table.add_column(col)
     for r in result.get("requests") or []:
-        table.add_row(r["id"], r["item"], str(r.get("at")), r["to"], r["status"], str(r["picked_up_at"] or "-"),
+        by = f"mail {r.get('from') or ''}" if r.get("source") == "mail" else "request"
+        table.add_row(r["id"], by, r["item"], str(r.get("at")), r["to"], r["status"], str(r["picked_up_at"] or "-"),
                       str(r["delivered_at"] or "-"), r["reason"] or "")
     console.print(table)
     key = [e for e in result.get("events") or [] if e["kind"] in ("pickup", "deliver", "failure", "opportunity", "opportunity-taken")]
     for e in key:
         console.print(f"  t={e['t']:7.1f}  {e['kind']:17s} {e.get('request') or ''} {e.get('reason') or ''}")
+    for m in result.get("mail_out") or []:
+        console.print(f"  t={m['t']:7.1f}  mail to {m['to']} ({m['subject']}):")
+        for line in str(m["body"]).splitlines():
+            console.print(f"      {line}", markup=False)
     robot = result.get("robot", {})
     console.print(f"robot: {robot.get('distance')} m driven, {robot.get('collisions')} collisions; items: {result.get('items')}")
     return code

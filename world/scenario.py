@@ -132,6 +132,7 @@ class MailAction:
     body: str
     subject: str = ""
     to: str = ""
+    reply: bool = False  # an answer to the robot's last mail to the sender (In-Reply-To, quoted)
 
 
 @dataclass(frozen=True)
@@ -462,11 +463,12 @@ def _action(key: str, m: dict[str, Node], event: Node, ctx: _Context) -> Action:
     if key == "battery":
         return BatteryAction(node.number(0.0, 1.0))
     if key == "mail":
-        k = node.mapping(("from", "to", "subject", "body"), required=("from", "body"))
+        k = node.mapping(("from", "to", "subject", "body", "reply"), required=("from", "body"))
         return MailAction(
             sender=_address(k["from"], ctx), body=k["body"].string(),
             subject=k["subject"].raw() if "subject" in k else "",
             to=_address(k["to"], ctx) if "to" in k else ctx.satd.robot_mail,
+            reply=k["reply"].boolean() if "reply" in k else False,
         )
     if key == "request":
         k = node.mapping(("item", "to", "before", "from"), required=("item", "to"))

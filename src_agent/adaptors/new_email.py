@@ -28,7 +28,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, Callable, Protocol
 
 from src_agent.courier import Courier
-from src_agent.dialogue.jobs import Calendar, JobError, matches, place_of, request_args
+from src_agent.dialogue.jobs import Calendar, JobError, item_text, matches, place_of, place_text, request_args
 from src_agent.requests import Request
 from src_agent.rpl import (Match, Node, RevisionRule, find_named, get_at, named, par, prim, ref, revise_running, seq,
                            value_of, wait_time, whenever, with_failure_handler)
@@ -298,7 +298,7 @@ class NewEmailAdaptor:
         if data[0] == "CANCEL":
             self.courier.cancel_request(r.id)
             self.notified.add(r.id)
-            self._say(mail, text=f"OK. I will not deliver the {' '.join(w for w in (r.colour, r.kind) if w)}.")
+            self._say(mail, text=f"OK. I will not deliver {item_text(r)}.")
             return f"cancelled {r.id}"
         reading = res["readings"][0] if res["readings"] else {}
         changes: dict[str, Any] = {}
@@ -314,8 +314,7 @@ class NewEmailAdaptor:
             self._say(mail, text=f"I can't change that job: {exc}.")
             return f"revision refused {r.id}"
         when = f" before {self.calendar.clock(r.deadline)}" if r.deadline is not None else ""
-        self._say(mail, text=f"OK. I will deliver the {' '.join(w for w in (r.colour, r.kind) if w)} to the "
-                             f"{r.to.replace('-', ' ')}{when}.")
+        self._say(mail, text=f"OK. I will deliver {item_text(r)} to {place_text(r.to, self.km)}{when}.")
         return f"revised {r.id}"
 
     def _inform(self, mail: dict[str, Any], reading: dict[str, Any]) -> str:
@@ -336,8 +335,7 @@ class NewEmailAdaptor:
 
     def _status(self, mail: dict[str, Any]) -> str:
         mine = [r for r in self.courier.requests.values() if (r.address or "").lower() == str(mail["sender"]).lower()]
-        lines = [f"- the {' '.join(w for w in (r.colour, r.kind) if w) or r.item} to the {r.to.replace('-', ' ')}: {r.status}"
-                 for r in mine if r.item != "?"]
+        lines = [f"- {item_text(r)} to {place_text(r.to, self.km)}: {r.status}" for r in mine if r.item != "?"]
         self._say(mail, text="Your jobs:\n" + "\n".join(lines) if lines else "I have no job of yours.")
         return "status"
 
@@ -379,17 +377,17 @@ class NewEmailAdaptor:
             return
         self.notified.add(r.id)
         self.journal({"type": "notified", "request": r.id})
-        what = f"the {' '.join(w for w in (r.colour, r.kind) if w) or r.item}"
+        what, where = item_text(r), place_text(r.to, self.km)
         subject = f"Your job {r.id}: {'done' if r.status == 'delivered' else 'failed'}"
         if r.status == "delivered":
-            self.channel.say(r.address, subject, text=f"I have delivered {what} to the {r.to.replace('-', ' ')} "
-                                                      f"at {self.calendar.clock(r.delivered_at or self.ip.now)}.")
+            self.channel.say(r.address, subject,
+                             text=f"I have delivered {what} to {where} at {self.calendar.clock(r.delivered_at or self.ip.now)}.")
             return
         reasons = self._failure_reasons.pop(r.id, [])
         if r.term and reasons:
             self.channel.say(r.address, subject, term=f"(FAILED {r.term} {' '.join(reasons)})")
         else:
-            self.channel.say(r.address, subject, text=f"I could not deliver {what} to the {r.to.replace('-', ' ')}: {r.reason}.")
+            self.channel.say(r.address, subject, text=f"I could not deliver {what} to {where}: {r.reason}.")
 
     # ------------------------------------------------------------------ the journal
     def _save_question(self, q: Question) -> None:

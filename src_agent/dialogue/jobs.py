@@ -106,3 +106,19 @@ def matches(request: Any, designator: Any) -> bool:
         return True
     colour, kind = item_designator(designator)
     return (kind in (None, "one") or request.kind == kind) and (colour is None or request.colour == colour)
+
+
+ROLE_NAMES = ("librarian",)  # people the office names by their job ("the librarian's desk")
+
+
+def place_text(name: str, km: MapKnowledge) -> str:
+    """A place in the robot's mail: "Michael's desk", "the librarian's desk", "the meeting table"."""
+    o = next((o for o in km.objects if o["name"] == name), None)
+    if o is None or not o.get("owner"):
+        return "the " + name.replace("-", " ")
+    owner = str(o["owner"])
+    return f"{'the ' + owner if owner in ROLE_NAMES else owner.capitalize()}'s {o['category']}"
+
+
+def item_text(r: Any) -> str:
+    return "the " + (" ".join(w for w in (r.colour, r.kind) if w) or str(r.item).replace("-", " "))

@@ -124,7 +124,7 @@ def test_a_resolved_request_is_carried_out_and_its_completion_mailed():
     assert world.items["red-letter"] == "michael-desk"
     bodies = [m["body"] for m in channel.sent]
     assert bodies[0] == "I will deliver the red letter on the meeting table in room A-111 to Michael's desk in room A-120."
-    assert bodies[1].startswith("I have delivered the red letter to the michael desk")
+    assert bodies[1].startswith("I have delivered the red letter to Michael's desk")
     assert len(bodies) == 2
 
 
