@@ -1,0 +1,109 @@
+"""A courier system under fault injection, for the fault, chaos and console tests.
+
+`CourierRun` starts the whole system on a scenario (`rhino up --scenario`), lets `rhino run`'s
+harness play the people (it hands the SRC the scenario's requests when they fall due), and
+records what the tests judge: the SRC's trace as it is published (it outlives an SRC restart,
+which the SRC's own trace service does not), the world's ground truth, the HLI's module states.
+`rhino chaos` runs as a real subprocess next to it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+from maps.satd import SatdMap
+from rhino_cli.run import Harness
+from tcx import keys
+from tcx.messages import Reply, SrcEvent
+from tests.support import ROOT, BusThread, rhino, wait_until
+from world.scenario import load_scenario
+
+
+class CourierRun:
+    def __init__(self, scenario: str | Path, speed: float) -> None:
+        self.scenario = load_scenario(str(scenario), SatdMap.load())
+        up = rhino("up", "--scenario", str(scenario), "--speed", str(speed), "--timeout", "60", timeout=120)
+        if up.returncode != 0:
+            rhino("down")
+            raise AssertionError(f"rhino up failed:\n{up.stderr[-3000:]}")
+        self.tb = BusThread("fault-test")
+        self.bus = self.tb.bus
+        self.lock = threading.Lock()
+        self.trace: list[SrcEvent] = []
+        self.bus.subscribe(keys.data("src_agent", "trace"), SrcEvent, self._on_trace)
+        wait_until(self._all_up, 60, "the HLI to report every module up", step=0.2)
+        self.harness = Harness(self.scenario, self.tb)
+
+    def _on_trace(self, ev: SrcEvent, _key: str) -> None:
+        with self.lock:
+            self.trace.append(ev)
+
+    def modules(self) -> dict[str, Any]:
+        return self.bus.get_latched(keys.data("hli", "modules"), Reply, timeout=2.0).data
+
+    def _all_up(self) -> bool:
+        try:
+            return all(m["state"] == "up" for m in self.modules().values())
+        except Exception:  # noqa: BLE001 - not latched yet
+            return False
+
+    def events(self, kind: str) -> list[SrcEvent]:
+        with self.lock:
+            return [e for e in self.trace if e.kind == kind]
+
+    def delivered(self) -> Counter:
+        """`deliver` events per request id."""
+        return Counter(e.data.get("request") for e in self.events("deliver"))
+
+    def wait_delivered(self, n: int, wall: float) -> None:
+        """Until n requests are delivered and the robot parked after the last delivery."""
+        def done() -> bool:
+            with self.lock:
+                kinds = [e.kind for e in self.trace]
+            return len(self.delivered()) >= n and "parked" in kinds[max(i for i, k in enumerate(kinds) if k == "deliver"):]
+        wait_until(done, wall, f"{n} deliveries and the robot parked", step=0.5)
+
+    def item_arrivals(self) -> Counter:
+        """How often each item arrived at its destination in the ground truth."""
+        goal = {e.action.item: e.action.to for e in self.scenario.events if e.kind == "request"}
+        arrivals: Counter = Counter()
+        last: dict[str, str] = {}
+        for snap in self.harness.truth_log:
+            for item, at in snap["items"].items():
+                if at != last.get(item) and at == goal.get(item):
+                    arrivals[item] += 1
+                last[item] = at
+        return arrivals
+
+    def close(self) -> None:
+        self.tb.close()
+        rhino("down", timeout=60)
+
+
+def start_chaos(*args: str) -> subprocess.Popen:
+    """`rhino chaos ... --json` against the running system."""
+    return subprocess.Popen([sys.executable, "-m", "rhino_cli.main", "chaos", *args, "--json"], cwd=ROOT, env=dict(os.environ),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def stop_chaos(proc: subprocess.Popen, timeout: float = 120.0) -> dict[str, Any]:
+    """Its summary once it has ended by itself (count or duration reached, last victim back);
+    Ctrl-C after `timeout`."""
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0, err[-3000:]
+    summary = json.loads(out)
+    summary["stderr"] = err
+    return summary

@@ -1,0 +1,81 @@
+"""Fault injection on the courier: modules killed mid-task, every request still delivered exactly once.
+
+The book's Fig. 1.3 (a) deliveries (red letter A-111 -> A-120, green book A-110 -> A-113) on
+the whole system while `rhino chaos` kills modules at random moments, one at a time; the HLI
+restarts them, the plans pause and resume, a killed SRC resumes from its journal. The restart
+latencies (the HLI's fault-detected -> alive again) are printed, not asserted: they depend on
+the machine's load.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.integration.faults_support import CourierRun, start_chaos, stop_chaos
+from tests.support import ROOT
+
+FIG_1_3_A = ROOT / "scenarios" / "fig-1-3-a.yaml"
+SPEED = 20
+REQUESTS = {"r1": ("red-letter", "michael-desk"), "r2": ("green-book", "jan-desk")}
+
+
+@pytest.fixture()
+def courier():
+    run = CourierRun(FIG_1_3_A, SPEED)
+    yield run
+    run.close()
+
+
+def assert_delivered_exactly_once(run: CourierRun, requests: dict[str, tuple[str, str]]) -> None:
+    assert run.delivered() == {rid: 1 for rid in requests}, [(e.t, e.kind, e.data) for e in run.trace]
+    assert {item: run.harness.truth["items"][item] for item, _to in requests.values()} == dict(requests.values())
+    assert run.item_arrivals() == {item: 1 for item, _to in requests.values()}
+    assert not run.harness.errors
+    final = {r["id"]: r["status"] for r in run.harness.src("requests", [])}
+    assert final == {rid: "delivered" for rid in requests}  # the restarted SRC holds each request once
+
+
+def assert_all_back(run: CourierRun, summary: dict) -> None:
+    assert summary["kills"] and summary["survived"] == summary["kills"], summary["stderr"][-2000:]
+    states = run.modules()
+    assert all(m["state"] == "up" for m in states.values()), states
+    downs = {e.data.get("module") for e in run.events("module-down")}
+    ups = {e.data.get("module") for e in run.events("module-up")}
+    traced = {k["module"] for k in summary["log"]} - {"src_agent", "hli"}  # a dead SRC traces nothing; the HLI is not watched by itself
+    assert traced <= downs and traced <= ups, (traced, downs, ups)
+
+
+def report(summary: dict) -> None:
+    for k in summary["log"]:
+        print(f"FAULT {k['module']:16s} SIG{k['signal']:4s} t={k['t']:7.1f}  back after {k['back_after']} s wall, "
+              f"HLI restart latency {k['hli_latency']} s")
+
+
+def test_fig_1_3_a_survives_kills_of_colli_planner_localization_and_the_src():
+    run = CourierRun(FIG_1_3_A, SPEED)
+    try:
+        chaos = start_chaos("--modules", "colli,planner,localization,src_agent", "--rate", "1.5", "--count", "4", "--seed", "7")
+        run.wait_delivered(len(REQUESTS), wall=240)
+        summary = stop_chaos(chaos)
+        report(summary)
+        assert_delivered_exactly_once(run, REQUESTS)
+        last = max(e.t for e in run.events("deliver"))
+        assert summary["kills"] == 4 and sum(k["t"] < last for k in summary["log"]) >= 2  # spread over the deliveries
+        assert_all_back(run, summary)
+    finally:
+        run.close()
+
+
+@pytest.mark.slow  # one system per module: ~1 min each
+@pytest.mark.parametrize("module, sig", [(m, "KILL") for m in (
+    "colli", "planner", "localization", "door_estimator", "laser_server", "base_server", "map_server", "email_server",
+    "nl_server", "src_agent")] + [("colli", "STOP")])
+def test_fig_1_3_a_survives_a_fault_of(courier, module, sig):
+    seed = sum(map(ord, module + sig))  # a different random moment for each module
+    chaos = start_chaos("--modules", module, "--signal", sig, "--rate", "0.6", "--count", "1", "--seed", str(seed))
+    courier.wait_delivered(len(REQUESTS), wall=240)
+    summary = stop_chaos(chaos)
+    report(summary)
+    assert_delivered_exactly_once(courier, REQUESTS)
+    assert summary["kills"] == 1 and summary["log"][0]["t"] < max(e.t for e in courier.events("deliver"))  # mid-task
+    assert_all_back(courier, summary)
