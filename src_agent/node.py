@@ -26,6 +26,7 @@ from typing import Any, Callable
 from src_agent.adaptors.new_email import NewEmailAdaptor
 from src_agent.binding.fluent_map import courier_fluent_table
 from src_agent.binding.process_modules import ActionProcessModule, ServiceProcessModule
+from src_agent.vision.modules import vision_process_modules
 from src_agent.courier import Courier
 from src_agent.dialogue.channel import BusMailChannel
 from src_agent.dialogue.jobs import Calendar
@@ -142,6 +143,7 @@ class SrcAgent(Module):
             ActionProcessModule("WAIT-BUTTON", bus, "buttons_server", "wait_press",
                                 lambda p: {"colours": [], "timeout": float(p.get("timeout", 30.0))},
                                 result={"colour": "PRESSED-BUTTON"}),
+            *vision_process_modules(bus),  # GRAB-IMAGE, PROCESS-IMAGE, ... over Recipe
         ):
             ip.register_process_module(pm)
 

@@ -3,18 +3,21 @@
 An `ActionProcessModule` maps activate/deactivate onto a module's action (goal / cancel),
 feedback onto feedback fluents and the action's result onto success or failure (the reason
 becomes the failure keyword, e.g. ":unreachable", ":server-lost"). A `ServiceProcessModule`
-is a request/reply: it succeeds with the reply's data or fails with its error. Callbacks come
-from the bus loop; `Activation.succeed/fail/feedback` hand them to the interpreter thread.
+is a request/reply: it succeeds with the reply's data or fails with its error; the fluents a
+plan passes as parameters (its locally created fluents, Fig. 2.13) are set from the reply and
+its `done` fluent is pulsed. A `VisualEventProcessModule` starts a visual event watcher and
+routes the watcher's events into the three fluents its caller passed. Callbacks come from the
+bus loop; they reach the interpreter thread through `Interpreter.post`.
 """
 
 from __future__ import annotations
 
 from typing import Any, Callable
 
-from src_agent.rpl import Activation, ProcessModule
+from src_agent.rpl import Activation, Fluent, ProcessModule
 from tcx.actions import ActionClient
 from tcx.bus import Bus
-from tcx.messages import ActionFeedback, ActionResult, Reply
+from tcx.messages import ActionFeedback, ActionResult, Reply, VisualEvent
 
 Args = Callable[[dict[str, Any]], dict[str, Any]]
 Events = Callable[..., None]
@@ -73,12 +76,33 @@ class ActionProcessModule(ProcessModule):
             self.client.cancel(activation.handle)
 
 
+def reply_port(data: Any, port: str) -> Any:
+    """An output port of a reply: its field `port` (hyphens read as _), else the field of its `result`."""
+    key = port.replace("-", "_")
+    if isinstance(data, dict):
+        if key in data:
+            return data[key]
+        result = data.get("result")
+        if isinstance(result, dict):
+            return result.get(key)
+    return None
+
+
 class ServiceProcessModule(ProcessModule):
+    """A request/reply process module.
+
+    Fluent-valued parameters are the caller's output ports: `outputs` maps a parameter name to
+    the reply field it receives; any other fluent parameter `<port>-out` receives the reply's
+    `<port>` (or its result's). They are set before `done` is pulsed and the activation succeeds,
+    so a plan that waits for `done` reads them complete.
+    """
+
     def __init__(self, name: str, bus: Bus, key: str, args: Args, on_reply: Callable[[Any], None] | None = None,
-                 timeout: float = 3.0) -> None:
+                 timeout: float = 3.0, outputs: dict[str, str] | None = None) -> None:
         super().__init__(name)
         self.bus, self.key, self.args, self.timeout = bus, key, args, timeout
         self.on_reply = on_reply
+        self.outputs = outputs or {}
 
     def activate(self, activation: Activation) -> None:
         try:
@@ -95,6 +119,66 @@ class ServiceProcessModule(ProcessModule):
             else:
                 if self.on_reply is not None:
                     self.on_reply(reply.data)
-                activation.succeed(reply.data)
+                self.interpreter.post(self._deliver, activation, reply.data)
 
         self.bus.call_async(self.key, request, done, self.timeout)
+
+    def _deliver(self, activation: Activation, data: Any) -> None:
+        """On the interpreter thread: output fluents, then DONE, then success."""
+        if not activation.active:
+            return  # the calling plan evaporated meanwhile
+        for param, value in activation.params.items():
+            if isinstance(value, Fluent) and param != "done":
+                field = self.outputs.get(param, param[:-4] if param.endswith("-out") else None)
+                if field is not None:
+                    value.set(reply_port(data, field))
+        done = activation.params.get("done")
+        if isinstance(done, Fluent):
+            done.pulse()
+        activation.succeed(data)
+
+
+class VisualEventProcessModule(ServiceProcessModule):
+    """START-WATCHING-OUT-FOR-VISUAL-EVENTS (§3.1.4): start a watcher of an event class; then,
+    for as long as it runs, its events reach the caller's three fluents — `status` (ready,
+    active, interrupted, terminated), `new-event` (pulsed on each event) and `event` (the last
+    event's designator: id, class, bounding box, time, image). The activation succeeds once the
+    watcher runs, with its id (STOP-WATCHING-OUT-FOR-VISUAL-EVENTS stops it)."""
+
+    def __init__(self, name: str, bus: Bus, key: str, events: str, args: Args, timeout: float = 3.0) -> None:
+        super().__init__(name, bus, key, args, timeout=timeout, outputs={"watch-out": "watch"})
+        self.events_key = events
+        self.watchers: dict[int, dict[str, Fluent]] = {}
+
+    def setup(self, interpreter: Any) -> None:
+        super().setup(interpreter)
+        self.bus.subscribe(self.events_key, VisualEvent, lambda msg, _key: interpreter.post(self._event, msg))
+
+    def activate(self, activation: Activation) -> None:
+        status = activation.params.get("status")
+        if isinstance(status, Fluent):
+            status.set("ready")
+        super().activate(activation)
+
+    def _deliver(self, activation: Activation, data: Any) -> None:
+        if activation.active and isinstance(data, dict) and isinstance(data.get("watch"), int):
+            fluents = {k: v for k, v in activation.params.items() if isinstance(v, Fluent)}
+            self.watchers[data["watch"]] = fluents
+            if "status" in fluents:
+                fluents["status"].set("active")
+        super()._deliver(activation, data)
+
+    def _event(self, msg: VisualEvent) -> None:
+        fluents = self.watchers.get(msg.watch)
+        if fluents is None:
+            return  # not one of this controller's watchers
+        if "event" in fluents:
+            fluents["event"].set({"id": msg.id, "class": msg.kind, "bbox": list(msg.bbox), "t": msg.t, "image": msg.image})
+        if "new-event" in fluents:
+            fluents["new-event"].pulse()
+
+    def stopped(self, watch: Any) -> None:
+        """STOP-WATCHING-OUT-FOR-VISUAL-EVENTS took watcher `watch` down (interpreter thread)."""
+        fluents = self.watchers.pop(watch, None) if isinstance(watch, int) else None
+        if fluents and "status" in fluents:
+            fluents["status"].set("terminated")

@@ -2,15 +2,21 @@
 
 TRY-LOAD-LETTER of §3.2.4: ask (at most twice) somebody to put the item into the container
 and to press the button of its colour; wait for the press; fail with a reason when nobody
-answers. The pressed button tells the letter's colour (the robot has no other way to know it);
-LOAD-LETTER then refuses to carry two letters of the same colour. The plans hold the BUTTONS
-valve, so no other plan lights buttons or waits for presses meanwhile.
+answers. The pressed button tells the letter's colour; LOAD-LETTER then refuses to carry two
+letters of the same colour. The plans hold the BUTTONS valve, so no other plan lights buttons or
+waits for presses meanwhile.
+
+Before asking, the robot looks at the desk when it knows the colour of the letter it is to pick
+up (CHECK-LETTER-COLOUR, `src_agent.vision.plans`): letters seen there, none of that colour,
+fail the loading with :wrong-letter-colour before anybody is asked. When the camera cannot tell
+(no letter in view, Recipe or the camera unavailable), the button press decides as before.
 """
 
 from __future__ import annotations
 
 from src_agent.rpl import (Node, fail, if_, n_times, no_op, not_, pm_call, prim, ref, seq, set_fluent,
                            value_of, with_failure_handler, with_local_fluents, with_valve)
+from src_agent.vision.plans import check_letter
 
 RESPONSE_WAIT = 30.0  # sim s to wait for a button press after asking
 ASKS = 2
@@ -24,11 +30,23 @@ def _ask_and_wait(text: str, act: dict, done: str) -> Node:
                    until=ref(done))
 
 
-def load_item(rid: str, item: str, description: str) -> Node:
-    """LOAD-LETTER(rid): the item into the container; the pressed button tells its colour."""
+def look_at_letter(rid: str, desk: str, colour: str) -> Node:
+    """CHECK-LETTER-COLOUR on `desk`; a verdict of `other` fails with :wrong-letter-colour.
+    Whatever keeps the robot from looking (a failure of the look) leaves the verdict unknown."""
+    verdict = "letter-verdict"
+    return with_local_fluents([(verdict, None)], seq(
+        with_failure_handler(check_letter(desk, colour, verdict), no_op()),
+        if_(ref(verdict).eq("other"), fail(":wrong-letter-colour", request=rid, colour=colour, desk=desk))))
+
+
+def load_item(rid: str, item: str, description: str, colour: str | None = None, at: str | None = None) -> Node:
+    """LOAD-LETTER(rid): the item into the container; the pressed button tells its colour.
+    A letter of known `colour` lying on `at` is looked at first (`look_at_letter`)."""
     done = "button-pressed?"
     text = f"Hello, I am here to pick up {description}. Please put it into my container and press the button of its colour."
+    look = [look_at_letter(rid, at, colour)] if colour and at else []
     return with_valve("BUTTONS", with_local_fluents([(done, False)], seq(
+        *look,
         _ask_and_wait(text, {"act": "load", "item": item}, done),
         if_(not_(ref(done)), fail(":nobody-loaded-a-letter", request=rid)),
         prim("UPDATE-CONTAINER", rid, value_of(ref("PRESSED-BUTTON"))))))

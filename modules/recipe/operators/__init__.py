@@ -106,8 +106,10 @@ class Params:
         return tuple(float(x) for x in v)
 
     def segments(self, key: str, limit: int = 500) -> np.ndarray:
-        """A list of line segments [[x1, y1, x2, y2], ...] as an (N, 4) float array."""
+        """A list of line segments [[x1, y1, x2, y2], ...] (or one segment) as an (N, 4) float array."""
         v = self._get(key, None)
+        if isinstance(v, (list, tuple)) and len(v) == 4 and all(_finite(x) for x in v):
+            v = [v]
         if not isinstance(v, (list, tuple)) or len(v) > limit:
             raise ValueError(f"{self.operator}: {key} must be a list of at most {limit} segments [x1, y1, x2, y2]")
         for s in v:

@@ -30,7 +30,13 @@ def _step_response(ksize: int) -> float:
 
 
 def _canny(inp: OpInput, p: Params) -> OpResult:
-    low, high = p.num("low", 25.0, 0.0, 1000.0), p.num("high", 70.0, 0.0, 1000.0)
+    """`threshold` is the book's single parameter (RPL-PROCESS-IMAGE :THRESHOLD 80): the upper
+    hysteresis threshold, with the lower one at half of it (Canny's 2:1)."""
+    if "threshold" in p.raw:
+        high = p.num("threshold", 70.0, 0.0, 1000.0)
+        low = p.num("low", high / 2, 0.0, 1000.0)
+    else:
+        low, high = p.num("low", 25.0, 0.0, 1000.0), p.num("high", 70.0, 0.0, 1000.0)
     blur = p.int("blur", 5, 0, 15)
     p.done()
     if low > high:

@@ -1,4 +1,4 @@
-"""The vision tasks as operators: furniture recognition and the letter colour check.
+"""The vision tasks as operators: furniture recognition, predicted edges, the letter colour checks.
 
 They need the SATD map (the furniture's geometry): loaded once per process, by name.
 """
@@ -10,8 +10,12 @@ from functools import lru_cache
 
 from maps.satd import MapError, SatdMap
 from modules.recipe.operators import OpInput, OpResult, Params
-from modules.recipe.tasks.furniture import recognize_furniture
-from modules.recipe.tasks.letter import check_letter_colour
+from modules.recipe.operators.colour import HUE_BANDS
+import numpy as np
+
+from modules.recipe.tasks.camera import CameraModel
+from modules.recipe.tasks.furniture import occluders_of, model_edges, predict, recognize_furniture, rois
+from modules.recipe.tasks.letter import check_letter_colour, letters_on_desk
 
 
 @lru_cache(maxsize=2)
@@ -59,4 +63,41 @@ def _letter_colour(inp: OpInput, p: Params) -> OpResult:
     return OpResult(data=check_letter_colour(inp.image, position, pose, sigma, pan, tilt).to_dict())
 
 
-OPERATORS = {"find_furniture": _find_furniture, "letter_colour": _letter_colour}
+def _predict_edges(inp: OpInput, p: Params) -> OpResult:
+    """The edges of `furniture` the camera should see from the estimated `pose`, longest outline
+    edge first, each with its region of interest for the pose uncertainty `sigma` (the lines
+    FIND-A-PREDICTED-LINE looks for)."""
+    name = p.text("furniture")
+    pose, sigma, pan, tilt, satd = _pose_args(inp, p)
+    p.done()
+    if name not in satd.furniture:
+        raise ValueError(f"predict_edges: unknown furniture {name!r}")
+    cam = CameraModel(width=inp.image.shape[1], height=inp.image.shape[0])
+    preds = predict(model_edges(satd.furniture[name]), pose, pan, tilt, cam, occluders_of(satd))
+    preds.sort(key=lambda pe: (pe.crease, -pe.length))
+    regions = rois(preds, pose, sigma, pan, tilt, cam)
+    lines = [np.round(pe.segment, 1).tolist() for pe in preds]
+    return OpResult(roi=regions[0] if regions else None,
+                    data={"lines": lines, "line": lines[0] if lines else None, "rois": [list(r) if r else None for r in regions]})
+
+
+def _desk_letters(inp: OpInput, p: Params) -> OpResult:
+    """The coloured letters on the top of `desk`, wherever on it they lie; given the `colour`
+    of the letter to be loaded, the verdict: expected (one of them has it), other (letters are
+    there, none of that colour) or none (no letter seen)."""
+    pose, sigma, pan, tilt, satd = _pose_args(inp, p)
+    desk = p.text("desk")
+    expected = p.choice("colour", "", ("", *HUE_BANDS))
+    p.done()
+    if desk not in satd.furniture:
+        raise ValueError(f"desk_letters: unknown desk {desk!r}")
+    if inp.image.ndim != 3:
+        raise ValueError("desk_letters needs a colour image (grab with colour: true)")
+    seen = letters_on_desk(inp.image, satd.furniture[desk], pose, sigma, pan, tilt).to_dict()
+    if expected:
+        seen["verdict"] = "none" if not seen["colours"] else "expected" if expected in seen["colours"] else "other"
+    return OpResult(data=seen)
+
+
+OPERATORS = {"find_furniture": _find_furniture, "letter_colour": _letter_colour, "predict_edges": _predict_edges,
+             "desk_letters": _desk_letters}

@@ -351,7 +351,7 @@ def recognize_furniture(image: np.ndarray, satd: SatdMap, name: str, pose: Pose,
     cam = CameraModel(width=image.shape[1], height=image.shape[0])
     grey = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
     edges = model_edges(satd.furniture[name])
-    occ = _occluders(satd)
+    occ = occluders_of(satd)
     preds = predict(edges, pose, pan, tilt, cam, occ, prm.min_edge_length)
     failed = Recognition(name, False, 0.0, (0.0, 0.0, 0.0), tuple(p0), tuple(sig), len(preds), 0)
     if not preds:
@@ -414,7 +414,7 @@ def recognize_furniture(image: np.ndarray, satd: SatdMap, name: str, pose: Pose,
 
 
 @lru_cache(maxsize=4)
-def _occluders(satd: SatdMap) -> Occluders:
+def occluders_of(satd: SatdMap) -> Occluders:
     return Occluders(satd)
 
 

@@ -94,3 +94,69 @@ def check_letter_colour(image: np.ndarray, position: tuple[float, float, float],
     purity = inside[colour] / max(sum(inside.values()), 1)
     presence = min(1.0, blob["area"] / max(0.5 * expected, 1.0))
     return LetterColour(colour, purity * presence, roi, blob["bbox"], pixels, expected)
+
+
+@dataclass
+class DeskLetters:
+    """The coloured letters seen on a desk top (the robot does not know where on it they lie)."""
+
+    desk: str
+    letters: list[dict[str, Any]]  # {colour, bbox, area, purity}, largest first
+    roi: Rect | None
+    expected_pixels: float  # the image area one letter would have at the desk's centre
+
+    @property
+    def colours(self) -> list[str]:
+        return sorted({lt["colour"] for lt in self.letters})
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"desk": self.desk, "letters": self.letters, "colours": self.colours,
+                "roi": list(self.roi) if self.roi else None, "expected_pixels": round(self.expected_pixels, 1)}
+
+
+def letters_on_desk(image: np.ndarray, desk: Any, pose: tuple[float, float, float], sigma: tuple[float, float, float],
+                    pan: float = 0.0, tilt: float = 0.0, k: float = 2.0) -> DeskLetters:
+    """Letters of the four colours on the top of `desk` (a `maps.satd.Furniture`).
+
+    The desk top's outline is projected from the estimated pose and widened by the pose
+    uncertainty; inside it, each colour's blobs of at least a fifth of a letter's expected image
+    area count as letters — so a person or a poster behind the desk does not.
+    """
+    if image.ndim != 3 or image.shape[2] != 3:
+        raise ValueError("the letter colour check needs a colour (BGR) image")
+    cam = CameraModel(width=image.shape[1], height=image.shape[0])
+    x0, y0, x1, y1 = desk.footprint()
+    z = desk.size[2]
+    top = np.array([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]])
+    p0 = np.asarray(pose, dtype=float)
+    uv0, ok = cam.project(p0, pan, tilt, top)
+    _, _, expected = letter_region((desk.pose[0], desk.pose[1], z), pose, sigma, pan, tilt, cam)
+    if not ok.all() or expected <= 0:
+        return DeskLetters(desk.name, [], None, expected)
+    spread = np.zeros(2)
+    for i in range(3):
+        step = np.zeros(3)
+        step[i] = 1e-4
+        uv, _ = cam.project(p0 + step, pan, tilt, top)
+        spread = np.maximum(spread, np.abs((uv - uv0) / 1e-4 * sigma[i]).max(axis=0))
+    grow = int(np.ceil(k * float(spread.max()))) + 2
+    lo, hi = uv0.min(axis=0) - grow, uv0.max(axis=0) + grow
+    roi = clip_rect(lo[0], lo[1], hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, cam.width, cam.height)
+    if roi is None:
+        return DeskLetters(desk.name, [], None, expected)
+    rx, ry, rw, rh = roi
+    region = image[ry:ry + rh, rx:rx + rw]
+    surface = np.zeros((rh, rw), np.uint8)
+    cv2.fillConvexPoly(surface, np.round(uv0 - (rx, ry)).astype(np.int32), 255)
+    surface = cv2.dilate(surface, np.ones((2 * grow + 1, 2 * grow + 1), np.uint8))
+    masks = {c: cv2.bitwise_and(colour_mask(region, c), surface) for c in HUE_BANDS}
+    letters = []
+    for c, m in masks.items():
+        for blob in find_blobs(m, max(int(0.2 * expected), 4), offset=(rx, ry)):
+            bx, by, bw, bh = blob["bbox"]
+            window = (slice(by - ry, by - ry + bh), slice(bx - rx, bx - rx + bw))
+            inside = sum(int(np.count_nonzero(mm[window])) for mm in masks.values())
+            letters.append({"colour": c, "bbox": blob["bbox"], "area": blob["area"],
+                            "purity": round(int(np.count_nonzero(m[window])) / max(inside, 1), 3)})
+    letters.sort(key=lambda lt: -lt["area"])
+    return DeskLetters(desk.name, letters, roi, expected)

@@ -10,11 +10,15 @@ from __future__ import annotations
 
 import math
 
+import cv2
 import numpy as np
 import pytest
 import yaml
 
 from maps.satd import MAP_DIR, SatdMap
+from modules.recipe.operators import OpInput, Params, load
+from modules.recipe.operators.edges import canny
+from modules.recipe.operators.lines import hough_lines, support
 from modules.recipe.tasks.furniture import Occluders, model_edges, predict, recognize_furniture
 from modules.recipe.tasks.camera import CameraModel
 from world.camera import CameraRenderer, CameraView
@@ -123,3 +127,19 @@ def test_bad_arguments_are_refused(renderer, satd, doors):
         recognize_furniture(img, satd, "wolfram-shelf", (9.6, 17.0, 0.0), (0.1, -1.0, 0.1))
     r = recognize_furniture(img, satd, "wolfram-shelf", (9.6, 17.0, math.pi), SIGMA)
     assert not r.recognized and "not in view" in r.reason
+
+
+
+def test_predicted_edges_of_the_shelf_lie_on_its_image_edges(satd):
+    """predict_edges: the longest outline edge first, with its region; detected lines cover it."""
+    view = CameraView(9.6, 16.2, math.atan2(17.0 - 16.2, 12.13 - 9.6))
+    img = CameraRenderer(satd, seed=2).render(view, {n: math.pi / 2 for n in satd.doors}, [], [], light=1.0)
+    out = load("recognition")["predict_edges"](OpInput.of(img, pan=0.0, tilt=0.0),
+                                               Params("predict_edges", {"furniture": "wolfram-shelf", "pose": [view.x, view.y, view.heading]}))
+    line, lines = np.array(out.data["line"]), np.array(out.data["lines"])
+    lengths = np.hypot(lines[:, 2] - lines[:, 0], lines[:, 3] - lines[:, 1])
+    assert len(lines) >= 3 and np.hypot(line[2] - line[0], line[3] - line[1]) >= 0.9 * lengths.max()
+    x, _, w, _ = out.roi
+    assert x <= min(line[0], line[2]) and x + w >= max(line[0], line[2])
+    cover, _ = support(line[None], hough_lines(canny(cv2.cvtColor(img, cv2.COLOR_BGR2GRAY), 15, 40)))
+    assert cover[0] > 0.7
