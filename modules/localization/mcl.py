@@ -23,10 +23,13 @@ are the connected regions of a weighted (x, y, theta) histogram of the particles
   turn, §6.4.4) shows up as a drop in likelihood, a wider belief, and relocalizes. At first the
   injected particles are all drawn near the last confident pose (moved on by odometry) with any
   heading, so a turned or pushed robot is found quickly; only when the fit stays bad for
-  `local_first` resamplings does half of them go uniformly over free space, so a carried robot
-  is found eventually. Searching near the anchor first matters in the A-wing: its hallway is
-  nearly point-symmetric, and uniform particles injected at once can settle in the mirror
-  image of a robot that was merely turned.
+  `local_first` resamplings does the filter start global localization afresh (the stratified
+  set below), so a carried robot is found eventually. (Injecting uniform particles a few at a
+  time instead leaves most basins empty; the look-alike stretches of the hallway, 4 m apart
+  like its doors, then catch them and the filter converges, confidently, in the wrong one.)
+  Searching near the anchor first matters in the A-wing: its hallway is nearly
+  point-symmetric, and a global search can settle in the mirror image of a robot that was
+  merely turned.
 
 Everything is vectorised over particles and beams; the class imports no middleware.
 """
@@ -80,7 +83,7 @@ class MclParams:
     alpha_fast: float = 0.1
     inject_local_sigma: float = 0.5  # m: spread of injected particles around the estimate
     min_inject: float = 0.02  # ignore injection ratios below this (likelihood jitter)
-    local_first: int = 15  # resamplings of a lost spell that inject near the anchor only
+    local_first: int = 15  # resamplings of a lost spell that inject near the anchor before a global restart
     anchor_diameter: float = 0.5  # m: a maximum this tight (and heavy) is a pose to search around when lost
     cluster_bin: tuple[float, float] = (0.5, math.radians(30.0))
     cluster_bin_mass: float = 0.002  # histogram bins lighter than this belong to no maximum
@@ -150,6 +153,7 @@ class Mcl:
         self._spread = math.inf
         self._anchor: tuple[float, float, float] | None = None  # last confident pose, moved by odometry
         self._lost_spell = 0  # consecutive resamplings with injection
+        self.global_restarts = 0  # lost spells that ended the local search with a global one
         self._hyps: list[Hypothesis] | None = None  # the maxima of the current particle set, once computed
 
     @classmethod
@@ -372,8 +376,13 @@ class Mcl:
         th = self.ths[idx] + self.rng.normal(0, jitter / 4.0, n)  # ~1 degree per 5 cm
         k = int(round(inject * n))
         self._lost_spell = self._lost_spell + 1 if k else 0
+        if self._lost_spell > self.p.local_first:
+            self._lost_spell = 0
+            self.global_restarts += 1
+            self.init_global()
+            return
         if k:
-            local = 0 if self._anchor is None else k if self._lost_spell <= self.p.local_first else k // 2
+            local = 0 if self._anchor is None else k
             if local:
                 x[:local] = self._anchor[0] + self.rng.normal(0, self.p.inject_local_sigma, local)
                 y[:local] = self._anchor[1] + self.rng.normal(0, self.p.inject_local_sigma, local)
