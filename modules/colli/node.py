@@ -483,7 +483,7 @@ class Colli(Module):
         if status.phase == "failed":
             self._finish("failed", status.reason or "blocked", x=pose[0], y=pose[1], theta=pose[2])
             return
-        mode, tmode = self._mode(g, pose)
+        mode, tmode = self._mode(g, pose, lost or not est.localized)
         self.mode_now = mode
         vel = self._velocity()
         if status.phase == "aligning" and g.heading is not None:
@@ -510,17 +510,21 @@ class Colli(Module):
             g.handle.feedback(remaining=status.remaining, phase=status.phase, mode=mode,
                               x=pose[0], y=pose[1], theta=pose[2])
 
-    def _mode(self, g: Goto, pose: tuple[float, float, float]) -> tuple[str, TravelMode]:
+    def _mode(self, g: Goto, pose: tuple[float, float, float], lost: bool = False) -> tuple[str, TravelMode]:
         """The travel mode here (and its parameters, the speed capped ahead of a doorway).
 
         `auto` is the book's Fig. 3.9 navigation plan: doorway mode near a doorway the route goes
         through, hallway mode in the hallway, office mode elsewhere. A doorway merely passed in the
         hallway does not count, and on the way to one the speed is capped so that the robot can
-        slow down to doorway speed by the time doorway mode starts.
+        slow down to doorway speed by the time doorway mode starts. Driving while not localized
+        (active localization's moves), the region is a guess: office mode, slow and with sonars,
+        since a doorway the belief does not know of may be right ahead.
         """
         x, y = pose[0], pose[1]
         if self.travel_mode != "auto":
             return self.travel_mode, MODES[self.travel_mode]
+        if lost:
+            return "office", MODES["office"]
         name = mode_for_position(self.satd, x, y, DOORWAY_RADIUS)
         if name == "doorway":
             door = min(self.satd.doors.values(), key=lambda d: math.hypot(x - d.centre[0], y - d.centre[1]))
