@@ -1,10 +1,12 @@
 """`rhino console`: the operator console (rich) of a running system.
 
-Panes: a map of the A-wing with the estimated robot pose and the doors as the robot believes
-them, the module states with restart counts, the fluents with their update rates, the running
-plan (RPL text), the requests and the event log. It only listens (subscriptions and latched
-values; the SRC's own fluents are asked for once every two seconds), so it never slows the
-system down. Refreshes at 4 Hz; fits 80×24; `q` quits.
+Panes: a map of the A-wing with the estimated robot pose, the doors as the robot believes them
+and the items still to be picked up, the module states with restart counts, the fluents with
+their update rates, the running plan (the running tasks of the task tree — RPL node heads with
+their status — then the ACTIVE-PRIMARIES part of the plan text), the requests and the event
+log. It only listens (subscriptions and latched values; the SRC's fluents and task tree are
+asked for once every two seconds), so it never slows the system down. Refreshes at 4 Hz; fits
+80×24 (a taller terminal shows more of the plan); `q` quits.
 """
 
 from __future__ import annotations
@@ -34,8 +36,9 @@ from tcx.messages import Battery, DoorState, PoseEstimate, Reply, SrcEvent
 
 REFRESH = 4.0  # Hz
 MAP_W, MAP_H = 38, 11
-FLUENTS = ("ROBOT-X", "ROBOT-Y", "ROBOT-O", "POS-ACCURACY", "POS-AMBIGUITY", "BATTERY-LEVEL", "NR-OF-REMAINING-DESTS",
-           "IN-HALLWAY?", "IN-DOORWAY?", "LOST?")
+FLUENTS = (("ROBOT-X", "ROBOT-Y", "ROBOT-O", "POS-ACCURACY"), ("POS-AMBIGUITY", "BATTERY-LEVEL", "IN-HALLWAY?", "IN-DOORWAY?"),
+           ("NR-OF-REMAINING-DESTS", "LOST?"))  # columns of the fluent pane
+MARKS = {"up": "[green]●[/]", "down": "[red]✗[/]", "restarting": "[yellow]↻[/]", "hung": "[red]z[/]", "failed": "[red bold]![/]"}
 
 
 class ConsoleState:
@@ -47,6 +50,7 @@ class ConsoleState:
         self.doors: dict[str, str] = {}
         self.modules: dict[str, Any] = {}
         self.plan = ""
+        self.tasks = ""
         self.requests: list[dict[str, Any]] = []
         self.events: deque[str] = deque(maxlen=6)
         self.fluents: dict[str, Any] = {}
@@ -123,6 +127,10 @@ def _poll_latched(bus: Any, st: ConsoleState, stop: threading.Event) -> None:
                         if st.fluents.get(name) != value and name not in ("ROBOT-X", "ROBOT-Y", "ROBOT-O"):
                             st.touch(name)
                     st.fluents = reply.data
+            reply = bus.call(keys.srv("src_agent", "tasks"), {}, timeout=1.0)
+            if reply.ok:
+                with st.lock:
+                    st.tasks = reply.data or ""
         except Unavailable:
             pass
 
@@ -143,6 +151,11 @@ def render_map(st: ConsoleState) -> Text:
         for d in st.map["doors"]:
             r, c = cell(d["hinge"][0] + d["width"] / 2, d["hinge"][1])
             grid[r][c] = {"open": "o", "closed": "X", "ajar": "/"}.get(st.doors.get(d["name"], ""), "?")
+        furniture = {o["name"]: o["pose"] for o in st.map.get("objects", []) if "pose" in o}
+        for req in st.requests:
+            if req.get("status") == "pending" and not req.get("picked_up_at") and req.get("at") in furniture:
+                r, c = cell(*furniture[req["at"]][:2])
+                grid[r][c] = "*"
         if st.pose is not None:
             r, c = cell(st.pose.x, st.pose.y)
             arrows = "→↗↑↖←↙↓↘"
@@ -154,37 +167,53 @@ def build(st: ConsoleState) -> Layout:
     with st.lock:
         layout = Layout()
         layout.split_column(Layout(name="top", size=MAP_H + 2), Layout(name="mid", size=6), Layout(name="bottom"))
-        layout["top"].split_row(Layout(Panel(render_map(st), title="A-wing (o open, X closed)"), size=MAP_W + 4), Layout(name="modules"))
+        layout["top"].split_row(Layout(Panel(render_map(st), title="A-wing: o open X closed * item"), size=MAP_W + 4),
+                                Layout(name="modules"))
         mods = Table.grid(padding=(0, 1))
-        for name, info in sorted(st.modules.items()):
-            state = info.get("state", "?")
-            colour = "green" if state == "up" else "red"
-            mods.add_row(name[:14], f"[{colour}]{state}[/]", str(info.get("restarts", 0)))
-        layout["modules"].update(Panel(mods, title="modules · restarts"))
-        fl = Table.grid(padding=(0, 1))
+        cells = [f"{name[:12]:<12} {MARKS.get(info.get('state'), '?')}{info.get('restarts', 0):>2}"
+                 for name, info in sorted(st.modules.items())]
+        half = (len(cells) + 1) // 2
+        for left, right in zip(cells[:half], cells[half:] + [""]):
+            mods.add_row(left, right)
+        layout["modules"].update(Panel(mods, title="modules ● up · restarts"))
+        fl = Table.grid(padding=(0, 2))
         values = dict(st.fluents)
         if st.pose is not None:
             values.update({"ROBOT-X": round(st.pose.x, 2), "ROBOT-Y": round(st.pose.y, 2), "ROBOT-O": round(math.degrees(st.pose.theta)),
                            "POS-ACCURACY": round(st.pose.accuracy, 3), "POS-AMBIGUITY": st.pose.ambiguity})
         if st.battery is not None:
             values["BATTERY-LEVEL"] = round(st.battery, 3)
-        cells = [f"{n} {values.get(n, '-')} [dim]{st.rate(n):.0f}Hz[/]" for n in FLUENTS]
-        for i in range(0, len(cells), 2):
-            fl.add_row(*cells[i:i + 2])
+        columns = [[f"{n} {values.get(n, '-')} [dim]{st.rate(n):.0f}Hz[/]" for n in col] for col in FLUENTS]
+        for row in range(max(map(len, columns))):
+            fl.add_row(*(col[row] if row < len(col) else "" for col in columns))
         layout["mid"].update(Panel(fl, title="fluents · update rate"))
         layout["bottom"].split_row(Layout(name="plan"), Layout(name="log"))
-        plan_lines = _active_part(st.plan)
-        layout["plan"].update(Panel(Text("\n".join(plan_lines)), title="plan"))
+        plan_lines = _running_tasks(st.tasks) + _active_part(st.plan)
+        layout["plan"].update(Panel(Text("\n".join(line[:38] for line in plan_lines)), title="plan · running tasks"))
         reqs = [f"{r['id']} {r['item'][:12]} → {r['to'][:12]} {r['status']}" for r in st.requests[-3:]]
         layout["log"].update(Panel(Group(Text("\n".join(reqs)), Text("\n".join(st.events), style="dim")), title="requests · events"))
         return layout
 
 
 def _active_part(plan: str) -> list[str]:
-    """The ACTIVE-PRIMARIES part of the plan text (what the robot does now), trimmed."""
+    """The ACTIVE-PRIMARIES part of the plan text (what the robot is to do), trimmed."""
     lines = (plan or "").splitlines()
     start = next((i for i, l in enumerate(lines) if "ACTIVE-PRIMARIES" in l), 0)
-    return [l.strip()[:38] for l in lines[start:start + 8]]
+    return [l.strip() for l in lines[start:start + 8]]
+
+
+def _running_tasks(tree: str) -> list[str]:
+    """The innermost running tasks of the task tree text (`status [span] node-head` lines,
+    indented by depth): what the robot does now, deepest first."""
+    rows = []
+    for line in (tree or "").splitlines():
+        body = line.lstrip(" ")
+        status, _, rest = body.partition(" ")
+        head = rest.split("] ", 1)[-1].strip() if rest.lstrip().startswith("[") else rest.strip()
+        rows.append(((len(line) - len(body)) // 2, status, head))
+    leaves = [head for i, (depth, status, head) in enumerate(rows) if status == "running"
+              and not (i + 1 < len(rows) and rows[i + 1][0] > depth and rows[i + 1][1] == "running")]
+    return [f"▶ {head}" for head in reversed(leaves)]
 
 
 def console(duration: float | None = None) -> int:

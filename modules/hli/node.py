@@ -96,7 +96,8 @@ class Hli(Module):
                 self._jobs.put((action, name))
                 if action == "restart":
                     self.pending_restore.add(name)
-                self._publish()
+                if action != "check":
+                    self._publish()
 
     def _work(self) -> None:
         while True:
@@ -110,6 +111,10 @@ class Hli(Module):
                 if action == "kill":
                     if info["pid"]:
                         os.kill(info["pid"], signal.SIGKILL)
+                    continue
+                if action == "check":
+                    if info["statename"] not in ("RUNNING", "STARTING"):
+                        self.loop.post(lambda n=name: self.watchdog.on_exited(n, time.monotonic()))
                     continue
                 if info["statename"] in ("RUNNING", "STARTING", "STOPPING"):
                     if info["pid"]:

@@ -19,7 +19,8 @@ BACKOFF = (0.0, 0.5, 1.0, 2.0, 4.0)  # wall s before the n-th consecutive restar
 BUDGET = 6  # restarts per minute before a module is marked failed
 
 
-START_TIMEOUT = 5.0  # wall s for a restarted module to show its token before we try again
+START_CHECK = 5.0  # wall s without a token after a restart before asking supervisord whether the process still runs
+START_LIMIT = 30.0  # wall s for a restarted, still running module to show its token before it is restarted again
 STABLE_AFTER = 10.0  # wall s up before the back-off is forgotten
 
 
@@ -33,6 +34,7 @@ class ModuleHealth:
     down_since: float | None = None
     next_try: float = 0.0
     restart_at: float | None = None
+    checked_at: float | None = None
     restarts: int = 0
     consecutive: int = 0
     recent: deque = field(default_factory=deque)
@@ -75,11 +77,11 @@ class Watchdog:
             h.consecutive = 0
 
     def on_exited(self, name: str, now: float) -> None:
-        """supervisord reports the process gone."""
+        """supervisord reports the process gone (asked after a restart showed no token for a while)."""
         h = self.health.get(name)
-        if h is not None and h.state in ("up", "unknown", "hung"):
+        if h is not None and h.state in ("up", "unknown", "hung", "restarting"):
             h.alive = False
-            self._mark_down(h, "down", "process exited", now)
+            self._mark_down(h, "down", "process exited" + (" while starting" if h.state == "restarting" else ""), now)
 
     def _mark_down(self, h: ModuleHealth, state: str, reason: str, now: float) -> None:
         if h.down_since is None:
@@ -89,14 +91,20 @@ class Watchdog:
 
     # ------------------------------------------------------------------ decisions
     def tick(self, now: float) -> list[tuple[str, str]]:
-        """Actions due now: ("kill", name) for a hung module, ("restart", name), ("failed", name)."""
+        """Actions due now: ("kill", name) for a hung module, ("restart", name), ("failed", name),
+        ("check", name) for a restarted module slow to show its token: is its process still running?
+        (a slow start on a loaded machine is waited for, not killed and started again)."""
         actions: list[tuple[str, str]] = []
         for h in self.health.values():
             if h.state == "up" and h.last_beat is not None and now - h.last_beat > self.hang_after:
                 self._mark_down(h, "hung", f"no heartbeat for {now - h.last_beat:.1f} s", now)
                 actions.append(("kill", h.name))
-            if h.state == "restarting" and h.restart_at is not None and now - h.restart_at > START_TIMEOUT:
-                self._mark_down(h, "down", "did not come back after a restart", now)
+            if h.state == "restarting" and h.restart_at is not None:
+                if now - h.restart_at > START_LIMIT:
+                    self._mark_down(h, "down", "did not come back after a restart", now)
+                elif now - (h.checked_at or h.restart_at) > START_CHECK:
+                    h.checked_at = now
+                    actions.append(("check", h.name))
             if h.state not in ("down", "hung") or now < h.next_try:
                 continue
             while h.recent and now - h.recent[0] > 60.0:
@@ -105,7 +113,7 @@ class Watchdog:
                 h.state, h.reason = "failed", f"{len(h.recent)} restarts within a minute"
                 actions.append(("failed", h.name))
                 continue
-            h.state, h.restart_at = "restarting", now
+            h.state, h.restart_at, h.checked_at = "restarting", now, None
             h.restarts += 1
             h.consecutive += 1
             h.recent.append(now)

@@ -4,13 +4,15 @@
 harness play the people (it hands the SRC the scenario's requests when they fall due), and
 records what the tests judge: the SRC's trace as it is published (it outlives an SRC restart,
 which the SRC's own trace service does not), the world's ground truth, the HLI's module states.
-`rhino chaos` runs as a real subprocess next to it.
+`rhino chaos` runs as a real subprocess next to it; `Pane` runs a command (the console) in a
+detached tmux session, the terminal it draws on.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -107,3 +109,28 @@ def stop_chaos(proc: subprocess.Popen, timeout: float = 120.0) -> dict[str, Any]
     summary = json.loads(out)
     summary["stderr"] = err
     return summary
+
+
+class Pane:
+    """A detached tmux session of its own (private server socket) running one command."""
+
+    def __init__(self, command: list[str], width: int = 80, height: int = 24) -> None:
+        self.socket = f"rhino-test-{os.getpid()}"
+        self.tmux("new-session", "-d", "-s", "console", "-x", str(width), "-y", str(height), " ".join(command))
+
+    def tmux(self, *args: str) -> subprocess.CompletedProcess:
+        return subprocess.run(["tmux", "-L", self.socket, *args], cwd=ROOT, capture_output=True, text=True, timeout=10)
+
+    def capture(self) -> str:
+        return self.tmux("capture-pane", "-p", "-t", "console").stdout
+
+    def alive(self) -> bool:
+        return self.tmux("has-session", "-t", "console").returncode == 0
+
+    def close(self) -> None:
+        self.tmux("kill-server")
+
+
+def robot_x(screen: str) -> float | None:
+    m = re.search(r"ROBOT-X (-?\d+(?:\.\d+)?)", screen)
+    return float(m.group(1)) if m else None

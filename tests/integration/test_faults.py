@@ -9,9 +9,12 @@ the machine's load.
 
 from __future__ import annotations
 
+import sys
+import time
+
 import pytest
 
-from tests.integration.faults_support import CourierRun, start_chaos, stop_chaos
+from tests.integration.faults_support import CourierRun, Pane, robot_x, start_chaos, stop_chaos
 from tests.support import ROOT
 
 FIG_1_3_A = ROOT / "scenarios" / "fig-1-3-a.yaml"
@@ -79,3 +82,27 @@ def test_fig_1_3_a_survives_a_fault_of(courier, module, sig):
     assert_delivered_exactly_once(courier, REQUESTS)
     assert summary["kills"] == 1 and summary["log"][0]["t"] < max(e.t for e in courier.events("deliver"))  # mid-task
     assert_all_back(courier, summary)
+
+
+@pytest.mark.slow  # 30 sim minutes at x10: ~5 min
+def test_chaos_for_30_sim_minutes_loses_and_duplicates_no_request_and_the_console_stays_up():
+    run = CourierRun(ROOT / "scenarios" / "chaos-30min.yaml", speed=10)
+    pane = Pane([sys.executable, "-m", "rhino_cli.main", "console"])
+    requests = {f"r{i + 1}": (e.action.item, e.action.to) for i, e in enumerate(run.scenario.events)}
+    try:
+        chaos = start_chaos("--rate", "3", "--duration", str(run.scenario.end.max_time - run.harness.sim_time() - 20), "--seed", "30")
+        screens = []
+        while run.harness.sim_time() < run.scenario.end.max_time:
+            time.sleep(5.0)
+            screens.append(pane.capture())
+            assert pane.alive(), screens[-2:]
+        summary = stop_chaos(chaos)
+        print(f"CHAOS {summary['kills']} kills, {summary['survived']} survived; back after {summary['back_after']}, "
+              f"HLI restart latency {summary['hli_restart_latency']}; delivered {sorted(run.delivered().items())}")
+        assert_delivered_exactly_once(run, requests)
+        assert summary["kills"] >= 45  # one about every 20 sim s, unless the last victim is slow to come back
+        assert_all_back(run, summary)
+        assert len({robot_x(s) for s in screens} - {None}) >= 10 and len(set(screens[-6:])) >= 2  # it followed the robot, and still draws
+    finally:
+        pane.close()
+        run.close()

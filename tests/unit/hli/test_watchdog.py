@@ -1,6 +1,6 @@
 """The HLI's restart decisions: crash, hang, back-off, budget."""
 
-from modules.hli.watchdog import BACKOFF, BUDGET, Watchdog
+from modules.hli.watchdog import BACKOFF, BUDGET, START_CHECK, START_LIMIT, Watchdog
 
 
 def up(w, name, t):
@@ -61,3 +61,32 @@ def test_a_module_that_stays_up_forgets_its_back_off():
     w.on_heartbeat("map", 20.0)  # stable for long
     w.on_alive("map", False, 21.0)
     assert w.tick(21.0) == [("restart", "map")]  # no back-off delay
+
+
+def test_a_slow_start_is_checked_not_killed_and_an_exit_while_starting_is_restarted():
+    w = Watchdog(["colli"])
+    up(w, "colli", 0.0)
+    w.on_alive("colli", False, 1.0)
+    assert w.tick(1.0) == [("restart", "colli")]
+    assert w.tick(1.0 + START_CHECK + 0.1) == [("check", "colli")]  # no token yet: is the process still running?
+    assert w.tick(1.0 + START_CHECK + 0.2) == []  # asked once per START_CHECK
+    assert w.health["colli"].state == "restarting" and w.health["colli"].restarts == 1
+    w.on_alive("colli", True, 9.0)  # a loaded machine: it came after 8 s, and was left alone
+    assert w.summary()["colli"]["state"] == "up" and w.summary()["colli"]["last_restart_latency"] == 8.0
+    w.on_alive("colli", False, 30.0)
+    w.tick(30.0)
+    w.tick(30.0 + START_CHECK + 0.1)
+    w.on_exited("colli", 30.0 + START_CHECK + 0.2)  # supervisord: the process died while starting
+    assert ("restart", "colli") in w.tick(30.0 + START_CHECK + 2.0)
+
+
+def test_a_restarted_module_that_never_shows_its_token_is_restarted_after_the_start_limit():
+    w = Watchdog(["planner"])
+    up(w, "planner", 0.0)
+    w.on_alive("planner", False, 1.0)
+    w.tick(1.0)
+    t, acts = 1.0, []
+    while ("restart", "planner") not in acts:
+        t += 0.5
+        acts = w.tick(t)
+    assert t > 1.0 + START_LIMIT
