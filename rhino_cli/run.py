@@ -26,6 +26,7 @@ from tcx.bus import Unavailable
 from tcx.messages import Clock, Reply, SrcEvent, Truth, WorldEvent
 
 POLL = 0.5  # wall s between end-condition checks (the harness, not the robot)
+HAND_OVER_TRIES = 60  # a request the SRC did not answer (killed, restarting) is offered again each wall second
 
 
 def _say(msg: str) -> None:
@@ -74,8 +75,7 @@ class Harness:
         if ev.kind == "scenario-request":
             args = {"item": d["item"], "to": d["to"], "at": self.items_at.get(d["item"]), "from": d.get("sender"),
                     "deadline": d.get("deadline")}
-            self.bus.call_async(keys.srv("src_agent", "request"), {k: v for k, v in args.items() if v is not None},
-                                lambda r, a=args: self._requested(a, r), timeout=5.0)
+            self._hand_over({k: v for k, v in args.items() if v is not None})
         elif ev.kind == "scenario-kill":
             _say(f"  t={ev.t:7.1f}  fault injection: kill {d['module']}")
             threading.Thread(target=launch.kill, args=(d["module"],), daemon=True).start()
@@ -112,7 +112,24 @@ class Harness:
                 return last
             time.sleep(0.2)  # the harness thread of one scenario mail, not the robot
 
-    def _requested(self, args: dict[str, Any], reply: Reply | None) -> None:
+    def _hand_over(self, args: dict[str, Any], tries: int = 0) -> None:
+        self.bus.call_async(keys.srv("src_agent", "request"), args, lambda r: self._requested(args, r, tries), timeout=5.0)
+
+    def _taken(self, args: dict[str, Any], listing: Reply | None, tries: int) -> None:
+        """After no answer: the SRC may have journaled the request just before it died; ask it
+        again only if its request list (once it is back) does not hold it."""
+        if listing is None or not listing.ok:
+            self._requested(args, None, tries)
+        elif any(r["item"] == args["item"] and r["to"] == args["to"] for r in listing.data):
+            self.pending_inputs = max(0, self.pending_inputs - 1)
+        else:
+            self._hand_over(args, tries + 1)
+
+    def _requested(self, args: dict[str, Any], reply: Reply | None, tries: int = 0) -> None:
+        if reply is None and tries < HAND_OVER_TRIES:  # the SRC is down (a fault): the person asks again when it is back
+            self.bus.loop.call_later(1.0, lambda: self.bus.call_async(
+                keys.srv("src_agent", "requests"), {}, lambda r: self._taken(args, r, tries + 1), timeout=3.0))
+            return
         self.pending_inputs = max(0, self.pending_inputs - 1)
         if reply is None or not reply.ok:
             self.errors.append(f"request {args} not accepted: {reply.error if reply else 'src_agent unavailable'}")
