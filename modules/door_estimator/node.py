@@ -69,7 +69,10 @@ class DoorEstimatorNode(Module):
         self.looks = self.changes = self.unmatched = 0
         self.costs: deque[float] = deque(maxlen=50)
         self.sim_lag = 0.0
-        self.bus.subscribe(SCAN, LaserScan, self._on_scan, latest=True)
+        # Every scan is kept (FIFO; storing one is cheap): with the newest-only channel, scans that
+        # arrived while a look was being computed were dropped, their pose estimates then found no
+        # scan to pair with, and a door passed at hallway speed could go unseen.
+        self.bus.subscribe(SCAN, LaserScan, self._on_scan)
         self.bus.subscribe(POSE, PoseEstimate, self._on_pose, latest=True)
         self.bus.serve(keys.srv(self.NAME, "register"), self._register)
         self.bus.serve(keys.srv(self.NAME, "unregister"), self._unregister)
