@@ -100,3 +100,29 @@ def test_change_event_when_a_person_closes_the_door(satd: SatdMap) -> None:
     assert est.state_probabilities(DOOR)["closed"] > 0.99
     known = est.known_angles()
     assert math.degrees(known[DOOR]) < 10.0 and "A-122" not in known  # a door never seen is not "ajar"
+
+
+@pytest.mark.parametrize("before,after", [(0.0, 90.0), (90.0, 0.0)])
+def test_a_door_that_changed_is_seen_while_passing_at_hallway_speed(satd: SatdMap, before: float, after: float) -> None:
+    """Driving east along the middle of the hallway at 0.9 m/s with a look every 0.4 s (the node's
+    `min_period` while moving), a door seen in one state 10 s ago is reported in its new
+    state before the robot is level with it — what a courier deciding on a delivery needs."""
+    rng = np.random.default_rng(int(after))
+    est = DoorEstimator(satd)
+    pose = looking_at(satd, 10.6, 10.0)
+    segs = synth.segments(satd, world(satd, before))
+    for k in range(3):
+        est.update(pose, *synth.scan(segs, pose, rng), t=0.5 * k)
+    assert est.beliefs[DOOR].reported == ("open" if before > 60 else "closed")
+    segs = synth.segments(satd, world(satd, after))
+    want = "open" if after > 60 else "closed"
+    seen_at = None
+    t0 = 10.0
+    for k in range(int(8.0 / 0.36)):  # from 4 m west of the doorway to 4 m east of it, 0.36 m per look
+        x = satd.doors[DOOR].centre[0] - 4.0 + 0.36 * k
+        pose = (x, 10.6, 0.0)
+        for u in est.update(pose, *synth.scan(segs, pose, rng), t=t0 + 0.4 * k):
+            if u.door == DOOR and u.changed and u.state == want and seen_at is None:
+                seen_at = x
+    print(f"{before:.0f} -> {after:.0f} deg: reported {want} at x = {seen_at}")
+    assert seen_at is not None and seen_at <= satd.doors[DOOR].centre[0]
