@@ -70,6 +70,7 @@ class SrcAgent(Module):
         self.km = MapKnowledge(self._map())
         self.events: list[dict[str, Any]] = []
         self.clock_rt = RealtimeClock(self.clock.now, rate_hint=max(self.clock.speed, 1e-3))
+        self._clock_synced = threading.Event()  # a restarted SRC plans on the world's sim time, not from 0
         self.clock.on_tick(lambda _t: self._on_tick())
         self.ip = Interpreter(self.clock_rt)
         from rhino_cli.paths import run_dir  # the run directory convention of the launch
@@ -160,6 +161,7 @@ class SrcAgent(Module):
     def _run_interpreter(self) -> None:
         """Run the top-level plan; should it ever end in a failure, report and start it anew
         (requests and execution state live outside the plan, so nothing is lost)."""
+        self._clock_synced.wait(10.0)
         top = self.courier.start()
         while self.state != "stopping":
             self.ip.run_until_complete(top)
@@ -171,6 +173,7 @@ class SrcAgent(Module):
 
     # ------------------------------------------------------------------ bus → interpreter
     def _on_tick(self) -> None:
+        self._clock_synced.set()
         if abs(self.clock.speed - self.clock_rt.rate_hint) > 0.05 * self.clock_rt.rate_hint:
             self.clock_rt.set_rate(max(self.clock.speed, 1e-3))
         else:
