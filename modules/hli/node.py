@@ -3,8 +3,9 @@
 Restarts run on a worker thread (XML-RPC calls block); decisions are the `Watchdog`'s. After a
 restart the HLI reconnects the module: it re-sends, through the module's `srv/restore`, the
 configuration the module had published on `rhino/<module>/config` before it died (door
-registrations, travel mode, last pose estimate, ...). Module states go out latched on
-`rhino/hli/modules`. The world (the hardware) and the router are never restarted.
+registrations, travel mode, last pose estimate, ...); a restarted HLI asks the modules that are
+up for their latched configurations, so it can reconnect them after their next fault. Module
+states go out latched on `rhino/hli/modules`. The world (the hardware) and the router are never restarted.
 """
 
 from __future__ import annotations
@@ -69,6 +70,8 @@ class Hli(Module):
         if up and name in self.pending_restore:
             self.pending_restore.discard(name)
             self._restore(name)
+        elif up and name not in self.configs:  # a restarted HLI learns the configurations of the modules already up
+            self.bus.call_async(keys.data(name, "config"), {}, lambda r: self._fetched_config(name, r), timeout=2.0)
         if before != self.watchdog.health[name].state:
             log.info("%s: %s -> %s", name, before, self.watchdog.health[name].state)
             self._publish()
@@ -78,6 +81,10 @@ class Hli(Module):
 
     def _on_config(self, msg: Reply, key: str) -> None:
         self.configs[keys.module_of(key)] = msg.data
+
+    def _fetched_config(self, name: str, reply: Reply | None) -> None:
+        if reply is not None and reply.ok:
+            self.configs.setdefault(name, reply.data)  # a newer publication may have come first
 
     def _restore(self, name: str) -> None:
         config = self.configs.get(name)

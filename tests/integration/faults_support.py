@@ -116,7 +116,7 @@ class Pane:
 
     def __init__(self, command: list[str], width: int = 80, height: int = 24) -> None:
         self.socket = f"rhino-test-{os.getpid()}"
-        self.tmux("new-session", "-d", "-s", "console", "-x", str(width), "-y", str(height), " ".join(command))
+        self.tmux("new-session", "-d", "-s", "console", "-x", str(width), "-y", str(height), "-c", str(ROOT), " ".join(command))
 
     def tmux(self, *args: str) -> subprocess.CompletedProcess:
         return subprocess.run(["tmux", "-L", self.socket, *args], cwd=ROOT, capture_output=True, text=True, timeout=10)

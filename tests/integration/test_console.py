@@ -46,7 +46,12 @@ def courier():
 def test_the_console_shows_fluents_plan_and_map_and_follows_the_robot(courier):
     pane = Pane([sys.executable, "-m", "rhino_cli.main", "console"])
     try:
-        first = wait_until(lambda: (s := pane.capture()) and shows_everything(s) and s, 30, "the console to show every pane")
+        screens = [""]
+        try:
+            first = wait_until(lambda: shows_everything(screens.append(pane.capture()) or screens[-1]) and screens[-1], 30,
+                               "the console to show every pane", step=0.5)
+        except AssertionError as exc:
+            raise AssertionError(f"{exc}; the pane showed:\n{screens[-1]}") from None
         lines = first.splitlines()
         assert len(lines) <= 24 and all(len(line) <= 80 for line in lines)
         assert "·" in "".join(map_rows(first))  # walls

@@ -84,3 +84,17 @@ def test_the_hli_itself_is_restarted_by_supervisord(system):
     old = pid_of("hli")
     assert rhino("kill", "hli").returncode == 0
     wait_until(lambda: "hli" in system.alive_modules(0.3) and pid_of("hli") != old, 10, "the HLI back")
+
+
+def test_a_restarted_hli_still_reconnects_a_module_configured_before_its_restart(system):
+    wait_until(lambda: _all_up(system), 20, "every module up")
+    assert system.call(keys.srv("sonar_server", "params"), {"set": {"enabled": False}}).data["enabled"] is False
+    old = pid_of("hli")
+    assert rhino("kill", "hli").returncode == 0
+    wait_until(lambda: "hli" in system.alive_modules(0.3) and pid_of("hli") != old, 10, "the HLI back")
+    wait_until(lambda: _all_up(system), 20, "the new HLI to see every module up")
+    time.sleep(1.0)  # it asks the modules that are up for their configurations
+    before = modules(system)["sonar_server"]["restarts"]
+    assert rhino("kill", "sonar_server").returncode == 0
+    wait_until(lambda: modules(system)["sonar_server"]["restarts"] > before and modules(system)["sonar_server"]["state"] == "up", 10, "restart")
+    wait_until(lambda: system.call(keys.srv("sonar_server", "params"), {}).data["enabled"] is False, 3, "the sonar to be switched off again")
