@@ -55,7 +55,15 @@ def _free_port() -> int:
 
 
 def run_system(scn: dict, adaptive: bool, tmp: Path) -> dict:
-    """One `rhino run --json` of the scenario on an isolated system; the figures of the run."""
+    """One `rhino run --json` of the scenario on an isolated system; the figures of the run.
+    A system that did not come up (a loaded machine) is started once more."""
+    res = _run_system(scn, adaptive, tmp)
+    if not res["ok"] and str(res["error"]).startswith("the system did not start"):
+        res = _run_system(scn, adaptive, tmp)
+    return res
+
+
+def _run_system(scn: dict, adaptive: bool, tmp: Path) -> dict:
     path = tmp / f"{scn['name']}.yaml"
     path.write_text(yaml.safe_dump(scn, sort_keys=False))
     run_dir = Path(tempfile.mkdtemp(prefix="run-", dir=tmp))
@@ -66,6 +74,8 @@ def run_system(scn: dict, adaptive: bool, tmp: Path) -> dict:
     try:
         out = subprocess.run([*cmd, "run", str(path), "--json"], cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
         res = json.loads(out.stdout) if out.stdout.strip() else {"ok": False, "error": out.stderr[-500:]}
+        if not res.get("ok"):
+            res["error"] = f"{res.get('error')}: {out.stderr[-600:]}"
     except subprocess.TimeoutExpired:
         res = {"ok": False, "error": "rhino run did not end within 900 s"}
     finally:
@@ -81,7 +91,8 @@ def run_system(scn: dict, adaptive: bool, tmp: Path) -> dict:
             "wrong_place": sum(items.get(r["item"]) not in (r["to"], at_of[r["item"]], "robot") for r in reqs),
             "false_delivered": sum(r["status"] == "delivered" and items.get(r["item"]) != r["to"] for r in reqs),
             "same_colour_on_board": res.get("same_colour_letters_on_board", 0),
-            "collisions": (res.get("robot") or {}).get("collisions"), "tour_time": res.get("sim_time") or 0.0}
+            "collisions": (res.get("robot") or {}).get("collisions"), "tour_time": res.get("sim_time") or 0.0,
+            "not_delivered": {r["id"]: f"{r['status']}: {r['reason']}" for r in reqs if r["status"] != "delivered"}}
 
 
 def summarise(name: str, runs: list[dict]) -> None:
