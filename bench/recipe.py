@@ -14,8 +14,11 @@ wolfram-shelf in A-111 (so that rendering does not count). Figures:
 * bytes copied per frame on the way from the camera reply to the processing server's operator
   (the capture server's one write into shared memory; the processing server maps it) — target
   at most one frame's bytes;
+* the IP-EXAMPLE plan run over and over by the RPL interpreter through the SRC's Recipe process
+  modules (frames per second and grab -> edge image time of the plan, target >= 15 fps);
 * the vision tasks: shelf recognition from 20 A-111 viewpoints with a pose estimate off by
-  σ = 10 cm, 10 cm, 3° (images from the true pose), and the letter colour check.
+  σ = 10 cm, 10 cm, 3° (images from the true pose), the letter colour check at a known
+  position, and the courier's check of the letters on a desk (position unknown).
 """
 
 from __future__ import annotations
@@ -160,13 +163,46 @@ def bus_figures(seconds: float, frames: int) -> list[bool]:
               f"{proc_copied:.0f} B (processing server: frames mapped, {info.get('mapped_bytes', 0) / 1e6:.0f} MB read in place) "
               f"= {per_frame:.2f} frame (target <= {TARGET_COPIES:.0f}) {verdict(per_frame <= TARGET_COPIES)}")
         print("    (below Recipe, the bus transport of the camera reply copies too: zenoh payload -> bytes, msgpack -> bytes)")
-        return [ok_lat, fps >= TARGET_FPS, per_frame <= TARGET_COPIES]
+        ok_plan = plan_figures(bus, seconds)
+        return [ok_lat, fps >= TARGET_FPS, per_frame <= TARGET_COPIES, ok_plan]
     finally:
         stop(capture)
         bus.loop.stop()
         loop_thread.join(1.0)
         bus.close()
         stop(router)
+
+
+def plan_figures(bus, seconds: float) -> bool:
+    """The same work as the SRC does it: the IP-EXAMPLE plan (GRAB-IMAGE, then the pipeline
+    CREATE-ROI -> Canny) run again and again by the RPL interpreter on wall time, through the
+    Recipe process modules and the fluents the plan creates for them."""
+    import threading
+
+    from src_agent.rpl import Interpreter, RealtimeClock, loop, prim, seq, with_local_fluents
+    from src_agent.vision.modules import vision_process_modules
+    from src_agent.vision.plans import grab, ip_example, load_modules
+
+    ip = Interpreter(RealtimeClock())
+    ip.fluent("img-out", False)
+    for pm in vision_process_modules(bus):
+        ip.register_process_module(pm)
+    frames: list[float] = []
+    ip.register_primitive("FRAME-DONE", lambda ctx: frames.append(time.perf_counter()))
+    ip.run_until_complete(load_modules("roi", "edges"), timeout=20.0)
+    task = ip.spawn(with_local_fluents([("img-in", False), ("grab-done-fl", False)], loop(
+        seq(grab("img-in", "grab-done-fl"), ip_example(), prim("FRAME-DONE")))))
+    runner = threading.Thread(target=lambda: ip.run_until_complete(task, timeout=seconds + 1.0))
+    t0 = time.perf_counter()
+    runner.start()
+    runner.join(seconds + 10.0)
+    steady = [t for t in frames if t - t0 > 0.5]
+    lat = np.diff(steady) * 1000 if len(steady) > 2 else np.array([float("nan")])
+    fps = (len(steady) - 1) / (steady[-1] - steady[0]) if len(steady) > 2 else 0.0
+    print(f"IP-EXAMPLE as a plan (GRAB-IMAGE, CREATE-ROI, Canny; interpreter + process modules): "
+          f"{fps:.1f} frames/s, grab -> edge image p50 {np.median(lat):.1f} ms, p95 {np.percentile(lat, 95):.1f} ms "
+          f"over {len(steady)} frames (target >= {TARGET_FPS:.0f} fps) {verdict(fps >= TARGET_FPS)}")
+    return fps >= TARGET_FPS
 
 
 def vision_figures() -> list[bool]:
@@ -212,7 +248,38 @@ def vision_figures() -> list[bool]:
                 total += 1
     print(f"letter colour check, 8 desks x 4 colours x light 0.7..1.3: {right}/{total} right ({right / total:.1%}; target >= 95 %) "
           f"{verdict(right / total >= 0.95)}")
-    return [ok_shelf, right / total >= 0.95]
+    ok_desk = desk_letter_figures(satd, renderer, doors, rng)
+    return [ok_shelf, right / total >= 0.95, ok_desk]
+
+
+def desk_letter_figures(satd: SatdMap, renderer: CameraRenderer, doors: dict, rng: np.random.Generator) -> bool:
+    """The courier's check before loading (CHECK-LETTER-COLOUR): where on the desk the letter
+    lies is not known, the owner sits behind the desk; the verdict for the colour asked for and
+    for each other colour must be right."""
+    from modules.recipe.tasks.letter import letters_on_desk
+    from world.camera import PersonView
+    from world.people import seat_for
+
+    owners = {p.desk: p.name for p in satd.people.values()}
+    right = total = 0
+    for desk in (f for f in satd.furniture.values() if f.category in ("desk", "table")):
+        ax, ay, ath = desk.approach_pose(satd.approach_distance)
+        cx, cy, th = desk.pose
+        fwd = desk.size[1] / 2 - 0.15
+        people = [PersonView(owners[desk.name], *seat_for(satd, desk.name, set()))] if desk.name in owners else []
+        for colour in ("red", "yellow", "green", "blue"):
+            for light in (0.7, 1.0, 1.3):
+                lateral = rng.uniform(-0.25, 0.25)
+                lx, ly = cx + fwd * math.cos(th) - lateral * math.sin(th), cy + fwd * math.sin(th) + lateral * math.cos(th)
+                true = (ax + rng.normal(0, 0.05), ay + rng.normal(0, 0.05), ath + rng.normal(0, 0.03))
+                est = tuple(np.array(true) + rng.normal(0, 1, 3) * SIGMA)
+                img = renderer.render(CameraView(*true, 0.0, -0.5), doors, [ItemView("l", "letter", colour, lx, ly, desk.size[2])],
+                                      people, light=light)
+                right += letters_on_desk(img, desk, est, SIGMA, 0.0, -0.5).colours == [colour]
+                total += 1
+    print(f"letter on a desk, position unknown, owner behind it, light 0.7..1.3: {right}/{total} right "
+          f"({right / total:.1%}; target >= 95 %) {verdict(right / total >= 0.95)}")
+    return right / total >= 0.95
 
 
 def main() -> int:

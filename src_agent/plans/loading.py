@@ -36,6 +36,7 @@ def look_at_letter(rid: str, desk: str, colour: str) -> Node:
     verdict = "letter-verdict"
     return with_local_fluents([(verdict, None)], seq(
         with_failure_handler(check_letter(desk, colour, verdict), no_op()),
+        prim("EVENT", "letter-check", request=rid, desk=desk, colour=colour, verdict=value_of(ref(verdict))),
         if_(ref(verdict).eq("other"), fail(":wrong-letter-colour", request=rid, colour=colour, desk=desk))))
 
 

@@ -20,8 +20,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from src_agent.rpl import (Node, fail, if_, ip_pipeline, ip_step, named, not_, or_, pm_call, pursue, ref, seq,
-                           try_par, value_of, wait_for, wait_time, with_cleanup, with_local_fluents, with_valve)
+from src_agent.rpl import (Node, fail, if_, ip_pipeline, ip_step, named, no_op, not_, or_, pm_call, pursue, ref, seq,
+                           try_par, value_of, wait_for, wait_time, with_cleanup, with_failure_handler, with_local_fluents,
+                           with_valve)
 
 FRAME = (240, 320)  # rows, columns: the book's image size
 POSE = (value_of(ref("ROBOT-X")), value_of(ref("ROBOT-Y")), value_of(ref("ROBOT-O")))  # the estimate, when the step runs
@@ -170,4 +171,5 @@ def watch_for_approach(event: str, time_bound: float, period: float = 0.25) -> N
                     "class": ":IMAGE-REGION-WITH-MOTION", "period": period, "status": ref("watch-status-fl"),
                     "new-event": ref("new-event-fl"), "event": ref(event), "watch-out": ref("watch-id-fl")}),
                 pursue(wait_for(ref("new-event-fl")), seq(wait_time(time_bound), fail(":nobody-approached")))),
-            if_(ref("watch-id-fl"), pm_call("STOP-WATCHING-OUT-FOR-VISUAL-EVENTS", watch=value_of(ref("watch-id-fl")))))))))
+            if_(ref("watch-id-fl"), with_failure_handler(  # a watcher gone with its capture server needs no stopping
+                pm_call("STOP-WATCHING-OUT-FOR-VISUAL-EVENTS", watch=value_of(ref("watch-id-fl"))), no_op())))))))

@@ -131,13 +131,15 @@ def _loading(ip: Interpreter, verdict: str | None):
     ip.register_process_module(speech)
     ip.register_process_module(SimulatedProcessModule("WAIT-BUTTON", 5.0, effect=lambda a: ip.fluents["PRESSED-BUTTON"].set("red")))
     ip.register_primitive("UPDATE-CONTAINER", lambda ctx, rid, colour: None)
+    checks: list[dict] = []
+    ip.register_primitive("EVENT", lambda ctx, kind, **data: checks.append(data) if kind == "letter-check" else None)
     if verdict is not None:
         for name, effect in (("GRAB-IMAGE", lambda a: a.params["grabbed-image"].set(4)),
                              ("PROCESS-IMAGE", lambda a: a.params["verdict-out"].set(verdict))):
             ip.register_process_module(SimulatedProcessModule(name, 0.2, effect=effect))
         for name in ("LOAD-RECIPE-MODULE", "POINT-CAMERA"):
             ip.register_process_module(SimulatedProcessModule(name, 0.05))
-    return speech
+    return speech, checks
 
 
 @pytest.mark.parametrize("verdict, loaded", [("expected", True), ("none", True), (None, True), ("other", False)])
@@ -145,10 +147,11 @@ def test_loading_looks_at_the_letter_first(verdict, loaded):
     """`other`: letters on the desk, none of the colour asked for — nobody is asked to load one.
     `none` (nothing seen) and no camera at all (no vision modules): the button press decides."""
     ip = Interpreter()
-    speech = _loading(ip, verdict)
+    speech, checks = _loading(ip, verdict)
     task = ip.run_until_complete(load_item("r1", "red-letter", "the red letter", "red", "michael-desk"))
     assert (task.status is TaskStatus.SUCCEEDED) == loaded, task.failure
     assert len(speech.events("activate")) == (1 if loaded else 0)
+    assert checks == [{"request": "r1", "desk": "michael-desk", "colour": "red", "verdict": verdict}]  # in the trace
     if not loaded:
         assert task.failure.keyword == ":wrong-letter-colour" and task.failure.data["desk"] == "michael-desk"
 
