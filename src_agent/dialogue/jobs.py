@@ -2,8 +2,9 @@
 
 The language server resolves the reference objects (where the item lies, where it goes) to
 map objects; the courier needs places with approach poses (furniture) and an item designator.
-A room as the destination means the desk of the person working there ("to the library" → the
-librarian's desk), or the room's only desk or table; a person means their desk. The item is
+A room as the destination means the desk of the one person working there ("to the library" →
+the librarian's desk), or the room's only desk or table (A-120, Michael's and Dieter's, needs
+saying which); a person means their desk. The item is
 named by its designator, `<colour>-<kind>` ("yellow-book"): the robot has no other name for a
 thing it has never seen.
 """
@@ -68,10 +69,9 @@ def place_of(ref: str | None, km: MapKnowledge) -> str | None:
         raise JobError(f"I cannot go to {ref}")
     desks = [o for o in km.objects if o.get("room") == ref and o["category"] in ("desk", "table") and o["name"] in km.places]
     owned = [o for o in desks if o.get("owner") in (room.get("occupants") or [])]
-    if len(owned) >= 1:
-        return str(owned[0]["name"])
-    if len(desks) == 1:
-        return str(desks[0]["name"])
+    for choice in (owned, desks):
+        if len(choice) == 1:
+            return str(choice[0]["name"])
     raise JobError(f"please tell me where in room {ref} it should go")
 
 

@@ -1,9 +1,9 @@
 """Jobs by mail on the whole system, and nothing lost or done twice when the mail servers die.
 
 `rhino up` starts everything under supervisord (SMTP stub, email_server, nl_server, SRC, HLI,
-world); the jobs go in through `rhino mail send` (SMTP to the stub). The kills fall between the
-stub's 250 and the SRC's acknowledgement: the server is frozen (SIGSTOP) before the mail goes
-out, so it cannot have been handled, and then SIGKILLed; the HLI restarts it.
+world); the jobs go in by SMTP to the stub. The kills fall between the stub's 250 and the
+SRC's acknowledgement: the server is frozen (SIGSTOP) before the mail goes out, so the mail
+cannot have been handled, and then SIGKILLed; the HLI restarts it.
 """
 
 from __future__ import annotations
@@ -14,7 +14,10 @@ from pathlib import Path
 import pytest
 
 from modules.email_server.decode import decode_mail
+from modules.email_server.outbox import compose, send
+from modules.mail_stub.config import smtp_port
 from modules.mail_stub.maildir import Maildir
+from rhino_cli import launch
 from tcx import keys
 from tests.support import BusThread, rhino, wait_until
 
@@ -46,7 +49,8 @@ def courier_system(tmp_path_factory):
 
 def mailbox(person: str) -> list[dict]:
     box = Maildir(Path(os.environ["RHINO_RUN_DIR"]) / "mail", person)
-    return [decode_mail(box.read(i), i) for i in box.new_ids() + box.cur_ids()] if box.exists else []
+    mails = [decode_mail(box.read(i), i) for i in box.new_ids() + box.cur_ids()] if box.exists else []
+    return [m | {"body": m["body"].strip()} for m in mails]
 
 
 def requests(bus) -> list[dict]:
@@ -54,18 +58,18 @@ def requests(bus) -> list[dict]:
 
 
 def mail_job(bus, body: str, module: str, item: str) -> dict:
-    """Freeze `module`, mail the job, kill the module while the mail is unacknowledged, wait for the delivery."""
+    """Freeze `module`, mail the job, kill the module while the mail is unacknowledged, wait for the delivery.
+
+    Freezing, sending and killing take milliseconds (in process); the HLI notices a frozen module
+    only after 3 s, and the SRC cannot acknowledge the mail without both servers.
+    """
     robot = Maildir(Path(os.environ["RHINO_RUN_DIR"]) / "mail", "rhino")
-    before = set(robot.new_ids() + robot.cur_ids()) if robot.exists else set()
-    assert rhino("kill", module, "--signal", "STOP").returncode == 0
-    sent = rhino("mail", "send", "--from", "wolfram", "--subject", f"{item} please", body)
-    assert sent.returncode == 0, sent.stderr  # the stub answered 250
-    (mail_id,) = wait_until(lambda: set(robot.new_ids()) - before, 10, "the mail in the robot's Maildir")
-    if module == "nl_server":  # the SRC has the mail and waits for its interpretation
-        wait_until(lambda: any(e["kind"] == "mail-received" and e.get("mail") == mail_id
-                               for e in bus.call(keys.srv("src_agent", "trace"), {}, timeout=5.0).data), 20, "the SRC to get the mail")
+    before = set(robot.new_ids() + robot.cur_ids())
+    assert launch.kill(module, "STOP") == 0
+    send(compose("wolfram@a-wing.local", "rhino", f"{item} please", body), "127.0.0.1", smtp_port())  # the stub said 250
+    (mail_id,) = set(robot.new_ids()) - before
     assert robot.is_new(mail_id)  # not acknowledged: the kill falls between the 250 and the acknowledgement
-    assert rhino("kill", module).returncode == 0
+    assert launch.kill(module) == 0
     done = wait_until(lambda: [r for r in requests(bus) if r["item"] == item and r["status"] in ("delivered", "failed")],
                       150, f"the {item} delivered after {module} came back", step=0.5)
     assert not robot.is_new(mail_id)  # acknowledged in the end
@@ -75,7 +79,7 @@ def mail_job(bus, body: str, module: str, item: str) -> dict:
 def test_a_mail_job_survives_a_killed_email_server_and_is_done_once(courier_system):
     r = mail_job(courier_system, RED, "email_server", "red-letter")
     assert (r["status"], r["source"], r["from"], r["text"], r["at"], r["to"]) == (
-        "delivered", "mail", "wolfram@a-wing.local", RED, "meeting-table", "michael-desk")
+        "delivered", "mail", "wolfram@a-wing.local", RED, "meeting-table", "michael-desk"), r["reason"]
     assert [q["item"] for q in requests(courier_system)].count("red-letter") == 1
     replies = [m["body"] for m in mailbox("wolfram") if m["sender"] == "rhino@a-wing.local" and "red letter" in m["body"]]
     assert replies.count("I will deliver the red letter on the meeting table in room A-111 to Michael's desk in room A-120.") == 1
@@ -84,7 +88,7 @@ def test_a_mail_job_survives_a_killed_email_server_and_is_done_once(courier_syst
 
 def test_a_mail_job_survives_a_killed_language_server_and_is_done_once(courier_system):
     r = mail_job(courier_system, GREEN, "nl_server", "green-book")
-    assert (r["status"], r["source"], r["at"], r["to"]) == ("delivered", "mail", "librarian-desk", "hanno-desk")
+    assert (r["status"], r["source"], r["at"], r["to"]) == ("delivered", "mail", "librarian-desk", "hanno-desk"), r["reason"]
     assert [q["item"] for q in requests(courier_system)].count("green-book") == 1
     replies = [m["body"] for m in mailbox("wolfram") if "green book" in m["body"]]
     assert replies.count("I will deliver the green book on the librarian's desk to Hanno's desk.") == 1
