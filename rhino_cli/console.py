@@ -211,8 +211,16 @@ def _running_tasks(tree: str) -> list[str]:
         status, _, rest = body.partition(" ")
         head = rest.split("] ", 1)[-1].strip() if rest.lstrip().startswith("[") else rest.strip()
         rows.append(((len(line) - len(body)) // 2, status, head))
-    leaves = [head for i, (depth, status, head) in enumerate(rows) if status == "running"
-              and not (i + 1 < len(rows) and rows[i + 1][0] > depth and rows[i + 1][1] == "running")]
+    def running_below(i: int) -> bool:
+        depth = rows[i][0]
+        for d, status, _head in rows[i + 1:]:
+            if d <= depth:
+                return False
+            if status == "running":
+                return True
+        return False
+
+    leaves = [head for i, (_d, status, head) in enumerate(rows) if status == "running" and not running_below(i)]
     return [f"▶ {head}" for head in reversed(leaves)]
 
 
