@@ -219,6 +219,10 @@ def _same_colour_on_board(log: list[dict[str, Any]], scenario: Any) -> int:
     return bad
 
 
+def _t(value: float | None) -> str:
+    return "-" if value is None else f"{value:.1f}"
+
+
 def _finish(result: dict[str, Any], as_json: bool, code: int) -> int:
     if as_json:
         print(json.dumps(result, indent=2))
@@ -231,20 +235,20 @@ def _finish(result: dict[str, Any], as_json: bool, code: int) -> int:
         console.print(f"[red]{result['error']}[/red]")
     table = Table(title=f"{result['scenario']}: {result.get('end', '?')} after {result.get('sim_time', 0)} sim s "
                         f"({result.get('wall_time', 0)} s wall, x{result.get('achieved_speed', 0)})")
-    for col in ("request", "by", "item", "from", "to", "status", "picked up", "delivered", "reason"):
+    for col in ("request", "item", "from", "to", "status", "picked up", "delivered", "reason"):
         table.add_column(col)
     for r in result.get("requests") or []:
-        by = f"mail {r.get('from') or ''}" if r.get("source") == "mail" else "request"
-        table.add_row(r["id"], by, r["item"], str(r.get("at")), r["to"], r["status"], str(r["picked_up_at"] or "-"),
-                      str(r["delivered_at"] or "-"), r["reason"] or "")
+        table.add_row(r["id"], r["item"], str(r.get("at")), r["to"], r["status"], _t(r["picked_up_at"]), _t(r["delivered_at"]),
+                      r["reason"] or "")
     console.print(table)
+    for r in result.get("requests") or []:
+        if r.get("source") == "mail":
+            console.print(f"  {r['id']} by mail from {r.get('from')}: \"{r.get('text')}\"", markup=False)
     key = [e for e in result.get("events") or [] if e["kind"] in ("pickup", "deliver", "failure", "opportunity", "opportunity-taken")]
-    for e in key:
-        console.print(f"  t={e['t']:7.1f}  {e['kind']:17s} {e.get('request') or ''} {e.get('reason') or ''}")
-    for m in result.get("mail_out") or []:
-        console.print(f"  t={m['t']:7.1f}  mail to {m['to']} ({m['subject']}):")
-        for line in str(m["body"]).splitlines():
-            console.print(f"      {line}", markup=False)
+    timeline = [(e["t"], f"{e['kind']:17s} {e.get('request') or ''} {e.get('reason') or ''}") for e in key]
+    timeline += [(m["t"], f"{'mail to ' + m['to']:17s} ({m['subject']}): {m['body']}") for m in result.get("mail_out") or []]
+    for t, line in sorted(timeline, key=lambda x: x[0]):
+        console.print(f"  t={t:7.1f}  {line}", markup=False)
     robot = result.get("robot", {})
     console.print(f"robot: {robot.get('distance')} m driven, {robot.get('collisions')} collisions; items: {result.get('items')}")
     return code
