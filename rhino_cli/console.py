@@ -36,8 +36,8 @@ from tcx.messages import Battery, DoorState, PoseEstimate, Reply, SrcEvent
 
 REFRESH = 4.0  # Hz
 MAP_W, MAP_H = 38, 11
-FLUENTS = (("ROBOT-X", "ROBOT-Y", "ROBOT-O", "POS-ACCURACY"), ("POS-AMBIGUITY", "BATTERY-LEVEL", "IN-HALLWAY?", "IN-DOORWAY?"),
-           ("NR-OF-REMAINING-DESTS", "LOST?"))  # columns of the fluent pane
+FLUENTS = (("ROBOT-X", "ROBOT-Y", "ROBOT-O", "NR-OF-REMAINING-DESTS"), ("POS-AMBIGUITY", "BATTERY-LEVEL", "IN-HALLWAY?", "IN-DOORWAY?"),
+           ("POS-ACCURACY", "LOST?"))  # columns of the fluent pane, the long name with the short values
 MARKS = {"up": "[green]●[/]", "down": "[red]✗[/]", "restarting": "[yellow]↻[/]", "hung": "[red]z[/]", "failed": "[red bold]![/]"}
 
 
@@ -176,7 +176,7 @@ def build(st: ConsoleState) -> Layout:
         for left, right in zip(cells[:half], cells[half:] + [""]):
             mods.add_row(left, right)
         layout["modules"].update(Panel(mods, title="modules ● up · restarts"))
-        fl = Table.grid(padding=(0, 2))
+        fl = Table.grid(padding=(0, 1))
         values = dict(st.fluents)
         if st.pose is not None:
             values.update({"ROBOT-X": round(st.pose.x, 2), "ROBOT-Y": round(st.pose.y, 2), "ROBOT-O": round(math.degrees(st.pose.theta)),
@@ -186,7 +186,7 @@ def build(st: ConsoleState) -> Layout:
         columns = [[f"{n} {values.get(n, '-')} [dim]{st.rate(n):.0f}Hz[/]" for n in col] for col in FLUENTS]
         for row in range(max(map(len, columns))):
             fl.add_row(*(col[row] if row < len(col) else "" for col in columns))
-        layout["mid"].update(Panel(fl, title="fluents · update rate"))
+        layout["mid"].update(Panel(fl, title="fluents · update rate", padding=(0, 0, 0, 1)))
         layout["bottom"].split_row(Layout(name="plan"), Layout(name="log"))
         plan_lines = _running_tasks(st.tasks) + _active_part(st.plan)
         layout["plan"].update(Panel(Text("\n".join(line[:38] for line in plan_lines)), title="plan · running tasks"))
