@@ -77,6 +77,7 @@ REPLAN = keys.data("planner", "replan")
 PLAN = keys.srv("planner", "plan")
 NEEDED = ("localization", "laser_server", "sonar_server", "base_server")
 TRAVEL_MODES = ("auto", *MODES)
+PLAN_RETRIES = 2  # plan requests asked again when the planner is alive but did not answer in time
 DOORWAY_RADIUS = 0.8  # m from a doorway's centre where doorway mode starts (Fig. 3.9)
 APPROACH_DECEL = 0.45  # m/s^2 planned when slowing down for a doorway (3/4 of the B21's: latency)
 BEAMS = 360
@@ -124,6 +125,7 @@ class Goto:
     feedback_key: tuple = ()
     mode: str = ""
     replans: int = 0
+    plan_timeouts: int = 0  # unanswered plan requests while the planner was alive
     route_doors: set[str] = field(default_factory=set)  # doorways the planned path goes through
 
 
@@ -303,6 +305,11 @@ class Colli(Module):
             return  # an answer for a goal or a request that is over
         g.request = 0
         if reply is None:
+            if "planner" in self.alive and g.plan_timeouts < PLAN_RETRIES:  # alive but slow (a loaded machine): ask again
+                g.plan_timeouts += 1
+                log.info("the planner did not answer within %.1f s: asking again", self.params["plan_timeout"])
+                self._request_plan()
+                return
             self._finish("failed", "module-down", module="planner")
             return
         if not reply.ok:
