@@ -2,31 +2,50 @@
 
 The book's Fig. 1.3 (a) deliveries (red letter A-111 -> A-120, green book A-110 -> A-113) on
 the whole system while `rhino chaos` kills modules at random moments, one at a time; the HLI
-restarts them, the plans pause and resume, a killed SRC resumes from its journal. The restart
+restarts them, the plans pause and resume, a killed SRC resumes from its journal. The faults
+of the email and language servers hit the same deliveries asked for by mail: no mail of the
+robot's is lost or sent twice. The restart
 latencies (the HLI's fault-detected -> alive again) are printed, not asserted: they depend on
 the machine's load.
 """
 
 from __future__ import annotations
 
+import json
 import sys
 import time
 
 import pytest
 
 from tests.integration.faults_support import CourierRun, Pane, robot_x, start_chaos, stop_chaos
-from tests.support import ROOT
+from tests.support import ROOT, rhino, wait_until
 
 FIG_1_3_A = ROOT / "scenarios" / "fig-1-3-a.yaml"
+FIG_1_3_A_MAIL = ROOT / "scenarios" / "fig-1-3-a-mail.yaml"
 SPEED = 20
 REQUESTS = {"r1": ("red-letter", "michael-desk"), "r2": ("green-book", "jan-desk")}
 
 
+MAIL_MODULES = ("email_server", "nl_server")  # their faults are run on the requests by mail
+
+
 @pytest.fixture()
-def courier():
-    run = CourierRun(FIG_1_3_A, SPEED)
+def courier(request):
+    by_mail = request.node.callspec.params.get("module") in MAIL_MODULES
+    run = CourierRun(FIG_1_3_A_MAIL if by_mail else FIG_1_3_A, SPEED)
     yield run
     run.close()
+
+
+def assert_no_mail_lost_or_doubled(run: CourierRun) -> None:
+    """The robot's mail to Wolfram (acknowledgements, reports) is in his mailbox once each."""
+    sent = sorted(e.data["subject"] for e in run.events("mail-sent") if "wolfram" in e.data["to"])
+    assert len(sent) >= 2  # at least one answer per mailed request
+
+    def inbox() -> list[str]:
+        res = rhino("mail", "inbox", "wolfram", "--json")
+        return sorted(m["subject"] for m in json.loads(res.stdout)) if res.returncode == 0 else []
+    wait_until(lambda: inbox() == sent, 20, f"wolfram's mailbox to hold {sent}")
 
 
 def assert_delivered_exactly_once(run: CourierRun, requests: dict[str, tuple[str, str]]) -> None:
@@ -82,6 +101,8 @@ def test_fig_1_3_a_survives_a_fault_of(courier, module, sig):
     assert_delivered_exactly_once(courier, REQUESTS)
     assert summary["kills"] == 1 and summary["log"][0]["t"] < max(e.t for e in courier.events("deliver"))  # mid-task
     assert_all_back(courier, summary)
+    if module in MAIL_MODULES:
+        assert_no_mail_lost_or_doubled(courier)
 
 
 @pytest.mark.slow  # 30 sim minutes at x10: ~5 min
