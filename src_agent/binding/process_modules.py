@@ -15,6 +15,7 @@ from __future__ import annotations
 from typing import Any, Callable
 
 from src_agent.rpl import Activation, Fluent, ProcessModule
+from tcx import keys
 from tcx.actions import ActionClient
 from tcx.bus import Bus
 from tcx.messages import ActionFeedback, ActionResult, Reply, VisualEvent
@@ -143,16 +144,25 @@ class VisualEventProcessModule(ServiceProcessModule):
     for as long as it runs, its events reach the caller's three fluents — `status` (ready,
     active, interrupted, terminated), `new-event` (pulsed on each event) and `event` (the last
     event's designator: id, class, bounding box, time, image). The activation succeeds once the
-    watcher runs, with its id (STOP-WATCHING-OUT-FOR-VISUAL-EVENTS stops it)."""
+    watcher runs, with its id (STOP-WATCHING-OUT-FOR-VISUAL-EVENTS stops it). Watchers live in
+    `module` (Recipe's capture server): when it goes down, they are interrupted."""
 
-    def __init__(self, name: str, bus: Bus, key: str, events: str, args: Args, timeout: float = 3.0) -> None:
-        super().__init__(name, bus, key, args, timeout=timeout, outputs={"watch-out": "watch"})
-        self.events_key = events
+    def __init__(self, name: str, bus: Bus, module: str, args: Args, timeout: float = 3.0) -> None:
+        super().__init__(name, bus, keys.srv(module, "watch"), args, timeout=timeout)
+        self.module = module
         self.watchers: dict[int, dict[str, Fluent]] = {}
 
     def setup(self, interpreter: Any) -> None:
         super().setup(interpreter)
-        self.bus.subscribe(self.events_key, VisualEvent, lambda msg, _key: interpreter.post(self._event, msg))
+        self.bus.subscribe(keys.data(self.module, "event"), VisualEvent, lambda msg, _key: interpreter.post(self._event, msg))
+        self.bus.watch_alive(lambda module, up: interpreter.post(self._interrupted) if module == self.module and not up else None)
+
+    def _interrupted(self) -> None:
+        """The watchers died with their module (a restarted one starts without them)."""
+        for fluents in self.watchers.values():
+            if "status" in fluents:
+                fluents["status"].set("interrupted")
+        self.watchers.clear()
 
     def activate(self, activation: Activation) -> None:
         status = activation.params.get("status")

@@ -27,8 +27,7 @@ def vision_process_modules(bus: Bus) -> list[ProcessModule]:
     """GRAB-IMAGE, PROCESS-IMAGE (and the book's RPL-PROCESS-IMAGE), RPL-CREATE-ROI,
     LOAD-/UNLOAD-RECIPE-MODULE, POINT-CAMERA, START-/STOP-WATCHING-OUT-FOR-VISUAL-EVENTS."""
     srv = lambda name: keys.srv(RECIPE, name)  # noqa: E731
-    start = VisualEventProcessModule("START-WATCHING-OUT-FOR-VISUAL-EVENTS", bus, srv("watch"),
-                                     keys.data(RECIPE, "event"), watch_request)
+    start = VisualEventProcessModule("START-WATCHING-OUT-FOR-VISUAL-EVENTS", bus, RECIPE, watch_request)
 
     def stop_request(params: dict[str, Any]) -> dict[str, Any]:
         watch = params.get("watch")

@@ -17,14 +17,14 @@ import numpy as np
 import pytest
 
 from src_agent.plans.loading import load_item
-from src_agent.rpl import (Interpreter, RealtimeClock, SimulatedProcessModule, Task, TaskStatus, format_plan, seq,
-                           with_failure_handler, with_local_fluents)
+from src_agent.rpl import (Interpreter, RealtimeClock, SimulatedProcessModule, Task, TaskStatus, format_plan, pm_call, ref,
+                           seq, wait_for, with_failure_handler, with_local_fluents)
 from src_agent.vision.modules import vision_process_modules
 from src_agent.vision.plans import (check_letter, grab, load_modules, look_for_predicted_line, process,
                                     recognize_furniture, run_ip_example, watch_for_approach)
 from tests.recipe.camera import SATD, SHELF_VIEW
 from tests.recipe.conftest import ok, server_info
-from tests.support import wait_until
+from tests.support import terminate, wait_until
 from world.camera import CameraView, ItemView, PersonView
 
 
@@ -216,3 +216,17 @@ def test_a_request_that_kills_its_server_twice_fails_cleanly_and_the_plan_recove
     task = run(ip, plan, timeout=40.0)
     assert task.status is TaskStatus.SUCCEEDED, task.failure
     assert isinstance(edges.value, int) and ok(recipe_bus, "image", {"image": edges.value})["source"] == "ip2:canny"
+
+
+def test_watchers_are_interrupted_when_the_capture_server_goes_down(recipe, recipe_bus, camera_at):
+    """Last in this module: it stops the capture server."""
+    camera_at(CameraView(3.0, 10.6, 0.0))
+    ip = controller(recipe_bus)
+    status, watch = ip.fluent("WATCH-STATUS", False), ip.fluent("WATCH-ID", False)
+    start = pm_call("START-WATCHING-OUT-FOR-VISUAL-EVENTS", **{
+        "class": ":IMAGE-REGION-WITH-MOTION", "status": ref("WATCH-STATUS"), "watch-out": ref("WATCH-ID")})
+    task = run(ip, seq(start, wait_for(ref("WATCH-STATUS").eq("interrupted"))), timeout=3.0)
+    assert task.status is TaskStatus.RUNNING and status.value == "active" and isinstance(watch.value, int)
+    terminate(recipe)
+    task = run(ip, task, timeout=10.0)
+    assert task.status is TaskStatus.SUCCEEDED and status.value == "interrupted"
