@@ -27,6 +27,8 @@ import time
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from modules.hli.supervisor import SupervisorDown
+
 NEVER = ("world", "router", "mail_stub", "inproc")
 NO_STOP = ("hli",)  # a stopped HLI would be noticed by nobody
 SIGNALS = ("KILL", "STOP", "mixed")
@@ -198,6 +200,8 @@ class ChaosRun:
                     self._kill(chaos, *decision)
         except KeyboardInterrupt:
             _say("interrupted")
+        except SupervisorDown:
+            _say("the system went down (supervisord is gone)")
         s = chaos.summary()
         _say(f"chaos: {s['kills']} kills, {s['survived']} back; back after (wall s) median {s['back_after']['median']}, "
              f"max {s['back_after']['max']}")
@@ -215,18 +219,21 @@ class ChaosRun:
         return False
 
     def _kill(self, chaos: Chaos, module: str, sig: str) -> None:
-        info = self.supervisor.process(module)
-        if not info["pid"]:
+        pid = self.supervisor.process(module)["pid"]
+        if not pid:
             return
-        os.kill(info["pid"], getattr(signal, f"SIG{sig}"))
-        kill = chaos.killed(self.t or 0.0, module, sig, info["pid"], time.monotonic())
+        try:
+            os.kill(pid, getattr(signal, f"SIG{sig}"))
+        except ProcessLookupError:
+            return  # it died by itself a moment ago: the HLI is on it, and the next kill waits for it
+        kill = chaos.killed(self.t or 0.0, module, sig, pid, time.monotonic())
         _say(f"t={kill.t:8.1f}  kill -{sig} {module} (pid {kill.pid})")
 
 
 def chaos_main(rate: float, modules: str | None, sig: str, duration: float | None, count: int | None,
                seed: int | None, as_json: bool) -> int:
     """`rhino chaos`: the command line around `ChaosRun`."""
-    from modules.hli.supervisor import Supervisor, SupervisorDown
+    from modules.hli.supervisor import Supervisor
     from rhino_cli import paths
     from rhino_cli.client import BusClient
 
