@@ -112,14 +112,16 @@ def test_chaos_for_30_sim_minutes_loses_and_duplicates_no_request_and_the_consol
     requests = {f"r{i + 1}": (e.action.item, e.action.to) for i, e in enumerate(run.scenario.events)}
     try:
         chaos = start_chaos("--rate", "3", "--duration", str(run.scenario.end.max_time - run.harness.sim_time() - 20), "--seed", "30")
-        screens = []
-        while run.harness.sim_time() < run.scenario.end.max_time:
+        screens, t0 = [], time.monotonic()
+        while run.harness.sim_time() < run.scenario.end.max_time and time.monotonic() - t0 < 240:
             time.sleep(5.0)
             screens.append(pane.capture())
             assert pane.alive(), screens[-2:]
-        summary = stop_chaos(chaos)
+        summary = stop_chaos(chaos, timeout=60)
         print(f"CHAOS {summary['kills']} kills, {summary['survived']} survived; back after {summary['back_after']}, "
-              f"HLI restart latency {summary['hli_restart_latency']}; delivered {sorted(run.delivered().items())}")
+              f"HLI restart latency {summary['hli_restart_latency']}; delivered {sorted(run.delivered().items())} "
+              f"by sim t={run.harness.sim_time():.0f} in {time.monotonic() - t0:.0f} s wall")
+        assert run.harness.sim_time() >= run.scenario.end.max_time, "the machine is too slow for 30 sim min in 4 min wall"
         assert_delivered_exactly_once(run, requests)
         assert summary["kills"] >= 45  # one about every 20 sim s, unless the last victim is slow to come back
         assert_all_back(run, summary)
