@@ -22,8 +22,8 @@ are the connected regions of a weighted (x, y, theta) histogram of the particles
   w_slow) give the share of random particles injected, so a kidnapped robot (the book's 70°
   turn, §6.4.4) shows up as a drop in likelihood, a wider belief, and relocalizes. At first the
   injected particles are all drawn near the last confident pose (moved on by odometry) with any
-  heading, so a turned or pushed robot is found quickly; only when the fit stays bad for
-  `local_first` resamplings does the filter start global localization afresh (the stratified
+  heading, so a turned or pushed robot is found quickly; only when the fit stays bad and the
+  belief spread out for `local_first` resamplings does the filter start global localization afresh (the stratified
   set below), so a carried robot is found eventually. (Injecting uniform particles a few at a
   time instead leaves most basins empty; the look-alike stretches of the hallway, 4 m apart
   like its doors, then catch them and the filter converges, confidently, in the wrong one.)
@@ -152,7 +152,8 @@ class Mcl:
         self.w_fast = 0.0
         self._spread = math.inf
         self._anchor: tuple[float, float, float] | None = None  # last confident pose, moved by odometry
-        self._lost_spell = 0  # consecutive resamplings with injection
+        self._lost_spell = 0  # consecutive resamplings with injection while no maximum is confident
+        self._confident = False  # the last scan left a heavy, narrow maximum (the anchor criterion's shape)
         self.global_restarts = 0  # lost spells that ended the local search with a global one
         self._hyps: list[Hypothesis] | None = None  # the maxima of the current particle set, once computed
 
@@ -352,7 +353,8 @@ class Mcl:
         self._hyps = hyps  # estimate() right after a scan reuses them (until the particles move)
         self._update_spread(hyps)
         best = hyps[0]
-        if best.weight >= 0.9 and best.diameter <= self.p.anchor_diameter and self.w_fast >= 0.95 * self.w_slow:
+        self._confident = best.weight >= 0.9 and best.diameter <= self.p.anchor_diameter
+        if self._confident and self.w_fast >= 0.95 * self.w_slow:
             self._anchor = (best.x, best.y, best.theta)
 
     def _resample(self, inject: float) -> None:
@@ -375,7 +377,9 @@ class Mcl:
         y = self.ys[idx] + self.rng.normal(0, jitter, n)
         th = self.ths[idx] + self.rng.normal(0, jitter / 4.0, n)  # ~1 degree per 5 cm
         k = int(round(inject * n))
-        self._lost_spell = self._lost_spell + 1 if k else 0
+        # Only a belief that stays spread out counts as lost: entering a place that fits worse
+        # (clutter, people) also injects for a while, but the maximum stays confident.
+        self._lost_spell = self._lost_spell + 1 if k and not self._confident else 0
         if self._lost_spell > self.p.local_first:
             self._lost_spell = 0
             self.global_restarts += 1
