@@ -26,6 +26,7 @@ from tcx.bus import Unavailable
 from tcx.messages import Clock, Reply, SrcEvent, Truth, WorldEvent
 
 POLL = 0.5  # wall s between end-condition checks (the harness, not the robot)
+UP_TIMEOUT = 60.0  # wall s for every module to come up: a loaded machine starts slowly
 HAND_OVER_TRIES = 60  # a request the SRC did not answer (killed, restarting) is offered again each wall second
 
 
@@ -173,7 +174,7 @@ def run(path: str, speed: float | None, as_json: bool, seed: int | None, inproc:
     speed = speed or scenario.speed
     wall0 = time.monotonic()
     result: dict[str, Any] = {"scenario": scenario.name, "ok": False, "error": None, "speed": speed, "seed": seed or scenario.seed}
-    if launch.up(speed, path, seed, inproc) != 0:
+    if launch.up(speed, path, seed, inproc, timeout=UP_TIMEOUT) != 0:
         launch.down()
         result["error"] = "the system did not start (see the run directory's logs)"
         return _finish(result, as_json, 1)
