@@ -53,7 +53,7 @@ class WorldNode(Module):
     NAME = "world"
     OWNS_CLOCK = True
     PARAMS = {"speed": None, "scenario": None, "seed": 0, "map": "a-wing", "physics_dt": 0.02, "tick": 0.01,
-              "critical": ["localization", "colli", "door_estimator", "src_agent"], "max_lag": 0.5}
+              "critical": ["localization", "colli", "door_estimator", "src_agent"], "max_lag": 0.5, "silent_after": 2.0}
 
     def setup(self) -> None:
         self.satd = SatdMap.load(self.params["map"])
@@ -91,7 +91,7 @@ class WorldNode(Module):
         self.bus.serve(keys.srv("world", "pause"), self._pause)
         self.bus.serve(keys.srv("world", "info"), lambda _a: self._info_service())
         self.bus.serve(keys.srv("world", "external_events"), lambda _a: self.external_log)
-        self.progress: dict[str, float] = {}  # alive critical module -> sim time it has processed
+        self.progress: dict[str, tuple[float, float]] = {}  # alive critical module -> (sim time it has processed, wall time it said so)
         self.held = 0.0  # wall seconds sim time was held back for a lagging module
         self.bus.subscribe(keys.PROGRESS_ALL, Progress, self._on_progress)
         self.bus.watch_alive(self._on_alive)
@@ -100,15 +100,22 @@ class WorldNode(Module):
     # ------------------------------------------------------------------ backpressure
     def _on_progress(self, msg: Progress, _key: str) -> None:
         if msg.name in self.params["critical"]:
-            self.progress[msg.name] = msg.t
+            self.progress[msg.name] = (msg.t, time.monotonic())
 
     def _on_alive(self, name: str, up: bool) -> None:
         if not up:
             self.progress.pop(name, None)  # a dead module does not hold the world; HLI restarts it
 
     def lagging(self) -> list[str]:
-        """Critical modules that have fallen more than `max_lag` sim seconds behind."""
-        return [n for n, t in self.progress.items() if self.world.t - t > self.params["max_lag"]]
+        """Critical modules that have fallen more than `max_lag` sim seconds behind and still report.
+
+        One silent for `silent_after` wall s does not hold time: it is starved of input (its
+        sensor server died and waits for sensor data that only flowing time brings) or hung
+        (the HLI's job); holding the world for it would deadlock the system.
+        """
+        now = time.monotonic()
+        return [n for n, (t, said) in self.progress.items()
+                if self.world.t - t > self.params["max_lag"] and now - said < self.params["silent_after"]]
 
     # ------------------------------------------------------------------ pacing
     def _tick(self) -> None:
