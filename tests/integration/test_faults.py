@@ -113,11 +113,11 @@ def test_chaos_for_30_sim_minutes_loses_and_duplicates_no_request_and_the_consol
     try:
         chaos = start_chaos("--rate", "3", "--duration", str(run.scenario.end.max_time - run.harness.sim_time() - 20), "--seed", "30")
         screens, t0 = [], time.monotonic()
-        while run.harness.sim_time() < run.scenario.end.max_time and time.monotonic() - t0 < 240:
+        while run.harness.sim_time() < run.scenario.end.max_time and time.monotonic() - t0 < 220:
             time.sleep(5.0)
             screens.append(pane.capture())
             assert pane.alive(), screens[-2:]
-        summary = stop_chaos(chaos, timeout=60)
+        summary = stop_chaos(chaos, timeout=30 if run.harness.sim_time() >= run.scenario.end.max_time else 1)
         print(f"CHAOS {summary['kills']} kills, {summary['survived']} survived; back after {summary['back_after']}, "
               f"HLI restart latency {summary['hli_restart_latency']}; delivered {sorted(run.delivered().items())} "
               f"by sim t={run.harness.sim_time():.0f} in {time.monotonic() - t0:.0f} s wall")
