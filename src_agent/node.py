@@ -170,6 +170,7 @@ class SrcAgent(Module):
             self.trace("failure", reason=f"top-level plan failed: {top.failure}", restart=True)
             top = self.courier.start()
             self.ip.fluents["NEW-REQUEST?"].set(True)
+            self.ip.fluents["NEW-EMAIL?"].set(True)  # the NEW-EMAIL adaptor installs the open conversations again
 
     # ------------------------------------------------------------------ bus → interpreter
     def _on_tick(self) -> None:
