@@ -85,7 +85,7 @@ class NewEmailAdaptor:
         self.absent: dict[str, float] = {}  # person → sim time they are back
         self.notified: set[str] = set()  # requests whose end was mailed
         self._failure_reasons: dict[str, list[str]] = {}
-        self._conversations: tuple[tuple[str, float], ...] = ()
+        self._conversations: tuple[Any, ...] = ()
         self.ip.fluent("NEW-EMAIL?", False)
         self.ip.fluent("LAST-EMAIL", None)
         self.ip.register_primitive("NEW-EMAIL", self._new_email)
@@ -116,12 +116,14 @@ class NewEmailAdaptor:
         return RevisionRule("OPEN-QUESTIONS", applicable, transform)
 
     def _revise_conversations(self) -> None:
-        state = tuple((q.id, q.asked_at) for q in self.questions.values() if q.open)
-        if state == self._conversations or self.courier.top is None:
+        if self.courier.top is None:
+            return
+        state = (id(self.courier.top), *((q.id, q.asked_at) for q in self.questions.values() if q.open))
+        if state == self._conversations:  # installed in this top-level plan (a restarted one has none yet)
             return
         self._conversations = state
         revise_running(self.ip, self.courier.top, self._open_questions_rule())
-        self.trace("plan-adaptation", adaptor="NEW-EMAIL", rule="OPEN-QUESTIONS", questions=[q for q, _ in state])
+        self.trace("plan-adaptation", adaptor="NEW-EMAIL", rule="OPEN-QUESTIONS", questions=[q for q, _ in state[1:]])
 
     # ------------------------------------------------------------------ mail in (interpreter thread)
     def receive(self, mail: dict[str, Any]) -> None:
