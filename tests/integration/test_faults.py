@@ -12,6 +12,7 @@ the machine's load.
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 
@@ -105,7 +106,10 @@ def test_fig_1_3_a_survives_a_fault_of(courier, module, sig):
         assert_no_mail_lost_or_doubled(courier)
 
 
-@pytest.mark.slow  # 30 sim minutes at x10: ~5 min
+SOAK_WALL = float(os.environ.get("RHINO_SOAK_WALL", "900"))  # wall s for the 30 sim min (chaos on a loaded 2-core machine: ~x5)
+
+
+@pytest.mark.slow  # 30 sim minutes: 3 to 8 min wall, depending on the machine's load
 def test_chaos_for_30_sim_minutes_loses_and_duplicates_no_request_and_the_console_stays_up():
     run = CourierRun(ROOT / "scenarios" / "chaos-30min.yaml", speed=10)
     pane = Pane([sys.executable, "-m", "rhino_cli.main", "console"])
@@ -113,15 +117,16 @@ def test_chaos_for_30_sim_minutes_loses_and_duplicates_no_request_and_the_consol
     try:
         chaos = start_chaos("--rate", "3", "--duration", str(run.scenario.end.max_time - run.harness.sim_time() - 20), "--seed", "30")
         screens, t0 = [], time.monotonic()
-        while run.harness.sim_time() < run.scenario.end.max_time and time.monotonic() - t0 < 220:
+        while run.harness.sim_time() < run.scenario.end.max_time and time.monotonic() - t0 < SOAK_WALL:
             time.sleep(5.0)
             screens.append(pane.capture())
             assert pane.alive(), screens[-2:]
         summary = stop_chaos(chaos, timeout=30 if run.harness.sim_time() >= run.scenario.end.max_time else 1)
         print(f"CHAOS {summary['kills']} kills, {summary['survived']} survived; back after {summary['back_after']}, "
               f"HLI restart latency {summary['hli_restart_latency']}; delivered {sorted(run.delivered().items())} "
-              f"by sim t={run.harness.sim_time():.0f} in {time.monotonic() - t0:.0f} s wall")
-        assert run.harness.sim_time() >= run.scenario.end.max_time, "the machine is too slow for 30 sim min in 4 min wall"
+              f"by sim t={run.harness.sim_time():.0f} in {time.monotonic() - t0:.0f} s wall; slowest: "
+              f"{[(k['module'], k['back_after']) for k in sorted(summary['log'], key=lambda k: k['back_after'] or 99)[-3:]]}")
+        assert run.harness.sim_time() >= run.scenario.end.max_time, f"30 sim min did not pass in {SOAK_WALL:.0f} s wall"
         assert_delivered_exactly_once(run, requests)
         assert summary["kills"] >= 45  # one about every 20 sim s, unless the last victim is slow to come back
         assert_all_back(run, summary)
