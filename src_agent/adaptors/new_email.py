@@ -147,9 +147,12 @@ class NewEmailAdaptor:
             self.ip.fluents["NEW-EMAIL?"].set(True)
 
     def _new_email(self, ctx: Any) -> None:
-        """The adaptor: interpret every waiting mail; install the open conversations."""
+        """The adaptor: interpret the oldest waiting mail; install the open conversations.
+
+        One mail at a time, in the order they came: requests keep the order of their mails, and
+        an answer is read only after the question it answers was asked."""
         self.ip.fluents["NEW-EMAIL?"].set(False)
-        for mid, mail in list(self.inbox.items()):
+        for mid, mail in list(self.inbox.items())[:1]:
             if mid in self.in_flight:
                 continue
             self.in_flight.add(mid)
