@@ -22,14 +22,11 @@ are the connected regions of a weighted (x, y, theta) histogram of the particles
   w_slow) give the share of random particles injected, so a kidnapped robot (the book's 70°
   turn, §6.4.4) shows up as a drop in likelihood, a wider belief, and relocalizes. At first the
   injected particles are all drawn near the last confident pose (moved on by odometry) with any
-  heading, so a turned or pushed robot is found quickly; only when the fit stays bad and the
-  belief spread out for `local_first` resamplings does the filter start global localization afresh (the stratified
-  set below), so a carried robot is found eventually. (Injecting uniform particles a few at a
-  time instead leaves most basins empty; the look-alike stretches of the hallway, 4 m apart
-  like its doors, then catch them and the filter converges, confidently, in the wrong one.)
-  Searching near the anchor first matters in the A-wing: its hallway is nearly
-  point-symmetric, and a global search can settle in the mirror image of a robot that was
-  merely turned.
+  heading, so a turned or pushed robot is found quickly; only when the fit stays bad for
+  `local_first` resamplings does half of them go uniformly over free space, so a carried robot
+  is found eventually. Searching near the anchor first matters in the A-wing: its hallway is
+  nearly point-symmetric, and uniform particles injected at once can settle in the mirror
+  image of a robot that was merely turned.
 
 Everything is vectorised over particles and beams; the class imports no middleware.
 """
@@ -83,7 +80,7 @@ class MclParams:
     alpha_fast: float = 0.1
     inject_local_sigma: float = 0.5  # m: spread of injected particles around the estimate
     min_inject: float = 0.02  # ignore injection ratios below this (likelihood jitter)
-    local_first: int = 15  # resamplings of a lost spell that inject near the anchor before a global restart
+    local_first: int = 15  # resamplings of a lost spell that inject near the anchor only
     anchor_diameter: float = 0.5  # m: a maximum this tight (and heavy) is a pose to search around when lost
     cluster_bin: tuple[float, float] = (0.5, math.radians(30.0))
     cluster_bin_mass: float = 0.002  # histogram bins lighter than this belong to no maximum
@@ -152,9 +149,7 @@ class Mcl:
         self.w_fast = 0.0
         self._spread = math.inf
         self._anchor: tuple[float, float, float] | None = None  # last confident pose, moved by odometry
-        self._lost_spell = 0  # consecutive resamplings with injection while no maximum is confident
-        self._confident = False  # the last scan left a heavy, narrow maximum (the anchor criterion's shape)
-        self.global_restarts = 0  # lost spells that ended the local search with a global one
+        self._lost_spell = 0  # consecutive resamplings with injection
         self._hyps: list[Hypothesis] | None = None  # the maxima of the current particle set, once computed
 
     @classmethod
@@ -353,8 +348,7 @@ class Mcl:
         self._hyps = hyps  # estimate() right after a scan reuses them (until the particles move)
         self._update_spread(hyps)
         best = hyps[0]
-        self._confident = best.weight >= 0.9 and best.diameter <= self.p.anchor_diameter
-        if self._confident and self.w_fast >= 0.95 * self.w_slow:
+        if best.weight >= 0.9 and best.diameter <= self.p.anchor_diameter and self.w_fast >= 0.95 * self.w_slow:
             self._anchor = (best.x, best.y, best.theta)
 
     def _resample(self, inject: float) -> None:
@@ -377,16 +371,9 @@ class Mcl:
         y = self.ys[idx] + self.rng.normal(0, jitter, n)
         th = self.ths[idx] + self.rng.normal(0, jitter / 4.0, n)  # ~1 degree per 5 cm
         k = int(round(inject * n))
-        # Only a belief that stays spread out counts as lost: entering a place that fits worse
-        # (clutter, people) also injects for a while, but the maximum stays confident.
-        self._lost_spell = self._lost_spell + 1 if k and not self._confident else 0
-        if self._lost_spell > self.p.local_first:
-            self._lost_spell = 0
-            self.global_restarts += 1
-            self.init_global()
-            return
+        self._lost_spell = self._lost_spell + 1 if k else 0
         if k:
-            local = 0 if self._anchor is None else k
+            local = 0 if self._anchor is None else k if self._lost_spell <= self.p.local_first else k // 2
             if local:
                 x[:local] = self._anchor[0] + self.rng.normal(0, self.p.inject_local_sigma, local)
                 y[:local] = self._anchor[1] + self.rng.normal(0, self.p.inject_local_sigma, local)

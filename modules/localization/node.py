@@ -179,11 +179,7 @@ class Localization(Module):
         due, moved_since = self._due(msg.t, odom)
         if due:
             t0 = time.perf_counter()
-            restarts = self.mcl.global_restarts
             self.mcl.update_scan(ranges, angles, 1.0 if moved_since else self.params["idle_weight"])
-            if self.mcl.global_restarts > restarts:
-                self.mode = "global"
-                log.info("no fit near the last confident pose: global localization (%d particles)", self.mcl.xs.size)
             self.estimate = self.mcl.estimate()
             self._account(time.perf_counter() - t0)
             self.last_update_odom, self.last_update_t = odom, msg.t

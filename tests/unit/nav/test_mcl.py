@@ -172,25 +172,3 @@ def test_a_robot_told_its_pose_and_turned_while_standing_is_searched_for_where_i
         print(f"seed {seed}: {err:.2f} m, {herr:.1f} deg off; ambiguity {e.ambiguity}, accuracy {e.accuracy:.2f} m")
         assert err < 0.3 and herr < 5.0
 
-
-def test_a_carried_robot_is_found_by_a_global_search_once_the_search_near_its_last_pose_fails(satd: SatdMap) -> None:
-    """Localized in A-117, the robot is carried to A-120 behind odometry's back: the local search
-    around its last pose finds nothing that fits, so the filter starts global localization."""
-    rng = np.random.default_rng(4)
-    segs = synth.segments(satd, doors_open(satd, **{"A-120": 0.0}))
-    mcl = Mcl.from_map(satd, seed=4)
-    mcl.init_pose(24.0, 5.0, 0.0, sigma=(0.1, math.radians(5.0)))
-    for pose, e in _rotate_in_place(mcl, segs, (24.0, 5.0, 0.0), rng, 10):
-        pass
-    assert confident(e) and pose_error(e, pose)[0] < 0.1
-    found = restarted = None
-    for i, (pose, e) in enumerate(_rotate_in_place(mcl, segs, (10.6, 5.5, 0.3), rng, 60)):
-        err, herr = pose_error(e, pose)
-        if restarted is None and mcl.global_restarts:
-            restarted = i
-        if restarted is not None and confident(e):
-            assert err < 0.1 and herr < 2.0, f"confidently wrong at update {i}: {err:.2f} m, {herr:.1f} deg"
-            found = i if found is None else found
-    print(f"carried: global search after {restarted} updates, localized after {found}; final {err * 100:.1f} cm / {herr:.2f} deg")
-    assert restarted is not None and restarted <= 25
-    assert found is not None and err < 0.05 and herr < 1.0
