@@ -116,23 +116,28 @@ class Hli(Module):
             try:
                 info = self.supervisor.process(program)
                 if action == "kill":
-                    if info["pid"]:
-                        os.kill(info["pid"], signal.SIGKILL)
+                    _kill(info["pid"])
                     continue
                 if action == "check":
                     if info["statename"] not in ("RUNNING", "STARTING"):
                         self.loop.post(lambda n=name: self.watchdog.on_exited(n, time.monotonic()))
                     continue
                 if info["statename"] in ("RUNNING", "STARTING", "STOPPING"):
-                    if info["pid"]:
-                        os.kill(info["pid"], signal.SIGKILL)
+                    _kill(info["pid"])
                     self._wait_stopped(program)
                 self.supervisor.start(program, False)
                 log.info("restarted %s", name)
             except (SupervisorDown, OSError) as exc:
                 log.warning("could not %s %s: %s", action, name, exc)
-            except Exception as exc:  # noqa: BLE001 - an XML-RPC fault (e.g. ALREADY_STARTED): logged, retried by the watchdog
+                self._failed(action, name)
+            except Exception as exc:  # noqa: BLE001 - an XML-RPC fault (e.g. ALREADY_STARTED)
                 log.warning("supervisord refused to %s %s: %s", action, name, exc)
+                self._failed(action, name)
+
+    def _failed(self, action: str, name: str) -> None:
+        """A restart that did not go through is tried again after the back-off, not after START_CHECK."""
+        if action == "restart":
+            self.loop.post(lambda: self.watchdog.on_exited(name, time.monotonic()))
 
     def _wait_stopped(self, program: str, timeout: float = 3.0) -> None:
         deadline = time.monotonic() + timeout
@@ -149,3 +154,12 @@ class Hli(Module):
 
     def info(self) -> dict[str, Any]:
         return {"modules": {n: h["state"] for n, h in self.watchdog.summary().items()}}
+
+
+def _kill(pid: int) -> None:
+    """SIGKILL a module's process; one that died a moment ago (supervisord has not reaped it yet) is fine."""
+    if pid:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
