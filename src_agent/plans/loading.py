@@ -14,7 +14,7 @@ fail the loading with :wrong-letter-colour before anybody is asked. When the cam
 
 from __future__ import annotations
 
-from src_agent.rpl import (Node, fail, if_, n_times, no_op, not_, pm_call, prim, ref, seq, set_fluent,
+from src_agent.rpl import (Node, fail, if_, n_times, no_op, not_, par, pm_call, prim, ref, seq, set_fluent,
                            value_of, with_failure_handler, with_local_fluents, with_valve)
 from src_agent.vision.plans import check_letter
 
@@ -23,10 +23,14 @@ ASKS = 2
 
 
 def _ask_and_wait(text: str, act: dict, done: str) -> Node:
+    """Ask, at most ASKS times, until a button is pressed. The robot listens for the press while
+    it speaks (both in parallel, the wait started first): a quick answer must not fall between
+    the end of the speech act and the start of the wait."""
     return n_times(ASKS,
-                   seq(pm_call("EXECUTE-SPEECH-ACT", channel=":SOUND", text=text, act=act),
-                       with_failure_handler(seq(pm_call("WAIT-BUTTON", timeout=RESPONSE_WAIT), set_fluent(done, True)),
-                                            no_op(), catch=":timeout")),
+                   with_failure_handler(
+                       par(seq(pm_call("WAIT-BUTTON", timeout=RESPONSE_WAIT), set_fluent(done, True)),
+                           pm_call("EXECUTE-SPEECH-ACT", channel=":SOUND", text=text, act=act)),
+                       no_op(), catch=":timeout"),
                    until=ref(done))
 
 
