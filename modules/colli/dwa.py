@@ -137,7 +137,10 @@ class Dwa:
         reach = m.max_speed * p.horizon + p.radius + m.security + 0.5
         near = obstacles[np.hypot(obstacles[:, 0] - x0, obstacles[:, 1] - y0) < reach] if len(obstacles) else obstacles
         now = float(np.min(np.hypot(near[:, 0] - x0, near[:, 1] - y0))) - p.radius if len(near) else math.inf
-        margin = p.radius + min(m.security, max(0.0, now))  # already closer: never get closer still
+        # Already closer than the mode's security (or touching, now <= 0): never get closer still,
+        # but arcs that keep or grow the distance stay admissible, so a robot wedged against a
+        # jamb can turn and drive away instead of standing there blocked.
+        margin = p.radius + (min(m.security, now) if now > 0.0 else now)
         if len(near):
             d = np.hypot(xs[:, :, None] - near[None, None, :, 0], ys[:, :, None] - near[None, None, :, 1]).min(axis=2)
         else:

@@ -156,3 +156,11 @@ def test_doorway_mode_ignores_sonar(satd: SatdMap, planner: Planner) -> None:
     v_door, _, _ = dwa.choose(pose, (0.3, 0.0), np.zeros((0, 2)), nf, "doorway", phantom)
     v_office, _, _ = dwa.choose(pose, (0.3, 0.0), np.zeros((0, 2)), nf, "office", phantom)
     assert v_door > 0.25 and v_office < v_door
+
+
+def test_a_robot_wedged_against_a_doorway_jamb_drives_away(satd: SatdMap, planner: Planner, open_doors) -> None:
+    """Where bench/nav.py left the robot after a bump at the library's doorway: touching its east
+    jamb (x = 8.0). Every arc starts closer to the jamb than the robot's radius; arcs that do not
+    get closer still must stay admissible, or the robot stands there, blocked, for every goto."""
+    run = drive(satd, planner, (7.74, 13.22, -2.4), satd.resolve_pose("michael-desk"), open_doors)
+    assert run.status.phase == "succeeded", (run.status, run.pose)
