@@ -80,10 +80,13 @@ def start_system(tmp_path: Path, body: str, speed: float = 20.0) -> tuple[BusThr
 
 
 def goto(client: ActionClient, goal, timeout: float = 90.0, feedback=None, **extra):
-    done = threading.Event()
-    out: list = []
-    client.send_goal({"goal": list(goal), **extra}, lambda r: (out.append(r), done.set()), feedback)
-    assert done.wait(timeout), f"goto {goal} did not end within {timeout} s"
+    for _ in range(2):  # `unavailable`: the goal request never reached colli (a fresh session's first query may be lost)
+        done = threading.Event()
+        out: list = []
+        client.send_goal({"goal": list(goal), **extra}, lambda r: (out.append(r), done.set()), feedback)
+        assert done.wait(timeout), f"goto {goal} did not end within {timeout} s"
+        if out[0].reason != "unavailable":
+            break
     return out[0]
 
 
