@@ -74,9 +74,8 @@ class CourierRun:
             return len(self.delivered()) >= n and "parked" in kinds[max(i for i, k in enumerate(kinds) if k == "deliver"):]
         wait_until(done, wall, f"{n} deliveries and the robot parked", step=0.5)
 
-    def item_arrivals(self) -> Counter:
-        """How often each item arrived at its destination in the ground truth."""
-        goal = {e.action.item: e.action.to for e in self.scenario.events if e.kind == "request"}
+    def item_arrivals(self, goal: dict[str, str]) -> Counter:
+        """How often each item arrived at its destination (`goal`: item -> furniture) in the ground truth."""
         arrivals: Counter = Counter()
         last: dict[str, str] = {}
         for snap in self.harness.truth_log:

@@ -52,7 +52,7 @@ def assert_no_mail_lost_or_doubled(run: CourierRun) -> None:
 def assert_delivered_exactly_once(run: CourierRun, requests: dict[str, tuple[str, str]]) -> None:
     assert run.delivered() == {rid: 1 for rid in requests}, [(e.t, e.kind, e.data) for e in run.trace]
     assert {item: run.harness.truth["items"][item] for item, _to in requests.values()} == dict(requests.values())
-    assert run.item_arrivals() == {item: 1 for item, _to in requests.values()}
+    assert run.item_arrivals(dict(requests.values())) == {item: 1 for item, _to in requests.values()}
     assert not run.harness.errors
     final = {r["id"]: r["status"] for r in run.harness.src("requests", [])}
     assert final == {rid: "delivered" for rid in requests}  # the restarted SRC holds each request once
