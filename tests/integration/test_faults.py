@@ -46,7 +46,11 @@ def assert_no_mail_lost_or_doubled(run: CourierRun) -> None:
     def inbox() -> list[str]:
         res = rhino("mail", "inbox", "wolfram", "--json")
         return sorted(m["subject"] for m in json.loads(res.stdout)) if res.returncode == 0 else []
-    wait_until(lambda: inbox() == sent, 20, f"wolfram's mailbox to hold {sent}")
+    seen: list[list[str]] = [[]]
+    try:
+        wait_until(lambda: (seen.append(inbox()) or seen[-1]) == sent, 20, f"wolfram's mailbox to hold {sent}", step=0.5)
+    except AssertionError as exc:
+        raise AssertionError(f"{exc}; it holds {seen[-1]}") from None
 
 
 def assert_delivered_exactly_once(run: CourierRun, requests: dict[str, tuple[str, str]]) -> None:
