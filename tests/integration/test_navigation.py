@@ -59,6 +59,11 @@ class Recorder:
         with self.lock:
             return self.truth[-1] if self.truth else {}
 
+    def collisions(self) -> list[dict]:
+        """The world's collision events (what was hit, where), for an assertion's message."""
+        with self.lock:
+            return [{"t": e.t, **e.data} for e in self.events if e.kind == "collision"]
+
     def last_pose(self) -> PoseEstimate | None:
         with self.lock:
             return self.poses[-1] if self.poses else None
@@ -117,7 +122,7 @@ class TestOffice:
         print(f"goto michael-desk: {res.status} {res.reason}; truth ({x:.2f}, {y:.2f}, {heading:.1f} deg), "
               f"{tr['distance']:.1f} m driven, {tr['collisions']} collisions; modes {sorted({f['mode'] for f in feedback})}")
         assert res.status == "succeeded", (res.reason, res.data)
-        assert tr["collisions"] == 0
+        assert tr["collisions"] == 0, rec.collisions()
         assert math.hypot(x - goal[0], y - goal[1]) < 0.3
         assert abs((math.radians(heading) - goal[2] + math.pi) % (2 * math.pi) - math.pi) < math.radians(15.0)
         assert {"office", "doorway", "hallway"} <= {f["mode"] for f in feedback}
@@ -145,7 +150,7 @@ class TestOffice:
         time.sleep(0.5)  # the restarted colli's routes
         res = goto(client, SATD.resolve_pose("oleg-desk"))
         assert res.status == "succeeded", (res.reason, res.data)
-        assert rec.last_truth()["collisions"] == 0
+        assert rec.last_truth()["collisions"] == 0, rec.collisions()
 
 
 # ---------------------------------------------------------------------------- closed door
@@ -165,7 +170,7 @@ def test_goto_behind_a_closed_door_fails_unreachable_and_succeeds_once_it_opens(
         assert rec.doors["A-120"].state == "open"  # published as a change
         res = goto(client, SATD.resolve_pose("michael-desk"))
         assert res.status == "succeeded", (res.reason, res.data)
-        assert rec.last_truth()["collisions"] == 0
+        assert rec.last_truth()["collisions"] == 0, rec.collisions()
     finally:
         tb.close()
         rhino("down")
@@ -213,7 +218,7 @@ def test_active_localization_repairs_a_70_degree_kidnap(tmp_path, while_driving)
               f"estimate {err * 100:.1f} cm / {math.degrees(herr):.1f} deg off the truth")
         assert loc_res.status == "succeeded", (loc_res.reason, loc_res.data)
         assert err < 0.2 and herr < math.radians(5.0)
-        assert rec.last_truth()["collisions"] == 0
+        assert rec.last_truth()["collisions"] == 0, rec.collisions()
     finally:
         tb.close()
         rhino("down")
