@@ -8,7 +8,8 @@ waits for presses meanwhile.
 
 Before asking, the robot looks at the desk when it knows the colour of the letter it is to pick
 up (CHECK-LETTER-COLOUR, `src_agent.vision.plans`): letters seen there, none of that colour,
-fail the loading with :wrong-letter-colour before anybody is asked. When the camera cannot tell
+fail the loading with :wrong-letter-colour before anybody is asked (after a second look that
+agrees: one image can mislead). When the camera cannot tell
 (no letter in view, Recipe or the camera unavailable), the button press decides as before.
 """
 
@@ -35,13 +36,21 @@ def _ask_and_wait(text: str, act: dict, done: str) -> Node:
 
 
 def look_at_letter(rid: str, desk: str, colour: str) -> Node:
-    """CHECK-LETTER-COLOUR on `desk`; a verdict of `other` fails with :wrong-letter-colour.
-    Whatever keeps the robot from looking (a failure of the look) leaves the verdict unknown."""
+    """CHECK-LETTER-COLOUR on `desk`; a verdict of `other` is checked by a second look (one
+    image can mislead: a shadow, a hand, a pose error) and fails with :wrong-letter-colour
+    only when that says `other` too. Whatever keeps the robot from looking (a failure of the
+    look) leaves the verdict unknown."""
     verdict = "letter-verdict"
+
+    def look() -> Node:
+        return seq(with_failure_handler(check_letter(desk, colour, verdict), no_op()),
+                   prim("EVENT", "letter-check", request=rid, desk=desk, colour=colour, verdict=value_of(ref(verdict))))
+
     return with_local_fluents([(verdict, None)], seq(
-        with_failure_handler(check_letter(desk, colour, verdict), no_op()),
-        prim("EVENT", "letter-check", request=rid, desk=desk, colour=colour, verdict=value_of(ref(verdict))),
-        if_(ref(verdict).eq("other"), fail(":wrong-letter-colour", request=rid, colour=colour, desk=desk))))
+        look(),
+        if_(ref(verdict).eq("other"), seq(
+            set_fluent(verdict, None), look(),
+            if_(ref(verdict).eq("other"), fail(":wrong-letter-colour", request=rid, colour=colour, desk=desk))))))
 
 
 def load_item(rid: str, item: str, description: str, colour: str | None = None, at: str | None = None) -> Node:

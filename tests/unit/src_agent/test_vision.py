@@ -144,14 +144,15 @@ def _loading(ip: Interpreter, verdict: str | None):
 
 @pytest.mark.parametrize("verdict, loaded", [("expected", True), ("none", True), (None, True), ("other", False)])
 def test_loading_looks_at_the_letter_first(verdict, loaded):
-    """`other`: letters on the desk, none of the colour asked for — nobody is asked to load one.
+    """`other` (twice): letters on the desk, none of the colour asked for — nobody is asked to load one.
     `none` (nothing seen) and no camera at all (no vision modules): the button press decides."""
     ip = Interpreter()
     speech, checks = _loading(ip, verdict)
     task = ip.run_until_complete(load_item("r1", "red-letter", "the red letter", "red", "michael-desk"))
     assert (task.status is TaskStatus.SUCCEEDED) == loaded, task.failure
     assert len(speech.events("activate")) == (1 if loaded else 0)
-    assert checks == [{"request": "r1", "desk": "michael-desk", "colour": "red", "verdict": verdict}]  # in the trace
+    looks = 2 if verdict == "other" else 1  # a verdict `other` is checked by a second look
+    assert checks == [{"request": "r1", "desk": "michael-desk", "colour": "red", "verdict": verdict}] * looks  # in the trace
     if not loaded:
         assert task.failure.keyword == ":wrong-letter-colour" and task.failure.data["desk"] == "michael-desk"
 
