@@ -167,7 +167,8 @@ def test_goto_behind_a_closed_door_fails_unreachable_and_succeeds_once_it_opens(
         assert belief()["state"] == "closed"
         assert rhino("world", "door", "A-120", "open").returncode == 0
         wait_until(lambda: belief()["state"] == "open", 30, "the door estimator to see the door open")
-        assert rec.doors["A-120"].state == "open"  # published as a change
+        # published as a change too (after an `ajar` while the door swung); the sample may still be on its way
+        wait_until(lambda: rec.doors["A-120"].state == "open", 5, "the open door to be published")
         res = goto(client, SATD.resolve_pose("michael-desk"))
         assert res.status == "succeeded", (res.reason, res.data)
         assert rec.last_truth()["collisions"] == 0, rec.collisions()
