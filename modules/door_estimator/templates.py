@@ -37,7 +37,7 @@ from maps.satd import LASER_HEIGHT, Door, SatdMap
 @dataclass(frozen=True)
 class DoorParams:
     angle_step_deg: float = 5.0  # templates at 0, 5, ..., 90 degrees
-    max_distance: float = 5.0  # m from the robot to the doorway centre: across the hallway from its far side (4.2 m)
+    max_distance: float = 4.0  # m from the robot to the doorway centre
     min_beams: int = 5  # informative, unoccluded beams needed to update a door
     informative: float = 0.10  # m: a beam is informative when its templates differ by this much
     sigma: float = 0.08  # m: template range noise (laser noise + pose error)
