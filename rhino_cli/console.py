@@ -106,19 +106,27 @@ def _subscribe(bus: Any, st: ConsoleState) -> None:
 
 
 def _poll_latched(bus: Any, st: ConsoleState, stop: threading.Event) -> None:
-    """Latched state at start (late joiner) and the SRC's fluents every two seconds."""
-    for attr, key in (("map", keys.data("map_server", "map")), ("modules", keys.data("hli", "modules")),
-                      ("plan", keys.data("src_agent", "plan")), ("requests", keys.data("src_agent", "requests"))):
-        try:
-            reply = bus.get_latched(key, Reply, timeout=1.0)
+    """Latched state (late joiner) until every piece has arrived, and the SRC's fluents every two seconds.
+
+    A latched get can time out on a loaded machine or while a module restarts, so a piece still
+    missing is asked for again on the next round rather than leaving a pane blank for good.
+    """
+    missing = {"map": keys.data("map_server", "map"), "modules": keys.data("hli", "modules"),
+               "plan": keys.data("src_agent", "plan"), "requests": keys.data("src_agent", "requests")}
+    while True:
+        for attr, key in list(missing.items()):
+            try:
+                reply = bus.get_latched(key, Reply, timeout=1.0)
+            except Unavailable:
+                continue
             with st.lock:
                 if attr == "requests":
                     st.requests = (reply.data or {}).get("requests", [])
                 else:
                     setattr(st, attr, reply.data)
-        except Unavailable:
-            pass
-    while not stop.wait(2.0):
+            del missing[attr]
+        if stop.wait(2.0):
+            return
         try:
             reply = bus.call(keys.srv("src_agent", "fluents"), {}, timeout=1.0)
             if reply.ok:
@@ -160,6 +168,8 @@ def render_map(st: ConsoleState) -> Text:
             r, c = cell(st.pose.x, st.pose.y)
             arrows = "→↗↑↖←↙↓↘"
             grid[r][c] = arrows[int(round((st.pose.theta % (2 * math.pi)) / (math.pi / 4))) % 8]
+    else:
+        grid[MAP_H // 2][:MAP_W] = list("waiting for map_server ...".center(MAP_W))
     return Text("\n".join("".join(row) for row in grid))
 
 
