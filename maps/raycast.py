@@ -53,6 +53,20 @@ class Segments:
         keep = (lo[:, 0] <= x + radius) & (hi[:, 0] >= x - radius) & (lo[:, 1] <= y + radius) & (hi[:, 1] >= y - radius)
         return Segments(self.p[keep], self.q[keep], self.label[keep])
 
+    def in_wedge(self, x: float, y: float, centre: float, lo: float, hi: float) -> "Segments":
+        """The segments that a ray from (x, y) with bearing in `centre` + [lo, hi] can hit (-pi < lo <= hi < pi).
+
+        A segment is kept when the bearing interval of its end points (relative to `centre`)
+        overlaps the wedge, or when it passes behind the origin (the interval wraps).
+        """
+        a = np.arctan2(self.p[:, 1] - y, self.p[:, 0] - x) - centre
+        b = np.arctan2(self.q[:, 1] - y, self.q[:, 0] - x) - centre
+        a = (a + np.pi) % (2 * np.pi) - np.pi
+        b = (b + np.pi) % (2 * np.pi) - np.pi
+        wraps = np.abs(a - b) > np.pi
+        keep = wraps | ((np.maximum(a, b) >= lo) & (np.minimum(a, b) <= hi))
+        return Segments(self.p[keep], self.q[keep], self.label[keep])
+
 
 def cast(origin: tuple[float, float], angles: np.ndarray, segs: Segments, max_range: float) -> tuple[np.ndarray, np.ndarray]:
     """Distances along rays from `origin` at world `angles` to the first segment hit.

@@ -37,7 +37,7 @@ from maps.satd import LASER_HEIGHT, Door, SatdMap
 @dataclass(frozen=True)
 class DoorParams:
     angle_step_deg: float = 5.0  # templates at 0, 5, ..., 90 degrees
-    max_distance: float = 4.0  # m from the robot to the doorway centre
+    max_distance: float = 5.0  # m to the doorway centre: a robot on the far side of the hallway is 4.2 m from A-120
     min_beams: int = 5  # informative, unoccluded beams needed to update a door
     informative: float = 0.10  # m: a beam is informative when its templates differ by this much
     sigma: float = 0.08  # m: template range noise (laser noise + pose error)
@@ -86,6 +86,7 @@ class DoorEstimator:
         self._states = np.array([satd.door_state(float(a)) for a in self.angles])
         self._static = Segments.from_boxes([b for b in satd.boxes() if b.seen_at(LASER_HEIGHT)])
         self.beliefs = {name: DoorBelief(self.angles, np.full(n, 1.0 / n)) for name in satd.doors}
+        self._leaf_ends = {name: np.array([d.leaf_end(float(a)) for a in self.angles]) for name, d in satd.doors.items()}
 
     # ---------------------------------------------------------------- queries
     def belief(self, door: str) -> DoorBelief:
@@ -151,28 +152,35 @@ class DoorEstimator:
     def _log_likelihood(self, door: Door, pose: tuple[float, float, float], ranges: np.ndarray,
                         angles: np.ndarray) -> tuple[np.ndarray, int]:
         """Log-likelihood of the scan for every template angle, marginalised over pose corrections."""
-        beams = self._beams_towards(door, pose, angles)
+        beams, wedge = self._beams_towards(door, pose, angles)
         if beams.size < self.p.min_beams:
             return np.zeros(self.angles.size), 0
         z = ranges[beams]
         others = self._other_leaves(door.name)
         segs = (self._static + others).near(pose[0], pose[1], self.p.max_range)
+        centre, lo, hi = wedge  # the lateral corrections move the origin: cull with a wider margin
+        spread = math.atan2(max(map(abs, self.p.lateral_offsets), default=0.0), 0.5) + math.radians(2.0)
+        segs = segs.in_wedge(pose[0], pose[1], centre, max(lo - spread, -3.1), min(hi + spread, 3.1))
         lls, used_best = [], 0
-        for dth in np.radians(self.p.heading_offsets_deg):
-            for dx in self.p.lateral_offsets:  # doorways lie in east-west walls: shift along x
-                origin = (pose[0] + dx, pose[1])
-                world = angles[beams] + pose[2] + dth
-                templates = self._templates(door, origin, world, segs)  # (n_angles, n_beams)
-                ll, used = self._compare(z, templates)
-                if used >= self.p.min_beams:  # a correction that sees no door says nothing about it
-                    lls.append(ll)
-                    used_best = max(used_best, used)
+        dths = np.radians(np.asarray(self.p.heading_offsets_deg, dtype=float))
+        for dx in self.p.lateral_offsets:  # doorways lie in east-west walls: shift along x
+            origin = (pose[0] + dx, pose[1])
+            world = (angles[beams] + pose[2])[None, :] + dths[:, None]  # (n_headings, n_beams)
+            templates = self._templates(door, origin, world.ravel(), segs).reshape(self.angles.size, *world.shape)
+            ll, used = self._compare(z, templates)
+            seen = used >= self.p.min_beams  # a correction that sees no door says nothing about it
+            lls.extend(ll[seen])
+            used_best = max(used_best, int(used.max()))
         if not lls:
             return np.zeros(self.angles.size), 0
         return logsumexp(np.array(lls), axis=0) - math.log(len(lls)), used_best
 
     def _templates(self, door: Door, origin: tuple[float, float], world: np.ndarray, segs: Segments) -> np.ndarray:
-        """Ideal ranges (n_angles, n_beams): the static scene with the leaf at each template angle."""
+        """Ideal ranges (n_angles, n_beams): the static scene with the leaf at each template angle.
+
+        Every heading correction's beams go through one `cast` call: the Python overhead of a
+        call per correction was most of a look's cost.
+        """
         static, _ = cast(origin, world, segs, self.p.max_range)
         return np.minimum(static[None, :], self._leaf_ranges(door, origin, world))
 
@@ -180,7 +188,7 @@ class DoorEstimator:
         """Distance along each beam to the leaf at every template angle (max range if missed)."""
         ox, oy = origin
         hx, hy = door.hinge
-        ends = np.array([door.leaf_end(float(a)) for a in self.angles])  # (K, 2)
+        ends = self._leaf_ends[door.name]  # (K, 2)
         sx, sy = (ends[:, 0] - hx)[:, None], (ends[:, 1] - hy)[:, None]  # leaf direction
         dx, dy = np.cos(world)[None, :], np.sin(world)[None, :]
         wx, wy = hx - ox, hy - oy
@@ -191,32 +199,34 @@ class DoorEstimator:
         hit = (np.abs(denom) > 1e-12) & (t > 1e-9) & (u >= 0.0) & (u <= 1.0) & (t <= self.p.max_range)
         return np.where(hit, t, self.p.max_range)
 
-    def _compare(self, z: np.ndarray, templates: np.ndarray) -> tuple[np.ndarray, int]:
+    def _compare(self, z: np.ndarray, templates: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Log-likelihoods (n_headings, n_angles) of beams `z` given templates (n_angles, n_headings, n_beams),
+        and the number of beams each heading correction used."""
         p = self.p
-        informative = (templates.max(axis=0) - templates.min(axis=0)) > p.informative
-        occluded = z < templates.min(axis=0) - p.occluded
-        use = informative & ~occluded
-        n = int(use.sum())
-        if n == 0:
-            return np.zeros(self.angles.size), 0
-        d = z[use][None, :] - templates[:, use]
+        lo, hi = templates.min(axis=0), templates.max(axis=0)  # (n_headings, n_beams)
+        use = ((hi - lo) > p.informative) & ~(z[None, :] < lo - p.occluded)
+        n = use.sum(axis=1)
+        d = z[None, None, :] - templates
         gauss = np.exp(-0.5 * (d / p.sigma) ** 2) / (p.sigma * math.sqrt(2 * math.pi))
-        ll = np.log((1 - p.outlier) * gauss + p.outlier / p.max_range).sum(axis=1)
-        return ll * min(1.0, p.independent_beams / n), n
+        terms = np.log((1 - p.outlier) * gauss + p.outlier / p.max_range) * use[None, :, :]
+        ll = terms.sum(axis=2).T * np.minimum(1.0, p.independent_beams / np.maximum(n, 1))[:, None]
+        return ll, n
 
-    def _beams_towards(self, door: Door, pose: tuple[float, float, float], angles: np.ndarray) -> np.ndarray:
-        """Indices of beams whose direction falls within the angular span of the door's swept area."""
+    def _beams_towards(self, door: Door, pose: tuple[float, float, float],
+                       angles: np.ndarray) -> tuple[np.ndarray, tuple[float, float, float]]:
+        """Indices of beams whose direction falls within the angular span of the door's swept area,
+        and that span as (centre bearing, lo, hi) with a margin for the pose corrections."""
         hx, hy = door.hinge
-        sweep = [door.leaf_end(float(a)) for a in np.radians(np.arange(0.0, 91.0, 15.0))]
         reg = door.doorway
-        pts = np.array([(hx, hy), *sweep, (reg.x0, reg.y0), (reg.x1, reg.y0), (reg.x0, reg.y1), (reg.x1, reg.y1)])
+        pts = np.array([(hx, hy), *self._leaf_ends[door.name][::3], (reg.x0, reg.y0), (reg.x1, reg.y0),
+                        (reg.x0, reg.y1), (reg.x1, reg.y1)])
         bearings = np.arctan2(pts[:, 1] - pose[1], pts[:, 0] - pose[0])
         centre = math.atan2(door.centre[1] - pose[1], door.centre[0] - pose[0])
         rel = (bearings - centre + math.pi) % (2 * math.pi) - math.pi
         margin = math.radians(max(self.p.heading_offsets_deg, default=0.0) + 1.0)
-        lo, hi = rel.min() - margin, rel.max() + margin
+        lo, hi = float(rel.min() - margin), float(rel.max() + margin)
         beam_rel = (angles + pose[2] - centre + math.pi) % (2 * math.pi) - math.pi
-        return np.flatnonzero((beam_rel >= lo) & (beam_rel <= hi))
+        return np.flatnonzero((beam_rel >= lo) & (beam_rel <= hi)), (centre, lo, hi)
 
     def _other_leaves(self, name: str) -> Segments:
         """The other doors' leaves at their best angle, for doors already known with confidence."""

@@ -53,6 +53,21 @@ def mailbox(person: str) -> list[dict]:
     return [m | {"body": m["body"].strip()} for m in mails]
 
 
+def replies_about(item: str, done: str) -> list[str]:
+    """The robot's replies to wolfram about `item`, once the one starting with `done` is in his Maildir.
+
+    The request turns "delivered" before the completion mail has gone through email_server and
+    the stub, so the mail is waited for rather than read at once.
+    """
+    def bodies() -> list[str]:
+        return [m["body"] for m in mailbox("wolfram") if m["sender"] == "rhino@a-wing.local" and item in m["body"]]
+    try:
+        wait_until(lambda: any(b.startswith(done) for b in bodies()), 30, f"the mail '{done} ...'", step=0.5)
+    except AssertionError as exc:
+        raise AssertionError(f"{exc}; wolfram's mailbox: {[m['subject'] + ': ' + m['body'] for m in mailbox('wolfram')]}") from None
+    return bodies()
+
+
 def requests(bus) -> list[dict]:
     return bus.call(keys.srv("src_agent", "requests"), {}, timeout=5.0).data
 
@@ -81,7 +96,7 @@ def test_a_mail_job_survives_a_killed_email_server_and_is_done_once(courier_syst
     assert (r["status"], r["source"], r["from"], r["text"], r["at"], r["to"]) == (
         "delivered", "mail", "wolfram@a-wing.local", RED, "meeting-table", "michael-desk"), r["reason"]
     assert [q["item"] for q in requests(courier_system)].count("red-letter") == 1
-    replies = [m["body"] for m in mailbox("wolfram") if m["sender"] == "rhino@a-wing.local" and "red letter" in m["body"]]
+    replies = replies_about("red letter", "I have delivered the red letter")
     assert replies.count("I will deliver the red letter on the meeting table in room A-111 to Michael's desk in room A-120.") == 1
     assert len([b for b in replies if b.startswith("I have delivered the red letter")]) == 1
 
@@ -90,6 +105,6 @@ def test_a_mail_job_survives_a_killed_language_server_and_is_done_once(courier_s
     r = mail_job(courier_system, GREEN, "nl_server", "green-book")
     assert (r["status"], r["source"], r["at"], r["to"]) == ("delivered", "mail", "librarian-desk", "hanno-desk"), r["reason"]
     assert [q["item"] for q in requests(courier_system)].count("green-book") == 1
-    replies = [m["body"] for m in mailbox("wolfram") if "green book" in m["body"]]
+    replies = replies_about("green book", "I have delivered the green book to Hanno's desk")
     assert replies.count("I will deliver the green book on the librarian's desk to Hanno's desk.") == 1
     assert len([b for b in replies if b.startswith("I have delivered the green book to Hanno's desk")]) == 1
