@@ -53,7 +53,7 @@ class WorldNode(Module):
     NAME = "world"
     OWNS_CLOCK = True
     PARAMS = {"speed": None, "scenario": None, "seed": 0, "map": "a-wing", "physics_dt": 0.02, "tick": 0.01,
-              "critical": ["localization", "colli", "door_estimator", "src_agent"], "max_lag": 0.5, "silent_after": 2.0}
+              "critical": ["localization", "colli", "door_estimator", "src_agent"], "max_lag": 0.3, "silent_after": 2.0}
 
     def setup(self) -> None:
         self.satd = SatdMap.load(self.params["map"])

@@ -522,23 +522,28 @@ class Colli(Module):
 
         `auto` is the book's Fig. 3.9 navigation plan: doorway mode near a doorway the route goes
         through, hallway mode in the hallway, office mode elsewhere. A doorway merely passed in the
-        hallway does not count, and on the way to one the speed is capped so that the robot can
-        slow down to doorway speed by the time doorway mode starts. Driving while not localized
-        (active localization's moves), the region is a guess: office mode, slow and with sonars,
-        since a doorway the belief does not know of may be right ahead.
+        hallway does not count. Driving while not localized (active localization's moves), the
+        region is a guess: office mode, slow and with sonars, since a doorway the belief does not
+        know of may be right ahead. A mode set by a client (the SRC's own Fig. 3.9 policy) is
+        taken as it is.
+
+        Whatever the mode, on the way to a doorway of the route the speed is capped so that the
+        robot can slow down to doorway speed by the time it reaches the doorway: that is braking
+        physics, not policy, and a client that switches to doorway mode only at the doorway
+        region would otherwise arrive at hallway speed.
         """
         x, y = pose[0], pose[1]
         if self.travel_mode != "auto":
-            return self.travel_mode, MODES[self.travel_mode]
-        if lost:
-            return "office", MODES["office"]
-        name = mode_for_position(self.satd, x, y, DOORWAY_RADIUS)
-        if name == "doorway":
-            door = min(self.satd.doors.values(), key=lambda d: math.hypot(x - d.centre[0], y - d.centre[1]))
-            if door.name in g.route_doors:
-                return name, MODES[name]
-            region = self.satd.region_at(x, y)
-            name = "hallway" if region is not None and region.kind in ("hallway", "doorway") else "office"
+            name = self.travel_mode
+        elif lost:
+            name = "office"
+        else:
+            name = mode_for_position(self.satd, x, y, DOORWAY_RADIUS)
+            if name == "doorway":
+                door = min(self.satd.doors.values(), key=lambda d: math.hypot(x - d.centre[0], y - d.centre[1]))
+                if door.name not in g.route_doors:
+                    region = self.satd.region_at(x, y)
+                    name = "hallway" if region is not None and region.kind in ("hallway", "doorway") else "office"
         mode = MODES[name]
         ahead = [math.hypot(x - self.satd.doors[d].centre[0], y - self.satd.doors[d].centre[1]) for d in g.route_doors]
         if ahead and name != "doorway":
