@@ -230,8 +230,9 @@ def _running_tasks(tree: str) -> list[str]:
                 return True
         return False
 
-    leaves = [head for i, (_d, status, head) in enumerate(rows) if status == "running" and not running_below(i)]
-    return [f"▶ {head}" for head in reversed(leaves)]
+    leaves = [(depth, head) for i, (depth, status, head) in enumerate(rows) if status == "running" and not running_below(i)]
+    leaves.sort(key=lambda leaf: -leaf[0])  # stable: the deepest (the work of the moment) before standing waits
+    return [f"▶ {head}" for _depth, head in leaves]
 
 
 def console(duration: float | None = None) -> int:

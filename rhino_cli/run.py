@@ -27,6 +27,7 @@ from tcx.messages import Clock, Reply, SrcEvent, Truth, WorldEvent
 
 POLL = 0.5  # wall s between end-condition checks (the harness, not the robot)
 UP_TIMEOUT = 60.0  # wall s for every module to come up: a loaded machine starts slowly
+WORLD_LOG_KINDS = ("heard", "item-moved", "collision", "kidnap")  # world events the report keeps, with the true pose
 HAND_OVER_TRIES = 60  # a request the SRC did not answer (killed, restarting) is offered again each wall second
 
 
@@ -44,6 +45,7 @@ class Harness:
         self.clock: Clock | None = None
         self.errors: list[str] = []
         self.mail_seen: list[dict[str, Any]] = []  # the robot's mail as it goes out (for replies)
+        self.world_log: list[dict[str, Any]] = []  # ground truth of what happened to the robot (for the report)
         self.lock = threading.Lock()
         self.bus.subscribe(keys.WORLD_EVENTS, WorldEvent, self._on_world_event)
         self.bus.subscribe(keys.WORLD_TRUTH, Truth, self._on_truth)
@@ -70,6 +72,11 @@ class Harness:
 
     def _on_world_event(self, ev: WorldEvent, _key: str) -> None:
         d = ev.data
+        if ev.kind in WORLD_LOG_KINDS:
+            with self.lock:
+                where = {"robot_pose": self.truth.get("pose"), "robot_room": self.truth.get("room")}
+                self.world_log.append({"t": round(ev.t, 2), "kind": ev.kind, **where,
+                                       **{k: v for k, v in d.items() if k not in ("t", "kind")}})
         if not ev.kind.startswith("scenario-") or d.get("index") in self.seen:
             return
         self.seen.add(d.get("index"))
@@ -189,6 +196,7 @@ def run(path: str, speed: float | None, as_json: bool, seed: int | None, inproc:
             world = client.bus.call(keys.srv("world", "info"), {}).data
             truth = h.truth
             truth_log = h.truth_log
+            world_log = list(h.world_log)
     finally:
         launch.down()
     wall = time.monotonic() - wall0
@@ -201,8 +209,8 @@ def run(path: str, speed: float | None, as_json: bool, seed: int | None, inproc:
         "achieved_speed": round(world["t"] / max(wall, 1e-6), 2), "requests": requests, "events": events,
         "mail_out": [{k: e.get(k) for k in ("t", "to", "subject", "body")} for e in events or [] if e["kind"] == "mail-sent"],
         "harness_errors": h.errors,
-        "robot": {"distance": truth.get("distance"), "collisions": truth.get("collisions"), "final_pose": truth.get("pose"),
-                  "collision_log": world.get("collisions", [])},
+        "world_log": world_log,
+        "robot": {"distance": truth.get("distance"), "collisions": truth.get("collisions"), "final_pose": truth.get("pose")},
         "modules": {"restarts": {n: m["restarts"] for n, m in modules.items() if m.get("restarts")},
                     "down_seconds": {n: m["down_seconds"] for n, m in modules.items() if m.get("down_seconds")}},
         "items": truth.get("items", {}),

@@ -28,18 +28,29 @@ def _wrap(a: float) -> float:
 
 
 class SynchroBase:
-    """Commanded and current velocities of the base (m/s, rad/s)."""
+    """Commanded and current velocities of the base (m/s, rad/s).
+
+    The base has its own watchdog: a command older than `WATCHDOG` s of its clock is dropped and
+    the base brakes. base_server's dead-man (0.5 s) is the usual stop; this one holds when the
+    whole machine is starved and base_server itself falls silent — the robot must not drive on
+    blind at hallway speed into a wall.
+    """
+
+    WATCHDOG = 0.75  # s without a command before the base brakes by itself
 
     def __init__(self) -> None:
         self.v_cmd = 0.0
         self.w_cmd = 0.0
         self.v = 0.0
         self.w = 0.0
+        self.since_command = 0.0
+        self.watchdog_trips = 0
 
     def command(self, v: float, w: float) -> None:
         """Set the target velocities, clamped to the B21's limits; non-finite values mean stop."""
         self.v_cmd = _clamp(v, b21.MAX_SPEED) if math.isfinite(v) else 0.0
         self.w_cmd = _clamp(w, b21.MAX_TURN_RATE) if math.isfinite(w) else 0.0
+        self.since_command = 0.0
 
     def halt(self) -> None:
         """Bumper stop: drop the translational command (the caller must command again)."""
@@ -47,6 +58,10 @@ class SynchroBase:
 
     def advance(self, h: float, v_actual: float, powered: bool = True) -> tuple[float, float]:
         """New (v, w) for a substep of `h` s, starting from the physically achieved speed."""
+        self.since_command += h
+        if self.since_command > self.WATCHDOG and (self.v_cmd or self.w_cmd):
+            self.v_cmd = self.w_cmd = 0.0
+            self.watchdog_trips += 1
         v_target, w_target = (self.v_cmd, self.w_cmd) if powered else (0.0, 0.0)
         v0 = _clamp(v_actual, b21.MAX_SPEED)
         self.v = _clamp(v0 + _clamp(v_target - v0, b21.MAX_ACCEL * h), b21.MAX_SPEED)

@@ -206,7 +206,7 @@ class WorldNode(Module):
     def _info_service(self) -> dict[str, Any]:
         return {"t": self.world.t, "speed": self.speed, "achieved": self.achieved, "paused": self.paused,
                 "held_for": self.lagging(), "held_seconds": self.held,
-                "clock_of_day": self.world.clock_of_day(self.world.t), "collisions": self.world.collisions[-50:]}
+                "clock_of_day": self.world.clock_of_day(self.world.t)}
 
     def info(self) -> dict[str, Any]:
         return {"t": round(self.world.t, 3), "speed": self.speed, "achieved": round(self.achieved, 2),

@@ -37,7 +37,7 @@ def test_fig_1_3_b_the_failed_delivery_is_completed_as_an_opportunity():
         < i(("deliver", "r2")), order
     assert {q["id"]: q["status"] for q in r["requests"]} == {"r1": "delivered", "r2": "delivered"}
     assert r["items"] == {"red-letter": "michael-desk", "green-book": "jan-desk"}  # ground truth agrees
-    assert r["robot"]["collisions"] == 0, r["robot"]["collision_log"]
+    assert r["robot"]["collisions"] == 0, [e for e in r["world_log"] if e["kind"] == "collision"]
     assert r["same_colour_letters_on_board"] == 0
 
 
@@ -48,7 +48,7 @@ def test_fig_1_3_c_the_red_letter_fails_after_the_green_book_and_the_robot_parks
     assert status["r2"]["status"] == "delivered" and status["r1"]["status"] == "failed" and "A-120" in status["r1"]["reason"]
     assert r["items"]["green-book"] == "jan-desk" and r["items"]["red-letter"] == "robot"
     assert [e["kind"] for e in r["events"]][-1] == "parked"
-    assert r["robot"]["collisions"] == 0, r["robot"]["collision_log"]
+    assert r["robot"]["collisions"] == 0, [e for e in r["world_log"] if e["kind"] == "collision"]
 
 
 def carrying(result: dict) -> dict[str, tuple[float, float]]:
@@ -71,7 +71,7 @@ def test_chapter_6_1_4_three_requests_and_the_a113_opportunity_taken_when_passin
     seen_open = [e["t"] for e in ev if e["kind"] == "door-detected" and e["door"] == "A-113" and e["open"]]
     assert taken["request"] == "r1" and any(0 <= taken["t"] - t < 2.0 for t in seen_open)  # taken when it saw the door open
     assert next(e["t"] for e in ev if e["kind"] == "request-received" and e["request"] == "r3") < taken["t"]
-    assert r["robot"]["collisions"] == 0, r["robot"]["collision_log"]
+    assert r["robot"]["collisions"] == 0, [e for e in r["world_log"] if e["kind"] == "collision"]
     assert r["same_colour_letters_on_board"] == 0
 
 
@@ -86,7 +86,7 @@ def test_chapter_6_1_5_schedule_debugging_keeps_two_yellow_letters_apart():
     (a0, a1), (b0, b1) = carrying(r)["r1"], carrying(r)["r2"]
     assert a1 <= b0 or b1 <= a0  # never both on board
     assert r["same_colour_letters_on_board"] == 0  # ground truth over the whole run
-    assert r["robot"]["collisions"] == 0, r["robot"]["collision_log"]
+    assert r["robot"]["collisions"] == 0, [e for e in r["world_log"] if e["kind"] == "collision"]
 
 
 @pytest.mark.slow
@@ -99,4 +99,4 @@ def test_chapter_6_4_4_turned_by_70_degrees_the_robot_relocalizes_and_completes_
     assert 60 <= start < end
     assert [q["status"] for q in r["requests"]] == ["delivered"] and r["items"] == {"blue-letter": "hanno-desk"}
     assert next(e["t"] for e in ev if e["kind"] == "deliver") > end
-    assert r["robot"]["collisions"] == 0, r["robot"]["collision_log"]
+    assert r["robot"]["collisions"] == 0, [e for e in r["world_log"] if e["kind"] == "collision"]

@@ -26,7 +26,7 @@ def screen(st: ConsoleState) -> list[str]:
 
 
 def test_the_innermost_running_tasks_come_first():
-    assert _running_tasks(TREE) == ["▶ (CHECK-DOORS)", "▶ (GO-TO (LOCATION MICHAEL-DESK))"]
+    assert _running_tasks(TREE) == ["▶ (GO-TO (LOCATION MICHAEL-DESK))", "▶ (CHECK-DOORS)"]  # deepest first
     assert _running_tasks("") == []
 
 

@@ -48,6 +48,14 @@ def turn_to(world: World, heading: float, timeout: float = 20.0, dt: float = 0.0
     return False
 
 
+def hold_command(world: World, v: float, w: float, seconds: float, dt: float = 0.05) -> None:
+    """Command (v, w) at every step for `seconds`, as a controller does (the base's watchdog
+    drops a command that is not repeated)."""
+    for _ in range(int(round(seconds / dt))):
+        world.set_base_command(v, w)
+        world.step(dt)
+
+
 def settle(world: World, seconds: float, dt: float = 0.05) -> None:
     world.set_base_command(0.0, 0.0)
     for _ in range(int(round(seconds / dt))):

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from maps import b21
-from tests.unit.world.driving import settle
+from tests.unit.world.driving import hold_command, settle
 from world.battery import DRIVE_DRAIN, IDLE_DRAIN
 
 
@@ -16,9 +16,7 @@ def test_battery_drains_with_time_and_motion(make_world):
     settle(idle, 100.0)
     assert idle.battery() == (pytest.approx(1.0 - 100 * IDLE_DRAIN), False)
     moving = make_world("name: t\nrobot: {pose: [10.0, 10.6, 0]}\n")
-    moving.set_base_command(0.5, 0.0)
-    for _ in range(200):
-        moving.step(0.05)
+    hold_command(moving, 0.5, 0.0, 10.0)
     assert moving.battery()[0] == pytest.approx(1.0 - 10 * IDLE_DRAIN - moving.distance * DRIVE_DRAIN)
     hours_of_driving = 1.0 / (IDLE_DRAIN + 0.5 * DRIVE_DRAIN) / 3600
     assert 1.5 < hours_of_driving < 2.5

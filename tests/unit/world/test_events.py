@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from tests.unit.world.driving import drive_to, settle
+from tests.unit.world.driving import drive_to, hold_command, settle
 from world.scenario import KillAction, MailAction, RequestAction
 
 SCENARIO = """
@@ -66,10 +66,7 @@ def test_clock_of_day_follows_the_scenario_clock(make_world):
 
 def test_truth_snapshot(make_world):
     w = make_world("name: t\nrobot: {pose: [20.0, 10.6, 90]}\nitems:\n  - {id: a, kind: book, color: blue, at: jan-desk}\n")
-    w.set_base_command(0.5, 0.0)
-    settle_t = 2.0
-    for _ in range(int(settle_t / 0.05)):
-        w.step(0.05)
+    hold_command(w, 0.5, 0.0, 2.0)
     snap = w.truth()
     assert snap["t"] == pytest.approx(2.0)
     assert snap["pose"][2] == pytest.approx(90.0)
