@@ -9,7 +9,10 @@
             (wait-for SHUTDOWN?)))))
 
 The stabilizers take WHEELS with a high priority: the active primary is interrupted, the
-robot relocalizes or recharges, and the primary resumes. The adaptors are primitives that
+robot relocalizes or recharges, and the primary resumes. They wait while somebody hands an item
+over (BUTTONS held): a standing robot loses nothing by being lost for a minute, but driving
+off would evaporate the wait for the button press, and the person's answer would be lost while
+the item is already in the container. The adaptors are primitives that
 revise the running plan (`revise_running` / `swap_named`): every revision is in the trace.
 """
 
@@ -25,10 +28,10 @@ RECHARGE_PRIORITY = 40
 
 
 def stabilizers() -> Node:
-    relocalize = whenever(ref("LOST?"), with_valve("WHEELS", seq(
+    relocalize = whenever(ref("LOST?") & ref("BUTTONS-FREE?"), with_valve("WHEELS", seq(
         prim("EVENT", "relocalize-start"), _guarded("RELOCALIZE", pm_call("ACTIVE-LOCALIZE")), prim("EVENT", "relocalize-end")),
         priority=RELOCALIZE_PRIORITY))
-    recharge = whenever(ref("BATTERY-LOW?"), with_valve("WHEELS", seq(
+    recharge = whenever(ref("BATTERY-LOW?") & ref("BUTTONS-FREE?"), with_valve("WHEELS", seq(
         prim("EVENT", "battery-reload"), at_location("parking", wait_for(ref("BATTERY-FULL?"))), prim("EVENT", "battery-full")),
         priority=RECHARGE_PRIORITY))
     return par(relocalize, recharge)
