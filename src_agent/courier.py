@@ -16,6 +16,7 @@ from typing import Any, Callable
 from src_agent.adaptors.ppsd import ScheduleDebugger
 from src_agent.adaptors.scheduler import Step, generate_schedule
 from src_agent.knowledge import HALLWAY_Y, MapKnowledge
+from src_agent.plans.loading import handover_key
 from src_agent.plans.navigation import achieve_loc
 from src_agent.plans.top_level import active_primaries, office_courier, opportunistic_primaries
 from src_agent.requests import Request, parse_request
@@ -108,7 +109,7 @@ class Courier:
             "P-1-REQUESTS": self._p1_requests, "P-3-ASSUMPTIONS": self._p3_assumptions,
             "CLOSED-DOOR-TACTICS": self._closed_door_tactics, "REPORT-CLOSED-DOOR": self._report_closed_door,
             "NAV-TROUBLE": self._nav_trouble, "UPDATE-CONTAINER": self._update_container,
-            "EMPTY-CONTAINER": self._empty_container, "PICKED-UP": self._picked_up, "DELIVERED": self._delivered,
+            "EMPTY-CONTAINER": self._empty_container, "HANDOVER-BEGIN": self._handover_begin, "HANDOVER-END": self._handover_end, "PICKED-UP": self._picked_up, "DELIVERED": self._delivered,
             "OPPORTUNITY-TAKEN": self._opportunity_taken, "GIVE-UP-IF-WAITING": self._give_up,
             "PARKED": self._parked, "ADAPTOR-FAILED": lambda ctx, name, failure: self.trace(
                 "failure", adaptor=name, reason=getattr(failure, "description", str(failure))), "NAV-GOAL": self._nav_goal, "DELIVERY-FAILED": self._delivery_failed, "EVENT": lambda ctx, kind, **data: self.trace(kind, **data),
@@ -363,6 +364,21 @@ class Courier:
         if same:
             raise PlanFailure(Failure("carrying two identical letters", {"requests": [rid, *same]}))
 
+    def _handover_begin(self, ctx: Any, rid: str, act: str) -> None:
+        """The time a load or unload of `rid` first asked somebody (kept, and journaled, until
+        the handover ends): a press made since then answers it, even one made while this
+        controller was dead and restarting."""
+        key = handover_key(rid, act)
+        if self.ip.state.get(key) is None:
+            self.ip.state.set(key, self.ip.now, self.ip.now)
+            self.journal({"type": "state", "key": key, "value": self.ip.now})
+
+    def _handover_end(self, ctx: Any, rid: str, act: str) -> None:
+        key = handover_key(rid, act)
+        if self.ip.state.get(key) is not None:
+            self.ip.state.set(key, None, self.ip.now)
+            self.journal({"type": "state", "key": key, "value": None})
+
     def _empty_container(self, ctx: Any, rid: str) -> None:
         self.container.pop(rid, None)
         self.journal({"type": "container", "container": self.container})
@@ -418,6 +434,8 @@ class Courier:
             keyword = getattr(failure, "description", str(failure))
             r.status, r.reason = "failed", keyword.lstrip(":")
             self._save(r)
+            for act in ("load", "unload"):
+                self._handover_end(ctx, rid, act)
             self.trace("failure", request=rid, reason=r.reason, data={k: str(v) for k, v in (getattr(failure, "data", {}) or {}).items()})
             self.ip.fluents["NEW-REQUEST?"].set(True)  # P-1 takes the ended request out of the schedule
 

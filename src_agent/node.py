@@ -142,7 +142,8 @@ class SrcAgent(Module):
             ServiceProcessModule("SET-TRAVEL-MODE", bus, keys.srv("colli", "set_travel_mode"), lambda p: {"mode": p["mode"]}),
             ServiceProcessModule("EXECUTE-SPEECH-ACT", bus, keys.srv("speech_server", "say"), lambda p: {"text": p["text"], "act": p.get("act")}),
             ActionProcessModule("WAIT-BUTTON", bus, "buttons_server", "wait_press",
-                                lambda p: {"colours": [], "timeout": float(p.get("timeout", 30.0))},
+                                lambda p: {"colours": [], "timeout": float(p.get("timeout", 30.0))}
+                                | ({"since": float(p["since"])} if p.get("since") is not None else {}),
                                 result={"colour": "PRESSED-BUTTON"}),
             *vision_process_modules(bus),  # GRAB-IMAGE, PROCESS-IMAGE, ... over Recipe
         ):

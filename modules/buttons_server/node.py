@@ -1,12 +1,15 @@
 """The buttons server process.
 
 `srv/light` {colour, mode: off|on|blink}; presses are published on `press`; the action
-`act/wait_press` {colours, timeout} succeeds with the colour pressed, or fails with
-`timeout` after `timeout` sim seconds.
+`act/wait_press` {colours, timeout, since} succeeds with the colour pressed, or fails with
+`timeout` after `timeout` sim seconds. With `since` (sim time) a press already made after it
+counts: a controller that restarted while somebody answered it asks with the time it first
+asked, and learns that the press it missed was made.
 """
 
 from __future__ import annotations
 
+from collections import deque
 from typing import Any
 
 from maps.b21 import BUTTONS
@@ -17,6 +20,7 @@ from tcx.module import Module
 
 PRESS = keys.data("buttons_server", "press")
 MODES = ("off", "on", "blink")
+HISTORY = 32  # presses remembered for `since`
 
 
 class ButtonsServer(Module):
@@ -27,6 +31,7 @@ class ButtonsServer(Module):
     def setup(self) -> None:
         self.lights = {c: "off" for c in BUTTONS}
         self.presses = 0
+        self.history: deque[tuple[float, str]] = deque(maxlen=HISTORY)
         self.waiting: dict[str, tuple[GoalHandle, set[str]]] = {}
         self.bus.serve(keys.srv(self.NAME, "light"), self._light)
         self.bus.subscribe(keys.HW_BUTTON_PRESS, ButtonPress, self._on_press)
@@ -47,6 +52,7 @@ class ButtonsServer(Module):
             self.bus.count_malformed(keys.HW_BUTTON_PRESS, ValueError(f"unknown button {msg.colour!r}"))
             return
         self.presses += 1
+        self.history.append((float(msg.t), msg.colour))
         self.bus.publish(PRESS, msg)
         for goal_id, (handle, colours) in list(self.waiting.items()):
             if not colours or msg.colour in colours:
@@ -58,6 +64,14 @@ class ButtonsServer(Module):
         if colours - set(BUTTONS):
             raise ValueError(f"unknown buttons {sorted(colours - set(BUTTONS))}")
         timeout = float(handle.args.get("timeout", 60.0))
+        since = handle.args.get("since")
+        if since is not None:
+            if isinstance(since, bool) or not isinstance(since, (int, float)):
+                raise ValueError(f"since must be a sim time in seconds, not {since!r}")
+            made = next(((t, c) for t, c in self.history if t > since and (not colours or c in colours)), None)
+            if made is not None:
+                handle.succeed(colour=made[1], t=made[0])
+                return
         self.waiting[handle.goal_id] = (handle, colours)
         deadline = self.clock.now() + timeout
         self._arm_timeout(handle, deadline)

@@ -11,11 +11,16 @@ up (CHECK-LETTER-COLOUR, `src_agent.vision.plans`): letters seen there, none of 
 fail the loading with :wrong-letter-colour before anybody is asked (after a second look that
 agrees: one image can mislead). When the camera cannot tell
 (no letter in view, Recipe or the camera unavailable), the button press decides as before.
+
+A handover remembers when it first asked (HANDOVER-BEGIN, journaled execution state): every wait
+for the press counts a press made since then. A controller that died while the person answered
+restarts, asks again with that time, and learns from buttons_server that the answer was given —
+instead of failing "nobody unloaded" with the letter already on the desk.
 """
 
 from __future__ import annotations
 
-from src_agent.rpl import (Node, fail, if_, n_times, no_op, not_, par, pm_call, prim, ref, seq, set_fluent,
+from src_agent.rpl import (Node, exec_state, fail, if_, n_times, no_op, not_, par, pm_call, prim, ref, seq, set_fluent,
                            value_of, with_failure_handler, with_local_fluents, with_valve)
 from src_agent.vision.plans import check_letter
 
@@ -23,16 +28,24 @@ RESPONSE_WAIT = 30.0  # sim s to wait for a button press after asking
 ASKS = 2
 
 
-def _ask_and_wait(text: str, act: dict, done: str) -> Node:
+def handover_key(rid: str, act: str) -> str:
+    """The execution-state key holding when the `act` (load | unload) of request `rid` first asked."""
+    return f"{rid}/{act}-asked-at"
+
+
+def _ask_and_wait(rid: str, text: str, act: dict, done: str) -> Node:
     """Ask, at most ASKS times, until a button is pressed. The robot listens for the press while
     it speaks (both in parallel, the wait started first): a quick answer must not fall between
-    the end of the speech act and the start of the wait."""
-    return n_times(ASKS,
-                   with_failure_handler(
-                       par(seq(pm_call("WAIT-BUTTON", timeout=RESPONSE_WAIT), set_fluent(done, True)),
-                           pm_call("EXECUTE-SPEECH-ACT", channel=":SOUND", text=text, act=act)),
-                       no_op(), catch=":timeout"),
-                   until=ref(done))
+    the end of the speech act and the start of the wait. A press made since the handover first
+    asked counts (see the module docstring)."""
+    since = value_of(exec_state(handover_key(rid, act["act"])))
+    return seq(prim("HANDOVER-BEGIN", rid, act["act"]), n_times(ASKS,
+               with_failure_handler(
+                   par(seq(pm_call("WAIT-BUTTON", timeout=RESPONSE_WAIT, since=since), set_fluent(done, True)),
+                       pm_call("EXECUTE-SPEECH-ACT", channel=":SOUND", text=text, act=act)),
+                   no_op(), catch=":timeout"),
+               until=ref(done)),
+               prim("HANDOVER-END", rid, act["act"]))
 
 
 def look_at_letter(rid: str, desk: str, colour: str) -> Node:
@@ -61,7 +74,7 @@ def load_item(rid: str, item: str, description: str, colour: str | None = None, 
     look = [look_at_letter(rid, at, colour)] if colour and at else []
     return with_valve("BUTTONS", with_local_fluents([(done, False)], seq(
         *look,
-        _ask_and_wait(text, {"act": "load", "item": item}, done),
+        _ask_and_wait(rid, text, {"act": "load", "item": item}, done),
         if_(not_(ref(done)), fail(":nobody-loaded-a-letter", request=rid)),
         prim("UPDATE-CONTAINER", rid, value_of(ref("PRESSED-BUTTON"))))))
 
@@ -71,6 +84,6 @@ def unload_item(rid: str, item: str, description: str, to: str) -> Node:
     done = "button-pressed?"
     text = f"Hello, I have {description} for you. Please take it out of my container, put it on the {to.replace('-', ' ')} and press a button."
     return with_valve("BUTTONS", with_local_fluents([(done, False)], seq(
-        _ask_and_wait(text, {"act": "unload", "item": item, "to": to}, done),
+        _ask_and_wait(rid, text, {"act": "unload", "item": item, "to": to}, done),
         if_(not_(ref(done)), fail(":nobody-unloaded", request=rid)),
         prim("EMPTY-CONTAINER", rid))))

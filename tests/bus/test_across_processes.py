@@ -85,6 +85,23 @@ def test_action_goal_accepted_then_succeeds_times_out_or_is_cancelled(modules, t
     assert results["cancel"].status == "cancelled"
 
 
+def test_a_press_made_since_the_asking_counts_for_a_controller_that_restarted(modules, test_bus):
+    """The SRC died while somebody answered it: its new life asks with the time it first asked."""
+    wait_alive(test_bus, ["buttons_server"])
+    client = ActionClient(test_bus, "buttons_server", "wait_press")
+    time.sleep(0.3)
+    test_bus.publish(keys.HW_BUTTON_PRESS, ButtonPress(50.0, "green"))
+    time.sleep(0.3)
+    results: list = []
+    got = threading.Event()
+    for since in (49.0, 51.0):
+        client.send_goal({"colours": [], "timeout": 0.5, "since": since}, lambda r: (results.append(r), got.set()))
+        assert got.wait(5.0)
+        got.clear()
+    assert results[0].status == "succeeded" and results[0].data == {"colour": "green", "t": 50.0}
+    assert results[1].status == "failed" and results[1].reason == "timeout"  # older than the asking: not an answer
+
+
 def test_rejected_goal_reports_the_reason(modules, test_bus):
     wait_alive(test_bus, ["buttons_server"])
     client = ActionClient(test_bus, "buttons_server", "wait_press")

@@ -72,7 +72,20 @@ class CourierRun:
             with self.lock:
                 kinds = [e.kind for e in self.trace]
             return len(self.delivered()) >= n and "parked" in kinds[max(i for i, k in enumerate(kinds) if k == "deliver"):]
-        wait_until(done, wall, f"{n} deliveries and the robot parked", step=0.5)
+        try:
+            wait_until(done, wall, f"{n} deliveries and the robot parked", step=0.5)
+        except AssertionError as exc:
+            raise AssertionError(f"{exc}\n{self.story()}") from None
+
+    def story(self) -> str:
+        """What happened, for a failing test: the world's ground truth (speech heard, items moved,
+        collisions, with the robot's true pose) and the SRC's navigation and failure events."""
+        with self.lock:
+            trace = [f"  src t={e.t:7.1f} {e.kind} {json.dumps(e.data)[:150]}" for e in self.trace
+                     if e.kind in ("nav-start", "nav-end", "failure", "relocalize-start", "relocalize-end", "pickup", "deliver")]
+        world = [f"  world t={e['t']:7.1f} {e['kind']} {e.get('robot_room')} {e.get('robot_pose')} "
+                 f"{e.get('person') or e.get('item') or e.get('object') or ''}" for e in self.harness.world_log]
+        return "\n".join(["world ground truth:", *world, "SRC trace:", *trace[-40:]])
 
     def item_arrivals(self, goal: dict[str, str]) -> Counter:
         """How often each item arrived at its destination (`goal`: item -> furniture) in the ground truth."""

@@ -18,6 +18,7 @@ import time
 
 import pytest
 
+from rhino_cli import launch
 from tests.integration.faults_support import CourierRun, Pane, robot_x, start_chaos, stop_chaos
 from tests.support import ROOT, rhino, wait_until
 
@@ -89,6 +90,26 @@ def test_fig_1_3_a_survives_kills_of_colli_planner_localization_and_the_src():
         last = max(e.t for e in run.events("deliver"))
         assert summary["kills"] == 4 and sum(k["t"] < last for k in summary["log"]) >= 2  # spread over the deliveries
         assert_all_back(run, summary)
+    finally:
+        run.close()
+
+
+def test_an_src_killed_while_the_person_answers_knows_on_restart_that_the_letter_was_taken():
+    """SIGKILL the SRC the moment Michael hears the unload request: he takes the letter and presses
+    the button while no controller listens. The restarted SRC asks with the journaled time of
+    its first asking, buttons_server says the press was made, and the red letter counts as
+    delivered once — not "nobody-unloaded" with the letter on his desk."""
+    run = CourierRun(FIG_1_3_A, SPEED)
+    try:
+        def asked_to_unload() -> bool:
+            return any(e["kind"] == "heard" and e.get("person") == "michael" and (e.get("act") or {}).get("act") == "unload"
+                       for e in list(run.harness.world_log))
+        wait_until(asked_to_unload, 200, "Michael to be asked to take the red letter", step=0.05)
+        assert launch.kill("src_agent") == 0
+        run.wait_delivered(len(REQUESTS), wall=240)
+        assert_delivered_exactly_once(run, REQUESTS)
+        unloads = [e for e in run.harness.world_log if e["kind"] == "item-moved" and e["item"] == "red-letter" and e["to"] == "michael-desk"]
+        assert len(unloads) == 1 and unloads[0]["by"] == "michael"
     finally:
         run.close()
 

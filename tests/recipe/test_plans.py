@@ -142,6 +142,8 @@ def _loading_world(ip: Interpreter) -> SimulatedProcessModule:
     ip.register_process_module(speech)
     ip.register_process_module(SimulatedProcessModule("WAIT-BUTTON", 0.1, effect=lambda a: ip.fluents["PRESSED-BUTTON"].set("red")))
     ip.register_primitive("UPDATE-CONTAINER", lambda ctx, rid, colour: None)
+    for name in ("HANDOVER-BEGIN", "HANDOVER-END"):
+        ip.register_primitive(name, lambda ctx, rid, act: None)
     ip.register_primitive("EVENT", lambda ctx, kind, **data: None)
     return speech
 

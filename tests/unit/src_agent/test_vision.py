@@ -131,6 +131,8 @@ def _loading(ip: Interpreter, verdict: str | None):
     ip.register_process_module(speech)
     ip.register_process_module(SimulatedProcessModule("WAIT-BUTTON", 5.0, effect=lambda a: ip.fluents["PRESSED-BUTTON"].set("red")))
     ip.register_primitive("UPDATE-CONTAINER", lambda ctx, rid, colour: None)
+    for name in ("HANDOVER-BEGIN", "HANDOVER-END"):
+        ip.register_primitive(name, lambda ctx, rid, act: None)
     checks: list[dict] = []
     ip.register_primitive("EVENT", lambda ctx, kind, **data: checks.append(data) if kind == "letter-check" else None)
     if verdict is not None:
