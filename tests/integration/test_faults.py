@@ -34,19 +34,26 @@ MAIL_MODULES = ("email_server", "nl_server")  # their faults are run on the requ
 @pytest.fixture()
 def courier(request):
     by_mail = request.node.callspec.params.get("module") in MAIL_MODULES
+    before = {m["id"] for m in wolframs_mail()}  # the Maildir outlives earlier systems of the session
     run = CourierRun(FIG_1_3_A_MAIL if by_mail else FIG_1_3_A, SPEED)
+    run.mail_before = before
     yield run
     run.close()
 
 
+def wolframs_mail() -> list[dict]:
+    res = rhino("mail", "inbox", "wolfram", "--json")
+    return json.loads(res.stdout) if res.returncode == 0 else []
+
+
 def assert_no_mail_lost_or_doubled(run: CourierRun) -> None:
-    """The robot's mail to Wolfram (acknowledgements, reports) is in his mailbox once each."""
+    """The robot's mail to Wolfram (acknowledgements, reports) of this run is in his mailbox once
+    each. Maildirs are durable across `rhino up`: the mail of earlier runs is left out."""
     sent = sorted(e.data["subject"] for e in run.events("mail-sent") if "wolfram" in e.data["to"])
     assert len(sent) >= 2  # at least one answer per mailed request
 
     def inbox() -> list[str]:
-        res = rhino("mail", "inbox", "wolfram", "--json")
-        return sorted(m["subject"] for m in json.loads(res.stdout)) if res.returncode == 0 else []
+        return sorted(m["subject"] for m in wolframs_mail() if m["id"] not in run.mail_before)
     seen: list[list[str]] = [[]]
     try:
         wait_until(lambda: (seen.append(inbox()) or seen[-1]) == sent, 20, f"wolfram's mailbox to hold {sent}", step=0.5)
