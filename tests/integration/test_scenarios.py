@@ -25,7 +25,6 @@ def key_events(result: dict) -> list[tuple[str, str | None]]:
     return out
 
 
-@pytest.mark.slow  # 82-108 s wall; in 3 of 3 runs the door estimator missed A-120 open while passing (the red letter then waits for the last door check)
 def test_fig_1_3_b_the_failed_delivery_is_completed_as_an_opportunity():
     r = run("fig-1-3-b")
     assert r["ok"] and r["end"] == "idle"
