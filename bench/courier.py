@@ -92,6 +92,7 @@ def _run_system(scn: dict, adaptive: bool, tmp: Path) -> dict:
             "false_delivered": sum(r["status"] == "delivered" and items.get(r["item"]) != r["to"] for r in reqs),
             "same_colour_on_board": res.get("same_colour_letters_on_board", 0),
             "collisions": (res.get("robot") or {}).get("collisions"), "tour_time": res.get("sim_time") or 0.0,
+            "collision_log": [e for e in res.get("world_log") or [] if e.get("kind") == "collision"],
             "not_delivered": {r["id"]: f"{r['status']}: {r['reason']}" for r in reqs if r["status"] != "delivered"}}
 
 
