@@ -82,7 +82,7 @@ def cast(origin: tuple[float, float], angles: np.ndarray, segs: Segments, max_ra
     s = segs.q - segs.p  # (M, 2)
     w = segs.p - o  # (M, 2)
     denom = d[:, 0:1] * s[None, :, 1] - d[:, 1:2] * s[None, :, 0]  # cross(d, s): (N, M)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # near-parallel rays: huge t, filtered below
         t = (w[None, :, 0] * s[None, :, 1] - w[None, :, 1] * s[None, :, 0]) / denom
         u = (w[None, :, 0] * d[:, 1:2] - w[None, :, 1] * d[:, 0:1]) / denom
     valid = (np.abs(denom) > 1e-12) & (t > 1e-9) & (u >= 0.0) & (u <= 1.0)

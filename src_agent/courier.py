@@ -109,7 +109,8 @@ class Courier:
             "P-1-REQUESTS": self._p1_requests, "P-3-ASSUMPTIONS": self._p3_assumptions,
             "CLOSED-DOOR-TACTICS": self._closed_door_tactics, "REPORT-CLOSED-DOOR": self._report_closed_door,
             "NAV-TROUBLE": self._nav_trouble, "UPDATE-CONTAINER": self._update_container,
-            "EMPTY-CONTAINER": self._empty_container, "HANDOVER-BEGIN": self._handover_begin, "HANDOVER-END": self._handover_end, "PICKED-UP": self._picked_up, "DELIVERED": self._delivered,
+            "EMPTY-CONTAINER": self._empty_container, "PICKED-UP": self._picked_up, "DELIVERED": self._delivered,
+            "HANDOVER-BEGIN": self._handover_begin, "HANDOVER-END": self._handover_end,
             "OPPORTUNITY-TAKEN": self._opportunity_taken, "GIVE-UP-IF-WAITING": self._give_up,
             "PARKED": self._parked, "ADAPTOR-FAILED": lambda ctx, name, failure: self.trace(
                 "failure", adaptor=name, reason=getattr(failure, "description", str(failure))), "NAV-GOAL": self._nav_goal, "DELIVERY-FAILED": self._delivery_failed, "EVENT": lambda ctx, kind, **data: self.trace(kind, **data),
@@ -368,16 +369,17 @@ class Courier:
         """The time a load or unload of `rid` first asked somebody (kept, and journaled, until
         the handover ends): a press made since then answers it, even one made while this
         controller was dead and restarting."""
-        key = handover_key(rid, act)
-        if self.ip.state.get(key) is None:
-            self.ip.state.set(key, self.ip.now, self.ip.now)
-            self.journal({"type": "state", "key": key, "value": self.ip.now})
+        if self.ip.state.get(handover_key(rid, act)) is None:
+            self._set_journaled_state(handover_key(rid, act), self.ip.now)
 
     def _handover_end(self, ctx: Any, rid: str, act: str) -> None:
-        key = handover_key(rid, act)
-        if self.ip.state.get(key) is not None:
-            self.ip.state.set(key, None, self.ip.now)
-            self.journal({"type": "state", "key": key, "value": None})
+        if self.ip.state.get(handover_key(rid, act)) is not None:
+            self._set_journaled_state(handover_key(rid, act), None)
+
+    def _set_journaled_state(self, key: str, value: Any) -> None:
+        """An execution state that must survive a restart of this controller (`restore` replays it)."""
+        self.ip.state.set(key, value, self.ip.now)
+        self.journal({"type": "state", "key": key, "value": value})
 
     def _empty_container(self, ctx: Any, rid: str) -> None:
         self.container.pop(rid, None)

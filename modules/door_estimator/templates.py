@@ -87,6 +87,8 @@ class DoorEstimator:
         self._static = Segments.from_boxes([b for b in satd.boxes() if b.seen_at(LASER_HEIGHT)])
         self.beliefs = {name: DoorBelief(self.angles, np.full(n, 1.0 / n)) for name in satd.doors}
         self._leaf_ends = {name: np.array([d.leaf_end(float(a)) for a in self.angles]) for name, d in satd.doors.items()}
+        # the lateral corrections move the origin: the scene is culled with this much more than the beams' wedge
+        self._cull_spread = math.atan2(max(map(abs, params.lateral_offsets), default=0.0), 0.5) + math.radians(2.0)
 
     # ---------------------------------------------------------------- queries
     def belief(self, door: str) -> DoorBelief:
@@ -158,9 +160,8 @@ class DoorEstimator:
         z = ranges[beams]
         others = self._other_leaves(door.name)
         segs = (self._static + others).near(pose[0], pose[1], self.p.max_range)
-        centre, lo, hi = wedge  # the lateral corrections move the origin: cull with a wider margin
-        spread = math.atan2(max(map(abs, self.p.lateral_offsets), default=0.0), 0.5) + math.radians(2.0)
-        segs = segs.in_wedge(pose[0], pose[1], centre, max(lo - spread, -3.1), min(hi + spread, 3.1))
+        centre, lo, hi = wedge
+        segs = segs.in_wedge(pose[0], pose[1], centre, max(lo - self._cull_spread, -3.1), min(hi + self._cull_spread, 3.1))
         lls, used_best = [], 0
         dths = np.radians(np.asarray(self.p.heading_offsets_deg, dtype=float))
         for dx in self.p.lateral_offsets:  # doorways lie in east-west walls: shift along x
