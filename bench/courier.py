@@ -83,6 +83,9 @@ def _run_system(scn: dict, adaptive: bool, tmp: Path) -> dict:
     reqs = res.get("requests") or []
     items = res.get("items") or {}
     at_of = {i["id"]: i["at"] for i in scn["items"]}
+    events = res.get("events") or []
+    starts = [e["t"] for e in events if e.get("kind") == "relocalize-start"]
+    ends = [e["t"] for e in events if e.get("kind") == "relocalize-end"]
     return {"scenario": scn["name"], "controller": "SRC" if adaptive else "FCFS", "ok": bool(res.get("ok")),
             "error": res.get("error"), "end": res.get("end"), "wall_time": res.get("wall_time"),
             "requests": len(reqs), "expected_requests": sum("request" in e for e in scn["events"]),
@@ -93,6 +96,7 @@ def _run_system(scn: dict, adaptive: bool, tmp: Path) -> dict:
             "same_colour_on_board": res.get("same_colour_letters_on_board", 0),
             "collisions": (res.get("robot") or {}).get("collisions"), "tour_time": res.get("sim_time") or 0.0,
             "collision_log": [e for e in res.get("world_log") or [] if e.get("kind") == "collision"],
+            "relocalizations": len(starts), "relocalizing_time": round(sum(b - a for a, b in zip(starts, ends)), 1),
             "not_delivered": {r["id"]: f"{r['status']}: {r['reason']}" for r in reqs if r["status"] != "delivered"}}
 
 
@@ -107,6 +111,8 @@ def summarise(name: str, runs: list[dict]) -> None:
           f"   wrong place {sum(r['wrong_place'] for r in runs)}   false 'delivered' {sum(r['false_delivered'] for r in runs)}"
           f"   pending at end {sum(r['pending'] for r in runs)}   same-colour letters on board {sum(r['same_colour_on_board'] for r in runs)}"
           + (f"   collisions {sum(r['collisions'] or 0 for r in runs)}" if "collisions" in runs[0] else "")
+          + (f"   relocalizations {sum(r.get('relocalizations', 0) for r in runs)}"
+             f" ({sum(r.get('relocalizing_time', 0.0) for r in runs):.0f} s)" if "relocalizations" in runs[-1] else "")
           + (f"   runs not ok: {', '.join(failed_runs)}" if failed_runs else ""))
 
 

@@ -9,7 +9,10 @@
             (wait-for SHUTDOWN?)))))
 
 The stabilizers take WHEELS with a high priority: the active primary is interrupted, the
-robot relocalizes or recharges, and the primary resumes. They wait while somebody hands an item
+robot relocalizes or recharges, and the primary resumes. The robot is lost only when LOST?
+holds for LOST_CONFIRM sim seconds: a single estimate with a second maximum (a person next to
+the robot fits a look-alike pose for one scan) would otherwise cost a relocalization of
+15-50 s; colli brakes on such an estimate anyway, and a kidnap keeps LOST? up. They wait while somebody hands an item
 over (BUTTONS held): a standing robot loses nothing by being lost for a minute, but driving
 off would evaporate the wait for the button press, and the person's answer would be lost while
 the item is already in the container. The adaptors are primitives that
@@ -20,17 +23,21 @@ from __future__ import annotations
 
 from src_agent.plans.delivery import check_door, delivery, opportunity
 from src_agent.requests import Request
-from src_agent.rpl import (Node, at_location, named, par, plan, pm_call, prim, ref, seq, value_of, wait_for,
-                           whenever, with_failure_handler, with_policy, with_valve)
+from src_agent.rpl import (Node, at_location, if_, named, par, plan, pm_call, prim, pursue, ref, seq, value_of,
+                           wait_for, wait_time, whenever, with_failure_handler, with_policy, with_valve)
 
 RELOCALIZE_PRIORITY = 50
 RECHARGE_PRIORITY = 40
+LOST_CONFIRM = 1.0  # sim s that LOST? must hold before the robot relocalizes
 
 
 def stabilizers() -> Node:
-    relocalize = whenever(ref("LOST?") & ref("BUTTONS-FREE?"), with_valve("WHEELS", seq(
-        prim("EVENT", "relocalize-start"), _guarded("RELOCALIZE", pm_call("ACTIVE-LOCALIZE")), prim("EVENT", "relocalize-end")),
-        priority=RELOCALIZE_PRIORITY))
+    lost = ref("LOST?") & ref("BUTTONS-FREE?")
+    relocalize = whenever(lost, seq(
+        pursue(wait_time(LOST_CONFIRM), wait_for(~lost)),
+        if_(lost, with_valve("WHEELS", seq(
+            prim("EVENT", "relocalize-start"), _guarded("RELOCALIZE", pm_call("ACTIVE-LOCALIZE")), prim("EVENT", "relocalize-end")),
+            priority=RELOCALIZE_PRIORITY))))
     recharge = whenever(ref("BATTERY-LOW?") & ref("BUTTONS-FREE?"), with_valve("WHEELS", seq(
         prim("EVENT", "battery-reload"), at_location("parking", wait_for(ref("BATTERY-FULL?"))), prim("EVENT", "battery-full")),
         priority=RECHARGE_PRIORITY))
