@@ -19,7 +19,12 @@ SPEECH-ACT) and answered by mail (EXECUTE-SPEECH-ACT on the :EMAIL channel):
 
 Nothing is lost or done twice: a mail is acknowledged to the email server only once what it
 caused is in the journal, and a re-announced mail whose outcome is journaled is only
-acknowledged again. The bus is behind a `MailChannel`; this class runs on the interpreter thread.
+acknowledged again. The robot's own mail goes through a journaled outbox: every mail is
+journaled when said (`mail-out`) and when the email server took it (`mail-sent`), so a
+controller restarted while a mail waited (the language or the email server down) sends it
+then; a reply to a mail whose outcome did not reach the journal is dropped instead, since
+that mail is re-announced and answered anew. The bus is behind a `MailChannel`; this class
+runs on the interpreter thread.
 """
 
 from __future__ import annotations
@@ -84,6 +89,9 @@ class NewEmailAdaptor:
         self.questions: dict[str, Question] = {}
         self.absent: dict[str, float] = {}  # person → sim time they are back
         self.notified: set[str] = set()  # requests whose end was mailed
+        self.outbox: dict[int, dict[str, Any]] = {}  # mail-out records the email server has not taken yet
+        self._mails_said = 0
+        self._answering: str | None = None  # the mail whose answer is being written
         self._failure_reasons: dict[str, list[str]] = {}
         self._conversations: tuple[Any, ...] = ()
         self.ip.fluent("NEW-EMAIL?", False)
@@ -177,12 +185,20 @@ class NewEmailAdaptor:
             self.ip.call_later(RETRY_AFTER, self.retry)
             return
         if result is None:
-            outcome = self._unparsable(mail, error or "the language server refused it")
+            self._answering = mid
+            try:
+                outcome = self._unparsable(mail, error or "the language server refused it")
+            finally:
+                self._answering = None
         else:
             act, res = result["speech_act"], result["resolution"]
             self.trace("speech-act", mail=mid, performative=act["performative"], status=res["status"],
                        term=result["parse"]["text"], reason=res["reason"] or None)
-            outcome = self._answer(mail, act, result["parse"], res)
+            self._answering = mid
+            try:
+                outcome = self._answer(mail, act, result["parse"], res)
+            finally:
+                self._answering = None
         self.handled[mid] = outcome
         self.journal({"type": "mail", "id": mid, "outcome": outcome})
         self.inbox.pop(mid, None)
@@ -252,11 +268,7 @@ class NewEmailAdaptor:
         return f"question {qid}"
 
     def _send_query(self, q: Question, prefix: str = "") -> None:
-        def sent(message_id: str) -> None:
-            q.asked.append(message_id)
-            self._save_question(q)
-
-        self.channel.say(q.address, f"Re: {q.subject}".strip(), q.message_id, term=q.query, text=prefix, done=sent)
+        self._send(q.address, f"Re: {q.subject}".strip(), q.message_id, term=q.query, text=prefix, question=q.id)
 
     def _reply_to_question(self, mail: dict[str, Any], q: Question, res: dict[str, Any]) -> str:
         original = {"id": q.mail, "sender": q.address, "subject": q.subject, "message_id": q.message_id, "body": q.text}
@@ -373,26 +385,53 @@ class NewEmailAdaptor:
     # ------------------------------------------------------------------ mail out
     def _say(self, mail: dict[str, Any], *, term: str | None = None, text: str = "", examples: bool = False) -> None:
         subject = str(mail.get("subject") or "your mail")
-        self.channel.say(str(mail["sender"]), subject if subject.lower().startswith("re:") else f"Re: {subject}",
-                         str(mail.get("message_id") or ""), term=term, text=text, examples=examples)
+        self._send(str(mail["sender"]), subject if subject.lower().startswith("re:") else f"Re: {subject}",
+                   str(mail.get("message_id") or ""), term=term, text=text, examples=examples)
+
+    def _send(self, to: str, subject: str, in_reply_to: str = "", *, term: str | None = None, text: str = "",
+              examples: bool = False, question: str | None = None, notifies: str | None = None) -> None:
+        """EXECUTE-SPEECH-ACT :EMAIL through the journaled outbox (see the module docstring).
+
+        `question`: the QUERY whose Message-IDs an answer may refer to; `notifies`: the request
+        whose end this mail reports (one record: the mail and the fact that it was said)."""
+        self._mails_said += 1
+        rec = {"type": "mail-out", "n": self._mails_said, "to": to, "subject": subject, "in_reply_to": in_reply_to,
+               "term": term, "text": text, "examples": examples, "question": question, "notifies": notifies,
+               "answers": None if notifies else self._answering}
+        self.journal(rec)
+        self._hand_over(rec)
+
+    def _hand_over(self, rec: dict[str, Any]) -> None:
+        self.outbox[rec["n"]] = rec
+        self.channel.say(rec["to"], rec["subject"], rec["in_reply_to"], term=rec["term"], text=rec["text"],
+                         examples=rec["examples"], done=lambda message_id, n=rec["n"]: self._mail_sent(n, message_id))
+
+    def _mail_sent(self, n: int, message_id: str) -> None:
+        rec = self.outbox.pop(n, None)
+        if rec is None:
+            return
+        self.journal({"type": "mail-sent", "n": n, "message_id": message_id})
+        q = self.questions.get(rec["question"] or "")
+        if q is not None:
+            q.asked.append(message_id)
+            self._save_question(q)
 
     def _request_saved(self, r: Request) -> None:
         """Completion and failure of every mail request are mailed to its sender (once)."""
         if r.source != "mail" or r.status not in ("delivered", "failed") or r.id in self.notified or not r.address:
             return
         self.notified.add(r.id)
-        self.journal({"type": "notified", "request": r.id})
         what, where = item_text(r), place_text(r.to, self.km)
         subject = f"Your job {r.id}: {'done' if r.status == 'delivered' else 'failed'}"
         if r.status == "delivered":
-            self.channel.say(r.address, subject,
-                             text=f"I have delivered {what} to {where} at {self.calendar.clock(r.delivered_at or self.ip.now)}.")
+            self._send(r.address, subject, notifies=r.id,
+                       text=f"I have delivered {what} to {where} at {self.calendar.clock(r.delivered_at or self.ip.now)}.")
             return
         reasons = self._failure_reasons.pop(r.id, [])
         if r.term and reasons:
-            self.channel.say(r.address, subject, term=f"(FAILED {r.term} {' '.join(reasons)})")
+            self._send(r.address, subject, term=f"(FAILED {r.term} {' '.join(reasons)})", notifies=r.id)
         else:
-            self.channel.say(r.address, subject, text=f"I could not deliver {what} to {where}: {r.reason}.")
+            self._send(r.address, subject, text=f"I could not deliver {what} to {where}: {r.reason}.", notifies=r.id)
 
     # ------------------------------------------------------------------ the journal
     def _save_question(self, q: Question) -> None:
@@ -401,6 +440,7 @@ class NewEmailAdaptor:
     def restore(self, records: list[dict[str, Any]]) -> None:
         """Take back what a previous run of the controller journaled (after `Courier.restore`)."""
         self.handled.update({r.mail: f"request {r.id}" for r in self.courier.requests.values() if r.mail})
+        said: dict[int, dict[str, Any]] = {}
         for rec in records:
             kind = rec.get("type")
             if kind == "mail":
@@ -410,8 +450,17 @@ class NewEmailAdaptor:
                 self.questions[q.id] = q
             elif kind == "absence":
                 self.absent[rec["person"]] = float(rec["until"])
-            elif kind == "notified":
-                self.notified.add(rec["request"])
+            elif kind == "mail-out":
+                said[rec["n"]] = rec
+                if rec.get("notifies"):
+                    self.notified.add(rec["notifies"])
+            elif kind == "mail-sent":
+                said.pop(rec["n"], None)
         self.notified |= {r.id for r in self.courier.requests.values() if r.ended and r.status not in ("delivered", "failed")}
+        self._mails_said = max([self._mails_said, *(rec["n"] for rec in records if rec.get("type") == "mail-out")])
+        for rec in said.values():  # in the order they were said
+            if rec.get("answers") is None or rec["answers"] in self.handled:
+                self.trace("mail-resumed", to=rec["to"], subject=rec["subject"])
+                self._hand_over(rec)
         if any(q.open for q in self.questions.values()):
             self.ip.fluents["NEW-EMAIL?"].set(True)

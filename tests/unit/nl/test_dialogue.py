@@ -50,7 +50,22 @@ class InProcessChannel:
         self.acked.append(mail_id)
 
 
-def system():
+class DownChannel(InProcessChannel):
+    """The email server is down: what the robot says waits in the channel and is never taken."""
+
+    def __init__(self, ip: Interpreter) -> None:
+        super().__init__(ip)
+        self.down = False
+        self.held: list[str] = []
+
+    def say(self, to, subject, in_reply_to="", *, term=None, text="", examples=False, done=None):
+        if self.down:
+            self.held.append(subject)
+        else:
+            super().say(to, subject, in_reply_to, term=term, text=text, examples=examples, done=done)
+
+
+def system(channel_type: type = InProcessChannel):
     ip = Interpreter(VirtualClock(), seed=0)
     events: list[dict] = []
     journal: list[dict] = []
@@ -58,7 +73,7 @@ def system():
     world = ProjectedWorld(doors={r: "open" for r in KM.doors}, items={"yellow-book": "michael-desk", "red-letter": "meeting-table"},
                            colours={"red-letter": "red"})
     install(ip, KM, world)
-    channel = InProcessChannel(ip)
+    channel = channel_type(ip)
     dialogue = NewEmailAdaptor(courier, channel, Calendar(NOON), journal.append)
     p = KM.place("nobody-desk")
     ip.fluents["ROBOT-X"].set(p.x)
@@ -159,3 +174,44 @@ def test_cancel_and_revise_by_mail():
     ip.post(dialogue.receive, mail(3, "wolfram", "Forget the green book."))
     ip.run_until(4.0)
     assert r.status == "cancelled" and channel.sent[-1]["body"] == "OK. I will not deliver the green book."
+
+
+def restarted(journal: list[dict]):
+    """A controller started again from the journal of the last one."""
+    ip, courier, dialogue, channel, *_ = system()
+    courier.restore(journal)
+    dialogue.restore(journal)
+    ip.run_until(1.0)
+    return ip, dialogue, channel
+
+
+def test_a_completion_mail_waiting_for_the_email_server_is_sent_after_a_restart():
+    ip, courier, dialogue, channel, world, events, journal = system(DownChannel)
+    ip.post(dialogue.receive, mail(1, "wolfram", "Could you please put the red letter on the meeting table in room A-111 on "
+                                                 "Michael's desk in room A-120"))
+    ip.run_until(1.0)
+    assert [m["body"][:14] for m in channel.sent] == ["I will deliver"]
+    channel.down = True  # the email server dies; then the letter is delivered and the controller killed
+    while not courier.idle() and ip.now < 2000:
+        ip.run_until(ip.now + 10.0)
+    assert world.items["red-letter"] == "michael-desk" and channel.held == ["Your job r1: done"]
+    _, _, channel2 = restarted(list(journal))
+    assert [(m["subject"], m["body"][:15]) for m in channel2.sent] == [("Your job r1: done", "I have delivere")]
+    journal2 = journal + [{"type": "mail-sent", "n": max(r["n"] for r in journal if r["type"] == "mail-out"), "message_id": "<x>"}]
+    _, _, channel3 = restarted(journal2)
+    assert channel3.sent == []  # taken by the email server once: never again
+
+
+def test_a_reply_whose_mail_was_not_journaled_as_handled_is_answered_once_after_a_restart():
+    ip, courier, dialogue, channel, world, events, journal = system(DownChannel)
+    channel.down = True
+    ip.post(dialogue.receive, mail(3, "librarian", "I will be out of the library for 45 minutes"))
+    ip.run_until(2.0)
+    assert channel.held == ["Re: Library book"]
+    # killed after the reply went into the outbox, before the mail's outcome reached the journal
+    cut = next(i for i, r in enumerate(journal) if r["type"] == "mail")
+    ip2, dialogue2, channel2 = restarted(journal[:cut])
+    assert channel2.sent == []  # the email server announces the mail again: that is when it is answered
+    ip2.post(dialogue2.receive, mail(3, "librarian", "I will be out of the library for 45 minutes"))
+    ip2.run_until(3.0)
+    assert [m["body"] for m in channel2.sent] == ["OK. You will be back at 12:45."]
