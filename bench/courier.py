@@ -196,15 +196,20 @@ def bench_reaction(km: MapKnowledge, n: int) -> None:
 
 
 def trace_reactions(paths: list[Path]) -> None:
-    """From the real src_agent's trace: door-detected → the plan adaptation it caused (wall ms)."""
+    """From the real src_agent's trace: door-detected → the plan adaptation it caused (wall ms).
+
+    The adaptation a door causes is P-3 or CLOSED-DOOR-TACTICS revising the plan, or a waiting
+    opportunity taken; an adaptation after another stimulus (a request or a mail that came in
+    between, as at the start of a run) is that stimulus's, not the door's."""
     delays = []
+    stimuli = ("door-detected", "request-received", "mail-received")
     for path in paths:
         events = json.loads(path.read_text()).get("events") or []
         for i, e in enumerate(events):
             if e["kind"] != "door-detected":
                 continue
-            nxt = next((f for f in events[i + 1:] if f["kind"] in ("plan-adaptation", "door-detected")), None)
-            if nxt is not None and nxt["kind"] == "plan-adaptation" and nxt["t"] - e["t"] < 1.0:
+            nxt = next((f for f in events[i + 1:] if f["kind"] in ("plan-adaptation", "opportunity-taken", *stimuli)), None)
+            if nxt is not None and nxt["kind"] not in stimuli and nxt["t"] - e["t"] < 1.0:
                 delays.append((nxt["wall"] - e["wall"]) * 1e3)
     if not delays:
         print("no door-detected event followed by a plan adaptation in these traces")
