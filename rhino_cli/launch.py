@@ -61,7 +61,8 @@ def up(speed: float | None, scenario: str | None, seed: int | None, inproc: bool
             _say(f"rhino up: {exc}")
             return 2
     (run / "logs").mkdir(parents=True, exist_ok=True)
-    (run / "src_agent.journal").unlink(missing_ok=True)  # a new system starts with no requests
+    for kept in ("src_agent.journal", "src_agent.trace"):  # a new system starts with no requests and no history
+        (run / kept).unlink(missing_ok=True)
     env = dict(os.environ)
     env.update({
         "RHINO_RUN": str(run), "RHINO_PYTHON": sys.executable,

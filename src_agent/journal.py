@@ -16,15 +16,19 @@ from typing import Any, Iterator
 
 
 class Journal:
-    def __init__(self, path: Path) -> None:
-        self.path = path
+    """`durable=False` (the event trace): each record is flushed to the OS, which keeps it when the
+    process is killed, but not fsynced — a record lost in a power cut costs nothing to redo."""
+
+    def __init__(self, path: Path, durable: bool = True) -> None:
+        self.path, self.durable = path, durable
         path.parent.mkdir(parents=True, exist_ok=True)
         self._fh = open(path, "a", encoding="utf-8")
 
     def append(self, record: dict[str, Any]) -> None:
         self._fh.write(json.dumps(record, separators=(",", ":")) + "\n")
         self._fh.flush()
-        os.fsync(self._fh.fileno())
+        if self.durable:
+            os.fsync(self._fh.fileno())
 
     def replay(self) -> Iterator[dict[str, Any]]:
         """Every complete record (a torn last line from a crash mid-write is skipped)."""

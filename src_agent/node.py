@@ -11,7 +11,9 @@ table and the process modules to the bus, and serves requests:
 Mail comes from `rhino/email_server/mail` (NEW-EMAIL?) and is answered through the
 NEW-EMAIL plan adaptor (src_agent/adaptors/new_email.py) and the bus mail channel.
 
-and publishes `rhino/src_agent/trace` (every event), latched `requests` and `plan`. It
+and publishes `rhino/src_agent/trace` (every event), latched `requests` and `plan`. The trace
+is also kept in the run directory (`src_agent.trace`), so a restarted SRC still answers
+`srv/trace` (and `rhino run --json`'s events) with the whole run. It
 perceives the world only through modules, never through the world's ground-truth topic.
 """
 
@@ -42,6 +44,7 @@ from tcx.schema import to_dict
 log = logging.getLogger(__name__)
 TRACE = keys.data("src_agent", "trace")
 JOURNAL = "src_agent.journal"
+TRACE_LOG = "src_agent.trace"  # the event trace, kept across restarts of the process
 REQUESTS = keys.data("src_agent", "requests")
 PLAN = keys.data("src_agent", "plan")
 MAIL = keys.data("email_server", "mail")
@@ -68,7 +71,6 @@ class SrcAgent(Module):
 
     def setup(self) -> None:
         self.km = MapKnowledge(self._map())
-        self.events: list[dict[str, Any]] = []
         self.clock_rt = RealtimeClock(self.clock.now, rate_hint=max(self.clock.speed, 1e-3))
         self._clock_synced = threading.Event()  # a restarted SRC plans on the world's sim time, not from 0
         self.clock.on_tick(lambda _t: self._on_tick())
@@ -76,6 +78,8 @@ class SrcAgent(Module):
         from rhino_cli.paths import run_dir  # the run directory convention of the launch
 
         self.journal = Journal(run_dir() / JOURNAL)
+        self.trace_log = Journal(run_dir() / TRACE_LOG, durable=False)
+        self.events: list[dict[str, Any]] = list(self.trace_log.replay())  # a restarted SRC answers srv/trace in full
         clock_of_day = clock_of_day_parser(self.params["clock"])
         self.courier = Courier(self.ip, self.km, self.trace, clock_of_day,
                                adaptive=bool(self.params["adaptive"]), journal=self.journal.append)
@@ -86,7 +90,7 @@ class SrcAgent(Module):
         self.dialogue.restore(records)
         if recovered:
             log.info("recovered %d requests from the journal", recovered)
-            self.events.append({"t": 0.0, "wall": time.time(), "kind": "recovered", "requests": recovered})
+            self.trace("recovered", requests=recovered)
         self._process_modules()
         self.table = courier_fluent_table(self.ip.fluents)
         for key, cls in ((keys.data("localization", "pose"), PoseEstimate), ("rhino/door_estimator/door/*", DoorState),
@@ -256,6 +260,7 @@ class SrcAgent(Module):
         clean = {k: v for k, v in data.items() if isinstance(v, (str, int, float, bool, list, dict, type(None)))}
         event = {"t": round(self.ip.now, 3), "wall": time.time(), "kind": kind, **clean}
         self.events.append(event)
+        self.trace_log.append(event)
         self.bus.publish(TRACE, SrcEvent(event["t"], event["wall"], kind, clean))
         if kind in ("plan-adaptation", "deliver", "pickup", "failure", "request-received", "parked", "request-cancelled"):
             self._publish_state()
@@ -284,4 +289,5 @@ class SrcAgent(Module):
         self.ip.stop()
         self._thread.join(timeout=1.0)
         self.journal.close()
+        self.trace_log.close()
 

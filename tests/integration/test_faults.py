@@ -117,6 +117,9 @@ def test_an_src_killed_while_the_person_answers_knows_on_restart_that_the_letter
         assert_delivered_exactly_once(run, REQUESTS)
         unloads = [e for e in run.harness.world_log if e["kind"] == "item-moved" and e["item"] == "red-letter" and e["to"] == "michael-desk"]
         assert len(unloads) == 1 and unloads[0]["by"] == "michael"
+        # the restarted SRC's own trace (what `rhino trace` and `rhino run --json` show) still has the run before the kill
+        kinds = [e["kind"] for e in run.harness.src("trace", [])]
+        assert kinds.count("pickup") == 2 and kinds.count("request-received") == 2 and "recovered" in kinds
     finally:
         run.close()
 
