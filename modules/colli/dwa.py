@@ -178,6 +178,11 @@ class Dwa:
         i = int(np.argmax(score))
         return float(V[i]), float(W[i]), DwaInfo(int(admissible.sum()), float(free[i]), now, float(score[i]), False)
 
+    def coast_turn(self, w: float, latency: float) -> float:
+        """The turn (rad) still made when a stop is commanded while turning at `w`: `latency` at `w`
+        until the command takes effect, then braking at the B21's turn deceleration."""
+        return w * latency + w * abs(w) / (2.0 * self.p.turn_accel)
+
     def turn_to(self, pose: Sequence[float], vel: tuple[float, float], heading: float, mode: str | TravelMode) -> tuple[float, float]:
         """Stop and rotate in place towards `heading` (the destination's orientation)."""
         m = get_mode(mode) if isinstance(mode, str) else mode
@@ -253,7 +258,10 @@ class GotoTracker:
     def status(self) -> GotoStatus:
         return self._status
 
-    def update(self, t: float, pose: Sequence[float], bumper: bool = False) -> GotoStatus:
+    def update(self, t: float, pose: Sequence[float], bumper: bool = False, coast: float = 0.0) -> GotoStatus:
+        """`coast`: how far (rad) the robot still turns if stopped now (see `coast_turn`). The goal
+        is reached when the heading the robot comes to rest at is within the tolerance, not the
+        heading it passes: stopped while still turning it would overshoot by the coast."""
         if self._status.phase in ("succeeded", "failed"):
             return self._status
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
@@ -269,7 +277,7 @@ class GotoTracker:
         last = self.stage == len(self.stages) - 1
         gx, gy = nf.goal_xy
         if last and math.hypot(gx - x, gy - y) <= self.p.tolerance:
-            err = abs((self.heading - th + math.pi) % (2 * math.pi) - math.pi) if self.heading is not None else 0.0
+            err = abs((self.heading - th - coast + math.pi) % (2 * math.pi) - math.pi) if self.heading is not None else 0.0
             if err <= self.p.heading_tolerance:
                 return self._finish("succeeded", None)
             self._status = GotoStatus("aligning", remaining, None, self.stage)

@@ -483,7 +483,8 @@ class Colli(Module):
             bumped = g.bumper_armed
         else:
             g.bumper_armed = True
-        status = g.tracker.update(t, pose, bumped)
+        vel = self._velocity()
+        status = g.tracker.update(t, pose, bumped, coast=self.dwa.coast_turn(vel[1], latency))
         if status.phase == "succeeded":
             self._finish("succeeded", x=pose[0], y=pose[1], theta=pose[2])
             return
@@ -492,7 +493,6 @@ class Colli(Module):
             return
         mode, tmode = self._mode(g, pose, lost or not est.localized)
         self.mode_now = mode
-        vel = self._velocity()
         if status.phase == "aligning" and g.heading is not None:
             v, w = self.dwa.turn_to(pose, vel, g.heading, tmode)
         else:

@@ -164,3 +164,43 @@ def test_a_robot_wedged_against_a_doorway_jamb_drives_away(satd: SatdMap, planne
     get closer still must stay admissible, or the robot stands there, blocked, for every goto."""
     run = drive(satd, planner, (7.74, 13.22, -2.4), satd.resolve_pose("michael-desk"), open_doors)
     assert run.status.phase == "succeeded", (run.status, run.pose)
+
+
+class AtGoal:
+    """A one-stage plan whose destination is where the robot stands (only the final turn is left)."""
+
+    goal_xy = (5.0, 5.0)
+
+    def in_target(self, x: float, y: float) -> bool:
+        return True
+
+    def reachable(self, x: float, y: float, radius: float = 0.0) -> bool:
+        return True
+
+    def value_at(self, x, y):
+        return np.zeros_like(np.asarray(x, dtype=float))
+
+
+@pytest.mark.parametrize("latency", [0.1, 0.3, 0.5])
+@pytest.mark.parametrize("start_deg", [60.0, 120.0, 175.0])
+def test_the_final_turn_comes_to_rest_within_the_heading_tolerance(latency: float, start_deg: float) -> None:
+    """Commands take effect `latency` s late (a loaded machine) and the B21 brakes its turn at its
+    limit: success must be judged on the heading the robot comes to rest at, not the one it
+    passes while still turning (seen: 16.5 deg off the desk's heading, with 10 deg tolerance)."""
+    dwa, heading = Dwa(), 0.0
+    tracker = GotoTracker([AtGoal()], heading)
+    dt, t, th, w = 0.1, 0.0, math.radians(start_deg), 0.0
+    queue = [0.0] * round(latency / dt)  # commands on their way to the base
+    while t < 30.0:
+        status = tracker.update(t, (5.0, 5.0, th), coast=dwa.coast_turn(w, latency))
+        if status.phase == "succeeded":
+            break
+        queue.append(dwa.turn_to((5.0, 5.0, th), (0.0, w), heading, "office")[1])
+        w = queue.pop(0)
+        th += w * dt
+        t += dt
+    assert status.phase == "succeeded"
+    for _ in queue:  # the commands already sent still arrive, then the base brakes to a stand
+        th += w * dt
+    th += w * abs(w) / (2.0 * b21.MAX_TURN_ACCEL)
+    assert abs(math.degrees(synth.angle_diff(th, heading))) <= 10.0
