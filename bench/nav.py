@@ -6,7 +6,9 @@ the success rate (target >= 98 %), collisions from ground truth (target 0 with w
 other kinds are listed), the mean speed in the hallway while driving (target >= 0.7 m/s; away from
 the doorways, where colli drives in hallway mode — the figure over the whole hallway, doorway
 approaches at doorway speed included, is printed too), the
-mean duration of a task, the failures with their reasons, and the modules' lag.
+mean duration of a task, how far from the desk's pose the robot came to rest (position and
+heading, ground truth; colli's tolerances are 15 cm and 10 deg), the failures with their
+reasons, and the modules' lag.
 
     .venv/bin/python bench/nav.py [--tasks 50] [--speed 10] [--seed 3]
 """
@@ -25,6 +27,14 @@ from tcx.bus import Unavailable
 DOORWAY_ZONE = 0.8  # m: colli's doorway mode (0.3 m/s) starts this close to a doorway's centre
 DESKS = ["michael-desk", "dieter-desk", "meeting-table", "wolfram-desk", "librarian-desk", "hanno-desk", "jan-desk",
          "nobody-desk", "oleg-desk"]
+
+
+def _off(pose: list[float] | None, goal: tuple[float, float, float]) -> tuple[float, float]:
+    """Distance (m) and heading difference (deg) of a ground-truth pose [x, y, deg] from a goal pose."""
+    if not pose:
+        return math.nan, math.nan
+    x, y, h = pose
+    return math.hypot(x - goal[0], y - goal[1]), abs(math.degrees((math.radians(h) - goal[2] + math.pi) % (2 * math.pi) - math.pi))
 
 
 def main() -> None:
@@ -55,7 +65,8 @@ def main() -> None:
                 dest = rng.choice([d for d in DESKS if d != here])
             try:
                 before = sys_.last_truth().get("collisions", 0)
-                res, sim_s, wall_s = sys_.goto_place(list(satd.resolve_pose(dest)), timeout=args.timeout)
+                goal = satd.resolve_pose(dest)
+                res, sim_s, wall_s = sys_.goto_place(list(goal), timeout=args.timeout)
             except Unavailable as exc:  # the system itself went away (killed from outside): start it again here
                 restarts += 1
                 tr = sys_.last_truth()
@@ -69,8 +80,10 @@ def main() -> None:
             tr = sys_.last_truth()
             status_ = res.status if res else "timeout"
             reason = (res.reason if res else "no result") or ""
-            results.append((dest, status_, reason, sim_s, tr.get("collisions", 0) - before, res.data if res else None))
-            print(f"  {i + 1:3d} {here or 'A-117':15s} -> {dest:15s} {status_:9s} {reason:18s} {sim_s:6.1f} sim s", flush=True)
+            results.append((dest, status_, reason, sim_s, tr.get("collisions", 0) - before, res.data if res else None,
+                            _off(tr.get("pose"), goal)))
+            print(f"  {i + 1:3d} {here or 'A-117':15s} -> {dest:15s} {status_:9s} {reason:18s} {sim_s:6.1f} sim s"
+                  f"   at rest {results[-1][6][0] * 100:5.1f} cm {results[-1][6][1]:5.1f} deg off", flush=True)
             if res is None:
                 sys_.call("rhino/colli/srv/stop", {})
             here, dest = dest, None
@@ -102,6 +115,10 @@ def main() -> None:
         if ok:
             print(f"mean task duration: {sum(r[3] for r in ok) / len(ok):.1f} sim s (succeeded tasks); "
                   f"{sum(1 for _ in ok)} tasks, {wall:.0f} wall s")
+            dist, head = sorted(r[6][0] for r in ok), sorted(r[6][1] for r in ok)
+            print(f"at rest (ground truth, succeeded tasks): {100 * sum(dist) / len(dist):.1f} cm mean, {100 * dist[-1]:.1f} cm max"
+                  f" from the desk's position; heading {sum(head) / len(head):.1f} deg mean, {head[-1]:.1f} deg max"
+                  f" (colli's tolerances: 15 cm, 10 deg)")
         for r in results:
             if r[1] != "succeeded":
                 print(f"  FAILED -> {r[0]}: {r[1]} {r[2]} {r[5] or ''}")

@@ -178,17 +178,16 @@ class Dwa:
         i = int(np.argmax(score))
         return float(V[i]), float(W[i]), DwaInfo(int(admissible.sum()), float(free[i]), now, float(score[i]), False)
 
-    def coast_turn(self, w: float, latency: float) -> float:
-        """The turn (rad) still made when a stop is commanded while turning at `w`: `latency` at `w`
-        until the command takes effect, then braking at the B21's turn deceleration."""
-        return w * latency + w * abs(w) / (2.0 * self.p.turn_accel)
-
     def turn_to(self, pose: Sequence[float], vel: tuple[float, float], heading: float, mode: str | TravelMode) -> tuple[float, float]:
-        """Stop and rotate in place towards `heading` (the destination's orientation)."""
+        """Stop and rotate in place towards `heading` (the destination's orientation).
+
+        The error is taken where the robot will be when this command takes effect (`latency` s
+        at the present rate later): judged on the pose of now, the turn overshoots and, with
+        half a second of latency, swings around the heading without ever settling."""
         m = get_mode(mode) if isinstance(mode, str) else mode
         p = self.p
         v = max(0.0, vel[0] - p.accel * p.dt)
-        err = (heading - pose[2] + math.pi) % (2 * math.pi) - math.pi
+        err = (heading - pose[2] - vel[1] * p.latency + math.pi) % (2 * math.pi) - math.pi
         w_stop = math.sqrt(2.0 * p.turn_accel * abs(err)) * 0.8  # can still stop on the heading
         w_target = math.copysign(min(m.max_turn, w_stop), err)
         w = min(max(w_target, vel[1] - p.turn_accel * p.dt), vel[1] + p.turn_accel * p.dt)
@@ -224,6 +223,7 @@ class GotoStage(Protocol):
 class GotoParams:
     tolerance: float = 0.15  # m from the final destination
     heading_tolerance: float = math.radians(10.0)
+    settled_turn_rate: float = 0.15  # rad/s: the final turn has (nearly) come to rest
     stuck_time: float = 10.0  # s without progress: blocked
     progress: float = 0.15  # m of cost-to-go that count as progress
     reach_radius: float = 0.5  # m: the destination counts as reachable from cells this close
@@ -258,10 +258,11 @@ class GotoTracker:
     def status(self) -> GotoStatus:
         return self._status
 
-    def update(self, t: float, pose: Sequence[float], bumper: bool = False, coast: float = 0.0) -> GotoStatus:
-        """`coast`: how far (rad) the robot still turns if stopped now (see `coast_turn`). The goal
-        is reached when the heading the robot comes to rest at is within the tolerance, not the
-        heading it passes: stopped while still turning it would overshoot by the coast."""
+    def update(self, t: float, pose: Sequence[float], bumper: bool = False, turn_rate: float = 0.0) -> GotoStatus:
+        """`turn_rate`: the robot's commanded rate of turn (rad/s). The heading counts as reached
+        only once the final turn has settled (below `settled_turn_rate`): while the robot turns
+        fast, the estimate runs ahead of the true heading and braking adds more turn, and
+        judging the heading then left the robot 16-19 deg off a desk's heading under load."""
         if self._status.phase in ("succeeded", "failed"):
             return self._status
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
@@ -277,8 +278,8 @@ class GotoTracker:
         last = self.stage == len(self.stages) - 1
         gx, gy = nf.goal_xy
         if last and math.hypot(gx - x, gy - y) <= self.p.tolerance:
-            err = abs((self.heading - th - coast + math.pi) % (2 * math.pi) - math.pi) if self.heading is not None else 0.0
-            if err <= self.p.heading_tolerance:
+            err = abs((self.heading - th + math.pi) % (2 * math.pi) - math.pi) if self.heading is not None else 0.0
+            if err <= self.p.heading_tolerance and (self.heading is None or abs(turn_rate) <= self.p.settled_turn_rate):
                 return self._finish("succeeded", None)
             self._status = GotoStatus("aligning", remaining, None, self.stage)
             self._best_t = t  # turning in place is progress of its own

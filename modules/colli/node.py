@@ -484,7 +484,8 @@ class Colli(Module):
         else:
             g.bumper_armed = True
         vel = self._velocity()
-        status = g.tracker.update(t, pose, bumped, coast=self.dwa.coast_turn(vel[1], latency))
+        measured = self.odom.w if self.odom is not None else 0.0
+        status = g.tracker.update(t, pose, bumped, turn_rate=max(abs(vel[1]), abs(measured)))  # commanded and odometry's
         if status.phase == "succeeded":
             self._finish("succeeded", x=pose[0], y=pose[1], theta=pose[2])
             return

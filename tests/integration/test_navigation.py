@@ -119,7 +119,9 @@ class TestOffice:
         res = goto(client, goal, feedback=lambda f: feedback.append(f.data))
         tr = rec.last_truth()
         x, y, heading = tr["pose"]
-        print(f"goto michael-desk: {res.status} {res.reason}; truth ({x:.2f}, {y:.2f}, {heading:.1f} deg), "
+        est = res.data or {}
+        print(f"goto michael-desk: {res.status} {res.reason}; truth ({x:.2f}, {y:.2f}, {heading:.1f} deg), estimate at the end"
+              f" ({est.get('x', math.nan):.2f}, {est.get('y', math.nan):.2f}, {math.degrees(est.get('theta', math.nan)):.1f} deg), "
               f"{tr['distance']:.1f} m driven, {tr['collisions']} collisions; modes {sorted({f['mode'] for f in feedback})}")
         assert res.status == "succeeded", (res.reason, res.data)
         assert tr["collisions"] == 0, rec.collisions()

@@ -10,7 +10,7 @@ import pytest
 
 from maps import b21
 from maps.satd import Box, SatdMap
-from modules.colli.dwa import Dwa, GotoStatus, GotoTracker, laser_points, sonar_points
+from modules.colli.dwa import Dwa, DwaParams, GotoStatus, GotoTracker, laser_points, sonar_points
 from modules.colli.travel_modes import MODES, mode_for_position
 from modules.planner.navfn import Planner
 
@@ -182,20 +182,22 @@ class AtGoal:
 
 
 @pytest.mark.parametrize("latency", [0.1, 0.3, 0.5])
-@pytest.mark.parametrize("start_deg", [60.0, 120.0, 175.0])
+@pytest.mark.parametrize("start_deg", [60.0, 120.0, 175.0, -90.0])
 def test_the_final_turn_comes_to_rest_within_the_heading_tolerance(latency: float, start_deg: float) -> None:
-    """Commands take effect `latency` s late (a loaded machine) and the B21 brakes its turn at its
-    limit: success must be judged on the heading the robot comes to rest at, not the one it
-    passes while still turning (seen: 16.5 deg off the desk's heading, with 10 deg tolerance)."""
-    dwa, heading = Dwa(), 0.0
+    """Commands take effect `latency` s late (a loaded machine), the estimate runs ahead of the
+    true heading while the robot turns (by the turn of 0.35 s, as seen on the whole system), and
+    the B21 brakes its turn at its limit: the goal's heading must be judged once the turn has
+    settled, not while passing it (seen: 16.5 deg off the desk's heading, with 10 deg tolerance)."""
+    dwa, heading = Dwa(DwaParams(dt=0.1, latency=latency)), 0.0
     tracker = GotoTracker([AtGoal()], heading)
-    dt, t, th, w = 0.1, 0.0, math.radians(start_deg), 0.0
+    dt, t, th, w, cmd = 0.1, 0.0, math.radians(start_deg), 0.0, 0.0
     queue = [0.0] * round(latency / dt)  # commands on their way to the base
     while t < 30.0:
-        status = tracker.update(t, (5.0, 5.0, th), coast=dwa.coast_turn(w, latency))
+        status = tracker.update(t, (5.0, 5.0, th + 0.35 * w), turn_rate=cmd)
         if status.phase == "succeeded":
             break
-        queue.append(dwa.turn_to((5.0, 5.0, th), (0.0, w), heading, "office")[1])
+        cmd = dwa.turn_to((5.0, 5.0, th + 0.35 * w), (0.0, cmd), heading, "office")[1]
+        queue.append(cmd)
         w = queue.pop(0)
         th += w * dt
         t += dt
@@ -203,4 +205,4 @@ def test_the_final_turn_comes_to_rest_within_the_heading_tolerance(latency: floa
     for _ in queue:  # the commands already sent still arrive, then the base brakes to a stand
         th += w * dt
     th += w * abs(w) / (2.0 * b21.MAX_TURN_ACCEL)
-    assert abs(math.degrees(synth.angle_diff(th, heading))) <= 10.0
+    assert abs(math.degrees(synth.angle_diff(th, heading))) <= 10.0, f"{t:.1f} s"
