@@ -21,7 +21,7 @@ import random
 import time
 from collections import Counter
 
-from navsystem import System
+from navsystem import System, angle_diff
 from tcx.bus import Unavailable
 
 DOORWAY_ZONE = 0.8  # m: colli's doorway mode (0.3 m/s) starts this close to a doorway's centre
@@ -34,7 +34,7 @@ def _off(pose: list[float] | None, goal: tuple[float, float, float]) -> tuple[fl
     if not pose:
         return math.nan, math.nan
     x, y, h = pose
-    return math.hypot(x - goal[0], y - goal[1]), abs(math.degrees((math.radians(h) - goal[2] + math.pi) % (2 * math.pi) - math.pi))
+    return math.hypot(x - goal[0], y - goal[1]), math.degrees(angle_diff(math.radians(h), goal[2]))
 
 
 def main() -> None:
@@ -80,10 +80,10 @@ def main() -> None:
             tr = sys_.last_truth()
             status_ = res.status if res else "timeout"
             reason = (res.reason if res else "no result") or ""
-            results.append((dest, status_, reason, sim_s, tr.get("collisions", 0) - before, res.data if res else None,
-                            _off(tr.get("pose"), goal)))
+            off = _off(tr.get("pose"), goal)
+            results.append((dest, status_, reason, sim_s, tr.get("collisions", 0) - before, res.data if res else None, off))
             print(f"  {i + 1:3d} {here or 'A-117':15s} -> {dest:15s} {status_:9s} {reason:18s} {sim_s:6.1f} sim s"
-                  f"   at rest {results[-1][6][0] * 100:5.1f} cm {results[-1][6][1]:5.1f} deg off", flush=True)
+                  f"   at rest {off[0] * 100:5.1f} cm {off[1]:5.1f} deg off", flush=True)
             if res is None:
                 sys_.call("rhino/colli/srv/stop", {})
             here, dest = dest, None

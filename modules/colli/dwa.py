@@ -259,7 +259,8 @@ class GotoTracker:
         return self._status
 
     def update(self, t: float, pose: Sequence[float], bumper: bool = False, turn_rate: float = 0.0) -> GotoStatus:
-        """`turn_rate`: the robot's commanded rate of turn (rad/s). The heading counts as reached
+        """`turn_rate`: the robot's rate of turn (rad/s; the caller passes the larger of the
+        commanded and the measured one). The heading counts as reached
         only once the final turn has settled (below `settled_turn_rate`): while the robot turns
         fast, the estimate runs ahead of the true heading and braking adds more turn, and
         judging the heading then left the robot 16-19 deg off a desk's heading under load."""

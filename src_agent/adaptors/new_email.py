@@ -184,21 +184,17 @@ class NewEmailAdaptor:
         if result is None and error is None:  # the language server is down: the mail waits, unacknowledged
             self.ip.call_later(RETRY_AFTER, self.retry)
             return
-        if result is None:
-            self._answering = mid
-            try:
+        self._answering = mid
+        try:
+            if result is None:
                 outcome = self._unparsable(mail, error or "the language server refused it")
-            finally:
-                self._answering = None
-        else:
-            act, res = result["speech_act"], result["resolution"]
-            self.trace("speech-act", mail=mid, performative=act["performative"], status=res["status"],
-                       term=result["parse"]["text"], reason=res["reason"] or None)
-            self._answering = mid
-            try:
+            else:
+                act, res = result["speech_act"], result["resolution"]
+                self.trace("speech-act", mail=mid, performative=act["performative"], status=res["status"],
+                           term=result["parse"]["text"], reason=res["reason"] or None)
                 outcome = self._answer(mail, act, result["parse"], res)
-            finally:
-                self._answering = None
+        finally:
+            self._answering = None
         self.handled[mid] = outcome
         self.journal({"type": "mail", "id": mid, "outcome": outcome})
         self.inbox.pop(mid, None)

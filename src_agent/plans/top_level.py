@@ -12,11 +12,13 @@ The stabilizers take WHEELS with a high priority: the active primary is interrup
 robot relocalizes or recharges, and the primary resumes. The robot is lost only when LOST?
 holds for LOST_CONFIRM sim seconds: a single estimate with a second maximum (a person next to
 the robot fits a look-alike pose for one scan) would otherwise cost a relocalization of
-15-50 s; colli brakes on such an estimate anyway, and a kidnap keeps LOST? up. They wait while somebody hands an item
-over (BUTTONS held): a standing robot loses nothing by being lost for a minute, but driving
-off would evaporate the wait for the button press, and the person's answer would be lost while
-the item is already in the container. The adaptors are primitives that
-revise the running plan (`revise_running` / `swap_named`): every revision is in the trace.
+15-50 s; colli brakes on such an estimate anyway, and a kidnap keeps LOST? up.
+
+The stabilizers wait while somebody hands an item over (BUTTONS held): a standing robot loses
+nothing by being lost for a minute, but driving off would evaporate the wait for the button
+press, and the person's answer would be lost while the item is already in the container. The
+adaptors are primitives that revise the running plan (`revise_running` / `swap_named`): every
+revision is in the trace.
 """
 
 from __future__ import annotations
