@@ -27,6 +27,13 @@ are the connected regions of a weighted (x, y, theta) histogram of the particles
   is found eventually. Searching near the anchor first matters in the A-wing: its hallway is
   nearly point-symmetric, and uniform particles injected at once can settle in the mirror
   image of a robot that was merely turned.
+* Sensor resetting (Lenser & Veloso 2000): half of the particles injected near the anchor are
+  drawn from the scan itself — around the best few poses of a correlative search of the scan
+  over every heading within `reset_radius` of the anchor. Random draws alone leave it to luck
+  which basin is found first: a turned robot standing in the hallway has a twin at about its
+  own place, facing the other way, that fits the scan almost as well (92 % of the beams), and
+  a belief that found only the twin kept it even after a metre of driving. Seeded from the
+  scan, both basins hold particles and the scans decide between them.
 
 Everything is vectorised over particles and beams; the class imports no middleware.
 """
@@ -82,6 +89,13 @@ class MclParams:
     min_inject: float = 0.02  # ignore injection ratios below this (likelihood jitter)
     local_first: int = 15  # resamplings of a lost spell that inject near the anchor only
     anchor_diameter: float = 0.5  # m: a maximum this tight (and heavy) is a pose to search around when lost
+    reset_radius: float = 1.0  # m around the anchor searched for poses that fit the scan (sensor resetting)
+    reset_cell: float = 0.2  # m: position step of that search
+    reset_heading: float = math.radians(5.0)  # heading step of that search
+    reset_sigma: float = 0.15  # m: likelihood-field std of that search (smooth enough for its steps)
+    reset_beams: int = 20  # beams of the scan the search uses
+    reset_peaks: int = 6  # best separated poses of the search that seed particles
+    reset_spread: tuple[float, float] = (0.08, math.radians(3.0))  # std of the particles seeded at a peak
     cluster_bin: tuple[float, float] = (0.5, math.radians(30.0))
     cluster_bin_mass: float = 0.002  # histogram bins lighter than this belong to no maximum
     cluster_weight: float = 0.05  # a maximum counts towards the ambiguity above this mass
@@ -151,6 +165,7 @@ class Mcl:
         self._anchor: tuple[float, float, float] | None = None  # last confident pose, moved by odometry
         self._lost_spell = 0  # consecutive resamplings with injection
         self._hyps: list[Hypothesis] | None = None  # the maxima of the current particle set, once computed
+        self.resets = 0  # correlative searches made for sensor resetting
 
     @classmethod
     def from_map(cls, satd: SatdMap, resolution: float = 0.05, params: MclParams = MclParams(),
@@ -267,8 +282,9 @@ class Mcl:
 
     # ---------------------------------------------------------------- sensing
     def log_likelihood(self, x: np.ndarray, y: np.ndarray, th: np.ndarray, ranges: np.ndarray,
-                       angles: np.ndarray, beam_step: int | None = None) -> np.ndarray:
-        """Per-pose mean log-likelihood per used beam of a scan (robot-frame angles)."""
+                       angles: np.ndarray, beam_step: int | None = None, sigma: float | None = None) -> np.ndarray:
+        """Per-pose mean log-likelihood per used beam of a scan (robot-frame angles); `sigma`
+        overrides the annealed std of the likelihood field."""
         step = beam_step or self.p.beam_step
         r = np.asarray(ranges, dtype=float)[::step]
         a = np.asarray(angles, dtype=float)[::step]
@@ -276,7 +292,7 @@ class Mcl:
         r, a = r[keep], a[keep]
         if r.size == 0:
             return np.zeros(np.size(x))
-        sigma = self._sigma()
+        sigma = sigma or self._sigma()
         const = self.p.z_rand / self.p.max_range
         out = np.empty(np.size(x))
         for i in range(0, out.size, CHUNK):  # bounded memory for large (global) particle sets
@@ -343,7 +359,7 @@ class Mcl:
         inject = inject if inject >= self.p.min_inject else 0.0
         n_eff = 1.0 / float(np.sum(self.w**2))
         if n_eff < self.p.ess_threshold * self.xs.size or inject > 0.0:
-            self._resample(inject)
+            self._resample(inject, ranges, angles)
         hyps = self._clusters()
         self._hyps = hyps  # estimate() right after a scan reuses them (until the particles move)
         self._update_spread(hyps)
@@ -351,13 +367,15 @@ class Mcl:
         if best.weight >= 0.9 and best.diameter <= self.p.anchor_diameter and self.w_fast >= 0.95 * self.w_slow:
             self._anchor = (best.x, best.y, best.theta)
 
-    def _resample(self, inject: float) -> None:
+    def _resample(self, inject: float, ranges: np.ndarray, angles: np.ndarray) -> None:
         """Low-variance resampling to a KLD-sized set, replacing a share `inject` by random particles.
 
         The set shrinks by at most `max_shrink` per resampling, and copies are roughened by a
         jitter that scales with the sensor model's current std: after one scan of a uniform
         belief, every look-alike place keeps enough particles to settle into its best fit
-        before the scans decide between them.
+        before the scans decide between them. The injected particles near the anchor are half
+        drawn around the poses that explain this scan best (`_scan_peaks`, searched on the 1st,
+        2nd, 4th, 8th, ... resampling of a lost spell), half at random.
         """
         sigma = self._sigma()
         n_cap = max(self.p.n_max, self.xs.size)
@@ -374,14 +392,57 @@ class Mcl:
         self._lost_spell = self._lost_spell + 1 if k else 0
         if k:
             local = 0 if self._anchor is None else k if self._lost_spell <= self.p.local_first else k // 2
+            th[:k] = self.rng.uniform(-math.pi, math.pi, k)
             if local:
                 x[:local] = self._anchor[0] + self.rng.normal(0, self.p.inject_local_sigma, local)
                 y[:local] = self._anchor[1] + self.rng.normal(0, self.p.inject_local_sigma, local)
+                spell = self._lost_spell
+                backoff = spell & (spell - 1) == 0  # resamplings 1, 2, 4, 8, ... of the spell: the search costs ~6 ms
+                peaks = self._scan_peaks(ranges, angles, self._anchor) if backoff else np.zeros((0, 3))
+                m = local // 2 if peaks.size else 0
+                if m:
+                    at = peaks[np.arange(m) % len(peaks)]
+                    sxy, sth = self.p.reset_spread
+                    x[:m] = at[:, 0] + self.rng.normal(0, sxy, m)
+                    y[:m] = at[:, 1] + self.rng.normal(0, sxy, m)
+                    th[:m] = at[:, 2] + self.rng.normal(0, sth, m)
             gx, gy = self._uniform_free(k - local)
             x[local:k], y[local:k] = gx, gy
-            th[:k] = self.rng.uniform(-math.pi, math.pi, k)
         self.xs, self.ys, self.ths = x, y, wrap(th)
         self.w = np.full(n, 1.0 / n)
+
+    def _scan_peaks(self, ranges: np.ndarray, angles: np.ndarray, around: tuple[float, float, float]) -> np.ndarray:
+        """The best separated poses (rows x, y, theta) for this scan within `reset_radius` of `around`.
+
+        A correlative search: every `reset_cell` position where the robot fits, every
+        `reset_heading` heading, scored with a smooth likelihood field; the best ones at least a
+        cell or 20 degrees apart from each better one are the peaks.
+        """
+        p = self.p
+        n = int(p.reset_radius / p.reset_cell)
+        g = np.arange(-n, n + 1) * p.reset_cell
+        dx, dy = np.meshgrid(g, g)
+        near = np.hypot(dx, dy) <= p.reset_radius
+        px, py = around[0] + dx[near], around[1] + dy[near]
+        fits = self._lookup(self._fits, px, py)
+        px, py = px[fits], py[fits]
+        if px.size == 0:
+            return np.zeros((0, 3))
+        self.resets += 1
+        heads = np.arange(-math.pi, math.pi, p.reset_heading)
+        x, y = np.repeat(px, heads.size), np.repeat(py, heads.size)
+        th = np.tile(heads, px.size)
+        step = max(1, len(ranges) // p.reset_beams)
+        score = self.log_likelihood(x, y, th, ranges, angles, step, p.reset_sigma)
+        order = np.argsort(-score)[: 50 * p.reset_peaks]
+        peaks: list[int] = []
+        for i in order:
+            if all(math.hypot(x[i] - x[j], y[i] - y[j]) > p.reset_cell * 1.5
+                   or abs(float(wrap(th[i] - th[j]))) > math.radians(20.0) for j in peaks):
+                peaks.append(int(i))
+                if len(peaks) == p.reset_peaks:
+                    break
+        return np.stack([x[peaks], y[peaks], th[peaks]], axis=1)
 
     def _kld_size(self, x: np.ndarray, y: np.ndarray, th: np.ndarray) -> int:
         """Smallest prefix length m of the (shuffled) resample with m >= KLD bound for its bins."""

@@ -244,6 +244,8 @@ class Localization(Module):
         dropped = e.likelihood_ratio < self.params["lost_ratio"] and not self.low_fit  # the fit just got worse
         self.low_fit = e.likelihood_ratio < self.params["lost_ratio"]
         if e.ambiguity != 1 or e.accuracy >= self.params["lost_accuracy"] or dropped:
+            if self.trusted:
+                log.info("lost: ambiguity %d, accuracy %.2f m, fit ratio %.2f", e.ambiguity, e.accuracy, e.likelihood_ratio)
             self.trusted, self.regained_at = False, None
         narrow = e.ambiguity == 1 and e.accuracy < self.params["localized_accuracy"]
         if not narrow:
@@ -254,6 +256,8 @@ class Localization(Module):
                 self.regained_at = odom
             d = relative(self.regained_at, odom)
             self.trusted = math.hypot(d[0], d[1]) >= self.params["retest_move"]
+            if self.trusted:
+                log.info("localized at (%.2f, %.2f, %.0f deg); sensor resets so far %d", e.x, e.y, math.degrees(e.theta), self.mcl.resets)
         return self.trusted
 
     def _publish(self, t: float, odom: tuple[float, float, float]) -> None:
@@ -281,4 +285,5 @@ class Localization(Module):
             "sim_lag": round(self.sim_lag, 3), "sim_lag_max": round(max(self.lags), 3) if self.lags else None,
             "ambiguity": e.ambiguity if e else None, "accuracy": round(e.accuracy, 3) if e else None,
             "likelihood_ratio": round(e.likelihood_ratio, 3) if e else None, "trusted": self.trusted,
+            "sensor_resets": self.mcl.resets,
         }

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from maps.satd import SatdMap
-from modules.localization.mcl import Estimate, Mcl
+from modules.localization.mcl import Estimate, Mcl, MclParams
 
 from . import synth
 
@@ -172,3 +172,26 @@ def test_a_robot_told_its_pose_and_turned_while_standing_is_searched_for_where_i
         print(f"seed {seed}: {err:.2f} m, {herr:.1f} deg off; ambiguity {e.ambiguity}, accuracy {e.accuracy:.2f} m")
         assert err < 0.3 and herr < 5.0
 
+
+
+def test_a_turned_robot_keeps_its_true_pose_against_its_facing_twin_at_the_cheapest_level(satd: SatdMap) -> None:
+    """The standing kidnap of the integration test, with the sensor update at its cheapest level
+    (every 12th beam, at most 1500 particles: a loaded machine). At (20, 10.6) turned to -110 deg
+    the robot has a twin about half a metre west facing 70 deg that fits the scan almost as well.
+    Before the sensor resetting, a quarter of the seeds found only the twin while standing, and
+    one of them still held it, confidently, after a metre of driving (CI, and 1 in 100 here)."""
+    segs = synth.segments(satd, doors_open(satd))
+    truth = (20.0, 10.6, math.radians(-110.0))
+    masses = []
+    for seed in range(8):
+        rng = np.random.default_rng(1000 + seed)
+        mcl = Mcl.from_map(satd, params=MclParams(beam_step=12, n_max=1500), seed=seed)
+        mcl.init_pose(20.0, 10.6, math.pi, sigma=(0.1, math.radians(5.0)))
+        mcl.update_scan(*synth.scan(segs, (20.0, 10.6, math.pi), rng))
+        for _ in range(6):  # 3 s standing after the turn, at the node's idle cadence and weight
+            mcl.update_scan(*synth.scan(segs, truth, rng), 0.25)
+        e = mcl.estimate()
+        masses.append(sum(h.weight for h in e.hypotheses if math.hypot(h.x - truth[0], h.y - truth[1]) < 0.6
+                          and abs(synth.angle_diff(h.theta, truth[2])) < math.radians(10.0)))
+    print("mass of the true pose after 3 s standing:", [round(m, 2) for m in masses])
+    assert min(masses) >= 0.5
