@@ -23,8 +23,10 @@ acknowledged again. The robot's own mail goes through a journaled outbox: every 
 journaled when said (`mail-out`) and when the email server took it (`mail-sent`), so a
 controller restarted while a mail waited (the language or the email server down) sends it
 then; a reply to a mail whose outcome did not reach the journal is dropped instead, since
-that mail is re-announced and answered anew. The bus is behind a `MailChannel`; this class
-runs on the interpreter thread.
+that mail is re-announced and answered anew. A question's state (its reminders, when it was
+last asked) travels in the `mail-out` record of the QUERY that asks it, so a controller that
+dies while asking can neither lose the question's mail nor remember one it never sent. The
+bus is behind a `MailChannel`; this class runs on the interpreter thread.
 """
 
 from __future__ import annotations
@@ -258,13 +260,13 @@ class NewEmailAdaptor:
         q = Question(qid, mail["id"], mail["sender"], str(mail.get("subject", "")), str(mail.get("message_id", "")),
                      str(mail.get("body", "")).strip(), readings, self.ip.now)
         self.questions[qid] = q
-        self._save_question(q)
         self.trace("query", question=qid, mail=mail["id"], to=q.address, readings=[r["text"] for r in readings])
         self._send_query(q)
         return f"question {qid}"
 
     def _send_query(self, q: Question, prefix: str = "") -> None:
-        self._send(q.address, f"Re: {q.subject}".strip(), q.message_id, term=q.query, text=prefix, question=q.id)
+        """The QUERY of `q` (first asked, asked again, or a reminder), journaled with q's state."""
+        self._send(q.address, f"Re: {q.subject}".strip(), q.message_id, term=q.query, text=prefix, question=q)
 
     def _reply_to_question(self, mail: dict[str, Any], q: Question, res: dict[str, Any]) -> str:
         original = {"id": q.mail, "sender": q.address, "subject": q.subject, "message_id": q.message_id, "body": q.text}
@@ -276,7 +278,6 @@ class NewEmailAdaptor:
             return f"answer {q.id}: {outcome}"
         if res["status"] == "ambiguous" and res["readings"]:
             q.readings, q.asked_at = res["readings"], self.ip.now
-            self._save_question(q)
             self._send_query(q, prefix=f"Sorry, {res['reason']}.")
             return f"answer {q.id}: asked again"
         self._say(mail, text=f"Sorry, I did not understand which one you mean ({res['reason']}). Please answer my question.")
@@ -290,7 +291,6 @@ class NewEmailAdaptor:
         if q.reminders < REMINDERS:
             q.reminders += 1
             q.asked_at = self.ip.now
-            self._save_question(q)
             self.trace("query-reminder", question=qid, to=q.address, reminder=q.reminders)
             self._send_query(q, prefix="I am still waiting for your answer to my question.")
         else:
@@ -385,14 +385,16 @@ class NewEmailAdaptor:
                    str(mail.get("message_id") or ""), term=term, text=text, examples=examples)
 
     def _send(self, to: str, subject: str, in_reply_to: str = "", *, term: str | None = None, text: str = "",
-              examples: bool = False, question: str | None = None, notifies: str | None = None) -> None:
+              examples: bool = False, question: Question | None = None, notifies: str | None = None) -> None:
         """EXECUTE-SPEECH-ACT :EMAIL through the journaled outbox (see the module docstring).
 
-        `question`: the QUERY whose Message-IDs an answer may refer to; `notifies`: the request
-        whose end this mail reports (one record: the mail and the fact that it was said)."""
+        `question`: the question this mail asks (its state is journaled with the mail, and an
+        answer may refer to the mail's Message-ID); `notifies`: the request whose end this mail
+        reports (one record: the mail and the fact that it was said)."""
         self._mails_said += 1
         rec = {"type": "mail-out", "n": self._mails_said, "to": to, "subject": subject, "in_reply_to": in_reply_to,
-               "term": term, "text": text, "examples": examples, "question": question, "notifies": notifies,
+               "term": term, "text": text, "examples": examples, "question": question.id if question else None,
+               "asks": asdict(question) if question else None, "notifies": notifies,
                "answers": None if notifies else self._answering}
         self.journal(rec)
         self._hand_over(rec)
@@ -436,27 +438,28 @@ class NewEmailAdaptor:
     def restore(self, records: list[dict[str, Any]]) -> None:
         """Take back what a previous run of the controller journaled (after `Courier.restore`)."""
         self.handled.update({r.mail: f"request {r.id}" for r in self.courier.requests.values() if r.mail})
+        self.handled.update({rec["id"]: rec["outcome"] for rec in records if rec.get("type") == "mail"})
         said: dict[int, dict[str, Any]] = {}
         for rec in records:
             kind = rec.get("type")
-            if kind == "mail":
-                self.handled[rec["id"]] = rec["outcome"]
-            elif kind == "question":
+            if kind == "question":
                 q = Question(**rec["question"])
                 self.questions[q.id] = q
             elif kind == "absence":
                 self.absent[rec["person"]] = float(rec["until"])
-            elif kind == "mail-out":
-                said[rec["n"]] = rec
+            elif kind == "mail-out" and (rec.get("answers") is None or rec["answers"] in self.handled):
+                said[rec["n"]] = rec  # (a mail said while answering a mail whose outcome is lost is said anew)
                 if rec.get("notifies"):
                     self.notified.add(rec["notifies"])
+                if rec.get("asks"):
+                    q = Question(**rec["asks"])
+                    self.questions[q.id] = q
             elif kind == "mail-sent":
                 said.pop(rec["n"], None)
         self.notified |= {r.id for r in self.courier.requests.values() if r.ended and r.status not in ("delivered", "failed")}
         self._mails_said = max([self._mails_said, *(rec["n"] for rec in records if rec.get("type") == "mail-out")])
         for rec in said.values():  # in the order they were said
-            if rec.get("answers") is None or rec["answers"] in self.handled:
-                self.trace("mail-resumed", to=rec["to"], subject=rec["subject"])
-                self._hand_over(rec)
+            self.trace("mail-resumed", to=rec["to"], subject=rec["subject"])
+            self._hand_over(rec)
         if any(q.open for q in self.questions.values()):
             self.ip.fluents["NEW-EMAIL?"].set(True)

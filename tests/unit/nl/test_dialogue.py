@@ -215,3 +215,17 @@ def test_a_reply_whose_mail_was_not_journaled_as_handled_is_answered_once_after_
     ip2.post(dialogue2.receive, mail(3, "librarian", "I will be out of the library for 45 minutes"))
     ip2.run_until(3.0)
     assert [m["body"] for m in channel2.sent] == ["OK. You will be back at 12:45."]
+
+
+def test_a_reminder_the_controller_died_saying_is_said_after_a_restart():
+    ip, courier, dialogue, channel, world, events, journal = system()
+    ip.post(dialogue.receive, mail(1, "wolfram", REQUEST))
+    ip.run_until(REMIND_AFTER + 5.0)
+    assert channel.sent[-1]["body"].startswith("I am still waiting")
+    cut = max(i for i, r in enumerate(journal) if r["type"] == "mail-out")  # killed while saying the reminder
+    ip2, dialogue2, channel2 = restarted(journal[:cut])
+    ip2.run_until(REMIND_AFTER + 5.0)
+    assert [m["body"][:18] for m in channel2.sent] == ["I am still waiting"]  # not lost: the question still had none
+    ip2.run_until(3 * REMIND_AFTER + 30.0)
+    bodies = [m["body"] for m in channel2.sent]
+    assert len(bodies) == 3 and bodies[1].startswith("I am still waiting") and "dropped" in bodies[2]
