@@ -142,7 +142,7 @@ class SrcAgent(Module):
         for pm in (
             ActionProcessModule("ROBOT-GOTO", bus, "colli", "goto", goto_args, {"remaining": "NR-OF-REMAINING-DESTS"},
                                 exclusive=True, on_event=nav_event),
-            ActionProcessModule("ACTIVE-LOCALIZE", bus, "active_localization", "localize", lambda p: {"max_steps": 8}),
+            ActionProcessModule("ACTIVE-LOCALIZE", bus, "active_localization", "localize", lambda p: {"max_steps": 8, "global": True}),
             ServiceProcessModule("SET-TRAVEL-MODE", bus, keys.srv("colli", "set_travel_mode"), lambda p: {"mode": p["mode"]}),
             ServiceProcessModule("EXECUTE-SPEECH-ACT", bus, keys.srv("speech_server", "say"), lambda p: {"text": p["text"], "act": p.get("act")}),
             ActionProcessModule("WAIT-BUTTON", bus, "buttons_server", "wait_press",

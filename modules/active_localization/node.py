@@ -1,9 +1,15 @@
 """The active localization process: moves that tell the pose hypotheses apart (book §3.1.1, §6.4.4).
 
-Action `rhino/active_localization/act/localize` {max_steps?: int} → feedback {step, ambiguity,
-accuracy, entropy, move?} → success {x, y, theta, steps} once the localization reports one
-narrow maximum (its `localized`), or failure `no-informative-move` | `max-steps` | `module-down`
-(data {module}).
+Action `rhino/active_localization/act/localize` {max_steps?: int, global?: bool} → feedback
+{step, ambiguity, accuracy, entropy, move?} → success {x, y, theta, steps} once the localization
+reports one narrow maximum (its `localized`), or failure `no-informative-move` | `max-steps` |
+`module-down` (data {module}).
+
+`global: true` first restarts the localization from a uniform belief (`srv/global`) and gives
+it `settle_global` sim seconds of scans: the book's relocalization (§6.4.4), for a robot whose
+tracking stayed lost. Starting from the tracking's own maxima instead trusts that the robot is
+near where it was believed; after a carry, the tracking's local search can settle on a
+look-alike stretch of the hallway, a single maximum that no move would question.
 
 Each step reads the local maxima of the belief (`rhino/localization/pose` hypotheses), asks
 `ActiveLocalizer.next_move` for the relative move with the least expected entropy, and drives it
@@ -61,7 +67,7 @@ class ActiveLocalization(Module):
     """Relative moves that minimise the expected entropy of the pose belief, executed by colli."""
 
     NAME = "active_localization"
-    PARAMS = {"map": "a-wing", "max_steps": 6, "settle": 1.5}
+    PARAMS = {"map": "a-wing", "max_steps": 6, "settle": 1.5, "settle_global": 3.0}
 
     def setup(self) -> None:
         self.satd = SatdMap.load(self.params["map"])
@@ -109,13 +115,26 @@ class ActiveLocalization(Module):
         steps = handle.args.get("max_steps", self.params["max_steps"])
         if isinstance(steps, bool) or not isinstance(steps, int) or not 0 <= steps <= 50:
             raise ValueError("max_steps must be an integer between 0 and 50")
+        uniform = handle.args.get("global", False)
+        if not isinstance(uniform, bool):
+            raise ValueError("global must be true or false")
         if self.episode is not None:
             self._finish("cancelled")
         self.localizer.reset()
         self.localizer.p = dataclasses.replace(self.localizer.p, max_steps=steps)
         now = self.clock.now()
-        self.episode = Episode(handle, steps, now, waiting_since=now)
-        log.info("active localization: up to %d moves", steps)
+        self.episode = Episode(handle, steps, now, waiting_since=None if uniform else now)
+        log.info("active localization: up to %d moves%s", steps, ", from a uniform belief" if uniform else "")
+        if uniform:
+            self.bus.call_async(keys.srv("localization", "global"), {}, lambda r, e=self.episode: self._on_global(e, r))
+
+    def _on_global(self, ep: Episode, reply: Any) -> None:
+        if ep is not self.episode:
+            return
+        if reply is None or not reply.ok:
+            self._finish("failed", "module-down", module="localization", detail="global localization not started")
+            return
+        ep.waiting_since = self.clock.now() + float(self.params["settle_global"])
 
     def _on_cancel(self, handle: GoalHandle) -> None:
         if self.episode is not None and self.episode.handle is handle:

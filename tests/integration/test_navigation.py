@@ -180,15 +180,14 @@ def test_goto_behind_a_closed_door_fails_unreachable_and_succeeds_once_it_opens(
 
 
 # ---------------------------------------------------------------------------- kidnap
-@pytest.mark.parametrize("while_driving", [False, True], ids=["standing", "driving"])
-def test_active_localization_repairs_a_70_degree_kidnap(tmp_path, while_driving):
-    """The robot is turned by 70 degrees behind odometry's back (the book's §6.4.4 incident), standing
-    in the hallway or driving down it; active localization must then find it again. The standing
-    kidnap fires on a trace event the test publishes in the SRC's place (`when: {event: ...}`)."""
+def kidnap_and_localize(tmp_path: Path, kidnap: str, while_driving: bool = False, **goal) -> None:
+    """Kidnap the robot (`kidnap`: the scenario's kidnap mapping) standing in the hallway or driving
+    down it, run active localization with `goal`, and check that it finds the robot again. The
+    standing kidnap fires on a trace event the test publishes in the SRC's place (`when: {event: ...}`)."""
     trigger = "{robot_near: hallway-east}" if while_driving else "{event: test-kidnap}"
     tb, rec, client = start_system(tmp_path, f"robot:\n  pose: [{21.0 if while_driving else 20.0}, 10.6, "
                                              f"{0 if while_driving else 180}]\n"
-                                             f"events:\n  - {{when: {trigger}, kidnap: {{rotate: 70}}}}\n")
+                                             f"events:\n  - {{when: {trigger}, kidnap: {kidnap}}}\n")
     try:
         if while_driving:
             res = goto(client, [27.5, 10.6, 0.0])  # fails (localization-lost) or succeeds once the filter recovers
@@ -208,7 +207,7 @@ def test_active_localization_repairs_a_70_degree_kidnap(tmp_path, while_driving)
         done = threading.Event()
         out: list = []
         feedback: list[dict] = []
-        loc.send_goal({"max_steps": 6}, lambda r: (out.append(r), done.set()), lambda f: feedback.append(f.data))
+        loc.send_goal({"max_steps": 6, **goal}, lambda r: (out.append(r), done.set()), lambda f: feedback.append(f.data))
         assert done.wait(120), "active localization did not end"
         loc_res = out[0]
         time.sleep(0.5)
@@ -217,14 +216,27 @@ def test_active_localization_repairs_a_70_degree_kidnap(tmp_path, while_driving)
         err = math.hypot(est.x - tx, est.y - ty)
         herr = abs((est.theta - math.radians(th) + math.pi) % (2 * math.pi) - math.pi)
         moves = [f["move"] for f in feedback if f.get("move")]
-        print(f"kidnap at t={t_k:.1f} {how}: localize {loc_res.status} {loc_res.reason} after moves {moves}; "
-              f"estimate {err * 100:.1f} cm / {math.degrees(herr):.1f} deg off the truth")
+        print(f"kidnap {kidnap} at t={t_k:.1f} {how}: localize {goal or ''} {loc_res.status} {loc_res.reason} after moves "
+              f"{moves}; estimate {err * 100:.1f} cm / {math.degrees(herr):.1f} deg off the truth")
         assert loc_res.status == "succeeded", (loc_res.reason, loc_res.data)
         assert err < 0.2 and herr < math.radians(5.0)
         assert rec.last_truth()["collisions"] == 0, rec.collisions()
     finally:
         tb.close()
         rhino("down")
+
+
+@pytest.mark.parametrize("while_driving", [False, True], ids=["standing", "driving"])
+def test_active_localization_repairs_a_70_degree_kidnap(tmp_path, while_driving):
+    """The robot is turned by 70 degrees behind odometry's back (the book's §6.4.4 incident)."""
+    kidnap_and_localize(tmp_path, "{rotate: 70}", while_driving)
+
+
+def test_active_localization_from_a_uniform_belief_finds_a_carried_robot(tmp_path):
+    """Turned and carried 3 m west and 1.5 m north, beyond the tracking's own search: the SRC's
+    relocalization (`global: true`, book §6.4.4) starts from a uniform belief and moves until one
+    maximum is left."""
+    kidnap_and_localize(tmp_path, "{rotate: 70, move: [-3.0, 1.5]}", max_steps=8, **{"global": True})
 
 
 # ---------------------------------------------------------------------------- lifecycle

@@ -93,9 +93,11 @@ def test_chapter_6_4_4_turned_by_70_degrees_the_robot_relocalizes_and_completes_
     r = run("chapter-6-4-4")
     assert r["ok"] and r["end"] == "idle"
     ev = r["events"]
+    (kidnap,) = [e for e in r["world_log"] if e["kind"] == "kidnap"]
+    assert kidnap["move"] == [-3.0, 1.5]  # carried, not only turned (see the scenario file)
     start = next(e["t"] for e in ev if e["kind"] == "relocalize-start")
     end = next(e["t"] for e in ev if e["kind"] == "relocalize-end")
-    assert 60 <= start < end
+    assert kidnap["t"] <= start < end
     assert [q["status"] for q in r["requests"]] == ["delivered"] and r["items"] == {"blue-letter": "hanno-desk"}
     assert next(e["t"] for e in ev if e["kind"] == "deliver") > end
     assert r["robot"]["collisions"] == 0, [e for e in r["world_log"] if e["kind"] == "collision"]
