@@ -27,13 +27,15 @@ are the connected regions of a weighted (x, y, theta) histogram of the particles
   is found eventually. Searching near the anchor first matters in the A-wing: its hallway is
   nearly point-symmetric, and uniform particles injected at once can settle in the mirror
   image of a robot that was merely turned.
-* Sensor resetting (Lenser & Veloso 2000): half of the particles injected near the anchor are
-  drawn from the scan itself — around the best few poses of a correlative search of the scan
+* Sensor resetting (Lenser & Veloso 2000): when the fit has dropped by `reset_inject` or more,
+  half of the particles injected near the anchor are drawn from the scan itself — around the best few poses of a correlative search of the scan
   over every heading within `reset_radius` of the anchor. Random draws alone leave it to luck
   which basin is found first: a turned robot standing in the hallway has a twin at about its
   own place, facing the other way, that fits the scan almost as well (92 % of the beams), and
   a belief that found only the twin kept it even after a metre of driving. Seeded from the
-  scan, both basins hold particles and the scans decide between them.
+  scan, both basins hold particles and the scans decide between them. Smaller dips (a person
+  passing by) are left to the random draws: seeded look-alikes would count as second maxima,
+  and the plans relocalize on those.
 
 Everything is vectorised over particles and beams; the class imports no middleware.
 """
@@ -89,6 +91,7 @@ class MclParams:
     min_inject: float = 0.02  # ignore injection ratios below this (likelihood jitter)
     local_first: int = 15  # resamplings of a lost spell that inject near the anchor only
     anchor_diameter: float = 0.5  # m: a maximum this tight (and heavy) is a pose to search around when lost
+    reset_inject: float = 0.1  # injection share (fit drop) from which the injection is seeded from the scan
     reset_radius: float = 1.0  # m around the anchor searched for poses that fit the scan (sensor resetting)
     reset_cell: float = 0.2  # m: position step of that search
     reset_heading: float = math.radians(5.0)  # heading step of that search
@@ -373,9 +376,9 @@ class Mcl:
         The set shrinks by at most `max_shrink` per resampling, and copies are roughened by a
         jitter that scales with the sensor model's current std: after one scan of a uniform
         belief, every look-alike place keeps enough particles to settle into its best fit
-        before the scans decide between them. The injected particles near the anchor are half
-        drawn around the poses that explain this scan best (`_scan_peaks`, searched on the 1st,
-        2nd, 4th, 8th, ... resampling of a lost spell), half at random.
+        before the scans decide between them. When the fit has dropped by `reset_inject` or more,
+        the injected particles near the anchor are half drawn around the poses that explain this
+        scan best (`_scan_peaks`), half at random.
         """
         sigma = self._sigma()
         n_cap = max(self.p.n_max, self.xs.size)
@@ -396,9 +399,8 @@ class Mcl:
             if local:
                 x[:local] = self._anchor[0] + self.rng.normal(0, self.p.inject_local_sigma, local)
                 y[:local] = self._anchor[1] + self.rng.normal(0, self.p.inject_local_sigma, local)
-                spell = self._lost_spell
-                backoff = spell & (spell - 1) == 0  # resamplings 1, 2, 4, 8, ... of the spell: the search costs ~6 ms
-                peaks = self._scan_peaks(ranges, angles, self._anchor) if backoff else np.zeros((0, 3))
+                lost = inject >= self.p.reset_inject  # not a passing person's dip: the search costs ~6 ms
+                peaks = self._scan_peaks(ranges, angles, self._anchor) if lost else np.zeros((0, 3))
                 m = local // 2 if peaks.size else 0
                 if m:
                     at = peaks[np.arange(m) % len(peaks)]
