@@ -33,9 +33,10 @@ are the connected regions of a weighted (x, y, theta) histogram of the particles
   which basin is found first: a turned robot standing in the hallway has a twin at about its
   own place, facing the other way, that fits the scan almost as well (92 % of the beams), and
   a belief that found only the twin kept it even after a metre of driving. Seeded from the
-  scan, both basins hold particles and the scans decide between them. Smaller dips (a person
-  passing by) are left to the random draws: seeded look-alikes would count as second maxima,
-  and the plans relocalize on those.
+  scan, both basins hold particles and the scans decide between them. Only poses that explain
+  the scan better than the anchor are seeded, and only on a real drop: when a person passing
+  by spoils the fit, seeded look-alikes would count as second maxima, and the plans
+  relocalize on those.
 
 Everything is vectorised over particles and beams; the class imports no middleware.
 """
@@ -98,6 +99,7 @@ class MclParams:
     reset_sigma: float = 0.15  # m: likelihood-field std of that search (smooth enough for its steps)
     reset_beams: int = 20  # beams of the scan the search uses
     reset_peaks: int = 6  # best separated poses of the search that seed particles
+    reset_margin: float = 0.02  # a seed must fit better than the anchor by this (mean log-likelihood per beam)
     reset_spread: tuple[float, float] = (0.08, math.radians(3.0))  # std of the particles seeded at a peak
     cluster_bin: tuple[float, float] = (0.5, math.radians(30.0))
     cluster_bin_mass: float = 0.002  # histogram bins lighter than this belong to no maximum
@@ -414,11 +416,16 @@ class Mcl:
         self.w = np.full(n, 1.0 / n)
 
     def _scan_peaks(self, ranges: np.ndarray, angles: np.ndarray, around: tuple[float, float, float]) -> np.ndarray:
-        """The best separated poses (rows x, y, theta) for this scan within `reset_radius` of `around`.
+        """The best separated poses (rows x, y, theta) for this scan within `reset_radius` of `around`
+        that explain it better than `around` itself does.
 
         A correlative search: every `reset_cell` position where the robot fits, every
         `reset_heading` heading, scored with a smooth likelihood field; the best ones at least a
-        cell or 20 degrees apart from each better one are the peaks.
+        cell or 20 degrees apart from each better one are the peaks. Only poses that beat the
+        anchor by `reset_margin` count: when the scans fit worse because a person stands by the
+        robot, the anchor is still the best pose and nothing is seeded (look-alike poses would
+        show up as second maxima, and the plans relocalize on those); after a kidnap the anchor
+        fits badly and the turned robot and its look-alikes are seeded.
         """
         p = self.p
         n = int(p.reset_radius / p.reset_cell)
@@ -436,7 +443,9 @@ class Mcl:
         th = np.tile(heads, px.size)
         step = max(1, len(ranges) // p.reset_beams)
         score = self.log_likelihood(x, y, th, ranges, angles, step, p.reset_sigma)
+        here = self.log_likelihood(*(np.array([v]) for v in around), ranges, angles, step, p.reset_sigma)[0]
         order = np.argsort(-score)[: 50 * p.reset_peaks]
+        order = order[score[order] > here + p.reset_margin]
         peaks: list[int] = []
         for i in order:
             if all(math.hypot(x[i] - x[j], y[i] - y[j]) > p.reset_cell * 1.5

@@ -195,3 +195,22 @@ def test_a_turned_robot_keeps_its_true_pose_against_its_facing_twin_at_the_cheap
                           and abs(synth.angle_diff(h.theta, truth[2])) < math.radians(10.0)))
     print("mass of the true pose after 3 s standing:", [round(m, 2) for m in masses])
     assert min(masses) >= 0.5
+
+
+def test_the_scan_seeds_only_poses_that_explain_it_better_than_the_anchor(satd: SatdMap) -> None:
+    """Sensor resetting on the recorded scans of the standing kidnap: searched around the pose
+    the robot was turned away from, the seeds include the true pose and its facing twin; searched
+    around the true pose (a tracking robot whose fit dipped), nothing is seeded, so no look-alike
+    shows up as a second maximum (which the plans would relocalize on)."""
+    data = np.load(Path(__file__).parent / "data" / "kidnap_standing_scans.npz")
+    ranges = data["ranges"][-1].astype(float)
+    angles = -math.pi + math.radians(1.0) * np.arange(360)
+    mcl = Mcl.from_map(satd, seed=0)
+    truth = (20.0, 10.6, math.radians(-110.0))
+    seeds = mcl._scan_peaks(ranges, angles, (20.0, 10.6, math.pi))
+    near_truth = [s for s in seeds if math.hypot(s[0] - truth[0], s[1] - truth[1]) < 0.3
+                  and abs(synth.angle_diff(s[2], truth[2])) < math.radians(5.0)]
+    twins = [s for s in seeds if abs(synth.angle_diff(s[2], truth[2] + math.pi)) < math.radians(10.0)]
+    assert near_truth and twins, np.round(seeds, 2)
+    person = np.where(np.abs(angles - 0.3) < 0.15, 0.6, ranges)  # someone standing 0.6 m away spoils the fit
+    assert mcl._scan_peaks(person, angles, truth).size == 0
