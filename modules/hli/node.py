@@ -28,6 +28,8 @@ log = logging.getLogger(__name__)
 MODULES_KEY = keys.data("hli", "modules")
 NOT_WATCHED = ("router", "world", "hli", "inproc", "mail_stub")
 INPROC_PROGRAM = "inproc"
+RESTORE_TRIES = 5
+RESTORE_RETRY = 0.3  # s between restore attempts nobody answered
 
 
 class Hli(Module):
@@ -86,12 +88,23 @@ class Hli(Module):
         if reply is not None and reply.ok:
             self.configs.setdefault(name, reply.data)  # a newer publication may have come first
 
-    def _restore(self, name: str) -> None:
+    def _restore(self, name: str, attempt: int = 1) -> None:
+        """Hand a restarted module its configuration back.
+
+        Its liveliness token can reach the HLI a moment before zenoh routes queries to its
+        `srv/restore`; a restore nobody answered is tried again, RESTORE_TRIES times in all.
+        """
         config = self.configs.get(name)
         if config is None:
             return
-        self.bus.call_async(keys.srv(name, "restore"), {"config": config},
-                            lambda r: log.info("%s reconnected: %s", name, "restored" if r and r.ok else f"restore failed ({r.error if r else 'no reply'})"))
+
+        def done(reply: Reply | None) -> None:
+            if reply is None and attempt < RESTORE_TRIES and self.watchdog.health[name].state == "up":
+                self.loop.call_later(RESTORE_RETRY, lambda: self._restore(name, attempt + 1))
+                return
+            log.info("%s reconnected: %s", name, "restored" if reply and reply.ok else f"restore failed ({reply.error if reply else 'no reply'})")
+
+        self.bus.call_async(keys.srv(name, "restore"), {"config": config}, done)
 
     # ------------------------------------------------------------------ decisions and actions
     def _tick(self) -> None:

@@ -8,6 +8,7 @@ import time
 import pytest
 
 from tcx import keys
+from tcx.bus import Unavailable
 from tcx.messages import Reply
 from tests.support import BusThread, rhino, wait_until
 
@@ -35,6 +36,14 @@ def _all_up(bus) -> bool:
     except Exception:  # noqa: BLE001 - not latched yet
         return False
     return all(states.get(n, {}).get("state") == "up" for n in WATCHED)
+
+
+def _sonar_enabled(bus) -> bool | None:
+    """The restarted sonar's `enabled` parameter; None while its service is not reachable yet."""
+    try:
+        return bus.call(keys.srv("sonar_server", "params"), {}).data["enabled"]
+    except Unavailable:
+        return None
 
 
 def modules(bus) -> dict:
@@ -77,7 +86,7 @@ def test_a_restarted_module_gets_its_configuration_back(system):
     before = modules(system)["sonar_server"]["restarts"]
     assert rhino("kill", "sonar_server").returncode == 0
     wait_until(lambda: modules(system)["sonar_server"]["restarts"] > before and modules(system)["sonar_server"]["state"] == "up", 10, "restart")
-    wait_until(lambda: system.call(keys.srv("sonar_server", "params"), {}).data["enabled"] is False, 3, "the sonar to be switched off again")
+    wait_until(lambda: _sonar_enabled(system) is False, 5, "the sonar to be switched off again")
 
 
 def test_the_hli_itself_is_restarted_by_supervisord(system):
@@ -97,4 +106,4 @@ def test_a_restarted_hli_still_reconnects_a_module_configured_before_its_restart
     before = modules(system)["sonar_server"]["restarts"]
     assert rhino("kill", "sonar_server").returncode == 0
     wait_until(lambda: modules(system)["sonar_server"]["restarts"] > before and modules(system)["sonar_server"]["state"] == "up", 10, "restart")
-    wait_until(lambda: system.call(keys.srv("sonar_server", "params"), {}).data["enabled"] is False, 3, "the sonar to be switched off again")
+    wait_until(lambda: _sonar_enabled(system) is False, 5, "the sonar to be switched off again")
