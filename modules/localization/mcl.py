@@ -37,6 +37,13 @@ are the connected regions of a weighted (x, y, theta) histogram of the particles
   the scan better than the anchor are seeded, and only on a real drop: when a person passing
   by spoils the fit, seeded look-alikes would count as second maxima, and the plans
   relocalize on those.
+* Rival recheck: a global spell remembers the maxima it held (moved on by
+  odometry, like the anchor). When the belief has narrowed to one, `recheck_rivals` puts
+  particles back at the look-alike places once, so that the scans (and the active
+  localization's moves) must rule them out again. In the A-wing the offices repeat every
+  4.05 m; from a uniform belief, a standing robot's scans can kill the true place's basin by
+  a person's or a door's noise, and a short exploring move along the repetition confirms the
+  twin.
 
 Everything is vectorised over particles and beams; the class imports no middleware.
 """
@@ -104,6 +111,10 @@ class MclParams:
     cluster_bin: tuple[float, float] = (0.5, math.radians(30.0))
     cluster_bin_mass: float = 0.002  # histogram bins lighter than this belong to no maximum
     cluster_weight: float = 0.05  # a maximum counts towards the ambiguity above this mass
+    rivals: int = 8  # look-alike maxima a global spell remembers for the recheck
+    rival_diameter: float = 1.0  # m: a maximum narrower than this is a place (a wide one is a region still being searched)
+    rival_share: float = 0.5  # share of the belief put back at the rivals by a recheck
+    rival_spread: tuple[float, float] = (0.1, math.radians(3.0))  # std of the belief around the best and each rival then
 
 
 @dataclass(frozen=True)
@@ -171,6 +182,8 @@ class Mcl:
         self._lost_spell = 0  # consecutive resamplings with injection
         self._hyps: list[Hypothesis] | None = None  # the maxima of the current particle set, once computed
         self.resets = 0  # correlative searches made for sensor resetting
+        self._rivals: list[list[float]] = []  # [x, y, theta, weight]: other maxima of a global spell, moved by odometry
+        self._recheck = False  # a global spell whose rivals have not been put back yet
 
     @classmethod
     def from_map(cls, satd: SatdMap, resolution: float = 0.05, params: MclParams = MclParams(),
@@ -194,6 +207,7 @@ class Mcl:
                   n: int | None = None) -> None:
         """A Gaussian belief around a known pose (position tracking)."""
         self.init_hypotheses([(x, y, th, 1.0)], sigma, n)
+        self._rivals, self._recheck = [], False  # told, not guessed: nothing to recheck
 
     def init_hypotheses(self, poses: Sequence[tuple[float, float, float, float]],
                         sigma: tuple[float, float] = (0.1, math.radians(5.0)), n: int | None = None) -> None:
@@ -230,6 +244,7 @@ class Mcl:
         y = self.origin[1] + (rows[cell] + self.rng.random(n)) * self.resolution
         th = (np.tile(np.arange(m), starts.size) + self.rng.random(n)) * (TWO_PI / m) - math.pi
         self._set(x, y, th)
+        self._rivals, self._recheck = [], True
 
     def _set(self, x: np.ndarray, y: np.ndarray, th: np.ndarray) -> None:
         self._hyps = None
@@ -284,6 +299,8 @@ class Mcl:
         if self._anchor is not None:
             ax, ay, ath = self._anchor
             self._anchor = (ax + trans * math.cos(ath + rot1), ay + trans * math.sin(ath + rot1), float(wrap(ath + dth)))
+        for r in self._rivals:
+            r[:3] = [r[0] + trans * math.cos(r[2] + rot1), r[1] + trans * math.sin(r[2] + rot1), float(wrap(r[2] + dth))]
 
     # ---------------------------------------------------------------- sensing
     def log_likelihood(self, x: np.ndarray, y: np.ndarray, th: np.ndarray, ranges: np.ndarray,
@@ -371,6 +388,40 @@ class Mcl:
         best = hyps[0]
         if best.weight >= 0.9 and best.diameter <= self.p.anchor_diameter and self.w_fast >= 0.95 * self.w_slow:
             self._anchor = (best.x, best.y, best.theta)
+        if self._recheck:
+            self._remember_rivals(hyps)
+
+    def _remember_rivals(self, hyps: Sequence[Hypothesis]) -> None:
+        """Keep the heaviest maxima of the global spell (at their latest pose). The best counts too:
+        a basin can fall from best to nothing in one scan, and the recheck leaves out whichever
+        is best then."""
+        for h in hyps:
+            if h.weight < self.p.cluster_weight or h.diameter > self.p.rival_diameter:
+                continue
+            known = next((r for r in self._rivals if _same_place(r[0], r[1], r[2], h)), None)
+            if known is None:
+                self._rivals.append([h.x, h.y, h.theta, h.weight])
+            else:
+                known[:] = [h.x, h.y, h.theta, max(known[3], h.weight)]
+        self._rivals.sort(key=lambda r: -r[3])
+        del self._rivals[self.p.rivals:]
+
+    def recheck_rivals(self) -> int:
+        """Once per global spell: put `rival_share` of the belief back at the look-alike maxima
+        it held besides the current best. Returns how many places were put back (0: none left,
+        or already rechecked); the caller must not trust the belief while they are held."""
+        if not self._recheck or self.xs.size == 0:
+            return 0
+        self._recheck = False
+        best = self.estimate().hypotheses[0]
+        rivals = [r for r in self._rivals if not _same_place(r[0], r[1], r[2], best)]
+        self._rivals = []
+        if not rivals:
+            return 0
+        share = self.p.rival_share / len(rivals)
+        poses = [(best.x, best.y, best.theta, 1.0 - self.p.rival_share)] + [(r[0], r[1], r[2], share) for r in rivals]
+        self.init_hypotheses(poses, self.p.rival_spread, max(self.p.n_max, self.xs.size))
+        return len(rivals)
 
     def _resample(self, inject: float, ranges: np.ndarray, angles: np.ndarray) -> None:
         """Low-variance resampling to a KLD-sized set, replacing a share `inject` by random particles.
@@ -545,6 +596,11 @@ class Mcl:
         res = np.zeros(np.shape(x), dtype=bool)
         res[ok] = grid[r[ok], c[ok]]
         return res
+
+
+def _same_place(x: float, y: float, th: float, h: Hypothesis) -> bool:
+    """Within a metre and 30 degrees of maximum `h`: the same basin."""
+    return math.hypot(x - h.x, y - h.y) < 1.0 and abs(float(wrap(th - h.theta))) < math.radians(30.0)
 
 
 def _systematic(w: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:

@@ -107,7 +107,7 @@ class Localization(Module):
         self.last_t: float | None = None
         self.last_odom: tuple[float, float, float] | None = None
         self.last_config_t = -math.inf
-        self.scans = self.updates = self.dropped = 0
+        self.scans = self.updates = self.dropped = self.rechecks = 0
         self.cost_ema = 0.0
         self.costs: deque[float] = deque(maxlen=50)
         self.lags: deque[float] = deque(maxlen=100)
@@ -240,6 +240,8 @@ class Localization(Module):
         `lost_accuracy`, or scans that fit much worse than they used to, as after a kidnap) and regains it only once it has been tested from
         another standpoint (`retest_move` driven since it narrowed again): a
         belief that collapsed while standing in a look-alike place is not yet a pose to act on.
+        A belief that narrowed in a global search is tested once more against the look-alike
+        places the search held on the way (`Mcl.recheck_rivals`).
         """
         dropped = e.likelihood_ratio < self.params["lost_ratio"] and not self.low_fit  # the fit just got worse
         self.low_fit = e.likelihood_ratio < self.params["lost_ratio"]
@@ -256,6 +258,14 @@ class Localization(Module):
                 self.regained_at = odom
             d = relative(self.regained_at, odom)
             self.trusted = math.hypot(d[0], d[1]) >= self.params["retest_move"]
+            rivals = self.mcl.recheck_rivals() if self.trusted else 0
+            if rivals:  # a global spell's look-alikes must be ruled out once more (see Mcl.recheck_rivals)
+                log.info("narrowed to (%.2f, %.2f, %.0f deg): rechecking %d look-alike places the global search held",
+                         e.x, e.y, math.degrees(e.theta), rivals)
+                self.trusted, self.regained_at = False, None
+                self.rechecks += 1
+                self.estimate = self.mcl.estimate()
+                return False
             if self.trusted:
                 log.info("localized at (%.2f, %.2f, %.0f deg); sensor resets so far %d", e.x, e.y, math.degrees(e.theta), self.mcl.resets)
         return self.trusted
@@ -285,5 +295,5 @@ class Localization(Module):
             "sim_lag": round(self.sim_lag, 3), "sim_lag_max": round(max(self.lags), 3) if self.lags else None,
             "ambiguity": e.ambiguity if e else None, "accuracy": round(e.accuracy, 3) if e else None,
             "likelihood_ratio": round(e.likelihood_ratio, 3) if e else None, "trusted": self.trusted,
-            "sensor_resets": self.mcl.resets,
+            "sensor_resets": self.mcl.resets, "rival_rechecks": self.rechecks,
         }

@@ -86,6 +86,7 @@ def report(summary: dict) -> None:
               f"HLI restart latency {k['hli_latency']} s")
 
 
+@pytest.mark.slow  # ~1 min; the default run keeps the SRC kill below and the HLI's kill tests
 def test_fig_1_3_a_survives_kills_of_colli_planner_localization_and_the_src():
     run = CourierRun(FIG_1_3_A, SPEED)
     try:

@@ -214,3 +214,38 @@ def test_the_scan_seeds_only_poses_that_explain_it_better_than_the_anchor(satd: 
     assert near_truth and twins, np.round(seeds, 2)
     person = np.where(np.abs(angles - 0.3) < 0.15, 0.6, ranges)  # someone standing 0.6 m away spoils the fit
     assert mcl._scan_peaks(person, angles, truth).size == 0
+
+
+def test_a_global_belief_that_narrowed_on_a_twin_office_gets_the_look_alikes_back_once(satd: SatdMap) -> None:
+    """The offices repeat every 4.05 m. A carried robot standing at the hallway's north wall,
+    (17, 12.1) facing -110 deg, looks the same 4.05 m east and west; CI saw the belief narrow on
+    the western twin and a 0.5 m move "confirm" it. The recheck puts the places the global
+    search held back into the belief, once, so the true one can win again."""
+    rng = np.random.default_rng(21)
+    segs = synth.segments(satd, doors_open(satd, **{"A-113": 0.0}))
+    truth = (17.0, 12.1, math.radians(-110.0))
+    mcl = Mcl.from_map(satd, seed=21)
+    mcl.init_global()
+    for _ in range(6):  # the 3 s of settling from the uniform belief, standing
+        mcl.update_scan(*synth.scan(segs, truth, rng), 0.25)
+    for _ in range(17):  # a 0.5 m exploring move
+        truth = synth.compose(truth, (0.03, 0.0, 0.0))
+        mcl.move((0.03, 0.0, 0.0))
+        mcl.update_scan(*synth.scan(segs, truth, rng))
+    twin = (truth[0] - 4.05, truth[1], truth[2])
+    mcl.init_hypotheses([(*twin, 1.0)], sigma=(0.05, math.radians(2.0)))  # what the scans got wrong in CI
+    assert mcl.estimate().ambiguity == 1
+    put_back = mcl.recheck_rivals()
+    e = mcl.estimate()
+    near_truth = [h for h in e.hypotheses if math.hypot(h.x - truth[0], h.y - truth[1]) < 0.5 and h.weight >= 0.05]
+    print(f"{put_back} places put back; ambiguity {e.ambiguity}; hypotheses "
+          f"{[(round(h.x, 1), round(h.y, 1), round(math.degrees(h.theta)), round(h.weight, 2)) for h in e.hypotheses[:5]]}")
+    assert put_back >= 1 and e.ambiguity >= 2 and near_truth
+    for _ in range(10):  # the scans decide between them again
+        mcl.update_scan(*synth.scan(segs, truth, rng), 0.25)
+    e = mcl.estimate()
+    assert not (confident(e) and math.hypot(e.x - twin[0], e.y - twin[1]) < 0.5), "the twin won again against the true place"
+    assert mcl.recheck_rivals() == 0  # once per global spell
+    mcl.init_global()
+    mcl.init_pose(*truth)
+    assert mcl.recheck_rivals() == 0  # a pose told is not rechecked
