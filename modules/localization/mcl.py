@@ -38,9 +38,9 @@ are the connected regions of a weighted (x, y, theta) histogram of the particles
   by spoils the fit, seeded look-alikes would count as second maxima, and the plans
   relocalize on those.
 * Rival recheck: a global spell remembers the maxima it held (moved on by
-  odometry, like the anchor). When the belief has narrowed to one, `recheck_rivals` puts
-  particles back at the look-alike places once, so that the scans (and the active
-  localization's moves) must rule them out again. In the A-wing the offices repeat every
+  odometry, like the anchor). When the belief has narrowed to one, `recheck_rivals` spreads
+  it evenly over the best and those look-alike places once, so that the scans (and the
+  active localization's moves) must rule them out again. In the A-wing the offices repeat every
   4.05 m; from a uniform belief, a standing robot's scans can kill the true place's basin by
   a person's or a door's noise, and a short exploring move along the repetition confirms the
   twin.
@@ -113,7 +113,6 @@ class MclParams:
     cluster_weight: float = 0.05  # a maximum counts towards the ambiguity above this mass
     rivals: int = 8  # look-alike maxima a global spell remembers for the recheck
     rival_diameter: float = 1.0  # m: a maximum narrower than this is a place (a wide one is a region still being searched)
-    rival_share: float = 0.5  # share of the belief put back at the rivals by a recheck
     rival_spread: tuple[float, float] = (0.1, math.radians(3.0))  # std of the belief around the best and each rival then
 
 
@@ -407,9 +406,12 @@ class Mcl:
         del self._rivals[self.p.rivals:]
 
     def recheck_rivals(self) -> int:
-        """Once per global spell: put `rival_share` of the belief back at the look-alike maxima
-        it held besides the current best. Returns how many places were put back (0: none left,
-        or already rechecked); the caller must not trust the belief while they are held."""
+        """Once per global spell: spread the belief evenly over the current best and the
+        look-alike maxima the spell held besides it. Evenly: the narrowing is what is in doubt,
+        and a prior for the best would let it win again where the scans cannot tell the places
+        apart (then only the active localization's moves can). Returns how many places were put
+        back (0: none left, or already rechecked); the caller must not trust the belief while
+        they are held."""
         if not self._recheck or self.xs.size == 0:
             return 0
         self._recheck = False
@@ -418,8 +420,7 @@ class Mcl:
         self._rivals = []
         if not rivals:
             return 0
-        share = self.p.rival_share / len(rivals)
-        poses = [(best.x, best.y, best.theta, 1.0 - self.p.rival_share)] + [(r[0], r[1], r[2], share) for r in rivals]
+        poses = [(best.x, best.y, best.theta, 1.0)] + [(r[0], r[1], r[2], 1.0) for r in rivals]
         self.init_hypotheses(poses, self.p.rival_spread, max(self.p.n_max, self.xs.size))
         return len(rivals)
 
