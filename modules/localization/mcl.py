@@ -181,6 +181,7 @@ class Mcl:
         self._lost_spell = 0  # consecutive resamplings with injection
         self._hyps: list[Hypothesis] | None = None  # the maxima of the current particle set, once computed
         self.resets = 0  # correlative searches made for sensor resetting
+        self.rechecks = 0  # global spells whose look-alikes were put back (recheck_rivals)
         self._rivals: list[list[float]] = []  # [x, y, theta, weight]: other maxima of a global spell, moved by odometry
         self._recheck = False  # a global spell whose rivals have not been put back yet
 
@@ -422,6 +423,7 @@ class Mcl:
             return 0
         poses = [(best.x, best.y, best.theta, 1.0)] + [(r[0], r[1], r[2], 1.0) for r in rivals]
         self.init_hypotheses(poses, self.p.rival_spread, max(self.p.n_max, self.xs.size))
+        self.rechecks += 1
         return len(rivals)
 
     def _resample(self, inject: float, ranges: np.ndarray, angles: np.ndarray) -> None:

@@ -107,7 +107,7 @@ class Localization(Module):
         self.last_t: float | None = None
         self.last_odom: tuple[float, float, float] | None = None
         self.last_config_t = -math.inf
-        self.scans = self.updates = self.dropped = self.rechecks = 0
+        self.scans = self.updates = self.dropped = 0
         self.cost_ema = 0.0
         self.costs: deque[float] = deque(maxlen=50)
         self.lags: deque[float] = deque(maxlen=100)
@@ -263,7 +263,6 @@ class Localization(Module):
                 log.info("narrowed to (%.2f, %.2f, %.0f deg): rechecking %d look-alike places the global search held",
                          e.x, e.y, math.degrees(e.theta), rivals)
                 self.trusted, self.regained_at = False, None
-                self.rechecks += 1
                 self.estimate = self.mcl.estimate()
                 return False
             if self.trusted:
@@ -295,5 +294,5 @@ class Localization(Module):
             "sim_lag": round(self.sim_lag, 3), "sim_lag_max": round(max(self.lags), 3) if self.lags else None,
             "ambiguity": e.ambiguity if e else None, "accuracy": round(e.accuracy, 3) if e else None,
             "likelihood_ratio": round(e.likelihood_ratio, 3) if e else None, "trusted": self.trusted,
-            "sensor_resets": self.mcl.resets, "rival_rechecks": self.rechecks,
+            "sensor_resets": self.mcl.resets, "rival_rechecks": self.mcl.rechecks,
         }
