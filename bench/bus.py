@@ -14,8 +14,8 @@ layer adds on top. On a machine where bare zenoh already misses a target, tcx ca
 from __future__ import annotations
 
 import os
-import struct
 import socket
+import struct
 import subprocess
 import sys
 import threading
@@ -26,9 +26,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from tcx.bus import Bus  # noqa: E402
-from tcx.loop import EventLoop  # noqa: E402
-from tcx.messages import Image, LaserScan, pack_floats  # noqa: E402
+from tcx.bus import Bus
+from tcx.loop import EventLoop
+from tcx.messages import Image, LaserScan, pack_floats
 
 SCAN_KEY, IMAGE_KEY, ECHO_SRV = "rhino/bench/scan", "rhino/bench/image", "rhino/bench/srv/echo"
 RAW_KEY = "rhino/bench/raw"
@@ -60,7 +60,9 @@ def peer() -> None:
                 if raw is not None:
                     raw.put(struct.pack("<d", time.monotonic()) + bytes(SCAN_BYTES))
                 elif kind == "scan":
-                    bus.publish(SCAN_KEY, LaserScan(time.monotonic(), 0.0, 0.0, 8.19, scan_ranges, [0.0, 0.0, 0.0]))
+                    bus.publish(
+                        SCAN_KEY, LaserScan(time.monotonic(), 0.0, 0.0, 8.19, scan_ranges, [0.0, 0.0, 0.0])
+                    )
                 else:
                     bus.publish(IMAGE_KEY, Image(i, time.monotonic(), 320, 240, 3, image_data, 0.0, 0.0))
 
@@ -96,21 +98,28 @@ def main() -> None:
 
         raw_lat: list[float] = []
         raw_sub = bus.session.declare_subscriber(
-            RAW_KEY, lambda s: raw_lat.append(time.monotonic() - struct.unpack_from("<d", s.payload.to_bytes())[0]))
+            RAW_KEY,
+            lambda s: raw_lat.append(time.monotonic() - struct.unpack_from("<d", s.payload.to_bytes())[0]),
+        )
         time.sleep(0.3)
         bus.call("rhino/bench/srv/run", {"kind": "raw", "rate": 100, "n": 1000})
         time.sleep(10.5)
         raw_sub.undeclare()
         q50, q99 = pct(raw_lat[50:], 50), pct(raw_lat[50:], 99)
-        print(f"bare zenoh, 2.9 KB @100 Hz, callback on zenoh's thread: received {len(raw_lat)}/1000, "
-              f"latency p50 {q50:.3f} ms, p99 {q99:.3f} ms (this machine's floor)")
+        print(
+            f"bare zenoh, 2.9 KB @100 Hz, callback on zenoh's thread: received {len(raw_lat)}/1000, "
+            f"latency p50 {q50:.3f} ms, p99 {q99:.3f} ms (this machine's floor)"
+        )
 
         bus.call("rhino/bench/srv/run", {"kind": "scan", "rate": 100, "n": 1000})
         time.sleep(10.5)
         p50, p99 = pct(lat[50:], 50), pct(lat[50:], 99)
-        print(f"scan 2.9 KB @100 Hz through tcx: received {len(lat)}/1000, latency p50 {p50:.3f} ms (target ≤ 0.3) "
-              f"{'PASS' if p50 <= 0.3 else 'MISS'}, p99 {p99:.3f} ms (target ≤ 2) {'PASS' if p99 <= 2 else 'MISS'}; "
-              f"tcx adds {p50 - q50:+.3f} ms at p50 ({p50 / max(q50, 1e-9):.2f}x bare zenoh)")
+        print(
+            f"scan 2.9 KB @100 Hz through tcx: received {len(lat)}/1000, "
+            f"latency p50 {p50:.3f} ms (target ≤ 0.3) {'PASS' if p50 <= 0.3 else 'MISS'}, "
+            f"p99 {p99:.3f} ms (target ≤ 2) {'PASS' if p99 <= 2 else 'MISS'}; "
+            f"tcx adds {p50 - q50:+.3f} ms at p50 ({p50 / max(q50, 1e-9):.2f}x bare zenoh)"
+        )
 
         rtt: list[float] = []
         for i in range(1000):
@@ -118,7 +127,10 @@ def main() -> None:
             bus.call(ECHO_SRV, {"i": i})
             rtt.append(time.perf_counter() - t0)
         r50, r99 = pct(rtt[50:], 50), pct(rtt[50:], 99)
-        print(f"request/reply round trip: p50 {r50:.3f} ms (target ≤ 1) {'PASS' if r50 <= 1 else 'MISS'}, p99 {r99:.3f} ms")
+        print(
+            f"request/reply round trip: p50 {r50:.3f} ms (target ≤ 1) "
+            f"{'PASS' if r50 <= 1 else 'MISS'}, p99 {r99:.3f} ms"
+        )
 
         for rate in (30, 60, 120):
             img_lat.clear()
@@ -129,12 +141,19 @@ def main() -> None:
                 time.sleep(0.05)
             span = time.monotonic() - t0
             got = len(img_lat)
-            tail = pct(img_lat[-max(1, got // 10):], 99) if got else float("nan")
+            tail = pct(img_lat[-max(1, got // 10) :], 99) if got else float("nan")
             head = pct(img_lat[: max(1, got // 10)], 99) if got else float("nan")
             backlog = got < n or tail > head + 20
-            print(f"images 230 KB @{rate}/s: received {got}/{n} in {span:.1f} s ({got / max(span, 1e-9):.1f}/s), latency p99 first 10% "
-                  f"{head:.2f} ms, last 10% {tail:.2f} ms -> {'backlog' if backlog else 'no backlog'}"
-                  + ("" if rate != 30 else f" (target ≥ 30/s without backlog: {'PASS' if not backlog else 'MISS'})"))
+            print(
+                f"images 230 KB @{rate}/s: received {got}/{n} in {span:.1f} s "
+                f"({got / max(span, 1e-9):.1f}/s), latency p99 first 10% "
+                f"{head:.2f} ms, last 10% {tail:.2f} ms -> {'backlog' if backlog else 'no backlog'}"
+                + (
+                    ""
+                    if rate != 30
+                    else f" (target ≥ 30/s without backlog: {'PASS' if not backlog else 'MISS'})"
+                )
+            )
     finally:
         other.terminate()
         router.terminate()

@@ -59,9 +59,15 @@ def main() -> int:
     renderer = CameraRenderer(satd, seed=0)
     rng = np.random.default_rng(0)
     views = tour(satd, args.frames, rng)
-    people = [PersonView(p.name, *satd.furniture[p.desk].approach_pose(-0.1)[:2]) for p in satd.people.values()]
-    items = [ItemView(f"letter-{i}", "letter", c, *satd.furniture[d].pose[:2], satd.furniture[d].size[2])
-             for i, (c, d) in enumerate(zip(("red", "yellow", "green", "blue"), ("hanno-desk", "jan-desk", "oleg-desk", "wolfram-desk")))]
+    people = [
+        PersonView(p.name, *satd.furniture[p.desk].approach_pose(-0.1)[:2]) for p in satd.people.values()
+    ]
+    items = [
+        ItemView(f"letter-{i}", "letter", c, *satd.furniture[d].pose[:2], satd.furniture[d].size[2])
+        for i, (c, d) in enumerate(
+            zip(("red", "yellow", "green", "blue"), ("hanno-desk", "jan-desk", "oleg-desk", "wolfram-desk"))
+        )
+    ]
     doors = [{n: float(rng.uniform(0.0, math.pi / 2)) for n in satd.doors} for _ in range(8)]
 
     for v in views[:20]:  # warm-up: per-size tables, caches
@@ -73,8 +79,10 @@ def main() -> int:
     fps = len(views) / dt
     verdict = "PASS" if fps >= TARGET_FPS else "MISS"
     mode = "grey" if args.grey else "colour"
-    print(f"camera render {SIZE[0]}x{SIZE[1]} {mode}: {fps:.0f} frames/s over {len(views)} frames "
-          f"({1000 * dt / len(views):.2f} ms/frame; target {TARGET_FPS:.0f}) {verdict}")
+    print(
+        f"camera render {SIZE[0]}x{SIZE[1]} {mode}: {fps:.0f} frames/s over {len(views)} frames "
+        f"({1000 * dt / len(views):.2f} ms/frame; target {TARGET_FPS:.0f}) {verdict}"
+    )
     return 0 if verdict == "PASS" else 1
 
 

@@ -67,12 +67,19 @@ def _run_system(scn: dict, adaptive: bool, tmp: Path) -> dict:
     path = tmp / f"{scn['name']}.yaml"
     path.write_text(yaml.safe_dump(scn, sort_keys=False))
     run_dir = Path(tempfile.mkdtemp(prefix="run-", dir=tmp))
-    env = {**os.environ, "RHINO_ROUTER": f"tcp/127.0.0.1:{_free_port()}", "RHINO_RUN_DIR": str(run_dir),
-           "RHINO_SMTP_PORT": str(_free_port()), "RHINO_SRC_ADAPTIVE": "true" if adaptive else "false",
-           "RHINO_LOG_LEVEL": os.environ.get("RHINO_LOG_LEVEL", "WARNING")}
+    env = {
+        **os.environ,
+        "RHINO_ROUTER": f"tcp/127.0.0.1:{_free_port()}",
+        "RHINO_RUN_DIR": str(run_dir),
+        "RHINO_SMTP_PORT": str(_free_port()),
+        "RHINO_SRC_ADAPTIVE": "true" if adaptive else "false",
+        "RHINO_LOG_LEVEL": os.environ.get("RHINO_LOG_LEVEL", "WARNING"),
+    }
     cmd = [sys.executable, "-m", "rhino_cli.main"]
     try:
-        out = subprocess.run([*cmd, "run", str(path), "--json"], cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
+        out = subprocess.run(
+            [*cmd, "run", str(path), "--json"], cwd=ROOT, env=env, capture_output=True, text=True, timeout=900
+        )
         res = json.loads(out.stdout) if out.stdout.strip() else {"ok": False, "error": out.stderr[-500:]}
         if not res.get("ok"):
             res["error"] = f"{res.get('error')}: {out.stderr[-600:]}"
@@ -86,18 +93,29 @@ def _run_system(scn: dict, adaptive: bool, tmp: Path) -> dict:
     events = res.get("events") or []
     starts = [e["t"] for e in events if e.get("kind") == "relocalize-start"]
     ends = [e["t"] for e in events if e.get("kind") == "relocalize-end"]
-    return {"scenario": scn["name"], "controller": "SRC" if adaptive else "FCFS", "ok": bool(res.get("ok")),
-            "error": res.get("error"), "end": res.get("end"), "wall_time": res.get("wall_time"),
-            "requests": len(reqs), "expected_requests": sum("request" in e for e in scn["events"]),
-            "delivered": sum(r["status"] == "delivered" for r in reqs),
-            "pending": sum(r["status"] == "pending" for r in reqs),
-            "wrong_place": sum(items.get(r["item"]) not in (r["to"], at_of[r["item"]], "robot") for r in reqs),
-            "false_delivered": sum(r["status"] == "delivered" and items.get(r["item"]) != r["to"] for r in reqs),
-            "same_colour_on_board": res.get("same_colour_letters_on_board", 0),
-            "collisions": (res.get("robot") or {}).get("collisions"), "tour_time": res.get("sim_time") or 0.0,
-            "collision_log": [e for e in res.get("world_log") or [] if e.get("kind") == "collision"],
-            "relocalizations": len(starts), "relocalizing_time": round(sum(b - a for a, b in zip(starts, ends)), 1),
-            "not_delivered": {r["id"]: f"{r['status']}: {r['reason']}" for r in reqs if r["status"] != "delivered"}}
+    return {
+        "scenario": scn["name"],
+        "controller": "SRC" if adaptive else "FCFS",
+        "ok": bool(res.get("ok")),
+        "error": res.get("error"),
+        "end": res.get("end"),
+        "wall_time": res.get("wall_time"),
+        "requests": len(reqs),
+        "expected_requests": sum("request" in e for e in scn["events"]),
+        "delivered": sum(r["status"] == "delivered" for r in reqs),
+        "pending": sum(r["status"] == "pending" for r in reqs),
+        "wrong_place": sum(items.get(r["item"]) not in (r["to"], at_of[r["item"]], "robot") for r in reqs),
+        "false_delivered": sum(r["status"] == "delivered" and items.get(r["item"]) != r["to"] for r in reqs),
+        "same_colour_on_board": res.get("same_colour_letters_on_board", 0),
+        "collisions": (res.get("robot") or {}).get("collisions"),
+        "tour_time": res.get("sim_time") or 0.0,
+        "collision_log": [e for e in res.get("world_log") or [] if e.get("kind") == "collision"],
+        "relocalizations": len(starts),
+        "relocalizing_time": round(sum(b - a for a, b in zip(starts, ends)), 1),
+        "not_delivered": {
+            r["id"]: f"{r['status']}: {r['reason']}" for r in reqs if r["status"] != "delivered"
+        },
+    }
 
 
 def summarise(name: str, runs: list[dict]) -> None:
@@ -106,14 +124,21 @@ def summarise(name: str, runs: list[dict]) -> None:
     total = sum(r.get("expected_requests", r["requests"]) for r in runs)
     delivered = sum(r["delivered"] for r in runs)
     failed_runs = [r["scenario"] for r in runs if r.get("ok") is False]
-    print(f"{name:5s} runs {len(runs):2d}   success {delivered}/{total} = {delivered / max(total, 1):.1%}"
-          f"   mean tour {statistics.mean(r['tour_time'] for r in runs):7.1f} s"
-          f"   wrong place {sum(r['wrong_place'] for r in runs)}   false 'delivered' {sum(r['false_delivered'] for r in runs)}"
-          f"   pending at end {sum(r['pending'] for r in runs)}   same-colour letters on board {sum(r['same_colour_on_board'] for r in runs)}"
-          + (f"   collisions {sum(r['collisions'] or 0 for r in runs)}" if "collisions" in runs[0] else "")
-          + (f"   relocalizations {sum(r.get('relocalizations', 0) for r in runs)}"
-             f" ({sum(r.get('relocalizing_time', 0.0) for r in runs):.0f} s)" if "relocalizations" in runs[-1] else "")
-          + (f"   runs not ok: {', '.join(failed_runs)}" if failed_runs else ""))
+    print(
+        f"{name:5s} runs {len(runs):2d}   success {delivered}/{total} = {delivered / max(total, 1):.1%}"
+        f"   mean tour {statistics.mean(r['tour_time'] for r in runs):7.1f} s"
+        f"   wrong place {sum(r['wrong_place'] for r in runs)}   false 'delivered' "
+        f"{sum(r['false_delivered'] for r in runs)}   pending at end {sum(r['pending'] for r in runs)}"
+        f"   same-colour letters on board {sum(r['same_colour_on_board'] for r in runs)}"
+        + (f"   collisions {sum(r['collisions'] or 0 for r in runs)}" if "collisions" in runs[0] else "")
+        + (
+            f"   relocalizations {sum(r.get('relocalizations', 0) for r in runs)}"
+            f" ({sum(r.get('relocalizing_time', 0.0) for r in runs):.0f} s)"
+            if "relocalizations" in runs[-1]
+            else ""
+        )
+        + (f"   runs not ok: {', '.join(failed_runs)}" if failed_runs else "")
+    )
 
 
 def _wait(cond: threading.Condition, pred, what: str, timeout: float = 5.0) -> None:
@@ -147,8 +172,13 @@ def bench_reaction(km: MapKnowledge, n: int) -> None:
 
     ip = Interpreter(RealtimeClock(rate_hint=20.0))  # sim speed of the scenarios
     courier = Courier(ip, km, trace)
-    for pm in (Instant("ROBOT-GOTO", 1e9), TravelMode("SET-TRAVEL-MODE"), Instant("EXECUTE-SPEECH-ACT", 1.0),
-               Instant("WAIT-BUTTON", 1e9), Instant("ACTIVE-LOCALIZE", 5.0)):
+    for pm in (
+        Instant("ROBOT-GOTO", 1e9),
+        TravelMode("SET-TRAVEL-MODE"),
+        Instant("EXECUTE-SPEECH-ACT", 1.0),
+        Instant("WAIT-BUTTON", 1e9),
+        Instant("ACTIVE-LOCALIZE", 5.0),
+    ):
         ip.register_process_module(pm)  # the robot drives (and never arrives): the plan stays in ACHIEVE-LOC
     office, hallway = (24.0, 5.0), (24.0, 10.6)
     ip.fluents["ROBOT-X"].set(office[0])
@@ -168,31 +198,35 @@ def bench_reaction(km: MapKnowledge, n: int) -> None:
         before = len(modes)
         t0 = time.perf_counter()
         ip.post(move, (hallway if i % 2 == 0 else office)[1])
-        _wait(changed, lambda: len(modes) > before, "travel mode")
+        _wait(changed, lambda before=before: len(modes) > before, "travel mode")
         latencies.append(modes[before] - t0)
     span = time.perf_counter() - t_start
     latencies.sort()
-    print(f"plan loop: {n} position changes, each answered by the travel-mode policy: {n / span:,.0f} reactions/s"
-          f" (target >= 10 Hz); latency p50 {statistics.median(latencies) * 1e3:.2f} ms,"
-          f" p99 {latencies[int(0.99 * (n - 1))] * 1e3:.2f} ms, max {latencies[-1] * 1e3:.2f} ms")
+    print(
+        f"plan loop: {n} position changes, each answered by the travel-mode policy: {n / span:,.0f} "
+        f"reactions/s (target >= 10 Hz); latency p50 {statistics.median(latencies) * 1e3:.2f} ms,"
+        f" p99 {latencies[int(0.99 * (n - 1))] * 1e3:.2f} ms, max {latencies[-1] * 1e3:.2f} ms"
+    )
 
     def door(state: str) -> None:  # what the bus binding does with a door estimator message
         ip.fluents["DOOR-A-120-STATE"].set(state)
         ip.fluents["DOOR-BELIEF-CHANGED?"].pulse()
 
     delays = []
-    for i in range(max(n // 10, 5)):
+    for _ in range(max(n // 10, 5)):
         before = len(adaptations)
         t0 = time.perf_counter()
         ip.post(door, "closed")
-        _wait(changed, lambda: len(adaptations) > before, "P-3")
+        _wait(changed, lambda before=before: len(adaptations) > before, "P-3")
         delays.append(adaptations[before][0] - t0)
         ip.post(door, "open")
     ip.post(ip.fluents["SHUTDOWN?"].set, True)
     ip.stop()
     runner.join(2.0)
-    print(f"door seen closed -> P-3 plan adaptation, in process: mean {statistics.mean(delays) * 1e3:.2f} ms,"
-          f" max {max(delays) * 1e3:.2f} ms over {len(delays)} (target <= 100 ms)")
+    print(
+        f"door seen closed -> P-3 plan adaptation, in process: mean {statistics.mean(delays) * 1e3:.2f} ms,"
+        f" max {max(delays) * 1e3:.2f} ms over {len(delays)} (target <= 100 ms)"
+    )
 
 
 def trace_reactions(paths: list[Path]) -> None:
@@ -208,14 +242,23 @@ def trace_reactions(paths: list[Path]) -> None:
         for i, e in enumerate(events):
             if e["kind"] != "door-detected":
                 continue
-            nxt = next((f for f in events[i + 1:] if f["kind"] in ("plan-adaptation", "opportunity-taken", *stimuli)), None)
+            nxt = next(
+                (
+                    f
+                    for f in events[i + 1 :]
+                    if f["kind"] in ("plan-adaptation", "opportunity-taken", *stimuli)
+                ),
+                None,
+            )
             if nxt is not None and nxt["kind"] not in stimuli and nxt["t"] - e["t"] < 1.0:
                 delays.append((nxt["wall"] - e["wall"]) * 1e3)
     if not delays:
         print("no door-detected event followed by a plan adaptation in these traces")
         return
-    print(f"door-detected -> plan-adaptation in the src_agent process ({len(paths)} runs, {len(delays)} reactions):"
-          f" mean {statistics.mean(delays):.1f} ms, max {max(delays):.1f} ms (target <= 100 ms)")
+    print(
+        f"door-detected -> plan-adaptation in the src_agent process ({len(paths)} runs, {len(delays)} "
+        f"reactions): mean {statistics.mean(delays):.1f} ms, max {max(delays):.1f} ms (target <= 100 ms)"
+    )
 
 
 def main() -> None:
@@ -225,7 +268,9 @@ def main() -> None:
     ap.add_argument("--start", type=int, default=0, help="skip the first START scenarios of the series")
     ap.add_argument("--mode", choices=["projection", "system", "reaction"], default="projection")
     ap.add_argument("--changes", type=int, default=200, help="reaction mode: fluent changes to drive")
-    ap.add_argument("--trace", type=Path, nargs="+", help="only print door reactions from `rhino run --json` results")
+    ap.add_argument(
+        "--trace", type=Path, nargs="+", help="only print door reactions from `rhino run --json` results"
+    )
     ap.add_argument("--results", type=Path, help="append each system run to this JSON-lines file")
     ap.add_argument("--summarise", type=Path, help="only print the figures of a results file")
     args = ap.parse_args()

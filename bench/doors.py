@@ -25,6 +25,7 @@ import threading
 import time
 
 from navsystem import System, percentile
+
 from tcx import keys
 
 OPEN, CLOSED = 90.0, 0.0
@@ -35,24 +36,34 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--speed", type=float, default=10.0)
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--laps", type=int, default=2, help="east-west-east laps; doors re-randomised on every leg")
+    ap.add_argument(
+        "--laps", type=int, default=2, help="east-west-east laps; doors re-randomised on every leg"
+    )
     args = ap.parse_args()
     from maps.satd import SatdMap
 
     satd = SatdMap.load()
     rng = random.Random(args.seed)
     doors = {d: rng.choice(("open", "closed")) for d in sorted(satd.doors)}
-    yaml = "name: doors\nrobot:\n  pose: [27.0, 10.6, 180]\ndoors:\n" + "".join(f"  {d}: {s}\n" for d, s in doors.items())
-    print(f"door benchmark at --speed {args.speed:g}, seed {args.seed}: {sum(s == 'open' for s in doors.values())} of "
-          f"{len(doors)} doors open at the start")
+    yaml = "name: doors\nrobot:\n  pose: [27.0, 10.6, 180]\ndoors:\n" + "".join(
+        f"  {d}: {s}\n" for d, s in doors.items()
+    )
+    print(
+        f"door benchmark at --speed {args.speed:g}, seed {args.seed}: "
+        f"{sum(s == 'open' for s in doors.values())} of {len(doors)} doors open at the start"
+    )
     sys_ = System(yaml, args.speed, "doors")
-    samples: list[tuple[str, str, str, float, float, float]] = []  # door, truth state, belief, truth deg, belief deg, dist
+    samples: list[
+        tuple[str, str, str, float, float, float]
+    ] = []  # door, truth state, belief, truth deg, belief deg, dist
     stop = threading.Event()
 
     def poll() -> None:
         while not stop.is_set():
             try:
-                reply = sys_.call(keys.srv("door_estimator", "register"), {"client": "bench", "doors": "all"}, timeout=2.0)
+                reply = sys_.call(
+                    keys.srv("door_estimator", "register"), {"client": "bench", "doors": "all"}, timeout=2.0
+                )
             except Exception:  # noqa: BLE001 - a missed poll is no sample
                 time.sleep(0.2)
                 continue
@@ -68,7 +79,9 @@ def main() -> None:
                         samples.append((name, truth, b["state"], deg, math.degrees(b["angle"]), dist))
             time.sleep(0.02)
 
-    initial = sys_.call(keys.srv("door_estimator", "register"), {"client": "bench", "doors": "all"}).data["doors"]
+    initial = sys_.call(keys.srv("door_estimator", "register"), {"client": "bench", "doors": "all"}).data[
+        "doors"
+    ]
     th = threading.Thread(target=poll, daemon=True)
     th.start()
     try:
@@ -79,11 +92,16 @@ def main() -> None:
             if i:
                 doors = {d: rng.choice(("open", "closed")) for d in sorted(satd.doors)}
                 for d, s in doors.items():
-                    sys_.call(keys.srv("world", "door"), {"room": d, "state": "open" if s == "open" else "close"})
+                    sys_.call(
+                        keys.srv("world", "door"), {"room": d, "state": "open" if s == "open" else "close"}
+                    )
                 sys_.wait_sim(3.0)  # people move doors at a human pace (45 deg/s)
             res, sim_s, wall_s = sys_.goto_place(goal)
-            print(f"  leg {i + 1}: goto ({goal[0]:.0f}, {goal[1]:.1f}) {res.status if res else 'timeout'} {res.reason if res else ''} "
-                  f"in {sim_s:.0f} sim s; {sum(s == 'open' for s in doors.values())} doors open")
+            print(
+                f"  leg {i + 1}: goto ({goal[0]:.0f}, {goal[1]:.1f}) "
+                f"{res.status if res else 'timeout'} {res.reason if res else ''} "
+                f"in {sim_s:.0f} sim s; {sum(s == 'open' for s in doors.values())} doors open"
+            )
     finally:
         stop.set()
         th.join(2.0)
@@ -108,8 +126,11 @@ def main() -> None:
         acc = 1.0 - len(wrong) / max(len(classified), 1)
         settled = [s for s in samples if s[1] in ("open", "closed")]
         right = [s for s in settled if s[2] == s[1]]
-        print(f"classification within {NEAR:.0f} m: {len(classified) - len(wrong)}/{len(classified)} = {100 * acc:.2f}% (target >= 99%: "
-              f"{'PASS' if acc >= 0.99 else 'MISS'}); wrong: {len(wrong)} ({len(unknown)} not yet seen)")
+        print(
+            f"classification within {NEAR:.0f} m: "
+            f"{len(classified) - len(wrong)}/{len(classified)} = {100 * acc:.2f}% (target >= 99%: "
+            f"{'PASS' if acc >= 0.99 else 'MISS'}); wrong: {len(wrong)} ({len(unknown)} not yet seen)"
+        )
         by_door: dict[str, int] = {}
         for c in wrong:
             by_door[f"{c[0]} ({c[1]} seen as {c[2]})"] = by_door.get(f"{c[0]} ({c[1]} seen as {c[2]})", 0) + 1
@@ -119,13 +140,17 @@ def main() -> None:
         for state in ("open", "closed"):
             errs = [abs(s[4] - s[3]) for s in settled if s[1] == state and s[2] == state]
             if errs:
-                print(f"angle error, {state} doors: mean {sum(errs) / len(errs):.1f} deg, p95 {percentile(errs, 95):.1f} deg, "
-                      f"max {max(errs):.1f} deg ({len(errs)} samples)")
+                print(
+                    f"angle error, {state} doors: mean {sum(errs) / len(errs):.1f} deg, "
+                    f"p95 {percentile(errs, 95):.1f} deg, max {max(errs):.1f} deg ({len(errs)} samples)"
+                )
         errs = [abs(s[4] - s[3]) for s in right]
         if errs:
             mean = sum(errs) / len(errs)
-            print(f"angle error, all: mean {mean:.1f} deg (target <= 10: {'PASS' if mean <= 10 else 'MISS'}), "
-                  f"p95 {percentile(errs, 95):.1f} deg")
+            print(
+                f"angle error, all: mean {mean:.1f} deg (target <= 10: {'PASS' if mean <= 10 else 'MISS'}), "
+                f"p95 {percentile(errs, 95):.1f} deg"
+            )
         st = sys_.status.get("door_estimator")
         if st:
             print(f"door_estimator status: {st.info}")

@@ -36,8 +36,20 @@ from tcx.bus import Bus  # noqa: E402
 from tcx.loop import EventLoop  # noqa: E402
 from tcx.messages import Reply  # noqa: E402
 
-VICTIMS = ("map_server", "base_server", "laser_server", "sonar_server", "camera_server", "pantilt_server", "buttons_server",
-           "speech_server", "planner", "door_estimator", "colli", "localization")
+VICTIMS = (
+    "map_server",
+    "base_server",
+    "laser_server",
+    "sonar_server",
+    "camera_server",
+    "pantilt_server",
+    "buttons_server",
+    "speech_server",
+    "planner",
+    "door_estimator",
+    "colli",
+    "localization",
+)
 
 
 class Listener:
@@ -92,7 +104,9 @@ def fault(sup: Supervisor, ls: Listener, name: str, sig: int) -> dict[str, float
     t0 = time.monotonic()
     os.kill(pid, sig)
     detected = wait(lambda: ls.first_state(name, t0, lambda s: s != "up"), 30, f"the HLI to notice {name}")
-    restarting = wait(lambda: ls.first_state(name, t0, lambda s: s == "restarting"), 30, f"the HLI to restart {name}")
+    restarting = wait(
+        lambda: ls.first_state(name, t0, lambda s: s == "restarting"), 30, f"the HLI to restart {name}"
+    )
     back = wait(lambda: ls.first_state(name, restarting, lambda s: s == "up"), 30, f"{name} back")
     alive = ls.first_token(name, restarting, True) or back
     assert sup.process(name)["pid"] != pid
@@ -128,11 +142,17 @@ def main() -> int:
         loop.stop()
         bus.close()
         rhino("down")
-    print(f"HLI over {len(VICTIMS)} modules (rotating), system at speed {args.speed:g}, load {os.getloadavg()[0]:.1f}")
+    print(
+        f"HLI over {len(VICTIMS)} modules (rotating), "
+        f"system at speed {args.speed:g}, load {os.getloadavg()[0]:.1f}"
+    )
     print(f"  crash (SIGKILL, n={len(crashes)}): detection        {stats(crashes, 'detection')}")
     print(f"                             restart-to-alive {stats(crashes, 'restart_to_alive')}")
     print(f"                             fault-to-back    {stats(crashes, 'fault_to_back')}")
-    print(f"  hang  (SIGSTOP, n={len(hangs)}): detection        {stats(hangs, 'detection')}   (3 s after the last heartbeat)")
+    print(
+        f"  hang  (SIGSTOP, n={len(hangs)}): detection"
+        f"        {stats(hangs, 'detection')}   (3 s after the last heartbeat)"
+    )
     print(f"                             restart-to-alive {stats(hangs, 'restart_to_alive')}")
     print(f"                             fault-to-back    {stats(hangs, 'fault_to_back')}")
     return 0

@@ -21,6 +21,7 @@ import math
 import time
 
 from navsystem import System, angle_diff, deg, match, percentile, truth_pose
+
 from tcx import keys
 
 TOUR = ["michael-desk", "oleg-desk", "hanno-desk", "wolfram-desk", "jan-desk", "nobody-desk", "parking"]
@@ -35,8 +36,10 @@ def tour(speed: float, places: list[str], global_trials: bool = True) -> None:
         w0 = time.monotonic()
         for name in places:
             res, sim_s, wall_s = sys_.goto_place(list(satd.resolve_pose(name)))
-            print(f"  goto {name:14s} {res.status if res else 'timeout':9s} {res.reason if res else '':12s} "
-                  f"{sim_s:6.1f} sim s {wall_s:5.1f} wall s")
+            print(
+                f"  goto {name:14s} {res.status if res else 'timeout':9s} {res.reason if res else '':12s} "
+                f"{sim_s:6.1f} sim s {wall_s:5.1f} wall s"
+            )
         wall = time.monotonic() - w0
         pairs = match(sys_.poses, sys_.truth)
         errs = [math.hypot(p.x - t[0], p.y - t[1]) for tr, p in pairs for t in [truth_pose(tr)]]
@@ -44,26 +47,46 @@ def tour(speed: float, places: list[str], global_trials: bool = True) -> None:
         moving = [e for (tr, _p), e in zip(pairs, errs) if abs(tr["velocity"][0]) > 0.05]
         loc = [p.localized for _tr, p in pairs]
         dist = sys_.last_truth().get("distance", 0.0)
-        print(f"tour: {len(places)} gotos, {dist:.0f} m driven in {wall:.0f} wall s; {len(pairs)} estimates matched with truth")
-        print(f"position error: mean {100 * sum(errs) / len(errs):.1f} cm (target <= 5), p95 {100 * percentile(errs, 95):.1f} cm "
-              f"(target <= 12), max {100 * max(errs):.1f} cm; while moving: mean {100 * sum(moving) / max(len(moving), 1):.1f} cm")
-        print(f"heading error: mean {sum(herrs) / len(herrs):.2f} deg (target <= 2), p95 {percentile(herrs, 95):.2f} deg, "
-              f"max {max(herrs):.2f} deg; localized {100 * sum(loc) / len(loc):.1f}% of the time")
-        verdict = (sum(errs) / len(errs) <= 0.05, percentile(errs, 95) <= 0.12, sum(herrs) / len(herrs) <= 2.0)
+        print(
+            f"tour: {len(places)} gotos, {dist:.0f} m driven in {wall:.0f} wall s; "
+            f"{len(pairs)} estimates matched with truth"
+        )
+        print(
+            f"position error: mean {100 * sum(errs) / len(errs):.1f} cm (target <= 5), "
+            f"p95 {100 * percentile(errs, 95):.1f} cm (target <= 12), max {100 * max(errs):.1f} cm; "
+            f"while moving: mean {100 * sum(moving) / max(len(moving), 1):.1f} cm"
+        )
+        print(
+            f"heading error: mean {sum(herrs) / len(herrs):.2f} deg (target <= 2), "
+            f"p95 {percentile(herrs, 95):.2f} deg, "
+            f"max {max(herrs):.2f} deg; localized {100 * sum(loc) / len(loc):.1f}% of the time"
+        )
+        verdict = (
+            sum(errs) / len(errs) <= 0.05,
+            percentile(errs, 95) <= 0.12,
+            sum(herrs) / len(herrs) <= 2.0,
+        )
         print("tour targets: " + ("PASS" if all(verdict) else "MISS " + str(verdict)))
         st = sys_.status.get("localization")
         if st:
             print(f"localization status: {st.info}")
         print(f"lag: {sys_.lag_report()}")
 
-        for label, place in (("office A-120 (at Michael's desk)", "michael-desk"), ("hallway middle (x = 14.7)", None)) if global_trials else ():
+        for label, place in (
+            (("office A-120 (at Michael's desk)", "michael-desk"), ("hallway middle (x = 14.7)", None))
+            if global_trials
+            else ()
+        ):
             if place is not None:
                 goal = list(satd.resolve_pose(place))
             else:
                 goal = [14.7, 10.6, 0.0]
             sys_.goto_place(goal)
             global_trial(sys_, label)
-            sys_.call(keys.srv("localization", "set_pose"), dict(zip(("x", "y", "theta"), truth_pose(sys_.last_truth()))))
+            sys_.call(
+                keys.srv("localization", "set_pose"),
+                dict(zip(("x", "y", "theta"), truth_pose(sys_.last_truth()))),
+            )
             sys_.wait_sim(2.0)
     finally:
         sys_.down()
@@ -79,14 +102,21 @@ def global_trial(sys_: System, label: str, duration: float = 30.0) -> None:
         verdict = f"converged (ambiguity 1, error < 0.2 m) after {conv:.1f} sim s standing"
     else:
         verdict = f"stayed ambiguous standing for {duration:.0f} sim s (ambiguity values {amb})"
-    print(f"global localization, {label}: {verdict}; "
-          f"{'claimed a wrong pose at %.1f s (%.2f m off)' % wrong if wrong else 'never claimed a wrong pose'}; "
-          f"accuracy {last.accuracy if last else float('nan'):.2f} m, {last.n_particles if last else 0} particles")
+    claim = (
+        f"claimed a wrong pose at {wrong[0]:.1f} s ({wrong[1]:.2f} m off)"
+        if wrong
+        else "never claimed a wrong pose"
+    )
+    print(
+        f"global localization, {label}: {verdict}; {claim}; accuracy "
+        f"{last.accuracy if last else float('nan'):.2f} m, {last.n_particles if last else 0} particles"
+    )
     if conv is not None:
         return
+    import threading
+
     from tcx.actions import ActionClient
 
-    import threading
     loc = ActionClient(sys_.bus, "active_localization", "localize")
     time.sleep(0.3)
     done = threading.Event()
@@ -101,9 +131,11 @@ def global_trial(sys_: System, label: str, duration: float = 30.0) -> None:
     x, y, th = truth_pose(tr)
     err, herr = math.hypot(est.x - x, est.y - y), deg(angle_diff(est.theta, th))
     moves = [f["move"] for f in feedback if f.get("move")]
-    print(f"  then active localization: {res.status + ' ' + res.reason if res else 'no result'} after {sys_.sim_time() - t1:.1f} "
-          f"sim s, {len(moves)} moves; estimate {100 * err:.1f} cm / {herr:.1f} deg off, ambiguity {est.ambiguity}, "
-          f"localized {est.localized}")
+    print(
+        f"  then active localization: {res.status + ' ' + res.reason if res else 'no result'} after "
+        f"{sys_.sim_time() - t1:.1f} sim s, {len(moves)} moves; estimate {100 * err:.1f} cm "
+        f"/ {herr:.1f} deg off, ambiguity {est.ambiguity}, localized {est.localized}"
+    )
 
 
 def _convergence(sys_: System, t0: float):
@@ -124,12 +156,16 @@ def _convergence(sys_: System, t0: float):
 
 
 def kidnap(speed: float) -> None:
-    yaml = ("name: loc-kidnap\nrobot:\n  pose: [27.0, 10.6, 180]\n"
-            "events:\n  - {at: 30, kidnap: {rotate: 70}}\n")
+    yaml = (
+        "name: loc-kidnap\nrobot:\n  pose: [27.0, 10.6, 180]\nevents:\n  - {at: 30, kidnap: {rotate: 70}}\n"
+    )
     sys_ = System(yaml, speed, "loc-kidnap")
     try:
         if sys_.t_up > 25.0:
-            print(f"  (the system came up at sim t={sys_.t_up:.1f}: the kidnap at t=30 comes before the robot is under way)")
+            print(
+                f"  (the system came up at sim t={sys_.t_up:.1f}: "
+                "the kidnap at t=30 comes before the robot is under way)"
+            )
         done: list = []
         sys_.goto.send_goal({"goal": [3.0, 10.6, 180.0 * math.pi / 180]}, lambda r: done.append(r))
         t_end = time.monotonic() + 120
@@ -154,10 +190,14 @@ def kidnap(speed: float) -> None:
             elif p.t - tk > (recovered or 1e9):
                 recovered = None
         res = done[0] if done else None
-        print(f"kidnap by 70 deg at t={tk:.1f}: detected after {'%.1f' % detected if detected is not None else 'never'} sim s "
-              f"(target <= 10: {'PASS' if detected is not None and detected <= 10 else 'MISS'}); "
-              f"estimate back within 0.2 m / 5 deg after {'%.1f' % recovered if recovered is not None else 'never (in 25 s)'} sim s; "
-              f"the goto meanwhile: {res.status + ' ' + res.reason if res else 'still running'}")
+        print(
+            f"kidnap by 70 deg at t={tk:.1f}: "
+            f"detected after {f'{detected:.1f}' if detected is not None else 'never'} sim s "
+            f"(target <= 10: {'PASS' if detected is not None and detected <= 10 else 'MISS'}); "
+            "estimate back within 0.2 m / 5 deg after "
+            f"{f'{recovered:.1f}' if recovered is not None else 'never (in 25 s)'} sim s; "
+            f"the goto meanwhile: {res.status + ' ' + res.reason if res else 'still running'}"
+        )
         if res is None:
             sys_.goto.cancel(next(iter(sys_.goto.goals), ""))
         print(f"lag: {sys_.lag_report()}")

@@ -61,10 +61,17 @@ def _stop_on_sigterm() -> None:
     def wait() -> None:
         info = signal.sigwaitinfo({signal.SIGTERM})
         try:
-            sender = Path(f"/proc/{info.si_pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+            sender = (
+                Path(f"/proc/{info.si_pid}/cmdline")
+                .read_bytes()
+                .replace(b"\0", b" ")
+                .decode(errors="replace")
+            )
         except OSError:
             sender = "?"
-        print(f"SIGTERM from pid {info.si_pid} ({sender.strip()[:200]}): stopping", file=sys.stderr, flush=True)
+        print(
+            f"SIGTERM from pid {info.si_pid} ({sender.strip()[:200]}): stopping", file=sys.stderr, flush=True
+        )
         import _thread
 
         _thread.interrupt_main()
@@ -73,7 +80,13 @@ def _stop_on_sigterm() -> None:
 
 
 def rhino(*args: str, timeout: float = 90.0) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "rhino_cli.main", *args], cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "rhino_cli.main", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def deg(a: float) -> float:
@@ -125,12 +138,17 @@ class System:
 
         sup = Supervisor(paths.run_dir())
         procs = {p["name"]: p for p in sup.processes()}
-        if procs.get("src_agent", {}).get("statename") in ("RUNNING", "STARTING"):  # RHINO_SRC=false did not take
+        if procs.get("src_agent", {}).get("statename") in (
+            "RUNNING",
+            "STARTING",
+        ):  # RHINO_SRC=false did not take
             sup.stop("hli")
             sup.stop("src_agent")
             sup.start("hli")
             rhino("bus", "call", keys.srv("colli", "stop"), "{}")
-            rhino("bus", "call", keys.srv("colli", "set_travel_mode"), '{"mode": "auto"}')  # the SRC may have fixed one
+            rhino(
+                "bus", "call", keys.srv("colli", "set_travel_mode"), '{"mode": "auto"}'
+            )  # the SRC may have fixed one
 
     # ------------------------------------------------------------------ recording
     def _add(self, lst: list, item: Any) -> None:
@@ -176,7 +194,9 @@ class System:
         while self.sim_time() < end and time.monotonic() - t0 < wall_timeout:
             time.sleep(0.05)
 
-    def goto_place(self, goal: list[float | None], timeout: float = 300.0, **extra: Any) -> tuple[Any, float, float]:
+    def goto_place(
+        self, goal: list[float | None], timeout: float = 300.0, **extra: Any
+    ) -> tuple[Any, float, float]:
         """One colli goto; returns (result, sim seconds, wall seconds)."""
         done = threading.Event()
         out: list = []
@@ -198,12 +218,15 @@ class System:
                 if xs:
                     xs = sorted(xs)
                     parts.append(f"{name} sim_lag mean {sum(xs) / len(xs):.3f} s, max {xs[-1]:.3f} s")
-        parts.append(f"world held {info['held_seconds']:.2f} wall s for lagging modules, achieved speed {info['achieved']:.1f}x "
-                     f"(ceiling {info['speed']:.0f}x)")
+        parts.append(
+            f"world held {info['held_seconds']:.2f} wall s for lagging modules, "
+            f"achieved speed {info['achieved']:.1f}x (ceiling {info['speed']:.0f}x)"
+        )
         return "; ".join(parts)
 
     def foreign(self) -> dict[str, set[int]]:
-        """Modules heard on this bus whose pids are not this system's processes (another system leaking in)."""
+        """Modules heard on this bus whose pids are not this system's processes (another system
+        leaking in)."""
         from modules.hli.supervisor import Supervisor
         from rhino_cli import paths
 
@@ -217,7 +240,9 @@ class System:
     def down(self) -> None:
         leak = self.foreign()
         if leak:
-            print(f"  WARNING: heartbeats from processes of another system on this bus: {leak}", file=sys.stderr)
+            print(
+                f"  WARNING: heartbeats from processes of another system on this bus: {leak}", file=sys.stderr
+            )
         self.loop.stop()
         self._thread.join(1.0)
         self.bus.close()
@@ -229,7 +254,9 @@ def truth_pose(tr: dict[str, Any]) -> tuple[float, float, float]:
     return float(x), float(y), math.radians(float(h))
 
 
-def match(poses: list[PoseEstimate], truth: list[dict[str, Any]]) -> list[tuple[dict[str, Any], PoseEstimate]]:
+def match(
+    poses: list[PoseEstimate], truth: list[dict[str, Any]]
+) -> list[tuple[dict[str, Any], PoseEstimate]]:
     """Pairs of truth samples and the estimate computed from the scan of the same sim instant."""
     by_t = {round(p.t, 3): p for p in poses}
     out = []

@@ -17,26 +17,38 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from maps.satd import SatdMap  # noqa: E402
-from modules.nl_server.examples import examples  # noqa: E402
-from modules.nl_server.interpreter import Interpreter, Mail  # noqa: E402
-from modules.nl_server.normalize import clean_body  # noqa: E402
-from modules.nl_server.terms import person, robot  # noqa: E402
+from maps.satd import SatdMap
+from modules.nl_server.examples import examples
+from modules.nl_server.interpreter import Interpreter, Mail
+from modules.nl_server.normalize import clean_body
+from modules.nl_server.terms import person, robot
 
 TARGET_MS = 10.0
 SENDER, ROBOT = person("wolfram"), robot()
 MAILS = [
-    ("wolfram", "Could you please bring the yellow book on the desk in room a-120 to the library before 12:30"),
-    ("wolfram", "Hi Rhino,\n\nput the red letter on the meeting table in room A-111 on Michael's desk in room A-120.\n\nThanks,\nWolfram"),
+    (
+        "wolfram",
+        "Could you please bring the yellow book on the desk in room a-120 to the library before 12:30",
+    ),
+    (
+        "wolfram",
+        "Hi Rhino,\n\nput the red letter on the meeting table in room "
+        "A-111 on Michael's desk in room A-120.\n\nThanks,\nWolfram",
+    ),
     ("wolfram", "deliver the green book from the librarian's desk in room A-110 to the desk in A-113"),
     ("librarian", "I will be out of the library for 45 minutes"),
     ("librarian", "Could you bring the book on the desk in room A-120 to the library"),
-    ("librarian", "Michael's desk"), ("librarian", "the first one"),
-    ("michael", "My door is closed until 3"), ("michael", "Bring me the blue folder from Hanno's office within ten minutes."),
-    ("jan", "Forget the green book."), ("jan", "Deliver it before 11 instead."),
-    ("oleg", "Where is the red letter?"), ("hanno", "OK, thanks!"),
+    ("librarian", "Michael's desk"),
+    ("librarian", "the first one"),
+    ("michael", "My door is closed until 3"),
+    ("michael", "Bring me the blue folder from Hanno's office within ten minutes."),
+    ("jan", "Forget the green book."),
+    ("jan", "Deliver it before 11 instead."),
+    ("oleg", "Where is the red letter?"),
+    ("hanno", "OK, thanks!"),
     ("dieter", "Please deliver the book on the shelf in the library to Oleg"),
-    ("wolfram", "bring the stapler to michael"), ("wolfram", "The weather is nice today."),
+    ("wolfram", "bring the stapler to michael"),
+    ("wolfram", "The weather is nice today."),
 ] + [("wolfram", e) for e in examples()]
 
 
@@ -67,9 +79,18 @@ def main() -> int:
             parse_only.append((time.perf_counter() - p0) * 1000)
     med = statistics.median(wall)
     print(f"mails: {len(mails)} x {rounds} rounds")
-    print(f"interpret per mail (wall): median {med:.2f} ms, p95 {percentile(wall, 0.95):.2f} ms, max {max(wall):.2f} ms")
-    print(f"interpret per mail (cpu):  median {statistics.median(cpu):.2f} ms, p95 {percentile(cpu, 0.95):.2f} ms")
-    print(f"parse only (wall):         median {statistics.median(parse_only):.2f} ms, p95 {percentile(parse_only, 0.95):.2f} ms")
+    print(
+        f"interpret per mail (wall): median {med:.2f} ms, "
+        f"p95 {percentile(wall, 0.95):.2f} ms, max {max(wall):.2f} ms"
+    )
+    print(
+        f"interpret per mail (cpu):  median {statistics.median(cpu):.2f} ms, "
+        f"p95 {percentile(cpu, 0.95):.2f} ms"
+    )
+    print(
+        f"parse only (wall):         median {statistics.median(parse_only):.2f} ms, "
+        f"p95 {percentile(parse_only, 0.95):.2f} ms"
+    )
     print(f"target: median <= {TARGET_MS:.0f} ms: {'PASS' if med <= TARGET_MS else 'MISS'}")
     return 0
 

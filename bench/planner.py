@@ -31,15 +31,17 @@ def oracle(cost: np.ndarray, resolution: float, sources: np.ndarray) -> np.ndarr
     idx = np.arange(ny * nx).reshape(ny, nx)
     rows, cols, weights = [], [], []
     for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
-        a = idx[0:ny - dr, max(0, -dc):nx - max(0, dc)].ravel()
-        b = idx[dr:ny, max(0, dc):nx - max(0, -dc) or None].ravel()
+        a = idx[0 : ny - dr, max(0, -dc) : nx - max(0, dc)].ravel()
+        b = idx[dr:ny, max(0, dc) : nx - max(0, -dc) or None].ravel()
         ok = free.ravel()[a] & free.ravel()[b]
         a, b = a[ok], b[ok]
         w = math.hypot(dr, dc) * resolution * 0.5 * (cost.ravel()[a] + cost.ravel()[b])
         rows += [a, b]
         cols += [b, a]
         weights += [w, w]
-    graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(ny * nx, ny * nx))
+    graph = coo_matrix(
+        (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(ny * nx, ny * nx)
+    )
     return dijkstra(graph.tocsr(), indices=sources, min_only=True).reshape(ny, nx)
 
 
@@ -47,8 +49,10 @@ def main() -> None:
     satd = SatdMap.load("a-wing")
     planner = Planner(satd)
     g = planner.grid
-    print(f"grid: {g.shape[1]} x {g.shape[0]} cells at {g.resolution} m ({int(g.free.sum())} free after inflating by "
-          f"{planner.params.robot_radius} m), 8-connected")
+    print(
+        f"grid: {g.shape[1]} x {g.shape[0]} cells at {g.resolution} m ({int(g.free.sum())} free "
+        f"after inflating by {planner.params.robot_radius} m), 8-connected"
+    )
     planner.navfn(satd.resolve_pose(DESTINATIONS[0])[:2])  # warm-up
     times, cpu, iterations, max_rel, mean_rel = [], [], [], 0.0, []
     for name in DESTINATIONS:
@@ -71,13 +75,18 @@ def main() -> None:
     planner.set_door_beliefs({"A-120": 0.0})
     rebuild = (time.perf_counter() - t0) * 1000.0
     # CPU time is the figure judged: on a shared machine wall time measures the other processes too.
-    print(f"navigation function: median {median:.1f} ms CPU (wall: median {statistics.median(times):.1f}, max {max(times):.1f} ms; "
-          f"load average {os.getloadavg()[0]:.1f}) over {len(times)} runs "
-          f"({min(iterations)}-{max(iterations)} iterations of 8 line sweeps)  target <= {TARGET_MS:.0f} ms  "
-          f"{'PASS' if median <= TARGET_MS else 'MISS'}")
+    print(
+        f"navigation function: median {median:.1f} ms CPU (wall: median {statistics.median(times):.1f}, "
+        f"max {max(times):.1f} ms; load average {os.getloadavg()[0]:.1f}) over {len(times)} runs "
+        f"({min(iterations)}-{max(iterations)} iterations of 8 line sweeps)  target <= {TARGET_MS:.0f} ms  "
+        f"{'PASS' if median <= TARGET_MS else 'MISS'}"
+    )
     print(f"grid rebuild after a door belief change: {rebuild:.1f} ms")
-    print(f"agreement with scipy dijkstra: max relative difference {max_rel:.2e}, mean {statistics.mean(mean_rel):.2e}  "
-          f"tolerance {TOLERANCE:.0e}  {'PASS' if max_rel <= TOLERANCE else 'MISS'}")
+    print(
+        f"agreement with scipy dijkstra: max relative difference {max_rel:.2e}, "
+        f"mean {statistics.mean(mean_rel):.2e}  "
+        f"tolerance {TOLERANCE:.0e}  {'PASS' if max_rel <= TOLERANCE else 'MISS'}"
+    )
 
 
 if __name__ == "__main__":

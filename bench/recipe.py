@@ -77,23 +77,35 @@ def stop(proc: subprocess.Popen) -> None:
 
 
 def bus_figures(seconds: float, frames: int) -> list[bool]:
+    import threading
+
     from tcx import keys
     from tcx.bus import Bus
     from tcx.loop import EventLoop
     from tcx.messages import Status
-    import threading
 
     satd = SatdMap.load("a-wing")
     renderer = CameraRenderer(satd, seed=0)
     doors = {n: math.pi / 2 for n in satd.doors}
     view = CameraView(9.6, 16.2, math.atan2(0.8, 2.53))
-    pool = [renderer.render(view, doors, [], [], size=SIZE, light=light).tobytes() for light in (0.8, 0.9, 1.0, 1.1, 1.2)]
+    pool = [
+        renderer.render(view, doors, [], [], size=SIZE, light=light).tobytes()
+        for light in (0.8, 0.9, 1.0, 1.1, 1.2)
+    ]
     n = [0]
 
     def grab(args: dict) -> dict:
         n[0] += 1
-        return {"id": n[0], "t": 0.05 * n[0], "width": SIZE[1], "height": SIZE[0], "channels": 3, "data": pool[n[0] % len(pool)],
-                "pan": 0.0, "tilt": 0.0}
+        return {
+            "id": n[0],
+            "t": 0.05 * n[0],
+            "width": SIZE[1],
+            "height": SIZE[0],
+            "channels": 3,
+            "data": pool[n[0] % len(pool)],
+            "pan": 0.0,
+            "tilt": 0.0,
+        }
 
     router = start("-m", "tcx.router")
     time.sleep(0.3)
@@ -136,8 +148,11 @@ def bus_figures(seconds: float, frames: int) -> list[bool]:
             lat.append(1000 * (time.perf_counter() - t))
         p50, p95 = np.percentile(lat, [50, 95])
         ok_lat = p50 <= TARGET_P50_MS and p95 <= TARGET_P95_MS
-        print(f"grab -> canny result, {SIZE[0]}x{SIZE[1]} colour: p50 {p50:.1f} ms, p95 {p95:.1f} ms over {frames} frames "
-              f"(target p50 <= {TARGET_P50_MS:.0f}, p95 <= {TARGET_P95_MS:.0f} ms) {verdict(ok_lat)}")
+        print(
+            f"grab -> canny result, {SIZE[0]}x{SIZE[1]} colour: "
+            f"p50 {p50:.1f} ms, p95 {p95:.1f} ms over {frames} frames "
+            f"(target p50 <= {TARGET_P50_MS:.0f}, p95 <= {TARGET_P95_MS:.0f} ms) {verdict(ok_lat)}"
+        )
 
         before = call("config", {})["copies"]
         count, t0 = 0, time.perf_counter()
@@ -148,8 +163,10 @@ def bus_figures(seconds: float, frames: int) -> list[bool]:
             call("process", {"roi": edges["roi"], "operator": "lines", "params": {"min_length": 40}})
             count += 1
         fps = count / (time.perf_counter() - t0)
-        print(f"grab -> ROI -> canny -> lines, sustained on one core: {fps:.1f} frames/s over {count} frames "
-              f"(target >= {TARGET_FPS:.0f}) {verdict(fps >= TARGET_FPS)}")
+        print(
+            f"grab -> ROI -> canny -> lines, sustained on one core: {fps:.1f} frames/s over {count} frames "
+            f"(target >= {TARGET_FPS:.0f}) {verdict(fps >= TARGET_FPS)}"
+        )
 
         time.sleep(1.2)  # one more heartbeat of ip1 with its counters
         after = call("config", {})["copies"]
@@ -159,10 +176,16 @@ def bus_figures(seconds: float, frames: int) -> list[bool]:
         info = beats.get("recipe_ip1", {})
         proc_copied = info.get("copied_bytes", 0) / max(info.get("results", 1), 1)
         per_frame = (capture_bytes + proc_copied) / frame_bytes
-        print(f"bytes copied per frame, camera reply -> operator: {capture_bytes:.0f} B into shared memory (capture server) + "
-              f"{proc_copied:.0f} B (processing server: frames mapped, {info.get('mapped_bytes', 0) / 1e6:.0f} MB read in place) "
-              f"= {per_frame:.2f} frame (target <= {TARGET_COPIES:.0f}) {verdict(per_frame <= TARGET_COPIES)}")
-        print("    (below Recipe, the bus transport of the camera reply copies too: zenoh payload -> bytes, msgpack -> bytes)")
+        print(
+            f"bytes copied per frame, camera reply -> operator: {capture_bytes:.0f} B into "
+            f"shared memory (capture server) + {proc_copied:.0f} B (processing server: "
+            f"frames mapped, {info.get('mapped_bytes', 0) / 1e6:.0f} MB read in place) "
+            f"= {per_frame:.2f} frame (target <= {TARGET_COPIES:.0f}) {verdict(per_frame <= TARGET_COPIES)}"
+        )
+        print(
+            "    (below Recipe, the bus transport of the camera reply copies too: "
+            "zenoh payload -> bytes, msgpack -> bytes)"
+        )
         ok_plan = plan_figures(bus, seconds)
         return [ok_lat, fps >= TARGET_FPS, per_frame <= TARGET_COPIES, ok_plan]
     finally:
@@ -190,8 +213,12 @@ def plan_figures(bus, seconds: float) -> bool:
     frames: list[float] = []
     ip.register_primitive("FRAME-DONE", lambda ctx: frames.append(time.perf_counter()))
     ip.run_until_complete(load_modules("roi", "edges"), timeout=20.0)
-    task = ip.spawn(with_local_fluents([("img-in", False), ("grab-done-fl", False)], loop(
-        seq(grab("img-in", "grab-done-fl"), ip_example(), prim("FRAME-DONE")))))
+    task = ip.spawn(
+        with_local_fluents(
+            [("img-in", False), ("grab-done-fl", False)],
+            loop(seq(grab("img-in", "grab-done-fl"), ip_example(), prim("FRAME-DONE"))),
+        )
+    )
     runner = threading.Thread(target=lambda: ip.run_until_complete(task, timeout=seconds + 1.0))
     t0 = time.perf_counter()
     runner.start()
@@ -199,9 +226,12 @@ def plan_figures(bus, seconds: float) -> bool:
     steady = [t for t in frames if t - t0 > 0.5]
     lat = np.diff(steady) * 1000 if len(steady) > 2 else np.array([float("nan")])
     fps = (len(steady) - 1) / (steady[-1] - steady[0]) if len(steady) > 2 else 0.0
-    print(f"IP-EXAMPLE as a plan (GRAB-IMAGE, CREATE-ROI, Canny; interpreter + process modules): "
-          f"{fps:.1f} frames/s, grab -> edge image p50 {np.median(lat):.1f} ms, p95 {np.percentile(lat, 95):.1f} ms "
-          f"over {len(steady)} frames (target >= {TARGET_FPS:.0f} fps) {verdict(fps >= TARGET_FPS)}")
+    print(
+        f"IP-EXAMPLE as a plan (GRAB-IMAGE, CREATE-ROI, Canny; interpreter + process modules): "
+        f"{fps:.1f} frames/s, grab -> edge image p50 {np.median(lat):.1f} ms, "
+        f"p95 {np.percentile(lat, 95):.1f} ms "
+        f"over {len(steady)} frames (target >= {TARGET_FPS:.0f} fps) {verdict(fps >= TARGET_FPS)}"
+    )
     return fps >= TARGET_FPS
 
 
@@ -213,8 +243,10 @@ def vision_figures() -> list[bool]:
     rows, t_rec = [], []
     while len(rows) < 20:
         x, y = rng.uniform(9.0, 10.3), rng.uniform(14.5, 19.5)
-        if any(a - 0.3 < x < c + 0.3 and b - 0.3 < y < d + 0.3
-               for a, b, c, d in (satd.furniture[f].footprint() for f in ("meeting-table", "wolfram-desk"))):
+        if any(
+            a - 0.3 < x < c + 0.3 and b - 0.3 < y < d + 0.3
+            for a, b, c, d in (satd.furniture[f].footprint() for f in ("meeting-table", "wolfram-desk"))
+        ):
             continue
         true = (x, y, math.atan2(17.0 - y, 12.13 - x) + rng.normal(0, math.radians(8)))
         tilt = float(rng.uniform(-0.05, 0.15))
@@ -231,9 +263,11 @@ def vision_figures() -> list[bool]:
     eb, ea = np.mean([pos(t, e) for t, e, _ in hits]), np.mean([pos(t, r.pose) for t, _, r in hits])
     hb, ha = np.mean([head(t, e) for t, e, _ in hits]), np.mean([head(t, r.pose) for t, _, r in hits])
     ok_shelf = rate >= 0.85 and ea < 0.6 * eb and ha < 0.5 * hb
-    print(f"shelf recognition, 20 viewpoints in A-111, estimate off by sigma 10 cm / 3 deg: recognized {rate:.0%}; "
-          f"position error {100 * eb:.1f} -> {100 * ea:.1f} cm, heading error {hb:.2f} -> {ha:.2f} deg (means); "
-          f"{np.median(t_rec):.0f} ms each (target >= 85 %, errors reduced) {verdict(ok_shelf)}")
+    print(
+        "shelf recognition, 20 viewpoints in A-111, estimate off by sigma 10 cm / 3 deg: recognized "
+        f"{rate:.0%}; position error {100 * eb:.1f} -> {100 * ea:.1f} cm, heading error {hb:.2f} -> {ha:.2f} "
+        f"deg (means); {np.median(t_rec):.0f} ms each (target >= 85 %, errors reduced) {verdict(ok_shelf)}"
+    )
     right = total = 0
     for desk in (f for f in satd.furniture.values() if f.category == "desk"):
         ax, ay, ath = desk.approach_pose(satd.approach_distance)
@@ -243,16 +277,28 @@ def vision_figures() -> list[bool]:
                 lx, ly = rng.uniform(x0 + 0.2, x1 - 0.2), rng.uniform(y0 + 0.15, y1 - 0.15)
                 true = (ax, ay, math.atan2(ly - ay, lx - ax))
                 est = tuple(np.array(true) + rng.normal(0, 1, 3) * SIGMA)
-                img = renderer.render(CameraView(*true, 0.0, -0.5), doors, [ItemView("l", "letter", colour, lx, ly, desk.size[2])], [], light=light)
-                right += check_letter_colour(img, (lx, ly, desk.size[2]), est, SIGMA, 0.0, -0.5).colour == colour
+                img = renderer.render(
+                    CameraView(*true, 0.0, -0.5),
+                    doors,
+                    [ItemView("l", "letter", colour, lx, ly, desk.size[2])],
+                    [],
+                    light=light,
+                )
+                right += (
+                    check_letter_colour(img, (lx, ly, desk.size[2]), est, SIGMA, 0.0, -0.5).colour == colour
+                )
                 total += 1
-    print(f"letter colour check, 8 desks x 4 colours x light 0.7..1.3: {right}/{total} right ({right / total:.1%}; target >= 95 %) "
-          f"{verdict(right / total >= 0.95)}")
+    print(
+        f"letter colour check, 8 desks x 4 colours x light 0.7..1.3: {right}/{total} right "
+        f"({right / total:.1%}; target >= 95 %) {verdict(right / total >= 0.95)}"
+    )
     ok_desk = desk_letter_figures(satd, renderer, doors, rng)
     return [ok_shelf, right / total >= 0.95, ok_desk]
 
 
-def desk_letter_figures(satd: SatdMap, renderer: CameraRenderer, doors: dict, rng: np.random.Generator) -> bool:
+def desk_letter_figures(
+    satd: SatdMap, renderer: CameraRenderer, doors: dict, rng: np.random.Generator
+) -> bool:
     """The courier's check before loading (CHECK-LETTER-COLOUR): where on the desk the letter
     lies is not known, the owner sits behind the desk; the verdict for the colour asked for and
     for each other colour must be right."""
@@ -266,19 +312,31 @@ def desk_letter_figures(satd: SatdMap, renderer: CameraRenderer, doors: dict, rn
         ax, ay, ath = desk.approach_pose(satd.approach_distance)
         cx, cy, th = desk.pose
         fwd = desk.size[1] / 2 - 0.15
-        people = [PersonView(owners[desk.name], *seat_for(satd, desk.name, set()))] if desk.name in owners else []
+        people = (
+            [PersonView(owners[desk.name], *seat_for(satd, desk.name, set()))] if desk.name in owners else []
+        )
         for colour in ("red", "yellow", "green", "blue"):
             for light in (0.7, 1.0, 1.3):
                 lateral = rng.uniform(-0.25, 0.25)
-                lx, ly = cx + fwd * math.cos(th) - lateral * math.sin(th), cy + fwd * math.sin(th) + lateral * math.cos(th)
+                lx, ly = (
+                    cx + fwd * math.cos(th) - lateral * math.sin(th),
+                    cy + fwd * math.sin(th) + lateral * math.cos(th),
+                )
                 true = (ax + rng.normal(0, 0.05), ay + rng.normal(0, 0.05), ath + rng.normal(0, 0.03))
                 est = tuple(np.array(true) + rng.normal(0, 1, 3) * SIGMA)
-                img = renderer.render(CameraView(*true, 0.0, -0.5), doors, [ItemView("l", "letter", colour, lx, ly, desk.size[2])],
-                                      people, light=light)
+                img = renderer.render(
+                    CameraView(*true, 0.0, -0.5),
+                    doors,
+                    [ItemView("l", "letter", colour, lx, ly, desk.size[2])],
+                    people,
+                    light=light,
+                )
                 right += letters_on_desk(img, desk, est, SIGMA, 0.0, -0.5).colours == [colour]
                 total += 1
-    print(f"letter on a desk, position unknown, owner behind it, light 0.7..1.3: {right}/{total} right "
-          f"({right / total:.1%}; target >= 95 %) {verdict(right / total >= 0.95)}")
+    print(
+        f"letter on a desk, position unknown, owner behind it, light 0.7..1.3: {right}/{total} right "
+        f"({right / total:.1%}; target >= 95 %) {verdict(right / total >= 0.95)}"
+    )
     return right / total >= 0.95
 
 
@@ -292,7 +350,10 @@ def main() -> int:
     os.environ.update({"RHINO_ROUTER": f"tcp/127.0.0.1:{free_port()}", "RHINO_CLOCK": "wall"})
     os.environ.setdefault("RHINO_LOG_LEVEL", "WARNING")
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"one core of {os.cpu_count()} (load average {load:.1f}: other processes on the machine compete for it)")
+    print(
+        f"one core of {os.cpu_count()} (load average {load:.1f}: "
+        "other processes on the machine compete for it)"
+    )
     results = bus_figures(args.seconds, args.frames) + vision_figures()
     return 0 if all(results) else 1
 

@@ -23,8 +23,20 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from src_agent.rpl import (Interpreter, RealtimeClock, VirtualClock, loop, named, par,  # noqa: E402
-                           prim, ref, seq, set_fluent, wait_for, wait_time)
+from src_agent.rpl import (
+    Interpreter,
+    RealtimeClock,
+    VirtualClock,
+    loop,
+    named,
+    par,
+    prim,
+    ref,
+    seq,
+    set_fluent,
+    wait_for,
+    wait_time,
+)
 
 
 def report(label: str, value: float, unit: str, target: str, ok: bool | None) -> None:
@@ -50,10 +62,21 @@ def bench_mixed(n_tasks: int, sim_seconds: float) -> float:
     for i in range(n_tasks):
         ip.fluent(f"F{i}", 0)
     ip.fluent("T", 0)
-    ip.spawn(par(loop(seq(wait_time(0.25), prim("TICK"))),
-                 *[loop(seq(wait_time(0.5 + (i % 5) * 0.1), set_fluent(f"F{i}", ref("T")),
-                            wait_for(ref(f"F{i}") >= 0)))
-                   for i in range(n_tasks)]))
+    ip.spawn(
+        par(
+            loop(seq(wait_time(0.25), prim("TICK"))),
+            *[
+                loop(
+                    seq(
+                        wait_time(0.5 + (i % 5) * 0.1),
+                        set_fluent(f"F{i}", ref("T")),
+                        wait_for(ref(f"F{i}") >= 0),
+                    )
+                )
+                for i in range(n_tasks)
+            ],
+        )
+    )
     ip.register_primitive("TICK", lambda ctx: ctx.fluent("T").set(ctx.fluent("T").value + 1))
     gc.collect()
     t0 = time.perf_counter()
@@ -84,7 +107,7 @@ def bench_latency(samples: int) -> list[float]:
         if not ready.wait(1.0):
             raise RuntimeError("the waiting task never woke up")
         latencies.append(woke[-1] - t0)
-        time.sleep(0.0002 + (i % 7) * 0.0001)   # let the interpreter go idle on its condition
+        time.sleep(0.0002 + (i % 7) * 0.0001)  # let the interpreter go idle on its condition
     ip.stop()
     runner.join(2.0)
     return latencies
@@ -95,8 +118,9 @@ def bench_swap(n_swaps: int) -> float:
     background = [named(f"S{i}", loop(wait_time(1.0))) for i in range(20)]
     bodies = [seq(wait_time(10), prim("NOP")), seq(wait_time(20), prim("NOP"), prim("NOP"))]
     ip.register_primitive("NOP", lambda ctx: None)
-    top = ip.spawn(par(*background, named("CONTROL", seq(wait_time(1), named("NAV-STEP", bodies[0]),
-                                                          prim("NOP")))))
+    top = ip.spawn(
+        par(*background, named("CONTROL", seq(wait_time(1), named("NAV-STEP", bodies[0]), prim("NOP"))))
+    )
     ip.run_until(2.0)
     gc.collect()
     t0 = time.perf_counter()
@@ -117,21 +141,23 @@ def main() -> None:
 
     print(f"RPL runtime benchmarks (python {sys.version.split()[0]})")
     rate, events, wall = bench_events(2000, 300.0 * scale)
-    report(f"scheduler events/s, virtual clock (2000 loops, {events:,} events)", rate, "ev/s",
-           ">= 300000", rate >= 300_000)
+    report(
+        f"scheduler events/s, virtual clock (2000 loops, {events:,} events)",
+        rate,
+        "ev/s",
+        ">= 300000",
+        rate >= 300_000,
+    )
     mixed = bench_mixed(500, 200.0 * scale)
-    report("scheduler events/s, virtual clock (seq + fluent nets, 500 loops)", mixed, "ev/s",
-           "-", None)
+    report("scheduler events/s, virtual clock (seq + fluent nets, 500 loops)", mixed, "ev/s", "-", None)
     latencies = sorted(bench_latency(int(2000 * scale)))
     p50 = statistics.median(latencies) * 1e3
     p99 = latencies[int(0.99 * (len(latencies) - 1))] * 1e3
-    report(f"fluent set from another thread -> task wake, p50 (n={len(latencies)})", p50, "ms",
-           "-", None)
+    report(f"fluent set from another thread -> task wake, p50 (n={len(latencies)})", p50, "ms", "-", None)
     report("fluent set from another thread -> task wake, p99", p99, "ms", "<= 1 ms", p99 <= 1.0)
     report("  ... max", latencies[-1] * 1e3, "ms", "-", None)
     swap = bench_swap(int(2000 * scale)) * 1e6
-    report("swap_plan of a running inline subplan (20 busy branches)", swap, "us", "<= 200 us",
-           swap <= 200)
+    report("swap_plan of a running inline subplan (20 busy branches)", swap, "us", "<= 200 us", swap <= 200)
 
 
 if __name__ == "__main__":

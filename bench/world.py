@@ -16,18 +16,18 @@ import os
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import argparse  # noqa: E402
-import math  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from maps import b21  # noqa: E402
-from maps.satd import SatdMap  # noqa: E402
-from world.scenario import parse_scenario  # noqa: E402
-from world.sim import World  # noqa: E402
+from maps import b21
+from maps.satd import SatdMap
+from world.scenario import parse_scenario
+from world.sim import World
 
 TARGET = 20.0
 PHYSICS_DT = 0.02  # the world process's default step
@@ -74,16 +74,25 @@ def run(sim_seconds: float) -> dict[str, float]:
             n_sonar += 1
             next_sonar += 1.0 / b21.SONAR_RATE
     wall = time.perf_counter() - t0
-    return {"sim": world.t, "wall": wall, "rtf": world.t / wall, "laser_ms": 1e3 * laser_time / n_laser,
-            "sonar_ms": 1e3 * sonar_time / n_sonar, "distance": world.distance, "collisions": len(world.collisions)}
+    return {
+        "sim": world.t,
+        "wall": wall,
+        "rtf": world.t / wall,
+        "laser_ms": 1e3 * laser_time / n_laser,
+        "sonar_ms": 1e3 * sonar_time / n_sonar,
+        "distance": world.distance,
+        "collisions": len(world.collisions),
+    }
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sim-seconds", type=float, default=300.0)
     r = run(ap.parse_args().sim_seconds)
-    print(f"world: {r['sim']:.0f} sim s in {r['wall']:.2f} wall s, driven {r['distance']:.0f} m, "
-          f"{r['collisions']} collisions")
+    print(
+        f"world: {r['sim']:.0f} sim s in {r['wall']:.2f} wall s, driven {r['distance']:.0f} m, "
+        f"{r['collisions']} collisions"
+    )
     print(f"laser_scan: {r['laser_ms']:.3f} ms/call   sonar_scan: {r['sonar_ms']:.3f} ms/call")
     verdict = "PASS" if r["rtf"] >= TARGET else "MISS"
     print(f"real-time factor: {r['rtf']:.1f}x (target >= {TARGET:.0f}x) {verdict}")

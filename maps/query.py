@@ -12,8 +12,9 @@ bare words or quoted strings; comparison is case-insensitive. The result is ever
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Any, Iterable
+from typing import Any
 
 _TOKEN = re.compile(r"""\s*(?:(?P<str>"[^"]*"|'[^']*')|(?P<op>!=|=)|(?P<dot>\.)|(?P<word>[A-Za-z0-9_\-]+))""")
 
@@ -41,7 +42,7 @@ def _tokens(text: str) -> list[tuple[str, str, int]]:
     while pos < len(text):
         m = _TOKEN.match(text, pos)
         if not m or m.end() == pos:
-            raise QueryError(f"unexpected character at {pos}: {text[pos:pos + 10]!r}")
+            raise QueryError(f"unexpected character at {pos}: {text[pos : pos + 10]!r}")
         kind = m.lastgroup or ""
         value = m.group(kind)
         out.append((kind, value.strip("\"'") if kind == "str" else value, m.start(kind)))

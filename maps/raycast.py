@@ -7,8 +7,8 @@ that the sensors and the models of the sensors agree on the geometry.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -24,11 +24,11 @@ class Segments:
     label: np.ndarray  # (M,) int
 
     @classmethod
-    def empty(cls) -> "Segments":
+    def empty(cls) -> Segments:
         return cls(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0, dtype=np.int64))
 
     @classmethod
-    def from_boxes(cls, boxes: Sequence[Box], labels: Sequence[int] | None = None) -> "Segments":
+    def from_boxes(cls, boxes: Sequence[Box], labels: Sequence[int] | None = None) -> Segments:
         if not boxes:
             return cls.empty()
         b = np.array([[x.x0, x.y0, x.x1, x.y1] for x in boxes], dtype=float)
@@ -39,22 +39,32 @@ class Segments:
         return cls(p, q, np.tile(lab, 4))
 
     @classmethod
-    def from_lines(cls, lines: Iterable[tuple[float, float, float, float]], label: int) -> "Segments":
+    def from_lines(cls, lines: Iterable[tuple[float, float, float, float]], label: int) -> Segments:
         arr = np.array(list(lines), dtype=float).reshape(-1, 4)
         return cls(arr[:, :2], arr[:, 2:], np.full(len(arr), label, dtype=np.int64))
 
-    def __add__(self, other: "Segments") -> "Segments":
-        return Segments(np.vstack([self.p, other.p]), np.vstack([self.q, other.q]), np.concatenate([self.label, other.label]))
+    def __add__(self, other: Segments) -> Segments:
+        return Segments(
+            np.vstack([self.p, other.p]),
+            np.vstack([self.q, other.q]),
+            np.concatenate([self.label, other.label]),
+        )
 
-    def near(self, x: float, y: float, radius: float) -> "Segments":
+    def near(self, x: float, y: float, radius: float) -> Segments:
         """The segments whose bounding box comes within `radius` of (x, y): a cheap cull."""
         lo = np.minimum(self.p, self.q)
         hi = np.maximum(self.p, self.q)
-        keep = (lo[:, 0] <= x + radius) & (hi[:, 0] >= x - radius) & (lo[:, 1] <= y + radius) & (hi[:, 1] >= y - radius)
+        keep = (
+            (lo[:, 0] <= x + radius)
+            & (hi[:, 0] >= x - radius)
+            & (lo[:, 1] <= y + radius)
+            & (hi[:, 1] >= y - radius)
+        )
         return Segments(self.p[keep], self.q[keep], self.label[keep])
 
-    def in_wedge(self, x: float, y: float, centre: float, lo: float, hi: float) -> "Segments":
-        """The segments that a ray from (x, y) with bearing in `centre` + [lo, hi] can hit (-pi < lo <= hi < pi).
+    def in_wedge(self, x: float, y: float, centre: float, lo: float, hi: float) -> Segments:
+        """The segments that a ray from (x, y) with bearing in `centre` + [lo, hi] can hit
+        (-pi < lo <= hi < pi).
 
         A segment is kept when the bearing interval of its end points (relative to `centre`)
         overlaps the wedge, or when it passes behind the origin (the interval wraps).
@@ -68,7 +78,9 @@ class Segments:
         return Segments(self.p[keep], self.q[keep], self.label[keep])
 
 
-def cast(origin: tuple[float, float], angles: np.ndarray, segs: Segments, max_range: float) -> tuple[np.ndarray, np.ndarray]:
+def cast(
+    origin: tuple[float, float], angles: np.ndarray, segs: Segments, max_range: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Distances along rays from `origin` at world `angles` to the first segment hit.
 
     Returns (ranges, labels): `max_range` and -1 where nothing is hit within range.
@@ -82,7 +94,9 @@ def cast(origin: tuple[float, float], angles: np.ndarray, segs: Segments, max_ra
     s = segs.q - segs.p  # (M, 2)
     w = segs.p - o  # (M, 2)
     denom = d[:, 0:1] * s[None, :, 1] - d[:, 1:2] * s[None, :, 0]  # cross(d, s): (N, M)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # near-parallel rays: huge t, filtered below
+    with np.errstate(
+        divide="ignore", invalid="ignore", over="ignore"
+    ):  # near-parallel rays: huge t, filtered below
         t = (w[None, :, 0] * s[None, :, 1] - w[None, :, 1] * s[None, :, 0]) / denom
         u = (w[None, :, 0] * d[:, 1:2] - w[None, :, 1] * d[:, 0:1]) / denom
     valid = (np.abs(denom) > 1e-12) & (t > 1e-9) & (u >= 0.0) & (u <= 1.0)

@@ -15,9 +15,10 @@ It imports no zenoh: the map server process is a thin wrapper around `SatdMap`.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 import yaml
@@ -169,7 +170,9 @@ def _wrap(a: float) -> float:
 
 
 def _pose(raw: Any, where: str) -> tuple[float, float, float]:
-    if not (isinstance(raw, (list, tuple)) and len(raw) == 3 and all(isinstance(v, (int, float)) for v in raw)):
+    if not (
+        isinstance(raw, (list, tuple)) and len(raw) == 3 and all(isinstance(v, (int, float)) for v in raw)
+    ):
         raise MapError(f"{where}: pose must be [x, y, heading_deg], got {raw!r}")
     return (float(raw[0]), float(raw[1]), math.radians(float(raw[2])))
 
@@ -186,7 +189,7 @@ class SatdMap:
 
     # ---------------------------------------------------------------- loading
     @classmethod
-    def load(cls, name_or_path: str | Path = "a-wing") -> "SatdMap":
+    def load(cls, name_or_path: str | Path = "a-wing") -> SatdMap:
         path = Path(name_or_path)
         if not path.suffix:
             path = MAP_DIR / f"{name_or_path}.yaml"
@@ -231,11 +234,21 @@ class SatdMap:
                 wy0, wy1 = self.north_wall_y
             else:
                 raise MapError(f"room {name}: side must be south or north")
-            self.rooms[name] = Room(name, r["side"], r["role"], float(r["p_open"]), tuple(r.get("occupants", ())), region)
+            self.rooms[name] = Room(
+                name, r["side"], r["role"], float(r["p_open"]), tuple(r.get("occupants", ())), region
+            )
             cx = float(r["door_x"])
             half = self.doorway_width / 2
             doorway = Region(f"doorway-{name}", "doorway", cx - half, wy0, cx + half, wy1)
-            self.doors[name] = Door(name, name, r["side"], (cx - half, (wy0 + wy1) / 2), self.doorway_width, float(r["p_open"]), doorway)
+            self.doors[name] = Door(
+                name,
+                name,
+                r["side"],
+                (cx - half, (wy0 + wy1) / 2),
+                self.doorway_width,
+                float(r["p_open"]),
+                doorway,
+            )
 
         self.furniture: dict[str, Furniture] = {}
         for f in d["furniture"]:
@@ -243,10 +256,18 @@ class SatdMap:
             if f["room"] not in self.rooms:
                 raise MapError(f"furniture {name}: unknown room {f['room']!r}")
             self.furniture[name] = Furniture(
-                name, f["category"], f["room"], _pose(f["pose"], name), tuple(float(v) for v in f["size"]),
-                f.get("owner"), dict(f.get("attributes", {})), bool(f.get("movable", False)),
+                name,
+                f["category"],
+                f["room"],
+                _pose(f["pose"], name),
+                tuple(float(v) for v in f["size"]),
+                f.get("owner"),
+                dict(f.get("attributes", {})),
+                bool(f.get("movable", False)),
             )
-        self.places: dict[str, Place] = {p["name"]: Place(p["name"], _pose(p["pose"], p["name"]), p.get("role", "")) for p in d["places"]}
+        self.places: dict[str, Place] = {
+            p["name"]: Place(p["name"], _pose(p["pose"], p["name"]), p.get("role", "")) for p in d["places"]
+        }
         self.people: dict[str, Person] = {}
         for p in d["people"]:
             if p["desk"] not in self.furniture:
@@ -270,10 +291,16 @@ class SatdMap:
                 walls.append(Box(x, wy0, g0, wy1, 0, H, "wall", f"hallway-{side}"))
                 x = g1
             walls.append(Box(x, wy0, bx1, wy1, 0, H, "wall", f"hallway-{side}"))
-            seps = sorted({r.region.x1 + self.room_wall / 2 for r in self.rooms.values() if r.side == side} - {bx1})
+            seps = sorted(
+                {r.region.x1 + self.room_wall / 2 for r in self.rooms.values() if r.side == side} - {bx1}
+            )
             ry0, ry1 = (by0, wy0) if side == "south" else (wy1, by1)
             half = self.room_wall / 2
-            walls += [Box(sx - half, ry0, sx + half, ry1, 0, H, "wall", f"room-wall-{side}") for sx in seps if sx < bx1 - t]
+            walls += [
+                Box(sx - half, ry0, sx + half, ry1, 0, H, "wall", f"room-wall-{side}")
+                for sx in seps
+                if sx < bx1 - t
+            ]
         return walls
 
     # ---------------------------------------------------------------- geometry
@@ -285,7 +312,11 @@ class SatdMap:
         return out
 
     def regions(self) -> list[Region]:
-        return [d.doorway for d in self.doors.values()] + [r.region for r in self.rooms.values()] + [self.hallway]
+        return (
+            [d.doorway for d in self.doors.values()]
+            + [r.region for r in self.rooms.values()]
+            + [self.hallway]
+        )
 
     def region_at(self, x: float, y: float) -> Region | None:
         """The region (doorway first, then room, then hallway) that contains the point."""
@@ -321,7 +352,10 @@ class SatdMap:
         raise MapError(f"unknown place {name!r} (not a room, furniture, place or person of map {self.name})")
 
     def occupancy_grid(
-        self, height: float = LASER_HEIGHT, resolution: float = 0.1, door_angles: dict[str, float] | None = None
+        self,
+        height: float = LASER_HEIGHT,
+        resolution: float = 0.1,
+        door_angles: dict[str, float] | None = None,
     ) -> np.ndarray:
         """Boolean grid (rows = y, cols = x) of cells occupied at `height`.
 
@@ -335,7 +369,7 @@ class SatdMap:
         def fill(x0: float, y0: float, x1: float, y1: float) -> None:
             c0, c1 = int(math.floor((x0 - bx0) / resolution)), int(math.ceil((x1 - bx0) / resolution))
             r0, r1 = int(math.floor((y0 - by0) / resolution)), int(math.ceil((y1 - by0) / resolution))
-            grid[max(r0, 0):max(r1, 0), max(c0, 0):max(c1, 0)] = True
+            grid[max(r0, 0) : max(r1, 0), max(c0, 0) : max(c1, 0)] = True
 
         for b in self.boxes():
             if b.seen_at(height):
@@ -353,20 +387,44 @@ class SatdMap:
     def objects(self) -> Iterable[dict[str, Any]]:
         """Every symbolic object as a flat attribute dict (what queries select from)."""
         for r in self.rooms.values():
-            yield {"name": r.name, "category": "room", "room": r.name, "role": r.role, "side": r.side,
-                   "occupants": list(r.occupants), "p_open": r.p_open}
+            yield {
+                "name": r.name,
+                "category": "room",
+                "room": r.name,
+                "role": r.role,
+                "side": r.side,
+                "occupants": list(r.occupants),
+                "p_open": r.p_open,
+            }
         for d in self.doors.values():
             yield {"name": f"door-{d.name}", "category": "door", "room": d.room, "p_open": d.p_open}
         for f in self.furniture.values():
             ax, ay, ath = f.approach_pose(self.approach_distance)
-            yield {"name": f.name, "category": f.category, "room": f.room, "owner": f.owner,
-                   "pose": [f.pose[0], f.pose[1], math.degrees(f.pose[2])],
-                   "approach": [round(ax, 3), round(ay, 3), round(math.degrees(ath), 1)], **f.attributes}
+            yield {
+                "name": f.name,
+                "category": f.category,
+                "room": f.room,
+                "owner": f.owner,
+                "pose": [f.pose[0], f.pose[1], math.degrees(f.pose[2])],
+                "approach": [round(ax, 3), round(ay, 3), round(math.degrees(ath), 1)],
+                **f.attributes,
+            }
         for p in self.places.values():
-            yield {"name": p.name, "category": "place", "room": self.room_of(p.pose[0], p.pose[1]), "role": p.role,
-                   "pose": [p.pose[0], p.pose[1], math.degrees(p.pose[2])]}
+            yield {
+                "name": p.name,
+                "category": "place",
+                "room": self.room_of(p.pose[0], p.pose[1]),
+                "role": p.role,
+                "pose": [p.pose[0], p.pose[1], math.degrees(p.pose[2])],
+            }
         for p in self.people.values():
-            yield {"name": p.name, "category": "person", "room": self.furniture[p.desk].room, "desk": p.desk, "mail": p.mail}
+            yield {
+                "name": p.name,
+                "category": "person",
+                "room": self.furniture[p.desk].room,
+                "desk": p.desk,
+                "mail": p.mail,
+            }
 
     def to_dict(self) -> dict[str, Any]:
         """A compact description for clients that draw or reason about the map."""
@@ -374,7 +432,12 @@ class SatdMap:
             "name": self.name,
             "bounds": list(self.bounds),
             "walls": [[b.x0, b.y0, b.x1, b.y1] for b in self.walls],
-            "regions": [{"name": r.name, "kind": r.kind, "rect": [r.x0, r.y0, r.x1, r.y1]} for r in self.regions()],
-            "doors": [{"name": d.name, "hinge": list(d.hinge), "width": d.width, "side": d.side, "p_open": d.p_open} for d in self.doors.values()],
+            "regions": [
+                {"name": r.name, "kind": r.kind, "rect": [r.x0, r.y0, r.x1, r.y1]} for r in self.regions()
+            ],
+            "doors": [
+                {"name": d.name, "hinge": list(d.hinge), "width": d.width, "side": d.side, "p_open": d.p_open}
+                for d in self.doors.values()
+            ],
             "objects": list(self.objects()),
         }

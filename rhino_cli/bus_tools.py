@@ -42,8 +42,18 @@ def list_keys(duration: float) -> int:
 
         _raw_subscribe(client, "rhino/**", on_sample)
         time.sleep(duration)
-        services = sorted({str(r.ok.key_expr) for r in client.bus.session.liveliness().get("rhino/alive/*", timeout=0.1) if r.ok})
-    print(json.dumps({"alive": alive, "topics": {k: seen[k] for k in sorted(seen)}, "tokens": services}, indent=2))
+        services = sorted(
+            {
+                str(r.ok.key_expr)
+                for r in client.bus.session.liveliness().get("rhino/alive/*", timeout=0.1)
+                if r.ok
+            }
+        )
+    print(
+        json.dumps(
+            {"alive": alive, "topics": {k: seen[k] for k in sorted(seen)}, "tokens": services}, indent=2
+        )
+    )
     return 0
 
 
@@ -83,8 +93,16 @@ def hz(key: str, duration: float) -> int:
         print(json.dumps({"key": key, "messages": len(stamps), "hz": 0.0}))
         return 1
     gaps = [b - a for a, b in zip(stamps, stamps[1:])]
-    print(json.dumps({"key": key, "messages": len(stamps), "hz": round((len(stamps) - 1) / (stamps[-1] - stamps[0]), 2),
-                      "max_gap_ms": round(max(gaps) * 1000, 2)}))
+    print(
+        json.dumps(
+            {
+                "key": key,
+                "messages": len(stamps),
+                "hz": round((len(stamps) - 1) / (stamps[-1] - stamps[0]), 2),
+                "max_gap_ms": round(max(gaps) * 1000, 2),
+            }
+        )
+    )
     return 0
 
 
@@ -95,7 +113,11 @@ def call(key: str, args_json: str, timeout: float) -> int:
         print(f"rhino bus call: ARGS is not JSON: {exc}", file=sys.stderr)
         return 2
     if not isinstance(args, dict):
-        print("rhino bus call: ARGS must be a JSON object, e.g. '{\"query\": \"select d where d.category = desk\"}'", file=sys.stderr)
+        print(
+            "rhino bus call: ARGS must be a JSON object, "
+            'e.g. \'{"query": "select d where d.category = desk"}\'',
+            file=sys.stderr,
+        )
         return 2
     from tcx.bus import Unavailable
 

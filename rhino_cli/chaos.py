@@ -50,8 +50,16 @@ class Kill:
 class Chaos:
     """When to kill which module with which signal; fed sim time and the set of modules up."""
 
-    def __init__(self, modules: list[str], rate: float, sig: str = "KILL", seed: int | None = None,
-                 start: float = 0.0, duration: float | None = None, count: int | None = None) -> None:
+    def __init__(
+        self,
+        modules: list[str],
+        rate: float,
+        sig: str = "KILL",
+        seed: int | None = None,
+        start: float = 0.0,
+        duration: float | None = None,
+        count: int | None = None,
+    ) -> None:
         bad = sorted(set(modules) & set(NEVER))
         if bad:
             raise ValueError(f"never killed: {', '.join(bad)}")
@@ -73,7 +81,9 @@ class Chaos:
         return self.rng.uniform(0.5, 1.5) * 60.0 / self.rate
 
     def finished(self, t: float) -> bool:
-        return (self.end is not None and t >= self.end) or (self.count is not None and len(self.kills) >= self.count)
+        return (self.end is not None and t >= self.end) or (
+            self.count is not None and len(self.kills) >= self.count
+        )
 
     @property
     def pending(self) -> Kill | None:
@@ -107,13 +117,21 @@ class Chaos:
     def summary(self) -> dict[str, Any]:
         back = [k.back_after for k in self.kills if k.back_after is not None]
         hli = [k.hli_latency for k in self.kills if k.hli_latency is not None]
-        return {"kills": len(self.kills), "survived": len(back), "not_back": [k.module for k in self.kills if k.back_after is None],
-                "back_after": _stats(back), "hli_restart_latency": _stats(hli),
-                "log": [{k: v for k, v in asdict(kill).items() if k != "wall"} for kill in self.kills]}
+        return {
+            "kills": len(self.kills),
+            "survived": len(back),
+            "not_back": [k.module for k in self.kills if k.back_after is None],
+            "back_after": _stats(back),
+            "hli_restart_latency": _stats(hli),
+            "log": [{k: v for k, v in asdict(kill).items() if k != "wall"} for kill in self.kills],
+        }
 
 
 def _stats(values: list[float]) -> dict[str, float | None]:
-    return {"median": round(statistics.median(values), 3) if values else None, "max": round(max(values), 3) if values else None}
+    return {
+        "median": round(statistics.median(values), 3) if values else None,
+        "max": round(max(values), 3) if values else None,
+    }
 
 
 def _say(msg: str) -> None:
@@ -152,7 +170,9 @@ class ChaosRun:
             raise ValueError("the modules run in one process (--inproc): a kill would take them all down")
         from tcx.bus import Unavailable
 
-        deadline = time.monotonic() + 10.0  # a new session needs a moment to find the router on a loaded machine
+        deadline = (
+            time.monotonic() + 10.0
+        )  # a new session needs a moment to find the router on a loaded machine
         while True:
             try:
                 self.hli = dict(self.bus.get_latched(self._hli_key, self._reply, timeout=2.0).data or {})
@@ -203,16 +223,20 @@ class ChaosRun:
         except SupervisorDown:
             _say("the system went down (supervisord is gone)")
         s = chaos.summary()
-        _say(f"chaos: {s['kills']} kills, {s['survived']} back; back after (wall s) median {s['back_after']['median']}, "
-             f"max {s['back_after']['max']}")
+        _say(
+            f"chaos: {s['kills']} kills, {s['survived']} back; back after (wall s) "
+            f"median {s['back_after']['median']}, max {s['back_after']['max']}"
+        )
         return 1 if lost else 0
 
     def _await(self, chaos: Chaos, pending: Kill, now: float) -> bool:
         """Note the victim's return; True when it is given up."""
         if self._is_back(pending):
             kill = chaos.back(now, (self.hli.get(pending.module) or {}).get("last_restart_latency"))
-            _say(f"  {kill.module} back after {kill.back_after:.2f} s wall"
-                 + (f" (HLI: {kill.hli_latency:.2f} s from detection)" if kill.hli_latency is not None else ""))
+            _say(
+                f"  {kill.module} back after {kill.back_after:.2f} s wall"
+                + (f" (HLI: {kill.hli_latency:.2f} s from detection)" if kill.hli_latency is not None else "")
+            )
         elif now - pending.wall > BACK_WITHIN:
             _say(f"{pending.module} did not come back within {BACK_WITHIN:.0f} s")
             return True
@@ -230,8 +254,15 @@ class ChaosRun:
         _say(f"t={kill.t:8.1f}  kill -{sig} {module} (pid {kill.pid})")
 
 
-def chaos_main(rate: float, modules: str | None, sig: str, duration: float | None, count: int | None,
-               seed: int | None, as_json: bool) -> int:
+def chaos_main(
+    rate: float,
+    modules: str | None,
+    sig: str,
+    duration: float | None,
+    count: int | None,
+    seed: int | None,
+    as_json: bool,
+) -> int:
     """`rhino chaos`: the command line around `ChaosRun`."""
     from modules.hli.supervisor import Supervisor
     from rhino_cli import paths

@@ -15,7 +15,7 @@ class BusClient:
         self._thread = threading.Thread(target=self.bus.loop.run, name=name, daemon=True)
         self._thread.start()
 
-    def __enter__(self) -> "BusClient":
+    def __enter__(self) -> BusClient:
         return self
 
     def __exit__(self, *_exc: type[BaseException] | BaseException | TracebackType | None) -> None:

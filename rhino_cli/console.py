@@ -36,9 +36,18 @@ from tcx.messages import Battery, DoorState, PoseEstimate, Reply, SrcEvent
 
 REFRESH = 4.0  # Hz
 MAP_W, MAP_H = 38, 11
-FLUENTS = (("ROBOT-X", "ROBOT-Y", "ROBOT-O", "NR-OF-REMAINING-DESTS"), ("POS-AMBIGUITY", "BATTERY-LEVEL", "IN-HALLWAY?", "IN-DOORWAY?"),
-           ("POS-ACCURACY", "LOST?"))  # columns of the fluent pane, the long name with the short values
-MARKS = {"up": "[green]●[/]", "down": "[red]✗[/]", "restarting": "[yellow]↻[/]", "hung": "[red]z[/]", "failed": "[red bold]![/]"}
+FLUENTS = (
+    ("ROBOT-X", "ROBOT-Y", "ROBOT-O", "NR-OF-REMAINING-DESTS"),
+    ("POS-AMBIGUITY", "BATTERY-LEVEL", "IN-HALLWAY?", "IN-DOORWAY?"),
+    ("POS-ACCURACY", "LOST?"),
+)  # columns of the fluent pane, the long name with the short values
+MARKS = {
+    "up": "[green]●[/]",
+    "down": "[red]✗[/]",
+    "restarting": "[yellow]↻[/]",
+    "hung": "[red]z[/]",
+    "failed": "[red bold]![/]",
+}
 
 
 class ConsoleState:
@@ -100,8 +109,11 @@ def _subscribe(bus: Any, st: ConsoleState) -> None:
     bus.subscribe("rhino/door_estimator/door/*", DoorState, on_door)
     bus.subscribe(keys.data("src_agent", "trace"), SrcEvent, on_event)
     bus.subscribe(keys.data("base_server", "battery"), Battery, on_battery, latest=True)
-    for attr, key in (("modules", keys.data("hli", "modules")), ("plan", keys.data("src_agent", "plan")),
-                      ("requests", keys.data("src_agent", "requests"))):
+    for attr, key in (
+        ("modules", keys.data("hli", "modules")),
+        ("plan", keys.data("src_agent", "plan")),
+        ("requests", keys.data("src_agent", "requests")),
+    ):
         bus.subscribe(key, Reply, lambda m, _k, a=attr: on_latched(a, m))
 
 
@@ -111,8 +123,12 @@ def _poll_latched(bus: Any, st: ConsoleState, stop: threading.Event) -> None:
     A latched get can time out on a loaded machine or while a module restarts, so a piece still
     missing is asked for again on the next round rather than leaving a pane blank for good.
     """
-    missing = {"map": keys.data("map_server", "map"), "modules": keys.data("hli", "modules"),
-               "plan": keys.data("src_agent", "plan"), "requests": keys.data("src_agent", "requests")}
+    missing = {
+        "map": keys.data("map_server", "map"),
+        "modules": keys.data("hli", "modules"),
+        "plan": keys.data("src_agent", "plan"),
+        "requests": keys.data("src_agent", "requests"),
+    }
     while True:
         for attr, key in list(missing.items()):
             try:
@@ -176,12 +192,18 @@ def render_map(st: ConsoleState) -> Text:
 def build(st: ConsoleState) -> Layout:
     with st.lock:
         layout = Layout()
-        layout.split_column(Layout(name="top", size=MAP_H + 2), Layout(name="mid", size=6), Layout(name="bottom"))
-        layout["top"].split_row(Layout(Panel(render_map(st), title="A-wing: o open X closed * item"), size=MAP_W + 4),
-                                Layout(name="modules"))
+        layout.split_column(
+            Layout(name="top", size=MAP_H + 2), Layout(name="mid", size=6), Layout(name="bottom")
+        )
+        layout["top"].split_row(
+            Layout(Panel(render_map(st), title="A-wing: o open X closed * item"), size=MAP_W + 4),
+            Layout(name="modules"),
+        )
         mods = Table.grid(padding=(0, 1))
-        cells = [f"{name[:12]:<12} {MARKS.get(info.get('state'), '?')}{info.get('restarts', 0):>2}"
-                 for name, info in sorted(st.modules.items())]
+        cells = [
+            f"{name[:12]:<12} {MARKS.get(info.get('state'), '?')}{info.get('restarts', 0):>2}"
+            for name, info in sorted(st.modules.items())
+        ]
         half = (len(cells) + 1) // 2
         for left, right in zip(cells[:half], cells[half:] + [""]):
             mods.add_row(left, right)
@@ -189,8 +211,15 @@ def build(st: ConsoleState) -> Layout:
         fl = Table.grid(padding=(0, 1))
         values = dict(st.fluents)
         if st.pose is not None:
-            values.update({"ROBOT-X": round(st.pose.x, 2), "ROBOT-Y": round(st.pose.y, 2), "ROBOT-O": round(math.degrees(st.pose.theta)),
-                           "POS-ACCURACY": round(st.pose.accuracy, 3), "POS-AMBIGUITY": st.pose.ambiguity})
+            values.update(
+                {
+                    "ROBOT-X": round(st.pose.x, 2),
+                    "ROBOT-Y": round(st.pose.y, 2),
+                    "ROBOT-O": round(math.degrees(st.pose.theta)),
+                    "POS-ACCURACY": round(st.pose.accuracy, 3),
+                    "POS-AMBIGUITY": st.pose.ambiguity,
+                }
+            )
         if st.battery is not None:
             values["BATTERY-LEVEL"] = round(st.battery, 3)
         columns = [[f"{n} {values.get(n, '-')} [dim]{st.rate(n):.0f}Hz[/]" for n in col] for col in FLUENTS]
@@ -199,17 +228,24 @@ def build(st: ConsoleState) -> Layout:
         layout["mid"].update(Panel(fl, title="fluents · update rate", padding=(0, 0, 0, 1)))
         layout["bottom"].split_row(Layout(name="plan"), Layout(name="log"))
         plan_lines = _running_tasks(st.tasks) + _active_part(st.plan)
-        layout["plan"].update(Panel(Text("\n".join(line[:38] for line in plan_lines)), title="plan · running tasks"))
+        layout["plan"].update(
+            Panel(Text("\n".join(line[:38] for line in plan_lines)), title="plan · running tasks")
+        )
         reqs = [f"{r['id']} {r['item'][:12]} → {r['to'][:12]} {r['status']}" for r in st.requests[-3:]]
-        layout["log"].update(Panel(Group(Text("\n".join(reqs)), Text("\n".join(st.events), style="dim")), title="requests · events"))
+        layout["log"].update(
+            Panel(
+                Group(Text("\n".join(reqs)), Text("\n".join(st.events), style="dim")),
+                title="requests · events",
+            )
+        )
         return layout
 
 
 def _active_part(plan: str) -> list[str]:
     """The ACTIVE-PRIMARIES part of the plan text (what the robot is to do), trimmed."""
     lines = (plan or "").splitlines()
-    start = next((i for i, l in enumerate(lines) if "ACTIVE-PRIMARIES" in l), 0)
-    return [l.strip() for l in lines[start:start + 8]]
+    start = next((i for i, line in enumerate(lines) if "ACTIVE-PRIMARIES" in line), 0)
+    return [line.strip() for line in lines[start : start + 8]]
 
 
 def _running_tasks(tree: str) -> list[str]:
@@ -221,17 +257,24 @@ def _running_tasks(tree: str) -> list[str]:
         status, _, rest = body.partition(" ")
         head = rest.split("] ", 1)[-1].strip() if rest.lstrip().startswith("[") else rest.strip()
         rows.append(((len(line) - len(body)) // 2, status, head))
+
     def running_below(i: int) -> bool:
         depth = rows[i][0]
-        for d, status, _head in rows[i + 1:]:
+        for d, status, _head in rows[i + 1 :]:
             if d <= depth:
                 return False
             if status == "running":
                 return True
         return False
 
-    leaves = [(depth, head) for i, (depth, status, head) in enumerate(rows) if status == "running" and not running_below(i)]
-    leaves.sort(key=lambda leaf: -leaf[0])  # stable: the deepest (the work of the moment) before standing waits
+    leaves = [
+        (depth, head)
+        for i, (depth, status, head) in enumerate(rows)
+        if status == "running" and not running_below(i)
+    ]
+    leaves.sort(
+        key=lambda leaf: -leaf[0]
+    )  # stable: the deepest (the work of the moment) before standing waits
     return [f"▶ {head}" for _depth, head in leaves]
 
 

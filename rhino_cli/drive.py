@@ -71,10 +71,15 @@ def drive(places: list[str], timeout: float = 120.0) -> int:
             dx, dy = gx - msg.x, gy - msg.y
             dist = math.hypot(dx, dy)
             if dist < (0.25 if i == len(wps) - 1 else 0.4):
-                print(f"t={msg.t:7.1f}  reached waypoint {i + 1}/{len(wps)} at ({msg.x:.2f}, {msg.y:.2f})", file=sys.stderr)
+                print(
+                    f"t={msg.t:7.1f}  reached waypoint {i + 1}/{len(wps)} at ({msg.x:.2f}, {msg.y:.2f})",
+                    file=sys.stderr,
+                )
                 state["i"] = i + 1
                 return
-            err = math.atan2(math.sin(math.atan2(dy, dx) - msg.theta), math.cos(math.atan2(dy, dx) - msg.theta))
+            err = math.atan2(
+                math.sin(math.atan2(dy, dx) - msg.theta), math.cos(math.atan2(dy, dx) - msg.theta)
+            )
             w = max(-1.2, min(1.2, 2.0 * err))
             v = 0.0 if abs(err) > 0.6 else min(0.7, 0.8 * dist) * math.cos(err)
             bus.publish(CMD_VEL, Velocity(v, w))
@@ -98,7 +103,7 @@ def _drive_colli(bus, satd: SatdMap, places: list[str], timeout: float) -> int:
         x, y, th = satd.resolve_pose(name)
         done = threading.Event()
         out: list = []
-        client.send_goal({"goal": [x, y, th]}, lambda r: (out.append(r), done.set()))
+        client.send_goal({"goal": [x, y, th]}, lambda r, out=out, done=done: (out.append(r), done.set()))
         if not done.wait(max(0.0, deadline - time.monotonic())):
             print(f"gave up: {name} not reached in time", file=sys.stderr)
             return 1

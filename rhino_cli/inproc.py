@@ -19,7 +19,11 @@ from tcx.module import SHUTDOWN_GRACE, Module
 
 
 def main() -> None:
-    logging.basicConfig(level=os.environ.get("RHINO_LOG_LEVEL", "INFO"), format="%(asctime)s inproc %(levelname)s %(message)s", stream=sys.stderr)
+    logging.basicConfig(
+        level=os.environ.get("RHINO_LOG_LEVEL", "INFO"),
+        format="%(asctime)s inproc %(levelname)s %(message)s",
+        stream=sys.stderr,
+    )
     modules: list[Module] = []
     threads: list[threading.Thread] = []
     for name in MODULES:

@@ -12,10 +12,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+from modules.hli.supervisor import Supervisor, SupervisorDown
 from rhino_cli import paths
 from rhino_cli.client import BusClient
 from rhino_cli.registry import MODULES
-from modules.hli.supervisor import Supervisor, SupervisorDown
 from tcx import keys
 from tcx.messages import Status
 from tcx.process import pid_alive
@@ -36,12 +36,20 @@ def expected_modules(sup: Supervisor) -> list[str]:
         if p["name"] == "inproc":
             if p["statename"] in ("RUNNING", "STARTING"):
                 names += list(MODULES)
-        elif p["name"] not in INFRA and p["statename"] in ("RUNNING", "STARTING", "BACKOFF", "EXITED", "FATAL"):
+        elif p["name"] not in INFRA and p["statename"] in (
+            "RUNNING",
+            "STARTING",
+            "BACKOFF",
+            "EXITED",
+            "FATAL",
+        ):
             names.append(p["name"])
     return names
 
 
-def up(speed: float | None, scenario: str | None, seed: int | None, inproc: bool, timeout: float = 20.0) -> int:
+def up(
+    speed: float | None, scenario: str | None, seed: int | None, inproc: bool, timeout: float = 20.0
+) -> int:
     run = paths.run_dir()
     sup = Supervisor(run)
     deadline = time.monotonic() + 10.0
@@ -61,23 +69,38 @@ def up(speed: float | None, scenario: str | None, seed: int | None, inproc: bool
             _say(f"rhino up: {exc}")
             return 2
     (run / "logs").mkdir(parents=True, exist_ok=True)
-    for kept in ("src_agent.journal", "src_agent.trace"):  # a new system starts with no requests and no history
+    for kept in (
+        "src_agent.journal",
+        "src_agent.trace",
+    ):  # a new system starts with no requests and no history
         (run / kept).unlink(missing_ok=True)
     env = dict(os.environ)
-    env.update({
-        "RHINO_RUN": str(run), "RHINO_PYTHON": sys.executable,
-        "RHINO_SPEED": "" if speed is None else str(speed),
-        "RHINO_SCENARIO": str(Path(scenario).resolve()) if scenario else "",
-        "RHINO_SEED": "" if seed is None else str(seed),
-        "RHINO_CLOCK_OF_DAY": clock_of_day,
-        "RHINO_SRC_ADAPTIVE": "false" if os.environ.get("RHINO_SRC_ADAPTIVE", "true").lower() in ("0", "false", "no") else "true",
-        "RHINO_SPLIT": "false" if inproc else "true", "RHINO_INPROC": "true" if inproc else "false",
-        "RHINO_SRC": "false" if inproc or os.environ.get("RHINO_SRC", "true").lower() in ("0", "false", "no") else "true",
-        "PYTHONPATH": os.pathsep.join(filter(None, [str(paths.ROOT), os.environ.get("PYTHONPATH")])),
-    })
+    env.update(
+        {
+            "RHINO_RUN": str(run),
+            "RHINO_PYTHON": sys.executable,
+            "RHINO_SPEED": "" if speed is None else str(speed),
+            "RHINO_SCENARIO": str(Path(scenario).resolve()) if scenario else "",
+            "RHINO_SEED": "" if seed is None else str(seed),
+            "RHINO_CLOCK_OF_DAY": clock_of_day,
+            "RHINO_SRC_ADAPTIVE": "false"
+            if os.environ.get("RHINO_SRC_ADAPTIVE", "true").lower() in ("0", "false", "no")
+            else "true",
+            "RHINO_SPLIT": "false" if inproc else "true",
+            "RHINO_INPROC": "true" if inproc else "false",
+            "RHINO_SRC": "false"
+            if inproc or os.environ.get("RHINO_SRC", "true").lower() in ("0", "false", "no")
+            else "true",
+            "PYTHONPATH": os.pathsep.join(filter(None, [str(paths.ROOT), os.environ.get("PYTHONPATH")])),
+        }
+    )
     t0 = time.monotonic()
     _say(f"starting supervisord ({'in-process modules' if inproc else 'one process per module'})")
-    proc = subprocess.run([sys.executable, "-m", "supervisor.supervisord", "-c", str(paths.SUPERVISORD_CONF)], env=env, cwd=paths.ROOT)
+    proc = subprocess.run(
+        [sys.executable, "-m", "supervisor.supervisord", "-c", str(paths.SUPERVISORD_CONF)],
+        env=env,
+        cwd=paths.ROOT,
+    )
     if proc.returncode != 0:
         _say("supervisord failed to start; see the run directory's supervisord.log")
         return 1
@@ -96,14 +119,19 @@ def up(speed: float | None, scenario: str | None, seed: int | None, inproc: bool
                 break
             dead = [p["name"] for p in sup.processes() if p["statename"] in ("EXITED", "FATAL", "BACKOFF")]
             if dead or time.monotonic() - t0 > timeout:
-                _say(f"not alive: {', '.join(sorted(missing))}" + (f"; exited: {', '.join(dead)}" if dead else ""))
-                for name in sorted(set(dead) | (missing & {p['name'] for p in sup.processes()})):
+                _say(
+                    f"not alive: {', '.join(sorted(missing))}"
+                    + (f"; exited: {', '.join(dead)}" if dead else "")
+                )
+                for name in sorted(set(dead) | (missing & {p["name"] for p in sup.processes()})):
                     _say(f"--- last lines of {name}'s log:\n{_tail(run / 'logs' / f'{name}.log')}")
                 return 1
             time.sleep(0.1)
         if "localization" in expected:
             _tell_start_pose(client.bus, scenario)
-        client.bus.call(keys.srv("world", "pause"), {"paused": False})  # sim time starts when everybody is there
+        client.bus.call(
+            keys.srv("world", "pause"), {"paused": False}
+        )  # sim time starts when everybody is there
     _say(f"rhino is up: {len(expected)} modules alive after {time.monotonic() - t0:.1f} s")
     return 0
 
@@ -148,8 +176,11 @@ def down(timeout: float = 10.0) -> int:
     except (OSError, ValueError):
         sup_pid = None
     t0 = time.monotonic()
-    tiers = [[p["pid"] for p in procs if p["name"] not in ("world", "router")],
-             [p["pid"] for p in procs if p["name"] == "world"], [p["pid"] for p in procs if p["name"] == "router"]]
+    tiers = [
+        [p["pid"] for p in procs if p["name"] not in ("world", "router")],
+        [p["pid"] for p in procs if p["name"] == "world"],
+        [p["pid"] for p in procs if p["name"] == "router"],
+    ]
     for tier in tiers:
         for pid in tier:
             _signal(pid, signal.SIGTERM)
@@ -166,7 +197,11 @@ def down(timeout: float = 10.0) -> int:
     while time.monotonic() - t0 < timeout and ((sup_pid and pid_alive(sup_pid)) or sup.socket.exists()):
         time.sleep(0.02)
     left = [p["pid"] for p in procs if pid_alive(p["pid"])]
-    _say(f"rhino is down ({len(procs)} processes stopped in {time.monotonic() - t0:.1f} s" + (f", {len(left)} still running" if left else "") + ")")
+    _say(
+        f"rhino is down ({len(procs)} processes stopped in {time.monotonic() - t0:.1f} s"
+        + (f", {len(left)} still running" if left else "")
+        + ")"
+    )
     return 0 if not left else 1
 
 
@@ -199,13 +234,19 @@ def collect_status(listen: float = 1.3) -> dict[str, Any]:
     for name in dict.fromkeys(names):
         p = procs["inproc"] if inproc_pid and name in MODULES else procs[name]
         beat = beats.get(name)
-        out["modules"].append({
-            "name": name, "pid": (beat.pid if beat else p["pid"]) or None,
-            "process": p["statename"], "alive": name in alive,
-            "state": beat.state if beat else ("down" if name not in alive else "unknown"),
-            "heartbeat_seq": beat.seq if beat else None, "lag": round(beat.lag, 4) if beat else None,
-            "malformed": beat.malformed if beat else None, "host": "inproc" if name in MODULES and inproc_pid else "process",
-        })
+        out["modules"].append(
+            {
+                "name": name,
+                "pid": (beat.pid if beat else p["pid"]) or None,
+                "process": p["statename"],
+                "alive": name in alive,
+                "state": beat.state if beat else ("down" if name not in alive else "unknown"),
+                "heartbeat_seq": beat.seq if beat else None,
+                "lag": round(beat.lag, 4) if beat else None,
+                "malformed": beat.malformed if beat else None,
+                "host": "inproc" if name in MODULES and inproc_pid else "process",
+            }
+        )
     return out
 
 
@@ -227,8 +268,16 @@ def status(as_json: bool) -> int:
     for col in ("module", "pid", "process", "alive", "state", "heartbeat", "lag ms", "malformed"):
         table.add_column(col)
     for m in st["modules"]:
-        table.add_row(m["name"], str(m["pid"] or "-"), m["process"], "yes" if m["alive"] else "NO", m["state"],
-                      str(m["heartbeat_seq"] or "-"), "-" if m["lag"] is None else f"{m['lag'] * 1000:.1f}", str(m["malformed"] or 0))
+        table.add_row(
+            m["name"],
+            str(m["pid"] or "-"),
+            m["process"],
+            "yes" if m["alive"] else "NO",
+            m["state"],
+            str(m["heartbeat_seq"] or "-"),
+            "-" if m["lag"] is None else f"{m['lag'] * 1000:.1f}",
+            str(m["malformed"] or 0),
+        )
     Console().print(table)
     return 0
 

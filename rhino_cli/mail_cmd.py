@@ -13,7 +13,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     m = sub.add_parser("mail", help="mail to and from the robot through the SMTP stub")
     msub = m.add_subparsers(dest="mail_command", required=True, metavar="VERB")
     s = msub.add_parser("send", help="send a mail (to the robot by default)")
-    s.add_argument("--from", dest="sender", required=True, help=f"sender: an address in {DOMAIN} or a person's name")
+    s.add_argument(
+        "--from", dest="sender", required=True, help=f"sender: an address in {DOMAIN} or a person's name"
+    )
     s.add_argument("--subject", default="")
     s.add_argument("--to", default="rhino", help="recipient (default: rhino)")
     s.add_argument("--in-reply-to", default="", help="Message-ID of the mail this answers")

@@ -23,7 +23,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     s = sub.add_parser("up", help="start world + modules under supervisord")
-    s.add_argument("--speed", type=_positive, help="sim seconds per wall second (a ceiling; default: the scenario's, else 10)")
+    s.add_argument(
+        "--speed",
+        type=_positive,
+        help="sim seconds per wall second (a ceiling; default: the scenario's, else 10)",
+    )
     s.add_argument("--scenario", help="scenario file for the world (see scenarios/)")
     s.add_argument("--seed", type=int, help="seed of world noise and sampled events")
     s.add_argument("--inproc", action="store_true", help="host all modules in one process (fast tests)")
@@ -38,18 +42,38 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("module")
     s.add_argument("--signal", default="KILL", choices=["KILL", "STOP", "CONT", "TERM"])
 
-    s = sub.add_parser("chaos", help="fault injection: kill random modules at random sim times (Ctrl-C stops)",
-                       description="Kill random modules of a running system (`rhino up`) one at a time: about RATE kills per "
-                                   "sim minute (gaps uniform in 0.5-1.5 x 60/RATE sim s), victims in shuffled turns, each "
-                                   "kill only after the last victim is back. Never the world, the router or the mail stub; "
-                                   "the HLI only with SIGKILL. The HLI restarts them; the SRC's trace shows module-down / module-up.")
-    s.add_argument("--rate", type=_positive, required=True, help="kills per sim minute (3 = about one every 20 sim s)")
-    s.add_argument("--modules", help="comma-separated victims (default: every module the HLI watches, and the HLI)")
-    s.add_argument("--signal", default="KILL", choices=["KILL", "STOP", "mixed"], help="SIGKILL (crash), SIGSTOP (hang) or either at random")
-    s.add_argument("--duration", type=float, help="sim seconds to go on for (default: until Ctrl-C or the system goes down)")
+    s = sub.add_parser(
+        "chaos",
+        help="fault injection: kill random modules at random sim times (Ctrl-C stops)",
+        description="Kill random modules of a running system (`rhino up`) one at a time: about RATE "
+        "kills per sim minute (gaps uniform in 0.5-1.5 x 60/RATE sim s), victims in shuffled turns, "
+        "each kill only after the last victim is back. Never the world, the router or the mail stub; "
+        "the HLI only with SIGKILL. The HLI restarts them; the SRC's trace shows module-down / module-up.",
+    )
+    s.add_argument(
+        "--rate", type=_positive, required=True, help="kills per sim minute (3 = about one every 20 sim s)"
+    )
+    s.add_argument(
+        "--modules", help="comma-separated victims (default: every module the HLI watches, and the HLI)"
+    )
+    s.add_argument(
+        "--signal",
+        default="KILL",
+        choices=["KILL", "STOP", "mixed"],
+        help="SIGKILL (crash), SIGSTOP (hang) or either at random",
+    )
+    s.add_argument(
+        "--duration",
+        type=float,
+        help="sim seconds to go on for (default: until Ctrl-C or the system goes down)",
+    )
     s.add_argument("--count", type=int, help="stop after this many kills")
     s.add_argument("--seed", type=int, help="seed of the times, victims and signals")
-    s.add_argument("--json", action="store_true", help="print the summary (every kill, how long each victim took to come back) as JSON")
+    s.add_argument(
+        "--json",
+        action="store_true",
+        help="print the summary (every kill, how long each victim took to come back) as JSON",
+    )
 
     s = sub.add_parser("world", help="exogenous events in the world")
     wsub = s.add_subparsers(dest="world_command", required=True, metavar="EVENT")
@@ -57,7 +81,9 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("room")
     d.add_argument("state", choices=["open", "close"])
 
-    s = sub.add_parser("drive", help="drive the robot along a route of map places (demo of the functional layer)")
+    s = sub.add_parser(
+        "drive", help="drive the robot along a route of map places (demo of the functional layer)"
+    )
     s.add_argument("places", nargs="*", default=["A-117", "hallway-east", "parking"])
 
     s = sub.add_parser("run", help="run a scenario headless to its end and print the result")
@@ -73,7 +99,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--at", required=True, help="where the item lies now (furniture)")
     s.add_argument("--before", help="deadline, time of day HH:MM")
 
-    for name, text in (("trace", "the SRC's event trace"), ("fluents", "the SRC's fluents"), ("plan", "the running plan as RPL text"), ("tasks", "the SRC's task tree with statuses")):
+    for name, text in (
+        ("trace", "the SRC's event trace"),
+        ("fluents", "the SRC's fluents"),
+        ("plan", "the running plan as RPL text"),
+        ("tasks", "the SRC's task tree with statuses"),
+    ):
         s = sub.add_parser(name, help=text)
         s.add_argument("--json", action="store_true")
 
@@ -115,11 +146,15 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "chaos":
         from rhino_cli.chaos import chaos_main
 
-        return chaos_main(args.rate, args.modules, args.signal, args.duration, args.count, args.seed, args.json)
+        return chaos_main(
+            args.rate, args.modules, args.signal, args.duration, args.count, args.seed, args.json
+        )
     if args.command == "world":
         import json
 
-        return bus_tools.call("rhino/world/srv/door", json.dumps({"room": args.room, "state": args.state}), 3.0)
+        return bus_tools.call(
+            "rhino/world/srv/door", json.dumps({"room": args.room, "state": args.state}), 3.0
+        )
     if args.command == "drive":
         from rhino_cli.drive import drive
 
@@ -131,7 +166,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "request":
         import json
 
-        req = {"item": args.item, "to": args.to, "at": args.at, **({"before": args.before} if args.before else {})}
+        req = {
+            "item": args.item,
+            "to": args.to,
+            "at": args.at,
+            **({"before": args.before} if args.before else {}),
+        }
         return bus_tools.call("rhino/src_agent/srv/request", json.dumps(req), 5.0)
     if args.command in ("trace", "fluents", "plan", "tasks"):
         from rhino_cli.src_views import show

@@ -15,7 +15,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     nsub = n.add_subparsers(dest="nl_command", required=True, metavar="VERB")
     p = nsub.add_parser("parse", help="speech act, parse and resolution of TEXT as a mail body")
     p.add_argument("text")
-    p.add_argument("--from", dest="sender", default="anonymous@a-wing.local", help="the sender's address ('me', 'my desk')")
+    p.add_argument(
+        "--from",
+        dest="sender",
+        default="anonymous@a-wing.local",
+        help="the sender's address ('me', 'my desk')",
+    )
     p.add_argument("--subject", default="")
     p.add_argument("--date", default="", help="the mail's date (RFC 2822 or ISO); default: now")
     p.add_argument("--map", default="a-wing")

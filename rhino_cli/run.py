@@ -27,8 +27,15 @@ from tcx.messages import Clock, Reply, SrcEvent, Truth, WorldEvent
 
 POLL = 0.5  # wall s between end-condition checks (the harness, not the robot)
 UP_TIMEOUT = 60.0  # wall s for every module to come up: a loaded machine starts slowly
-WORLD_LOG_KINDS = ("heard", "item-moved", "collision", "kidnap")  # world events the report keeps, with the true pose
-HAND_OVER_TRIES = 60  # a request the SRC did not answer (killed, restarting) is offered again each wall second
+WORLD_LOG_KINDS = (
+    "heard",
+    "item-moved",
+    "collision",
+    "kidnap",
+)  # world events the report keeps, with the true pose
+HAND_OVER_TRIES = (
+    60  # a request the SRC did not answer (killed, restarting) is offered again each wall second
+)
 
 
 def _say(msg: str) -> None:
@@ -39,22 +46,32 @@ class Harness:
     def __init__(self, scenario: Any, client: BusClient) -> None:
         self.scenario, self.bus = scenario, client.bus
         self.items_at = {i.id: i.at for i in scenario.items}
-        self.pending_inputs = sum(1 for e in scenario.events if e.kind in ("request", "mail") and type(e.trigger).__name__ == "AtTime")
+        self.pending_inputs = sum(
+            1
+            for e in scenario.events
+            if e.kind in ("request", "mail") and type(e.trigger).__name__ == "AtTime"
+        )
         self.truth: dict[str, Any] = {}
         self.truth_log: list[dict[str, Any]] = []
         self.clock: Clock | None = None
         self.errors: list[str] = []
         self.mail_seen: list[dict[str, Any]] = []  # the robot's mail as it goes out (for replies)
-        self.world_log: list[dict[str, Any]] = []  # ground truth of what happened to the robot (for the report)
+        self.world_log: list[
+            dict[str, Any]
+        ] = []  # ground truth of what happened to the robot (for the report)
         self.lock = threading.Lock()
         self.bus.subscribe(keys.WORLD_EVENTS, WorldEvent, self._on_world_event)
         self.bus.subscribe(keys.WORLD_TRUTH, Truth, self._on_truth)
         self.bus.subscribe(keys.CLOCK, Clock, lambda m, _k: setattr(self, "clock", m), latest=True)
         self.bus.subscribe(keys.data("src_agent", "trace"), SrcEvent, self._on_trace)
         self.seen: set[int] = set()
-        fired = self.bus.call(keys.srv("world", "external_events"), {}, timeout=3.0)  # those fired before we listened
+        fired = self.bus.call(
+            keys.srv("world", "external_events"), {}, timeout=3.0
+        )  # those fired before we listened
         for entry in fired.data or []:
-            self.bus.loop.post(lambda e=entry: self._on_world_event(WorldEvent(e["t"], f"scenario-{e['kind']}", e), ""))
+            self.bus.loop.post(
+                lambda e=entry: self._on_world_event(WorldEvent(e["t"], f"scenario-{e['kind']}", e), "")
+            )
 
     def _on_truth(self, msg: Truth, _key: str) -> None:
         with self.lock:
@@ -66,30 +83,56 @@ class Harness:
             with self.lock:
                 self.mail_seen.append(dict(ev.data))
             _say(f"  t={ev.t:7.1f}  mail to {ev.data.get('to')}: {str(ev.data.get('body'))[:140]}")
-        if ev.kind in ("pickup", "deliver", "failure", "opportunity", "opportunity-taken", "plan-adaptation", "door-detected",
-                       "module-down", "module-up", "relocalize-start"):
-            _say(f"  t={ev.t:7.1f}  {ev.kind:18s} {json.dumps({k: v for k, v in ev.data.items() if k != 'order'})[:110]}")
+        if ev.kind in (
+            "pickup",
+            "deliver",
+            "failure",
+            "opportunity",
+            "opportunity-taken",
+            "plan-adaptation",
+            "door-detected",
+            "module-down",
+            "module-up",
+            "relocalize-start",
+        ):
+            _say(
+                f"  t={ev.t:7.1f}"
+                f"  {ev.kind:18s} {json.dumps({k: v for k, v in ev.data.items() if k != 'order'})[:110]}"
+            )
 
     def _on_world_event(self, ev: WorldEvent, _key: str) -> None:
         d = ev.data
         if ev.kind in WORLD_LOG_KINDS:
             with self.lock:
                 where = {"robot_pose": self.truth.get("pose"), "robot_room": self.truth.get("room")}
-                self.world_log.append({"t": round(ev.t, 2), "kind": ev.kind, **where,
-                                       **{k: v for k, v in d.items() if k not in ("t", "kind")}})
+                self.world_log.append(
+                    {
+                        "t": round(ev.t, 2),
+                        "kind": ev.kind,
+                        **where,
+                        **{k: v for k, v in d.items() if k not in ("t", "kind")},
+                    }
+                )
         if not ev.kind.startswith("scenario-") or d.get("index") in self.seen:
             return
         self.seen.add(d.get("index"))
         if ev.kind == "scenario-request":
-            args = {"item": d["item"], "to": d["to"], "at": self.items_at.get(d["item"]), "from": d.get("sender"),
-                    "deadline": d.get("deadline")}
+            args = {
+                "item": d["item"],
+                "to": d["to"],
+                "at": self.items_at.get(d["item"]),
+                "from": d.get("sender"),
+                "deadline": d.get("deadline"),
+            }
             self._hand_over({k: v for k, v in args.items() if v is not None})
         elif ev.kind == "scenario-kill":
             _say(f"  t={ev.t:7.1f}  fault injection: kill {d['module']}")
             threading.Thread(target=launch.kill, args=(d["module"],), daemon=True).start()
         elif ev.kind == "scenario-mail":
             counted = d.get("trigger", {}).get("type") == "AtTime"
-            threading.Thread(target=self._mail, args=(ev.t, d, counted), daemon=True).start()  # SMTP off the bus loop
+            threading.Thread(
+                target=self._mail, args=(ev.t, d, counted), daemon=True
+            ).start()  # SMTP off the bus loop
 
     def _mail(self, t: float, d: dict[str, Any], counted: bool) -> None:
         from modules.email_server.outbox import SendError, compose, send
@@ -99,7 +142,9 @@ class Harness:
         if d.get("reply"):
             last = self._last_mail_to(d["sender"])
             if last is not None:
-                subject = subject or (last["subject"] if last["subject"].lower().startswith("re:") else f"Re: {last['subject']}")
+                subject = subject or (
+                    last["subject"] if last["subject"].lower().startswith("re:") else f"Re: {last['subject']}"
+                )
                 in_reply_to = last["message_id"]
                 body += "\n\n> " + "\n> ".join(last["body"].splitlines())
         try:
@@ -111,17 +156,23 @@ class Harness:
             self.pending_inputs = max(0, self.pending_inputs - 1)
 
     def _last_mail_to(self, address: str, wait: float = 10.0) -> dict[str, Any] | None:
-        """The robot's newest mail to `address`; the event that triggers a reply may come just before the mail leaves."""
+        """The robot's newest mail to `address`; the event that triggers a reply may come just
+        before the mail leaves."""
         t0 = time.monotonic()
         while True:
             with self.lock:
-                last = next((m for m in reversed(self.mail_seen) if str(m.get("to", "")).lower() == address.lower()), None)
+                last = next(
+                    (m for m in reversed(self.mail_seen) if str(m.get("to", "")).lower() == address.lower()),
+                    None,
+                )
             if last is not None or time.monotonic() - t0 > wait:
                 return last
             time.sleep(0.2)  # the harness thread of one scenario mail, not the robot
 
     def _hand_over(self, args: dict[str, Any], tries: int = 0) -> None:
-        self.bus.call_async(keys.srv("src_agent", "request"), args, lambda r: self._requested(args, r, tries), timeout=5.0)
+        self.bus.call_async(
+            keys.srv("src_agent", "request"), args, lambda r: self._requested(args, r, tries), timeout=5.0
+        )
 
     def _taken(self, args: dict[str, Any], listing: Reply | None, tries: int) -> None:
         """After no answer: the SRC may have journaled the request just before it died; ask it
@@ -134,13 +185,24 @@ class Harness:
             self._hand_over(args, tries + 1)
 
     def _requested(self, args: dict[str, Any], reply: Reply | None, tries: int = 0) -> None:
-        if reply is None and tries < HAND_OVER_TRIES:  # the SRC is down (a fault): the person asks again when it is back
-            self.bus.loop.call_later(1.0, lambda: self.bus.call_async(
-                keys.srv("src_agent", "requests"), {}, lambda r: self._taken(args, r, tries + 1), timeout=3.0))
+        if (
+            reply is None and tries < HAND_OVER_TRIES
+        ):  # the SRC is down (a fault): the person asks again when it is back
+            self.bus.loop.call_later(
+                1.0,
+                lambda: self.bus.call_async(
+                    keys.srv("src_agent", "requests"),
+                    {},
+                    lambda r: self._taken(args, r, tries + 1),
+                    timeout=3.0,
+                ),
+            )
             return
         self.pending_inputs = max(0, self.pending_inputs - 1)
         if reply is None or not reply.ok:
-            self.errors.append(f"request {args} not accepted: {reply.error if reply else 'src_agent unavailable'}")
+            self.errors.append(
+                f"request {args} not accepted: {reply.error if reply else 'src_agent unavailable'}"
+            )
         else:
             _say(f"  request {reply.data['id']}: {args['item']} from {args.get('at')} to {args['to']}")
 
@@ -180,7 +242,13 @@ def run(path: str, speed: float | None, as_json: bool, seed: int | None, inproc:
         return 2
     speed = speed or scenario.speed
     wall0 = time.monotonic()
-    result: dict[str, Any] = {"scenario": scenario.name, "ok": False, "error": None, "speed": speed, "seed": seed or scenario.seed}
+    result: dict[str, Any] = {
+        "scenario": scenario.name,
+        "ok": False,
+        "error": None,
+        "speed": speed,
+        "seed": seed or scenario.seed,
+    }
     if launch.up(speed, path, seed, inproc, timeout=UP_TIMEOUT) != 0:
         launch.down()
         result["error"] = "the system did not start (see the run directory's logs)"
@@ -192,7 +260,11 @@ def run(path: str, speed: float | None, as_json: bool, seed: int | None, inproc:
             _say(f"end: {reason} at t={h.sim_time():.1f}")
             requests = h.src("requests", None)
             events = h.src("trace", None)
-            modules = client.bus.get_latched(keys.data("hli", "modules"), Reply).data if "hli" in client.bus.alive_modules(0.3) else {}
+            modules = (
+                client.bus.get_latched(keys.data("hli", "modules"), Reply).data
+                if "hli" in client.bus.alive_modules(0.3)
+                else {}
+            )
             world = client.bus.call(keys.srv("world", "info"), {}).data
             truth = h.truth
             truth_log = h.truth_log
@@ -203,19 +275,36 @@ def run(path: str, speed: float | None, as_json: bool, seed: int | None, inproc:
     if requests is None:
         result["error"] = "the SRC did not answer at the end"
         return _finish(result, as_json, 1)
-    result.update({
-        "ok": reason != "wall-timeout", "error": None if reason != "wall-timeout" else "the run did not end in time",
-        "end": reason, "sim_time": round(world["t"], 1), "wall_time": round(wall, 1),
-        "achieved_speed": round(world["t"] / max(wall, 1e-6), 2), "requests": requests, "events": events,
-        "mail_out": [{k: e.get(k) for k in ("t", "to", "subject", "body")} for e in events or [] if e["kind"] == "mail-sent"],
-        "harness_errors": h.errors,
-        "world_log": world_log,
-        "robot": {"distance": truth.get("distance"), "collisions": truth.get("collisions"), "final_pose": truth.get("pose")},
-        "modules": {"restarts": {n: m["restarts"] for n, m in modules.items() if m.get("restarts")},
-                    "down_seconds": {n: m["down_seconds"] for n, m in modules.items() if m.get("down_seconds")}},
-        "items": truth.get("items", {}),
-        "same_colour_letters_on_board": _same_colour_on_board(truth_log, scenario),
-    })
+    result.update(
+        {
+            "ok": reason != "wall-timeout",
+            "error": None if reason != "wall-timeout" else "the run did not end in time",
+            "end": reason,
+            "sim_time": round(world["t"], 1),
+            "wall_time": round(wall, 1),
+            "achieved_speed": round(world["t"] / max(wall, 1e-6), 2),
+            "requests": requests,
+            "events": events,
+            "mail_out": [
+                {k: e.get(k) for k in ("t", "to", "subject", "body")}
+                for e in events or []
+                if e["kind"] == "mail-sent"
+            ],
+            "harness_errors": h.errors,
+            "world_log": world_log,
+            "robot": {
+                "distance": truth.get("distance"),
+                "collisions": truth.get("collisions"),
+                "final_pose": truth.get("pose"),
+            },
+            "modules": {
+                "restarts": {n: m["restarts"] for n, m in modules.items() if m.get("restarts")},
+                "down_seconds": {n: m["down_seconds"] for n, m in modules.items() if m.get("down_seconds")},
+            },
+            "items": truth.get("items", {}),
+            "same_colour_letters_on_board": _same_colour_on_board(truth_log, scenario),
+        }
+    )
     return _finish(result, as_json, 0 if result["ok"] else 1)
 
 
@@ -243,22 +332,42 @@ def _finish(result: dict[str, Any], as_json: bool, code: int) -> int:
     console = Console()
     if result.get("error"):
         console.print(f"[red]{result['error']}[/red]")
-    table = Table(title=f"{result['scenario']}: {result.get('end', '?')} after {result.get('sim_time', 0)} sim s "
-                        f"({result.get('wall_time', 0)} s wall, x{result.get('achieved_speed', 0)})")
+    table = Table(
+        title=f"{result['scenario']}: {result.get('end', '?')} after {result.get('sim_time', 0)} sim s "
+        f"({result.get('wall_time', 0)} s wall, x{result.get('achieved_speed', 0)})"
+    )
     for col in ("request", "item", "from", "to", "status", "picked up", "delivered", "reason"):
         table.add_column(col)
     for r in result.get("requests") or []:
-        table.add_row(r["id"], r["item"], str(r.get("at")), r["to"], r["status"], _t(r["picked_up_at"]), _t(r["delivered_at"]),
-                      r["reason"] or "")
+        table.add_row(
+            r["id"],
+            r["item"],
+            str(r.get("at")),
+            r["to"],
+            r["status"],
+            _t(r["picked_up_at"]),
+            _t(r["delivered_at"]),
+            r["reason"] or "",
+        )
     console.print(table)
     for r in result.get("requests") or []:
         if r.get("source") == "mail":
-            console.print(f"  {r['id']} by mail from {r.get('from')}: \"{r.get('text')}\"", markup=False)
-    key = [e for e in result.get("events") or [] if e["kind"] in ("pickup", "deliver", "failure", "opportunity", "opportunity-taken")]
+            console.print(f'  {r["id"]} by mail from {r.get("from")}: "{r.get("text")}"', markup=False)
+    key = [
+        e
+        for e in result.get("events") or []
+        if e["kind"] in ("pickup", "deliver", "failure", "opportunity", "opportunity-taken")
+    ]
     timeline = [(e["t"], f"{e['kind']:17s} {e.get('request') or ''} {e.get('reason') or ''}") for e in key]
-    timeline += [(m["t"], f"{'mail to ' + m['to']:17s} ({m['subject']}): {m['body']}") for m in result.get("mail_out") or []]
+    timeline += [
+        (m["t"], f"{'mail to ' + m['to']:17s} ({m['subject']}): {m['body']}")
+        for m in result.get("mail_out") or []
+    ]
     for t, line in sorted(timeline, key=lambda x: x[0]):
         console.print(f"  t={t:7.1f}  {line}", markup=False)
     robot = result.get("robot", {})
-    console.print(f"robot: {robot.get('distance')} m driven, {robot.get('collisions')} collisions; items: {result.get('items')}")
+    console.print(
+        f"robot: {robot.get('distance')} m driven, "
+        f"{robot.get('collisions')} collisions; items: {result.get('items')}"
+    )
     return code

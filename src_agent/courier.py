@@ -10,8 +10,9 @@ ones in projection and tests — the plans are the same.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict
-from typing import Any, Callable
+from typing import Any
 
 from src_agent.adaptors.ppsd import ScheduleDebugger
 from src_agent.adaptors.scheduler import Step, generate_schedule
@@ -20,8 +21,23 @@ from src_agent.plans.loading import handover_key
 from src_agent.plans.navigation import achieve_loc
 from src_agent.plans.top_level import active_primaries, office_courier, opportunistic_primaries
 from src_agent.requests import Request, parse_request
-from src_agent.rpl import (Failure, Interpreter, Match, PlanFailure, RealtimeClock, RevisionRule, Task, fl_and, fl_apply,
-                           fl_or, find_named, format_plan, get_at, revise_running, with_policy)
+from src_agent.rpl import (
+    Failure,
+    Interpreter,
+    Match,
+    PlanFailure,
+    RealtimeClock,
+    RevisionRule,
+    Task,
+    find_named,
+    fl_and,
+    fl_apply,
+    fl_or,
+    format_plan,
+    get_at,
+    revise_running,
+    with_policy,
+)
 
 Tracer = Callable[..., None]  # trace(kind, **data)
 DOORWAY_RADIUS = 1.0
@@ -31,9 +47,15 @@ NAV_MODULES = ("colli", "planner", "localization", "laser_server", "base_server"
 
 
 class Courier:
-    def __init__(self, ip: Interpreter, km: MapKnowledge, trace: Tracer,
-                 clock_of_day: Callable[[str], float] | None = None, adaptive: bool = True,
-                 journal: Callable[[dict[str, Any]], None] | None = None) -> None:
+    def __init__(
+        self,
+        ip: Interpreter,
+        km: MapKnowledge,
+        trace: Tracer,
+        clock_of_day: Callable[[str], float] | None = None,
+        adaptive: bool = True,
+        journal: Callable[[dict[str, Any]], None] | None = None,
+    ) -> None:
         """`adaptive=False` is the baseline: first come, first served, no plan adaptation
         beyond inserting new requests (no scheduling, no CLOSED-DOOR-TACTICS, no P-3)."""
         self.ip, self.km, self.trace = ip, km, trace
@@ -41,7 +63,9 @@ class Courier:
         self.journal = journal or (lambda record: None)
         self.clock_of_day = clock_of_day
         self.requests: dict[str, Request] = {}
-        self.container: dict[str, str | None] = {}  # request id -> letter colour (None: unknown / not a letter)
+        self.container: dict[
+            str, str | None
+        ] = {}  # request id -> letter colour (None: unknown / not a letter)
         self.schedule: list[str] = []
         self.top: Task | None = None
         self.parked = False
@@ -49,10 +73,15 @@ class Courier:
         self._opportunities: tuple[tuple[str, str], ...] = ()
         self._seq = 0
         self.exclusive: set[frozenset[str]] = set()  # request pairs never on board together (set by PPSD)
-        self.debugger: ScheduleDebugger | None = \
+        self.debugger: ScheduleDebugger | None = (
             ScheduleDebugger(km, background=isinstance(ip.clock, RealtimeClock)) if adaptive else None
-        self.policies: list[Any] = []  # further plan adaptors around the top-level plan (the NEW-EMAIL dialogue)
-        self.on_saved: list[Callable[[Request], None]] = []  # told of every change of a request (mail replies)
+        )
+        self.policies: list[
+            Any
+        ] = []  # further plan adaptors around the top-level plan (the NEW-EMAIL dialogue)
+        self.on_saved: list[
+            Callable[[Request], None]
+        ] = []  # told of every change of a request (mail replies)
         self._fluents()
         self._register()
 
@@ -68,7 +97,9 @@ class Courier:
         for name in ("NEW-REQUEST?", "DOOR-BELIEF-CHANGED?", "SHUTDOWN?"):
             ip.fluent(name, False)
         ip.fluent("CLOSED-DOOR", None)
-        ip.fluent("LOAD-BLOCKED", frozenset())  # requests not to be loaded now (an exclusive partner is on board)
+        ip.fluent(
+            "LOAD-BLOCKED", frozenset()
+        )  # requests not to be loaded now (an exclusive partner is on board)
         for room in self.km.doors:
             ip.fluent(f"DOOR-{room}-STATE", None)
             ip.fluent(f"DOOR-{room}-ANGLE", None)
@@ -77,21 +108,34 @@ class Courier:
         doors = [(self.km.door_centre_x(r), d["hinge"][1]) for r, d in self.km.doors.items()]
 
         def near_door(px: float | None, py: float | None) -> bool:
-            return px is not None and py is not None and any(math.hypot(px - dx, py - dy) < DOORWAY_RADIUS for dx, dy in doors)
+            return (
+                px is not None
+                and py is not None
+                and any(math.hypot(px - dx, py - dy) < DOORWAY_RADIUS for dx, dy in doors)
+            )
 
         in_doorway = fl_apply(near_door, x, y, name="IN-DOORWAY?", none_passthrough=False)
         in_hallway = fl_and((y > HALLWAY_Y[0]), (y < HALLWAY_Y[1]), ~in_doorway)  # Fig. 2.11: 780 < y < 1330
         in_hallway.name = "IN-HALLWAY?"
         in_office = ~fl_or(in_hallway, in_doorway)
         in_office.name = "IN-OFFICE?"
-        lost = fl_apply(lambda n, a: (n or 1) > 1 or (a is not None and a > LOST_ACCURACY), amb, acc, none_passthrough=False)
+        lost = fl_apply(
+            lambda n, a: (n or 1) > 1 or (a is not None and a > LOST_ACCURACY),
+            amb,
+            acc,
+            none_passthrough=False,
+        )
         lost.name = "LOST?"
         low, full = battery < 0.2, battery > 0.95
         low.name, full.name = "BATTERY-LOW?", "BATTERY-FULL?"
         holder = ip.valves["BUTTONS"].holder
         buttons_free = fl_apply(lambda h: h is None, holder, name="BUTTONS-FREE?", none_passthrough=False)
-        modules_up = fl_apply(lambda *s: all(v == "up" for v in s), *[ip.fluents[f"MODULE-STATUS-{m}"] for m in NAV_MODULES],
-                              name="NAV-MODULES-UP?", none_passthrough=False)
+        modules_up = fl_apply(
+            lambda *s: all(v == "up" for v in s),
+            *[ip.fluents[f"MODULE-STATUS-{m}"] for m in NAV_MODULES],
+            name="NAV-MODULES-UP?",
+            none_passthrough=False,
+        )
         for f in (in_doorway, in_hallway, in_office, lost, low, full, buttons_free, modules_up):
             ip.fluents.add(f)
         self._keep = [in_doorway, in_hallway, in_office, lost, low, full, buttons_free, modules_up]
@@ -101,28 +145,54 @@ class Courier:
         ip = self.ip
         ip.library.register("achieve", ("LOC", "ROBOT", "?loc"), achieve_loc, name="ACHIEVE-LOC")
         ip.register_function("BELIEVED-CLOSED?", self._believed_closed, lifted=False)
-        ip.register_function("MAY-LOAD?", lambda rid: fl_apply(lambda blocked: rid not in blocked, ip.fluents["LOAD-BLOCKED"],
-                                                               name=f"(MAY-LOAD? {rid})"), lifted=False)
-        ip.register_function("DOOR-OPEN?", lambda room: fl_apply(lambda s: s == "open", ip.fluents[f"DOOR-{room}-STATE"],
-                                                                 name=f"(DOOR-OPEN? {room})"), lifted=False)
+        ip.register_function(
+            "MAY-LOAD?",
+            lambda rid: fl_apply(
+                lambda blocked: rid not in blocked, ip.fluents["LOAD-BLOCKED"], name=f"(MAY-LOAD? {rid})"
+            ),
+            lifted=False,
+        )
+        ip.register_function(
+            "DOOR-OPEN?",
+            lambda room: fl_apply(
+                lambda s: s == "open", ip.fluents[f"DOOR-{room}-STATE"], name=f"(DOOR-OPEN? {room})"
+            ),
+            lifted=False,
+        )
         prims = {
-            "P-1-REQUESTS": self._p1_requests, "P-3-ASSUMPTIONS": self._p3_assumptions,
-            "CLOSED-DOOR-TACTICS": self._closed_door_tactics, "REPORT-CLOSED-DOOR": self._report_closed_door,
-            "NAV-TROUBLE": self._nav_trouble, "UPDATE-CONTAINER": self._update_container,
-            "EMPTY-CONTAINER": self._empty_container, "PICKED-UP": self._picked_up, "DELIVERED": self._delivered,
-            "HANDOVER-BEGIN": self._handover_begin, "HANDOVER-END": self._handover_end,
-            "OPPORTUNITY-TAKEN": self._opportunity_taken, "GIVE-UP-IF-WAITING": self._give_up,
-            "PARKED": self._parked, "ADAPTOR-FAILED": lambda ctx, name, failure: self.trace(
-                "failure", adaptor=name, reason=getattr(failure, "description", str(failure))), "NAV-GOAL": self._nav_goal, "DELIVERY-FAILED": self._delivery_failed, "EVENT": lambda ctx, kind, **data: self.trace(kind, **data),
+            "P-1-REQUESTS": self._p1_requests,
+            "P-3-ASSUMPTIONS": self._p3_assumptions,
+            "CLOSED-DOOR-TACTICS": self._closed_door_tactics,
+            "REPORT-CLOSED-DOOR": self._report_closed_door,
+            "NAV-TROUBLE": self._nav_trouble,
+            "UPDATE-CONTAINER": self._update_container,
+            "EMPTY-CONTAINER": self._empty_container,
+            "PICKED-UP": self._picked_up,
+            "DELIVERED": self._delivered,
+            "HANDOVER-BEGIN": self._handover_begin,
+            "HANDOVER-END": self._handover_end,
+            "OPPORTUNITY-TAKEN": self._opportunity_taken,
+            "GIVE-UP-IF-WAITING": self._give_up,
+            "PARKED": self._parked,
+            "ADAPTOR-FAILED": lambda ctx, name, failure: self.trace(
+                "failure", adaptor=name, reason=getattr(failure, "description", str(failure))
+            ),
+            "NAV-GOAL": self._nav_goal,
+            "DELIVERY-FAILED": self._delivery_failed,
+            "EVENT": lambda ctx, kind, **data: self.trace(kind, **data),
         }
         for name, fn in prims.items():
             ip.register_primitive(name, fn)
 
     def _believed_closed(self, place: str) -> bool:
         room = self.km.room_of_place(place) if place in self.km.places or place in self.km.people else place
-        return self.ip.fluents[f"DOOR-{room}-STATE"].value == "closed" if f"DOOR-{room}-STATE" in self.ip.fluents else False
+        return (
+            self.ip.fluents[f"DOOR-{room}-STATE"].value == "closed"
+            if f"DOOR-{room}-STATE" in self.ip.fluents
+            else False
+        )
 
-    # ------------------------------------------------------------------ requests (called on the interpreter thread)
+    # ------------------------------------------------------------ requests (called on the interpreter thread)
     def add_request(self, args: dict[str, Any]) -> Request:
         self._seq += 1
         r = parse_request(args, f"r{self._seq}", self.ip.now, self.clock_of_day)
@@ -136,8 +206,16 @@ class Courier:
             r.status, r.reason = "rejected", "where the item is was not said"
         self.requests[r.id] = r
         self._save(r)
-        self.trace("request-received", request=r.id, item=r.item, to=r.to, at=r.at, deadline=r.deadline, source=r.source,
-                   **({"from": r.sender, "mail": r.mail} if r.source == "mail" else {}))
+        self.trace(
+            "request-received",
+            request=r.id,
+            item=r.item,
+            to=r.to,
+            at=r.at,
+            deadline=r.deadline,
+            source=r.source,
+            **({"from": r.sender, "mail": r.mail} if r.source == "mail" else {}),
+        )
         if r.status == "rejected":
             self.trace("failure", request=r.id, reason=r.reason)
         else:
@@ -189,7 +267,15 @@ class Courier:
         r.status, r.reason = "rejected", reason
         self.requests[r.id] = r
         self._save(r)
-        self.trace("request-received", request=r.id, item=r.item, to=r.to, at=r.at, deadline=r.deadline, source=r.source)
+        self.trace(
+            "request-received",
+            request=r.id,
+            item=r.item,
+            to=r.to,
+            at=r.at,
+            deadline=r.deadline,
+            source=r.source,
+        )
         self.trace("failure", request=r.id, reason=reason)
         return r
 
@@ -238,8 +324,11 @@ class Courier:
 
     def _waiting(self) -> list[tuple[Request, str, float]]:
         """Opportunities: request, the door it waits for, the patience left before a last check."""
-        return [(r, r.waiting_for, max(0.0, r.waiting_since + PATIENCE - self.ip.now))
-                for r in self.requests.values() if not r.ended and r.mode == "opportunity"]
+        return [
+            (r, r.waiting_for, max(0.0, r.waiting_since + PATIENCE - self.ip.now))
+            for r in self.requests.values()
+            if not r.ended and r.mode == "opportunity"
+        ]
 
     def _robot(self) -> tuple[float, float, str]:
         x, y = self.ip.fluents["ROBOT-X"].value, self.ip.fluents["ROBOT-Y"].value
@@ -264,11 +353,25 @@ class Courier:
             steps = self._steps()
             self.schedule = [s.name for s in steps]
             return self.schedule
-        order, ev = generate_schedule(self._steps(), self._robot(), self.ip.now, self.km, self.container, closed,
-                                      frozenset(self.exclusive))
+        order, ev = generate_schedule(
+            self._steps(),
+            self._robot(),
+            self.ip.now,
+            self.km,
+            self.container,
+            closed,
+            frozenset(self.exclusive),
+        )
         if self.debugger is not None and self.debugger.debug(self):  # PPSD revised the plan: schedule it
-            order, ev = generate_schedule(self._steps(), self._robot(), self.ip.now, self.km, self.container, closed,
-                                          frozenset(self.exclusive))
+            order, ev = generate_schedule(
+                self._steps(),
+                self._robot(),
+                self.ip.now,
+                self.km,
+                self.container,
+                closed,
+                frozenset(self.exclusive),
+            )
         self.schedule = [s.name for s in order]
         self.trace("schedule", order=self.schedule, cost=round(ev.cost, 1), violations=list(ev.violations))
         return self.schedule
@@ -286,7 +389,9 @@ class Courier:
         def transform(plan: Any, match: Match) -> list:
             schedule = self._new_schedule()
             waiting = self._waiting()
-            out = [(match.path, match.node.with_child(0, active_primaries(schedule, self._active(), waiting)))]
+            out = [
+                (match.path, match.node.with_child(0, active_primaries(schedule, self._active(), waiting)))
+            ]
             if tuple((r.id, room) for r, room, _ in waiting) != self._opportunities:
                 self._opportunities = tuple((r.id, room) for r, room, _ in waiting)
                 opp_path = find_named(plan, "OPPORTUNISTIC-PRIMARIES")
@@ -312,13 +417,20 @@ class Courier:
             return
         closed = {room for room in self.km.doors if self.ip.fluents[f"DOOR-{room}-STATE"].value == "closed"}
         goal = self.nav_goal
-        if goal is not None and self.km.room_of_place(goal) in closed and \
-                any(goal in (r.to, r.at) for r in self._active()) and self.ip.fluents["CLOSED-DOOR"].value is None:
+        if (
+            goal is not None
+            and self.km.room_of_place(goal) in closed
+            and any(goal in (r.to, r.at) for r in self._active())
+            and self.ip.fluents["CLOSED-DOOR"].value is None
+        ):
             # the door of the room the robot is driving to was just seen closed: do not wait
             # for the navigation to fail, CLOSED-DOOR-TACTICS takes over at once
             self._report_closed_door(ctx, goal)
-        affected = [r.id for r in self._active()
-                    if {self.km.room_of_place(p) for p in (r.to, r.at) if p != self.nav_goal} & closed]
+        affected = [
+            r.id
+            for r in self._active()
+            if {self.km.room_of_place(p) for p in (r.to, r.at) if p != self.nav_goal} & closed
+        ]
         if affected:
             self._revise("P-3", self._unscheduled_plan(), closed=sorted(closed), affected=affected)
 
@@ -343,7 +455,9 @@ class Courier:
         r = self.requests[rid]
         r.mode, r.waiting_for, r.waiting_since = "opportunity", room, self.ip.now
         self._save(r)
-        self._revise("CLOSED-DOOR-TACTICS", self._unscheduled_plan("CLOSED-DOOR-TACTICS"), request=rid, door=room)
+        self._revise(
+            "CLOSED-DOOR-TACTICS", self._unscheduled_plan("CLOSED-DOOR-TACTICS"), request=rid, door=room
+        )
         self.trace("opportunity", request=rid, trigger=f"open({room})")
 
     # ------------------------------------------------------------------ primitives of the plans
@@ -357,7 +471,9 @@ class Courier:
         r = self.requests[rid]
         if colour and r.kind in (None, "letter"):
             r.colour = r.colour or colour
-        same = [o for o, c in self.container.items() if r.kind == "letter" and c is not None and c == r.colour]
+        same = [
+            o for o, c in self.container.items() if r.kind == "letter" and c is not None and c == r.colour
+        ]
         self.container[rid] = r.colour if r.kind == "letter" else None
         self._save(r)
         self.journal({"type": "container", "container": self.container})
@@ -386,21 +502,34 @@ class Courier:
         self.journal({"type": "container", "container": self.container})
         self.update_load_blocked()
 
-    def schedule_debugged(self, revisions: list[dict[str, Any]], projections: int, wall_ms: float,
-                          reschedule: bool) -> None:
+    def schedule_debugged(
+        self, revisions: list[dict[str, Any]], projections: int, wall_ms: float, reschedule: bool
+    ) -> None:
         """Schedule debugging (PPSD) made request pairs exclusive: trace each revision; if it
         came from the background, have P-1/P-2 schedule anew."""
         for revision in revisions:
             self.exclusive.add(frozenset(revision["exclusive"]))
-            self.trace("plan-adaptation", adaptor="PPSD", projections=projections, wall_ms=round(wall_ms, 1), **revision)
+            self.trace(
+                "plan-adaptation",
+                adaptor="PPSD",
+                projections=projections,
+                wall_ms=round(wall_ms, 1),
+                **revision,
+            )
         self.update_load_blocked()
         if reschedule:
             self.ip.fluents["NEW-REQUEST?"].set(True)
 
     def update_load_blocked(self) -> None:
         """LOAD-BLOCKED: the requests whose exclusive partner is on board (their opportunities wait)."""
-        blocked = frozenset(other for pair in self.exclusive for rid in self.container if rid in pair
-                            for other in pair if other != rid)
+        blocked = frozenset(
+            other
+            for pair in self.exclusive
+            for rid in self.container
+            if rid in pair
+            for other in pair
+            if other != rid
+        )
         if blocked != self.ip.fluents["LOAD-BLOCKED"].value:
             self.ip.fluents["LOAD-BLOCKED"].set(blocked)
 
@@ -438,10 +567,14 @@ class Courier:
             self._save(r)
             for act in ("load", "unload"):
                 self._handover_end(ctx, rid, act)
-            self.trace("failure", request=rid, reason=r.reason, data={k: str(v) for k, v in (getattr(failure, "data", {}) or {}).items()})
+            self.trace(
+                "failure",
+                request=rid,
+                reason=r.reason,
+                data={k: str(v) for k, v in (getattr(failure, "data", {}) or {}).items()},
+            )
             self.ip.fluents["NEW-REQUEST?"].set(True)  # P-1 takes the ended request out of the schedule
 
     def _parked(self, ctx: Any) -> None:
         self.parked = True
         self.trace("parked")
-

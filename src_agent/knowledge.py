@@ -48,10 +48,12 @@ class MapKnowledge:
             hx, hy = door["hinge"]
             cx = hx + door["width"] / 2
             out = 1.2 if door["side"] == "south" else -1.2
-            self.places[f"door-{name}"] = Place(f"door-{name}", cx, hy + out, -math.pi / 2 if out > 0 else math.pi / 2, "hallway")
+            self.places[f"door-{name}"] = Place(
+                f"door-{name}", cx, hy + out, -math.pi / 2 if out > 0 else math.pi / 2, "hallway"
+            )
 
     @classmethod
-    def from_map_file(cls, name: str = "a-wing") -> "MapKnowledge":
+    def from_map_file(cls, name: str = "a-wing") -> MapKnowledge:
         """For projection and tests: the same description the map server would serve."""
         from maps.satd import SatdMap
 

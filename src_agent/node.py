@@ -23,21 +23,22 @@ import logging
 import math
 import threading
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from src_agent.adaptors.new_email import NewEmailAdaptor
 from src_agent.binding.fluent_map import courier_fluent_table
 from src_agent.binding.process_modules import ActionProcessModule, ServiceProcessModule
-from src_agent.vision.modules import vision_process_modules
 from src_agent.courier import Courier
 from src_agent.dialogue.channel import BusMailChannel
 from src_agent.dialogue.jobs import Calendar
 from src_agent.journal import Journal
 from src_agent.knowledge import MapKnowledge
 from src_agent.rpl import Interpreter, RealtimeClock, format_task_tree
+from src_agent.vision.modules import vision_process_modules
 from tcx import keys
 from tcx.bus import Deferred, Unavailable
-from tcx.messages import (Battery, Bumpers, DoorState, Email, PoseEstimate, Reply, SrcEvent)
+from tcx.messages import Battery, Bumpers, DoorState, Email, PoseEstimate, Reply, SrcEvent
 from tcx.module import Module
 from tcx.schema import to_dict
 
@@ -79,12 +80,22 @@ class SrcAgent(Module):
 
         self.journal = Journal(run_dir() / JOURNAL)
         self.trace_log = Journal(run_dir() / TRACE_LOG, durable=False)
-        self.events: list[dict[str, Any]] = list(self.trace_log.replay())  # a restarted SRC answers srv/trace in full
+        self.events: list[dict[str, Any]] = list(
+            self.trace_log.replay()
+        )  # a restarted SRC answers srv/trace in full
         clock_of_day = clock_of_day_parser(self.params["clock"])
-        self.courier = Courier(self.ip, self.km, self.trace, clock_of_day,
-                               adaptive=bool(self.params["adaptive"]), journal=self.journal.append)
+        self.courier = Courier(
+            self.ip,
+            self.km,
+            self.trace,
+            clock_of_day,
+            adaptive=bool(self.params["adaptive"]),
+            journal=self.journal.append,
+        )
         self.mail = BusMailChannel(self.bus, self.loop, self.ip.post, self.trace)
-        self.dialogue = NewEmailAdaptor(self.courier, self.mail, Calendar(-clock_of_day("00:00")), self.journal.append)
+        self.dialogue = NewEmailAdaptor(
+            self.courier, self.mail, Calendar(-clock_of_day("00:00")), self.journal.append
+        )
         records = list(self.journal.replay())
         recovered = self.courier.restore(records)
         self.dialogue.restore(records)
@@ -93,8 +104,11 @@ class SrcAgent(Module):
             self.trace("recovered", requests=recovered)
         self._process_modules()
         self.table = courier_fluent_table(self.ip.fluents)
-        for key, cls in ((keys.data("localization", "pose"), PoseEstimate), ("rhino/door_estimator/door/*", DoorState),
-                         (keys.data("base_server", "battery"), Battery)):
+        for key, cls in (
+            (keys.data("localization", "pose"), PoseEstimate),
+            ("rhino/door_estimator/door/*", DoorState),
+            (keys.data("base_server", "battery"), Battery),
+        ):
             self.bus.subscribe(key, cls, self._feed, latest=key.endswith("pose"))
         self.bus.subscribe(keys.data("hli", "modules"), Reply, self._on_modules)
         self.bus.subscribe(keys.data("base_server", "bumpers"), Bumpers, self._on_bumpers, latest=True)
@@ -103,17 +117,31 @@ class SrcAgent(Module):
         self._bumped = False
         self._module_states: dict[str, str] = {}
         self._door_states: dict[str, str] = {}
-        for name, handler in (("request", self.courier.add_request), ("revise", self._revise), ("cancel", self._cancel)):
+        for name, handler in (
+            ("request", self.courier.add_request),
+            ("revise", self._revise),
+            ("cancel", self._cancel),
+        ):
             self.bus.serve(keys.srv(self.NAME, name), self._on_interpreter(handler))
         self.bus.serve(keys.srv(self.NAME, "trace"), lambda _a: self.events)
         self.bus.serve(keys.srv(self.NAME, "fluents"), self._on_interpreter(lambda _a: self._fluent_values()))
         self.bus.serve(keys.srv(self.NAME, "requests"), self._on_interpreter(lambda _a: self._requests()))
         self.bus.serve(keys.srv(self.NAME, "plan"), self._on_interpreter(lambda _a: self.courier.plan_text()))
-        self.bus.serve(keys.srv(self.NAME, "tasks"), self._on_interpreter(
-            lambda _a: format_task_tree(self.courier.top) if self.courier.top else ""))
-        self.bus.serve(keys.srv(self.NAME, "state"), self._on_interpreter(
-            lambda _a: {"idle": self.courier.idle() and not self._mail_waiting(), "parked": self.courier.parked, "t": self.ip.now,
-                        "mail_waiting": self._mail_waiting()}))
+        self.bus.serve(
+            keys.srv(self.NAME, "tasks"),
+            self._on_interpreter(lambda _a: format_task_tree(self.courier.top) if self.courier.top else ""),
+        )
+        self.bus.serve(
+            keys.srv(self.NAME, "state"),
+            self._on_interpreter(
+                lambda _a: {
+                    "idle": self.courier.idle() and not self._mail_waiting(),
+                    "parked": self.courier.parked,
+                    "t": self.ip.now,
+                    "mail_waiting": self._mail_waiting(),
+                }
+            ),
+        )
         self._register_doors()
         self._thread = threading.Thread(target=self._run_interpreter, name="rpl", daemon=True)
         self._thread.start()
@@ -140,15 +168,43 @@ class SrcAgent(Module):
             self.trace("nav-start" if phase == "start" else "nav-end", **data)
 
         for pm in (
-            ActionProcessModule("ROBOT-GOTO", bus, "colli", "goto", goto_args, {"remaining": "NR-OF-REMAINING-DESTS"},
-                                exclusive=True, on_event=nav_event),
-            ActionProcessModule("ACTIVE-LOCALIZE", bus, "active_localization", "localize", lambda p: {"max_steps": 8, "global": True}),
-            ServiceProcessModule("SET-TRAVEL-MODE", bus, keys.srv("colli", "set_travel_mode"), lambda p: {"mode": p["mode"]}),
-            ServiceProcessModule("EXECUTE-SPEECH-ACT", bus, keys.srv("speech_server", "say"), lambda p: {"text": p["text"], "act": p.get("act")}),
-            ActionProcessModule("WAIT-BUTTON", bus, "buttons_server", "wait_press",
-                                lambda p: {"colours": [], "timeout": float(p.get("timeout", 30.0))}
-                                | ({"since": float(p["since"])} if p.get("since") is not None else {}),
-                                result={"colour": "PRESSED-BUTTON"}),
+            ActionProcessModule(
+                "ROBOT-GOTO",
+                bus,
+                "colli",
+                "goto",
+                goto_args,
+                {"remaining": "NR-OF-REMAINING-DESTS"},
+                exclusive=True,
+                on_event=nav_event,
+            ),
+            ActionProcessModule(
+                "ACTIVE-LOCALIZE",
+                bus,
+                "active_localization",
+                "localize",
+                lambda p: {"max_steps": 8, "global": True},
+            ),
+            ServiceProcessModule(
+                "SET-TRAVEL-MODE", bus, keys.srv("colli", "set_travel_mode"), lambda p: {"mode": p["mode"]}
+            ),
+            ServiceProcessModule(
+                "EXECUTE-SPEECH-ACT",
+                bus,
+                keys.srv("speech_server", "say"),
+                lambda p: {"text": p["text"], "act": p.get("act")},
+            ),
+            ActionProcessModule(
+                "WAIT-BUTTON",
+                bus,
+                "buttons_server",
+                "wait_press",
+                lambda p: (
+                    {"colours": [], "timeout": float(p.get("timeout", 30.0))}
+                    | ({"since": float(p["since"])} if p.get("since") is not None else {})
+                ),
+                result={"colour": "PRESSED-BUTTON"},
+            ),
             *vision_process_modules(bus),  # GRAB-IMAGE, PROCESS-IMAGE, ... over Recipe
         ):
             ip.register_process_module(pm)
@@ -161,7 +217,9 @@ class SrcAgent(Module):
             for door, belief in (reply.data.get("doors") or {}).items():
                 self.ip.post(self.table.apply, f"rhino/door_estimator/door/{door}", {"door": door, **belief})
 
-        self.bus.call_async(keys.srv("door_estimator", "register"), {"client": self.NAME, "doors": "all"}, done)
+        self.bus.call_async(
+            keys.srv("door_estimator", "register"), {"client": self.NAME, "doors": "all"}, done
+        )
 
     def _run_interpreter(self) -> None:
         """Run the top-level plan; should it ever end in a failure, report and start it anew
@@ -175,7 +233,9 @@ class SrcAgent(Module):
             self.trace("failure", reason=f"top-level plan failed: {top.failure}", restart=True)
             top = self.courier.start()
             self.ip.fluents["NEW-REQUEST?"].set(True)
-            self.ip.fluents["NEW-EMAIL?"].set(True)  # the NEW-EMAIL adaptor installs the open conversations again
+            self.ip.fluents["NEW-EMAIL?"].set(
+                True
+            )  # the NEW-EMAIL adaptor installs the open conversations again
 
     # ------------------------------------------------------------------ bus → interpreter
     def _on_tick(self) -> None:
@@ -185,7 +245,9 @@ class SrcAgent(Module):
         else:
             self.clock_rt.wake()
         t = self.clock.now()
-        self.ip.post(self.report_progress, t)  # the interpreter thread's responsiveness is what the world waits for
+        self.ip.post(
+            self.report_progress, t
+        )  # the interpreter thread's responsiveness is what the world waits for
 
     def _feed(self, msg: Any, key: str) -> None:
         data = to_dict(msg)
@@ -196,7 +258,13 @@ class SrcAgent(Module):
     def _door(self, door: str, state: str, angle: float) -> None:
         if self._door_states.get(door) != state:
             self._door_states[door] = state
-            self.trace("door-detected", door=door, angle=round(math.degrees(angle), 1), open=state == "open", state=state)
+            self.trace(
+                "door-detected",
+                door=door,
+                angle=round(math.degrees(angle), 1),
+                open=state == "open",
+                state=state,
+            )
             self.ip.fluents["DOOR-BELIEF-CHANGED?"].pulse()
 
     def _on_modules(self, msg: Reply, key: str) -> None:
@@ -213,8 +281,10 @@ class SrcAgent(Module):
         self.ip.post(self.table.apply, key, to_dict(msg))
 
     def _on_alive(self, module: str, up: bool) -> None:
-        """The email server (re)started: take the mail it still holds; the language server is back: interpret what waits."""
+        """The email server (re)started: take the mail it still holds; the language server is back:
+        interpret what waits."""
         if up and module == "email_server":
+
             def got(reply: Reply | None) -> None:
                 for mail in (reply.data or {}).get("mails", []) if reply is not None and reply.ok else []:
                     self.ip.post(self.dialogue.receive, mail)
@@ -229,7 +299,9 @@ class SrcAgent(Module):
             self.ip.post(lambda: self.trace("collision", t_sensor=msg.t))
         self._bumped = bumped
 
-    def _on_interpreter(self, handler: Callable[[dict[str, Any]], Any]) -> Callable[[dict[str, Any]], Deferred]:
+    def _on_interpreter(
+        self, handler: Callable[[dict[str, Any]], Any]
+    ) -> Callable[[dict[str, Any]], Deferred]:
         """A service whose handler runs on the interpreter thread (the courier's state lives there)."""
 
         def serve(args: dict[str, Any]) -> Deferred:
@@ -257,20 +329,33 @@ class SrcAgent(Module):
     # ------------------------------------------------------------------ interpreter → bus
     def trace(self, kind: str, **data: Any) -> None:
         """Record an event of the trace (runs on the interpreter thread)."""
-        clean = {k: v for k, v in data.items() if isinstance(v, (str, int, float, bool, list, dict, type(None)))}
+        clean = {
+            k: v for k, v in data.items() if isinstance(v, (str, int, float, bool, list, dict, type(None)))
+        }
         event = {"t": round(self.ip.now, 3), "wall": time.time(), "kind": kind, **clean}
         self.events.append(event)
         self.trace_log.append(event)
         self.bus.publish(TRACE, SrcEvent(event["t"], event["wall"], kind, clean))
-        if kind in ("plan-adaptation", "deliver", "pickup", "failure", "request-received", "parked", "request-cancelled"):
+        if kind in (
+            "plan-adaptation",
+            "deliver",
+            "pickup",
+            "failure",
+            "request-received",
+            "parked",
+            "request-cancelled",
+        ):
             self._publish_state()
 
     def _publish_state(self) -> None:
-        self.bus.latch(REQUESTS, Reply(ok=True, data={"requests": self._requests(), "idle": self.courier.idle()}))
+        self.bus.latch(
+            REQUESTS, Reply(ok=True, data={"requests": self._requests(), "idle": self.courier.idle()})
+        )
         self.bus.latch(PLAN, Reply(ok=True, data=self.courier.plan_text()))
 
     def _mail_waiting(self) -> int:
-        """Mails not yet handled, questions not yet answered, replies not yet sent: the dialogue is not idle."""
+        """Mails not yet handled, questions not yet answered, replies not yet sent: the dialogue is
+        not idle."""
         d = self.dialogue
         return len(d.inbox) + sum(q.open for q in d.questions.values()) + self.mail.pending()
 
@@ -278,16 +363,21 @@ class SrcAgent(Module):
         return [r.result() for r in self.courier.requests.values()]
 
     def _fluent_values(self) -> dict[str, Any]:
-        return {name: v if isinstance(v, (str, int, float, bool, type(None))) else repr(v)
-                for name, v in self.ip.fluents.snapshot().items()}
+        return {
+            name: v if isinstance(v, (str, int, float, bool, type(None))) else repr(v)
+            for name, v in self.ip.fluents.snapshot().items()
+        }
 
     def info(self) -> dict[str, Any]:
-        return {"requests": len(self.courier.requests), "idle": self.courier.idle(), "events": len(self.events),
-                "table_dropped": sum(self.table.dropped.values())}
+        return {
+            "requests": len(self.courier.requests),
+            "idle": self.courier.idle(),
+            "events": len(self.events),
+            "table_dropped": sum(self.table.dropped.values()),
+        }
 
     def teardown(self) -> None:
         self.ip.stop()
         self._thread.join(timeout=1.0)
         self.journal.close()
         self.trace_log.close()
-

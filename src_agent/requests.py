@@ -50,11 +50,15 @@ class Request:
     def result(self) -> dict[str, Any]:
         """The request as `rhino run --json` reports it."""
         d = asdict(self)
-        return {k: d[k] for k in ("id", "source", "item", "to", "status", "reason", "picked_up_at", "delivered_at")} | {
-            "from": self.sender, "text": self.text, "deadline": self.deadline, "at": self.at}
+        return {
+            k: d[k]
+            for k in ("id", "source", "item", "to", "status", "reason", "picked_up_at", "delivered_at")
+        } | {"from": self.sender, "text": self.text, "deadline": self.deadline, "at": self.at}
 
 
-def designator(item: str, colour: str | None = None, kind: str | None = None) -> tuple[str | None, str | None]:
+def designator(
+    item: str, colour: str | None = None, kind: str | None = None
+) -> tuple[str | None, str | None]:
     """Colour and kind of an item id like 'red-letter' when they are not given explicitly."""
     words = re.split(r"[-_ ]", item.lower())
     colour = colour or next((w for w in words if w in COLOURS), None)
@@ -62,13 +66,30 @@ def designator(item: str, colour: str | None = None, kind: str | None = None) ->
     return colour, kind
 
 
-def parse_request(args: dict[str, Any], rid: str, now: float, clock_of_day: "callable | None" = None) -> Request:
+def parse_request(
+    args: dict[str, Any], rid: str, now: float, clock_of_day: callable | None = None
+) -> Request:
     """Validate a request from the bus (`srv/request`); errors name the argument."""
     for key in ("item", "to"):
         if not isinstance(args.get(key), str) or not args[key]:
             raise ValueError(f"request needs '{key}' (a name), got {args.get(key)!r}")
-    unknown = set(args) - {"item", "to", "at", "before", "deadline", "from", "id", "colour", "color", "kind", "text", "source",
-                           "mail", "address", "term"}
+    unknown = set(args) - {
+        "item",
+        "to",
+        "at",
+        "before",
+        "deadline",
+        "from",
+        "id",
+        "colour",
+        "color",
+        "kind",
+        "text",
+        "source",
+        "mail",
+        "address",
+        "term",
+    }
     if unknown:
         raise ValueError(f"unknown request fields {sorted(unknown)}")
     deadline = args.get("deadline")
@@ -79,7 +100,19 @@ def parse_request(args: dict[str, Any], rid: str, now: float, clock_of_day: "cal
             raise ValueError("'before' needs the scenario clock; give 'deadline' in sim seconds")
         deadline = clock_of_day(str(args["before"]))
     colour, kind = designator(args["item"], args.get("colour") or args.get("color"), args.get("kind"))
-    return Request(id=str(args.get("id") or rid), item=args["item"], to=args["to"], at=args.get("at"),
-                   deadline=None if deadline is None else float(deadline), sender=args.get("from"),
-                   source=str(args.get("source", "request")), text=args.get("text"), mail=args.get("mail"),
-                   address=args.get("address"), term=args.get("term"), colour=colour, kind=kind, received_at=now)
+    return Request(
+        id=str(args.get("id") or rid),
+        item=args["item"],
+        to=args["to"],
+        at=args.get("at"),
+        deadline=None if deadline is None else float(deadline),
+        sender=args.get("from"),
+        source=str(args.get("source", "request")),
+        text=args.get("text"),
+        mail=args.get("mail"),
+        address=args.get("address"),
+        term=args.get("term"),
+        colour=colour,
+        kind=kind,
+        received_at=now,
+    )

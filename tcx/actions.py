@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import itertools
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 from tcx import keys
 from tcx.bus import Bus
@@ -24,7 +25,7 @@ class GoalHandle:
 
     goal_id: str
     args: dict[str, Any]
-    _server: "ActionServer"
+    _server: ActionServer
     done: bool = False
     cancel_requested: bool = False
 
@@ -55,7 +56,14 @@ class ActionServer:
     `on_goal` may raise `ValueError` to reject a goal (the reason goes back to the caller).
     """
 
-    def __init__(self, bus: Bus, module: str, name: str, on_goal: Callable[[GoalHandle], Any], on_cancel: Callable[[GoalHandle], Any]) -> None:
+    def __init__(
+        self,
+        bus: Bus,
+        module: str,
+        name: str,
+        on_goal: Callable[[GoalHandle], Any],
+        on_cancel: Callable[[GoalHandle], Any],
+    ) -> None:
         self.bus, self.module, self.name = bus, module, name
         self.on_goal, self.on_cancel = on_goal, on_cancel
         self.goals: dict[str, GoalHandle] = {}
@@ -104,7 +112,13 @@ class ActionClient:
         bus.subscribe(keys.act(module, name, "result"), ActionResult, self._on_result)
         bus.watch_alive(self._on_alive)
 
-    def send_goal(self, args: dict[str, Any], on_result: Callable[[ActionResult], Any], on_feedback: Callable[[ActionFeedback], Any] | None = None, timeout: float = 2.0) -> str:
+    def send_goal(
+        self,
+        args: dict[str, Any],
+        on_result: Callable[[ActionResult], Any],
+        on_feedback: Callable[[ActionFeedback], Any] | None = None,
+        timeout: float = 2.0,
+    ) -> str:
         goal_id = f"{self.bus.name}-{os.getpid()}-{next(self._ids)}"
         self.goals[goal_id] = _ClientGoal(on_result, on_feedback)
 
@@ -120,12 +134,16 @@ class ActionClient:
             else:
                 goal.accepted = True
 
-        self.bus.call_async(keys.act(self.module, self.name, "goal"), ActionGoal(goal_id, args), on_ack, timeout)
+        self.bus.call_async(
+            keys.act(self.module, self.name, "goal"), ActionGoal(goal_id, args), on_ack, timeout
+        )
         return goal_id
 
     def cancel(self, goal_id: str) -> None:
         if goal_id in self.goals:
-            self.bus.call_async(keys.act(self.module, self.name, "cancel"), ActionCancel(goal_id), lambda _r: None)
+            self.bus.call_async(
+                keys.act(self.module, self.name, "cancel"), ActionCancel(goal_id), lambda _r: None
+            )
 
     def _on_feedback(self, fb: ActionFeedback, _key: str) -> None:
         goal = self.goals.get(fb.goal_id)

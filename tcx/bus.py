@@ -12,7 +12,8 @@ import os
 import threading
 import time
 from collections import Counter
-from typing import Any, Callable, TypeVar
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import zenoh
 
@@ -97,7 +98,9 @@ class Bus:
         first = key not in self._latched
         self._latched[key] = payload
         if first:
-            self._declared.append(self.session.declare_queryable(key, lambda q, k=key: self._answer_latched(q, k)))
+            self._declared.append(
+                self.session.declare_queryable(key, lambda q, k=key: self._answer_latched(q, k))
+            )
         self.publish_raw(key, payload)
 
     def watch_matching(self, key: str, on_change: Callable[[bool], Any]) -> bool:
@@ -112,7 +115,9 @@ class Bus:
             with self._lock:
                 pub = self._publishers.get(key) or self.session.declare_publisher(key)
                 self._publishers[key] = pub
-        listener = pub.declare_matching_listener(lambda status: self.loop.post(lambda: on_change(status.matching)))
+        listener = pub.declare_matching_listener(
+            lambda status: self.loop.post(lambda: on_change(status.matching))
+        )
         self._declared.append(listener)
         return bool(pub.matching_status.matching)
 
@@ -122,7 +127,9 @@ class Bus:
             query.reply(key, self._latched[key])
 
     # ------------------------------------------------------------------ subscribe
-    def subscribe(self, key: str, cls: type[M], handler: Callable[[M, str], Any], latest: bool = False) -> None:
+    def subscribe(
+        self, key: str, cls: type[M], handler: Callable[[M, str], Any], latest: bool = False
+    ) -> None:
         """Call `handler(msg, key)` on the loop for each valid sample on `key`.
 
         `latest=True` is a ring channel per concrete key: the newest sample wins (sensors);
@@ -156,7 +163,9 @@ class Bus:
             log.warning("%s: dropped malformed message on %s: %s", self.name, key, exc)
 
     # ------------------------------------------------------------------ services
-    def serve(self, key: str, handler: Callable[[dict[str, Any]], Any], req_cls: type[Message] = Call) -> None:
+    def serve(
+        self, key: str, handler: Callable[[dict[str, Any]], Any], req_cls: type[Message] = Call
+    ) -> None:
         """Answer queries on `key`; `handler(args)` runs on the loop and returns the reply data.
 
         A handler that raises `ValueError` (bad request) or any other error gets an
@@ -169,7 +178,9 @@ class Bus:
 
         self._declared.append(self.session.declare_queryable(key, on_query))
 
-    def _answer(self, query: zenoh.Query, key: str, data: bytes, handler: Callable[[Any], Any], req_cls: type[Message]) -> None:
+    def _answer(
+        self, query: zenoh.Query, key: str, data: bytes, handler: Callable[[Any], Any], req_cls: type[Message]
+    ) -> None:
         try:
             req = decode(data, req_cls)
         except DecodeError as exc:
@@ -196,7 +207,13 @@ class Bus:
         with query:
             query.reply(key, encode(reply))
 
-    def call(self, key: str, args: dict[str, Any] | Message | None = None, timeout: float = 2.0, cls: type[M] = Reply) -> M:  # type: ignore[assignment]
+    def call(
+        self,
+        key: str,
+        args: dict[str, Any] | Message | None = None,
+        timeout: float = 2.0,
+        cls: type[M] = Reply,
+    ) -> M:  # type: ignore[assignment]
         """Blocking request/reply; raises `Unavailable` when nobody answers.
 
         A session that has just opened may not know the routes to queryables yet (an empty
@@ -210,12 +227,20 @@ class Bus:
                 raise Unavailable(f"no reply from {key} within {timeout:.1f} s (service unavailable)")
             time.sleep(0.05)  # waiting for zenoh's routing to converge, not for plan time
 
-    def get_raw(self, key: str, args: dict[str, Any] | Message | None = None, timeout: float = 2.0) -> list[bytes]:
+    def get_raw(
+        self, key: str, args: dict[str, Any] | Message | None = None, timeout: float = 2.0
+    ) -> list[bytes]:
         payload = None if args is None else encode(args if is_message(args) else Call(args=args))
         replies = self.session.get(key, payload=payload, timeout=timeout)
         return [r.ok.payload.to_bytes() for r in replies if r.ok is not None]
 
-    def call_async(self, key: str, args: dict[str, Any] | Message, on_reply: Callable[[Reply | None], Any], timeout: float = 2.0) -> None:
+    def call_async(
+        self,
+        key: str,
+        args: dict[str, Any] | Message,
+        on_reply: Callable[[Reply | None], Any],
+        timeout: float = 2.0,
+    ) -> None:
         """Non-blocking request: `on_reply(reply)` runs on the loop; `None` means unavailable."""
         got: list[bytes] = []
 
@@ -257,7 +282,9 @@ class Bus:
             up = sample.kind == zenoh.SampleKind.PUT
             self.loop.post(lambda: on_change(name, up))
 
-        self._declared.append(self.session.liveliness().declare_subscriber(keys.ALIVE_ALL, on_sample, history=True))
+        self._declared.append(
+            self.session.liveliness().declare_subscriber(keys.ALIVE_ALL, on_sample, history=True)
+        )
 
     # ------------------------------------------------------------------ shutdown
     def close(self) -> None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 import time
-from typing import Callable
+from collections.abc import Callable
 
 from tcx import keys
 from tcx.messages import Clock as ClockMsg
@@ -19,7 +19,7 @@ MAX_EXTRAPOLATION = 0.06  # wall s (three clock periods): beyond this without a 
 
 
 class Clock:
-    def __init__(self, bus: "Bus | None" = None, mode: str | None = None) -> None:  # noqa: F821
+    def __init__(self, bus: Bus | None = None, mode: str | None = None) -> None:  # noqa: F821
         self.mode = mode or os.environ.get("RHINO_CLOCK", "sim")
         if self.mode not in ("sim", "wall"):
             raise ValueError(f"RHINO_CLOCK must be sim or wall, not {self.mode!r}")

@@ -239,7 +239,7 @@ class MailSent:
     in_reply_to: str = ""
 
 
-# ---------------------------------------------------------------- navigation (localization, door estimator, planner)
+# --------------------------------------------------------- navigation (localization, door estimator, planner)
 @message("pose-estimate")
 class PoseEstimate:
     """Localization's belief: the book's ROBOT-X/Y/O, POS-ACCURACY and POS-AMBIGUITY."""

@@ -45,7 +45,9 @@ class Module:
         self.name = name or self.NAME
         unknown = set(params or {}) - set(self.PARAMS)
         if unknown:
-            raise ValueError(f"{self.name}: unknown parameters {sorted(unknown)} (known: {sorted(self.PARAMS)})")
+            raise ValueError(
+                f"{self.name}: unknown parameters {sorted(unknown)} (known: {sorted(self.PARAMS)})"
+            )
         self.params: dict[str, Any] = {**self.PARAMS, **(params or {})}
         self.bus = bus
         self.loop: EventLoop = bus.loop
@@ -115,8 +117,14 @@ class Module:
         self._next_beat = max(self._next_beat + HEARTBEAT_PERIOD, now)
         self._seq += 1
         status = Status(
-            name=self.name, seq=self._seq, state=self.state, pid=os.getpid(), lag=self.lag,
-            uptime=now - self._started, malformed=sum(self.bus.malformed.values()), info=self.info(),
+            name=self.name,
+            seq=self._seq,
+            state=self.state,
+            pid=os.getpid(),
+            lag=self.lag,
+            uptime=now - self._started,
+            malformed=sum(self.bus.malformed.values()),
+            info=self.info(),
         )
         self.bus.publish(keys.status(self.name), status)
 
@@ -151,11 +159,19 @@ def parse_params(pairs: list[str], defaults: dict[str, Any] | None = None) -> di
 
 def run_module(cls: type[Module], argv: list[str] | None = None) -> None:
     """Process entry point: parse arguments, run the module until SIGTERM, exit within 2 s."""
-    parser = argparse.ArgumentParser(prog=f"python -m modules.{cls.NAME}", description=(cls.__doc__ or "").strip().split("\n")[0])
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a parameter")
+    parser = argparse.ArgumentParser(
+        prog=f"python -m modules.{cls.NAME}", description=(cls.__doc__ or "").strip().split("\n")[0]
+    )
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a parameter"
+    )
     parser.add_argument("--log-level", default=os.environ.get("RHINO_LOG_LEVEL", "INFO"))
     args = parser.parse_args(argv)
-    logging.basicConfig(level=args.log_level.upper(), format=f"%(asctime)s {cls.NAME} %(levelname)s %(message)s", stream=sys.stderr)
+    logging.basicConfig(
+        level=args.log_level.upper(),
+        format=f"%(asctime)s {cls.NAME} %(levelname)s %(message)s",
+        stream=sys.stderr,
+    )
     loop = EventLoop(cls.NAME)
     bus = Bus(cls.NAME, loop)
     try:

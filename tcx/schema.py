@@ -12,7 +12,8 @@ import dataclasses
 import math
 import types
 import typing
-from typing import Any, Callable, ClassVar, TypeVar, Union
+from collections.abc import Callable
+from typing import Any, ClassVar, TypeVar, Union
 
 T = TypeVar("T")
 
@@ -115,7 +116,9 @@ def message(kind: str, version: int = 1) -> Callable[[type[T]], type[T]]:
         dc.VERSION = version  # type: ignore[attr-defined]
         dc._checkers = {f.name: _checker(hints[f.name], f"{kind}.{f.name}") for f in fields}  # type: ignore[attr-defined]
         dc._required = frozenset(  # type: ignore[attr-defined]
-            f.name for f in fields if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+            f.name
+            for f in fields
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
         )
         if kind in REGISTRY:
             raise TypeError(f"message kind {kind!r} declared twice")

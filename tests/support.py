@@ -9,8 +9,9 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from tcx.bus import Bus
 from tcx.loop import EventLoop
@@ -26,8 +27,14 @@ def free_port() -> int:
 
 def spawn(*args: str, env: dict[str, str] | None = None) -> subprocess.Popen:
     """Start `python -m ...` with the test environment (router address, run dir)."""
-    return subprocess.Popen([sys.executable, *args], cwd=ROOT, env={**os.environ, **(env or {})},
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, *args],
+        cwd=ROOT,
+        env={**os.environ, **(env or {})},
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def terminate(proc: subprocess.Popen, timeout: float = 3.0) -> float:
@@ -67,7 +74,14 @@ def wait_until(pred: Callable[[], Any], timeout: float, what: str, step: float =
     raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
-def rhino(*args: str, env: dict[str, str] | None = None, timeout: float = 60.0) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "rhino_cli.main", *args], cwd=ROOT, env={**os.environ, **(env or {})},
-                          capture_output=True, text=True, timeout=timeout)
-
+def rhino(
+    *args: str, env: dict[str, str] | None = None, timeout: float = 60.0
+) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "rhino_cli.main", *args],
+        cwd=ROOT,
+        env={**os.environ, **(env or {})},
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )

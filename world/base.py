@@ -95,8 +95,11 @@ class Odometry:
         """Integrate one substep: true signed distance `ds` along the heading, true turn `dth`."""
         n = self._rng.standard_normal(2)
         ds_o = ds * self.scale_trans + n[0] * self.SIGMA_TRANS * math.sqrt(abs(ds))
-        dth_o = (dth * self.scale_rot + abs(ds) * self.drift_per_m
-                 + n[1] * math.sqrt(self.SIGMA_ROT_PER_M**2 * abs(ds) + self.SIGMA_ROT_PER_RAD**2 * abs(dth)))
+        dth_o = (
+            dth * self.scale_rot
+            + abs(ds) * self.drift_per_m
+            + n[1] * math.sqrt(self.SIGMA_ROT_PER_M**2 * abs(ds) + self.SIGMA_ROT_PER_RAD**2 * abs(dth))
+        )
         mid = self.theta + dth_o / 2
         self.x += ds_o * math.cos(mid)
         self.y += ds_o * math.sin(mid)

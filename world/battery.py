@@ -23,7 +23,9 @@ class Battery:
         self.charging = False
 
     def update(self, h: float, distance: float, x: float, y: float) -> None:
-        self.charging = self.dock is not None and math.hypot(x - self.dock[0], y - self.dock[1]) <= DOCK_RADIUS
+        self.charging = (
+            self.dock is not None and math.hypot(x - self.dock[0], y - self.dock[1]) <= DOCK_RADIUS
+        )
         if self.charging:
             self.level = min(1.0, self.level + CHARGE_RATE * h)
         else:

@@ -81,7 +81,9 @@ KIND_COLOURS: dict[str, tuple[int, int, int]] = {
 }
 SHIRTS = ((150, 110, 70), (95, 120, 95), (125, 120, 140), (80, 95, 140), (160, 150, 140), (110, 80, 110))
 _UNKNOWN = (150, 150, 150)
-_NORMALS = np.array([[0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])  # faces of Segments.from_boxes, in order
+_NORMALS = np.array(
+    [[0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]
+)  # faces of Segments.from_boxes, in order
 _KEY = np.array([0.6, 0.8])  # a weak directional light, so that faces of a box differ
 
 
@@ -125,7 +127,9 @@ def colour_of(name: str | None, default: tuple[int, int, int] = _UNKNOWN) -> tup
 class _Group:
     """Boxes that are cast together (they cannot show through one another) with one z-range each."""
 
-    def __init__(self, boxes: list[Box], colours: list[tuple[int, int, int]], kind: str, top_face: bool = True) -> None:
+    def __init__(
+        self, boxes: list[Box], colours: list[tuple[int, int, int]], kind: str, top_face: bool = True
+    ) -> None:
         self.kind = kind
         self.n = len(boxes)
         self.segs = Segments.from_boxes(boxes)
@@ -160,11 +164,28 @@ class CameraRenderer:
         self.satd = satd
         self._rng = np.random.default_rng(seed)
         self._geo: dict[tuple[int, int, int], _Geometry] = {}
-        self._walls = _Group(list(satd.walls), [KIND_COLOURS["wall"]] * len(satd.walls), "wall", top_face=False)
+        self._walls = _Group(
+            list(satd.walls), [KIND_COLOURS["wall"]] * len(satd.walls), "wall", top_face=False
+        )
         self._door_names = list(satd.doors)
-        lintels = [Box(d.doorway.x0, d.doorway.y0, d.doorway.x1, d.doorway.y1, DOOR_HEIGHT, CEILING_HEIGHT, "wall", f"lintel-{d.name}")
-                   for d in satd.doors.values()]
-        self._groups: list[_Group] = [_Group(lintels, [KIND_COLOURS["lintel"]] * len(lintels), "lintel", top_face=False)] if lintels else []
+        lintels = [
+            Box(
+                d.doorway.x0,
+                d.doorway.y0,
+                d.doorway.x1,
+                d.doorway.y1,
+                DOOR_HEIGHT,
+                CEILING_HEIGHT,
+                "wall",
+                f"lintel-{d.name}",
+            )
+            for d in satd.doors.values()
+        ]
+        self._groups: list[_Group] = (
+            [_Group(lintels, [KIND_COLOURS["lintel"]] * len(lintels), "lintel", top_face=False)]
+            if lintels
+            else []
+        )
         for f in satd.furniture.values():
             boxes = f.boxes()
             base = KIND_COLOURS.get(f.category, _UNKNOWN)
@@ -241,8 +262,14 @@ class CameraRenderer:
         zb = np.broadcast_to(np.where(hit_w, tw, MAX_RANGE).astype(np.float32), (H, W)).copy()
         far = float(tw.max())
 
-        def paint(tin: np.ndarray, hit: np.ndarray, ra: np.ndarray, rb: np.ndarray, col: np.ndarray,
-                  plane: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> None:
+        def paint(
+            tin: np.ndarray,
+            hit: np.ndarray,
+            ra: np.ndarray,
+            rb: np.ndarray,
+            col: np.ndarray,
+            plane: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+        ) -> None:
             """Z-buffer a surface: rows [ra, rb) in the columns where `hit`; vertical (depth tin) or
             horizontal (plane = (z, t_near, t_far) per column)."""
             nz = np.flatnonzero(hit)
@@ -269,15 +296,25 @@ class CameraRenderer:
             np.copyto(idx[lo:hi, a:b], H + s * W + g.cols[a:b], where=mask)
 
         # ---- door leaves (one cast: each leaf hides any farther one)
-        lines = [(*self.satd.doors[n].hinge, *self.satd.doors[n].leaf_end(float(doors[n]))) for n in self._door_names if n in doors]
+        lines = [
+            (*self.satd.doors[n].hinge, *self.satd.doors[n].leaf_end(float(doors[n])))
+            for n in self._door_names
+            if n in doors
+        ]
         if lines:
-            segs = Segments(np.array([ln[:2] for ln in lines], dtype=float), np.array([ln[2:] for ln in lines], dtype=float),
-                            np.arange(len(lines)))
+            segs = Segments(
+                np.array([ln[:2] for ln in lines], dtype=float),
+                np.array([ln[2:] for ln in lines], dtype=float),
+                np.arange(len(lines)),
+            )
             td, ld = cast(o, ang, segs, MAX_RANGE)
             hit = (ld >= 0) & (td < tw)
             if hit.any():
                 s = segs.q - segs.p
-                n = np.stack([-s[:, 1], s[:, 0]], axis=1) / np.maximum(np.linalg.norm(s, axis=1), 1e-9)[:, None]
+                n = (
+                    np.stack([-s[:, 1], s[:, 0]], axis=1)
+                    / np.maximum(np.linalg.norm(s, axis=1), 1e-9)[:, None]
+                )
                 li = np.maximum(ld, 0)
                 cos_i = np.abs(dx * n[li, 0] + dy * n[li, 1])
                 shade = self._shade_common(td, cos_i, n[li], ld, hit, light)
@@ -330,7 +367,9 @@ class CameraRenderer:
 
         # ---- compose: background rows (floor / ceiling) then the surfaces' per-column colours
         d_bg = np.where(dz_v < 0, h, CEILING_HEIGHT - h) * np.abs(ratio)
-        bg_base = np.where((dz_v < 0)[:, None], np.float32(KIND_COLOURS["floor"]), np.float32(KIND_COLOURS["ceiling"]))
+        bg_base = np.where(
+            (dz_v < 0)[:, None], np.float32(KIND_COLOURS["floor"]), np.float32(KIND_COLOURS["ceiling"])
+        )
         bg = bg_base * (light * self._dist(np.minimum(d_bg, MAX_RANGE)))[:, None]
         table = np.concatenate([bg.reshape(H, 3), np.concatenate(colours, axis=0)], axis=0)
         np.clip(table, 0, 255, out=table)
@@ -353,10 +392,16 @@ class CameraRenderer:
             n = H * W * C
             noise = np.rint(self._rng.normal(0.0, NOISE_SIGMA, 2 * n)).clip(-60, 60).astype(np.int16)
             g = _Geometry(
-                f=f, cos_a=np.cos(alpha), inv_cos=1.0 / np.cos(alpha), alpha=alpha, up=-yc / f,
-                rows=np.arange(H, dtype=np.int32)[:, None], cols=np.arange(W, dtype=np.int32),
+                f=f,
+                cos_a=np.cos(alpha),
+                inv_cos=1.0 / np.cos(alpha),
+                alpha=alpha,
+                up=-yc / f,
+                rows=np.arange(H, dtype=np.int32)[:, None],
+                cols=np.arange(W, dtype=np.int32),
                 bg_index=np.broadcast_to(np.arange(H, dtype=np.int32)[:, None], (H, W)).copy(),
-                noise_pos=np.maximum(noise, 0).astype(np.uint8), noise_neg=np.maximum(-noise, 0).astype(np.uint8),
+                noise_pos=np.maximum(noise, 0).astype(np.uint8),
+                noise_neg=np.maximum(-noise, 0).astype(np.uint8),
             )
             self._geo[key] = g
         return g
@@ -364,8 +409,8 @@ class CameraRenderer:
     def _noise(self, img: np.ndarray, g: _Geometry) -> np.ndarray:
         n = img.size
         k = int(self._rng.integers(0, g.noise_pos.size - n + 1))
-        pos = g.noise_pos[k:k + n].reshape(img.shape)
-        neg = g.noise_neg[k:k + n].reshape(img.shape)
+        pos = g.noise_pos[k : k + n].reshape(img.shape)
+        neg = g.noise_neg[k : k + n].reshape(img.shape)
         out = np.add(img, pos, dtype=np.int16)
         out -= neg
         np.clip(out, 0, 255, out=out)
@@ -383,15 +428,30 @@ class CameraRenderer:
         right = np.concatenate([lab[1:], lab[-1:]])
         return hit & ((lab != left) | (lab != right))
 
-    def _shade_common(self, t: np.ndarray, cos_i: np.ndarray, normal: np.ndarray, lab: np.ndarray, hit: np.ndarray,
-                      light: float) -> np.ndarray:
+    def _shade_common(
+        self,
+        t: np.ndarray,
+        cos_i: np.ndarray,
+        normal: np.ndarray,
+        lab: np.ndarray,
+        hit: np.ndarray,
+        light: float,
+    ) -> np.ndarray:
         inc = 0.55 + 0.45 * cos_i
         key = 1.0 + 0.06 * (normal[:, 0] * _KEY[0] + normal[:, 1] * _KEY[1])
         edge = np.where(self._edges(lab, hit), EDGE_FACTOR, 1.0)
         return (light * self._dist(t) * inc * key * edge).astype(np.float32)
 
-    def _shade(self, grp: _Group, lab: np.ndarray, hit: np.ndarray, t: np.ndarray, dx: np.ndarray, dy: np.ndarray,
-               light: float) -> np.ndarray:
+    def _shade(
+        self,
+        grp: _Group,
+        lab: np.ndarray,
+        hit: np.ndarray,
+        t: np.ndarray,
+        dx: np.ndarray,
+        dy: np.ndarray,
+        light: float,
+    ) -> np.ndarray:
         """(W, 3) colours of the vertical faces hit by each column."""
         li = np.maximum(lab, 0)
         nrm = _NORMALS[li // grp.n]
@@ -408,20 +468,27 @@ class CameraRenderer:
         px, py = segs.p[:, 0] - ox, segs.p[:, 1] - oy
         qx, qy = segs.q[:, 0] - ox, segs.q[:, 1] - oy
         bi = segs.label % grp.n
-        inside = (grp.x0[bi] <= ox) & (ox <= grp.x1[bi]) & (grp.y0[bi] <= oy) & (oy <= grp.y1[bi])  # e.g. under a lintel
+        inside = (
+            (grp.x0[bi] <= ox) & (ox <= grp.x1[bi]) & (grp.y0[bi] <= oy) & (oy <= grp.y1[bi])
+        )  # e.g. under a lintel
         front = (px * nrm[:, 0] + py * nrm[:, 1] < 0.0) | inside
         c, s = math.cos(yaw), math.sin(yaw)
         hm = CAMERA_FOV / 2 + _CULL_MARGIN
         sh, ch = math.sin(hm), math.cos(hm)
         pf, pl = px * c + py * s, -px * s + py * c
         qf, ql = qx * c + qy * s, -qx * s + qy * c
-        out = ((pf < 0) & (qf < 0)) | ((pl * ch - pf * sh > 0) & (ql * ch - qf * sh > 0)) \
+        out = (
+            ((pf < 0) & (qf < 0))
+            | ((pl * ch - pf * sh > 0) & (ql * ch - qf * sh > 0))
             | ((-pl * ch - pf * sh > 0) & (-ql * ch - qf * sh > 0))
+        )
         keep = front & ~out
         return Segments(segs.p[keep], segs.q[keep], segs.label[keep])
 
     @staticmethod
-    def _exit(grp: _Group, bi: np.ndarray, ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, tin: np.ndarray) -> np.ndarray:
+    def _exit(
+        grp: _Group, bi: np.ndarray, ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, tin: np.ndarray
+    ) -> np.ndarray:
         """Where each column's ray leaves the box it entered at `tin` (slab test on that box only)."""
         with np.errstate(divide="ignore", invalid="ignore"):
             tx = np.where(dx > 0, (grp.x1[bi] - ox) / dx, np.where(dx < 0, (grp.x0[bi] - ox) / dx, np.inf))
@@ -429,7 +496,9 @@ class CameraRenderer:
         return np.maximum(np.minimum(tx, ty), tin)
 
     @staticmethod
-    def _visible(bbox: np.ndarray, ox: float, oy: float, yaw: float, half_fov: float, far: float) -> np.ndarray:
+    def _visible(
+        bbox: np.ndarray, ox: float, oy: float, yaw: float, half_fov: float, far: float
+    ) -> np.ndarray:
         """Indices of the boxes (x0, y0, x1, y1) that may show in the view cone within `far`."""
         if bbox.shape[0] == 0:
             return np.zeros(0, dtype=np.int64)
@@ -448,7 +517,9 @@ class CameraRenderer:
         too_far = np.hypot(ddx, ddy) > far
         return np.flatnonzero(~(behind | left | right | too_far))
 
-    def _item_groups(self, items: list[ItemView], ox: float, oy: float, yaw: float, far: float) -> list[_Group]:
+    def _item_groups(
+        self, items: list[ItemView], ox: float, oy: float, yaw: float, far: float
+    ) -> list[_Group]:
         if not items:
             return []
         boxes, cols = [], []
@@ -458,4 +529,7 @@ class CameraRenderer:
             boxes.append(Box(x - sx / 2, y - sy / 2, x + sx / 2, y + sy / 2, z, z + sz, it.kind, it.id))
             cols.append(colour_of(it.colour))
         bbox = np.array([[b.x0, b.y0, b.x1, b.y1] for b in boxes], dtype=float)
-        return [_Group([boxes[i]], [cols[i]], "item") for i in self._visible(bbox, ox, oy, yaw, CAMERA_FOV / 2, far)]
+        return [
+            _Group([boxes[i]], [cols[i]], "item")
+            for i in self._visible(bbox, ox, oy, yaw, CAMERA_FOV / 2, far)
+        ]

@@ -52,7 +52,11 @@ class Doors:
         out = {}
         for d in self.moving():
             delta = self.target[d] - self.angle[d]
-            out[d] = 0.0 if d in self.blocked and self._towards(d, delta, robot) else math.copysign(min(abs(delta), DOOR_SPEED * h), delta) / h
+            out[d] = (
+                0.0
+                if d in self.blocked and self._towards(d, delta, robot)
+                else math.copysign(min(abs(delta), DOOR_SPEED * h), delta) / h
+            )
         return out
 
     def _towards(self, door: str, delta: float, robot: tuple[float, float]) -> bool:

@@ -15,7 +15,9 @@ from world.scenario import AtTime, Event, OnEvent, RobotIn, RobotNear
 class EventRunner:
     def __init__(self, satd: SatdMap, events: tuple[Event, ...]) -> None:
         self.satd = satd
-        self.timed = sorted((e for e in events if isinstance(e.trigger, AtTime)), key=lambda e: (e.trigger.t, e.index))
+        self.timed = sorted(
+            (e for e in events if isinstance(e.trigger, AtTime)), key=lambda e: (e.trigger.t, e.index)
+        )
         self.conditional = [e for e in events if not isinstance(e.trigger, AtTime)]
         self._notified: set[str] = set()
 

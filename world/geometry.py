@@ -62,9 +62,15 @@ def seat_for(satd: SatdMap, desk: str, taken: list[tuple[float, float]]) -> tupl
     room = satd.rooms[f.room].region
     clear = b21.RADIUS + PERSON_RADIUS + 0.25
     candidates = []
-    for forward, lateral in ((d / 2 - 0.2, w / 2 + 0.35), (d / 2 + 0.5, w / 2 + 0.35), (d / 2 + 1.0, w / 2 + 0.1)):
+    for forward, lateral in (
+        (d / 2 - 0.2, w / 2 + 0.35),
+        (d / 2 + 0.5, w / 2 + 0.35),
+        (d / 2 + 1.0, w / 2 + 0.1),
+    ):
         for side in (1.0, -1.0):
-            candidates.append((cx + forward * fx + side * lateral * lx, cy + forward * fy + side * lateral * ly))
+            candidates.append(
+                (cx + forward * fx + side * lateral * lx, cy + forward * fy + side * lateral * ly)
+            )
     m = PERSON_RADIUS + 0.05
     for px, py in candidates:
         if not (room.x0 + m <= px <= room.x1 - m and room.y0 + m <= py <= room.y1 - m):

@@ -19,8 +19,24 @@ import numpy as np
 from maps import b21
 from maps.satd import SatdMap
 from tcx import keys
-from tcx.messages import (Battery, Bumpers, ButtonLight, ButtonPress, Clock, LaserScan, Odometry, PanTilt,
-                          Progress, SonarScan, SrcEvent, Truth, Utterance, Velocity, WorldEvent, pack_floats)
+from tcx.messages import (
+    Battery,
+    Bumpers,
+    ButtonLight,
+    ButtonPress,
+    Clock,
+    LaserScan,
+    Odometry,
+    PanTilt,
+    Progress,
+    SonarScan,
+    SrcEvent,
+    Truth,
+    Utterance,
+    Velocity,
+    WorldEvent,
+    pack_floats,
+)
 from tcx.module import Module
 from world.scenario import ScenarioError, load_scenario
 from world.sim import World
@@ -52,8 +68,17 @@ class WorldNode(Module):
 
     NAME = "world"
     OWNS_CLOCK = True
-    PARAMS = {"speed": None, "scenario": None, "seed": 0, "map": "a-wing", "physics_dt": 0.02, "tick": 0.01,
-              "critical": ["localization", "colli", "door_estimator", "src_agent"], "max_lag": 0.3, "silent_after": 2.0}
+    PARAMS = {
+        "speed": None,
+        "scenario": None,
+        "seed": 0,
+        "map": "a-wing",
+        "physics_dt": 0.02,
+        "tick": 0.01,
+        "critical": ["localization", "colli", "door_estimator", "src_agent"],
+        "max_lag": 0.3,
+        "silent_after": 2.0,
+    }
 
     def setup(self) -> None:
         self.satd = SatdMap.load(self.params["map"])
@@ -63,7 +88,11 @@ class WorldNode(Module):
                 scenario = load_scenario(self.params["scenario"], self.satd)
             except ScenarioError as exc:
                 raise SystemExit(f"world: {exc}") from None
-        speed = self.params["speed"] if self.params["speed"] not in (None, "") else (scenario.speed if scenario else 10.0)
+        speed = (
+            self.params["speed"]
+            if self.params["speed"] not in (None, "")
+            else (scenario.speed if scenario else 10.0)
+        )
         self.speed = float(speed)
         if not (0 < self.speed <= 1000):
             raise SystemExit(f"world: speed must be in (0, 1000], got {self.speed}")
@@ -77,21 +106,32 @@ class WorldNode(Module):
         self._last_clock = 0.0
         self._image_id = 0
         self._sched = {
-            "laser": _Every(b21.LASER_RATE), "sonar": _Every(b21.SONAR_RATE), "odom": _Every(ODOMETRY_RATE),
-            "bumpers": _Every(BUMPER_RATE), "battery": _Every(BATTERY_RATE), "truth": _Every(TRUTH_RATE),
+            "laser": _Every(b21.LASER_RATE),
+            "sonar": _Every(b21.SONAR_RATE),
+            "odom": _Every(ODOMETRY_RATE),
+            "bumpers": _Every(BUMPER_RATE),
+            "battery": _Every(BATTERY_RATE),
+            "truth": _Every(TRUTH_RATE),
         }
         self.bus.subscribe(keys.HW_BASE_CMD, Velocity, lambda m, _k: self.world.set_base_command(m.v, m.w))
         self.bus.subscribe(keys.HW_PANTILT_CMD, PanTilt, lambda m, _k: self.world.set_pantilt(m.pan, m.tilt))
-        self.bus.subscribe(keys.HW_BUTTON_LIGHT, ButtonLight, lambda m, _k: self.world.set_button_light(m.colour, m.mode))
+        self.bus.subscribe(
+            keys.HW_BUTTON_LIGHT, ButtonLight, lambda m, _k: self.world.set_button_light(m.colour, m.mode)
+        )
         self.bus.subscribe(keys.HW_SPEECH, Utterance, lambda m, _k: self.world.say(m.text, m.act))
-        # scenario triggers `when: {event: KIND}` follow the SRC's trace (the world reads it; never the reverse)
-        self.bus.subscribe(keys.data("src_agent", "trace"), SrcEvent, lambda m, _k: self.world.notify_event(m.kind))
+        # scenario triggers `when: {event: KIND}` follow the SRC's trace (the world reads it; never the
+        # reverse)
+        self.bus.subscribe(
+            keys.data("src_agent", "trace"), SrcEvent, lambda m, _k: self.world.notify_event(m.kind)
+        )
         self.bus.serve(keys.HW_CAMERA_GRAB, self._grab)
         self.bus.serve(keys.srv("world", "door"), self._door)
         self.bus.serve(keys.srv("world", "pause"), self._pause)
         self.bus.serve(keys.srv("world", "info"), lambda _a: self._info_service())
         self.bus.serve(keys.srv("world", "external_events"), lambda _a: self.external_log)
-        self.progress: dict[str, tuple[float, float]] = {}  # alive critical module -> (sim time it has processed, wall time it said so)
+        self.progress: dict[
+            str, tuple[float, float]
+        ] = {}  # alive critical module -> (sim time it has processed, wall time it said so)
         self.held = 0.0  # wall seconds sim time was held back for a lagging module
         self.bus.subscribe(keys.PROGRESS_ALL, Progress, self._on_progress)
         self.bus.watch_alive(self._on_alive)
@@ -114,8 +154,11 @@ class WorldNode(Module):
         (the HLI's job); holding the world for it would deadlock the system.
         """
         now = time.monotonic()
-        return [n for n, (t, said) in self.progress.items()
-                if self.world.t - t > self.params["max_lag"] and now - said < self.params["silent_after"]]
+        return [
+            n
+            for n, (t, said) in self.progress.items()
+            if self.world.t - t > self.params["max_lag"] and now - said < self.params["silent_after"]
+        ]
 
     # ------------------------------------------------------------------ pacing
     def _tick(self) -> None:
@@ -156,10 +199,18 @@ class WorldNode(Module):
             ranges = w.laser_scan()
             front, rear = ranges[90:270], np.concatenate([ranges[270:], ranges[:90]])
             for side, half, a0 in (("front", front, -math.pi / 2), ("rear", rear, math.pi / 2)):
-                self.bus.publish(f"{keys.HW_LASER}/{side}", LaserScan(t, a0, b21.LASER_INCREMENT, b21.LASER_RANGE, pack_floats(half), [x, y, th]))
+                self.bus.publish(
+                    f"{keys.HW_LASER}/{side}",
+                    LaserScan(t, a0, b21.LASER_INCREMENT, b21.LASER_RANGE, pack_floats(half), [x, y, th]),
+                )
         if s["sonar"].due(t):
             x, y, th, _v, _w = w.odometry()
-            self.bus.publish(keys.HW_SONAR, SonarScan(t, 0.0, math.radians(15.0), b21.SONAR_RANGE, pack_floats(w.sonar_scan()), [x, y, th]))
+            self.bus.publish(
+                keys.HW_SONAR,
+                SonarScan(
+                    t, 0.0, math.radians(15.0), b21.SONAR_RANGE, pack_floats(w.sonar_scan()), [x, y, th]
+                ),
+            )
         if s["bumpers"].due(t):
             self.bus.publish(keys.HW_BUMPERS, Bumpers(t, list(w.bumpers())))
         if s["battery"].due(t):
@@ -174,7 +225,9 @@ class WorldNode(Module):
         for t, colour in self.world.button_events():
             self.bus.publish(keys.HW_BUTTON_PRESS, ButtonPress(t, colour))
         for ev in self.world.drain_world_events():
-            self.bus.publish(keys.WORLD_EVENTS, WorldEvent(float(ev.get("t", self.world.t)), str(ev.get("kind", "?")), ev))
+            self.bus.publish(
+                keys.WORLD_EVENTS, WorldEvent(float(ev.get("t", self.world.t)), str(ev.get("kind", "?")), ev)
+            )
         for ev in self.world.drain_external_events():
             entry = ev.as_dict()
             self.external_log.append({"t": self.world.t, **entry})
@@ -187,8 +240,16 @@ class WorldNode(Module):
         img = self.world.grab_image(width, height, colour)
         pan, tilt = self.world.pantilt()
         self._image_id += 1
-        return {"t": self.world.t, "width": width, "height": height, "channels": 3 if colour else 1,
-                "data": img.tobytes(), "pan": pan, "tilt": tilt, "hw_id": self._image_id}
+        return {
+            "t": self.world.t,
+            "width": width,
+            "height": height,
+            "channels": 3 if colour else 1,
+            "data": img.tobytes(),
+            "pan": pan,
+            "tilt": tilt,
+            "hw_id": self._image_id,
+        }
 
     def _door(self, args: dict[str, Any]) -> dict[str, Any]:
         room, state = str(args["room"]), args["state"]
@@ -204,10 +265,21 @@ class WorldNode(Module):
         return {"paused": self.paused}
 
     def _info_service(self) -> dict[str, Any]:
-        return {"t": self.world.t, "speed": self.speed, "achieved": self.achieved, "paused": self.paused,
-                "held_for": self.lagging(), "held_seconds": self.held,
-                "clock_of_day": self.world.clock_of_day(self.world.t)}
+        return {
+            "t": self.world.t,
+            "speed": self.speed,
+            "achieved": self.achieved,
+            "paused": self.paused,
+            "held_for": self.lagging(),
+            "held_seconds": self.held,
+            "clock_of_day": self.world.clock_of_day(self.world.t),
+        }
 
     def info(self) -> dict[str, Any]:
-        return {"t": round(self.world.t, 3), "speed": self.speed, "achieved": round(self.achieved, 2),
-                "held_for": self.lagging(), "held_seconds": round(self.held, 2)}
+        return {
+            "t": round(self.world.t, 3),
+            "speed": self.speed,
+            "achieved": round(self.achieved, 2),
+            "held_for": self.lagging(),
+            "held_seconds": round(self.held, 2),
+        }

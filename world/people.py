@@ -69,7 +69,9 @@ class People:
                 out.append(p)
         return out
 
-    def ask(self, t: float, hearers: list[Person], act: dict[str, Any], item_place: str | None) -> PendingAct | None:
+    def ask(
+        self, t: float, hearers: list[Person], act: dict[str, Any], item_place: str | None
+    ) -> PendingAct | None:
         """Schedule the answer to a load/unload act; the nearest hearer to the furniture acts."""
         kind = act.get("act")
         item = act.get("item")

@@ -40,13 +40,17 @@ class Contact:
 class Physics:
     """The space and its bodies; `step` advances it and reports bumpers and new collisions."""
 
-    def __init__(self, satd: SatdMap, pose: tuple[float, float, float], door_angles: dict[str, float]) -> None:
+    def __init__(
+        self, satd: SatdMap, pose: tuple[float, float, float], door_angles: dict[str, float]
+    ) -> None:
         self.space = pymunk.Space()
         self.space.collision_slop = 0.002
         self.space.iterations = 10
         self._what: dict[pymunk.Shape, tuple[str, str]] = {}
         for box in body_boxes(satd):
-            shape = pymunk.Poly.create_box_bb(self.space.static_body, pymunk.BB(box.x0, box.y0, box.x1, box.y1))
+            shape = pymunk.Poly.create_box_bb(
+                self.space.static_body, pymunk.BB(box.x0, box.y0, box.x1, box.y1)
+            )
             self._add_obstacle(shape, obstacle_kind(box), box.owner)
         self.door_bodies: dict[str, pymunk.Body] = {}
         self._door_sign: dict[str, float] = {}
@@ -56,7 +60,9 @@ class Physics:
             sign = -1.0 if door.side == "south" else 1.0
             body.angle = sign * door_angles[name]
             self.space.add(body)
-            self._add_obstacle(pymunk.Segment(body, (0, 0), (door.width, 0), LEAF_THICKNESS / 2), "door", name)
+            self._add_obstacle(
+                pymunk.Segment(body, (0, 0), (door.width, 0), LEAF_THICKNESS / 2), "door", name
+            )
             self.door_bodies[name] = body
             self._door_sign[name] = sign
         self.people_shapes: dict[str, pymunk.Shape] = {}
@@ -73,7 +79,9 @@ class Physics:
         self._last_touch: dict[str, float] = {}
         self._new: list[Contact] = []
         self.time = 0.0
-        self.space.on_collision(ROBOT, OBSTACLE, begin=self._begin, pre_solve=self._pre_solve, separate=self._separate)
+        self.space.on_collision(
+            ROBOT, OBSTACLE, begin=self._begin, pre_solve=self._pre_solve, separate=self._separate
+        )
 
     def _add_obstacle(self, shape: pymunk.Shape, kind: str, name: str) -> None:
         shape.collision_type = OBSTACLE

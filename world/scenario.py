@@ -13,7 +13,6 @@ import math
 import re
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Union
 
 from maps import b21
 from maps.satd import MapError, SatdMap
@@ -21,10 +20,29 @@ from world.geometry import obstacle_at
 from world.yamlnodes import DAY, Node, ScenarioError, compose, format_clock
 
 __all__ = [
-    "ScenarioError", "Scenario", "RobotSetup", "PersonSetup", "ItemSetup", "EndCondition", "Event",
-    "AtTime", "RobotIn", "RobotNear", "OnEvent", "Trigger",
-    "DoorAction", "KidnapAction", "MoveItemAction", "BatteryAction", "MailAction", "RequestAction",
-    "KillAction", "Action", "EXTERNAL_ACTIONS", "load_scenario", "parse_scenario",
+    "ScenarioError",
+    "Scenario",
+    "RobotSetup",
+    "PersonSetup",
+    "ItemSetup",
+    "EndCondition",
+    "Event",
+    "AtTime",
+    "RobotIn",
+    "RobotNear",
+    "OnEvent",
+    "Trigger",
+    "DoorAction",
+    "KidnapAction",
+    "MoveItemAction",
+    "BatteryAction",
+    "MailAction",
+    "RequestAction",
+    "KillAction",
+    "Action",
+    "EXTERNAL_ACTIONS",
+    "load_scenario",
+    "parse_scenario",
 ]
 
 ITEM_KINDS = ("letter", "book")
@@ -100,7 +118,7 @@ class OnEvent:
     kind: str  # an SRC trace event kind, reported through World.notify_event
 
 
-Trigger = Union[AtTime, RobotIn, RobotNear, OnEvent]
+Trigger = AtTime | RobotIn | RobotNear | OnEvent
 
 
 @dataclass(frozen=True)
@@ -149,9 +167,16 @@ class KillAction:
     module: str
 
 
-Action = Union[DoorAction, KidnapAction, MoveItemAction, BatteryAction, MailAction, RequestAction, KillAction]
-ACTION_KEYS = {"door": DoorAction, "kidnap": KidnapAction, "move_item": MoveItemAction, "battery": BatteryAction,
-               "mail": MailAction, "request": RequestAction, "kill": KillAction}
+Action = DoorAction | KidnapAction | MoveItemAction | BatteryAction | MailAction | RequestAction | KillAction
+ACTION_KEYS = {
+    "door": DoorAction,
+    "kidnap": KidnapAction,
+    "move_item": MoveItemAction,
+    "battery": BatteryAction,
+    "mail": MailAction,
+    "request": RequestAction,
+    "kill": KillAction,
+}
 EXTERNAL_ACTIONS = (MailAction, RequestAction, KillAction)  # routed by the caller, not done by the world
 
 
@@ -173,7 +198,13 @@ class Event:
     def as_dict(self) -> dict[str, object]:
         """JSON-ready: kind, file position, the trigger and the action's fields (angles in radians)."""
         trigger = {"type": type(self.trigger).__name__, **asdict(self.trigger)}
-        return {"kind": self.kind, "index": self.index, "line": self.line, "trigger": trigger, **asdict(self.action)}
+        return {
+            "kind": self.kind,
+            "index": self.index,
+            "line": self.line,
+            "trigger": trigger,
+            **asdict(self.action),
+        }
 
 
 @dataclass(frozen=True)
@@ -219,8 +250,23 @@ def load_scenario(path: str | Path, satd: SatdMap | None = None) -> Scenario:
 def parse_scenario(text: str, source: str = "<scenario>", satd: SatdMap | None = None) -> Scenario:
     """Validate scenario text against the SATD map (loaded from `map:` when `satd` is None)."""
     root = compose(text, source)
-    top = root.mapping(("name", "description", "map", "speed", "clock", "seed", "robot", "doors", "people",
-                        "items", "events", "end"), required=("name",))
+    top = root.mapping(
+        (
+            "name",
+            "description",
+            "map",
+            "speed",
+            "clock",
+            "seed",
+            "robot",
+            "doors",
+            "people",
+            "items",
+            "events",
+            "end",
+        ),
+        required=("name",),
+    )
     name = top["name"].string()
     map_name = "a-wing"
     if "map" in top:
@@ -234,7 +280,8 @@ def parse_scenario(text: str, source: str = "<scenario>", satd: SatdMap | None =
             raise top["map"].error(str(exc)) if "map" in top else root.error(str(exc)) from exc
     elif satd.name != map_name:
         raise (top["map"] if "map" in top else top["name"]).error(
-            f"scenario is for map {map_name!r} but the world runs map {satd.name!r}")
+            f"scenario is for map {map_name!r} but the world runs map {satd.name!r}"
+        )
     clock_s = top["clock"].clock() if "clock" in top else 12 * 3600
     ctx = _Context(satd, clock_s)
     people = _people(top["people"], ctx) if "people" in top else ()
@@ -253,7 +300,9 @@ def parse_scenario(text: str, source: str = "<scenario>", satd: SatdMap | None =
         doors=_doors(top["doors"], satd) if "doors" in top else {},
         people=people,
         items=items,
-        events=tuple(_event(i, n, ctx) for i, n in enumerate(top["events"].sequence())) if "events" in top else (),
+        events=tuple(_event(i, n, ctx) for i, n in enumerate(top["events"].sequence()))
+        if "events" in top
+        else (),
         end=_end(top["end"]) if "end" in top else EndCondition(),
         source=source,
     )
@@ -301,13 +350,17 @@ def _robot(node: Node | None, satd: SatdMap) -> RobotSetup:
     return RobotSetup((float(pose[0]), float(pose[1]), float(pose[2])), at, battery)
 
 
-def _free_near(satd: SatdMap, pose: tuple[float, float, float], room: str | None) -> tuple[float, float, float]:
+def _free_near(
+    satd: SatdMap, pose: tuple[float, float, float], room: str | None
+) -> tuple[float, float, float]:
     """The free robot position in the same region nearest to `pose` (a room centre may hold a table)."""
     x, y, th = pose
     margin = b21.RADIUS + 0.1
     if obstacle_at(satd, x, y, margin) is None:
         return pose
-    cells = sorted(((i * 0.1, j * 0.1) for i in range(-30, 31) for j in range(-30, 31)), key=lambda c: math.hypot(*c))
+    cells = sorted(
+        ((i * 0.1, j * 0.1) for i in range(-30, 31) for j in range(-30, 31)), key=lambda c: math.hypot(*c)
+    )
     for dx, dy in cells:
         if satd.room_of(x + dx, y + dy) == room and obstacle_at(satd, x + dx, y + dy, margin) is None:
             return (x + dx, y + dy, th)
@@ -361,12 +414,16 @@ def _people(node: Node, ctx: _Context) -> tuple[PersonSetup, ...]:
                 if len(pair) != 2:
                     raise interval.error('must be a pair ["HH:MM", "HH:MM"]')
                 away.append((pair[0].clock(), pair[1].clock()))
-        out.append(PersonSetup(
-            name=name, desk=desk,
-            present=m["present"].boolean() if "present" in m else True,
-            response=m["response"].number(0.0) if "response" in m else 5.0,
-            away=tuple(away), visitor=visitor,
-        ))
+        out.append(
+            PersonSetup(
+                name=name,
+                desk=desk,
+                present=m["present"].boolean() if "present" in m else True,
+                response=m["response"].number(0.0) if "response" in m else 5.0,
+                away=tuple(away),
+                visitor=visitor,
+            )
+        )
         ctx.desks[name] = desk
     return tuple(out)
 
@@ -381,7 +438,11 @@ def _items(node: Node, ctx: _Context) -> tuple[ItemSetup, ...]:
         at = m["at"].raw()
         if at != "robot":
             at = m["at"].choice(ctx.satd.furniture, "furniture")
-        out.append(ItemSetup(item_id, m["kind"].choice(ITEM_KINDS, "kind"), m["color"].choice(b21.BUTTONS, "colour"), at))
+        out.append(
+            ItemSetup(
+                item_id, m["kind"].choice(ITEM_KINDS, "kind"), m["color"].choice(b21.BUTTONS, "colour"), at
+            )
+        )
     return tuple(out)
 
 
@@ -421,7 +482,7 @@ def _when(node: Node, ctx: _Context) -> Trigger:
     m = node.mapping(("robot_in", "robot_near", "event"))
     if len(m) != 1:
         raise node.error("when: needs exactly one of robot_in, robot_near, event")
-    (key, child), = m.items()
+    ((key, child),) = m.items()
     if key == "robot_in":
         return RobotIn(child.choice([*ctx.satd.rooms, ctx.satd.hallway.name], "room"))
     if key == "robot_near":
@@ -459,13 +520,16 @@ def _action(key: str, m: dict[str, Node], event: Node, ctx: _Context) -> Action:
         return KidnapAction(rotate, (move[0], move[1]))
     if key == "move_item":
         k = node.mapping(("id", "to"), required=("id", "to"))
-        return MoveItemAction(k["id"].choice(sorted(ctx.items), "item"), k["to"].choice(ctx.satd.furniture, "furniture"))
+        return MoveItemAction(
+            k["id"].choice(sorted(ctx.items), "item"), k["to"].choice(ctx.satd.furniture, "furniture")
+        )
     if key == "battery":
         return BatteryAction(node.number(0.0, 1.0))
     if key == "mail":
         k = node.mapping(("from", "to", "subject", "body", "reply"), required=("from", "body"))
         return MailAction(
-            sender=_address(k["from"], ctx), body=k["body"].string(),
+            sender=_address(k["from"], ctx),
+            body=k["body"].string(),
             subject=k["subject"].raw() if "subject" in k else "",
             to=_address(k["to"], ctx) if "to" in k else ctx.satd.robot_mail,
             reply=k["reply"].boolean() if "reply" in k else False,

@@ -104,8 +104,16 @@ class Sonar:
         reading = np.where(hit, reading + noise, b21.SONAR_RANGE)
         return np.clip(reading, 0.0, b21.SONAR_RANGE).astype(np.float32)
 
-    def _echoes(self, x: float, y: float, world: np.ndarray, ranges: np.ndarray, labels: np.ndarray,
-                dyn: Segments, diffuse: np.ndarray) -> np.ndarray:
+    def _echoes(
+        self,
+        x: float,
+        y: float,
+        world: np.ndarray,
+        ranges: np.ndarray,
+        labels: np.ndarray,
+        dyn: Segments,
+        diffuse: np.ndarray,
+    ) -> np.ndarray:
         """Which rays return an echo: hit, and not a grazing hit on a flat surface away from corners."""
         hit = labels >= 0
         lab = np.where(hit, labels, 0)
@@ -147,8 +155,11 @@ def leaf_segments(leaves: list[tuple[float, float, float, float]], thickness: fl
     for hx, hy, ex, ey in leaves:
         length = max(math.hypot(ex - hx, ey - hy), 1e-9)
         nx, ny = -(ey - hy) / length * thickness / 2, (ex - hx) / length * thickness / 2
-        lines += [(hx + nx, hy + ny, ex + nx, ey + ny), (hx - nx, hy - ny, ex - nx, ey - ny),
-                  (ex + nx, ey + ny, ex - nx, ey - ny)]
+        lines += [
+            (hx + nx, hy + ny, ex + nx, ey + ny),
+            (hx - nx, hy - ny, ex - nx, ey - ny),
+            (ex + nx, ey + ny, ex - nx, ey - ny),
+        ]
     return Segments.from_lines(lines, 0) if lines else Segments.empty()
 
 

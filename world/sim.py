@@ -25,8 +25,15 @@ from world.geometry import PERSON_RADIUS, distance_to_furniture, obstacle_at
 from world.items import ROBOT, Items
 from world.people import PendingAct, People
 from world.physics import LEAF_THICKNESS, Physics
-from world.scenario import (BatteryAction, DoorAction, Event, KidnapAction, MoveItemAction, Scenario,
-                            parse_scenario)
+from world.scenario import (
+    BatteryAction,
+    DoorAction,
+    Event,
+    KidnapAction,
+    MoveItemAction,
+    Scenario,
+    parse_scenario,
+)
 from world.sensors import Laser, Sonar, leaf_segments, square_segments
 
 SUBSTEP = 0.01  # s: 9.5 mm per substep at full speed, far below the 0.05 m leaf + 0.26 m radius
@@ -44,9 +51,13 @@ class World:
 
     def __init__(self, satd: SatdMap, scenario: Scenario | None = None, seed: int | None = None) -> None:
         self.satd = satd
-        self.scenario = scenario if scenario is not None else parse_scenario("name: default\n", "<default>", satd)
+        self.scenario = (
+            scenario if scenario is not None else parse_scenario("name: default\n", "<default>", satd)
+        )
         self.seed = self.scenario.seed if seed is None else seed
-        odo_rng, laser_rng, sonar_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(self.seed).spawn(3))
+        odo_rng, laser_rng, sonar_rng = (
+            np.random.default_rng(s) for s in np.random.SeedSequence(self.seed).spawn(3)
+        )
         self.t = 0.0
         pose = self.scenario.robot.pose
         self.base = SynchroBase()
@@ -110,8 +121,15 @@ class World:
             for c in contacts:
                 rec = {"t": round(self.t + h, 3), "kind": c.kind, "object": c.name, "bumper": c.bumper}
                 self.collisions.append(rec)
-                self._world_events.append({"t": rec["t"], "kind": "collision", "obstacle": c.kind,
-                                           "object": c.name, "bumper": c.bumper})
+                self._world_events.append(
+                    {
+                        "t": rec["t"],
+                        "kind": "collision",
+                        "obstacle": c.kind,
+                        "object": c.name,
+                        "bumper": c.bumper,
+                    }
+                )
         x1, y1 = ph.robot.position
         dx, dy, dth = x1 - x0, y1 - y0, ph.robot.angle - th0
         ds = dx * math.cos(th0) + dy * math.sin(th0)  # wheels measure motion along the heading only
@@ -190,9 +208,17 @@ class World:
     def _door_arrived(self, name: str) -> None:
         angle = self.doors.angle[name]
         started, start_angle = self._door_started.pop(name, (self.t, angle))
-        self._world_events.append({"t": round(self.t, 3), "kind": "door-moved", "door": name,
-                                   "from": _deg(start_angle), "angle": _deg(angle),
-                                   "state": self.satd.door_state(angle), "started": round(started, 3)})
+        self._world_events.append(
+            {
+                "t": round(self.t, 3),
+                "kind": "door-moved",
+                "door": name,
+                "from": _deg(start_angle),
+                "angle": _deg(angle),
+                "state": self.satd.door_state(angle),
+                "started": round(started, 3),
+            }
+        )
 
     # ================================================================ camera and pan-tilt
     def set_pantilt(self, pan: float, tilt: float) -> None:
@@ -210,9 +236,14 @@ class World:
             self._camera = camera.CameraRenderer(self.satd, seed=self.seed)
         x, y, th = self.truth_pose()
         view = camera.CameraView(x, y, th, self.pan_tilt.pan, self.pan_tilt.tilt)
-        items = [camera.ItemView(i.id, i.kind, i.color, ix, iy, iz) for i, ix, iy, iz in self.items_state.positions()]
+        items = [
+            camera.ItemView(i.id, i.kind, i.color, ix, iy, iz)
+            for i, ix, iy, iz in self.items_state.positions()
+        ]
         people = [camera.PersonView(name, px, py) for name, (px, py) in self._present.items()]
-        return self._camera.render(view, self.door_angles(), items, people, size=(height, width), colour=colour)
+        return self._camera.render(
+            view, self.door_angles(), items, people, size=(height, width), colour=colour
+        )
 
     # ================================================================ buttons and speech
     def set_button_light(self, colour: str, mode: str) -> None:
@@ -245,7 +276,8 @@ class World:
         return [p.name for p in hearers]
 
     def _carry_out(self, act: PendingAct) -> None:
-        """A person answers a speech act — if still present, the robot still close, the item where expected."""
+        """A person answers a speech act — if still present, the robot still close, the item where
+        expected."""
         person = self.people.people[act.person]
         item = self.items_state.items.get(act.item)
         x, y, _ = self.truth_pose()
@@ -267,8 +299,16 @@ class World:
     def _move_item(self, item_id: str, to: str, by: str) -> None:
         before = self.items_state.items[item_id].at
         if self.items_state.move(item_id, to):
-            self._world_events.append({"t": round(self.t, 3), "kind": "item-moved", "item": item_id,
-                                       "from": before, "to": to, "by": by})
+            self._world_events.append(
+                {
+                    "t": round(self.t, 3),
+                    "kind": "item-moved",
+                    "item": item_id,
+                    "from": before,
+                    "to": to,
+                    "by": by,
+                }
+            )
 
     # ================================================================ people
     def _update_presence(self) -> None:
@@ -303,8 +343,14 @@ class World:
             nx, ny = x + a.move[0], y + a.move[1]
             moved = obstacle_at(self.satd, nx, ny, b21.RADIUS) is None
             self.physics.teleport(nx if moved else x, ny if moved else y, th + a.rotate)
-            self._world_events.append({"t": round(self.t, 3), "kind": "kidnap", "rotate": _deg(a.rotate),
-                                       "move": list(a.move) if moved else [0.0, 0.0]})
+            self._world_events.append(
+                {
+                    "t": round(self.t, 3),
+                    "kind": "kidnap",
+                    "rotate": _deg(a.rotate),
+                    "move": list(a.move) if moved else [0.0, 0.0],
+                }
+            )
         elif isinstance(a, MoveItemAction):
             self._move_item(a.item, a.to, by="scenario")
         elif isinstance(a, BatteryAction):

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 import yaml
 from yaml.constructor import SafeConstructor
@@ -27,7 +28,7 @@ class ScenarioError(ValueError):
         super().__init__(f"{source}:{line}: {key}: {problem}")
 
 
-def compose(text: str, source: str) -> "Node":
+def compose(text: str, source: str) -> Node:
     """Parse `text` into a node tree; YAML syntax errors become `ScenarioError` with their line."""
     try:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
@@ -55,11 +56,11 @@ class Node:
     def error(self, problem: str) -> ScenarioError:
         return ScenarioError(self.source, self.line, self.path or "(document)", problem)
 
-    def _child(self, node: yaml.Node, key: str) -> "Node":
+    def _child(self, node: yaml.Node, key: str) -> Node:
         return Node(node, f"{self.path}.{key}" if self.path else key, self.source)
 
     # ------------------------------------------------------------ containers
-    def mapping(self, allowed: Iterable[str], required: Iterable[str] = ()) -> dict[str, "Node"]:
+    def mapping(self, allowed: Iterable[str], required: Iterable[str] = ()) -> dict[str, Node]:
         """The entries of a mapping; unknown, duplicate or missing keys are errors."""
         if not isinstance(self.node, yaml.MappingNode):
             raise self.error(f"must be a mapping, got {self._describe()}")
@@ -71,7 +72,9 @@ class Node:
             key = knode.value
             child = self._child(vnode, key)
             if key not in allowed:
-                raise Node(knode, child.path, self.source).error(f"unknown key (expected one of: {', '.join(allowed)})")
+                raise Node(knode, child.path, self.source).error(
+                    f"unknown key (expected one of: {', '.join(allowed)})"
+                )
             if key in out:
                 raise Node(knode, child.path, self.source).error("duplicate key")
             out[key] = child
@@ -80,12 +83,12 @@ class Node:
                 raise self.error(f"missing required key {key!r}")
         return out
 
-    def sequence(self) -> list["Node"]:
+    def sequence(self) -> list[Node]:
         if not isinstance(self.node, yaml.SequenceNode):
             raise self.error(f"must be a list, got {self._describe()}")
         return [Node(n, f"{self.path}[{i}]", self.source) for i, n in enumerate(self.node.value)]
 
-    def dict_items(self) -> list[tuple[str, "Node"]]:
+    def dict_items(self) -> list[tuple[str, Node]]:
         """A mapping with free-form keys (validated by the caller), in file order."""
         if not isinstance(self.node, yaml.MappingNode):
             raise self.error(f"must be a mapping, got {self._describe()}")

@@ -85,7 +85,11 @@ class ActiveLocalization(Module):
     # ------------------------------------------------------------------ inputs
     def _on_alive(self, name: str, up: bool) -> None:
         if name == "door_estimator" and up:
-            self.bus.call_async(keys.srv("door_estimator", "register"), {"client": self.NAME, "doors": "all"}, self._on_registered)
+            self.bus.call_async(
+                keys.srv("door_estimator", "register"),
+                {"client": self.NAME, "doors": "all"},
+                self._on_registered,
+            )
         if not up and name == "localization" and self.episode is not None:
             self._finish("failed", "module-down", module=name)
 
@@ -93,7 +97,11 @@ class ActiveLocalization(Module):
         if reply is None or not reply.ok:
             return
         for name, b in ((reply.data or {}).get("doors") or {}).items():
-            if isinstance(b, dict) and b.get("state") in ("open", "closed", "ajar") and isinstance(b.get("angle"), (int, float)):
+            if (
+                isinstance(b, dict)
+                and b.get("state") in ("open", "closed", "ajar")
+                and isinstance(b.get("angle"), (int, float))
+            ):
                 self.doors[name] = float(b["angle"])
         self.localizer.set_door_angles(self.doors)
 
@@ -126,13 +134,17 @@ class ActiveLocalization(Module):
         self.episode = Episode(handle, steps, now, waiting_since=None if uniform else now)
         log.info("active localization: up to %d moves%s", steps, ", from a uniform belief" if uniform else "")
         if uniform:
-            self.bus.call_async(keys.srv("localization", "global"), {}, lambda r, e=self.episode: self._on_global(e, r))
+            self.bus.call_async(
+                keys.srv("localization", "global"), {}, lambda r, e=self.episode: self._on_global(e, r)
+            )
 
     def _on_global(self, ep: Episode, reply: Any) -> None:
         if ep is not self.episode:
             return
         if reply is None or not reply.ok:
-            self._finish("failed", "module-down", module="localization", detail="global localization not started")
+            self._finish(
+                "failed", "module-down", module="localization", detail="global localization not started"
+            )
             return
         ep.waiting_since = self.clock.now() + float(self.params["settle_global"])
 
@@ -158,7 +170,9 @@ class ActiveLocalization(Module):
             ep.handle.cancelled()
         else:
             ep.handle.fail(reason, **data)
-        log.info("active localization %s%s after %d moves", outcome, f" ({reason})" if reason else "", ep.step)
+        log.info(
+            "active localization %s%s after %d moves", outcome, f" ({reason})" if reason else "", ep.step
+        )
 
     def _decide(self) -> None:
         ep, est = self.episode, self.pose
@@ -178,34 +192,57 @@ class ActiveLocalization(Module):
             reason = "explore" if legs else decision.reason
         else:
             reason = decision.reason
-        ep.handle.feedback(step=ep.step, ambiguity=est.ambiguity, accuracy=est.accuracy, entropy=decision.entropy,
-                           localized=est.localized, move=[[math.degrees(t), d] for t, d in legs] if legs else None)
+        ep.handle.feedback(
+            step=ep.step,
+            ambiguity=est.ambiguity,
+            accuracy=est.accuracy,
+            entropy=decision.entropy,
+            localized=est.localized,
+            move=[[math.degrees(t), d] for t, d in legs] if legs else None,
+        )
         if reason == "localized":
             self._finish("succeeded", x=est.x, y=est.y, theta=est.theta, steps=ep.step)
         elif ep.step >= ep.max_steps:
             self._finish("failed", "max-steps", ambiguity=est.ambiguity, accuracy=est.accuracy, steps=ep.step)
         elif not legs:
-            self._finish("failed", "no-informative-move" if reason != "max-steps" else reason,
-                         ambiguity=est.ambiguity, accuracy=est.accuracy, steps=ep.step)
+            self._finish(
+                "failed",
+                "no-informative-move" if reason != "max-steps" else reason,
+                ambiguity=est.ambiguity,
+                accuracy=est.accuracy,
+                steps=ep.step,
+            )
         else:
             ep.step += 1
             ep.legs = legs
-            log.info("move %d (%s): %s (entropy %.2f%s)", ep.step, reason, [(round(math.degrees(t)), d) for t, d in legs],
-                     decision.entropy, f" -> {move.expected_entropy:.2f} expected" if move is not None else "")
+            log.info(
+                "move %d (%s): %s (entropy %.2f%s)",
+                ep.step,
+                reason,
+                [(round(math.degrees(t)), d) for t, d in legs],
+                decision.entropy,
+                f" -> {move.expected_entropy:.2f} expected" if move is not None else "",
+            )
             self._next_leg()
 
     def _explore(self, hyps: list[PoseHypothesis], step: int) -> list[tuple[float, float]]:
         """A straight move of 1 m (or 0.5 m) in the first direction that is safe under every
         hypothesis of some weight (at least the best one); directions rotate with the step."""
-        likely = sorted((h for h in hyps if h.weight >= 0.1), key=lambda h: -h.weight) or sorted(hyps, key=lambda h: -h.weight)[:1]
+        likely = (
+            sorted((h for h in hyps if h.weight >= 0.1), key=lambda h: -h.weight)
+            or sorted(hyps, key=lambda h: -h.weight)[:1]
+        )
         if not likely:
             return []
         turns = [0.0, math.pi / 2, -math.pi / 2, math.pi]
-        turns = turns[step % 4:] + turns[:step % 4]
+        turns = turns[step % 4 :] + turns[: step % 4]
         for dist in (1.0, 0.5):
             for turn in turns:
                 legs = ((turn, dist),)
-                if all(self.localizer._safe((h.x, h.y), RelativeMove(legs, 0.0, dist).poses((h.x, h.y, h.theta))) for h in likely):
+                if all(
+                    self.localizer._safe((h.x, h.y), RelativeMove(legs, 0.0, dist).poses((h.x, h.y, h.theta)))
+                    for h in likely
+                ):
                     return list(legs)
         return []
 
@@ -220,8 +257,10 @@ class ActiveLocalization(Module):
         turn, dist = ep.legs.pop(0)
         th = _wrap(est.theta + turn)
         goal = [est.x + dist * math.cos(th), est.y + dist * math.sin(th), th]
-        ep.goto_id = self.goto.send_goal({"goal": goal, "tolerance": LEG_TOLERANCE, "require_localized": False},
-                                         lambda r, e=ep: self._on_leg(e, r))
+        ep.goto_id = self.goto.send_goal(
+            {"goal": goal, "tolerance": LEG_TOLERANCE, "require_localized": False},
+            lambda r, e=ep: self._on_leg(e, r),
+        )
 
     def _on_leg(self, ep: Episode, res: ActionResult) -> None:
         if ep is not self.episode:
@@ -231,7 +270,9 @@ class ActiveLocalization(Module):
             self._next_leg()
             return
         if res.reason in ("server-lost", "unavailable", "module-down") or res.reason.startswith("rejected"):
-            self._finish("failed", "module-down", module=(res.data or {}).get("module", "colli"), detail=res.reason)
+            self._finish(
+                "failed", "module-down", module=(res.data or {}).get("module", "colli"), detail=res.reason
+            )
             return
         log.info("leg ended %s (%s): deciding again from here", res.status, res.reason)
         ep.legs = []  # blocked or unreachable under the believed pose: what was seen still counts
@@ -244,5 +285,9 @@ class ActiveLocalization(Module):
 
     def info(self) -> dict[str, Any]:
         ep = self.episode
-        return {"active": ep is not None, "step": ep.step if ep else None, "outcomes": dict(self.outcomes),
-                "doors_known": len(self.doors)}
+        return {
+            "active": ep is not None,
+            "step": ep.step if ep else None,
+            "outcomes": dict(self.outcomes),
+            "doors_known": len(self.doors),
+        }

@@ -20,8 +20,8 @@ of moves, or when no move is expected to help. Plain numpy; no middleware.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 from scipy import ndimage
@@ -29,7 +29,6 @@ from scipy import ndimage
 from maps import b21
 from maps.raycast import Segments, cast
 from maps.satd import LASER_HEIGHT, SatdMap
-
 
 LEAVE = 0.15  # m around the start of a move that the safety check leaves out
 
@@ -101,14 +100,20 @@ def localized(ambiguity: int, accuracy: float, threshold: float) -> bool:
 class ActiveLocalizer:
     """Picks relative moves that disambiguate the position belief, a bounded number of times."""
 
-    def __init__(self, satd: SatdMap, params: ActiveParams = ActiveParams(), resolution: float = 0.05) -> None:
+    def __init__(
+        self, satd: SatdMap, params: ActiveParams = ActiveParams(), resolution: float = 0.05
+    ) -> None:
         self.satd = satd
         self.p = params
         self.resolution = resolution
         self.origin = (satd.bounds[0], satd.bounds[1])
         static = np.zeros_like(satd.occupancy_grid(LASER_HEIGHT, resolution))
-        heights = {float(h) for h in np.arange(0.05, params.robot_height, 0.05)}  # plus the boxes' own extents:
-        heights |= {z for b in satd.boxes() for z in (b.z0, b.z1) if 0.0 < z < params.robot_height}  # desk tops fall between samples
+        heights = {
+            float(h) for h in np.arange(0.05, params.robot_height, 0.05)
+        }  # plus the boxes' own extents:
+        heights |= {
+            z for b in satd.boxes() for z in (b.z0, b.z1) if 0.0 < z < params.robot_height
+        }  # desk tops fall between samples
         for h in sorted(heights):
             static |= satd.occupancy_grid(float(h), resolution)
         self._static_grid = static
@@ -121,10 +126,14 @@ class ActiveLocalizer:
     def set_door_angles(self, angles: Mapping[str, float]) -> None:
         """Doors believed at these angles block moves and appear in predicted scans; others count as open."""
         doors = {k: float(v) for k, v in angles.items() if k in self.satd.doors}
-        occ = self._static_grid | self.satd.occupancy_grid(-1.0, self.resolution, doors)  # doors only: no box below z=0
+        occ = self._static_grid | self.satd.occupancy_grid(
+            -1.0, self.resolution, doors
+        )  # doors only: no box below z=0
         self._free = ndimage.distance_transform_edt(~occ) * self.resolution > b21.RADIUS + self.p.margin
         leaves = [(*self.satd.doors[n].hinge, *self.satd.doors[n].leaf_end(a)) for n, a in doors.items()]
-        self._segs = self._static_segs + (Segments.from_lines(leaves, label=-2) if leaves else Segments.empty())
+        self._segs = self._static_segs + (
+            Segments.from_lines(leaves, label=-2) if leaves else Segments.empty()
+        )
 
     def reset(self) -> None:
         """Start a new active localization episode (the step bound counts per episode)."""

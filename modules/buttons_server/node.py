@@ -68,7 +68,9 @@ class ButtonsServer(Module):
         if since is not None:
             if isinstance(since, bool) or not isinstance(since, (int, float)):
                 raise ValueError(f"since must be a sim time in seconds, not {since!r}")
-            made = next(((t, c) for t, c in self.history if t > since and (not colours or c in colours)), None)
+            made = next(
+                ((t, c) for t, c in self.history if t > since and (not colours or c in colours)), None
+            )
             if made is not None:
                 handle.succeed(colour=made[1], t=made[0])
                 return

@@ -46,7 +46,9 @@ class CameraServer(Module):
                 image["id"] = self.store.add(image)
                 pending.resolve(image)
 
-        self.bus.call_async(keys.HW_CAMERA_GRAB, {"width": width, "height": height, "colour": colour}, on_image, timeout=2.0)
+        self.bus.call_async(
+            keys.HW_CAMERA_GRAB, {"width": width, "height": height, "colour": colour}, on_image, timeout=2.0
+        )
         return pending
 
     def info(self) -> dict[str, Any]:

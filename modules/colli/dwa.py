@@ -26,13 +26,15 @@ Plain numpy; no middleware.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol, Sequence
+from typing import Protocol
 
 import numpy as np
 
 from maps import b21
-from modules.colli.travel_modes import TravelMode, mode as get_mode
+from modules.colli.travel_modes import TravelMode
+from modules.colli.travel_modes import mode as get_mode
 
 
 class NavigationFunction(Protocol):
@@ -46,7 +48,8 @@ class NavigationFunction(Protocol):
 @dataclass(frozen=True)
 class DwaParams:
     dt: float = 0.1  # s: control cycle
-    latency: float = 0.0  # s from sensing to the next command taking effect: the robot drives on that long before it brakes
+    # s from sensing to the next command taking effect: the robot drives on that long before it brakes
+    latency: float = 0.0
     horizon: float = 2.0  # s: arcs are checked this far ahead
     step: float = 0.1  # s: arc sampling
     lookahead: float = 1.0  # s: progress and heading are judged where the arc is after this
@@ -67,8 +70,13 @@ class DwaInfo:
     emergency: bool  # nothing admissible: braking as hard as allowed
 
 
-def laser_points(pose: Sequence[float], ranges: np.ndarray, angles: np.ndarray, max_range: float = b21.LASER_RANGE,
-                 isolated: float = 0.15) -> np.ndarray:
+def laser_points(
+    pose: Sequence[float],
+    ranges: np.ndarray,
+    angles: np.ndarray,
+    max_range: float = b21.LASER_RANGE,
+    isolated: float = 0.15,
+) -> np.ndarray:
     """World (x, y) of the laser end points that hit something, (N, 2).
 
     A reading whose end point lies farther than `isolated` from both neighbouring beams' end
@@ -84,8 +92,14 @@ def laser_points(pose: Sequence[float], ranges: np.ndarray, angles: np.ndarray, 
     return np.c_[x[keep], y[keep]]
 
 
-def sonar_points(pose: Sequence[float], ranges: np.ndarray, angles: np.ndarray, cone: float = b21.SONAR_CONE,
-                 max_range: float = b21.SONAR_RANGE, per_cone: int = 5) -> np.ndarray:
+def sonar_points(
+    pose: Sequence[float],
+    ranges: np.ndarray,
+    angles: np.ndarray,
+    cone: float = b21.SONAR_CONE,
+    max_range: float = b21.SONAR_RANGE,
+    per_cone: int = 5,
+) -> np.ndarray:
     """World (x, y) of sonar echoes, spread across each cone: a sonar only knows that something
     lies at that range somewhere within its cone, so the whole arc counts as an obstacle."""
     r = np.asarray(ranges, dtype=float)
@@ -114,12 +128,21 @@ class Dwa:
         if w_lo > w_hi:  # turning faster than the mode allows (after a mode change): slow down
             w_lo = w_hi = w0 - math.copysign(min(abs(w0) - m.max_turn, p.turn_accel * p.dt), w0)
         vs = np.unique(np.linspace(v_lo, v_hi, p.v_samples))
-        ws = np.unique(np.r_[np.linspace(w_lo, w_hi, p.w_samples), np.clip(0.0, w_lo, w_hi)])  # straight if possible
+        ws = np.unique(
+            np.r_[np.linspace(w_lo, w_hi, p.w_samples), np.clip(0.0, w_lo, w_hi)]
+        )  # straight if possible
         return vs, ws
 
-    def choose(self, pose: Sequence[float], vel: tuple[float, float], laser_xy: np.ndarray, navfn: NavigationFunction,
-               mode: str | TravelMode, sonar_xy: np.ndarray | None = None,
-               goal: tuple[float, float] | None = None) -> tuple[float, float, DwaInfo]:
+    def choose(
+        self,
+        pose: Sequence[float],
+        vel: tuple[float, float],
+        laser_xy: np.ndarray,
+        navfn: NavigationFunction,
+        mode: str | TravelMode,
+        sonar_xy: np.ndarray | None = None,
+        goal: tuple[float, float] | None = None,
+    ) -> tuple[float, float, DwaInfo]:
         """The best admissible (v, w) for this cycle; obstacles in world coordinates.
 
         `goal` (the final destination) caps the speed so that the robot can stop on it.
@@ -135,18 +158,26 @@ class Dwa:
         xs, ys, ths = _arcs(x0, y0, th0, V, W, self.times)  # (C, K)
 
         reach = m.max_speed * p.horizon + p.radius + m.security + 0.5
-        near = obstacles[np.hypot(obstacles[:, 0] - x0, obstacles[:, 1] - y0) < reach] if len(obstacles) else obstacles
+        near = (
+            obstacles[np.hypot(obstacles[:, 0] - x0, obstacles[:, 1] - y0) < reach]
+            if len(obstacles)
+            else obstacles
+        )
         now = float(np.min(np.hypot(near[:, 0] - x0, near[:, 1] - y0))) - p.radius if len(near) else math.inf
         # Already closer than the mode's security (or touching, now <= 0): never get closer still,
         # but arcs that keep or grow the distance stay admissible, so a robot wedged against a
         # jamb can turn and drive away instead of standing there blocked.
         margin = p.radius + (min(m.security, now) if now > 0.0 else now)
         if len(near):
-            d = np.hypot(xs[:, :, None] - near[None, None, :, 0], ys[:, :, None] - near[None, None, :, 1]).min(axis=2)
+            d = np.hypot(
+                xs[:, :, None] - near[None, None, :, 0], ys[:, :, None] - near[None, None, :, 1]
+            ).min(axis=2)
         else:
             d = np.full(xs.shape, math.inf)
         hit = d < margin
-        first = np.where(hit.any(axis=1), hit.argmax(axis=1), len(self.times))  # index of the first colliding step
+        first = np.where(
+            hit.any(axis=1), hit.argmax(axis=1), len(self.times)
+        )  # index of the first colliding step
         t_free = np.where(first > 0, self.times[np.maximum(first - 1, 0)], 0.0)
         t_free = np.where(first == len(self.times), p.horizon, t_free)
         free = V * t_free
@@ -164,21 +195,33 @@ class Dwa:
         ex = np.where(first == 0, x0, ex)
         ey = np.where(first == 0, y0, ey)
         v_here = float(np.asarray(navfn.value_at(x0, y0)))
-        progress = np.clip((v_here - np.asarray(navfn.value_at(ex, ey))) / (m.max_speed * p.lookahead), -1.0, 1.0)
+        progress = np.clip(
+            (v_here - np.asarray(navfn.value_at(ex, ey))) / (m.max_speed * p.lookahead), -1.0, 1.0
+        )
         dx, dy = navfn.descent(ex, ey)
         heading = 0.5 * (1.0 + np.cos(eth) * dx + np.sin(eth) * dy)
         clearance = np.clip((d.min(axis=1) - p.radius) / m.clearance_cap, 0.0, 1.0)
         velocity = V / max(m.max_speed, 1e-9)
-        score = m.progress_weight * progress + m.heading_weight * heading + m.clearance_weight * clearance \
+        score = (
+            m.progress_weight * progress
+            + m.heading_weight * heading
+            + m.clearance_weight * clearance
             + m.velocity_weight * velocity
+        )
         if not admissible.any():  # brake as hard as allowed, keep turning towards the policy
             i = int(np.argmax(np.where(V == V.min(), heading, -np.inf)))
             return float(V[i]), float(W[i]), DwaInfo(0, 0.0, now, float(score[i]), True)
         score = np.where(admissible, score, -np.inf)
         i = int(np.argmax(score))
-        return float(V[i]), float(W[i]), DwaInfo(int(admissible.sum()), float(free[i]), now, float(score[i]), False)
+        return (
+            float(V[i]),
+            float(W[i]),
+            DwaInfo(int(admissible.sum()), float(free[i]), now, float(score[i]), False),
+        )
 
-    def turn_to(self, pose: Sequence[float], vel: tuple[float, float], heading: float, mode: str | TravelMode) -> tuple[float, float]:
+    def turn_to(
+        self, pose: Sequence[float], vel: tuple[float, float], heading: float, mode: str | TravelMode
+    ) -> tuple[float, float]:
         """Stop and rotate in place towards `heading` (the destination's orientation).
 
         The error is taken where the robot will be when this command takes effect (`latency` s
@@ -194,7 +237,9 @@ class Dwa:
         return v, w
 
 
-def _arcs(x0: float, y0: float, th0: float, v: np.ndarray, w: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _arcs(
+    x0: float, y0: float, th0: float, v: np.ndarray, w: np.ndarray, t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Poses along the circular arcs of (v, w) at times t: (C, K) arrays x, y, theta."""
     v, w, t = v[:, None], w[:, None], t[None, :]
     th = th0 + w * t
@@ -240,7 +285,9 @@ class GotoStatus:
 class GotoTracker:
     """Success, progress and failure of one ROBOT-GOTO along a chain of navigation functions."""
 
-    def __init__(self, stages: Sequence[GotoStage], heading: float | None = None, params: GotoParams = GotoParams()) -> None:
+    def __init__(
+        self, stages: Sequence[GotoStage], heading: float | None = None, params: GotoParams = GotoParams()
+    ) -> None:
         self.stages = list(stages)
         self.heading = heading
         self.p = params
@@ -258,7 +305,9 @@ class GotoTracker:
     def status(self) -> GotoStatus:
         return self._status
 
-    def update(self, t: float, pose: Sequence[float], bumper: bool = False, turn_rate: float = 0.0) -> GotoStatus:
+    def update(
+        self, t: float, pose: Sequence[float], bumper: bool = False, turn_rate: float = 0.0
+    ) -> GotoStatus:
         """`turn_rate`: the robot's rate of turn (rad/s; the caller passes the larger of the
         commanded and the measured one). The heading counts as reached
         only once the final turn has settled (below `settled_turn_rate`): while the robot turns
@@ -279,8 +328,14 @@ class GotoTracker:
         last = self.stage == len(self.stages) - 1
         gx, gy = nf.goal_xy
         if last and math.hypot(gx - x, gy - y) <= self.p.tolerance:
-            err = abs((self.heading - th + math.pi) % (2 * math.pi) - math.pi) if self.heading is not None else 0.0
-            if err <= self.p.heading_tolerance and (self.heading is None or abs(turn_rate) <= self.p.settled_turn_rate):
+            err = (
+                abs((self.heading - th + math.pi) % (2 * math.pi) - math.pi)
+                if self.heading is not None
+                else 0.0
+            )
+            if err <= self.p.heading_tolerance and (
+                self.heading is None or abs(turn_rate) <= self.p.settled_turn_rate
+            ):
                 return self._finish("succeeded", None)
             self._status = GotoStatus("aligning", remaining, None, self.stage)
             self._best_t = t  # turning in place is progress of its own

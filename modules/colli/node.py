@@ -83,8 +83,6 @@ APPROACH_DECEL = 0.45  # m/s^2 planned when slowing down for a doorway (3/4 of t
 BEAMS = 360
 
 
-
-
 def hidden_obstacles(satd: SatdMap, body_height: float = 1.2, spacing: float = 0.05) -> np.ndarray:
     """Outline points (N, 2) of the map's obstacles the laser passes under but the body hits.
 
@@ -98,8 +96,12 @@ def hidden_obstacles(satd: SatdMap, body_height: float = 1.2, spacing: float = 0
             n_x = max(2, int(math.ceil((b.x1 - b.x0) / spacing)) + 1)
             n_y = max(2, int(math.ceil((b.y1 - b.y0) / spacing)) + 1)
             xs, ys = np.linspace(b.x0, b.x1, n_x), np.linspace(b.y0, b.y1, n_y)
-            pts += [np.c_[xs, np.full(n_x, b.y0)], np.c_[xs, np.full(n_x, b.y1)],
-                    np.c_[np.full(n_y, b.x0), ys], np.c_[np.full(n_y, b.x1), ys]]
+            pts += [
+                np.c_[xs, np.full(n_x, b.y0)],
+                np.c_[xs, np.full(n_x, b.y1)],
+                np.c_[np.full(n_y, b.x0), ys],
+                np.c_[np.full(n_y, b.x1), ys],
+            ]
     return np.vstack(pts) if pts else np.zeros((0, 2))
 
 
@@ -134,10 +136,12 @@ class Colli(Module):
 
     NAME = "colli"
     PARAMS = {
-        "map": "a-wing", "travel_mode": "auto",
+        "map": "a-wing",
+        "travel_mode": "auto",
         "lost_grace": 2.0,  # sim s lost (see lost_accuracy) before a goto fails with localization-lost
         "lost_accuracy": 1.0,  # m: a single maximum wider than this counts as lost (0.5..1 m: drive on)
-        "pose_timeout": 3.0, "scan_timeout": 2.0,  # sim s without input before module-down
+        "pose_timeout": 3.0,
+        "scan_timeout": 2.0,  # sim s without input before module-down
         "plan_timeout": 5.0,  # wall s for the planner to answer
         "feedback_period": 0.5,  # sim s between feedback messages (and on every change)
         "sonar_age": 0.6,  # sim s: older sonar readings are not used
@@ -209,7 +213,11 @@ class Colli(Module):
     def _on_goal(self, handle: GoalHandle) -> None:
         args = handle.args
         goal = args.get("goal")
-        if not isinstance(goal, (list, tuple)) or len(goal) not in (2, 3) or not all(_finite(v) for v in goal[:2]):
+        if (
+            not isinstance(goal, (list, tuple))
+            or len(goal) not in (2, 3)
+            or not all(_finite(v) for v in goal[:2])
+        ):
             raise ValueError("goal must be [x, y] or [x, y, theta|null] with finite numbers")
         heading = goal[2] if len(goal) == 3 else None
         if heading is not None and not _finite(heading):
@@ -234,11 +242,25 @@ class Colli(Module):
             old.handle.cancelled()
             self.outcomes["preempted"] += 1
         t = self.clock.now()
-        self.goal = Goto(handle, (float(goal[0]), float(goal[1])), None if heading is None else wrap(float(heading)), via,
-                         float(tol), bool(args.get("require_localized", True)), t, bumper_armed=not self.bumper)
+        self.goal = Goto(
+            handle,
+            (float(goal[0]), float(goal[1])),
+            None if heading is None else wrap(float(heading)),
+            via,
+            float(tol),
+            bool(args.get("require_localized", True)),
+            t,
+            bumper_armed=not self.bumper,
+        )
         if self._watch is None:
             self._watch = self.loop.call_every(0.25, self._watchdog)
-        log.info("goto (%.2f, %.2f%s) via %s", goal[0], goal[1], "" if heading is None else f", {math.degrees(heading):.0f} deg", via)
+        log.info(
+            "goto (%.2f, %.2f%s) via %s",
+            goal[0],
+            goal[1],
+            "" if heading is None else f", {math.degrees(heading):.0f} deg",
+            via,
+        )
         self.loop.post(lambda g=self.goal: self._start(g))  # after the acceptance went out
 
     def _start(self, g: Goto) -> None:
@@ -274,8 +296,17 @@ class Colli(Module):
             g.handle.fail(reason, **data)
             if reason in ("bumper", "blocked"):
                 for step in self.blackbox:
-                    log.info("  step %s", " ".join(f"{v:.3f}" if isinstance(v, float) else
-                                                   str(tuple(round(x, 3) for x in v)) if isinstance(v, tuple) else str(v) for v in step))
+                    log.info(
+                        "  step %s",
+                        " ".join(
+                            f"{v:.3f}"
+                            if isinstance(v, float)
+                            else str(tuple(round(x, 3) for x in v))
+                            if isinstance(v, tuple)
+                            else str(v)
+                            for v in step
+                        ),
+                    )
         self.blackbox.clear()
         log.info("goto %s%s %s", outcome, f" ({reason})" if reason else "", data or "")
 
@@ -297,17 +328,28 @@ class Colli(Module):
         g.request = rid
         passed = g.passed + (g.tracker.stage if g.tracker is not None else 0)  # via-points behind the robot
         via = g.via[passed:]
-        args = {"start": [pose[0], pose[1]], "goal": [g.goal[0], g.goal[1], g.heading], "via": [list(v) for v in via], "values": True}
-        self.bus.call_async(PLAN, args, lambda r: self._on_plan(g, rid, passed, r), timeout=float(self.params["plan_timeout"]))
+        args = {
+            "start": [pose[0], pose[1]],
+            "goal": [g.goal[0], g.goal[1], g.heading],
+            "via": [list(v) for v in via],
+            "values": True,
+        }
+        self.bus.call_async(
+            PLAN, args, lambda r: self._on_plan(g, rid, passed, r), timeout=float(self.params["plan_timeout"])
+        )
 
     def _on_plan(self, g: Goto, rid: int, passed: int, reply: Any) -> None:
         if g is not self.goal or g.request != rid:
             return  # an answer for a goal or a request that is over
         g.request = 0
         if reply is None:
-            if "planner" in self.alive and g.plan_timeouts < PLAN_RETRIES:  # alive but slow (a loaded machine): ask again
+            if (
+                "planner" in self.alive and g.plan_timeouts < PLAN_RETRIES
+            ):  # alive but slow (a loaded machine): ask again
                 g.plan_timeouts += 1
-                log.info("the planner did not answer within %.1f s: asking again", self.params["plan_timeout"])
+                log.info(
+                    "the planner did not answer within %.1f s: asking again", self.params["plan_timeout"]
+                )
                 self._request_plan()
                 return
             self._finish("failed", "module-down", module="planner")
@@ -335,11 +377,18 @@ class Colli(Module):
         log.info("plan: cost %.1f, %d stage(s)", data.get("cost") or 0.0, len(stages))
 
     def _route_doors(self, path: list[Any]) -> set[str]:
-        pts = np.asarray([p[:2] for p in path if isinstance(p, (list, tuple)) and len(p) >= 2], dtype=float).reshape(-1, 2)
+        pts = np.asarray(
+            [p[:2] for p in path if isinstance(p, (list, tuple)) and len(p) >= 2], dtype=float
+        ).reshape(-1, 2)
         out = set()
         for name, door in self.satd.doors.items():
             r = door.doorway
-            inside = (pts[:, 0] >= r.x0) & (pts[:, 0] <= r.x1) & (pts[:, 1] >= r.y0 - 0.3) & (pts[:, 1] <= r.y1 + 0.3)
+            inside = (
+                (pts[:, 0] >= r.x0)
+                & (pts[:, 0] <= r.x1)
+                & (pts[:, 1] >= r.y0 - 0.3)
+                & (pts[:, 1] <= r.y1 + 0.3)
+            )
             if inside.any():
                 out.add(name)
         return out
@@ -388,7 +437,12 @@ class Colli(Module):
     def _on_scan(self, msg: LaserScan, _key: str) -> None:
         try:
             ranges = floats(msg.ranges).astype(float)
-            if ranges.shape[0] != BEAMS or len(msg.odom) != 3 or not (0 < msg.increment < 0.1) or not (0 < msg.range_max <= 100):
+            if (
+                ranges.shape[0] != BEAMS
+                or len(msg.odom) != 3
+                or not (0 < msg.increment < 0.1)
+                or not (0 < msg.range_max <= 100)
+            ):
                 raise ValueError(f"expected {BEAMS} beams with a sane geometry")
         except ValueError as exc:
             self.bus.count_malformed(SCAN, exc)
@@ -440,11 +494,17 @@ class Colli(Module):
         if g is None:
             return
         now = self.clock.now()
-        last = self.last_scan_t if self.last_scan_t is not None and self.last_scan_t >= g.started - 1.0 else g.started
+        last = (
+            self.last_scan_t
+            if self.last_scan_t is not None and self.last_scan_t >= g.started - 1.0
+            else g.started
+        )
         if now - last > self.params["scan_timeout"]:
             self._finish("failed", "module-down", module="laser_server")
 
-    def _control(self, t: float, ranges: np.ndarray, angles: np.ndarray, odom: tuple[float, float, float]) -> None:
+    def _control(
+        self, t: float, ranges: np.ndarray, angles: np.ndarray, odom: tuple[float, float, float]
+    ) -> None:
         g = self.goal
         assert g is not None
         self.steps += 1
@@ -485,7 +545,9 @@ class Colli(Module):
             g.bumper_armed = True
         vel = self._velocity()
         measured = self.odom.w if self.odom is not None else 0.0
-        status = g.tracker.update(t, pose, bumped, turn_rate=max(abs(vel[1]), abs(measured)))  # commanded and odometry's
+        status = g.tracker.update(
+            t, pose, bumped, turn_rate=max(abs(vel[1]), abs(measured))
+        )  # commanded and odometry's
         if status.phase == "succeeded":
             self._finish("succeeded", x=pose[0], y=pose[1], theta=pose[2])
             return
@@ -498,25 +560,47 @@ class Colli(Module):
             v, w = self.dwa.turn_to(pose, vel, g.heading, tmode)
         else:
             lx = laser_points(pose_scan, ranges, angles)
-            near = self.hidden[np.abs(self.hidden[:, 0] - pose[0]) + np.abs(self.hidden[:, 1] - pose[1]) < 4.0]
+            near = self.hidden[
+                np.abs(self.hidden[:, 0] - pose[0]) + np.abs(self.hidden[:, 1] - pose[1]) < 4.0
+            ]
             if len(near):
                 lx = np.vstack([lx, near])
             sx = None
-            if MODES[mode].use_sonar and self.sonar is not None and t - self.sonar[0] <= self.params["sonar_age"]:
+            if (
+                MODES[mode].use_sonar
+                and self.sonar is not None
+                and t - self.sonar[0] <= self.params["sonar_age"]
+            ):
                 sp = self._pose_for(self.sonar[3])
                 if sp is not None:
                     sx = sonar_points(sp, self.sonar[1], self.sonar[2])
             last = g.tracker.stage == len(g.tracker.stages) - 1
-            v, w, info = self.dwa.choose(pose, vel, lx, g.tracker.navfn, tmode, sx, goal=g.goal if last else None)
-            self.blackbox.append((t, pose, pose_scan, vel, (v, w), mode, info.admissible, round(info.free_distance, 2),
-                                  round(info.clearance, 2), info.emergency, g.tracker.stage))
+            v, w, info = self.dwa.choose(
+                pose, vel, lx, g.tracker.navfn, tmode, sx, goal=g.goal if last else None
+            )
+            self.blackbox.append(
+                (
+                    t,
+                    pose,
+                    pose_scan,
+                    vel,
+                    (v, w),
+                    mode,
+                    info.admissible,
+                    round(info.free_distance, 2),
+                    round(info.clearance, 2),
+                    info.emergency,
+                    g.tracker.stage,
+                )
+            )
         self.bus.publish(CMD_VEL, Velocity(v, w))
         self.cmd, self.cmd_t = (v, w), t
         key = (status.remaining, status.phase, mode)
         if key != g.feedback_key or t - g.feedback_t >= self.params["feedback_period"]:
             g.feedback_key, g.feedback_t = key, t
-            g.handle.feedback(remaining=status.remaining, phase=status.phase, mode=mode,
-                              x=pose[0], y=pose[1], theta=pose[2])
+            g.handle.feedback(
+                remaining=status.remaining, phase=status.phase, mode=mode, x=pose[0], y=pose[1], theta=pose[2]
+            )
 
     def _mode(self, g: Goto, pose: tuple[float, float, float], lost: bool = False) -> tuple[str, TravelMode]:
         """The travel mode here (and its parameters, the speed capped ahead of a doorway).
@@ -541,12 +625,21 @@ class Colli(Module):
         else:
             name = mode_for_position(self.satd, x, y, DOORWAY_RADIUS)
             if name == "doorway":
-                door = min(self.satd.doors.values(), key=lambda d: math.hypot(x - d.centre[0], y - d.centre[1]))
+                door = min(
+                    self.satd.doors.values(), key=lambda d: math.hypot(x - d.centre[0], y - d.centre[1])
+                )
                 if door.name not in g.route_doors:
                     region = self.satd.region_at(x, y)
-                    name = "hallway" if region is not None and region.kind in ("hallway", "doorway") else "office"
+                    name = (
+                        "hallway"
+                        if region is not None and region.kind in ("hallway", "doorway")
+                        else "office"
+                    )
         mode = MODES[name]
-        ahead = [math.hypot(x - self.satd.doors[d].centre[0], y - self.satd.doors[d].centre[1]) for d in g.route_doors]
+        ahead = [
+            math.hypot(x - self.satd.doors[d].centre[0], y - self.satd.doors[d].centre[1])
+            for d in g.route_doors
+        ]
         if ahead and name != "doorway":
             d = min(ahead)
             door_speed = MODES["doorway"].max_speed
@@ -570,10 +663,13 @@ class Colli(Module):
     def info(self) -> dict[str, Any]:
         g = self.goal
         return {
-            "travel_mode": self.travel_mode, "mode": self.mode_now, "active": g is not None,
+            "travel_mode": self.travel_mode,
+            "mode": self.mode_now,
+            "active": g is not None,
             "goal": None if g is None else [g.goal[0], g.goal[1], g.heading],
             "remaining": None if g is None or g.tracker is None else g.tracker.status.remaining,
-            "outcomes": dict(self.outcomes), "steps": self.steps,
+            "outcomes": dict(self.outcomes),
+            "steps": self.steps,
             "step_ms": round(1e3 * float(np.mean(self.step_costs)), 2) if self.step_costs else None,
             "sim_lag": round(self.sim_lag, 3),
         }

@@ -24,8 +24,15 @@ class StageError(ValueError):
 
 
 class GridNavFn:
-    def __init__(self, values: np.ndarray, target: np.ndarray, origin: tuple[float, float], resolution: float,
-                 goal: tuple[float, float], radius: float = 0.0) -> None:
+    def __init__(
+        self,
+        values: np.ndarray,
+        target: np.ndarray,
+        origin: tuple[float, float],
+        resolution: float,
+        goal: tuple[float, float],
+        radius: float = 0.0,
+    ) -> None:
         self.values = values
         self.target = target
         self.origin = origin
@@ -38,11 +45,15 @@ class GridNavFn:
             self.ext = values[ri, ci] + SLOPE * dist * resolution
         else:
             self.ext = np.full(values.shape, np.inf)
-        gy, gx = np.gradient(self.ext, resolution) if finite.any() else (np.zeros(values.shape), np.zeros(values.shape))
+        gy, gx = (
+            np.gradient(self.ext, resolution)
+            if finite.any()
+            else (np.zeros(values.shape), np.zeros(values.shape))
+        )
         self._gx, self._gy = gx, gy
 
     @classmethod
-    def from_stage(cls, st: dict[str, Any]) -> "GridNavFn":
+    def from_stage(cls, st: dict[str, Any]) -> GridNavFn:
         try:
             rows, cols, res = int(st["rows"]), int(st["cols"]), float(st["resolution"])
             origin = (float(st["origin"][0]), float(st["origin"][1]))
@@ -51,10 +62,20 @@ class GridNavFn:
             bits = np.unpackbits(np.frombuffer(st["target"], dtype=np.uint8))
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise StageError(f"bad stage: {exc}") from None
-        if not (0 < rows <= 5000 and 0 < cols <= 5000 and 0 < res <= 1.0) or values.size != rows * cols or bits.size < rows * cols:
+        if (
+            not (0 < rows <= 5000 and 0 < cols <= 5000 and 0 < res <= 1.0)
+            or values.size != rows * cols
+            or bits.size < rows * cols
+        ):
             raise StageError("stage grid sizes do not match")
-        return cls(values.reshape(rows, cols), bits[: rows * cols].reshape(rows, cols).astype(bool), origin, res, goal,
-                   float(st.get("radius", 0.0) or 0.0))
+        return cls(
+            values.reshape(rows, cols),
+            bits[: rows * cols].reshape(rows, cols).astype(bool),
+            origin,
+            res,
+            goal,
+            float(st.get("radius", 0.0) or 0.0),
+        )
 
     # ------------------------------------------------------------------ what the tracker needs
     @property
@@ -62,7 +83,10 @@ class GridNavFn:
         return self._goal
 
     def cell(self, x: float, y: float) -> tuple[int, int]:
-        return (int(math.floor((y - self.origin[1]) / self.resolution)), int(math.floor((x - self.origin[0]) / self.resolution)))
+        return (
+            int(math.floor((y - self.origin[1]) / self.resolution)),
+            int(math.floor((x - self.origin[0]) / self.resolution)),
+        )
 
     def inside(self, r: int, c: int) -> bool:
         return 0 <= r < self.values.shape[0] and 0 <= c < self.values.shape[1]
@@ -78,7 +102,7 @@ class GridNavFn:
     def reachable(self, x: float, y: float, radius: float = 0.0) -> bool:
         r, c = self.cell(x, y)
         k = int(math.ceil(radius / self.resolution))
-        window = self.values[max(r - k, 0):max(r + k + 1, 0), max(c - k, 0):max(c + k + 1, 0)]
+        window = self.values[max(r - k, 0) : max(r + k + 1, 0), max(c - k, 0) : max(c + k + 1, 0)]
         return bool(np.isfinite(window).any())
 
     # ------------------------------------------------------------------ what the dynamic window needs

@@ -53,7 +53,8 @@ class DoorEstimatorNode(Module):
         "map": "a-wing",
         "min_period": 0.4,  # sim s between looks while moving
         "idle_period": 2.0,  # sim s between looks while standing
-        "min_move": 0.2, "min_turn": math.radians(10.0),
+        "min_move": 0.2,
+        "min_turn": math.radians(10.0),
         "angle_report": math.radians(10.0),  # an angle change this large is published without a state change
     }
 
@@ -61,7 +62,9 @@ class DoorEstimatorNode(Module):
         self.satd = SatdMap.load(self.params["map"])
         # The localization is good to a few cm and a fraction of a degree: a 3 x 3 grid of pose
         # corrections (instead of 5 x 3) is enough, and cheaper by 40 %.
-        self.estimator = DoorEstimator(self.satd, DoorParams(heading_offsets_deg=(-1.0, 0.0, 1.0), lateral_offsets=(-0.03, 0.0, 0.03)))
+        self.estimator = DoorEstimator(
+            self.satd, DoorParams(heading_offsets_deg=(-1.0, 0.0, 1.0), lateral_offsets=(-0.03, 0.0, 0.03))
+        )
         self.registrations: dict[str, list[str] | str] = {}
         self.published: dict[str, DoorState] = {}
         self.scans: deque[tuple[float, np.ndarray, np.ndarray]] = deque(maxlen=30)
@@ -118,7 +121,10 @@ class DoorEstimatorNode(Module):
             return False
         (x0, y0, th0) = self.last_look[1]
         turned = abs((pose[2] - th0 + math.pi) % (2 * math.pi) - math.pi)
-        moved = math.hypot(pose[0] - x0, pose[1] - y0) >= self.params["min_move"] or turned >= self.params["min_turn"]
+        moved = (
+            math.hypot(pose[0] - x0, pose[1] - y0) >= self.params["min_move"]
+            or turned >= self.params["min_turn"]
+        )
         return moved or dt >= self.params["idle_period"]
 
     # ------------------------------------------------------------------ outputs
@@ -128,14 +134,31 @@ class DoorEstimatorNode(Module):
     def _report(self, u: DoorUpdate) -> None:
         if u.changed:
             self.changes += 1
-            log.info("door %s: %s -> %s (%.0f deg, p=%.2f)", u.door, u.previous, u.state, math.degrees(u.angle), u.confidence)
+            log.info(
+                "door %s: %s -> %s (%.0f deg, p=%.2f)",
+                u.door,
+                u.previous,
+                u.state,
+                math.degrees(u.angle),
+                u.confidence,
+            )
         if not self._wanted(u.door):
             return
         last = self.published.get(u.door)
-        confident = u.state == self.estimator.beliefs[u.door].reported and u.confidence >= self.estimator.p.confidence
-        if u.changed or last is None and confident or (
-                confident and last is not None and abs(u.angle - last.angle) > self.params["angle_report"]):
-            self._latch(DoorState(u.t, u.door, float(u.angle), u.state, float(u.confidence), bool(u.changed or last is None)))
+        confident = (
+            u.state == self.estimator.beliefs[u.door].reported and u.confidence >= self.estimator.p.confidence
+        )
+        if (
+            u.changed
+            or last is None
+            and confident
+            or (confident and last is not None and abs(u.angle - last.angle) > self.params["angle_report"])
+        ):
+            self._latch(
+                DoorState(
+                    u.t, u.door, float(u.angle), u.state, float(u.confidence), bool(u.changed or last is None)
+                )
+            )
             self._publish_config()
 
     def _latch(self, st: DoorState) -> None:
@@ -147,7 +170,11 @@ class DoorEstimatorNode(Module):
         probs = self.estimator.state_probabilities(door)
         if b.reported is None:
             return {"angle": float(self.estimator.angle(door)), "state": "unknown", "confidence": 0.0}
-        return {"angle": float(self.estimator.angle(door)), "state": b.reported, "confidence": round(probs[b.reported], 4)}
+        return {
+            "angle": float(self.estimator.angle(door)),
+            "state": b.reported,
+            "confidence": round(probs[b.reported], 4),
+        }
 
     # ------------------------------------------------------------------ services
     def _doors_arg(self, args: dict[str, Any]) -> list[str] | str:
@@ -213,13 +240,22 @@ class DoorEstimatorNode(Module):
         for name, b in self.estimator.beliefs.items():
             if b.reported is not None and self._wanted(name):
                 st = self._belief(name)
-                self._latch(DoorState(self.clock.now(), name, st["angle"], st["state"], st["confidence"], False))
-        log.info("restored %d registrations and %d door beliefs", len(self.registrations),
-                 sum(1 for b in self.estimator.beliefs.values() if b.reported is not None))
+                self._latch(
+                    DoorState(self.clock.now(), name, st["angle"], st["state"], st["confidence"], False)
+                )
+        log.info(
+            "restored %d registrations and %d door beliefs",
+            len(self.registrations),
+            sum(1 for b in self.estimator.beliefs.values() if b.reported is not None),
+        )
 
     def info(self) -> dict[str, Any]:
-        return {"registrations": {c: d if d == "all" else len(d) for c, d in self.registrations.items()},
-                "looks": self.looks, "changes": self.changes, "unmatched_poses": self.unmatched,
-                "look_ms": round(1e3 * float(np.mean(self.costs)), 2) if self.costs else None,
-                "sim_lag": round(self.sim_lag, 3),
-                "doors": {n: b.reported for n, b in self.estimator.beliefs.items() if b.reported is not None}}
+        return {
+            "registrations": {c: d if d == "all" else len(d) for c, d in self.registrations.items()},
+            "looks": self.looks,
+            "changes": self.changes,
+            "unmatched_poses": self.unmatched,
+            "look_ms": round(1e3 * float(np.mean(self.costs)), 2) if self.costs else None,
+            "sim_lag": round(self.sim_lag, 3),
+            "doors": {n: b.reported for n, b in self.estimator.beliefs.items() if b.reported is not None},
+        }

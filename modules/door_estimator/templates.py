@@ -37,7 +37,9 @@ from maps.satd import LASER_HEIGHT, Door, SatdMap
 @dataclass(frozen=True)
 class DoorParams:
     angle_step_deg: float = 5.0  # templates at 0, 5, ..., 90 degrees
-    max_distance: float = 5.0  # m to the doorway centre: a robot on the far side of the hallway is 4.2 m from A-120
+    max_distance: float = (
+        5.0  # m to the doorway centre: a robot on the far side of the hallway is 4.2 m from A-120
+    )
     min_beams: int = 5  # informative, unoccluded beams needed to update a door
     informative: float = 0.10  # m: a beam is informative when its templates differ by this much
     sigma: float = 0.08  # m: template range noise (laser noise + pose error)
@@ -86,9 +88,14 @@ class DoorEstimator:
         self._states = np.array([satd.door_state(float(a)) for a in self.angles])
         self._static = Segments.from_boxes([b for b in satd.boxes() if b.seen_at(LASER_HEIGHT)])
         self.beliefs = {name: DoorBelief(self.angles, np.full(n, 1.0 / n)) for name in satd.doors}
-        self._leaf_ends = {name: np.array([d.leaf_end(float(a)) for a in self.angles]) for name, d in satd.doors.items()}
-        # the lateral corrections move the origin: the scene is culled with this much more than the beams' wedge
-        self._cull_spread = math.atan2(max(map(abs, params.lateral_offsets), default=0.0), 0.5) + math.radians(2.0)
+        self._leaf_ends = {
+            name: np.array([d.leaf_end(float(a)) for a in self.angles]) for name, d in satd.doors.items()
+        }
+        # the lateral corrections move the origin: the scene is culled with this much more than the
+        # beams' wedge
+        self._cull_spread = math.atan2(
+            max(map(abs, params.lateral_offsets), default=0.0), 0.5
+        ) + math.radians(2.0)
 
     # ---------------------------------------------------------------- queries
     def belief(self, door: str) -> DoorBelief:
@@ -119,7 +126,9 @@ class DoorEstimator:
         return {name: self.angle(name) for name, b in self.beliefs.items() if b.reported is not None}
 
     # ---------------------------------------------------------------- update
-    def update(self, pose: tuple[float, float, float], ranges: np.ndarray, angles: np.ndarray, t: float) -> list[DoorUpdate]:
+    def update(
+        self, pose: tuple[float, float, float], ranges: np.ndarray, angles: np.ndarray, t: float
+    ) -> list[DoorUpdate]:
         """Fuse one scan (robot-frame beam angles) taken at estimated `pose`; updates doors in view only."""
         ranges = np.minimum(np.asarray(ranges, dtype=float), self.p.max_range)
         angles = np.asarray(angles, dtype=float)
@@ -151,8 +160,9 @@ class DoorEstimator:
             b.reported = state
         return DoorUpdate(name, self.angle(name), state, conf, changed, previous, used, t)
 
-    def _log_likelihood(self, door: Door, pose: tuple[float, float, float], ranges: np.ndarray,
-                        angles: np.ndarray) -> tuple[np.ndarray, int]:
+    def _log_likelihood(
+        self, door: Door, pose: tuple[float, float, float], ranges: np.ndarray, angles: np.ndarray
+    ) -> tuple[np.ndarray, int]:
         """Log-likelihood of the scan for every template angle, marginalised over pose corrections."""
         beams, wedge = self._beams_towards(door, pose, angles)
         if beams.size < self.p.min_beams:
@@ -161,13 +171,17 @@ class DoorEstimator:
         others = self._other_leaves(door.name)
         segs = (self._static + others).near(pose[0], pose[1], self.p.max_range)
         centre, lo, hi = wedge
-        segs = segs.in_wedge(pose[0], pose[1], centre, max(lo - self._cull_spread, -3.1), min(hi + self._cull_spread, 3.1))
+        segs = segs.in_wedge(
+            pose[0], pose[1], centre, max(lo - self._cull_spread, -3.1), min(hi + self._cull_spread, 3.1)
+        )
         lls, used_best = [], 0
         dths = np.radians(np.asarray(self.p.heading_offsets_deg, dtype=float))
         for dx in self.p.lateral_offsets:  # doorways lie in east-west walls: shift along x
             origin = (pose[0] + dx, pose[1])
             world = (angles[beams] + pose[2])[None, :] + dths[:, None]  # (n_headings, n_beams)
-            templates = self._templates(door, origin, world.ravel(), segs).reshape(self.angles.size, *world.shape)
+            templates = self._templates(door, origin, world.ravel(), segs).reshape(
+                self.angles.size, *world.shape
+            )
             ll, used = self._compare(z, templates)
             seen = used >= self.p.min_beams  # a correction that sees no door says nothing about it
             lls.extend(ll[seen])
@@ -176,7 +190,9 @@ class DoorEstimator:
             return np.zeros(self.angles.size), 0
         return logsumexp(np.array(lls), axis=0) - math.log(len(lls)), used_best
 
-    def _templates(self, door: Door, origin: tuple[float, float], world: np.ndarray, segs: Segments) -> np.ndarray:
+    def _templates(
+        self, door: Door, origin: tuple[float, float], world: np.ndarray, segs: Segments
+    ) -> np.ndarray:
         """Ideal ranges (n_angles, n_beams): the static scene with the leaf at each template angle.
 
         Every heading correction's beams go through one `cast` call: the Python overhead of a
@@ -201,8 +217,8 @@ class DoorEstimator:
         return np.where(hit, t, self.p.max_range)
 
     def _compare(self, z: np.ndarray, templates: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Log-likelihoods (n_headings, n_angles) of beams `z` given templates (n_angles, n_headings, n_beams),
-        and the number of beams each heading correction used."""
+        """Log-likelihoods (n_headings, n_angles) of beams `z` given templates
+        (n_angles, n_headings, n_beams), and the number of beams each heading correction used."""
         p = self.p
         lo, hi = templates.min(axis=0), templates.max(axis=0)  # (n_headings, n_beams)
         use = ((hi - lo) > p.informative) & ~(z[None, :] < lo - p.occluded)
@@ -213,14 +229,23 @@ class DoorEstimator:
         ll = terms.sum(axis=2).T * np.minimum(1.0, p.independent_beams / np.maximum(n, 1))[:, None]
         return ll, n
 
-    def _beams_towards(self, door: Door, pose: tuple[float, float, float],
-                       angles: np.ndarray) -> tuple[np.ndarray, tuple[float, float, float]]:
+    def _beams_towards(
+        self, door: Door, pose: tuple[float, float, float], angles: np.ndarray
+    ) -> tuple[np.ndarray, tuple[float, float, float]]:
         """Indices of beams whose direction falls within the angular span of the door's swept area,
         and that span as (centre bearing, lo, hi) with a margin for the pose corrections."""
         hx, hy = door.hinge
         reg = door.doorway
-        pts = np.array([(hx, hy), *self._leaf_ends[door.name][::3], (reg.x0, reg.y0), (reg.x1, reg.y0),
-                        (reg.x0, reg.y1), (reg.x1, reg.y1)])
+        pts = np.array(
+            [
+                (hx, hy),
+                *self._leaf_ends[door.name][::3],
+                (reg.x0, reg.y0),
+                (reg.x1, reg.y0),
+                (reg.x0, reg.y1),
+                (reg.x1, reg.y1),
+            ]
+        )
         bearings = np.arctan2(pts[:, 1] - pose[1], pts[:, 0] - pose[0])
         centre = math.atan2(door.centre[1] - pose[1], door.centre[0] - pose[0])
         rel = (bearings - centre + math.pi) % (2 * math.pi) - math.pi
@@ -231,7 +256,9 @@ class DoorEstimator:
 
     def _other_leaves(self, name: str) -> Segments:
         """The other doors' leaves at their best angle, for doors already known with confidence."""
-        lines = [(*d.hinge, *d.leaf_end(self.angle(n))) for n, d in self.satd.doors.items()
-                 if n != name and self.beliefs[n].reported is not None]
+        lines = [
+            (*d.hinge, *d.leaf_end(self.angle(n)))
+            for n, d in self.satd.doors.items()
+            if n != name and self.beliefs[n].reported is not None
+        ]
         return Segments.from_lines(lines, label=1) if lines else Segments.empty()
-

@@ -18,7 +18,24 @@ from html.parser import HTMLParser
 from typing import Any
 
 _CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f]")
-_BLOCK_TAGS = {"p", "div", "br", "li", "tr", "h1", "h2", "h3", "h4", "h5", "h6", "blockquote", "pre", "table", "ul", "ol"}
+_BLOCK_TAGS = {
+    "p",
+    "div",
+    "br",
+    "li",
+    "tr",
+    "h1",
+    "h2",
+    "h3",
+    "h4",
+    "h5",
+    "h6",
+    "blockquote",
+    "pre",
+    "table",
+    "ul",
+    "ol",
+}
 
 
 def decode_mail(raw: bytes, msg_id: str = "", delivered_at: float | None = None) -> dict[str, Any]:
@@ -29,8 +46,16 @@ def decode_mail(raw: bytes, msg_id: str = "", delivered_at: float | None = None)
         fields = _fields(msg, notes, delivered_at)
     except Exception as exc:  # noqa: BLE001 - any bytes must give a mail, not a crash
         notes.append(f"undecodable message: {type(exc).__name__}")
-        fields = {"sender": "", "sender_name": "", "to": "", "subject": "", "body": "", "message_id": "", "in_reply_to": "",
-                  **_date(None, delivered_at, notes)}
+        fields = {
+            "sender": "",
+            "sender_name": "",
+            "to": "",
+            "subject": "",
+            "body": "",
+            "message_id": "",
+            "in_reply_to": "",
+            **_date(None, delivered_at, notes),
+        }
     return {"id": msg_id, **fields, "notes": notes}
 
 
@@ -43,9 +68,13 @@ def _fields(msg: Message, notes: list[str], delivered_at: float | None) -> dict[
     refs = _header(msg, "References").split()
     in_reply_to = _header(msg, "In-Reply-To").strip() or (refs[-1] if refs else "")
     return {
-        "sender": sender.lower(), "sender_name": name, "to": _header(msg, "To"),
-        "subject": _header(msg, "Subject"), "body": _body(msg, notes),
-        "message_id": _header(msg, "Message-ID").strip(), "in_reply_to": in_reply_to,
+        "sender": sender.lower(),
+        "sender_name": name,
+        "to": _header(msg, "To"),
+        "subject": _header(msg, "Subject"),
+        "body": _body(msg, notes),
+        "message_id": _header(msg, "Message-ID").strip(),
+        "in_reply_to": in_reply_to,
         **_date(_header(msg, "Date") or None, delivered_at, notes),
     }
 

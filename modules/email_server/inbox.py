@@ -53,5 +53,7 @@ class Inbox:
 
     def newest(self) -> dict[str, Any] | None:
         """The last mail delivered to the robot, acknowledged or not."""
-        ids = sorted(self.maildir.new_ids() + self.maildir.cur_ids(), key=lambda i: (delivery_time(i) or 0.0, i))
+        ids = sorted(
+            self.maildir.new_ids() + self.maildir.cur_ids(), key=lambda i: (delivery_time(i) or 0.0, i)
+        )
         return self.get(ids[-1]) if ids else None

@@ -111,8 +111,14 @@ class EmailServer(Module):
         return {"mails": [Email(**m, t=self.clock.now()).__dict__ for m in mails]}
 
     def _send(self, args: dict[str, Any]) -> Deferred:
-        msg = compose(self.address, args["to"], args.get("subject", ""), args["body"], args.get("in_reply_to") or "",
-                      self.params["domain"])
+        msg = compose(
+            self.address,
+            args["to"],
+            args.get("subject", ""),
+            args["body"],
+            args.get("in_reply_to") or "",
+            self.params["domain"],
+        )
         reply = Deferred()
 
         def work() -> None:
@@ -130,7 +136,12 @@ class EmailServer(Module):
     def _sent(self, msg: Any, reply: Deferred) -> None:
         self.sent += 1
         body = msg.get_content()
-        self.bus.publish(SENT, MailSent(self.clock.now(), msg["To"], msg["Subject"], body, msg["Message-ID"], msg["In-Reply-To"] or ""))
+        self.bus.publish(
+            SENT,
+            MailSent(
+                self.clock.now(), msg["To"], msg["Subject"], body, msg["Message-ID"], msg["In-Reply-To"] or ""
+            ),
+        )
         reply.resolve({"message_id": msg["Message-ID"], "to": msg["To"]})
 
     def info(self) -> dict[str, Any]:

@@ -13,7 +13,9 @@ class SendError(RuntimeError):
     """The stub did not take the message (down, refused); the text says which and why."""
 
 
-def compose(sender: str, to: str, subject: str, body: str, in_reply_to: str = "", domain: str = "a-wing.local") -> EmailMessage:
+def compose(
+    sender: str, to: str, subject: str, body: str, in_reply_to: str = "", domain: str = "a-wing.local"
+) -> EmailMessage:
     """A mail from `sender`; `to` may be a bare person name ('michael' → michael@<domain>).
 
     Raises `ValueError` for arguments that cannot make a mail.
@@ -48,9 +50,13 @@ def send(msg: EmailMessage, host: str, port: int, timeout: float = 5.0) -> None:
         with smtplib.SMTP(host, port, timeout=timeout) as smtp:
             smtp.send_message(msg)
     except smtplib.SMTPRecipientsRefused as exc:
-        answers = "; ".join(f"{rcpt}: {code} {text.decode(errors='replace')}" for rcpt, (code, text) in exc.recipients.items())
+        answers = "; ".join(
+            f"{rcpt}: {code} {text.decode(errors='replace')}" for rcpt, (code, text) in exc.recipients.items()
+        )
         raise SendError(f"the mail stub refused the recipient ({answers})") from None
     except smtplib.SMTPResponseException as exc:
-        raise SendError(f"the mail stub refused the message: {exc.smtp_code} {exc.smtp_error.decode(errors='replace')}") from None
+        raise SendError(
+            f"the mail stub refused the message: {exc.smtp_code} {exc.smtp_error.decode(errors='replace')}"
+        ) from None
     except (OSError, smtplib.SMTPException) as exc:
         raise SendError(f"the mail stub on {host}:{port} is not reachable ({exc})") from None

@@ -45,7 +45,7 @@ class Hli(Module):
         procs = {p["name"]: p for p in self.supervisor.processes()}
         self.program_of: dict[str, str] = {}
         inproc = procs.get(INPROC_PROGRAM, {}).get("statename") == "RUNNING"
-        for name, p in procs.items():
+        for name, _p in procs.items():
             if name not in NOT_WATCHED and not (inproc and name in registry.MODULES):
                 self.program_of[name] = name
         if inproc:  # all hosted modules live and die with the one inproc process
@@ -72,8 +72,12 @@ class Hli(Module):
         if up and name in self.pending_restore:
             self.pending_restore.discard(name)
             self._restore(name)
-        elif up and name not in self.configs:  # a restarted HLI learns the configurations of the modules already up
-            self.bus.call_async(keys.data(name, "config"), {}, lambda r: self._fetched_config(name, r), timeout=2.0)
+        elif (
+            up and name not in self.configs
+        ):  # a restarted HLI learns the configurations of the modules already up
+            self.bus.call_async(
+                keys.data(name, "config"), {}, lambda r: self._fetched_config(name, r), timeout=2.0
+            )
         if before != self.watchdog.health[name].state:
             log.info("%s: %s -> %s", name, before, self.watchdog.health[name].state)
             self._publish()
@@ -102,7 +106,13 @@ class Hli(Module):
             if reply is None and attempt < RESTORE_TRIES and self.watchdog.health[name].state == "up":
                 self.loop.call_later(RESTORE_RETRY, lambda: self._restore(name, attempt + 1))
                 return
-            log.info("%s reconnected: %s", name, "restored" if reply and reply.ok else f"restore failed ({reply.error if reply else 'no reply'})")
+            log.info(
+                "%s reconnected: %s",
+                name,
+                "restored"
+                if reply and reply.ok
+                else f"restore failed ({reply.error if reply else 'no reply'})",
+            )
 
         self.bus.call_async(keys.srv(name, "restore"), {"config": config}, done)
 

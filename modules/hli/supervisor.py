@@ -25,7 +25,9 @@ class Supervisor:
 
     def call(self, method: str, *args: Any) -> Any:
         if not self.socket.exists():
-            raise SupervisorDown(f"supervisord is not running (no socket {self.socket.name} in the run directory)")
+            raise SupervisorDown(
+                f"supervisord is not running (no socket {self.socket.name} in the run directory)"
+            )
         try:
             return getattr(self.proxy.supervisor, method)(*args)
         except (OSError, xmlrpc.client.ProtocolError, http.client.HTTPException) as exc:

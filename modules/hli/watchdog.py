@@ -19,8 +19,12 @@ BACKOFF = (0.0, 0.5, 1.0, 2.0, 4.0)  # wall s before the n-th consecutive restar
 BUDGET = 6  # restarts per minute before a module is marked failed
 
 
-START_CHECK = 5.0  # wall s without a token after a restart before asking supervisord whether the process still runs
-START_LIMIT = 30.0  # wall s for a restarted, still running module to show its token before it is restarted again
+START_CHECK = (
+    5.0  # wall s without a token after a restart before asking supervisord whether the process still runs
+)
+START_LIMIT = (
+    30.0  # wall s for a restarted, still running module to show its token before it is restarted again
+)
 STABLE_AFTER = 10.0  # wall s up before the back-off is forgotten
 
 
@@ -43,9 +47,14 @@ class ModuleHealth:
     reason: str = ""
 
     def as_dict(self) -> dict[str, Any]:
-        return {"state": self.state, "alive": self.alive, "restarts": self.restarts,
-                "down_seconds": round(self.down_seconds, 3), "reason": self.reason,
-                "last_restart_latency": round(self.latencies[-1], 3) if self.latencies else None}
+        return {
+            "state": self.state,
+            "alive": self.alive,
+            "restarts": self.restarts,
+            "down_seconds": round(self.down_seconds, 3),
+            "reason": self.reason,
+            "last_restart_latency": round(self.latencies[-1], 3) if self.latencies else None,
+        }
 
 
 class Watchdog:
@@ -81,13 +90,17 @@ class Watchdog:
         h = self.health.get(name)
         if h is not None and h.state in ("up", "unknown", "hung", "restarting"):
             h.alive = False
-            self._mark_down(h, "down", "process exited" + (" while starting" if h.state == "restarting" else ""), now)
+            self._mark_down(
+                h, "down", "process exited" + (" while starting" if h.state == "restarting" else ""), now
+            )
 
     def _mark_down(self, h: ModuleHealth, state: str, reason: str, now: float) -> None:
         if h.down_since is None:
             h.down_since = now
         h.state, h.reason = state, reason
-        h.next_try = max(h.next_try, now + (BACKOFF[min(h.consecutive, len(BACKOFF) - 1)] if h.consecutive else 0.0))
+        h.next_try = max(
+            h.next_try, now + (BACKOFF[min(h.consecutive, len(BACKOFF) - 1)] if h.consecutive else 0.0)
+        )
 
     # ------------------------------------------------------------------ decisions
     def tick(self, now: float) -> list[tuple[str, str]]:

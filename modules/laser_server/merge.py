@@ -17,7 +17,9 @@ class ScanMerger:
         self.merged = 0
         self.dropped = 0
 
-    def add(self, side: str, t: float, ranges: np.ndarray, odom: list[float]) -> tuple[float, np.ndarray, list[float]] | None:
+    def add(
+        self, side: str, t: float, ranges: np.ndarray, odom: list[float]
+    ) -> tuple[float, np.ndarray, list[float]] | None:
         if side not in ("front", "rear"):
             raise ValueError(f"unknown laser {side!r}")
         other = "rear" if side == "front" else "front"

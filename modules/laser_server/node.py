@@ -21,7 +21,9 @@ class LaserServer(Module):
     def setup(self) -> None:
         self.merger = ScanMerger()
         for side in ("front", "rear"):
-            self.bus.subscribe(f"{keys.HW_LASER}/{side}", LaserScan, lambda m, _k, s=side: self._on_half(s, m))
+            self.bus.subscribe(
+                f"{keys.HW_LASER}/{side}", LaserScan, lambda m, _k, s=side: self._on_half(s, m)
+            )
 
     def _on_half(self, side: str, msg: LaserScan) -> None:
         try:
@@ -30,12 +32,16 @@ class LaserServer(Module):
             self.bus.count_malformed(f"{keys.HW_LASER}/{side}", exc)
             return
         if ranges.shape[0] != 180:
-            self.bus.count_malformed(f"{keys.HW_LASER}/{side}", ValueError(f"expected 180 beams, got {ranges.shape[0]}"))
+            self.bus.count_malformed(
+                f"{keys.HW_LASER}/{side}", ValueError(f"expected 180 beams, got {ranges.shape[0]}")
+            )
             return
         out = self.merger.add(side, msg.t, ranges, msg.odom)
         if out is not None:
             t, merged, odom = out
-            self.bus.publish(SCAN, LaserScan(t, -math.pi, math.radians(1.0), msg.range_max, pack_floats(merged), odom))
+            self.bus.publish(
+                SCAN, LaserScan(t, -math.pi, math.radians(1.0), msg.range_max, pack_floats(merged), odom)
+            )
 
     def info(self) -> dict[str, Any]:
         return {"merged": self.merger.merged, "dropped": self.merger.dropped}

@@ -28,15 +28,15 @@ are the connected regions of a weighted (x, y, theta) histogram of the particles
   nearly point-symmetric, and uniform particles injected at once can settle in the mirror
   image of a robot that was merely turned.
 * Sensor resetting (Lenser & Veloso 2000): when the fit has dropped by `reset_inject` or more,
-  half of the particles injected near the anchor are drawn from the scan itself — around the best few poses of a correlative search of the scan
-  over every heading within `reset_radius` of the anchor. Random draws alone leave it to luck
-  which basin is found first: a turned robot standing in the hallway has a twin at about its
-  own place, facing the other way, that fits the scan almost as well (92 % of the beams), and
-  a belief that found only the twin kept it even after a metre of driving. Seeded from the
-  scan, both basins hold particles and the scans decide between them. Only poses that explain
-  the scan better than the anchor are seeded, and only on a real drop: when a person passing
-  by spoils the fit, seeded look-alikes would count as second maxima, and the plans
-  relocalize on those.
+  half of the particles injected near the anchor are drawn from the scan itself — around the
+  best few poses of a correlative search of the scan over every heading within `reset_radius`
+  of the anchor. Random draws alone leave it to luck which basin is found first: a turned
+  robot standing in the hallway has a twin at about its own place, facing the other way, that
+  fits the scan almost as well (92 % of the beams), and a belief that found only the twin kept
+  it even after a metre of driving. Seeded from the scan, both basins hold particles and the
+  scans decide between them. Only poses that explain the scan better than the anchor are
+  seeded, and only on a real drop: when a person passing by spoils the fit, seeded look-alikes
+  would count as second maxima, and the plans relocalize on those.
 * Rival recheck: a global spell remembers the maxima it held (moved on by
   odometry, like the anchor). When the belief has narrowed to one, `recheck_rivals` spreads
   it evenly over the best and those look-alike places once, so that the scans (and the
@@ -51,8 +51,8 @@ Everything is vectorised over particles and beams; the class imports no middlewa
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 from scipy import ndimage
@@ -106,14 +106,21 @@ class MclParams:
     reset_sigma: float = 0.15  # m: likelihood-field std of that search (smooth enough for its steps)
     reset_beams: int = 20  # beams of the scan the search uses
     reset_peaks: int = 6  # best separated poses of the search that seed particles
-    reset_margin: float = 0.02  # a seed must fit better than the anchor by this (mean log-likelihood per beam)
+    reset_margin: float = (
+        0.02  # a seed must fit better than the anchor by this (mean log-likelihood per beam)
+    )
     reset_spread: tuple[float, float] = (0.08, math.radians(3.0))  # std of the particles seeded at a peak
     cluster_bin: tuple[float, float] = (0.5, math.radians(30.0))
     cluster_bin_mass: float = 0.002  # histogram bins lighter than this belong to no maximum
     cluster_weight: float = 0.05  # a maximum counts towards the ambiguity above this mass
     rivals: int = 8  # look-alike maxima a global spell remembers for the recheck
-    rival_diameter: float = 1.0  # m: a maximum narrower than this is a place (a wide one is a region still being searched)
-    rival_spread: tuple[float, float] = (0.1, math.radians(3.0))  # std of the belief around the best and each rival then
+    rival_diameter: float = (
+        1.0  # m: a maximum narrower than this is a place (a wide one is a region still being searched)
+    )
+    rival_spread: tuple[float, float] = (
+        0.1,
+        math.radians(3.0),
+    )  # std of the belief around the best and each rival then
 
 
 @dataclass(frozen=True)
@@ -147,8 +154,15 @@ class Estimate:
 class Mcl:
     """Particle filter localization. Feed odometry poses and scans; read `estimate()`."""
 
-    def __init__(self, grid: np.ndarray, resolution: float, origin: tuple[float, float],
-                 params: MclParams = MclParams(), seed: int | None = None, field_grid: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        grid: np.ndarray,
+        resolution: float,
+        origin: tuple[float, float],
+        params: MclParams = MclParams(),
+        seed: int | None = None,
+        field_grid: np.ndarray | None = None,
+    ) -> None:
         """`grid`: static occupancy at laser height (rows = y). `field_grid`: the occupancy the
         likelihood field is built from (default `grid`); it may add surfaces that can be there."""
         self.p = params
@@ -182,12 +196,15 @@ class Mcl:
         self._hyps: list[Hypothesis] | None = None  # the maxima of the current particle set, once computed
         self.resets = 0  # correlative searches made for sensor resetting
         self.rechecks = 0  # global spells whose look-alikes were put back (recheck_rivals)
-        self._rivals: list[list[float]] = []  # [x, y, theta, weight]: other maxima of a global spell, moved by odometry
+        self._rivals: list[
+            list[float]
+        ] = []  # [x, y, theta, weight]: other maxima of a global spell, moved by odometry
         self._recheck = False  # a global spell whose rivals have not been put back yet
 
     @classmethod
-    def from_map(cls, satd: SatdMap, resolution: float = 0.05, params: MclParams = MclParams(),
-                 seed: int | None = None) -> "Mcl":
+    def from_map(
+        cls, satd: SatdMap, resolution: float = 0.05, params: MclParams = MclParams(), seed: int | None = None
+    ) -> Mcl:
         """MCL on the SATD map's laser-height grid.
 
         Doors are dynamic, so the map cannot say where a leaf is. The likelihood field therefore
@@ -203,21 +220,36 @@ class Mcl:
         return cls(grid, resolution, satd.bounds[:2], params, seed, field_grid=closed | opened)
 
     # ---------------------------------------------------------------- initialisation
-    def init_pose(self, x: float, y: float, th: float, sigma: tuple[float, float] = (0.1, math.radians(5.0)),
-                  n: int | None = None) -> None:
+    def init_pose(
+        self,
+        x: float,
+        y: float,
+        th: float,
+        sigma: tuple[float, float] = (0.1, math.radians(5.0)),
+        n: int | None = None,
+    ) -> None:
         """A Gaussian belief around a known pose (position tracking)."""
         self.init_hypotheses([(x, y, th, 1.0)], sigma, n)
         self._rivals, self._recheck = [], False  # told, not guessed: nothing to recheck
 
-    def init_hypotheses(self, poses: Sequence[tuple[float, float, float, float]],
-                        sigma: tuple[float, float] = (0.1, math.radians(5.0)), n: int | None = None) -> None:
+    def init_hypotheses(
+        self,
+        poses: Sequence[tuple[float, float, float, float]],
+        sigma: tuple[float, float] = (0.1, math.radians(5.0)),
+        n: int | None = None,
+    ) -> None:
         """A mixture of Gaussians around weighted poses (x, y, theta, weight)."""
         n = n or self.p.n_max
         arr = np.asarray(poses, dtype=float).reshape(-1, 4)
         k = self.rng.choice(len(arr), size=n, p=arr[:, 3] / arr[:, 3].sum())
-        self._set(arr[k, 0] + self.rng.normal(0, sigma[0], n), arr[k, 1] + self.rng.normal(0, sigma[0], n),
-                  arr[k, 2] + self.rng.normal(0, sigma[1], n))
-        if len(arr) == 1 and sigma[0] <= self.p.anchor_diameter:  # a pose told, not guessed: search there if lost
+        self._set(
+            arr[k, 0] + self.rng.normal(0, sigma[0], n),
+            arr[k, 1] + self.rng.normal(0, sigma[0], n),
+            arr[k, 2] + self.rng.normal(0, sigma[1], n),
+        )
+        if (
+            len(arr) == 1 and sigma[0] <= self.p.anchor_diameter
+        ):  # a pose told, not guessed: search there if lost
             self._anchor = (float(arr[0, 0]), float(arr[0, 1]), float(wrap(arr[0, 2])))
 
     def init_global(self, free_cells: np.ndarray | None = None) -> None:
@@ -237,7 +269,9 @@ class Mcl:
         starts = np.flatnonzero(np.r_[True, coarse[1:] != coarse[:-1]])
         counts = np.diff(np.r_[starts, coarse.size])
         m = self.p.global_headings
-        pick = np.repeat(starts, m) + (self.rng.random(starts.size * m) * np.repeat(counts, m)).astype(np.int64)
+        pick = np.repeat(starts, m) + (self.rng.random(starts.size * m) * np.repeat(counts, m)).astype(
+            np.int64
+        )
         cell = order[pick]
         n = cell.size
         x = self.origin[0] + (cols[cell] + self.rng.random(n)) * self.resolution
@@ -298,13 +332,29 @@ class Mcl:
         self.ths = wrap(h + r2)
         if self._anchor is not None:
             ax, ay, ath = self._anchor
-            self._anchor = (ax + trans * math.cos(ath + rot1), ay + trans * math.sin(ath + rot1), float(wrap(ath + dth)))
+            self._anchor = (
+                ax + trans * math.cos(ath + rot1),
+                ay + trans * math.sin(ath + rot1),
+                float(wrap(ath + dth)),
+            )
         for r in self._rivals:
-            r[:3] = [r[0] + trans * math.cos(r[2] + rot1), r[1] + trans * math.sin(r[2] + rot1), float(wrap(r[2] + dth))]
+            r[:3] = [
+                r[0] + trans * math.cos(r[2] + rot1),
+                r[1] + trans * math.sin(r[2] + rot1),
+                float(wrap(r[2] + dth)),
+            ]
 
     # ---------------------------------------------------------------- sensing
-    def log_likelihood(self, x: np.ndarray, y: np.ndarray, th: np.ndarray, ranges: np.ndarray,
-                       angles: np.ndarray, beam_step: int | None = None, sigma: float | None = None) -> np.ndarray:
+    def log_likelihood(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        th: np.ndarray,
+        ranges: np.ndarray,
+        angles: np.ndarray,
+        beam_step: int | None = None,
+        sigma: float | None = None,
+    ) -> np.ndarray:
         """Per-pose mean log-likelihood per used beam of a scan (robot-frame angles); `sigma`
         overrides the annealed std of the likelihood field."""
         step = beam_step or self.p.beam_step
@@ -363,7 +413,9 @@ class Mcl:
         # A large (spread-out) set is weighted with a third of the beams: the cost stays bounded
         # and, with at most `independent_beams` counted, the weights hardly change.
         step = self.p.beam_step * (3 if self.xs.size > self.p.n_max else 1)
-        n_beams = int(np.count_nonzero(np.asarray(ranges)[::step] < self.p.max_range - self.p.max_range_margin))
+        n_beams = int(
+            np.count_nonzero(np.asarray(ranges)[::step] < self.p.max_range - self.p.max_range_margin)
+        )
         if n_beams == 0 or self.xs.size == 0:
             return
         ll = self.log_likelihood(self.xs, self.ys, self.ths, ranges, angles, step)
@@ -386,7 +438,11 @@ class Mcl:
         self._hyps = hyps  # estimate() right after a scan reuses them (until the particles move)
         self._update_spread(hyps)
         best = hyps[0]
-        if best.weight >= 0.9 and best.diameter <= self.p.anchor_diameter and self.w_fast >= 0.95 * self.w_slow:
+        if (
+            best.weight >= 0.9
+            and best.diameter <= self.p.anchor_diameter
+            and self.w_fast >= 0.95 * self.w_slow
+        ):
             self._anchor = (best.x, best.y, best.theta)
         if self._recheck:
             self._remember_rivals(hyps)
@@ -404,7 +460,7 @@ class Mcl:
             else:
                 known[:] = [h.x, h.y, h.theta, max(known[3], h.weight)]
         self._rivals.sort(key=lambda r: -r[3])
-        del self._rivals[self.p.rivals:]
+        del self._rivals[self.p.rivals :]
 
     def recheck_rivals(self) -> int:
         """Once per global spell: spread the belief evenly over the current best and the
@@ -440,7 +496,9 @@ class Mcl:
         n_cap = max(self.p.n_max, self.xs.size)
         idx = _systematic(self.w, n_cap, self.rng)
         idx = idx[self.rng.permutation(idx.size)]
-        n = max(self._kld_size(self.xs[idx], self.ys[idx], self.ths[idx]), int(self.xs.size / self.p.max_shrink))
+        n = max(
+            self._kld_size(self.xs[idx], self.ys[idx], self.ths[idx]), int(self.xs.size / self.p.max_shrink)
+        )
         idx = idx[: min(n, n_cap)]
         n = idx.size
         jitter = self.p.roughening * sigma
@@ -469,7 +527,9 @@ class Mcl:
         self.xs, self.ys, self.ths = x, y, wrap(th)
         self.w = np.full(n, 1.0 / n)
 
-    def _scan_peaks(self, ranges: np.ndarray, angles: np.ndarray, around: tuple[float, float, float]) -> np.ndarray:
+    def _scan_peaks(
+        self, ranges: np.ndarray, angles: np.ndarray, around: tuple[float, float, float]
+    ) -> np.ndarray:
         """The best separated poses (rows x, y, theta) for this scan within `reset_radius` of `around`
         that explain it better than `around` itself does.
 
@@ -502,8 +562,11 @@ class Mcl:
         order = order[score[order] > here + p.reset_margin]
         peaks: list[int] = []
         for i in order:
-            if all(math.hypot(x[i] - x[j], y[i] - y[j]) > p.reset_cell * 1.5
-                   or abs(float(wrap(th[i] - th[j]))) > math.radians(20.0) for j in peaks):
+            if all(
+                math.hypot(x[i] - x[j], y[i] - y[j]) > p.reset_cell * 1.5
+                or abs(float(wrap(th[i] - th[j]))) > math.radians(20.0)
+                for j in peaks
+            ):
                 peaks.append(int(i))
                 if len(peaks) == p.reset_peaks:
                     break
@@ -512,8 +575,9 @@ class Mcl:
     def _kld_size(self, x: np.ndarray, y: np.ndarray, th: np.ndarray) -> int:
         """Smallest prefix length m of the (shuffled) resample with m >= KLD bound for its bins."""
         bx, bt = self.p.kld_bin
-        keys = (np.floor(x / bx).astype(np.int64) * 100_003 + np.floor(y / bx).astype(np.int64)) * 64 \
-            + np.floor((th + math.pi) / bt).astype(np.int64)
+        keys = (
+            np.floor(x / bx).astype(np.int64) * 100_003 + np.floor(y / bx).astype(np.int64)
+        ) * 64 + np.floor((th + math.pi) / bt).astype(np.int64)
         _, first = np.unique(keys, return_index=True)
         new_bin = np.zeros(keys.size, dtype=np.int64)
         new_bin[first] = 1
@@ -535,8 +599,18 @@ class Mcl:
         best = hyps[0]
         ambiguity = sum(1 for h in hyps if h.weight >= self.p.cluster_weight)
         ratio = self.w_fast / self.w_slow if self.w_slow > 0 else 1.0
-        return Estimate(best.x, best.y, best.theta, best.cov, best.diameter, ambiguity, int(self.xs.size),
-                        best.weight, tuple(hyps), ratio)
+        return Estimate(
+            best.x,
+            best.y,
+            best.theta,
+            best.cov,
+            best.diameter,
+            ambiguity,
+            int(self.xs.size),
+            best.weight,
+            tuple(hyps),
+            ratio,
+        )
 
     def _clusters(self) -> list[Hypothesis]:
         """Connected regions of heavy cells of a weighted (x, y, theta) histogram, heaviest first."""

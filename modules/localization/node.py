@@ -51,8 +51,6 @@ LEVELS = ((4, 5000), (6, 3000), (9, 2000), (12, 1500))
 MAX_HYPOTHESES = 10
 
 
-
-
 def _pose3(value: Any, what: str) -> tuple[float, float, float]:
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise ValueError(f"{what} must be [x, y, theta]")
@@ -74,14 +72,20 @@ class Localization(Module):
 
     NAME = "localization"
     PARAMS = {
-        "map": "a-wing", "initial_pose": None, "seed": 0, "resolution": 0.05,
+        "map": "a-wing",
+        "initial_pose": None,
+        "seed": 0,
+        "resolution": 0.05,
         "localized_accuracy": 0.5,  # m: `localized` needs ambiguity 1 and accuracy below this
         "lost_accuracy": 1.0,  # m: a maximum this wide (or several) means lost (see _localized)
         "lost_ratio": 0.9,  # scans fitting this much worse than they used to (w_fast / w_slow) mean lost too
-        "min_move": 0.03, "min_turn": math.radians(1.5),  # motion that triggers a sensor update
-        "idle_period": 0.5,  # sim s: sensor update at least this often when standing (a turned robot is noticed)
+        "min_move": 0.03,
+        "min_turn": math.radians(1.5),  # motion that triggers a sensor update
+        # sim s: sensor update at least this often when standing (a turned robot is noticed)
+        "idle_period": 0.5,
         "idle_weight": 0.25,  # evidence of a scan from the same standpoint as the last update
-        "retest_move": 0.5,  # m driven that confirm a regained belief (turning does not: the lasers see all around)
+        # m driven that confirm a regained belief (turning does not: the lasers see all around)
+        "retest_move": 0.5,
         "budget": 0.6,  # share of a scan period's wall time the sensor update may take
         "config_period": 1.0,  # sim s between published configurations
     }
@@ -89,7 +93,9 @@ class Localization(Module):
     def setup(self) -> None:
         self.satd = SatdMap.load(self.params["map"])
         self.level = 0
-        self.mcl = Mcl.from_map(self.satd, float(self.params["resolution"]), self._mcl_params(), seed=int(self.params["seed"]))
+        self.mcl = Mcl.from_map(
+            self.satd, float(self.params["resolution"]), self._mcl_params(), seed=int(self.params["seed"])
+        )
         self.pending: tuple[str, Any] | None = None  # (set_pose|restore, pose) applied at the next scan
         self.trusted = False  # the belief is a pose to act on (see _localized)
         self.regained_at: tuple[float, float, float] | None = None
@@ -126,7 +132,10 @@ class Localization(Module):
         sigma = (_number(args, "sigma_xy", 0.1), _number(args, "sigma_theta", math.radians(5.0)))
         if not (0.0 < sigma[0] <= 20.0 and 0.0 < sigma[1] <= 2 * math.pi):
             raise ValueError("sigma_xy must be in (0, 20] m and sigma_theta in (0, 2 pi] rad")
-        if not (self.satd.bounds[0] <= pose[0] <= self.satd.bounds[2] and self.satd.bounds[1] <= pose[1] <= self.satd.bounds[3]):
+        if not (
+            self.satd.bounds[0] <= pose[0] <= self.satd.bounds[2]
+            and self.satd.bounds[1] <= pose[1] <= self.satd.bounds[3]
+        ):
             raise ValueError(f"pose ({pose[0]:.2f}, {pose[1]:.2f}) lies outside the map")
         self.pending = ("set_pose", (pose, sigma))
         self.mode = "tracking"
@@ -226,8 +235,15 @@ class Localization(Module):
         elif self.cost_ema < 0.3 * budget and level > 0:
             level -= 1
         if level != self.level:
-            log.info("sensor update %.1f ms for a %.1f ms budget: level %d -> %d (beam step %d, at most %d particles)",
-                     self.cost_ema * 1e3, budget * 1e3, self.level, level, *LEVELS[level])
+            log.info(
+                "sensor update %.1f ms for a %.1f ms budget: "
+                "level %d -> %d (beam step %d, at most %d particles)",
+                self.cost_ema * 1e3,
+                budget * 1e3,
+                self.level,
+                level,
+                *LEVELS[level],
+            )
             self.level = level
             step, n_max = LEVELS[level]
             self.mcl.p = dataclasses.replace(self.mcl.p, beam_step=step, n_max=n_max)
@@ -237,17 +253,24 @@ class Localization(Module):
         """One narrow maximum (ambiguity 1, accuracy below `localized_accuracy`) that is trusted.
 
         The belief loses the trust when it is really lost (several maxima, one wider than
-        `lost_accuracy`, or scans that fit much worse than they used to, as after a kidnap) and regains it only once it has been tested from
-        another standpoint (`retest_move` driven since it narrowed again): a
-        belief that collapsed while standing in a look-alike place is not yet a pose to act on.
-        A belief that narrowed in a global search is tested once more against the look-alike
-        places the search held on the way (`Mcl.recheck_rivals`).
+        `lost_accuracy`, or scans that fit much worse than they used to, as after a kidnap) and
+        regains it only once it has been tested from another standpoint (`retest_move` driven since
+        it narrowed again): a belief that collapsed while standing in a look-alike place is not yet
+        a pose to act on. A belief that narrowed in a global search is tested once more against the
+        look-alike places the search held on the way (`Mcl.recheck_rivals`).
         """
-        dropped = e.likelihood_ratio < self.params["lost_ratio"] and not self.low_fit  # the fit just got worse
+        dropped = (
+            e.likelihood_ratio < self.params["lost_ratio"] and not self.low_fit
+        )  # the fit just got worse
         self.low_fit = e.likelihood_ratio < self.params["lost_ratio"]
         if e.ambiguity != 1 or e.accuracy >= self.params["lost_accuracy"] or dropped:
             if self.trusted:
-                log.info("lost: ambiguity %d, accuracy %.2f m, fit ratio %.2f", e.ambiguity, e.accuracy, e.likelihood_ratio)
+                log.info(
+                    "lost: ambiguity %d, accuracy %.2f m, fit ratio %.2f",
+                    e.ambiguity,
+                    e.accuracy,
+                    e.likelihood_ratio,
+                )
             self.trusted, self.regained_at = False, None
         narrow = e.ambiguity == 1 and e.accuracy < self.params["localized_accuracy"]
         if not narrow:
@@ -260,13 +283,25 @@ class Localization(Module):
             self.trusted = math.hypot(d[0], d[1]) >= self.params["retest_move"]
             rivals = self.mcl.recheck_rivals() if self.trusted else 0
             if rivals:  # a global spell's look-alikes must be ruled out once more (see Mcl.recheck_rivals)
-                log.info("narrowed to (%.2f, %.2f, %.0f deg): rechecking %d look-alike places the global search held",
-                         e.x, e.y, math.degrees(e.theta), rivals)
+                log.info(
+                    "narrowed to (%.2f, %.2f, %.0f deg): "
+                    "rechecking %d look-alike places the global search held",
+                    e.x,
+                    e.y,
+                    math.degrees(e.theta),
+                    rivals,
+                )
                 self.trusted, self.regained_at = False, None
                 self.estimate = self.mcl.estimate()
                 return False
             if self.trusted:
-                log.info("localized at (%.2f, %.2f, %.0f deg); sensor resets so far %d", e.x, e.y, math.degrees(e.theta), self.mcl.resets)
+                log.info(
+                    "localized at (%.2f, %.2f, %.0f deg); sensor resets so far %d",
+                    e.x,
+                    e.y,
+                    math.degrees(e.theta),
+                    self.mcl.resets,
+                )
         return self.trusted
 
     def _publish(self, t: float, odom: tuple[float, float, float]) -> None:
@@ -277,9 +312,25 @@ class Localization(Module):
         localized = self._localized(e, odom)
         if localized:
             self.mode = "tracking"
-        cov = [float(v) for v in np.nan_to_num(np.asarray(e.cov, dtype=float).ravel(), nan=1e3, posinf=1e3, neginf=-1e3)]
-        self.bus.publish(POSE, PoseEstimate(t, float(e.x), float(e.y), float(e.theta), cov, float(e.accuracy), int(e.ambiguity),
-                                            int(e.n_particles), hyps, localized))
+        cov = [
+            float(v)
+            for v in np.nan_to_num(np.asarray(e.cov, dtype=float).ravel(), nan=1e3, posinf=1e3, neginf=-1e3)
+        ]
+        self.bus.publish(
+            POSE,
+            PoseEstimate(
+                t,
+                float(e.x),
+                float(e.y),
+                float(e.theta),
+                cov,
+                float(e.accuracy),
+                int(e.ambiguity),
+                int(e.n_particles),
+                hyps,
+                localized,
+            ),
+        )
         if t - self.last_config_t >= self.params["config_period"] or t < self.last_config_t:
             self.last_config_t = t
             pose = [float(e.x), float(e.y), float(e.theta)] if localized else None
@@ -288,11 +339,20 @@ class Localization(Module):
     def info(self) -> dict[str, Any]:
         e = self.estimate
         return {
-            "mode": self.mode, "scans": self.scans, "updates": self.updates, "dropped_scans": self.dropped,
-            "particles": int(self.mcl.xs.size), "level": self.level, "beam_step": LEVELS[self.level][0],
+            "mode": self.mode,
+            "scans": self.scans,
+            "updates": self.updates,
+            "dropped_scans": self.dropped,
+            "particles": int(self.mcl.xs.size),
+            "level": self.level,
+            "beam_step": LEVELS[self.level][0],
             "update_ms": round(1e3 * float(np.mean(self.costs)), 2) if self.costs else None,
-            "sim_lag": round(self.sim_lag, 3), "sim_lag_max": round(max(self.lags), 3) if self.lags else None,
-            "ambiguity": e.ambiguity if e else None, "accuracy": round(e.accuracy, 3) if e else None,
-            "likelihood_ratio": round(e.likelihood_ratio, 3) if e else None, "trusted": self.trusted,
-            "sensor_resets": self.mcl.resets, "rival_rechecks": self.mcl.rechecks,
+            "sim_lag": round(self.sim_lag, 3),
+            "sim_lag_max": round(max(self.lags), 3) if self.lags else None,
+            "ambiguity": e.ambiguity if e else None,
+            "accuracy": round(e.accuracy, 3) if e else None,
+            "likelihood_ratio": round(e.likelihood_ratio, 3) if e else None,
+            "trusted": self.trusted,
+            "sensor_resets": self.mcl.resets,
+            "rival_rechecks": self.mcl.rechecks,
         }

@@ -18,5 +18,9 @@ def smtp_port(param: int = 0) -> int:
 
 def mail_root() -> Path:
     """`<run dir>/mail`: `RHINO_RUN_DIR` (tests), else the launch's `RHINO_RUN`, else ./run."""
-    run = os.environ.get("RHINO_RUN_DIR") or os.environ.get("RHINO_RUN") or Path(__file__).resolve().parents[2] / "run"
+    run = (
+        os.environ.get("RHINO_RUN_DIR")
+        or os.environ.get("RHINO_RUN")
+        or Path(__file__).resolve().parents[2] / "run"
+    )
     return Path(run).resolve() / "mail"

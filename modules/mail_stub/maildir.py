@@ -118,7 +118,9 @@ class Maildir:
             names = [n for n in os.listdir(folder) if not n.startswith(".")]
         except FileNotFoundError:
             return []
-        return sorted({n.split(":", 1)[0] for n in names if _ID.match(n.split(":", 1)[0])}, key=_delivery_order)
+        return sorted(
+            {n.split(":", 1)[0] for n in names if _ID.match(n.split(":", 1)[0])}, key=_delivery_order
+        )
 
     @staticmethod
     def _find(folder: Path, msg_id: str) -> Path | None:

@@ -37,9 +37,15 @@ class MailStub(Module):
         self.root = mail_root()
         self.root.mkdir(parents=True, exist_ok=True)
         self.handler = StubHandler(self.root, self.params["domain"], self._stored)
-        self.controller = Controller(self.handler, hostname="127.0.0.1", port=self.port, ready_timeout=3.0,
-                                     data_size_limit=int(self.params["max_size"]), enable_SMTPUTF8=True,
-                                     server_hostname=self.params["domain"])
+        self.controller = Controller(
+            self.handler,
+            hostname="127.0.0.1",
+            port=self.port,
+            ready_timeout=3.0,
+            data_size_limit=int(self.params["max_size"]),
+            enable_SMTPUTF8=True,
+            server_hostname=self.params["domain"],
+        )
         try:
             _check_free(self.port)  # aiosmtpd only reports a failed bind after its ready timeout
             self.controller.start()

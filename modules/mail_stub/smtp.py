@@ -9,8 +9,9 @@ recipient twice, never zero times).
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from modules.mail_stub.maildir import Maildir, MaildirError, person_of
 
@@ -27,7 +28,9 @@ class StubHandler:
         self.delivered = 0
         self.refused = 0
 
-    async def handle_MAIL(self, server: Any, session: Any, envelope: Any, address: str, mail_options: list[str]) -> str:
+    async def handle_MAIL(
+        self, server: Any, session: Any, envelope: Any, address: str, mail_options: list[str]
+    ) -> str:
         try:
             person_of(address, self.domain)
         except MaildirError:
@@ -37,7 +40,9 @@ class StubHandler:
         envelope.mail_options.extend(mail_options)
         return "250 OK"
 
-    async def handle_RCPT(self, server: Any, session: Any, envelope: Any, address: str, rcpt_options: list[str]) -> str:
+    async def handle_RCPT(
+        self, server: Any, session: Any, envelope: Any, address: str, rcpt_options: list[str]
+    ) -> str:
         try:
             person_of(address, self.domain)
         except MaildirError as exc:
@@ -56,7 +61,9 @@ class StubHandler:
         try:
             for rcpt in envelope.rcpt_tos:
                 person = person_of(rcpt, self.domain)
-                trace = f"Return-Path: <{envelope.mail_from}>\nDelivered-To: {rcpt}\n".encode("utf-8", "replace")
+                trace = f"Return-Path: <{envelope.mail_from}>\nDelivered-To: {rcpt}\n".encode(
+                    "utf-8", "replace"
+                )
                 stored.append((person, Maildir(self.root, person).deliver(trace + body)))
         except OSError as exc:
             log.error("cannot store a message for %s: %s", envelope.rcpt_tos, exc)

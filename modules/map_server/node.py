@@ -44,7 +44,15 @@ class MapServer(Module):
 
     def _region(self, args: dict[str, Any]) -> dict[str, Any] | None:
         reg = self.satd.region_at(float(args["x"]), float(args["y"]))
-        return None if reg is None else {"name": reg.name, "kind": reg.kind, "room": self.satd.room_of(float(args["x"]), float(args["y"]))}
+        return (
+            None
+            if reg is None
+            else {
+                "name": reg.name,
+                "kind": reg.kind,
+                "room": self.satd.room_of(float(args["x"]), float(args["y"])),
+            }
+        )
 
     def _pose(self, args: dict[str, Any]) -> list[float]:
         try:
@@ -61,8 +69,11 @@ class MapServer(Module):
         if key not in self._grids:
             grid = self.satd.occupancy_grid(height, resolution)
             self._grids[key] = {
-                "rows": grid.shape[0], "cols": grid.shape[1], "resolution": resolution,
-                "origin": [self.satd.bounds[0], self.satd.bounds[1]], "height": height,
+                "rows": grid.shape[0],
+                "cols": grid.shape[1],
+                "resolution": resolution,
+                "origin": [self.satd.bounds[0], self.satd.bounds[1]],
+                "height": height,
                 "bits": np.packbits(grid, axis=None).tobytes(),
             }
         return self._grids[key]

@@ -13,8 +13,16 @@ from __future__ import annotations
 
 from modules.nl_server.terms import IT, Arg, Term, is_designator, kind_group, kind_of, name_of, party, props
 
-ROLE_NAMES = frozenset({"librarian", "secretary", "janitor", "porter"})  # people named by their job: "the librarian"
-ROOM_FUNCTIONS = {"LIBRARY": "library", "MEETING-ROOM": "meeting room", "CLASSROOM": "classroom", "OFFICE": "office", "LAB": "lab"}
+ROLE_NAMES = frozenset(
+    {"librarian", "secretary", "janitor", "porter"}
+)  # people named by their job: "the librarian"
+ROOM_FUNCTIONS = {
+    "LIBRARY": "library",
+    "MEETING-ROOM": "meeting room",
+    "CLASSROOM": "classroom",
+    "OFFICE": "office",
+    "LAB": "lab",
+}
 ORDINALS = {1: "first", 2: "second", 3: "third", 4: "fourth", 5: "fifth", -1: "last"}
 QUESTIONS = frozenset({"WHERE", "WHETHER", "STATUS", "OR"})
 
@@ -43,7 +51,11 @@ class Generator:
             return "I will " + self.achieve(_term(t, 0))
         if h == "FAILED":
             reasons = [self.clause(s) for s in t.args[1:] if isinstance(s, Term)]
-            return "I can't " + self.achieve(_term(t, 0)) + (" because " + " and ".join(reasons) if reasons else "")
+            return (
+                "I can't "
+                + self.achieve(_term(t, 0))
+                + (" because " + " and ".join(reasons) if reasons else "")
+            )
         if h == "CANCEL":
             return "forget " + self.np(_term(t, 0))
         if h == "REVISE":
@@ -61,7 +73,9 @@ class Generator:
             return "what are you doing"
         if h == "OR":
             neutral = Generator()  # quoted readings name everyone: they are the requester's words
-            return "do you mean " + " or ".join(f"'{neutral.achieve(r)}'" for r in t.args if isinstance(r, Term))
+            return "do you mean " + " or ".join(
+                f"'{neutral.achieve(r)}'" for r in t.args if isinstance(r, Term)
+            )
         if h == "CHOOSE":
             n = t.args[0]
             return f"the {ORDINALS[n]} one" if n in ORDINALS else f"option {n}"
@@ -86,7 +100,9 @@ class Generator:
         words = ["deliver", self.np(_term(t, 0))]
         for change in t.args[1:]:
             if isinstance(change, Term):
-                words.append(self.destination(_term(change, 0)) if change.head == "DESTINATION" else self.tspec(change))
+                words.append(
+                    self.destination(_term(change, 0)) if change.head == "DESTINATION" else self.tspec(change)
+                )
         return " ".join(words + ["instead"])
 
     def destination(self, dest: Term) -> str:
@@ -103,13 +119,25 @@ class Generator:
         if state.head in ("OPEN", "CLOSED"):
             text = f"{self.np(who, subject=True)} is {state.head.lower()}"
         else:
-            text = f"{self.np(who, subject=True)} will be " + {
-                "OUT-OF": lambda: "out of " + self.np(_term(state, 1)), "AWAY": lambda: "away", "BACK": lambda: "back",
-            }[state.head]()
+            text = (
+                f"{self.np(who, subject=True)} will be "
+                + {
+                    "OUT-OF": lambda: "out of " + self.np(_term(state, 1)),
+                    "AWAY": lambda: "away",
+                    "BACK": lambda: "back",
+                }[state.head]()
+            )
         return f"{text} {times}" if times else text
 
     def tspec(self, t: Term) -> str:
-        word = {"BEFORE": "before", "UNTIL": "until", "AT-TIME": "at", "WITHIN": "within", "FOR": "for", "AFTER": "in"}.get(t.head)
+        word = {
+            "BEFORE": "before",
+            "UNTIL": "until",
+            "AT-TIME": "at",
+            "WITHIN": "within",
+            "FOR": "for",
+            "AFTER": "in",
+        }.get(t.head)
         if word is None:
             raise GenerationError(f"no English for the time specification {t.head}")
         x = _term(t, 0)
@@ -157,7 +185,11 @@ class Generator:
     def _room(self, ps: dict[str, Term], owner: str | None) -> str:
         if "NUMBER" in ps:
             return f"room {ps['NUMBER'].args[0]}"
-        function = ROOM_FUNCTIONS.get(str(ps["FUNCTION"].args[0]), str(ps["FUNCTION"].args[0]).lower()) if "FUNCTION" in ps else "office"
+        function = (
+            ROOM_FUNCTIONS.get(str(ps["FUNCTION"].args[0]), str(ps["FUNCTION"].args[0]).lower())
+            if "FUNCTION" in ps
+            else "office"
+        )
         return f"{owner} {function}" if owner else f"the {function}"
 
     def possessive(self, who: Term) -> str:
@@ -170,7 +202,9 @@ class Generator:
 
 def say(term: Term, speaker: str | None = None, addressee: str | None = None, robot: str = "rhino") -> str:
     """The text of `term` from `speaker` to `addressee`, named as people ('rhino': the robot)."""
-    return Generator(party(speaker, robot) if speaker else None, party(addressee, robot) if addressee else None).text(term)
+    return Generator(
+        party(speaker, robot) if speaker else None, party(addressee, robot) if addressee else None
+    ).text(term)
 
 
 def person_text(name: str) -> str:

@@ -16,13 +16,14 @@ answer serves, or the caller passes the readings as `context`.
 from __future__ import annotations
 
 from collections import OrderedDict
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Any, Iterable
+from typing import Any
 
 from modules.nl_server.examples import examples
 from modules.nl_server.generator import say
 from modules.nl_server.normalize import clean_body
-from modules.nl_server.parser import ParseResult, Parser
+from modules.nl_server.parser import Parser, ParseResult
 from modules.nl_server.resolver import Resolution, Resolver
 from modules.nl_server.speech_acts import SpeechAct, mail_date, performative, person_of_address
 from modules.nl_server.terms import Term, party
@@ -40,7 +41,7 @@ class Mail:
     in_reply_to: str = ""
 
     @classmethod
-    def from_dict(cls, args: dict[str, Any]) -> "Mail":
+    def from_dict(cls, args: dict[str, Any]) -> Mail:
         """From service arguments or an announced Email: 'from' or 'sender', the rest optional."""
         values = {"sender": args.get("from", args.get("sender"))}
         if not values["sender"]:
@@ -63,8 +64,12 @@ class Interpretation:
         term = self.parse.term
         return {
             "speech_act": self.speech_act.to_dict(robot),
-            "parse": {"text": str(term) if term else None, "data": term.to_data() if term else None,
-                      "pretty": term.pretty() if term else None, "sentences": self.parse.sentences},
+            "parse": {
+                "text": str(term) if term else None,
+                "data": term.to_data() if term else None,
+                "pretty": term.pretty() if term else None,
+                "sentences": self.parse.sentences,
+            },
             "resolution": self.resolution.to_dict(),
         }
 
@@ -88,9 +93,17 @@ class Interpreter:
             resolution = Resolution("unparsable", [], parsed.reason)
         else:
             resolution = self.resolver.resolve(parsed.term, date, context)
-        act = SpeechAct(performative(parsed.term, bool(context)), sender, self.robot,
-                        date.isoformat(timespec="seconds") if date else "", parsed.term, mail.subject,
-                        mail.sender, mail.message_id, mail.in_reply_to)
+        act = SpeechAct(
+            performative(parsed.term, bool(context)),
+            sender,
+            self.robot,
+            date.isoformat(timespec="seconds") if date else "",
+            parsed.term,
+            mail.subject,
+            mail.sender,
+            mail.message_id,
+            mail.in_reply_to,
+        )
         return Interpretation(act, parsed, resolution)
 
     def generate(self, term: Term, speaker: str | None = None, addressee: str | None = None) -> str:

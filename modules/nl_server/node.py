@@ -64,12 +64,18 @@ class NlServer(Module):
     def _load_map(self) -> None:
         if not self._asking:
             self._asking = True
-            self.bus.call_async(MAP_QUERY, {"query": "select o"}, self._on_map, timeout=float(self.params["map_timeout"]))
+            self.bus.call_async(
+                MAP_QUERY, {"query": "select o"}, self._on_map, timeout=float(self.params["map_timeout"])
+            )
 
     def _on_map(self, reply: Reply | None) -> None:
         self._asking = False
         if reply is None or not reply.ok or not isinstance(reply.data, list):
-            error = "the map server is unavailable" if reply is None else f"the map server failed: {reply.error or 'bad reply'}"
+            error = (
+                "the map server is unavailable"
+                if reply is None
+                else f"the map server failed: {reply.error or 'bad reply'}"
+            )
             waiting, self._waiting = self._waiting, []
             for _mail, _context, deferred in waiting:
                 deferred.reject(f"cannot resolve references: {error}")
@@ -120,4 +126,7 @@ class NlServer(Module):
             self.interpreter.remember_sent(msg.message_id, msg.to, msg.body)
 
     def info(self) -> dict[str, Any]:
-        return {"interpreted": self.interpreted, "map_objects": len(self.interpreter.resolver.objects) if self.interpreter else 0}
+        return {
+            "interpreted": self.interpreted,
+            "map_objects": len(self.interpreter.resolver.objects) if self.interpreter else 0,
+        }

@@ -18,24 +18,37 @@ _SIG_CUT = re.compile(r"^(--\s*|_{5,}|-{3,}\s*original message\s*-*|sent from my
 _ATTRIBUTION = re.compile(r"^on .{0,200}wrote:\s*$", re.I)
 _CLOSING = re.compile(
     r"^(thanks|thank you|many thanks|thx|cheers|best|best wishes|best regards|regards|kind regards|"
-    r"greetings|yours|yours truly|sincerely|bye|ciao)\b[\s,.!]*([A-Za-z][\w.-]*[\s,.]*){0,3}$", re.I)
+    r"greetings|yours|yours truly|sincerely|bye|ciao)\b[\s,.!]*([A-Za-z][\w.-]*[\s,.]*){0,3}$",
+    re.I,
+)
 _NAME_LINE = re.compile(r"^([A-Z][a-zA-Z.-]*\s*){1,3}[,.]?$")
 
 _ADDRESS = re.compile(r"\S+@\S+|https?://\S+|www\.\S+")
 _CONTRACTIONS = [
-    (re.compile(r"\bcan't\b|\bcannot\b"), "can not"), (re.compile(r"\bwon't\b"), "will not"),
-    (re.compile(r"n't\b"), " not"), (re.compile(r"'ll\b"), " will"), (re.compile(r"\bi'm\b"), "i am"),
-    (re.compile(r"'re\b"), " are"), (re.compile(r"'ve\b"), " have"), (re.compile(r"\bi'd\b"), "i would"),
-    (re.compile(r"\bo'clock\b"), "oclock"), (re.compile(r"\blet's\b"), "let us"),
+    (re.compile(r"\bcan't\b|\bcannot\b"), "can not"),
+    (re.compile(r"\bwon't\b"), "will not"),
+    (re.compile(r"n't\b"), " not"),
+    (re.compile(r"'ll\b"), " will"),
+    (re.compile(r"\bi'm\b"), "i am"),
+    (re.compile(r"'re\b"), " are"),
+    (re.compile(r"'ve\b"), " have"),
+    (re.compile(r"\bi'd\b"), "i would"),
+    (re.compile(r"\bo'clock\b"), "oclock"),
+    (re.compile(r"\blet's\b"), "let us"),
 ]
 _QUOTES = str.maketrans({"\u2018": "'", "\u2019": "'", "\u201c": '"', "\u201d": '"', "`": "'", "\u00b4": "'"})
 _NOISE_WORDS = {"please", "pls", "plz", "kindly"}
 _ORDINALS = {"1st": "first", "2nd": "second", "3rd": "third", "4th": "fourth", "5th": "fifth"}
 _UNITS = {"minute", "minutes", "min", "mins", "hour", "hours", "hr", "hrs"}
 _TIME_PREPS = {"before", "by", "until", "till", "at"}
-_SMALL = {w: i for i, w in enumerate(
-    "zero one two three four five six seven eight nine ten eleven twelve thirteen fourteen fifteen sixteen "
-    "seventeen eighteen nineteen".split())}
+_SMALL = {
+    w: i
+    for i, w in enumerate(
+        "zero one two three four five six seven eight nine "
+        "ten eleven twelve thirteen fourteen fifteen sixteen "
+        "seventeen eighteen nineteen".split()
+    )
+}
 _TENS = {"twenty": 20, "thirty": 30, "forty": 40, "fifty": 50, "sixty": 60, "ninety": 90}
 
 
@@ -58,7 +71,9 @@ def clean_body(body: str, sender_name: str = "") -> tuple[str, str]:
         before = next((line for line in reversed(own[:-1]) if line), "")
         if not last or _CLOSING.match(last):
             own.pop()
-        elif _NAME_LINE.match(last) and (_CLOSING.match(before) or (sender_name and sender_name.lower() in last.lower())):
+        elif _NAME_LINE.match(last) and (
+            _CLOSING.match(before) or (sender_name and sender_name.lower() in last.lower())
+        ):
             own.pop()  # a signature: "Thanks,\nWolfram"
         else:
             break

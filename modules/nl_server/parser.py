@@ -17,13 +17,21 @@ from __future__ import annotations
 
 import itertools
 import logging
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 from lark import Lark, Token, Tree
-from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
+from lark.exceptions import (
+    LarkError,
+    UnexpectedCharacters,
+    UnexpectedEOF,
+    UnexpectedInput,
+    UnexpectedToken,
+    VisitError,
+)
 
 from modules.nl_server.normalize import MAX_SENTENCES, MAX_TEXT, sentences
 from modules.nl_server.semantics import SemanticError, Semantics
@@ -34,7 +42,9 @@ GRAMMAR = Path(__file__).with_name("grammar.lark")
 MAX_TOKENS = 400  # the robot parses its own questions, one reading per option
 MAX_READINGS = 64  # trees expanded from one sentence's parse forest
 
-_VERBS = frozenset("deliver take carry move transport send return bring get fetch put place lay leave".split())
+_VERBS = frozenset(
+    "deliver take carry move transport send return bring get fetch put place lay leave".split()
+)
 _CANCEL = frozenset("forget cancel mind abort skip need".split())
 _STATE = frozenset("will am is are be stays can could".split())
 _QUERY_START = frozenset("where what is are".split())
@@ -56,8 +66,14 @@ class ParseResult:
 @lru_cache(maxsize=1)
 def grammar() -> Lark:
     """The compiled grammar (once per process: compiling takes a few hundred ms)."""
-    return Lark(GRAMMAR.read_text(), parser="earley", lexer="basic", ambiguity="explicit",
-                start=["start", "request_s", "state_s", "query_s", "answer_s"], ordered_sets=False)
+    return Lark(
+        GRAMMAR.read_text(),
+        parser="earley",
+        lexer="basic",
+        ambiguity="explicit",
+        start=["start", "request_s", "state_s", "query_s", "answer_s"],
+        ordered_sets=False,
+    )
 
 
 class Parser:
@@ -70,10 +86,16 @@ class Parser:
         if not text.strip():
             return ParseResult(None, [], "the mail has no text")
         if len(text) > MAX_TEXT:
-            return ParseResult(None, [], f"the mail is too long for me ({len(text)} characters); I understand one short sentence")
+            return ParseResult(
+                None,
+                [],
+                f"the mail is too long for me ({len(text)} characters); I understand one short sentence",
+            )
         parts = sentences(text)
         if len(parts) > MAX_SENTENCES:
-            return ParseResult(None, parts, f"the mail has {len(parts)} sentences; I understand one request at a time")
+            return ParseResult(
+                None, parts, f"the mail has {len(parts)} sentences; I understand one request at a time"
+            )
         terms: list[Term] = []
         for sentence in parts:
             try:
@@ -114,9 +136,13 @@ class Parser:
             try:
                 term = Semantics(speaker, addressee).transform(reading)
             except VisitError as exc:
-                if not isinstance(exc.orig_exc, SemanticError):  # a bug in a semantic action: say so, keep running
+                if not isinstance(
+                    exc.orig_exc, SemanticError
+                ):  # a bug in a semantic action: say so, keep running
                     log.warning("semantic action %s failed", exc.rule, exc_info=exc.orig_exc)
-                    raise ParseFailure(f"I could not understand the sentence ({type(exc.orig_exc).__name__})") from None
+                    raise ParseFailure(
+                        f"I could not understand the sentence ({type(exc.orig_exc).__name__})"
+                    ) from None
                 errors.append(str(exc.orig_exc))
                 continue
             readings.setdefault(term, (_preference(term), term.head == "NOISE", str(term)))
@@ -131,7 +157,7 @@ class Parser:
     def _explain(self, exc: UnexpectedInput, words: list[str]) -> str:
         sentence = " ".join(words)
         if isinstance(exc, UnexpectedCharacters):
-            bad = sentence[exc.pos_in_stream:].split(" ", 1)[0]
+            bad = sentence[exc.pos_in_stream :].split(" ", 1)[0]
             return f'I could not read the word "{bad}"'
         unknown = self._unknown(sentence)
         if unknown:
@@ -143,7 +169,7 @@ class Parser:
         done = sentence[: token.start_pos].strip()
         if not done:
             return f'I could not understand "{sentence}"'
-        return f'I understood "{done}" but not what follows: "{sentence[token.start_pos:]}"'
+        return f'I understood "{done}" but not what follows: "{sentence[token.start_pos :]}"'
 
     def _unknown(self, sentence: str) -> list[str]:
         """Words the grammar reads only as names, and that name no one the robot knows."""
@@ -180,9 +206,15 @@ def _expand(tree: Any) -> list[Any]:
     options = [_expand(c) for c in tree.children]
     if all(len(o) == 1 and o[0] is c for o, c in zip(options, tree.children)):
         return [tree]
-    return [Tree(tree.data, list(combo)) for combo in itertools.islice(itertools.product(*options), MAX_READINGS)]
+    return [
+        Tree(tree.data, list(combo)) for combo in itertools.islice(itertools.product(*options), MAX_READINGS)
+    ]
 
 
 def _preference(term: Term) -> int:
     """Smaller is preferred: the total size of the item descriptions of the deliveries."""
-    return sum(t.args[0].size() for t in term.walk() if t.head == "LOC" and len(t.args) == 2 and is_designator(t.args[0]))
+    return sum(
+        t.args[0].size()
+        for t in term.walk()
+        if t.head == "LOC" and len(t.args) == 2 and is_designator(t.args[0])
+    )

@@ -18,17 +18,33 @@ The resolver takes a plain list of map objects (as `SatdMap.objects()` or the ma
 from __future__ import annotations
 
 import itertools
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from datetime import datetime, timedelta
-from typing import Any, Iterable
+from typing import Any
 
 from modules.nl_server.generator import Generator, clock_text
 from modules.nl_server.terms import (
-    FURNITURE, Term, designator, is_designator, kind_group, kind_of, name_of, props, replace_at,
+    FURNITURE,
+    Term,
+    designator,
+    is_designator,
+    kind_group,
+    kind_of,
+    name_of,
+    props,
+    replace_at,
 )
 
-CATEGORIES = {"DESK": "desk", "TABLE": "table", "SHELF": "shelf", "WASTEBASKET": "wastebasket", "ROOM": "room",
-              "DOOR": "door", "PERSON": "person"}
+CATEGORIES = {
+    "DESK": "desk",
+    "TABLE": "table",
+    "SHELF": "shelf",
+    "WASTEBASKET": "wastebasket",
+    "ROOM": "room",
+    "DOOR": "door",
+    "PERSON": "person",
+}
 REFERENCE_KINDS = frozenset(CATEGORIES) | {"ROBOT", "ONE"}
 MAX_READINGS = 24
 _ROLES = {"PERSON": "person", "ROBOT": "person", "ROOM": "place", "DOOR": "door", "ONE": "answer"}
@@ -45,7 +61,13 @@ class Reading:
     times: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"term": str(self.term), "data": self.term.to_data(), "text": self.text, "refs": self.refs, "times": self.times}
+        return {
+            "term": str(self.term),
+            "data": self.term.to_data(),
+            "text": self.text,
+            "refs": self.refs,
+            "times": self.times,
+        }
 
 
 @dataclass
@@ -55,7 +77,11 @@ class Resolution:
     reason: str = ""
 
     def to_dict(self) -> dict[str, Any]:
-        return {"status": self.status, "readings": [r.to_dict() for r in self.readings], "reason": self.reason}
+        return {
+            "status": self.status,
+            "readings": [r.to_dict() for r in self.readings],
+            "reason": self.reason,
+        }
 
 
 @dataclass(frozen=True)
@@ -88,7 +114,15 @@ def references(term: Term) -> list[Ref]:
             return
         for i, a in enumerate(t.args):
             if isinstance(a, Term):
-                visit(a, path + (i,), "destination" if t.head == "DESTINATION" else role if t.head in ("LOC", "ACHIEVE") else None)
+                visit(
+                    a,
+                    path + (i,),
+                    "destination"
+                    if t.head == "DESTINATION"
+                    else role
+                    if t.head in ("LOC", "ACHIEVE")
+                    else None,
+                )
 
     visit(term, (), None)
     seen: dict[str, int] = {}
@@ -108,7 +142,9 @@ class Resolver:
         self._memo: dict[Term, list[dict[str, Any]]] = {}
 
     # ------------------------------------------------------------------ entry point
-    def resolve(self, content: Term | None, date: datetime | None = None, context: list[Term] | None = None) -> Resolution:
+    def resolve(
+        self, content: Term | None, date: datetime | None = None, context: list[Term] | None = None
+    ) -> Resolution:
         if content is None:
             return Resolution("unparsable", [], "nothing to resolve")
         date = date or datetime.now().astimezone()
@@ -144,8 +180,11 @@ class Resolver:
             return Resolution("impossible", [], f"the item would already be where it should go ({same})")
         if len(readings) == 1:
             return Resolution("resolved", readings)
-        vague = [f"{Generator().np(r.designator)} could be {' or '.join(str(o['name']) for o in found)}"
-                 for r, found in zip(refs, options) if len(found) > 1]
+        vague = [
+            f"{Generator().np(r.designator)} could be {' or '.join(str(o['name']) for o in found)}"
+            for r, found in zip(refs, options)
+            if len(found) > 1
+        ]
         return Resolution("ambiguous", readings, "; ".join(vague))
 
     # ------------------------------------------------------------------ map objects
@@ -179,12 +218,20 @@ class Resolver:
             return name == text
         if p.head == "FUNCTION":
             room = self.by_name.get(str(o.get("room")), {})
-            return str(o.get("role", "")).lower() == text or text in name or str(room.get("role", "")).startswith(text)
+            return (
+                str(o.get("role", "")).lower() == text
+                or text in name
+                or str(room.get("role", "")).startswith(text)
+            )
         if not isinstance(value, Term):
             return False
         if p.head == "OWNER":
             if name_of(value) == "nobody":
-                return not o.get("owner") and o["category"] not in ("person", "room", "door") and "nobody" in name
+                return (
+                    not o.get("owner")
+                    and o["category"] not in ("person", "room", "door")
+                    and "nobody" in name
+                )
             owners = {str(c["name"]) for c in self.candidates(value)}
             if o["category"] in ("room", "door"):
                 room = self.by_name.get(str(o.get("room")), o)
@@ -209,9 +256,12 @@ class Resolver:
             d = designator(str(o["category"]).upper(), *props(d))
         others = [c for c in among if c is not o]
         have = {p.head for p in props(d)}
-        options = [("OWNER", o.get("owner"), lambda v: designator("PERSON", Term("NAME", (str(v).upper(),)))),
-                   ("COLOR", o.get("colour"), lambda v: str(v).upper()), ("SIZE", o.get("size"), lambda v: str(v).upper()),
-                   ("IN", o.get("room"), lambda v: designator("ROOM", Term("NUMBER", (str(v),))))]
+        options = [
+            ("OWNER", o.get("owner"), lambda v: designator("PERSON", Term("NAME", (str(v).upper(),)))),
+            ("COLOR", o.get("colour"), lambda v: str(v).upper()),
+            ("SIZE", o.get("size"), lambda v: str(v).upper()),
+            ("IN", o.get("room"), lambda v: designator("ROOM", Term("NUMBER", (str(v),)))),
+        ]
         key = {"OWNER": "owner", "COLOR": "colour", "SIZE": "size", "IN": "room"}
         for head, value, make in options:
             if value and head not in have and all(c.get(key[head]) != value for c in others):
@@ -222,7 +272,11 @@ class Resolver:
         """Why no map object fits a description, in words."""
         for p in props(d):
             for a in p.args:
-                if is_designator(a) and not self.candidates(a) and not (p.head == "OWNER" and name_of(a) == "nobody"):
+                if (
+                    is_designator(a)
+                    and not self.candidates(a)
+                    and not (p.head == "OWNER" and name_of(a) == "nobody")
+                ):
                     return self.explain(a)
         kind = kind_of(d)
         gen = Generator()
@@ -238,7 +292,10 @@ class Resolver:
         if found:
             rooms = sorted({str(o.get("room")) for o in found if o.get("room")})
             where = " and ".join(f"room {r}" for r in rooms)
-            return f"{gen.np(loose)} {'is' if len(found) == 1 else 'are'} in {where}, not in {gen.np(_term0(place))}"
+            return (
+                f"{gen.np(loose)} {'is' if len(found) == 1 else 'are'} in {where}, "
+                f"not in {gen.np(_term0(place))}"
+            )
         phrase = gen.np(d)
         return f"there is no {phrase[4:] if phrase.startswith('the ') else phrase} in my map"
 
@@ -278,13 +335,19 @@ class Resolver:
         varying = [k for k in roles if len({r.refs.get(k) for r in options}) > 1] or sorted(roles)
         described = [answer]
         if kind_group(answer) == "one":  # "the one on Dieter's desk": the desk tells the options apart
-            described += [a for p in props(answer) if p.head in ("ON", "IN", "WITH") for a in p.args if is_designator(a)]
+            described += [
+                a for p in props(answer) if p.head in ("ON", "IN", "WITH") for a in p.args if is_designator(a)
+            ]
         fitting = {str(o["name"]) for d in described if kind_group(d) != "item" for o in self.candidates(d)}
         out = []
         for r in options:
             for k in varying:
                 o = self.by_name.get(r.refs.get(k, ""), {})
-                if o and (o["name"] in fitting or o.get("owner") in fitting or set(o.get("occupants") or []) & fitting):
+                if o and (
+                    o["name"] in fitting
+                    or o.get("owner") in fitting
+                    or set(o.get("occupants") or []) & fitting
+                ):
                     out.append(r)
                     break
         return out
@@ -310,20 +373,34 @@ class Resolver:
         out: dict[str, Any] = {}
         late = ""
         for t in content.walk():
-            if t.head not in ("BEFORE", "WITHIN", "UNTIL", "FOR", "AT-TIME", "AFTER") or not t.args or not isinstance(t.args[0], Term):
+            if (
+                t.head not in ("BEFORE", "WITHIN", "UNTIL", "FOR", "AT-TIME", "AFTER")
+                or not t.args
+                or not isinstance(t.args[0], Term)
+            ):
                 continue
             x = t.args[0]
             when = _on_day(date, x) if x.head == "TIME" else date + _span(x) if x.head == "DURATION" else None
             if when is None:
                 continue
-            key = {"BEFORE": "deadline", "WITHIN": "deadline", "UNTIL": "end", "FOR": "end", "AT-TIME": "at", "AFTER": "at"}[t.head]
+            key = {
+                "BEFORE": "deadline",
+                "WITHIN": "deadline",
+                "UNTIL": "end",
+                "FOR": "end",
+                "AT-TIME": "at",
+                "AFTER": "at",
+            }[t.head]
             out[key] = when.isoformat(timespec="seconds")
             out[f"{key}_clock"] = when.strftime("%H:%M")
             if t.head == "FOR":
                 out["start"] = date.isoformat(timespec="seconds")
                 out["duration_s"] = int(_span(x).total_seconds())
             if key == "deadline" and when <= date:
-                late = f"the deadline {clock_text(x) if x.head == 'TIME' else out[f'{key}_clock']} had passed when the mail was sent ({date:%H:%M})"
+                late = (
+                    f"the deadline {clock_text(x) if x.head == 'TIME' else out[f'{key}_clock']} had "
+                    f"passed when the mail was sent ({date:%H:%M})"
+                )
         if out:
             out["mail_date"] = date.isoformat(timespec="seconds")
         return out, late

@@ -15,17 +15,50 @@ from typing import Any
 from lark import Token, Transformer
 from lark.visitors import Discard
 
-from modules.nl_server.terms import IT, PEOPLE, Term, clock, designator, duration, is_designator, kind_group, kind_of, loc, props, with_prop
+from modules.nl_server.terms import (
+    IT,
+    PEOPLE,
+    Term,
+    clock,
+    designator,
+    duration,
+    is_designator,
+    kind_group,
+    kind_of,
+    loc,
+    props,
+    with_prop,
+)
 
 LOCATION_PROPS = ("ON", "IN", "WITH")
 
 _COLOURS = {"GRAY": "GREY"}
 _SIZES = {"LARGE": "BIG", "LITTLE": "SMALL"}
-_FURNITURE = {"TABLES": "TABLE", "DESKS": "DESK", "SHELVES": "SHELF", "BOOKSHELF": "SHELF", "BOOKSHELVES": "SHELF",
-              "BOOKCASE": "SHELF", "BOOKCASES": "SHELF", "BIN": "WASTEBASKET", "BINS": "WASTEBASKET",
-              "BASKET": "WASTEBASKET", "BASKETS": "WASTEBASKET", "WASTEBASKETS": "WASTEBASKET"}
+_FURNITURE = {
+    "TABLES": "TABLE",
+    "DESKS": "DESK",
+    "SHELVES": "SHELF",
+    "BOOKSHELF": "SHELF",
+    "BOOKSHELVES": "SHELF",
+    "BOOKCASE": "SHELF",
+    "BOOKCASES": "SHELF",
+    "BIN": "WASTEBASKET",
+    "BINS": "WASTEBASKET",
+    "BASKET": "WASTEBASKET",
+    "BASKETS": "WASTEBASKET",
+    "WASTEBASKETS": "WASTEBASKET",
+}
 _ROOM_FUNCTIONS = {"MEETING ROOM": "MEETING-ROOM", "CLASS ROOM": "CLASSROOM", "LABORATORY": "LAB"}
-_ORDINALS = {"FIRST": 1, "SECOND": 2, "THIRD": 3, "FOURTH": 4, "FIFTH": 5, "LAST": -1, "FORMER": 1, "LATTER": -1}
+_ORDINALS = {
+    "FIRST": 1,
+    "SECOND": 2,
+    "THIRD": 3,
+    "FOURTH": 4,
+    "FIFTH": 5,
+    "LAST": -1,
+    "FORMER": 1,
+    "LATTER": -1,
+}
 _IRREGULAR = {"BOXES": "BOX", "THESIS": "THESIS"}
 
 
@@ -96,13 +129,17 @@ class Achieve:
             raise SemanticError("the sentence gives two places for the item; name one")
         group = kind_group(self.source)
         relation = {"furniture": "ON", "room": "IN", "person": "WITH"}[group]
-        return designator(kind_of(self.obj), *props(self.obj), Term(relation, (self.source,)), det=self.obj.head)
+        return designator(
+            kind_of(self.obj), *props(self.obj), Term(relation, (self.source,)), det=self.obj.head
+        )
 
     def request(self, sender: Term) -> Term:
         dest = self.destination()
         if dest is None:
             if self.verb != "fetch":
-                raise SemanticError("the sentence does not say where the item should go (say e.g. 'to the library')")
+                raise SemanticError(
+                    "the sentence does not say where the item should go (say e.g. 'to the library')"
+                )
             dest = loc("AT", sender)
         args: tuple[Any, ...] = (Term("LOC", (self.item(), dest)),)
         return Term("ACHIEVE", args + ((self.deadline,) if self.deadline is not None else ()))
@@ -134,7 +171,7 @@ def _word(children: list[Any]) -> _Word:
 def _tspec(head: str) -> Any:
     """The transformer method of a time specification: (BEFORE (TIME 12:30)), (FOR (DURATION 45 MINUTES))."""
 
-    def method(self: "Semantics", c: list[Any]) -> Term:
+    def method(self: Semantics, c: list[Any]) -> Term:
         return Term(head, tuple(_terms(c)))
 
     return method

@@ -17,9 +17,22 @@ from typing import Any
 from modules.nl_server.terms import Arg, Term, Text, is_designator, party
 
 PERFORMATIVES = ("REQUEST", "QUERY", "INFORM", "REPLY", "ACKNOWLEDGE", "UNKNOWN")
-_BY_HEAD = {"ACHIEVE": "REQUEST", "CANCEL": "REQUEST", "REVISE": "REQUEST", "WHERE": "QUERY", "WHETHER": "QUERY",
-            "STATUS": "QUERY", "OR": "QUERY", "HOLDS": "INFORM", "COMMIT": "INFORM", "FAILED": "INFORM",
-            "CHOOSE": "REPLY", "YES": "REPLY", "NO": "REPLY", "OK": "ACKNOWLEDGE"}
+_BY_HEAD = {
+    "ACHIEVE": "REQUEST",
+    "CANCEL": "REQUEST",
+    "REVISE": "REQUEST",
+    "WHERE": "QUERY",
+    "WHETHER": "QUERY",
+    "STATUS": "QUERY",
+    "OR": "QUERY",
+    "HOLDS": "INFORM",
+    "COMMIT": "INFORM",
+    "FAILED": "INFORM",
+    "CHOOSE": "REPLY",
+    "YES": "REPLY",
+    "NO": "REPLY",
+    "OK": "ACKNOWLEDGE",
+}
 _PRECEDENCE = ("REQUEST", "QUERY", "REPLY", "INFORM", "ACKNOWLEDGE", "UNKNOWN")
 
 
@@ -36,10 +49,21 @@ class SpeechAct:
     in_reply_to: str = ""
 
     def to_term(self, robot: str = "rhino") -> Term:
-        """(REQUEST :SENDER (THE PERSON (NAME WOLFRAM)) :RECEIVER (THE ROBOT (NAME RHINO)) :TIME ... :CONTENT ...)"""
-        fields: list[Arg] = [":SENDER", party(self.sender, robot), ":RECEIVER", party(self.receiver, robot),
-                             ":TIME", Term("THE", ("TIME-INSTANT", Term("DATE", (Text(self.time),))))]
-        for key, value in ((":SUBJECT", self.subject), (":REPLY-WITH", self.reply_with), (":IN-REPLY-TO", self.in_reply_to)):
+        """(REQUEST :SENDER (THE PERSON (NAME WOLFRAM)) :RECEIVER (THE ROBOT (NAME RHINO))
+        :TIME ... :CONTENT ...)"""
+        fields: list[Arg] = [
+            ":SENDER",
+            party(self.sender, robot),
+            ":RECEIVER",
+            party(self.receiver, robot),
+            ":TIME",
+            Term("THE", ("TIME-INSTANT", Term("DATE", (Text(self.time),)))),
+        ]
+        for key, value in (
+            (":SUBJECT", self.subject),
+            (":REPLY-WITH", self.reply_with),
+            (":IN-REPLY-TO", self.in_reply_to),
+        ):
             if value:
                 fields += [key, Text(value)]
         if self.content is not None:
@@ -47,9 +71,17 @@ class SpeechAct:
         return Term(self.performative, tuple(fields))
 
     def to_dict(self, robot: str = "rhino") -> dict[str, Any]:
-        return {"performative": self.performative, "sender": self.sender, "receiver": self.receiver, "time": self.time,
-                "subject": self.subject, "address": self.address, "reply_with": self.reply_with,
-                "in_reply_to": self.in_reply_to, "term": str(self.to_term(robot))}
+        return {
+            "performative": self.performative,
+            "sender": self.sender,
+            "receiver": self.receiver,
+            "time": self.time,
+            "subject": self.subject,
+            "address": self.address,
+            "reply_with": self.reply_with,
+            "in_reply_to": self.in_reply_to,
+            "term": str(self.to_term(robot)),
+        }
 
 
 def performative(content: Term | None, replying: bool = False) -> str:

@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Any, Iterator, Union
+from typing import Any, Union
 
 Arg = Union["Term", str, int]
 
@@ -76,7 +77,9 @@ class Term:
         i = 0
         while i < len(args):
             a = args[i]
-            if isinstance(a, str) and a.startswith(":") and i + 1 < len(args):  # KQML keyword: value on its line
+            if (
+                isinstance(a, str) and a.startswith(":") and i + 1 < len(args)
+            ):  # KQML keyword: value on its line
                 value = args[i + 1]
                 shown = value.pretty(width, indent + len(a) + 2) if isinstance(value, Term) else _show(value)
                 rest.append(f"\n{pad}{a} {shown}")
@@ -112,7 +115,13 @@ class Term:
     # ------------------------------------------------------------------ data form
     def to_data(self) -> list[Any]:
         """Plain nested lists: ['THE', 'BOOK', ['COLOR', 'YELLOW']]; quoted strings as {'text': s}."""
-        return [self.head, *(a.to_data() if isinstance(a, Term) else {"text": str(a)} if isinstance(a, Text) else a for a in self.args)]
+        return [
+            self.head,
+            *(
+                a.to_data() if isinstance(a, Term) else {"text": str(a)} if isinstance(a, Text) else a
+                for a in self.args
+            ),
+        ]
 
     @staticmethod
     def from_data(data: Any) -> Term:
@@ -138,7 +147,7 @@ class Term:
             raise TermError("empty term")
         term, pos = _read(tokens, 0)
         if pos != len(tokens):
-            raise TermError(f"text after the term: {' '.join(t for _, t in tokens[pos:pos + 3])}")
+            raise TermError(f"text after the term: {' '.join(t for _, t in tokens[pos : pos + 3])}")
         if not isinstance(term, Term):
             raise TermError(f"{text.strip()[:40]!r} is an atom, not a term")
         return term
@@ -157,7 +166,7 @@ def _tokens(text: str) -> list[tuple[str, str]]:
     while pos < len(text):
         m = _TOKEN.match(text, pos)
         if not m or m.end() == pos:
-            raise TermError(f"unreadable term text at {pos}: {text[pos:pos + 10]!r}")
+            raise TermError(f"unreadable term text at {pos}: {text[pos : pos + 10]!r}")
         kind = "(" if m.group(1) else ")" if m.group(2) else "str" if m.group(3) else "sym"
         out.append((kind, m.group(m.lastindex or 0)))
         pos = m.end()
@@ -202,7 +211,13 @@ def designator(kind: str, *props: Term, det: str = "THE") -> Term:
 
 
 def is_designator(t: Arg) -> bool:
-    return isinstance(t, Term) and t.head in DETERMINERS and bool(t.args) and isinstance(t.args[0], str) and not isinstance(t.args[0], Text)
+    return (
+        isinstance(t, Term)
+        and t.head in DETERMINERS
+        and bool(t.args)
+        and isinstance(t.args[0], str)
+        and not isinstance(t.args[0], Text)
+    )
 
 
 def kind_of(t: Term) -> str:
@@ -271,4 +286,4 @@ def replace_at(t: Term, path: tuple[int, ...], new: Term) -> Term:
     child = t.args[i]
     if not isinstance(child, Term):
         raise TermError(f"no term at argument {i} of {t.head}")
-    return Term(t.head, t.args[:i] + (replace_at(child, rest, new),) + t.args[i + 1:])
+    return Term(t.head, t.args[:i] + (replace_at(child, rest, new),) + t.args[i + 1 :])

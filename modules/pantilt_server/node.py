@@ -21,7 +21,9 @@ class PanTiltServer(Module):
 
     def setup(self) -> None:
         self.bus.serve(keys.srv(self.NAME, "point"), self._point)
-        self.bus.subscribe(keys.HW_PANTILT_STATE, PanTilt, lambda m, _k: self.bus.latch(STATE, m), latest=True)
+        self.bus.subscribe(
+            keys.HW_PANTILT_STATE, PanTilt, lambda m, _k: self.bus.latch(STATE, m), latest=True
+        )
 
     def _point(self, args: dict[str, Any]) -> dict[str, float]:
         pan, tilt = float(args.get("pan", 0.0)), float(args.get("tilt", 0.0))

@@ -21,8 +21,8 @@ an extra cost near obstacles so that paths keep their clearance (the middle of d
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence, Union
 
 import numpy as np
 from scipy import ndimage
@@ -67,8 +67,7 @@ class ValueIteration:
         self.resolution = resolution
         self.max_iterations = max_iterations
         ny, nx = cost.shape
-        n = ny * nx
-        padded = np.append(cost.ravel(), BLOCK_COST)  # index n is the padding cell
+        padded = np.append(cost.ravel(), BLOCK_COST)  # index n = ny * nx is the padding cell
         self._lines: list[tuple[np.ndarray, np.ndarray]] = []
         for idx, step in _line_layouts(ny, nx):
             c = padded[idx]
@@ -95,7 +94,9 @@ class ValueIteration:
                 np.minimum(line, fwd, out=line)
                 bwd = np.minimum.accumulate((line + s)[:, ::-1], axis=1)[:, ::-1] - s
                 np.minimum(line, bwd, out=line)
-                v[idx] = line  # the padding cell is written too (by many lines) and reset: cheaper than masking
+                v[idx] = (
+                    line  # the padding cell is written too (by many lines) and reset: cheaper than masking
+                )
                 v[-1] = np.inf
             converged = not np.any(v < before - CONVERGED)
         out = v[:-1].reshape(ny, nx)
@@ -131,8 +132,10 @@ class NavGrid:
         self.origin = (satd.bounds[0], satd.bounds[1])
         # Sampled heights plus every box's own extent: a desk top (0.71..0.75 m) lies between
         # samples 0.05 m apart (0.05 * 15 is 0.7500000000000001 in floating point).
-        heights = sorted({float(h) for h in np.arange(0.05, params.robot_height, 0.05)}
-                         | {z for b in satd.boxes() for z in (b.z0, b.z1) if 0.0 < z < params.robot_height})
+        heights = sorted(
+            {float(h) for h in np.arange(0.05, params.robot_height, 0.05)}
+            | {z for b in satd.boxes() for z in (b.z0, b.z1) if 0.0 < z < params.robot_height}
+        )
         static = np.zeros_like(satd.occupancy_grid(LASER_HEIGHT, self.resolution))
         for h in heights:
             static |= satd.occupancy_grid(float(h), self.resolution)
@@ -141,7 +144,8 @@ class NavGrid:
         self._rebuild()
 
     def set_door_beliefs(self, angles: Mapping[str, float]) -> None:
-        """Draw the doors at the believed opening angles (radians); doors not named stay unknown (passable)."""
+        """Draw the doors at the believed opening angles (radians); doors not named stay unknown
+        (passable)."""
         self.door_angles = {k: float(v) for k, v in angles.items() if k in self.satd.doors}
         self._rebuild()
 
@@ -161,7 +165,10 @@ class NavGrid:
         return self.occupied.shape
 
     def cell(self, x: float, y: float) -> tuple[int, int]:
-        return (int(math.floor((y - self.origin[1]) / self.resolution)), int(math.floor((x - self.origin[0]) / self.resolution)))
+        return (
+            int(math.floor((y - self.origin[1]) / self.resolution)),
+            int(math.floor((x - self.origin[0]) / self.resolution)),
+        )
 
     def centre(self, r: int, c: int) -> tuple[float, float]:
         return (self.origin[0] + (c + 0.5) * self.resolution, self.origin[1] + (r + 0.5) * self.resolution)
@@ -173,13 +180,15 @@ class NavGrid:
         r, c = self.cell(x, y)
         return self.inside(r, c) and bool(self.free[r, c])
 
-    def target_cells(self, target: "Target", radius: float = 0.0) -> np.ndarray:
+    def target_cells(self, target: Target, radius: float = 0.0) -> np.ndarray:
         """Boolean mask of the free cells that make up a destination (a region, or a disk around a point)."""
         ny, nx = self.shape
         ys = self.origin[1] + (np.arange(ny) + 0.5) * self.resolution
         xs = self.origin[0] + (np.arange(nx) + 0.5) * self.resolution
         if isinstance(target, Region):
-            mask = ((ys >= target.y0) & (ys <= target.y1))[:, None] & ((xs >= target.x0) & (xs <= target.x1))[None, :]
+            mask = ((ys >= target.y0) & (ys <= target.y1))[:, None] & ((xs >= target.x0) & (xs <= target.x1))[
+                None, :
+            ]
             return mask & self.free
         x, y = float(target[0]), float(target[1])
         d2 = (ys[:, None] - y) ** 2 + (xs[None, :] - x) ** 2
@@ -192,14 +201,21 @@ class NavGrid:
         return mask
 
 
-Target = Union[Region, Sequence[float]]
+Target = Region | Sequence[float]
 
 
 class NavFn:
     """One navigation function: values (cost-to-go, metres weighted by clearance) and its policy."""
 
-    def __init__(self, grid: NavGrid, target: Target, values: np.ndarray, seeds: np.ndarray, iterations: int,
-                 converged: bool) -> None:
+    def __init__(
+        self,
+        grid: NavGrid,
+        target: Target,
+        values: np.ndarray,
+        seeds: np.ndarray,
+        iterations: int,
+        converged: bool,
+    ) -> None:
         self.grid = grid
         self.target = target
         self.values = values
@@ -227,7 +243,7 @@ class NavFn:
         g = self.grid
         r, c = g.cell(x, y)
         k = int(math.ceil(radius / g.resolution))
-        window = self.values[max(r - k, 0):max(r + k + 1, 0), max(c - k, 0):max(c + k + 1, 0)]
+        window = self.values[max(r - k, 0) : max(r + k + 1, 0), max(c - k, 0) : max(c + k + 1, 0)]
         return bool(np.isfinite(window).any())
 
     def in_target(self, x: float, y: float) -> bool:
@@ -296,7 +312,9 @@ class NavFn:
                 rr, cc = r + dr, c + dc
                 if 0 <= rr < ny and 0 <= cc < nx and self.free[rr, cc]:
                     step = SQRT2 if dr and dc else 1.0
-                    q = self.values[rr, cc] + step * g.resolution * 0.5 * (self.cost[r, c] + self.cost[rr, cc])
+                    q = self.values[rr, cc] + step * g.resolution * 0.5 * (
+                        self.cost[r, c] + self.cost[rr, cc]
+                    )
                     if q < best:
                         best, nxt = q, (rr, cc)
             if nxt is None:
@@ -338,7 +356,8 @@ class Plan:
         return self.stages[0].cost_to_go(x, y)
 
     def path(self, x: float, y: float) -> np.ndarray:
-        """The whole cell path from (x, y) through every via-point to the destination (empty if unreachable)."""
+        """The whole cell path from (x, y) through every via-point to the destination (empty if
+        unreachable)."""
         pieces: list[np.ndarray] = []
         px, py = x, y
         for stage in self.stages:

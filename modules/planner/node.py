@@ -90,15 +90,24 @@ class PlannerNode(Module):
                 if attempt < 20:
                     self.loop.call_later(0.5, lambda: self._register(attempt + 1))
                 else:
-                    log.warning("door estimator did not take the registration: %s", reply.error if reply else "no reply")
+                    log.warning(
+                        "door estimator did not take the registration: %s",
+                        reply.error if reply else "no reply",
+                    )
                 return
             self._registered = True
             doors = (reply.data or {}).get("doors") or {}
-            changed = [name for name, b in doors.items() if isinstance(b, dict) and self._believe(name, b.get("state"), b.get("angle"))]
+            changed = [
+                name
+                for name, b in doors.items()
+                if isinstance(b, dict) and self._believe(name, b.get("state"), b.get("angle"))
+            ]
             if changed:
                 self._doors_changed(f"registered: {', '.join(sorted(changed))}")
 
-        self.bus.call_async(keys.srv("door_estimator", "register"), {"client": self.NAME, "doors": "all"}, done, timeout=2.0)
+        self.bus.call_async(
+            keys.srv("door_estimator", "register"), {"client": self.NAME, "doors": "all"}, done, timeout=2.0
+        )
 
     def _on_door(self, msg: DoorState, _key: str) -> None:
         if self._believe(msg.door, msg.state, msg.angle):
@@ -124,7 +133,9 @@ class PlannerNode(Module):
         self._costs.clear()
         self.replans += 1
         log.info("replan: %s", reason)
-        self.bus.publish(REPLAN, Replan(self.clock.now(), reason, {d: a for d, (_s, a) in self.beliefs.items()}))
+        self.bus.publish(
+            REPLAN, Replan(self.clock.now(), reason, {d: a for d, (_s, a) in self.beliefs.items()})
+        )
 
     # ------------------------------------------------------------------ services
     def _plan(self, args: dict[str, Any]) -> dict[str, Any]:
@@ -135,10 +146,18 @@ class PlannerNode(Module):
             raise ValueError("via must be a list of at most 20 points")
         via = [tuple(_point(v, "via point")) for v in via_arg]
         for x, y in [start[:2], goal[:2], *via]:
-            if not (self.satd.bounds[0] <= x <= self.satd.bounds[2] and self.satd.bounds[1] <= y <= self.satd.bounds[3]):
+            if not (
+                self.satd.bounds[0] <= x <= self.satd.bounds[2]
+                and self.satd.bounds[1] <= y <= self.satd.bounds[3]
+            ):
                 raise ValueError(f"({x:.2f}, {y:.2f}) lies outside the map")
         t0 = time.perf_counter()
-        key = (round(goal[0], 2), round(goal[1], 2), tuple((round(x, 2), round(y, 2)) for x, y in via), self.version)
+        key = (
+            round(goal[0], 2),
+            round(goal[1], 2),
+            tuple((round(x, 2), round(y, 2)) for x, y in via),
+            self.version,
+        )
         plan = self._plans.get(key)
         if plan is None:
             plan = self.planner.plan((goal[0], goal[1]), via=via)
@@ -150,12 +169,19 @@ class PlannerNode(Module):
         first = plan.stages[0]
         snapped = self._snap(first, sx, sy)
         reachable = snapped is not None
-        out: dict[str, Any] = {"reachable": reachable, "cost": None, "path": [], "doors": {d: s for d, (s, _a) in self.beliefs.items()}}
+        out: dict[str, Any] = {
+            "reachable": reachable,
+            "cost": None,
+            "path": [],
+            "doors": {d: s for d, (s, _a) in self.beliefs.items()},
+        }
         if reachable:
             out["cost"] = round(float(first.values[snapped]), 3)
             px, py = self.planner.grid.centre(*snapped)
             path = plan.path(px, py)
-            out["path"] = [[round(float(x), 3), round(float(y), 3)] for x, y in path[:: max(1, len(path) // 400 + 1)]]
+            out["path"] = [
+                [round(float(x), 3), round(float(y), 3)] for x, y in path[:: max(1, len(path) // 400 + 1)]
+            ]
             if len(path):
                 out["path"][-1] = [round(float(path[-1][0]), 3), round(float(path[-1][1]), 3)]
         if args.get("values"):
@@ -168,9 +194,16 @@ class PlannerNode(Module):
 
     def _stage(self, nf: NavFn, radius: float) -> dict[str, Any]:
         g = self.planner.grid
-        return {"rows": int(g.shape[0]), "cols": int(g.shape[1]), "resolution": g.resolution,
-                "origin": [float(g.origin[0]), float(g.origin[1])], "goal": [float(v) for v in nf.goal_xy], "radius": radius,
-                "data": nf.values.astype("<f4").tobytes(), "target": np.packbits(np.isfinite(nf.seeds)).tobytes()}
+        return {
+            "rows": int(g.shape[0]),
+            "cols": int(g.shape[1]),
+            "resolution": g.resolution,
+            "origin": [float(g.origin[0]), float(g.origin[1])],
+            "goal": [float(v) for v in nf.goal_xy],
+            "radius": radius,
+            "data": nf.values.astype("<f4").tobytes(),
+            "target": np.packbits(np.isfinite(nf.seeds)).tobytes(),
+        }
 
     def _snap(self, nf: NavFn, x: float, y: float) -> tuple[int, int] | None:
         """The cell of (x, y), or the cheapest reachable one within START_RADIUS; None if none."""
@@ -180,7 +213,7 @@ class PlannerNode(Module):
             return (r, c)
         k = int(math.ceil(START_RADIUS / g.resolution))
         r0, c0 = max(r - k, 0), max(c - k, 0)
-        win = nf.values[r0:max(r + k + 1, 0), c0:max(c + k + 1, 0)]
+        win = nf.values[r0 : max(r + k + 1, 0), c0 : max(c + k + 1, 0)]
         rr, cc = np.nonzero(np.isfinite(win))
         if rr.size == 0:
             return None
@@ -209,6 +242,11 @@ class PlannerNode(Module):
         return {"costs": costs}
 
     def info(self) -> dict[str, Any]:
-        return {"plans": self.plans, "cost_queries": self.cost_queries, "replans": self.replans,
-                "registered": self._registered, "doors": {d: s for d, (s, _a) in self.beliefs.items()},
-                "plan_ms": round(float(np.mean(self.plan_ms)), 1) if self.plan_ms else None}
+        return {
+            "plans": self.plans,
+            "cost_queries": self.cost_queries,
+            "replans": self.replans,
+            "registered": self._registered,
+            "doors": {d: s for d, (s, _a) in self.beliefs.items()},
+            "plan_ms": round(float(np.mean(self.plan_ms)), 1) if self.plan_ms else None,
+        }

@@ -17,8 +17,9 @@ from __future__ import annotations
 import itertools
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 MAX_ATTEMPTS = 2  # deliveries to a server that then died
 UNANSWERED_HOLD = 0.3  # s to wait for the watchdog's verdict on an unanswered request
@@ -29,7 +30,7 @@ class Job:
     request: dict[str, Any]  # the control message
     what: str  # for messages: "canny on image 7"
     deadline: float  # monotonic s
-    on_done: Callable[[dict[str, Any], "Job"], None]
+    on_done: Callable[[dict[str, Any], Job], None]
     on_fail: Callable[[str], None]
     attempts: int = 0
     retried: bool = False
@@ -39,8 +40,13 @@ class Job:
 
 
 class Dispatcher:
-    def __init__(self, server: str, send: Callable[[dict[str, Any], float, Callable[[Any], None]], None],
-                 later: Callable[[float, Callable[[], None]], Any], clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(
+        self,
+        server: str,
+        send: Callable[[dict[str, Any], float, Callable[[Any], None]], None],
+        later: Callable[[float, Callable[[], None]], Any],
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
         self.server = server
         self._send_fn, self._later, self._clock = send, later, clock
         self.ready = False
@@ -73,7 +79,11 @@ class Dispatcher:
         for job in reversed(lost):  # keep their order at the head of the queue
             job.attempts += 1
             if job.attempts >= MAX_ATTEMPTS:
-                self._fail(job, f"{self.server} {reason} while running {job.what}, and again after its restart; not retried again")
+                self._fail(
+                    job,
+                    f"{self.server} {reason} while running {job.what}, "
+                    "and again after its restart; not retried again",
+                )
             else:
                 job.retried = True
                 self.retries += 1

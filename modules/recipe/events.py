@@ -43,5 +43,14 @@ class Watch:
     last_error: str = ""
 
     def describe(self) -> dict[str, Any]:
-        return {"watch": self.id, "class": self.kind, "server": self.server, "period": self.period, "frames": self.frames,
-                "events": self.events, "skipped": self.skipped, "errors": self.errors, "last_error": self.last_error}
+        return {
+            "watch": self.id,
+            "class": self.kind,
+            "server": self.server,
+            "period": self.period,
+            "frames": self.frames,
+            "events": self.events,
+            "skipped": self.skipped,
+            "errors": self.errors,
+            "last_error": self.last_error,
+        }

@@ -76,8 +76,12 @@ def _name(v: Any, what: str) -> str:
 def parse_frame(raw: Any) -> FrameRef:
     if not isinstance(raw, dict):
         raise ValueError("a frame is a map {slot, height, width, channels}")
-    ref = FrameRef(_int(raw.get("slot"), "frame.slot"), _int(raw.get("height"), "frame.height", 1, 4096),
-                   _int(raw.get("width"), "frame.width", 1, 4096), _int(raw.get("channels"), "frame.channels", 1, 3))
+    ref = FrameRef(
+        _int(raw.get("slot"), "frame.slot"),
+        _int(raw.get("height"), "frame.height", 1, 4096),
+        _int(raw.get("width"), "frame.width", 1, 4096),
+        _int(raw.get("channels"), "frame.channels", 1, 3),
+    )
     if ref.channels == 2:
         raise ValueError("frame.channels must be 1 or 3")
     return ref
@@ -112,7 +116,16 @@ def parse_control(args: Any) -> Control:
     if not isinstance(params, dict) or not isinstance(meta, dict):
         raise ValueError("params and meta must be maps")
     for k in ("pan", "tilt", "t"):
-        if k in meta and (isinstance(meta[k], bool) or not isinstance(meta[k], (int, float)) or not math.isfinite(meta[k])):
+        if k in meta and (
+            isinstance(meta[k], bool) or not isinstance(meta[k], (int, float)) or not math.isfinite(meta[k])
+        ):
             raise ValueError(f"meta.{k} must be a finite number")
-    return Process(_name(args.get("operator"), "operator name"), frame, roi, tuple(parse_frame(e) for e in extras),
-                   None if output is None else _int(output, "output slot"), params, meta)
+    return Process(
+        _name(args.get("operator"), "operator name"),
+        frame,
+        roi,
+        tuple(parse_frame(e) for e in extras),
+        None if output is None else _int(output, "output slot"),
+        params,
+        meta,
+    )

@@ -11,13 +11,16 @@ from __future__ import annotations
 import logging
 import time
 from collections import deque
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 log = logging.getLogger(__name__)
 
 
 class ControlScheduler:
-    def __init__(self, post: Callable[[Callable[[], Any]], None], execute: Callable[[Any], Any], limit: int = 64) -> None:
+    def __init__(
+        self, post: Callable[[Callable[[], Any]], None], execute: Callable[[Any], Any], limit: int = 64
+    ) -> None:
         self._post = post
         self._execute = execute
         self.limit = limit

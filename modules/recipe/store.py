@@ -170,7 +170,7 @@ class SlotStore(SlotReader):
         if n > self.slot_bytes:
             raise ValueError(f"frame of {n} bytes does not fit a {self.slot_bytes}-byte slot")
         off = slot * self.slot_bytes
-        self.segment.map[off:off + n] = data
+        self.segment.map[off : off + n] = data
         self.bytes_copied += n
         self.frames_copied += 1
 

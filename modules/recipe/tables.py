@@ -34,8 +34,17 @@ class ImageEntry:
         return {"slot": self.slot, "height": self.height, "width": self.width, "channels": self.channels}
 
     def describe(self) -> dict[str, Any]:
-        return {"image": self.id, "width": self.width, "height": self.height, "channels": self.channels, "t": self.t,
-                "pan": self.pan, "tilt": self.tilt, "source": self.source, "parent": self.parent}
+        return {
+            "image": self.id,
+            "width": self.width,
+            "height": self.height,
+            "channels": self.channels,
+            "t": self.t,
+            "pan": self.pan,
+            "tilt": self.tilt,
+            "source": self.source,
+            "parent": self.parent,
+        }
 
 
 @dataclass(frozen=True)
@@ -74,8 +83,18 @@ class Tables:
             self._drop(old)
         return slot
 
-    def add(self, slot: int, height: int, width: int, channels: int, t: float, pan: float, tilt: float,
-            source: str, parent: int | None = None) -> ImageEntry:
+    def add(
+        self,
+        slot: int,
+        height: int,
+        width: int,
+        channels: int,
+        t: float,
+        pan: float,
+        tilt: float,
+        source: str,
+        parent: int | None = None,
+    ) -> ImageEntry:
         entry = ImageEntry(next(self._image_ids), slot, height, width, channels, t, pan, tilt, source, parent)
         self.images[entry.id] = entry
         self.store.assign(slot, entry.id)
@@ -86,8 +105,10 @@ class Tables:
             raise ValueError(f"an image index is an integer, got {image_id!r:.30}")
         entry = self.images.get(image_id)
         if entry is None:
-            raise ValueError(f"no image {image_id} (never grabbed, or its slot was recycled: "
-                             f"the store keeps the last {self.store.slots} images)")
+            raise ValueError(
+                f"no image {image_id} (never grabbed, or its slot was recycled: "
+                f"the store keeps the last {self.store.slots} images)"
+            )
         self.store.touch(entry.slot)
         return entry
 
@@ -104,7 +125,9 @@ class Tables:
         if not all(isinstance(v, int) and not isinstance(v, bool) for v in vals):
             raise ValueError(f"x, y, w, h must be integers (pixels), got {vals!r:.60}")
         if w <= 0 or h <= 0 or x < 0 or y < 0 or x + w > img.width or y + h > img.height:
-            raise ValueError(f"ROI x={x} y={y} w={w} h={h} does not lie inside image {img.id} ({img.width}x{img.height})")
+            raise ValueError(
+                f"ROI x={x} y={y} w={w} h={h} does not lie inside image {img.id} ({img.width}x{img.height})"
+            )
         entry = RoiEntry(next(self._roi_ids), img.id, x, y, w, h)
         self.rois[entry.id] = entry
         while len(self.rois) > self.max_rois:

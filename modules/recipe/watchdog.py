@@ -20,8 +20,9 @@ import logging
 import signal
 import subprocess
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 log = logging.getLogger(__name__)
 STABLE = 30.0  # s up after which a failure counts as the first again
@@ -47,13 +48,27 @@ class Child:
         return self.proc.pid if self.proc is not None else 0
 
     def describe(self) -> dict[str, Any]:
-        return {"module": self.module, "state": self.state, "pid": self.pid, "restarts": self.restarts, "last_failure": self.reason}
+        return {
+            "module": self.module,
+            "state": self.state,
+            "pid": self.pid,
+            "restarts": self.restarts,
+            "last_failure": self.reason,
+        }
 
 
 class Watchdog:
-    def __init__(self, names: list[str], spawn: Callable[[str], subprocess.Popen], on_up: Callable[[Child], None],
-                 on_down: Callable[[Child, str], None], on_token: Callable[[Child], None] = lambda c: None,
-                 hang_timeout: float = 3.0, start_timeout: float = 15.0, clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(
+        self,
+        names: list[str],
+        spawn: Callable[[str], subprocess.Popen],
+        on_up: Callable[[Child], None],
+        on_down: Callable[[Child, str], None],
+        on_token: Callable[[Child], None] = lambda c: None,
+        hang_timeout: float = 3.0,
+        start_timeout: float = 15.0,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
         self.children = {n: Child(n, f"recipe_{n}") for n in names}
         self._by_module = {c.module: c for c in self.children.values()}
         self._spawn_fn, self._on_up, self._on_down, self._on_token = spawn, on_up, on_down, on_token
@@ -115,8 +130,13 @@ class Watchdog:
         c.failures = 1 if c.state == "up" and now - c.up_at > STABLE else c.failures + 1
         c.state, c.reason = "down", reason
         c.next_start = now + (0.0 if c.failures <= 1 else min(0.5 * 2 ** (c.failures - 2), MAX_BACKOFF))
-        log.warning("%s (pid %d) %s; restarting%s", c.module, c.pid, reason,
-                    f" in {c.next_start - now:.1f} s" if c.next_start > now else "")
+        log.warning(
+            "%s (pid %d) %s; restarting%s",
+            c.module,
+            c.pid,
+            reason,
+            f" in {c.next_start - now:.1f} s" if c.next_start > now else "",
+        )
         self._on_down(c, reason)
 
     def _spawn(self, c: Child) -> None:

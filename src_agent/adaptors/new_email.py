@@ -1,7 +1,8 @@
 """The NEW-EMAIL plan adaptor: jobs and news by mail, and the conversations they need (§3.1.2, §6.4.1).
 
     (with-policy (in-parallel (whenever NEW-EMAIL? (NEW-EMAIL))
-                              (named CONVERSATIONS (in-parallel (named QUERY-q1 (seq (wait-time 600) (REMIND q1))))))
+                              (named CONVERSATIONS
+                                     (in-parallel (named QUERY-q1 (seq (wait-time 600) (REMIND q1))))))
       <the office courier>)
 
 Every mail announced by the email server is interpreted by the language server (INTERPRET-
@@ -31,14 +32,30 @@ bus is behind a `MailChannel`; this class runs on the interpreter thread.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from typing import Any, Callable, Protocol
+from typing import Any, Protocol
 
 from src_agent.courier import Courier
 from src_agent.dialogue.jobs import Calendar, JobError, item_text, matches, place_of, place_text, request_args
 from src_agent.requests import Request
-from src_agent.rpl import (Match, Node, RevisionRule, find_named, get_at, named, par, prim, ref, revise_running, seq,
-                           value_of, wait_time, whenever, with_failure_handler)
+from src_agent.rpl import (
+    Match,
+    Node,
+    RevisionRule,
+    find_named,
+    get_at,
+    named,
+    par,
+    prim,
+    ref,
+    revise_running,
+    seq,
+    value_of,
+    wait_time,
+    whenever,
+    with_failure_handler,
+)
 
 REMIND_AFTER = 600.0  # sim s without an answer before the robot reminds the sender of its question
 REMINDERS = 2  # reminders before the robot drops the job
@@ -52,8 +69,17 @@ class MailChannel(Protocol):
 
     def interpret(self, mail: dict[str, Any], date: str, context: list[str] | None, done: Done) -> None: ...
 
-    def say(self, to: str, subject: str, in_reply_to: str = "", *, term: str | None = None, text: str = "",
-            examples: bool = False, done: Callable[[str], None] | None = None) -> None: ...
+    def say(
+        self,
+        to: str,
+        subject: str,
+        in_reply_to: str = "",
+        *,
+        term: str | None = None,
+        text: str = "",
+        examples: bool = False,
+        done: Callable[[str], None] | None = None,
+    ) -> None: ...
 
     def ack(self, mail_id: str) -> None: ...
 
@@ -80,8 +106,13 @@ class Question:
 
 
 class NewEmailAdaptor:
-    def __init__(self, courier: Courier, channel: MailChannel, calendar: Calendar,
-                 journal: Callable[[dict[str, Any]], None]) -> None:
+    def __init__(
+        self,
+        courier: Courier,
+        channel: MailChannel,
+        calendar: Calendar,
+        journal: Callable[[dict[str, Any]], None],
+    ) -> None:
         self.courier, self.ip, self.km = courier, courier.ip, courier.km
         self.channel, self.calendar, self.journal = channel, calendar, journal
         self.trace = courier.trace
@@ -106,7 +137,9 @@ class NewEmailAdaptor:
     # ------------------------------------------------------------------ the plan
     @staticmethod
     def policy() -> Node:
-        adaptor = with_failure_handler(prim("NEW-EMAIL"), prim("ADAPTOR-FAILED", "NEW-EMAIL", value_of(ref("FAILURE"))))
+        adaptor = with_failure_handler(
+            prim("NEW-EMAIL"), prim("ADAPTOR-FAILED", "NEW-EMAIL", value_of(ref("FAILURE")))
+        )
         return par(whenever(ref("NEW-EMAIL?"), adaptor), named("CONVERSATIONS", par()))
 
     def _thread(self, q: Question) -> Node:
@@ -121,7 +154,9 @@ class NewEmailAdaptor:
             return Match(path, get_at(plan, path), {}) if path is not None else None
 
         def transform(plan: Node, match: Match) -> Node:
-            return match.node.with_child(0, par(*[self._thread(q) for q in self.questions.values() if q.open]))
+            return match.node.with_child(
+                0, par(*[self._thread(q) for q in self.questions.values() if q.open])
+            )
 
         return RevisionRule("OPEN-QUESTIONS", applicable, transform)
 
@@ -133,7 +168,9 @@ class NewEmailAdaptor:
             return
         self._conversations = state
         revise_running(self.ip, self.courier.top, self._open_questions_rule())
-        self.trace("plan-adaptation", adaptor="NEW-EMAIL", rule="OPEN-QUESTIONS", questions=[q for q, _ in state[1:]])
+        self.trace(
+            "plan-adaptation", adaptor="NEW-EMAIL", rule="OPEN-QUESTIONS", questions=[q for q, _ in state[1:]]
+        )
 
     # ------------------------------------------------------------------ mail in (interpreter thread)
     def receive(self, mail: dict[str, Any]) -> None:
@@ -168,8 +205,12 @@ class NewEmailAdaptor:
             self.in_flight.add(mid)
             q = self._question_answered_by(mail)
             context = [str(r["term"]) for r in q.readings] if q else None
-            self.channel.interpret(mail, self.calendar.iso(self.ip.now), context,
-                                   lambda result, error, m=mid: self._interpreted(m, result, error))
+            self.channel.interpret(
+                mail,
+                self.calendar.iso(self.ip.now),
+                context,
+                lambda result, error, m=mid: self._interpreted(m, result, error),
+            )
         self._revise_conversations()
 
     def _question_answered_by(self, mail: dict[str, Any]) -> Question | None:
@@ -192,8 +233,14 @@ class NewEmailAdaptor:
                 outcome = self._unparsable(mail, error or "the language server refused it")
             else:
                 act, res = result["speech_act"], result["resolution"]
-                self.trace("speech-act", mail=mid, performative=act["performative"], status=res["status"],
-                           term=result["parse"]["text"], reason=res["reason"] or None)
+                self.trace(
+                    "speech-act",
+                    mail=mid,
+                    performative=act["performative"],
+                    status=res["status"],
+                    term=result["parse"]["text"],
+                    reason=res["reason"] or None,
+                )
                 outcome = self._answer(mail, act, result["parse"], res)
         finally:
             self._answering = None
@@ -204,13 +251,17 @@ class NewEmailAdaptor:
         self.ip.fluents["NEW-EMAIL?"].set(True)  # conversations may have changed
 
     # ------------------------------------------------------------------ what a mail means
-    def _answer(self, mail: dict[str, Any], act: dict[str, Any], parse: dict[str, Any], res: dict[str, Any]) -> str:
+    def _answer(
+        self, mail: dict[str, Any], act: dict[str, Any], parse: dict[str, Any], res: dict[str, Any]
+    ) -> str:
         data = parse.get("data")
         head = data[0] if isinstance(data, list) and data else None
         q = self._question_answered_by(mail)
         if res["status"] == "unparsable":
             return self._unparsable(mail, res["reason"])
-        if q is not None and (act["performative"] == "REPLY" or str(mail.get("in_reply_to") or "").strip() in q.asked):
+        if q is not None and (
+            act["performative"] == "REPLY" or str(mail.get("in_reply_to") or "").strip() in q.asked
+        ):
             return self._reply_to_question(mail, q, res)
         if head == "AND":
             return self._reject(mail, "please send me one job per mail")
@@ -236,8 +287,16 @@ class NewEmailAdaptor:
             args = request_args(reading, self.km, self.calendar)
         except JobError as exc:
             return self._reject(original, str(exc))
-        r = self.courier.add_request({**args, "from": mail["sender"], "address": mail["sender"], "source": "mail",
-                                      "text": original.get("body", "").strip(), "mail": original["id"]})
+        r = self.courier.add_request(
+            {
+                **args,
+                "from": mail["sender"],
+                "address": mail["sender"],
+                "source": "mail",
+                "text": original.get("body", "").strip(),
+                "mail": original["id"],
+            }
+        )
         if r.status == "rejected":
             self._say(original, text=f"I can't do that: {r.reason}.")
             return f"rejected {r.id}"
@@ -246,8 +305,16 @@ class NewEmailAdaptor:
         return f"request {r.id}"
 
     def _reject(self, mail: dict[str, Any], reason: str, examples: bool = False) -> str:
-        r = self.courier.record_rejected({"from": mail.get("sender"), "address": mail.get("sender"), "source": "mail",
-                                          "text": str(mail.get("body", "")).strip()[:2000], "mail": mail["id"]}, reason)
+        r = self.courier.record_rejected(
+            {
+                "from": mail.get("sender"),
+                "address": mail.get("sender"),
+                "source": "mail",
+                "text": str(mail.get("body", "")).strip()[:2000],
+                "mail": mail["id"],
+            },
+            reason,
+        )
         self.notified.add(r.id)
         self._say(mail, text=f"I can't do what you asked: {reason}.", examples=examples)
         return f"rejected {r.id}"
@@ -257,10 +324,20 @@ class NewEmailAdaptor:
 
     def _ask(self, mail: dict[str, Any], readings: list[dict[str, Any]]) -> str:
         qid = f"q{len(self.questions) + 1}"
-        q = Question(qid, mail["id"], mail["sender"], str(mail.get("subject", "")), str(mail.get("message_id", "")),
-                     str(mail.get("body", "")).strip(), readings, self.ip.now)
+        q = Question(
+            qid,
+            mail["id"],
+            mail["sender"],
+            str(mail.get("subject", "")),
+            str(mail.get("message_id", "")),
+            str(mail.get("body", "")).strip(),
+            readings,
+            self.ip.now,
+        )
         self.questions[qid] = q
-        self.trace("query", question=qid, mail=mail["id"], to=q.address, readings=[r["text"] for r in readings])
+        self.trace(
+            "query", question=qid, mail=mail["id"], to=q.address, readings=[r["text"] for r in readings]
+        )
         self._send_query(q)
         return f"question {qid}"
 
@@ -269,18 +346,32 @@ class NewEmailAdaptor:
         self._send(q.address, f"Re: {q.subject}".strip(), q.message_id, term=q.query, text=prefix, question=q)
 
     def _reply_to_question(self, mail: dict[str, Any], q: Question, res: dict[str, Any]) -> str:
-        original = {"id": q.mail, "sender": q.address, "subject": q.subject, "message_id": q.message_id, "body": q.text}
+        original = {
+            "id": q.mail,
+            "sender": q.address,
+            "subject": q.subject,
+            "message_id": q.message_id,
+            "body": q.text,
+        }
         if res["status"] == "resolved":
             q.open = False
             self._save_question(q)
             self.trace("query-answered", question=q.id, reading=res["readings"][0]["text"])
-            outcome = self._accept(mail, res["readings"][0], original | {"message_id": str(mail.get("message_id", ""))})
+            outcome = self._accept(
+                mail, res["readings"][0], original | {"message_id": str(mail.get("message_id", ""))}
+            )
             return f"answer {q.id}: {outcome}"
         if res["status"] == "ambiguous" and res["readings"]:
             q.readings, q.asked_at = res["readings"], self.ip.now
             self._send_query(q, prefix=f"Sorry, {res['reason']}.")
             return f"answer {q.id}: asked again"
-        self._say(mail, text=f"Sorry, I did not understand which one you mean ({res['reason']}). Please answer my question.")
+        self._say(
+            mail,
+            text=(
+                "Sorry, I did not understand which one you mean "
+                f"({res['reason']}). Please answer my question."
+            ),
+        )
         return f"answer {q.id}: not understood"
 
     def _remind(self, ctx: Any, qid: str) -> None:
@@ -296,14 +387,27 @@ class NewEmailAdaptor:
         else:
             q.open = False
             self._save_question(q)
-            original = {"id": q.mail, "sender": q.address, "subject": q.subject, "message_id": q.message_id, "body": q.text}
+            original = {
+                "id": q.mail,
+                "sender": q.address,
+                "subject": q.subject,
+                "message_id": q.message_id,
+                "body": q.text,
+            }
             self._reject(original, "you did not tell me which of the jobs you meant, so I dropped it")
         self.ip.fluents["NEW-EMAIL?"].set(True)
 
     def _change(self, mail: dict[str, Any], data: list[Any], res: dict[str, Any]) -> str:
-        """Cancellations and revisions: of the sender's pending mail requests, the one the item fits (the newest for 'it')."""
-        mine = [r for r in self.courier.requests.values() if r.source == "mail" and not r.ended
-                and (r.address or "").lower() == str(mail["sender"]).lower() and matches(r, data[1])]
+        """Cancellations and revisions: of the sender's pending mail requests, the one the item
+        fits (the newest for 'it')."""
+        mine = [
+            r
+            for r in self.courier.requests.values()
+            if r.source == "mail"
+            and not r.ended
+            and (r.address or "").lower() == str(mail["sender"]).lower()
+            and matches(r, data[1])
+        ]
         if not mine:
             self._say(mail, text="I have no job of yours that this could be about.")
             return "no such request"
@@ -331,7 +435,9 @@ class NewEmailAdaptor:
         return f"revised {r.id}"
 
     def _inform(self, mail: dict[str, Any], reading: dict[str, Any]) -> str:
-        state = reading["data"][1] if isinstance(reading.get("data"), list) and len(reading["data"]) > 1 else []
+        state = (
+            reading["data"][1] if isinstance(reading.get("data"), list) and len(reading["data"]) > 1 else []
+        )
         times = reading.get("times") or {}
         person = (reading.get("refs") or {}).get("person")
         if state and state[0] in ("OUT-OF", "AWAY") and person and times.get("end"):
@@ -339,33 +445,47 @@ class NewEmailAdaptor:
             self.absent[person] = back
             self.journal({"type": "absence", "person": person, "until": back})
             self.trace("belief", person=person, absent_until=round(back, 1), clock=times.get("end_clock"))
-            self._say(mail, term=f"(AND (OK) (HOLDS (BACK (THE PERSON (NAME {person.upper()}))) "
-                                 f"(AT-TIME (TIME {self.calendar.clock(back)}))))")
+            self._say(
+                mail,
+                term=f"(AND (OK) (HOLDS (BACK (THE PERSON (NAME {person.upper()}))) "
+                f"(AT-TIME (TIME {self.calendar.clock(back)}))))",
+            )
             self._check_absences()
             return f"absent {person}"
         self._say(mail, text="OK. Thank you for telling me.")
         return "noted"
 
     def _status(self, mail: dict[str, Any]) -> str:
-        mine = [r for r in self.courier.requests.values() if (r.address or "").lower() == str(mail["sender"]).lower()]
-        lines = [f"- {item_text(r)} to {place_text(r.to, self.km)}: {r.status}" for r in mine if r.item != "?"]
+        mine = [
+            r
+            for r in self.courier.requests.values()
+            if (r.address or "").lower() == str(mail["sender"]).lower()
+        ]
+        lines = [
+            f"- {item_text(r)} to {place_text(r.to, self.km)}: {r.status}" for r in mine if r.item != "?"
+        ]
         self._say(mail, text="Your jobs:\n" + "\n".join(lines) if lines else "I have no job of yours.")
         return "status"
 
     # ------------------------------------------------------------------ beliefs about people
     def _check_absences(self) -> None:
-        """A job that needs an absent person before its deadline cannot be done: it fails now, and the sender hears why."""
+        """A job that needs an absent person before its deadline cannot be done: it fails now, and
+        the sender hears why."""
         for person, back in self.absent.items():
             if back <= self.ip.now:
                 continue
             theirs = {o["name"] for o in self.km.objects if o.get("owner") == person}
             for r in list(self.courier.requests.values()):
                 phase = self.ip.state.get(r.id, "to-be-acquired")
-                needed = (r.at in theirs and phase == "to-be-acquired") or (r.to in theirs and phase != "delivered")
+                needed = (r.at in theirs and phase == "to-be-acquired") or (
+                    r.to in theirs and phase != "delivered"
+                )
                 if r.ended or not needed or r.deadline is None or r.deadline >= back:
                     continue
                 self._failure_reasons[r.id] = self._absence_reasons(person, back)
-                self.courier.fail_request(r.id, f"{person} is away until {self.calendar.clock(back)}", person=person)
+                self.courier.fail_request(
+                    r.id, f"{person} is away until {self.calendar.clock(back)}", person=person
+                )
 
     def _absence_reasons(self, person: str, back: float) -> list[str]:
         reasons = []
@@ -375,34 +495,71 @@ class NewEmailAdaptor:
             role = str(self.km.rooms.get(room, {}).get("role") or "")
             name = f"(FUNCTION {role.upper()})" if role and role != "office" else f"(NUMBER {room})"
             reasons.append(f"(HOLDS (CLOSED (THE ROOM {name})))")
-        reasons.append(f"(HOLDS (AWAY (THE PERSON (NAME {person.upper()}))) (UNTIL (TIME {self.calendar.clock(back)})))")
+        reasons.append(
+            f"(HOLDS (AWAY (THE PERSON (NAME {person.upper()}))) (UNTIL (TIME {self.calendar.clock(back)})))"
+        )
         return reasons
 
     # ------------------------------------------------------------------ mail out
-    def _say(self, mail: dict[str, Any], *, term: str | None = None, text: str = "", examples: bool = False) -> None:
+    def _say(
+        self, mail: dict[str, Any], *, term: str | None = None, text: str = "", examples: bool = False
+    ) -> None:
         subject = str(mail.get("subject") or "your mail")
-        self._send(str(mail["sender"]), subject if subject.lower().startswith("re:") else f"Re: {subject}",
-                   str(mail.get("message_id") or ""), term=term, text=text, examples=examples)
+        self._send(
+            str(mail["sender"]),
+            subject if subject.lower().startswith("re:") else f"Re: {subject}",
+            str(mail.get("message_id") or ""),
+            term=term,
+            text=text,
+            examples=examples,
+        )
 
-    def _send(self, to: str, subject: str, in_reply_to: str = "", *, term: str | None = None, text: str = "",
-              examples: bool = False, question: Question | None = None, notifies: str | None = None) -> None:
+    def _send(
+        self,
+        to: str,
+        subject: str,
+        in_reply_to: str = "",
+        *,
+        term: str | None = None,
+        text: str = "",
+        examples: bool = False,
+        question: Question | None = None,
+        notifies: str | None = None,
+    ) -> None:
         """EXECUTE-SPEECH-ACT :EMAIL through the journaled outbox (see the module docstring).
 
         `question`: the question this mail asks (its state is journaled with the mail, and an
         answer may refer to the mail's Message-ID); `notifies`: the request whose end this mail
         reports (one record: the mail and the fact that it was said)."""
         self._mails_said += 1
-        rec = {"type": "mail-out", "n": self._mails_said, "to": to, "subject": subject, "in_reply_to": in_reply_to,
-               "term": term, "text": text, "examples": examples, "question": question.id if question else None,
-               "asks": asdict(question) if question else None, "notifies": notifies,
-               "answers": None if notifies else self._answering}
+        rec = {
+            "type": "mail-out",
+            "n": self._mails_said,
+            "to": to,
+            "subject": subject,
+            "in_reply_to": in_reply_to,
+            "term": term,
+            "text": text,
+            "examples": examples,
+            "question": question.id if question else None,
+            "asks": asdict(question) if question else None,
+            "notifies": notifies,
+            "answers": None if notifies else self._answering,
+        }
         self.journal(rec)
         self._hand_over(rec)
 
     def _hand_over(self, rec: dict[str, Any]) -> None:
         self.outbox[rec["n"]] = rec
-        self.channel.say(rec["to"], rec["subject"], rec["in_reply_to"], term=rec["term"], text=rec["text"],
-                         examples=rec["examples"], done=lambda message_id, n=rec["n"]: self._mail_sent(n, message_id))
+        self.channel.say(
+            rec["to"],
+            rec["subject"],
+            rec["in_reply_to"],
+            term=rec["term"],
+            text=rec["text"],
+            examples=rec["examples"],
+            done=lambda message_id, n=rec["n"]: self._mail_sent(n, message_id),
+        )
 
     def _mail_sent(self, n: int, message_id: str) -> None:
         rec = self.outbox.pop(n, None)
@@ -416,20 +573,34 @@ class NewEmailAdaptor:
 
     def _request_saved(self, r: Request) -> None:
         """Completion and failure of every mail request are mailed to its sender (once)."""
-        if r.source != "mail" or r.status not in ("delivered", "failed") or r.id in self.notified or not r.address:
+        if (
+            r.source != "mail"
+            or r.status not in ("delivered", "failed")
+            or r.id in self.notified
+            or not r.address
+        ):
             return
         self.notified.add(r.id)
         what, where = item_text(r), place_text(r.to, self.km)
         subject = f"Your job {r.id}: {'done' if r.status == 'delivered' else 'failed'}"
         if r.status == "delivered":
-            self._send(r.address, subject, notifies=r.id,
-                       text=f"I have delivered {what} to {where} at {self.calendar.clock(r.delivered_at or self.ip.now)}.")
+            self._send(
+                r.address,
+                subject,
+                notifies=r.id,
+                text=(
+                    f"I have delivered {what} to {where} at "
+                    f"{self.calendar.clock(r.delivered_at or self.ip.now)}."
+                ),
+            )
             return
         reasons = self._failure_reasons.pop(r.id, [])
         if r.term and reasons:
             self._send(r.address, subject, term=f"(FAILED {r.term} {' '.join(reasons)})", notifies=r.id)
         else:
-            self._send(r.address, subject, text=f"I could not deliver {what} to {where}: {r.reason}.", notifies=r.id)
+            self._send(
+                r.address, subject, text=f"I could not deliver {what} to {where}: {r.reason}.", notifies=r.id
+            )
 
     # ------------------------------------------------------------------ the journal
     def _save_question(self, q: Question) -> None:
@@ -448,7 +619,9 @@ class NewEmailAdaptor:
             elif kind == "absence":
                 self.absent[rec["person"]] = float(rec["until"])
             elif kind == "mail-out" and (rec.get("answers") is None or rec["answers"] in self.handled):
-                said[rec["n"]] = rec  # (a mail said while answering a mail whose outcome is lost is said anew)
+                said[rec["n"]] = (
+                    rec  # (a mail said while answering a mail whose outcome is lost is said anew)
+                )
                 if rec.get("notifies"):
                     self.notified.add(rec["notifies"])
                 if rec.get("asks"):
@@ -456,8 +629,14 @@ class NewEmailAdaptor:
                     self.questions[q.id] = q
             elif kind == "mail-sent":
                 said.pop(rec["n"], None)
-        self.notified |= {r.id for r in self.courier.requests.values() if r.ended and r.status not in ("delivered", "failed")}
-        self._mails_said = max([self._mails_said, *(rec["n"] for rec in records if rec.get("type") == "mail-out")])
+        self.notified |= {
+            r.id
+            for r in self.courier.requests.values()
+            if r.ended and r.status not in ("delivered", "failed")
+        }
+        self._mails_said = max(
+            [self._mails_said, *(rec["n"] for rec in records if rec.get("type") == "mail-out")]
+        )
         for rec in said.values():  # in the order they were said
             self.trace("mail-resumed", to=rec["to"], subject=rec["subject"])
             self._hand_over(rec)

@@ -79,8 +79,13 @@ def flaw_possible(requests: list[Request], container: dict[str, str | None]) -> 
     return len(letters) >= 2 and (len(known) < len(letters) or len(set(known)) < len(known))
 
 
-def diagnose(snap: Snapshot, km: MapKnowledge, exclusive: frozenset[frozenset[str]], samples: list[Sample],
-             horizon: float = HORIZON) -> Diagnosis:
+def diagnose(
+    snap: Snapshot,
+    km: MapKnowledge,
+    exclusive: frozenset[frozenset[str]],
+    samples: list[Sample],
+    horizon: float = HORIZON,
+) -> Diagnosis:
     probability: dict[Flaw, float] = {}
     finish = 0.0
     for sample in samples:
@@ -92,8 +97,14 @@ def diagnose(snap: Snapshot, km: MapKnowledge, exclusive: frozenset[frozenset[st
     return Diagnosis({f: p / weight for f, p in probability.items()}, finish / weight)
 
 
-def ppsd(snap: Snapshot, km: MapKnowledge, rng: random.Random, samples: int = SAMPLES, threshold: float = THRESHOLD,
-         horizon: float = HORIZON) -> Debugging:
+def ppsd(
+    snap: Snapshot,
+    km: MapKnowledge,
+    rng: random.Random,
+    samples: int = SAMPLES,
+    threshold: float = THRESHOLD,
+    horizon: float = HORIZON,
+) -> Debugging:
     """Debug the plan of `snap`: the exclusive pairs to schedule with, and the revisions made."""
     t0 = time.perf_counter()
     belief = BeliefState.of(snap.requests, snap.phases, snap.closed(), km, snap.now, horizon)
@@ -111,9 +122,17 @@ def ppsd(snap: Snapshot, km: MapKnowledge, rng: random.Random, samples: int = SA
         out.projections += len(scenarios)
         if revised.total() >= diagnosis.total():
             break  # the rule does not help: keep the plan as it is
-        out.revisions.append({"rule": "SEPARATE-LETTERS", "flaw": flaw.describe(), "probability": round(p, 3),
-                              "exclusive": sorted(flaw.requests), "finish_before": round(diagnosis.finish, 1),
-                              "finish_after": round(revised.finish, 1), "flaw_probability_after": round(revised.total(), 3)})
+        out.revisions.append(
+            {
+                "rule": "SEPARATE-LETTERS",
+                "flaw": flaw.describe(),
+                "probability": round(p, 3),
+                "exclusive": sorted(flaw.requests),
+                "finish_before": round(diagnosis.finish, 1),
+                "finish_after": round(revised.finish, 1),
+                "flaw_probability_after": round(revised.total(), 3),
+            }
+        )
         current, diagnosis = candidate, revised
     out.exclusive, out.diagnosis = current, diagnosis
     out.wall_ms = (time.perf_counter() - t0) * 1000.0
@@ -123,8 +142,14 @@ def ppsd(snap: Snapshot, km: MapKnowledge, rng: random.Random, samples: int = SA
 class ScheduleDebugger:
     """PPSD as part of the courier's plan adaptor P-2: called whenever a schedule is made."""
 
-    def __init__(self, km: MapKnowledge, seed: int = 0, samples: int = SAMPLES, threshold: float = THRESHOLD,
-                 background: bool = False) -> None:
+    def __init__(
+        self,
+        km: MapKnowledge,
+        seed: int = 0,
+        samples: int = SAMPLES,
+        threshold: float = THRESHOLD,
+        background: bool = False,
+    ) -> None:
         self.km, self.rng, self.samples, self.threshold = km, random.Random(seed), samples, threshold
         self.background = background
         self._last: tuple | None = None
@@ -132,8 +157,12 @@ class ScheduleDebugger:
 
     def situation(self, snap: Snapshot) -> tuple:
         """What the debugging depends on, short of the robot's exact position."""
-        return (tuple((r.id, r.mode, r.colour, snap.phases[r.id], r.at, r.to) for r in snap.requests),
-                tuple(sorted(snap.closed())), snap.exclusive, tuple(sorted(snap.container.items())))
+        return (
+            tuple((r.id, r.mode, r.colour, snap.phases[r.id], r.at, r.to) for r in snap.requests),
+            tuple(sorted(snap.closed())),
+            snap.exclusive,
+            tuple(sorted(snap.container.items())),
+        )
 
     def debug(self, courier: Any) -> bool:
         """Run PPSD on the courier's plan if a flaw is possible and the situation is new. A
@@ -146,7 +175,9 @@ class ScheduleDebugger:
             return False  # debugged already, or being debugged (the next schedule looks again)
         self._last = key
         if not self.background:
-            return self._adopt(courier, ppsd(snap, self.km, self.rng, self.samples, self.threshold), reschedule=False)
+            return self._adopt(
+                courier, ppsd(snap, self.km, self.rng, self.samples, self.threshold), reschedule=False
+            )
 
         def work() -> None:
             result = ppsd(snap, self.km, self.rng, self.samples, self.threshold)
@@ -158,7 +189,9 @@ class ScheduleDebugger:
 
     def _adopt(self, courier: Any, result: Debugging, reschedule: bool) -> bool:
         pending = {r.id for r in courier.requests.values() if not r.ended}
-        revisions = [rev for rev in result.revisions if set(rev["exclusive"]) <= pending]  # still about pending requests
+        revisions = [
+            rev for rev in result.revisions if set(rev["exclusive"]) <= pending
+        ]  # still about pending requests
         if not revisions:
             return False
         courier.schedule_debugged(revisions, result.projections, result.wall_ms, reschedule)

@@ -46,9 +46,15 @@ class Evaluation:
 Exclusive = frozenset[frozenset[str]]  # pairs of request ids never to be carried together
 
 
-def evaluate(order: list[Step], start: tuple[float, float, str], now: float, km: MapKnowledge,
-             on_board: dict[str, str | None] | None = None, closed: set[str] | frozenset[str] = frozenset(),
-             exclusive: Exclusive = frozenset()) -> Evaluation:
+def evaluate(
+    order: list[Step],
+    start: tuple[float, float, str],
+    now: float,
+    km: MapKnowledge,
+    on_board: dict[str, str | None] | None = None,
+    closed: set[str] | frozenset[str] = frozenset(),
+    exclusive: Exclusive = frozenset(),
+) -> Evaluation:
     """Cost and constraint violations of executing `order` from `start` at `now`.
 
     `on_board` maps requests already loaded to their letter colour (None: not a letter or
@@ -66,10 +72,17 @@ def evaluate(order: list[Step], start: tuple[float, float, str], now: float, km:
         penalty = CLOSED_PENALTY * (len(order) - i) / len(order) if p.room in closed else 0.0
         cost, t, here = cost + d + penalty, t + d / SPEED + HANDLING, there
         if step.kind == "pickup":
-            if step.item_kind == "letter" and step.colour is not None and step.colour in [c for c in board.values() if c]:
+            if (
+                step.item_kind == "letter"
+                and step.colour is not None
+                and step.colour in [c for c in board.values() if c]
+            ):
                 violations.append(f"two {step.colour} letters on board at {step.name}")
-            violations += [f"{step.request} and {other} on board together at {step.name}"
-                           for other in board if frozenset((step.request, other)) in exclusive]
+            violations += [
+                f"{step.request} and {other} on board together at {step.name}"
+                for other in board
+                if frozenset((step.request, other)) in exclusive
+            ]
             board[step.request] = step.colour if step.item_kind == "letter" else None
             picked.add(step.request)
         elif step.kind == "putdown":
@@ -81,7 +94,9 @@ def evaluate(order: list[Step], start: tuple[float, float, str], now: float, km:
     return Evaluation(tuple(violations), cost, t)
 
 
-def hallway_sort(steps: list[Step], start: tuple[float, float, str], km: MapKnowledge, westward: bool) -> list[Step]:
+def hallway_sort(
+    steps: list[Step], start: tuple[float, float, str], km: MapKnowledge, westward: bool
+) -> list[Step]:
     """A sweep along the hallway: steps by the x of their doorway, beginning on the robot's side."""
 
     def x_of(step: Step) -> float:
@@ -94,16 +109,23 @@ def hallway_sort(steps: list[Step], start: tuple[float, float, str], km: MapKnow
     return ahead + back
 
 
-def repair(order: list[Step], start: tuple[float, float, str], now: float, km: MapKnowledge,
-           on_board: dict[str, str | None] | None = None, closed: set[str] | frozenset[str] = frozenset(),
-           rounds: int = 20, exclusive: Exclusive = frozenset()) -> list[Step]:
+def repair(
+    order: list[Step],
+    start: tuple[float, float, str],
+    now: float,
+    km: MapKnowledge,
+    on_board: dict[str, str | None] | None = None,
+    closed: set[str] | frozenset[str] = frozenset(),
+    rounds: int = 20,
+    exclusive: Exclusive = frozenset(),
+) -> list[Step]:
     """Reinsert steps at their least-cost positions until nothing improves."""
     best = list(order)
     best_eval = evaluate(best, start, now, km, on_board, closed, exclusive)
     for _ in range(rounds):
         move = None
         for i, step in enumerate(best):
-            rest = best[:i] + best[i + 1:]
+            rest = best[:i] + best[i + 1 :]
             for j in range(len(rest) + 1):
                 cand = rest[:j] + [step] + rest[j:]
                 ev = evaluate(cand, start, now, km, on_board, closed, exclusive)
@@ -115,16 +137,23 @@ def repair(order: list[Step], start: tuple[float, float, str], now: float, km: M
     return best
 
 
-def generate_schedule(steps: list[Step], start: tuple[float, float, str], now: float, km: MapKnowledge,
-                      on_board: dict[str, str | None] | None = None,
-                      closed: set[str] | frozenset[str] = frozenset(),
-                      exclusive: Exclusive = frozenset()) -> tuple[list[Step], Evaluation]:
+def generate_schedule(
+    steps: list[Step],
+    start: tuple[float, float, str],
+    now: float,
+    km: MapKnowledge,
+    on_board: dict[str, str | None] | None = None,
+    closed: set[str] | frozenset[str] = frozenset(),
+    exclusive: Exclusive = frozenset(),
+) -> tuple[list[Step], Evaluation]:
     """The schedule: the better of the two hallway sweeps, each repaired."""
     if not steps:
         return [], Evaluation((), 0.0, now)
     candidates = []
     for westward in (True, False):
-        order = repair(hallway_sort(steps, start, km, westward), start, now, km, on_board, closed, exclusive=exclusive)
+        order = repair(
+            hallway_sort(steps, start, km, westward), start, now, km, on_board, closed, exclusive=exclusive
+        )
         candidates.append((evaluate(order, start, now, km, on_board, closed, exclusive).key(), order))
     _, order = min(candidates, key=lambda c: c[0])
     return order, evaluate(order, start, now, km, on_board, closed, exclusive)

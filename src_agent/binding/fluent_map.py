@@ -21,8 +21,11 @@ def module_status_rows(modules: tuple[str, ...] = NAV_MODULES) -> list[tuple[str
 
 def courier_fluent_table(fluents: FluentRegistry) -> FluentTable:
     rows = [
-        (POSE, "x", "ROBOT-X"), (POSE, "y", "ROBOT-Y"), (POSE, "theta", "ROBOT-O"),
-        (POSE, "accuracy", "POS-ACCURACY"), (POSE, "ambiguity", "POS-AMBIGUITY"),
+        (POSE, "x", "ROBOT-X"),
+        (POSE, "y", "ROBOT-Y"),
+        (POSE, "theta", "ROBOT-O"),
+        (POSE, "accuracy", "POS-ACCURACY"),
+        (POSE, "ambiguity", "POS-AMBIGUITY"),
         ("rhino/door_estimator/door/*", "state", "DOOR-{0}-STATE"),
         ("rhino/door_estimator/door/*", "angle", "DOOR-{0}-ANGLE"),
         ("rhino/base_server/battery", "level", "BATTERY-LEVEL"),

@@ -12,7 +12,8 @@ bus loop; they reach the interpreter thread through `Interpreter.post`.
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from src_agent.rpl import Activation, Fluent, ProcessModule
 from tcx import keys
@@ -25,13 +26,26 @@ Events = Callable[..., None]
 
 
 def _keyword(reason: str) -> str:
-    return reason if reason.startswith(":") else ":" + (reason.split(":")[0].strip().replace(" ", "-") or "failed")
+    return (
+        reason
+        if reason.startswith(":")
+        else ":" + (reason.split(":")[0].strip().replace(" ", "-") or "failed")
+    )
 
 
 class ActionProcessModule(ProcessModule):
-    def __init__(self, name: str, bus: Bus, module: str, action: str, args: Args,
-                 feedback: dict[str, str] | None = None, exclusive: bool = False,
-                 on_event: Events | None = None, result: dict[str, str] | None = None) -> None:
+    def __init__(
+        self,
+        name: str,
+        bus: Bus,
+        module: str,
+        action: str,
+        args: Args,
+        feedback: dict[str, str] | None = None,
+        exclusive: bool = False,
+        on_event: Events | None = None,
+        result: dict[str, str] | None = None,
+    ) -> None:
         """`feedback` maps action feedback fields to fluents, `result` success-result fields."""
         super().__init__(name)
         self.exclusive = exclusive
@@ -98,8 +112,16 @@ class ServiceProcessModule(ProcessModule):
     so a plan that waits for `done` reads them complete.
     """
 
-    def __init__(self, name: str, bus: Bus, key: str, args: Args, on_reply: Callable[[Any], None] | None = None,
-                 timeout: float = 3.0, outputs: dict[str, str] | None = None) -> None:
+    def __init__(
+        self,
+        name: str,
+        bus: Bus,
+        key: str,
+        args: Args,
+        on_reply: Callable[[Any], None] | None = None,
+        timeout: float = 3.0,
+        outputs: dict[str, str] | None = None,
+    ) -> None:
         super().__init__(name)
         self.bus, self.key, self.args, self.timeout = bus, key, args, timeout
         self.on_reply = on_reply
@@ -154,8 +176,14 @@ class VisualEventProcessModule(ServiceProcessModule):
 
     def setup(self, interpreter: Any) -> None:
         super().setup(interpreter)
-        self.bus.subscribe(keys.data(self.module, "event"), VisualEvent, lambda msg, _key: interpreter.post(self._event, msg))
-        self.bus.watch_alive(lambda module, up: interpreter.post(self._interrupted) if module == self.module and not up else None)
+        self.bus.subscribe(
+            keys.data(self.module, "event"), VisualEvent, lambda msg, _key: interpreter.post(self._event, msg)
+        )
+        self.bus.watch_alive(
+            lambda module, up: (
+                interpreter.post(self._interrupted) if module == self.module and not up else None
+            )
+        )
 
     def _interrupted(self) -> None:
         """The watchers died with their module (a restarted one starts without them)."""
@@ -183,7 +211,9 @@ class VisualEventProcessModule(ServiceProcessModule):
         if fluents is None:
             return  # not one of this controller's watchers
         if "event" in fluents:
-            fluents["event"].set({"id": msg.id, "class": msg.kind, "bbox": list(msg.bbox), "t": msg.t, "image": msg.image})
+            fluents["event"].set(
+                {"id": msg.id, "class": msg.kind, "bbox": list(msg.bbox), "t": msg.t, "image": msg.image}
+            )
         if "new-event" in fluents:
             fluents["new-event"].pulse()
 

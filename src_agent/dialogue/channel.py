@@ -1,6 +1,7 @@
 """The mail channel of the SRC on the bus: INTERPRET-SPEECH-ACT and EXECUTE-SPEECH-ACT :EMAIL.
 
-    interpret → rhino/nl_server/srv/interpret    (the mail, its time as the robot's clock says, the readings asked about)
+    interpret → rhino/nl_server/srv/interpret    (the mail, its time as the robot's clock says, the readings
+                                                  asked about)
     say       → rhino/nl_server/srv/generate     (a term in pseudo-English) → rhino/email_server/srv/send
     ack       → rhino/email_server/srv/ack       (the mail's outcome is journaled: the server may forget it)
 
@@ -13,8 +14,9 @@ interpreter thread through `post`.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 from tcx import keys
 from tcx.bus import Bus
@@ -42,17 +44,30 @@ class Outgoing:
 
 
 class BusMailChannel:
-    def __init__(self, bus: Bus, loop: Any, post: Callable[..., None], trace: Callable[..., None], robot: str = "rhino") -> None:
+    def __init__(
+        self, bus: Bus, loop: Any, post: Callable[..., None], trace: Callable[..., None], robot: str = "rhino"
+    ) -> None:
         self.bus, self.loop, self.post, self.trace, self.robot = bus, loop, post, trace, robot
         self._out: deque[Outgoing] = deque()
         self._busy = False
         self._examples: list[str] | None = None
 
     # ------------------------------------------------------------------ in
-    def interpret(self, mail: dict[str, Any], date: str, context: list[str] | None,
-                  done: Callable[[dict[str, Any] | None, str | None], None]) -> None:
-        args = {"from": mail.get("sender") or "", "subject": mail.get("subject") or "", "body": mail.get("body") or "",
-                "date": date, "message_id": mail.get("message_id") or "", "in_reply_to": mail.get("in_reply_to") or ""}
+    def interpret(
+        self,
+        mail: dict[str, Any],
+        date: str,
+        context: list[str] | None,
+        done: Callable[[dict[str, Any] | None, str | None], None],
+    ) -> None:
+        args = {
+            "from": mail.get("sender") or "",
+            "subject": mail.get("subject") or "",
+            "body": mail.get("body") or "",
+            "date": date,
+            "message_id": mail.get("message_id") or "",
+            "in_reply_to": mail.get("in_reply_to") or "",
+        }
         if context is not None:
             args["context"] = context
 
@@ -76,8 +91,17 @@ class BusMailChannel:
         self.loop.post(lambda: self.bus.call_async(ACK, {"id": mail_id}, reply, timeout=5.0))
 
     # ------------------------------------------------------------------ out
-    def say(self, to: str, subject: str, in_reply_to: str = "", *, term: str | None = None, text: str = "",
-            examples: bool = False, done: Callable[[str], None] | None = None) -> None:
+    def say(
+        self,
+        to: str,
+        subject: str,
+        in_reply_to: str = "",
+        *,
+        term: str | None = None,
+        text: str = "",
+        examples: bool = False,
+        done: Callable[[str], None] | None = None,
+    ) -> None:
         mail = Outgoing(to, subject, in_reply_to, term, text, examples, done)
         self.loop.post(lambda: self._queue(mail))
 
@@ -91,14 +115,22 @@ class BusMailChannel:
         mail = self._out[0]
         self._busy = True
         if mail.term is not None and not mail.lines:
-            self.bus.call_async(GENERATE, {"term": mail.term, "speaker": self.robot, "addressee": mail.to},
-                                lambda r: self._generated(mail, r), timeout=5.0)
+            self.bus.call_async(
+                GENERATE,
+                {"term": mail.term, "speaker": self.robot, "addressee": mail.to},
+                lambda r: self._generated(mail, r),
+                timeout=5.0,
+            )
         elif mail.examples and self._examples is None:
             self.bus.call_async(EXAMPLES, {}, self._got_examples, timeout=5.0)
         else:
             mail.body = mail.body or self._body(mail)
-            self.bus.call_async(SEND, {"to": mail.to, "subject": mail.subject, "body": mail.body,
-                                       "in_reply_to": mail.in_reply_to}, lambda r: self._sent(mail, r), timeout=10.0)
+            self.bus.call_async(
+                SEND,
+                {"to": mail.to, "subject": mail.subject, "body": mail.body, "in_reply_to": mail.in_reply_to},
+                lambda r: self._sent(mail, r),
+                timeout=10.0,
+            )
 
     def _generated(self, mail: Outgoing, r: Reply | None) -> None:
         if r is not None and r.ok:
@@ -123,8 +155,16 @@ class BusMailChannel:
         if r is not None and r.ok:
             self._out.popleft()
             message_id = str(r.data.get("message_id", ""))
-            self.post(lambda: self.trace("mail-sent", to=mail.to, subject=mail.subject, body=mail.body,
-                                         message_id=message_id, in_reply_to=mail.in_reply_to))
+            self.post(
+                lambda: self.trace(
+                    "mail-sent",
+                    to=mail.to,
+                    subject=mail.subject,
+                    body=mail.body,
+                    message_id=message_id,
+                    in_reply_to=mail.in_reply_to,
+                )
+            )
             if mail.done is not None:
                 self.post(mail.done, message_id)
         elif r is not None and "refused the recipient" in (r.error or ""):

@@ -45,10 +45,21 @@ class JobError(ValueError):
 
 def item_designator(term: Any) -> tuple[str | None, str | None]:
     """Colour and kind of an item description in term data: ['THE', 'BOOK', ['COLOR', 'YELLOW'], ...]."""
-    if not isinstance(term, list) or len(term) < 2 or term[0] not in ("THE", "A") or not isinstance(term[1], str):
+    if (
+        not isinstance(term, list)
+        or len(term) < 2
+        or term[0] not in ("THE", "A")
+        or not isinstance(term[1], str)
+    ):
         return None, None
-    colour = next((p[1].lower() for p in term[2:] if isinstance(p, list) and len(p) == 2 and p[0] == "COLOR"
-                   and isinstance(p[1], str)), None)
+    colour = next(
+        (
+            p[1].lower()
+            for p in term[2:]
+            if isinstance(p, list) and len(p) == 2 and p[0] == "COLOR" and isinstance(p[1], str)
+        ),
+        None,
+    )
     return colour, term[1].lower()
 
 
@@ -67,7 +78,11 @@ def place_of(ref: str | None, km: MapKnowledge) -> str | None:
     room = km.rooms.get(ref)
     if room is None:
         raise JobError(f"I cannot go to {ref}")
-    desks = [o for o in km.objects if o.get("room") == ref and o["category"] in ("desk", "table") and o["name"] in km.places]
+    desks = [
+        o
+        for o in km.objects
+        if o.get("room") == ref and o["category"] in ("desk", "table") and o["name"] in km.places
+    ]
     owned = [o for o in desks if o.get("owner") in (room.get("occupants") or [])]
     for choice in (owned, desks):
         if len(choice) == 1:
@@ -78,8 +93,14 @@ def place_of(ref: str | None, km: MapKnowledge) -> str | None:
 def request_args(reading: dict[str, Any], km: MapKnowledge, calendar: Calendar) -> dict[str, Any]:
     """The courier request of an ACHIEVE (LOC item destination) reading; `JobError` if there is none."""
     data = reading.get("data")
-    if not (isinstance(data, list) and len(data) >= 2 and data[0] == "ACHIEVE" and isinstance(data[1], list)
-            and len(data[1]) == 3 and data[1][0] == "LOC"):
+    if not (
+        isinstance(data, list)
+        and len(data) >= 2
+        and data[0] == "ACHIEVE"
+        and isinstance(data[1], list)
+        and len(data[1]) == 3
+        and data[1][0] == "LOC"
+    ):
         raise JobError("I can only deliver things: say what to bring from where to where")
     colour, kind = item_designator(data[1][1])
     if kind is None or kind == "one":
@@ -91,7 +112,13 @@ def request_args(reading: dict[str, Any], km: MapKnowledge, calendar: Calendar) 
         raise JobError("please say where it should go")
     if at is None:
         raise JobError(f"please say where the {' '.join(w for w in (colour, kind) if w)} is")
-    args: dict[str, Any] = {"item": item_id(colour, kind), "to": to, "at": at, "kind": kind, "term": reading.get("term")}
+    args: dict[str, Any] = {
+        "item": item_id(colour, kind),
+        "to": to,
+        "at": at,
+        "kind": kind,
+        "term": reading.get("term"),
+    }
     if colour:
         args["colour"] = colour
     deadline = (reading.get("times") or {}).get("deadline")

@@ -9,8 +9,23 @@ from __future__ import annotations
 
 from src_agent.plans.loading import load_item, unload_item
 from src_agent.requests import Request
-from src_agent.rpl import (Node, at_location, exec_state, fcall, if_, named, prim, ref, seq, set_state, wait_for,
-                           value_of, wait_time, with_failure_handler, with_valve)
+from src_agent.rpl import (
+    Node,
+    at_location,
+    exec_state,
+    fcall,
+    if_,
+    named,
+    prim,
+    ref,
+    seq,
+    set_state,
+    value_of,
+    wait_for,
+    wait_time,
+    with_failure_handler,
+    with_valve,
+)
 
 
 def describe(r: Request) -> str:
@@ -22,28 +37,64 @@ def delivery(r: Request) -> Node:
     """The delivery of one request; its failure fails the request, never the whole tour."""
     d = r.id
     state = exec_state(d, "to-be-acquired")
-    pickup = named(f"PICKUP-{d}", if_(state.eq("to-be-acquired"), at_location(r.at, seq(
-        load_item(d, r.item, describe(r), r.colour if r.kind == "letter" else None, r.at),
-        set_state(d, "loaded"), prim("PICKED-UP", d)))))
-    putdown = named(f"PUTDOWN-{d}", if_(state.eq("loaded"), at_location(r.to, seq(
-        unload_item(d, r.item, describe(r), r.to), set_state(d, "delivered"), prim("DELIVERED", d)))))
-    return named(d, with_failure_handler(if_(state.ne("delivered"), seq(pickup, putdown)),
-                                         prim("DELIVERY-FAILED", d, value_of(ref("FAILURE")))))
+    pickup = named(
+        f"PICKUP-{d}",
+        if_(
+            state.eq("to-be-acquired"),
+            at_location(
+                r.at,
+                seq(
+                    load_item(d, r.item, describe(r), r.colour if r.kind == "letter" else None, r.at),
+                    set_state(d, "loaded"),
+                    prim("PICKED-UP", d),
+                ),
+            ),
+        ),
+    )
+    putdown = named(
+        f"PUTDOWN-{d}",
+        if_(
+            state.eq("loaded"),
+            at_location(
+                r.to,
+                seq(
+                    unload_item(d, r.item, describe(r), r.to), set_state(d, "delivered"), prim("DELIVERED", d)
+                ),
+            ),
+        ),
+    )
+    return named(
+        d,
+        with_failure_handler(
+            if_(state.ne("delivered"), seq(pickup, putdown)),
+            prim("DELIVERY-FAILED", d, value_of(ref("FAILURE"))),
+        ),
+    )
 
 
 def check_door(r: Request, room: str, wait: float) -> Node:
     """When nothing else is left: wait out `wait` more seconds of patience at the parking
     position (driving there passes doors: an opportunity may be taken on the way), then pass by
     the door the opportunity waits for once more, and give the delivery up if it stays closed."""
-    return named(f"CHECK-{r.id}", seq(at_location("parking", wait_time(wait)), at_location(f"door-{room}", wait_time(3.0)),
-                                      prim("GIVE-UP-IF-WAITING", r.id)))
+    return named(
+        f"CHECK-{r.id}",
+        seq(
+            at_location("parking", wait_time(wait)),
+            at_location(f"door-{room}", wait_time(3.0)),
+            prim("GIVE-UP-IF-WAITING", r.id),
+        ),
+    )
 
 
 def opportunity(r: Request, room: str) -> Node:
     """The opportunistic primary CLOSED-DOOR-TACTICS installs: wait for open(room) — and, if
     schedule debugging made the request exclusive with one on board, for that one's delivery —
     then take WHEELS."""
-    return named(f"OPPORTUNITY-{r.id}", seq(
-        wait_for(fcall("DOOR-OPEN?", room) & ref("BUTTONS-FREE?") & fcall("MAY-LOAD?", r.id)),
-        prim("OPPORTUNITY-TAKEN", r.id, room),
-        with_valve("WHEELS", delivery(r), priority=10)))
+    return named(
+        f"OPPORTUNITY-{r.id}",
+        seq(
+            wait_for(fcall("DOOR-OPEN?", room) & ref("BUTTONS-FREE?") & fcall("MAY-LOAD?", r.id)),
+            prim("OPPORTUNITY-TAKEN", r.id, room),
+            with_valve("WHEELS", delivery(r), priority=10),
+        ),
+    )

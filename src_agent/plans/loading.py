@@ -20,8 +20,25 @@ instead of failing "nobody unloaded" with the letter already on the desk.
 
 from __future__ import annotations
 
-from src_agent.rpl import (Node, exec_state, fail, if_, n_times, no_op, not_, par, pm_call, prim, ref, seq, set_fluent,
-                           value_of, with_failure_handler, with_local_fluents, with_valve)
+from src_agent.rpl import (
+    Node,
+    exec_state,
+    fail,
+    if_,
+    n_times,
+    no_op,
+    not_,
+    par,
+    pm_call,
+    prim,
+    ref,
+    seq,
+    set_fluent,
+    value_of,
+    with_failure_handler,
+    with_local_fluents,
+    with_valve,
+)
 from src_agent.vision.plans import check_letter
 
 RESPONSE_WAIT = 30.0  # sim s to wait for a button press after asking
@@ -39,13 +56,22 @@ def _ask_and_wait(rid: str, text: str, act: dict, done: str) -> Node:
     the end of the speech act and the start of the wait. A press made since the handover first
     asked counts (see the module docstring)."""
     since = value_of(exec_state(handover_key(rid, act["act"])))
-    return seq(prim("HANDOVER-BEGIN", rid, act["act"]), n_times(ASKS,
-               with_failure_handler(
-                   par(seq(pm_call("WAIT-BUTTON", timeout=RESPONSE_WAIT, since=since), set_fluent(done, True)),
-                       pm_call("EXECUTE-SPEECH-ACT", channel=":SOUND", text=text, act=act)),
-                   no_op(), catch=":timeout"),
-               until=ref(done)),
-               prim("HANDOVER-END", rid, act["act"]))
+    return seq(
+        prim("HANDOVER-BEGIN", rid, act["act"]),
+        n_times(
+            ASKS,
+            with_failure_handler(
+                par(
+                    seq(pm_call("WAIT-BUTTON", timeout=RESPONSE_WAIT, since=since), set_fluent(done, True)),
+                    pm_call("EXECUTE-SPEECH-ACT", channel=":SOUND", text=text, act=act),
+                ),
+                no_op(),
+                catch=":timeout",
+            ),
+            until=ref(done),
+        ),
+        prim("HANDOVER-END", rid, act["act"]),
+    )
 
 
 def look_at_letter(rid: str, desk: str, colour: str) -> Node:
@@ -56,34 +82,72 @@ def look_at_letter(rid: str, desk: str, colour: str) -> Node:
     verdict = "letter-verdict"
 
     def look() -> Node:
-        return seq(with_failure_handler(check_letter(desk, colour, verdict), no_op()),
-                   prim("EVENT", "letter-check", request=rid, desk=desk, colour=colour, verdict=value_of(ref(verdict))))
+        return seq(
+            with_failure_handler(check_letter(desk, colour, verdict), no_op()),
+            prim(
+                "EVENT", "letter-check", request=rid, desk=desk, colour=colour, verdict=value_of(ref(verdict))
+            ),
+        )
 
-    return with_local_fluents([(verdict, None)], seq(
-        look(),
-        if_(ref(verdict).eq("other"), seq(
-            set_fluent(verdict, None), look(),
-            if_(ref(verdict).eq("other"), fail(":wrong-letter-colour", request=rid, colour=colour, desk=desk))))))
+    return with_local_fluents(
+        [(verdict, None)],
+        seq(
+            look(),
+            if_(
+                ref(verdict).eq("other"),
+                seq(
+                    set_fluent(verdict, None),
+                    look(),
+                    if_(
+                        ref(verdict).eq("other"),
+                        fail(":wrong-letter-colour", request=rid, colour=colour, desk=desk),
+                    ),
+                ),
+            ),
+        ),
+    )
 
 
-def load_item(rid: str, item: str, description: str, colour: str | None = None, at: str | None = None) -> Node:
+def load_item(
+    rid: str, item: str, description: str, colour: str | None = None, at: str | None = None
+) -> Node:
     """LOAD-LETTER(rid): the item into the container; the pressed button tells its colour.
     A letter of known `colour` lying on `at` is looked at first (`look_at_letter`)."""
     done = "button-pressed?"
-    text = f"Hello, I am here to pick up {description}. Please put it into my container and press the button of its colour."
+    text = (
+        f"Hello, I am here to pick up {description}. "
+        "Please put it into my container and press the button of its colour."
+    )
     look = [look_at_letter(rid, at, colour)] if colour and at else []
-    return with_valve("BUTTONS", with_local_fluents([(done, False)], seq(
-        *look,
-        _ask_and_wait(rid, text, {"act": "load", "item": item}, done),
-        if_(not_(ref(done)), fail(":nobody-loaded-a-letter", request=rid)),
-        prim("UPDATE-CONTAINER", rid, value_of(ref("PRESSED-BUTTON"))))))
+    return with_valve(
+        "BUTTONS",
+        with_local_fluents(
+            [(done, False)],
+            seq(
+                *look,
+                _ask_and_wait(rid, text, {"act": "load", "item": item}, done),
+                if_(not_(ref(done)), fail(":nobody-loaded-a-letter", request=rid)),
+                prim("UPDATE-CONTAINER", rid, value_of(ref("PRESSED-BUTTON"))),
+            ),
+        ),
+    )
 
 
 def unload_item(rid: str, item: str, description: str, to: str) -> Node:
     """UNLOAD(rid): somebody takes the item out of the container and puts it on `to`."""
     done = "button-pressed?"
-    text = f"Hello, I have {description} for you. Please take it out of my container, put it on the {to.replace('-', ' ')} and press a button."
-    return with_valve("BUTTONS", with_local_fluents([(done, False)], seq(
-        _ask_and_wait(rid, text, {"act": "unload", "item": item, "to": to}, done),
-        if_(not_(ref(done)), fail(":nobody-unloaded", request=rid)),
-        prim("EMPTY-CONTAINER", rid))))
+    text = (
+        f"Hello, I have {description} for you. Please take it out of my container, "
+        f"put it on the {to.replace('-', ' ')} and press a button."
+    )
+    return with_valve(
+        "BUTTONS",
+        with_local_fluents(
+            [(done, False)],
+            seq(
+                _ask_and_wait(rid, text, {"act": "unload", "item": item, "to": to}, done),
+                if_(not_(ref(done)), fail(":nobody-unloaded", request=rid)),
+                prim("EMPTY-CONTAINER", rid),
+            ),
+        ),
+    )

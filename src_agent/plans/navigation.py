@@ -11,11 +11,37 @@ revises it away — the failure is not propagated blindly (CLOSED-DOOR-TACTICS, 
 
 from __future__ import annotations
 
-from src_agent.rpl import (Node, fail, fcall, if_, n_times, not_, par, pm_call, prim, ref, seq, set_fluent,
-                           value_of, wait_for, wait_time, whenever, with_failure_handler, with_local_fluents,
-                           with_policy)
+from src_agent.rpl import (
+    Node,
+    fail,
+    fcall,
+    if_,
+    n_times,
+    not_,
+    par,
+    pm_call,
+    prim,
+    ref,
+    seq,
+    set_fluent,
+    value_of,
+    wait_for,
+    wait_time,
+    whenever,
+    with_failure_handler,
+    with_local_fluents,
+    with_policy,
+)
 
-TRANSIENT = (":server-lost", ":module-down", ":unavailable", ":superseded", ":bumper", ":blocked", ":localization-lost")
+TRANSIENT = (
+    ":server-lost",
+    ":module-down",
+    ":unavailable",
+    ":superseded",
+    ":bumper",
+    ":blocked",
+    ":localization-lost",
+)
 MAX_TRIES = 12
 BLOCKED_WAIT = 24 * 3600.0  # the plan waits this long for a revision before it fails
 
@@ -23,30 +49,44 @@ BLOCKED_WAIT = 24 * 3600.0  # the plan waits this long for a revision before it 
 def _set_mode(mode: str) -> Node:
     # colli may be restarting: a mode it missed does not stop the robot (its own default is
     # the mode by position), so a refused or unanswered request is only noted
-    return with_failure_handler(pm_call("SET-TRAVEL-MODE", mode=mode), prim("NAV-TROUBLE", mode, value_of(ref("FAILURE"))))
+    return with_failure_handler(
+        pm_call("SET-TRAVEL-MODE", mode=mode), prim("NAV-TROUBLE", mode, value_of(ref("FAILURE")))
+    )
 
 
 def travel_mode_policy() -> Node:
     return par(
         whenever(ref("IN-DOORWAY?"), _set_mode("doorway")),
         whenever(ref("IN-HALLWAY?"), _set_mode("hallway")),
-        whenever(ref("IN-OFFICE?"), _set_mode("office")))
+        whenever(ref("IN-OFFICE?"), _set_mode("office")),
+    )
 
 
 def achieve_loc(loc: str) -> Node:
     done = "arrived?"
     drive = seq(pm_call("ROBOT-GOTO", place=loc), set_fluent(done, True))
-    retry = seq(prim("NAV-TROUBLE", loc, value_of(ref("FAILURE"))),
-                wait_for(ref("NAV-MODULES-UP?")), wait_time(1.0))
-    closed = if_(fcall("BELIEVED-CLOSED?", loc),
-                 seq(prim("REPORT-CLOSED-DOOR", loc), wait_time(BLOCKED_WAIT), fail(":door-closed", place=loc)),
-                 fail(":unreachable", place=loc))
+    retry = seq(
+        prim("NAV-TROUBLE", loc, value_of(ref("FAILURE"))), wait_for(ref("NAV-MODULES-UP?")), wait_time(1.0)
+    )
+    closed = if_(
+        fcall("BELIEVED-CLOSED?", loc),
+        seq(prim("REPORT-CLOSED-DOOR", loc), wait_time(BLOCKED_WAIT), fail(":door-closed", place=loc)),
+        fail(":unreachable", place=loc),
+    )
     return with_local_fluents(
         [(done, False)],
-        with_policy(travel_mode_policy(),
-                    seq(prim("NAV-GOAL", loc),
-                        n_times(MAX_TRIES,
-                                with_failure_handler(with_failure_handler(drive, retry, catch=TRANSIENT),
-                                                     closed, catch=":unreachable"),
-                                until=ref(done)),
-                        if_(not_(ref(done)), fail(":navigation-failed", place=loc)))))
+        with_policy(
+            travel_mode_policy(),
+            seq(
+                prim("NAV-GOAL", loc),
+                n_times(
+                    MAX_TRIES,
+                    with_failure_handler(
+                        with_failure_handler(drive, retry, catch=TRANSIENT), closed, catch=":unreachable"
+                    ),
+                    until=ref(done),
+                ),
+                if_(not_(ref(done)), fail(":navigation-failed", place=loc)),
+            ),
+        ),
+    )

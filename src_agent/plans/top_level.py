@@ -25,8 +25,26 @@ from __future__ import annotations
 
 from src_agent.plans.delivery import check_door, delivery, opportunity
 from src_agent.requests import Request
-from src_agent.rpl import (Node, at_location, if_, named, par, plan, pm_call, prim, pursue, ref, seq, value_of,
-                           wait_for, wait_time, whenever, with_failure_handler, with_policy, with_valve)
+from src_agent.rpl import (
+    Node,
+    at_location,
+    if_,
+    named,
+    par,
+    plan,
+    pm_call,
+    prim,
+    pursue,
+    ref,
+    seq,
+    value_of,
+    wait_for,
+    wait_time,
+    whenever,
+    with_failure_handler,
+    with_policy,
+    with_valve,
+)
 
 RELOCALIZE_PRIORITY = 50
 RECHARGE_PRIORITY = 40
@@ -35,14 +53,36 @@ LOST_CONFIRM = 1.0  # sim s that LOST? must hold before the robot relocalizes
 
 def stabilizers() -> Node:
     lost = ref("LOST?") & ref("BUTTONS-FREE?")
-    relocalize = whenever(lost, seq(
-        pursue(wait_time(LOST_CONFIRM), wait_for(~lost)),
-        if_(lost, with_valve("WHEELS", seq(
-            prim("EVENT", "relocalize-start"), _guarded("RELOCALIZE", pm_call("ACTIVE-LOCALIZE")), prim("EVENT", "relocalize-end")),
-            priority=RELOCALIZE_PRIORITY))))
-    recharge = whenever(ref("BATTERY-LOW?") & ref("BUTTONS-FREE?"), with_valve("WHEELS", seq(
-        prim("EVENT", "battery-reload"), at_location("parking", wait_for(ref("BATTERY-FULL?"))), prim("EVENT", "battery-full")),
-        priority=RECHARGE_PRIORITY))
+    relocalize = whenever(
+        lost,
+        seq(
+            pursue(wait_time(LOST_CONFIRM), wait_for(~lost)),
+            if_(
+                lost,
+                with_valve(
+                    "WHEELS",
+                    seq(
+                        prim("EVENT", "relocalize-start"),
+                        _guarded("RELOCALIZE", pm_call("ACTIVE-LOCALIZE")),
+                        prim("EVENT", "relocalize-end"),
+                    ),
+                    priority=RELOCALIZE_PRIORITY,
+                ),
+            ),
+        ),
+    )
+    recharge = whenever(
+        ref("BATTERY-LOW?") & ref("BUTTONS-FREE?"),
+        with_valve(
+            "WHEELS",
+            seq(
+                prim("EVENT", "battery-reload"),
+                at_location("parking", wait_for(ref("BATTERY-FULL?"))),
+                prim("EVENT", "battery-full"),
+            ),
+            priority=RECHARGE_PRIORITY,
+        ),
+    )
     return par(relocalize, recharge)
 
 
@@ -53,12 +93,17 @@ def _guarded(adaptor: str, body: Node) -> Node:
 
 def adaptors() -> Node:
     return par(
-        whenever(ref("NEW-REQUEST?"), _guarded("P-1", seq(wait_for(ref("BUTTONS-FREE?")), prim("P-1-REQUESTS")))),
+        whenever(
+            ref("NEW-REQUEST?"), _guarded("P-1", seq(wait_for(ref("BUTTONS-FREE?")), prim("P-1-REQUESTS")))
+        ),
         whenever(ref("DOOR-BELIEF-CHANGED?"), _guarded("P-3", prim("P-3-ASSUMPTIONS"))),
-        whenever(ref("CLOSED-DOOR"), _guarded("CLOSED-DOOR-TACTICS", prim("CLOSED-DOOR-TACTICS"))))
+        whenever(ref("CLOSED-DOOR"), _guarded("CLOSED-DOOR-TACTICS", prim("CLOSED-DOOR-TACTICS"))),
+    )
 
 
-def active_primaries(schedule: list[str], requests: list[Request], waiting: list[tuple[Request, str, float]]) -> Node:
+def active_primaries(
+    schedule: list[str], requests: list[Request], waiting: list[tuple[Request, str, float]]
+) -> Node:
     """The deliveries, the final door checks of waiting opportunities (after their remaining
     patience) and parking, ordered."""
     steps = [delivery(r) for r in requests] + [check_door(r, room, wait) for r, room, wait in waiting]
@@ -72,7 +117,14 @@ def opportunistic_primaries(waiting: list[tuple[Request, str, float]]) -> Node:
 
 
 def office_courier(active: Node, opportunistic: Node) -> Node:
-    return with_policy(stabilizers(), with_policy(adaptors(), par(
-        named("ACTIVE-PRIMARIES", active),
-        named("OPPORTUNISTIC-PRIMARIES", opportunistic),
-        wait_for(ref("SHUTDOWN?")))))
+    return with_policy(
+        stabilizers(),
+        with_policy(
+            adaptors(),
+            par(
+                named("ACTIVE-PRIMARIES", active),
+                named("OPPORTUNISTIC-PRIMARIES", opportunistic),
+                wait_for(ref("SHUTDOWN?")),
+            ),
+        ),
+    )

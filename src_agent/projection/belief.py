@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import itertools
 import random
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Iterable
 
 from src_agent.knowledge import MapKnowledge
 from src_agent.requests import COLOURS, Request
@@ -29,7 +29,9 @@ class Sample:
 
     weight: float
     colours: dict[str, str] = field(default_factory=dict)  # request id -> letter colour
-    door_opens: dict[str, float | None] = field(default_factory=dict)  # room -> sim time it opens (None: stays closed)
+    door_opens: dict[str, float | None] = field(
+        default_factory=dict
+    )  # room -> sim time it opens (None: stays closed)
 
 
 @dataclass
@@ -38,11 +40,23 @@ class BeliefState:
     doors: dict[str, dict[float | None, float]]  # room believed closed -> P(opening time)
 
     @classmethod
-    def of(cls, requests: Iterable[Request], phases: dict[str, str], closed: set[str], km: MapKnowledge,
-           now: float, horizon: float) -> "BeliefState":
+    def of(
+        cls,
+        requests: Iterable[Request],
+        phases: dict[str, str],
+        closed: set[str],
+        km: MapKnowledge,
+        now: float,
+        horizon: float,
+    ) -> BeliefState:
         pending = [r for r in requests if not r.ended]
-        colours = {r.id: {c: 1.0 / len(COLOURS) for c in COLOURS} for r in pending
-                   if r.kind == "letter" and r.colour is None and phases.get(r.id, "to-be-acquired") == "to-be-acquired"}
+        colours = {
+            r.id: {c: 1.0 / len(COLOURS) for c in COLOURS}
+            for r in pending
+            if r.kind == "letter"
+            and r.colour is None
+            and phases.get(r.id, "to-be-acquired") == "to-be-acquired"
+        }
         rooms = {km.room_of_place(p) for r in pending for p in (r.at, r.to) if p is not None}
         doors: dict[str, dict[float | None, float]] = {}
         for room in sorted(rooms & closed):
@@ -58,8 +72,9 @@ class BeliefState:
         return n
 
     def scenarios(self, budget: int, rng: random.Random) -> list[Sample]:
-        variables = [("colour", rid, dist) for rid, dist in self.colours.items()] + \
-                    [("door", room, dist) for room, dist in self.doors.items()]
+        variables = [("colour", rid, dist) for rid, dist in self.colours.items()] + [
+            ("door", room, dist) for room, dist in self.doors.items()
+        ]
         if self.support() <= budget:
             out = []
             for values in itertools.product(*[list(dist.items()) for _, _, dist in variables]):

@@ -32,19 +32,29 @@ class ProjectedWorld:
     absent: set[str] = field(default_factory=set)
     response: float = 5.0
     log: list[tuple[float, str, Any]] = field(default_factory=list)
-    staffed: set[str] = field(default_factory=set)  # rooms where somebody hands items over, besides the map's people
+    staffed: set[str] = field(
+        default_factory=set
+    )  # rooms where somebody hands items over, besides the map's people
     letters: set[str] = field(default_factory=set)  # the items that are letters (told apart by colour only)
 
     def clashes(self, item: str) -> list[str]:
         """Letters on board of the colour of `item` (a letter): the mix-up a load would cause."""
         if item not in self.letters:
             return []
-        return [i for i, at in self.items.items() if at == "robot" and i != item and i in self.letters
-                and self.colours.get(i) == self.colours.get(item)]
+        return [
+            i
+            for i, at in self.items.items()
+            if at == "robot"
+            and i != item
+            and i in self.letters
+            and self.colours.get(i) == self.colours.get(item)
+        ]
 
 
-def _waypoints(km: MapKnowledge, here: tuple[float, float, str], there: tuple[float, float, str]) -> list[tuple[float, float]]:
-    (ax, ay, ar), (bx, by, br) = here, there
+def _waypoints(
+    km: MapKnowledge, here: tuple[float, float, str], there: tuple[float, float, str]
+) -> list[tuple[float, float]]:
+    (_, _, ar), (bx, by, br) = here, there
     mid = sum(HALLWAY_Y) / 2
     pts: list[tuple[float, float]] = []
     if ar != br:
@@ -78,8 +88,12 @@ class Goto(ProcessModule):
         ip = self.interpreter
         x, y = ip.fluents["ROBOT-X"].value, ip.fluents["ROBOT-Y"].value
         self._observe_doors(x, y)
-        if target.room in self.km.doors and self.world.doors[target.room] == "closed" and \
-                math.hypot(x - self.km.door_centre_x(target.room), y - self.km.doors[target.room]["hinge"][1]) < SEE_DOORS:
+        if (
+            target.room in self.km.doors
+            and self.world.doors[target.room] == "closed"
+            and math.hypot(x - self.km.door_centre_x(target.room), y - self.km.doors[target.room]["hinge"][1])
+            < SEE_DOORS
+        ):
             activation.fail(":unreachable", place=target.name)
             return
         budget = SPEED * STEP
@@ -126,7 +140,7 @@ class Instant(ProcessModule):
 class People(ProcessModule):
     """EXECUTE-SPEECH-ACT: a person near the robot hears the request and acts on it."""
 
-    def __init__(self, km: MapKnowledge, world: ProjectedWorld, buttons: "Buttons") -> None:
+    def __init__(self, km: MapKnowledge, world: ProjectedWorld, buttons: Buttons) -> None:
         super().__init__("EXECUTE-SPEECH-ACT")
         self.km, self.world, self.buttons = km, world, buttons
 
@@ -138,6 +152,7 @@ class People(ProcessModule):
         occupants = [p for p, o in self.km.people.items() if o["room"] == room and p not in self.world.absent]
         item = act.get("item")
         if (occupants or room in self.world.staffed) and item is not None:
+
             def act_now() -> None:
                 if act["act"] == "load" and self.world.items.get(item) not in (None, "robot"):
                     for other in self.world.clashes(item):
@@ -147,6 +162,7 @@ class People(ProcessModule):
                 elif act["act"] == "unload" and self.world.items.get(item) == "robot":
                     self.world.items[item] = act["to"]
                     self.buttons.press(self.world.colours.get(item, "red"))
+
             ip.call_later(self.world.response, act_now)
         self.world.log.append((ip.now, "say", activation.params.get("text")))
         activation.handle = ip.call_later(1.0, activation.succeed, None)
@@ -164,7 +180,9 @@ class Buttons(ProcessModule):
 
     def activate(self, activation: Activation) -> None:
         self.waiting.append(activation)
-        activation.handle = self.interpreter.call_later(float(activation.params.get("timeout", 30.0)), self._timeout, activation)
+        activation.handle = self.interpreter.call_later(
+            float(activation.params.get("timeout", 30.0)), self._timeout, activation
+        )
 
     def _timeout(self, activation: Activation) -> None:
         if activation in self.waiting:
@@ -187,14 +205,21 @@ class Buttons(ProcessModule):
 def install(ip: Interpreter, km: MapKnowledge, world: ProjectedWorld) -> dict[str, ProcessModule]:
     """Register the causal models as the courier's process modules."""
     buttons = Buttons()
-    modules = {"ROBOT-GOTO": Goto(km, world), "WAIT-BUTTON": buttons, "EXECUTE-SPEECH-ACT": People(km, world, buttons),
-               "SET-TRAVEL-MODE": Instant("SET-TRAVEL-MODE"), "ACTIVE-LOCALIZE": Instant("ACTIVE-LOCALIZE", 5.0)}
+    modules = {
+        "ROBOT-GOTO": Goto(km, world),
+        "WAIT-BUTTON": buttons,
+        "EXECUTE-SPEECH-ACT": People(km, world, buttons),
+        "SET-TRAVEL-MODE": Instant("SET-TRAVEL-MODE"),
+        "ACTIVE-LOCALIZE": Instant("ACTIVE-LOCALIZE", 5.0),
+    }
     for pm in modules.values():
         ip.register_process_module(pm)
     return modules
 
 
-def door_event(ip: Interpreter, km: MapKnowledge, world: ProjectedWorld, room: str, state: str, when: float | str) -> None:
+def door_event(
+    ip: Interpreter, km: MapKnowledge, world: ProjectedWorld, room: str, state: str, when: float | str
+) -> None:
     """An exogenous event: at sim time `when` (a number) — or, if `when` is a room name, as soon
     as the robot is in that room — a person sets the door of `room` to `state`."""
 

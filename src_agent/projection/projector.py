@@ -48,15 +48,19 @@ class Snapshot:
     exclusive: frozenset[frozenset[str]] = frozenset()
 
     @classmethod
-    def of(cls, courier: Any) -> "Snapshot":
+    def of(cls, courier: Any) -> Snapshot:
         ip = courier.ip
         x, y, _ = courier._robot()
         reqs = [copy.deepcopy(r) for r in courier.requests.values() if not r.ended]
-        return cls(now=ip.now, robot=(x, y), requests=reqs,
-                   phases={r.id: ip.state.get(r.id, "to-be-acquired") for r in reqs},
-                   container=dict(courier.container),
-                   doors={room: ip.fluents[f"DOOR-{room}-STATE"].value for room in courier.km.doors},
-                   exclusive=frozenset(courier.exclusive))
+        return cls(
+            now=ip.now,
+            robot=(x, y),
+            requests=reqs,
+            phases={r.id: ip.state.get(r.id, "to-be-acquired") for r in reqs},
+            container=dict(courier.container),
+            doors={room: ip.fluents[f"DOOR-{room}-STATE"].value for room in courier.km.doors},
+            exclusive=frozenset(courier.exclusive),
+        )
 
     def closed(self) -> set[str]:
         return {room for room, state in self.doors.items() if state == "closed"}
@@ -70,15 +74,22 @@ class ExecutionScenario:
     events: list[dict[str, Any]] = field(default_factory=list)
 
 
-def project(snap: Snapshot, km: MapKnowledge, sample: Sample, exclusive: frozenset[frozenset[str]] | None = None,
-            horizon: float = HORIZON) -> ExecutionScenario:
+def project(
+    snap: Snapshot,
+    km: MapKnowledge,
+    sample: Sample,
+    exclusive: frozenset[frozenset[str]] | None = None,
+    horizon: float = HORIZON,
+) -> ExecutionScenario:
     """One projected execution scenario of the courier's plan under `exclusive` (default: the snapshot's)."""
     from src_agent.courier import Courier  # the courier uses the schedule debugger, which projects it
 
     ip = Interpreter(VirtualClock(snap.now), seed=0)
     events: list[dict[str, Any]] = []
     courier = Courier(ip, km, lambda kind, **d: events.append({"t": ip.now, "kind": kind, **d}))
-    courier.debugger = None  # the projected controller schedules heuristically: no projection inside projection
+    courier.debugger = (
+        None  # the projected controller schedules heuristically: no projection inside projection
+    )
     courier.exclusive = set(snap.exclusive if exclusive is None else exclusive)
     items: dict[str, str] = {}
     colours: dict[str, str] = {}
@@ -91,9 +102,16 @@ def project(snap: Snapshot, km: MapKnowledge, sample: Sample, exclusive: frozens
             colours[r.item] = colour
     courier.container = dict(snap.container)
     letters = {r.item for r in snap.requests if r.kind == "letter"}
-    staffed = {km.room_of_place(p) for r in snap.requests for p in (r.at, r.to) if p}  # the sender said somebody is there
-    world = ProjectedWorld(doors={room: "closed" if state == "closed" else "open" for room, state in snap.doors.items()},
-                           items=items, colours=colours, staffed=staffed, letters=letters)
+    staffed = {
+        km.room_of_place(p) for r in snap.requests for p in (r.at, r.to) if p
+    }  # the sender said somebody is there
+    world = ProjectedWorld(
+        doors={room: "closed" if state == "closed" else "open" for room, state in snap.doors.items()},
+        items=items,
+        colours=colours,
+        staffed=staffed,
+        letters=letters,
+    )
     install(ip, km, world)
     ip.fluents["ROBOT-X"].set(snap.robot[0])
     ip.fluents["ROBOT-Y"].set(snap.robot[1])
@@ -109,6 +127,9 @@ def project(snap: Snapshot, km: MapKnowledge, sample: Sample, exclusive: frozens
     while ip.now < end and not courier.idle():
         ip.run_until(min(end, ip.now + 60.0))
     request_of = {r.item: r.id for r in snap.requests}
-    flaws = [Flaw("two-same-colour-letters", (request_of[pair[0]], request_of[pair[1]]))
-             for _, kind, pair in world.log if kind == "same-colour-on-board"]
+    flaws = [
+        Flaw("two-same-colour-letters", (request_of[pair[0]], request_of[pair[1]]))
+        for _, kind, pair in world.log
+        if kind == "same-colour-on-board"
+    ]
     return ExecutionScenario(sample, ip.now, flaws, events)

@@ -19,7 +19,9 @@ COLOURS = ("red", "yellow", "green", "blue")
 def random_scenario(km: MapKnowledge, seed: int) -> dict[str, Any]:
     rng = random.Random(seed)
     staffed = {o["room"] for o in km.people.values()}  # somebody there to load and unload
-    spots = sorted(o["name"] for o in km.objects if o["category"] in ("desk", "table") and o["room"] in staffed)
+    spots = sorted(
+        o["name"] for o in km.objects if o["category"] in ("desk", "table") and o["room"] in staffed
+    )
     n = rng.randint(3, 6)
     items, events = [], []
     colours = list(COLOURS)
@@ -38,8 +40,16 @@ def random_scenario(km: MapKnowledge, seed: int) -> dict[str, Any]:
         if rng.random() < 0.8:
             events.append({"at": t_close + rng.randint(60, 400), "door": room, "state": "open"})
     people = [{"name": p, "present": False} for p in rng.sample(sorted(km.people), rng.randint(0, 1))]
-    return {"name": f"random-{seed}", "speed": 20, "seed": seed, "robot": {"pose": [24.0, 6.0, 90]},
-            "people": people, "items": items, "events": events, "end": {"max_time": 3000, "when": "idle"}}
+    return {
+        "name": f"random-{seed}",
+        "speed": 20,
+        "seed": seed,
+        "robot": {"pose": [24.0, 6.0, 90]},
+        "people": people,
+        "items": items,
+        "events": events,
+        "end": {"max_time": 3000, "when": "idle"},
+    }
 
 
 def run_projected(scn: dict[str, Any], km: MapKnowledge, adaptive: bool = True) -> dict[str, Any]:
@@ -49,11 +59,16 @@ def run_projected(scn: dict[str, Any], km: MapKnowledge, adaptive: bool = True) 
     from src_agent.rpl import Interpreter, VirtualClock
 
     ip = Interpreter(VirtualClock(), seed=scn["seed"])
-    world = ProjectedWorld(doors={r: "open" for r in km.doors}, items={i["id"]: i["at"] for i in scn["items"]},
-                           colours={i["id"]: i["color"] for i in scn["items"]},
-                           absent={p["name"] for p in scn["people"] if not p.get("present", True)})
+    world = ProjectedWorld(
+        doors={r: "open" for r in km.doors},
+        items={i["id"]: i["at"] for i in scn["items"]},
+        colours={i["id"]: i["color"] for i in scn["items"]},
+        absent={p["name"] for p in scn["people"] if not p.get("present", True)},
+    )
     events: list[dict[str, Any]] = []
-    courier = Courier(ip, km, lambda kind, **d: events.append({"t": ip.now, "kind": kind, **d}), adaptive=adaptive)
+    courier = Courier(
+        ip, km, lambda kind, **d: events.append({"t": ip.now, "kind": kind, **d}), adaptive=adaptive
+    )
     install(ip, km, world)
     x, y, _ = scn["robot"]["pose"]
     ip.fluents["ROBOT-X"].set(x)
@@ -80,6 +95,13 @@ def run_projected(scn: dict[str, Any], km: MapKnowledge, adaptive: bool = True) 
     reqs = list(courier.requests.values())
     wrong = [r.item for r in reqs if world.items[r.item] not in (r.to, at_of[r.item], "robot")]
     lie = [r.id for r in reqs if r.status == "delivered" and world.items[r.item] != r.to]
-    return {"requests": len(reqs), "delivered": sum(r.status == "delivered" for r in reqs),
-            "pending": sum(r.status == "pending" for r in reqs), "wrong_place": len(wrong), "false_delivered": len(lie),
-            "same_colour_on_board": bad_board, "tour_time": ip.now, "events": events}
+    return {
+        "requests": len(reqs),
+        "delivered": sum(r.status == "delivered" for r in reqs),
+        "pending": sum(r.status == "pending" for r in reqs),
+        "wrong_place": len(wrong),
+        "false_delivered": len(lie),
+        "same_colour_on_board": bad_board,
+        "tour_time": ip.now,
+        "events": events,
+    }

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import threading
 import time
-from typing import Callable
+from collections.abc import Callable
 
 
 class Clock:
@@ -100,8 +100,7 @@ class SettableTime:
     sim seconds per wall second, so deadlines between two clock messages are met on time.
     """
 
-    def __init__(self, start: float = 0.0, rate: float = 1.0,
-                 on_set: Callable[[], None] | None = None):
+    def __init__(self, start: float = 0.0, rate: float = 1.0, on_set: Callable[[], None] | None = None):
         self._lock = threading.Lock()
         self._sim = float(start)
         self._wall = time.monotonic()

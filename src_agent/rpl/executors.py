@@ -13,8 +13,9 @@ Process-module calls and valves have their executors next to their runtime objec
 
 from __future__ import annotations
 
+from collections.abc import Generator, Iterator
 from heapq import heappush
-from typing import TYPE_CHECKING, Any, Generator, Iterator
+from typing import TYPE_CHECKING, Any
 
 from .failures import Failure, PlanFailure
 from .fluents import Fluent, truthy
@@ -37,7 +38,7 @@ class PrimitiveContext:
 
     __slots__ = ("interpreter", "task")
 
-    def __init__(self, interpreter: "Interpreter", task: Task):
+    def __init__(self, interpreter: Interpreter, task: Task):
         self.interpreter = interpreter
         self.task = task
 
@@ -50,7 +51,7 @@ class PrimitiveContext:
         return self.interpreter.lookup(self.task, name)
 
     @property
-    def state(self) -> "StateStore":
+    def state(self) -> StateStore:
         return self.interpreter.state
 
     @property
@@ -67,11 +68,12 @@ def _branch_failure(task: Task) -> Failure:
 
 # ---- sequencing ----------------------------------------------------------------------------
 
-def ex_top_level(ip: "Interpreter", task: Task) -> Gen:
+
+def ex_top_level(ip: Interpreter, task: Task) -> Gen:
     return (yield from ip.run_child(task, 0, task.node.children[0]))
 
 
-def ex_seq(ip: "Interpreter", task: Task) -> Gen:
+def ex_seq(ip: Interpreter, task: Task) -> Gen:
     result = None
     i = 0
     while True:
@@ -82,7 +84,7 @@ def ex_seq(ip: "Interpreter", task: Task) -> Gen:
         i += 1
 
 
-def ex_if(ip: "Interpreter", task: Task) -> Gen:
+def ex_if(ip: Interpreter, task: Task) -> Gen:
     node = task.node
     taken = 0 if ip.truth(task, node.args[0]) else 1
     for slot, branch in enumerate(node.children):
@@ -93,7 +95,7 @@ def ex_if(ip: "Interpreter", task: Task) -> Gen:
     return None
 
 
-def ex_n_times(ip: "Interpreter", task: Task) -> Gen:
+def ex_n_times(ip: Interpreter, task: Task) -> Gen:
     n = ip.value_of(task, task.node.args[0])
     until = task.node.get("until")
     result = None
@@ -105,7 +107,7 @@ def ex_n_times(ip: "Interpreter", task: Task) -> Gen:
     return result
 
 
-def ex_loop(ip: "Interpreter", task: Task) -> Gen:
+def ex_loop(ip: Interpreter, task: Task) -> Gen:
     until = task.node.get("until")
     while True:
         task.iteration += 1
@@ -120,7 +122,8 @@ def ex_loop(ip: "Interpreter", task: Task) -> Gen:
 
 # ---- concurrency ---------------------------------------------------------------------------
 
-def _all_succeed(ip: "Interpreter", task: Task) -> Gen:
+
+def _all_succeed(ip: Interpreter, task: Task) -> Gen:
     group = Group(ip, task)
     try:
         for i, child in enumerate(task.node.children):
@@ -139,11 +142,11 @@ def _all_succeed(ip: "Interpreter", task: Task) -> Gen:
         group.close()
 
 
-def ex_par(ip: "Interpreter", task: Task) -> Gen:
+def ex_par(ip: Interpreter, task: Task) -> Gen:
     return (yield from _all_succeed(ip, task))
 
 
-def _first_success(ip: "Interpreter", task: Task, first_failure_ends: bool) -> Gen:
+def _first_success(ip: Interpreter, task: Task, first_failure_ends: bool) -> Gen:
     """The first branch to succeed ends the group (the rest evaporate). A failed branch ends it
     too with `first_failure_ends` (pursue: a race); otherwise only when all failed (try)."""
     group = Group(ip, task)
@@ -168,15 +171,15 @@ def _first_success(ip: "Interpreter", task: Task, first_failure_ends: bool) -> G
         group.close()
 
 
-def ex_try_par(ip: "Interpreter", task: Task) -> Gen:
+def ex_try_par(ip: Interpreter, task: Task) -> Gen:
     return (yield from _first_success(ip, task, first_failure_ends=False))
 
 
-def ex_pursue(ip: "Interpreter", task: Task) -> Gen:
+def ex_pursue(ip: Interpreter, task: Task) -> Gen:
     return (yield from _first_success(ip, task, first_failure_ends=True))
 
 
-def ex_with_policy(ip: "Interpreter", task: Task) -> Gen:
+def ex_with_policy(ip: Interpreter, task: Task) -> Gen:
     policy, body = task.node.children
     group = Group(ip, task)
     try:
@@ -197,7 +200,7 @@ def ex_with_policy(ip: "Interpreter", task: Task) -> Gen:
         group.close()
 
 
-def ex_interrupt_primary(ip: "Interpreter", task: Task) -> Gen:
+def ex_interrupt_primary(ip: Interpreter, task: Task) -> Gen:
     primary = None
     child = task
     for ancestor in task.ancestors():
@@ -216,12 +219,13 @@ def ex_interrupt_primary(ip: "Interpreter", task: Task) -> Gen:
 
 # ---- partial order -------------------------------------------------------------------------
 
+
 class OrderScope:
     """The ``:order`` constraints of one running ``plan``: which names wait for which."""
 
     __slots__ = ("before", "done")
 
-    def __init__(self, ip: "Interpreter", order: tuple):
+    def __init__(self, ip: Interpreter, order: tuple):
         self.before: dict[str, list[str]] = {}
         self.done: dict[str, Fluent] = {}
         for first, second in order:
@@ -237,7 +241,7 @@ def _scopes(task: Task) -> Iterator[OrderScope]:
             yield ancestor.ext
 
 
-def order_wait(ip: "Interpreter", task: Task, name: str) -> Gen:
+def order_wait(ip: Interpreter, task: Task, name: str) -> Gen:
     """Block until every subplan ordered before ``name`` in an enclosing plan has completed."""
     for scope in _scopes(task):
         for first in scope.before.get(name, ()):
@@ -274,12 +278,12 @@ def order_skipped(task: Task, branch: Node) -> None:
                     done.set(True)
 
 
-def ex_plan(ip: "Interpreter", task: Task) -> Gen:
+def ex_plan(ip: Interpreter, task: Task) -> Gen:
     task.ext = OrderScope(ip, task.node.get("order", ()))
     return (yield from _all_succeed(ip, task))
 
 
-def ex_named(ip: "Interpreter", task: Task) -> Gen:
+def ex_named(ip: Interpreter, task: Task) -> Gen:
     name = task.node.args[0]
     yield from order_wait(ip, task, name)
     result = yield from ip.run_child(task, 0, task.node.children[0])
@@ -289,7 +293,8 @@ def ex_named(ip: "Interpreter", task: Task) -> Gen:
 
 # ---- waiting -------------------------------------------------------------------------------
 
-def ex_wait_for(ip: "Interpreter", task: Task) -> Gen:
+
+def ex_wait_for(ip: Interpreter, task: Task) -> Gen:
     fluent = ip.fluent_of(task, task.node.args[0])
     value = fluent._value
     if truthy(value):
@@ -304,7 +309,7 @@ def ex_wait_for(ip: "Interpreter", task: Task) -> Gen:
         fluent.remove_waiter(waiter)
 
 
-def ex_wait_time(ip: "Interpreter", task: Task) -> Gen:
+def ex_wait_time(ip: Interpreter, task: Task) -> Gen:
     seconds = task.node.args[0]
     if type(seconds) not in (int, float):
         seconds = ip.value_of(task, seconds)
@@ -315,7 +320,7 @@ def ex_wait_time(ip: "Interpreter", task: Task) -> Gen:
         yield
 
 
-def ex_whenever(ip: "Interpreter", task: Task) -> Gen:
+def ex_whenever(ip: Interpreter, task: Task) -> Gen:
     fluent = ip.fluent_of(task, task.node.args[0])
     trigger = TriggerWaiter(ip, task.thread)
     fluent.add_waiter(trigger)
@@ -334,7 +339,8 @@ def ex_whenever(ip: "Interpreter", task: Task) -> Gen:
 
 # ---- scoping, cleanup, failures ------------------------------------------------------------
 
-def ex_with_cleanup(ip: "Interpreter", task: Task) -> Gen:
+
+def ex_with_cleanup(ip: Interpreter, task: Task) -> Gen:
     failure = None
     result = None
     try:
@@ -354,7 +360,7 @@ def ex_with_cleanup(ip: "Interpreter", task: Task) -> Gen:
     return result
 
 
-def ex_with_local_fluents(ip: "Interpreter", task: Task) -> Gen:
+def ex_with_local_fluents(ip: Interpreter, task: Task) -> Gen:
     env: dict[str, Fluent] = {}
     task.env = env
     for name, init in task.node.args[0]:
@@ -368,7 +374,7 @@ def ex_with_local_fluents(ip: "Interpreter", task: Task) -> Gen:
     return (yield from ip.run_child(task, 0, task.node.children[0]))
 
 
-def ex_with_failure_handler(ip: "Interpreter", task: Task) -> Gen:
+def ex_with_failure_handler(ip: Interpreter, task: Task) -> Gen:
     catch = task.node.get("catch")
     try:
         return (yield from ip.run_child(task, 0, task.node.children[0]))
@@ -380,23 +386,24 @@ def ex_with_failure_handler(ip: "Interpreter", task: Task) -> Gen:
     return (yield from ip.run_child(task, 1, task.node.children[1]))
 
 
-def ex_fail(ip: "Interpreter", task: Task) -> Gen:
+def ex_fail(ip: Interpreter, task: Task) -> Gen:
     node = task.node
     data = {k: ip.value_of(task, v) for k, v in node.kwargs}
     raise PlanFailure(Failure(node.args[0], data, task.path))
-    yield  # noqa: unreachable – marks this executor as a generator
+    yield  # unreachable – marks this executor as a generator
 
 
 # ---- goals, locations, plan swapping -------------------------------------------------------
 
-def ex_goal(ip: "Interpreter", task: Task) -> Gen:
+
+def ex_goal(ip: Interpreter, task: Task) -> Gen:
     goal = ip.value_of(task, task.node.args[0])
     reduced = ip.library.reduce(task.node.kind, goal)
     task.ext = reduced
     return (yield from ip.run_child(task, REDUCTION, reduced))
 
 
-def ex_at_location(ip: "Interpreter", task: Task) -> Gen:
+def ex_at_location(ip: Interpreter, task: Task) -> Gen:
     node = task.node
     name = node.get("name")
     if name is not None:
@@ -410,7 +417,7 @@ def ex_at_location(ip: "Interpreter", task: Task) -> Gen:
     return result
 
 
-def ex_swap_plan(ip: "Interpreter", task: Task) -> Gen:
+def ex_swap_plan(ip: Interpreter, task: Task) -> Gen:
     plan_arg, target = task.node.args
     new = ip.value_of(task, plan_arg)
     if not isinstance(new, Node):
@@ -421,16 +428,17 @@ def ex_swap_plan(ip: "Interpreter", task: Task) -> Gen:
             ip.swap_plan(ancestor, new, path + (0,))
             return new
     raise PlanFailure(Failure(":unknown-subplan", {"name": target}, task.path))
-    yield  # noqa: unreachable – marks this executor as a generator
+    yield  # unreachable – marks this executor as a generator
 
 
 # ---- primitive actions ---------------------------------------------------------------------
 
-def _target_fluent(ip: "Interpreter", task: Task, target: Any) -> Fluent:
+
+def _target_fluent(ip: Interpreter, task: Task, target: Any) -> Fluent:
     return ip.lookup(task, target) if isinstance(target, str) else ip.fluent_of(task, target)
 
 
-def ex_prim(ip: "Interpreter", task: Task) -> Gen:
+def ex_prim(ip: Interpreter, task: Task) -> Gen:
     node = task.node
     name = node.args[0]
     fn = ip.primitive(name)
@@ -441,35 +449,36 @@ def ex_prim(ip: "Interpreter", task: Task) -> Gen:
     except PlanFailure:
         raise
     except Exception as error:
-        raise PlanFailure(Failure(":primitive-error", {"primitive": name, "error": repr(error)},
-                                  task.path))
-    yield  # noqa: unreachable – marks this executor as a generator
+        raise PlanFailure(
+            Failure(":primitive-error", {"primitive": name, "error": repr(error)}, task.path)
+        ) from error
+    yield  # unreachable – marks this executor as a generator
 
 
-def ex_set_fluent(ip: "Interpreter", task: Task) -> Gen:
+def ex_set_fluent(ip: Interpreter, task: Task) -> Gen:
     target, value = task.node.args
     value = ip.value_of(task, value)
     _target_fluent(ip, task, target).set(value)
     return value
-    yield  # noqa: unreachable – marks this executor as a generator
+    yield  # unreachable – marks this executor as a generator
 
 
-def ex_pulse(ip: "Interpreter", task: Task) -> Gen:
+def ex_pulse(ip: Interpreter, task: Task) -> Gen:
     target, value = task.node.args
     _target_fluent(ip, task, target).pulse(ip.value_of(task, value))
     return None
-    yield  # noqa: unreachable – marks this executor as a generator
+    yield  # unreachable – marks this executor as a generator
 
 
-def ex_set_state(ip: "Interpreter", task: Task) -> Gen:
+def ex_set_state(ip: Interpreter, task: Task) -> Gen:
     key, value = task.node.args
     value = ip.value_of(task, value)
     ip.state.set(key, value, ip.now)
     return value
-    yield  # noqa: unreachable – marks this executor as a generator
+    yield  # unreachable – marks this executor as a generator
 
 
-def ex_drive(ip: "Interpreter", task: Task) -> Gen:
+def ex_drive(ip: Interpreter, task: Task) -> Gen:
     target = _target_fluent(ip, task, task.node.args[0])
     source = _target_fluent(ip, task, task.node.args[1])
 
@@ -484,9 +493,9 @@ def ex_drive(ip: "Interpreter", task: Task) -> Gen:
         source.remove_waiter(follow)
 
 
-def ex_no_op(ip: "Interpreter", task: Task) -> Gen:
+def ex_no_op(ip: Interpreter, task: Task) -> Gen:
     return None
-    yield  # noqa: unreachable – marks this executor as a generator
+    yield  # unreachable – marks this executor as a generator
 
 
 DEFAULT_EXECUTORS = {

@@ -67,67 +67,67 @@ class Expr:
     def __repr__(self) -> str:
         return str(self)
 
-    def eq(self, other: Any) -> "Op":
+    def eq(self, other: Any) -> Op:
         return Op("=", (self, other))
 
-    def ne(self, other: Any) -> "Op":
+    def ne(self, other: Any) -> Op:
         return Op("/=", (self, other))
 
-    def __gt__(self, other: Any) -> "Op":
+    def __gt__(self, other: Any) -> Op:
         return Op(">", (self, other))
 
-    def __lt__(self, other: Any) -> "Op":
+    def __lt__(self, other: Any) -> Op:
         return Op("<", (self, other))
 
-    def __ge__(self, other: Any) -> "Op":
+    def __ge__(self, other: Any) -> Op:
         return Op(">=", (self, other))
 
-    def __le__(self, other: Any) -> "Op":
+    def __le__(self, other: Any) -> Op:
         return Op("<=", (self, other))
 
-    def __add__(self, other: Any) -> "Op":
+    def __add__(self, other: Any) -> Op:
         return Op("+", (self, other))
 
-    def __radd__(self, other: Any) -> "Op":
+    def __radd__(self, other: Any) -> Op:
         return Op("+", (other, self))
 
-    def __sub__(self, other: Any) -> "Op":
+    def __sub__(self, other: Any) -> Op:
         return Op("-", (self, other))
 
-    def __rsub__(self, other: Any) -> "Op":
+    def __rsub__(self, other: Any) -> Op:
         return Op("-", (other, self))
 
-    def __mul__(self, other: Any) -> "Op":
+    def __mul__(self, other: Any) -> Op:
         return Op("*", (self, other))
 
-    def __rmul__(self, other: Any) -> "Op":
+    def __rmul__(self, other: Any) -> Op:
         return Op("*", (other, self))
 
-    def __truediv__(self, other: Any) -> "Op":
+    def __truediv__(self, other: Any) -> Op:
         return Op("/", (self, other))
 
-    def __mod__(self, other: Any) -> "Op":
+    def __mod__(self, other: Any) -> Op:
         return Op("mod", (self, other))
 
-    def __and__(self, other: Any) -> "Op":
+    def __and__(self, other: Any) -> Op:
         return Op("and", (self, other))
 
-    def __rand__(self, other: Any) -> "Op":
+    def __rand__(self, other: Any) -> Op:
         return Op("and", (other, self))
 
-    def __or__(self, other: Any) -> "Op":
+    def __or__(self, other: Any) -> Op:
         return Op("or", (self, other))
 
-    def __ror__(self, other: Any) -> "Op":
+    def __ror__(self, other: Any) -> Op:
         return Op("or", (other, self))
 
-    def __invert__(self) -> "Op":
+    def __invert__(self) -> Op:
         return Op("not", (self,))
 
-    def __neg__(self) -> "Op":
+    def __neg__(self) -> Op:
         return Op("neg", (self,))
 
-    def __abs__(self) -> "Op":
+    def __abs__(self) -> Op:
         return Op("abs", (self,))
 
 
@@ -195,7 +195,9 @@ class Call(Expr):
         except PlanFailure:
             raise
         except Exception as error:
-            raise PlanFailure(Failure(":function-error", {"function": self.fn, "error": repr(error)}))
+            raise PlanFailure(
+                Failure(":function-error", {"function": self.fn, "error": repr(error)})
+            ) from error
 
     def __str__(self) -> str:
         return "(" + " ".join([self.fn, *(_fmt(a) for a in self.args)]) + ")"

@@ -25,7 +25,7 @@ class Failure:
     description: str
     data: dict[str, Any] = field(default_factory=dict)
     path: tuple | None = None
-    causes: tuple["Failure", ...] = ()
+    causes: tuple[Failure, ...] = ()
 
     @property
     def keyword(self) -> str:

@@ -25,8 +25,9 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable
+from typing import Any
 
 from .fluents import FluentRegistry
 
@@ -76,9 +77,14 @@ def _match_key(pattern: list[str], key: list[str]) -> list[str] | None:
 class FluentTable:
     """Bus key → fluent updates, declared as data."""
 
-    def __init__(self, entries: Iterable[FluentEntry], fluents: FluentRegistry, *,
-                 transforms: dict[str, Callable[[Any], Any]] | None = None,
-                 extractors: dict[str, Callable[[Any], Any]] | None = None):
+    def __init__(
+        self,
+        entries: Iterable[FluentEntry],
+        fluents: FluentRegistry,
+        *,
+        transforms: dict[str, Callable[[Any], Any]] | None = None,
+        extractors: dict[str, Callable[[Any], Any]] | None = None,
+    ):
         self.entries = list(entries)
         self.fluents = fluents
         self.transforms = {**BUILTIN_TRANSFORMS, **(transforms or {})}
@@ -95,8 +101,9 @@ class FluentTable:
                 self._exact.setdefault(entry.key, []).append(entry)
 
     @classmethod
-    def from_rows(cls, rows: Iterable[FluentEntry | tuple], fluents: FluentRegistry,
-                  **kwargs: Any) -> "FluentTable":
+    def from_rows(
+        cls, rows: Iterable[FluentEntry | tuple], fluents: FluentRegistry, **kwargs: Any
+    ) -> FluentTable:
         """Rows are entries or tuples ``(key, field, fluent[, transform])``."""
         entries = [row if isinstance(row, FluentEntry) else FluentEntry(*row) for row in rows]
         return cls(entries, fluents, **kwargs)
@@ -124,8 +131,12 @@ class FluentTable:
         count = self.dropped.get(kind, 0)
         self.dropped[kind] = count + 1
         if count == 0:
-            log.warning("fluent table: %s for %s (field %s); further ones are only counted",
-                        why, entry.key, entry.field)
+            log.warning(
+                "fluent table: %s for %s (field %s); further ones are only counted",
+                why,
+                entry.key,
+                entry.field,
+            )
 
     def apply(self, key: str, message: Any) -> int:
         """Update the fluents fed by ``key`` from ``message``; returns how many were updated."""

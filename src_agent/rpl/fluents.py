@@ -25,8 +25,9 @@ import heapq
 import math
 import operator
 import weakref
+from collections.abc import Callable, Iterator
 from itertools import count
-from typing import Any, Callable, Iterator
+from typing import Any
 
 Waiter = Callable[["Fluent"], None]
 
@@ -50,12 +51,14 @@ def _same(a: Any, b: Any) -> bool:
 def _none2(fn: Callable[[Any, Any], Any]) -> Callable[[Any, Any], Any]:
     def op(a: Any, b: Any) -> Any:
         return None if a is None or b is None else fn(a, b)
+
     return op
 
 
 def _none1(fn: Callable[[Any], Any]) -> Callable[[Any], Any]:
     def op(a: Any) -> Any:
         return None if a is None else fn(a)
+
     return op
 
 
@@ -128,7 +131,7 @@ class Fluent:
         self._value = value
         self._waiters: dict[Waiter, None] | None = None
         self._deps: dict[int, weakref.ref] | None = None
-        self._pulse_sink: Callable[["Fluent", Any], None] | None = None
+        self._pulse_sink: Callable[[Fluent, Any], None] | None = None
         self.level = 0
 
     @property
@@ -187,7 +190,7 @@ class Fluent:
         if self._deps:
             _propagate(self)
 
-    def _add_dependent(self, dependent: "DerivedFluent") -> None:
+    def _add_dependent(self, dependent: DerivedFluent) -> None:
         if self._deps is None:
             self._deps = {}
         deps = self._deps
@@ -209,39 +212,59 @@ class Fluent:
         return f"<{type(self).__name__} {self} = {self._value!r}>"
 
     # ---- network construction --------------------------------------------------------------
-    def eq(self, other: Any) -> "DerivedFluent":
+    def eq(self, other: Any) -> DerivedFluent:
         return DerivedFluent(OPS["="], (self, other), op="=")
 
-    def ne(self, other: Any) -> "DerivedFluent":
+    def ne(self, other: Any) -> DerivedFluent:
         return DerivedFluent(OPS["/="], (self, other), op="/=")
 
-    def __invert__(self) -> "DerivedFluent":
+    def __invert__(self) -> DerivedFluent:
         return DerivedFluent(OPS["not"], (self,), op="not")
 
-    def __neg__(self) -> "DerivedFluent":
+    def __neg__(self) -> DerivedFluent:
         return DerivedFluent(OPS["neg"], (self,), op="-")
 
-    def __abs__(self) -> "DerivedFluent":
+    def __abs__(self) -> DerivedFluent:
         return DerivedFluent(OPS["abs"], (self,), op="abs")
 
 
-def _binary(op: str, reflected: bool = False) -> Callable[[Fluent, Any], "DerivedFluent"]:
+def _binary(op: str, reflected: bool = False) -> Callable[[Fluent, Any], DerivedFluent]:
     fn = OPS[op]
     if reflected:
+
         def method(self: Fluent, other: Any) -> DerivedFluent:
             return DerivedFluent(fn, (other, self), op=op)
     else:
+
         def method(self: Fluent, other: Any) -> DerivedFluent:
             return DerivedFluent(fn, (self, other), op=op)
+
     return method
 
 
-for _dunder, _op in (("gt", ">"), ("lt", "<"), ("ge", ">="), ("le", "<="), ("add", "+"),
-                     ("sub", "-"), ("mul", "*"), ("truediv", "/"), ("mod", "mod"),
-                     ("and", "and"), ("or", "or")):
+for _dunder, _op in (
+    ("gt", ">"),
+    ("lt", "<"),
+    ("ge", ">="),
+    ("le", "<="),
+    ("add", "+"),
+    ("sub", "-"),
+    ("mul", "*"),
+    ("truediv", "/"),
+    ("mod", "mod"),
+    ("and", "and"),
+    ("or", "or"),
+):
     setattr(Fluent, f"__{_dunder}__", _binary(_op))
-for _dunder, _op in (("radd", "+"), ("rsub", "-"), ("rmul", "*"), ("rtruediv", "/"),
-                     ("rmod", "mod"), ("rand", "and"), ("ror", "or")):
+for _dunder, _op in (
+    ("radd", "+"),
+    ("rsub", "-"),
+    ("rmul", "*"),
+    ("rtruediv", "/"),
+    ("rmod", "mod"),
+    ("rand", "and"),
+    ("ror", "or"),
+):
     setattr(Fluent, f"__{_dunder}__", _binary(_op, reflected=True))
 del _dunder, _op
 
@@ -255,8 +278,16 @@ class DerivedFluent(Fluent):
 
     __slots__ = ("fn", "inputs", "op", "label", "none_passthrough")
 
-    def __init__(self, fn: Callable[..., Any], inputs: tuple, *, op: str | None = None,
-                 name: str | None = None, label: str | None = None, none_passthrough: bool = False):
+    def __init__(
+        self,
+        fn: Callable[..., Any],
+        inputs: tuple,
+        *,
+        op: str | None = None,
+        name: str | None = None,
+        label: str | None = None,
+        none_passthrough: bool = False,
+    ):
         super().__init__(name)
         self.fn = fn
         self.label = label
@@ -325,8 +356,9 @@ def _propagate(source: Fluent) -> None:
                 push_dependents(dependent)
 
 
-def fl_apply(fn: Callable[..., Any], *inputs: Any, name: str | None = None,
-             none_passthrough: bool = True) -> DerivedFluent:
+def fl_apply(
+    fn: Callable[..., Any], *inputs: Any, name: str | None = None, none_passthrough: bool = True
+) -> DerivedFluent:
     """A fluent that is ``fn(*values of inputs)`` and follows its inputs.
 
     With ``none_passthrough`` (default) the result is ``None`` while any input is unknown.

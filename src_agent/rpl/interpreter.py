@@ -43,8 +43,9 @@ import operator
 import random
 import threading
 from collections import deque
+from collections.abc import Callable, Generator, Iterable
 from heapq import heappop, heappush
-from typing import Any, Callable, Generator, Iterable
+from typing import Any
 
 from . import trace as tr
 from .clocks import Clock, VirtualClock
@@ -71,8 +72,7 @@ Executor = Callable[["Interpreter", Task], Generator[None, None, Any]]
 class Thread:
     """A thread of control: a generator stack executing ``task`` and its inline descendants."""
 
-    __slots__ = ("gen", "task", "current", "queued", "done", "on_end", "pending_throw", "parked",
-                 "doomed")
+    __slots__ = ("gen", "task", "current", "queued", "done", "on_end", "pending_throw", "parked", "doomed")
 
     def __init__(self, task: Task | None, on_end: Callable[[Task], None] | None):
         self.gen: Generator | None = None
@@ -118,12 +118,18 @@ class Interpreter:
     :meth:`run_forever` on its own thread while the bus binding calls :meth:`post`.
     """
 
-    def __init__(self, clock: Clock | None = None, *, seed: int = 0,
-                 fluents: FluentRegistry | None = None, library: PlanLibrary | None = None,
-                 process_modules: ProcessModuleRegistry | None = None,
-                 state: StateStore | None = None,
-                 functions: dict[str, Callable[..., Any]] | None = None,
-                 primitives: dict[str, Callable[..., Any]] | None = None):
+    def __init__(
+        self,
+        clock: Clock | None = None,
+        *,
+        seed: int = 0,
+        fluents: FluentRegistry | None = None,
+        library: PlanLibrary | None = None,
+        process_modules: ProcessModuleRegistry | None = None,
+        state: StateStore | None = None,
+        functions: dict[str, Callable[..., Any]] | None = None,
+        primitives: dict[str, Callable[..., Any]] | None = None,
+    ):
         self.clock = clock if clock is not None else VirtualClock()
         self.now = self.clock.now()
         self.rng = random.Random(seed)
@@ -245,8 +251,9 @@ class Interpreter:
             t = t.parent
         fluent = self.fluents.get(name)
         if fluent is None:
-            raise PlanFailure(Failure(":unknown-fluent", {"name": name},
-                                      path=task.path if task is not None else None))
+            raise PlanFailure(
+                Failure(":unknown-fluent", {"name": name}, path=task.path if task is not None else None)
+            )
         return fluent
 
     def read_state(self, key: Any, default: Any = None) -> Any:
@@ -299,8 +306,10 @@ class Interpreter:
 
     def stop(self) -> None:
         """Thread-safe: make :meth:`run_forever` (or any run) return after the current cycle."""
+
         def request() -> None:
             self._stop_requested = True
+
         self.post(request)
 
     def _process_inbox(self) -> None:
@@ -346,8 +355,9 @@ class Interpreter:
         th.queued = True
         self._ready.append(th)
 
-    def _spawn(self, node: Node, parent: Task | None, slot: int,
-               on_end: Callable[[Task], None] | None) -> Task:
+    def _spawn(
+        self, node: Node, parent: Task | None, slot: int, on_end: Callable[[Task], None] | None
+    ) -> Task:
         th = Thread(None, on_end)
         task = Task(node, parent, slot, th)
         th.task = task
@@ -483,8 +493,9 @@ class Interpreter:
         self._end(task, SUCCEEDED, result)
         return result
 
-    def _end(self, task: Task, status: TaskStatus, result: Any = None,
-             failure: Failure | None = None) -> None:
+    def _end(
+        self, task: Task, status: TaskStatus, result: Any = None, failure: Failure | None = None
+    ) -> None:
         task.status = status
         if task._status_fluent is not None:
             task._status_fluent.set(status)
@@ -528,8 +539,10 @@ class Interpreter:
         if task.done:
             return
         if task.thread.task is not task:
-            raise ValueError("only tasks with their own thread (top-level tasks, parallel branches) "
-                             "can be evaporated from outside; swap_plan replaces inline subplans")
+            raise ValueError(
+                "only tasks with their own thread (top-level tasks, parallel branches) "
+                "can be evaporated from outside; swap_plan replaces inline subplans"
+            )
         self._kill(task.thread)
 
     def suspend(self, task: Task) -> None:
@@ -695,8 +708,10 @@ class Interpreter:
         until = None if timeout is None else self.now + timeout
         finished = self._run(lambda: task.done, until)
         if not finished and not task.done and self.clock.virtual and until is None:
-            raise Stalled(f"nothing can happen any more but {task} is still running; waiting: "
-                          + "; ".join(self.describe_waiting(task)))
+            raise Stalled(
+                f"nothing can happen any more but {task} is still running; waiting: "
+                + "; ".join(self.describe_waiting(task))
+            )
         return task
 
     def run_until(self, when: float) -> None:

@@ -13,13 +13,13 @@ the location, perform the body, and start over after an interruption.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 from .expr import ref
 from .failures import Failure, PlanFailure
-from .nodes import (Node, achieve, loop, pursue, seq, set_fluent, wait_for, with_local_fluents,
-                    with_valve)
+from .nodes import Node, achieve, loop, pursue, seq, set_fluent, wait_for, with_local_fluents, with_valve
 from .query import unify
 
 Builder = Callable[..., Node]
@@ -81,8 +81,16 @@ def at_location_schema(loc: Any, body: Node, priority: int = 0) -> Node:
     interrupted, done = "at-location-interrupted?", "at-location-done?"
     return with_local_fluents(
         [(interrupted, False), (done, False)],
-        with_valve("WHEELS",
-                   loop(pursue(wait_for(ref(interrupted)),
-                               seq(achieve(("LOC", "ROBOT", loc)), body, set_fluent(done, True))),
-                        until=ref(done)),
-                   priority=priority, interrupted=interrupted))
+        with_valve(
+            "WHEELS",
+            loop(
+                pursue(
+                    wait_for(ref(interrupted)),
+                    seq(achieve(("LOC", "ROBOT", loc)), body, set_fluent(done, True)),
+                ),
+                until=ref(done),
+            ),
+            priority=priority,
+            interrupted=interrupted,
+        ),
+    )

@@ -39,8 +39,14 @@ def _fluent_name(step: str, port: str) -> str:
     return f"{step.lower()}-{port.lower()}-fl"
 
 
-def ip_pipeline(name: str, *, inputs: dict[str, str], outputs: dict[str, str],
-                steps: list[IPStep], connections: list[tuple[tuple[str, str], tuple[str, str]]]) -> Node:
+def ip_pipeline(
+    name: str,
+    *,
+    inputs: dict[str, str],
+    outputs: dict[str, str],
+    steps: list[IPStep],
+    connections: list[tuple[tuple[str, str], tuple[str, str]]],
+) -> Node:
     """Expand an image-processing pipeline.
 
     ``inputs`` / ``outputs`` map interface ports to fluent names (``{"IMAGE": "img-in"}``);

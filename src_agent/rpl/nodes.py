@@ -14,7 +14,8 @@ semantics that the interpreter implements (``executors.py``).
 
 from __future__ import annotations
 
-from typing import Any, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
 
 from .expr import _freeze
 
@@ -27,8 +28,13 @@ class Node:
 
     __slots__ = ("kind", "args", "children", "kwargs")
 
-    def __init__(self, kind: str, args: Sequence[Any] = (), children: Sequence["Node"] = (),
-                 kwargs: Mapping[str, Any] | Iterable[tuple[str, Any]] | None = None):
+    def __init__(
+        self,
+        kind: str,
+        args: Sequence[Any] = (),
+        children: Sequence[Node] = (),
+        kwargs: Mapping[str, Any] | Iterable[tuple[str, Any]] | None = None,
+    ):
         for child in children:
             if not isinstance(child, Node):
                 raise TypeError(f"{kind}: child {child!r} is not a plan node")
@@ -39,7 +45,7 @@ class Node:
         self.kwargs = tuple((k, _freeze(v)) for k, v in items)
 
     @classmethod
-    def _make(cls, kind: str, args: tuple, children: tuple, kwargs: tuple) -> "Node":
+    def _make(cls, kind: str, args: tuple, children: tuple, kwargs: tuple) -> Node:
         """Build from parts that are already validated and frozen (tree rewriting)."""
         node = object.__new__(cls)
         node.kind, node.args, node.children, node.kwargs = kind, args, children, kwargs
@@ -67,13 +73,21 @@ class Node:
             return self.get("name")
         return None
 
-    def replace(self, *, args: Sequence[Any] | None = None, children: Sequence["Node"] | None = None,
-                kwargs: Mapping[str, Any] | None = None) -> "Node":
-        return Node(self.kind, self.args if args is None else args,
-                    self.children if children is None else children,
-                    self.kwargs if kwargs is None else kwargs)
+    def replace(
+        self,
+        *,
+        args: Sequence[Any] | None = None,
+        children: Sequence[Node] | None = None,
+        kwargs: Mapping[str, Any] | None = None,
+    ) -> Node:
+        return Node(
+            self.kind,
+            self.args if args is None else args,
+            self.children if children is None else children,
+            self.kwargs if kwargs is None else kwargs,
+        )
 
-    def with_child(self, index: int, child: "Node") -> "Node":
+    def with_child(self, index: int, child: Node) -> Node:
         if not isinstance(child, Node):
             raise TypeError(f"{self.kind}: child {child!r} is not a plan node")
         children = list(self.children)
@@ -83,15 +97,21 @@ class Node:
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Node):
             return NotImplemented
-        return (self is other) or (self.kind == other.kind and self.args == other.args
-                                   and self.kwargs == other.kwargs and self.children == other.children)
+        return (self is other) or (
+            self.kind == other.kind
+            and self.args == other.args
+            and self.kwargs == other.kwargs
+            and self.children == other.children
+        )
 
     def __repr__(self) -> str:
         from .printer import format_plan
+
         return format_plan(self)
 
 
 # ---- composition -------------------------------------------------------------------------
+
 
 def seq(*steps: Node) -> Node:
     """Run the steps one after the other; fail as soon as one fails. Result: the last step's."""

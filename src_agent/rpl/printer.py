@@ -81,8 +81,9 @@ def _layout(x: Any, indent: int, width: int, trail: int = 0) -> str:
     if not isinstance(x, list) or not x:
         return flat
     if not isinstance(x[0], str):  # a data list such as local-fluent declarations
-        inner = [_layout(item, indent + 1, width, trail + 1 if i == len(x) - 1 else 0)
-                 for i, item in enumerate(x)]
+        inner = [
+            _layout(item, indent + 1, width, trail + 1 if i == len(x) - 1 else 0) for i, item in enumerate(x)
+        ]
         return "(" + ("\n" + " " * (indent + 1)).join(inner) + ")"
     head = [x[0]]
     i = 1

@@ -38,7 +38,8 @@ projector and the tests use it in place of the real module.
 from __future__ import annotations
 
 import random
-from typing import TYPE_CHECKING, Any, Callable, Generator, Iterator
+from collections.abc import Callable, Generator, Iterator
+from typing import TYPE_CHECKING, Any
 
 from .failures import Failure, PlanFailure
 from .fluents import Fluent
@@ -56,7 +57,7 @@ class Activation:
 
     __slots__ = ("module", "params", "id", "status", "result", "failure", "handle", "_ip")
 
-    def __init__(self, module: "ProcessModule", params: dict[str, Any], ident: int, ip: "Interpreter"):
+    def __init__(self, module: ProcessModule, params: dict[str, Any], ident: int, ip: Interpreter):
         self.module = module
         self.params = params
         self.id = ident
@@ -109,12 +110,12 @@ class ProcessModule:
         self.name = name
         self.status = Fluent(f"{name}-STATUS", IDLE)
         self.feedback: dict[str, Fluent] = {}
-        self.interpreter: "Interpreter | None" = None
+        self.interpreter: Interpreter | None = None
         self.active: list[Activation] = []
         self._ids = 0
 
     # ---- lifecycle hooks for implementations ----------------------------------------------
-    def setup(self, interpreter: "Interpreter") -> None:
+    def setup(self, interpreter: Interpreter) -> None:
         """Bind to ``interpreter``; subclasses call ``super().setup`` and create feedback fluents."""
         self.interpreter = interpreter
         for fluent in self.feedback.values():
@@ -212,9 +213,15 @@ class SimulatedProcessModule(ProcessModule):
     Subclasses may override :meth:`duration_for`, :meth:`failure_for` and :meth:`effect`.
     """
 
-    def __init__(self, name: str, duration: Duration = 1.0, *,
-                 failure: str | Callable[[dict[str, Any]], str | None] | None = None,
-                 effect: Callable[[Activation], Any] | None = None, exclusive: bool = False):
+    def __init__(
+        self,
+        name: str,
+        duration: Duration = 1.0,
+        *,
+        failure: str | Callable[[dict[str, Any]], str | None] | None = None,
+        effect: Callable[[Activation], Any] | None = None,
+        exclusive: bool = False,
+    ):
         super().__init__(name)
         self._duration = duration
         self._failure = failure
@@ -263,7 +270,7 @@ class SimulatedProcessModule(ProcessModule):
         return [(t, p) for t, k, p in self.log if k == kind]
 
 
-def ex_pm_call(ip: "Interpreter", task: "Task") -> Generator[None, None, Any]:
+def ex_pm_call(ip: Interpreter, task: Task) -> Generator[None, None, Any]:
     node = task.node
     module = ip.process_modules.get(node.args[0])
     params = {k: ip.evaluate(task, v) for k, v in node.kwargs}
@@ -272,8 +279,9 @@ def ex_pm_call(ip: "Interpreter", task: "Task") -> Generator[None, None, Any]:
     except PlanFailure:
         raise
     except Exception as error:
-        raise PlanFailure(Failure(":activation-error", {"module": module.name, "error": repr(error)},
-                                  task.path))
+        raise PlanFailure(
+            Failure(":activation-error", {"module": module.name, "error": repr(error)}, task.path)
+        ) from error
     waiter = WakeWaiter(ip, task.thread)
     activation.status.add_waiter(waiter)
     try:

@@ -14,15 +14,23 @@ without binding), tuples match element-wise, and :func:`P` builds node patterns:
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterator
+from typing import Any
 
 from .nodes import Node
 
 GOAL_KINDS = ("achieve", "perceive", "maintain")
 #: Constructs whose subplan is their (first) body: looking "through" them finds the purpose.
-_WRAPPERS = ("named", "with-valve", "with-local-fluents", "with-cleanup", "with-failure-handler",
-             "drive", "top-level")
+_WRAPPERS = (
+    "named",
+    "with-valve",
+    "with-local-fluents",
+    "with-cleanup",
+    "with-failure-handler",
+    "drive",
+    "top-level",
+)
 
 
 @dataclass(frozen=True)
@@ -85,8 +93,11 @@ def _unify(pattern: Any, datum: Any, bindings: dict[str, Any]) -> bool:
     if isinstance(pattern, NodePattern):
         return isinstance(datum, Node) and pattern.match(datum, bindings)
     if isinstance(pattern, tuple):
-        return (isinstance(datum, tuple) and len(pattern) == len(datum)
-                and all(_unify(p, d, bindings) for p, d in zip(pattern, datum)))
+        return (
+            isinstance(datum, tuple)
+            and len(pattern) == len(datum)
+            and all(_unify(p, d, bindings) for p, d in zip(pattern, datum))
+        )
     return pattern == datum
 
 
@@ -114,8 +125,14 @@ def get_at(root: Node, path: tuple[int, ...]) -> Node:
     return node
 
 
-def find(root: Node, pattern: Any = None, *, kind: str | None = None, name: str | None = None,
-         where: Callable[[Node], bool] | None = None) -> list[Match]:
+def find(
+    root: Node,
+    pattern: Any = None,
+    *,
+    kind: str | None = None,
+    name: str | None = None,
+    where: Callable[[Node], bool] | None = None,
+) -> list[Match]:
     """Every subplan that matches ``pattern`` and the ``kind`` / ``name`` / ``where`` filters."""
     found = []
     for path, node in walk(root):
@@ -142,8 +159,10 @@ def find_named(root: Node, name: str) -> tuple[int, ...] | None:
 
 def at_location_subplans(root: Node) -> list[Match]:
     """The at-location subplans with ``?loc`` and ``?name`` bound – what a scheduler collects."""
-    return [Match(m.path, m.node, {"?loc": m.node.args[0], "?name": m.node.get("name")})
-            for m in find(root, kind="at-location")]
+    return [
+        Match(m.path, m.node, {"?loc": m.node.args[0], "?name": m.node.get("name")})
+        for m in find(root, kind="at-location")
+    ]
 
 
 def goal_of(root: Node, path: tuple[int, ...] = ()) -> tuple[str, Any] | None:
@@ -160,5 +179,7 @@ def goal_of(root: Node, path: tuple[int, ...] = ()) -> tuple[str, Any] | None:
 
 def goals(root: Node) -> list[Match]:
     """Every goal node (achieve / perceive / maintain) with ``?goal`` bound."""
-    return [Match(m.path, m.node, {"?goal": m.node.args[0]})
-            for m in find(root, where=lambda n: n.kind in GOAL_KINDS)]
+    return [
+        Match(m.path, m.node, {"?goal": m.node.args[0]})
+        for m in find(root, where=lambda n: n.kind in GOAL_KINDS)
+    ]

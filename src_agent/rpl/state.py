@@ -9,7 +9,8 @@ that starts from the executor's state) and copied for what-if projection.
 
 from __future__ import annotations
 
-from typing import Any, Iterator
+from collections.abc import Iterator
+from typing import Any
 
 
 class StateStore:
@@ -35,5 +36,5 @@ class StateStore:
     def snapshot(self) -> dict[Any, Any]:
         return dict(self._states)
 
-    def copy(self) -> "StateStore":
+    def copy(self) -> StateStore:
         return StateStore(self._states)

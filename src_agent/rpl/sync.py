@@ -31,7 +31,7 @@ class LatchWaiter:
 
     __slots__ = ("ip", "thread", "value")
 
-    def __init__(self, ip: "Interpreter", thread: Any):
+    def __init__(self, ip: Interpreter, thread: Any):
         self.ip = ip
         self.thread = thread
         self.value = UNSET
@@ -47,7 +47,7 @@ class TriggerWaiter:
 
     __slots__ = ("ip", "thread", "fired")
 
-    def __init__(self, ip: "Interpreter", thread: Any):
+    def __init__(self, ip: Interpreter, thread: Any):
         self.ip = ip
         self.thread = thread
         self.fired = False
@@ -63,7 +63,7 @@ class WakeWaiter:
 
     __slots__ = ("ip", "thread")
 
-    def __init__(self, ip: "Interpreter", thread: Any):
+    def __init__(self, ip: Interpreter, thread: Any):
         self.ip = ip
         self.thread = thread
 
@@ -81,7 +81,7 @@ class Group:
 
     __slots__ = ("ip", "owner", "slots", "events", "pending", "closed")
 
-    def __init__(self, ip: "Interpreter", owner: "Task"):
+    def __init__(self, ip: Interpreter, owner: Task):
         self.ip = ip
         self.owner = owner
         self.slots: dict[int, Task] = {}
@@ -89,19 +89,19 @@ class Group:
         self.pending = 0
         self.closed = False
 
-    def spawn(self, slot: int, node: "Node") -> "Task":
+    def spawn(self, slot: int, node: Node) -> Task:
         task = self.ip._spawn(node, self.owner, slot, self._ended)
         task.group = self
         self.slots[slot] = task
         self.pending += 1
         return task
 
-    def _ended(self, task: "Task") -> None:
+    def _ended(self, task: Task) -> None:
         if not self.closed and self.slots.get(task.slot) is task:
             self.events.append(task)
             self.ip._wake(self.owner.thread)
 
-    def take(self) -> "Task | None":
+    def take(self) -> Task | None:
         """The next child that ended and has not been taken yet, or None."""
         while self.events:
             task = self.events.popleft()
@@ -111,7 +111,7 @@ class Group:
                 return task
         return None
 
-    def replace(self, slot: int, node: "Node") -> "Task":
+    def replace(self, slot: int, node: Node) -> Task:
         """Run ``node`` in ``slot`` instead of the current child (which is evaporated if running)."""
         old = self.slots.get(slot)
         if old is not None and not old.reported:
@@ -121,7 +121,7 @@ class Group:
             self.ip._kill(old.thread)
         return new
 
-    def running(self) -> list["Task"]:
+    def running(self) -> list[Task]:
         return [t for t in self.slots.values() if not t.done]
 
     def close(self) -> None:

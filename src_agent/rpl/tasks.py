@@ -12,7 +12,7 @@ use), so plans and monitors can wait on it.
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 from typing import TYPE_CHECKING, Any
 
 from .fluents import Fluent
@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from .nodes import Node
 
 
-class TaskStatus(str, Enum):
+class TaskStatus(StrEnum):
     CREATED = "created"
     RUNNING = "running"
     SUSPENDED = "suspended"
@@ -51,18 +51,34 @@ class Task:
     ``suspended`` counts the suspensions currently applied to this task.
     """
 
-    __slots__ = ("node", "parent", "slot", "status", "result", "failure", "children", "thread",
-                 "env", "ext", "iteration", "suspended", "group", "reported", "started_at",
-                 "ended_at", "_status_fluent")
+    __slots__ = (
+        "node",
+        "parent",
+        "slot",
+        "status",
+        "result",
+        "failure",
+        "children",
+        "thread",
+        "env",
+        "ext",
+        "iteration",
+        "suspended",
+        "group",
+        "reported",
+        "started_at",
+        "ended_at",
+        "_status_fluent",
+    )
 
-    def __init__(self, node: "Node", parent: "Task | None", slot: int, thread: Any):
+    def __init__(self, node: Node, parent: Task | None, slot: int, thread: Any):
         self.node = node
         self.parent = parent
         self.slot = slot
         self.thread = thread
         self.status = CREATED
         self.result: Any = None
-        self.failure: "Failure | None" = None
+        self.failure: Failure | None = None
         self.children: dict[int, Task] | None = None
         self.env: dict[str, Fluent] | None = None
         self.ext: Any = None
@@ -89,7 +105,7 @@ class Task:
         return tuple(reversed(slots))
 
     @property
-    def root(self) -> "Task":
+    def root(self) -> Task:
         task = self
         while task.parent is not None:
             task = task.parent

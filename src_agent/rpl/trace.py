@@ -7,8 +7,9 @@ tracer that keeps the events and prints them with the book's code paths.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
 
 from .printer import format_task_path
 
@@ -25,7 +26,7 @@ Tracer = Callable[["TraceEvent"], None]
 class TraceEvent:
     time: float
     kind: str
-    task: "Task"
+    task: Task
 
     def __str__(self) -> str:
         node = self.task.node

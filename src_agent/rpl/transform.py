@@ -13,8 +13,9 @@ starts the new subplan there; restartable plans then skip the steps they already
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable, Sequence
+from typing import TYPE_CHECKING, Any
 
 from .nodes import Node
 from .query import Match, walk
@@ -91,13 +92,13 @@ class RevisionRule:
 def _ordered(replacements: list[Replacement]) -> list[Replacement]:
     paths = [p for p, _ in replacements]
     for i, a in enumerate(paths):
-        for b in paths[i + 1:]:
+        for b in paths[i + 1 :]:
             if a[: len(b)] == b or b[: len(a)] == a:
                 raise ValueError(f"overlapping substitutions at {a} and {b}")
     return replacements
 
 
-def revise_running(ip: "Interpreter", task: "Task", rule: RevisionRule) -> bool:
+def revise_running(ip: Interpreter, task: Task, rule: RevisionRule) -> bool:
     """Apply ``rule`` to the running plan of ``task`` (usually a top-level task) in place.
 
     Returns False if the rule does not apply. Paths are relative to ``task.node``.

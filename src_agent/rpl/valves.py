@@ -13,7 +13,8 @@ Equal priorities queue first come, first served.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Generator
+from collections.abc import Generator
+from typing import TYPE_CHECKING, Any
 
 from .fluents import Fluent
 
@@ -25,10 +26,19 @@ if TYPE_CHECKING:
 class ValveRequest:
     """One with-valve block's claim on a valve."""
 
-    __slots__ = ("task", "priority", "seq", "thread", "interrupted", "granted", "preempted",
-                 "nested", "outer")
+    __slots__ = (
+        "task",
+        "priority",
+        "seq",
+        "thread",
+        "interrupted",
+        "granted",
+        "preempted",
+        "nested",
+        "outer",
+    )
 
-    def __init__(self, task: "Task", priority: int, seq: int, interrupted: Fluent | None):
+    def __init__(self, task: Task, priority: int, seq: int, interrupted: Fluent | None):
         self.task = task
         self.priority = priority
         self.seq = seq
@@ -43,7 +53,7 @@ class ValveRequest:
 class Valve:
     """A semaphore with a priority queue; ``holder`` is a fluent holding the owning task."""
 
-    def __init__(self, ip: "Interpreter", name: str):
+    def __init__(self, ip: Interpreter, name: str):
         self.ip = ip
         self.name = name
         self.owner: ValveRequest | None = None
@@ -51,7 +61,7 @@ class Valve:
         self.holder = ip.new_fluent(f"{name}-HOLDER", None)
         self._seq = 0
 
-    def request(self, task: "Task", priority: int = 0, interrupted: Fluent | None = None) -> ValveRequest:
+    def request(self, task: Task, priority: int = 0, interrupted: Fluent | None = None) -> ValveRequest:
         self._seq += 1
         req = ValveRequest(task, priority, self._seq, interrupted)
         owner = self.owner
@@ -113,7 +123,7 @@ class Valve:
 class ValveTable:
     """The valves of one interpreter, created on first use."""
 
-    def __init__(self, ip: "Interpreter"):
+    def __init__(self, ip: Interpreter):
         self._ip = ip
         self._valves: dict[str, Valve] = {}
 
@@ -129,7 +139,7 @@ class ValveTable:
         return iter(self._valves.values())
 
 
-def ex_with_valve(ip: "Interpreter", task: "Task") -> Generator[None, None, Any]:
+def ex_with_valve(ip: Interpreter, task: Task) -> Generator[None, None, Any]:
     node = task.node
     valve = ip.valves.get(node.args[0])
     flag = node.get("interrupted")

@@ -11,7 +11,13 @@ from typing import Any
 
 from src_agent.binding.process_modules import ServiceProcessModule, VisualEventProcessModule
 from src_agent.rpl import ProcessModule
-from src_agent.vision.requests import create_roi_request, grab_request, module_request, process_request, watch_request
+from src_agent.vision.requests import (
+    create_roi_request,
+    grab_request,
+    module_request,
+    process_request,
+    watch_request,
+)
 from tcx import keys
 from tcx.bus import Bus
 
@@ -36,16 +42,35 @@ def vision_process_modules(bus: Bus) -> list[ProcessModule]:
         return {"action": "stop", "watch": watch}
 
     modules: list[ProcessModule] = [
-        ServiceProcessModule("GRAB-IMAGE", bus, srv("grab"), grab_request, timeout=5.0,
-                             outputs={"grabbed-image": "image", "image-out": "image"}),
-        *(ServiceProcessModule(name, bus, srv("process"), process_request, timeout=PROCESS_TIMEOUT)
-          for name in ("PROCESS-IMAGE", "RPL-PROCESS-IMAGE")),
-        ServiceProcessModule("RPL-CREATE-ROI", bus, srv("process"), create_roi_request, timeout=PROCESS_TIMEOUT),
-        ServiceProcessModule("LOAD-RECIPE-MODULE", bus, srv("load_module"), module_request, timeout=PROCESS_TIMEOUT),
-        ServiceProcessModule("UNLOAD-RECIPE-MODULE", bus, srv("unload_module"), module_request, timeout=PROCESS_TIMEOUT),
+        ServiceProcessModule(
+            "GRAB-IMAGE",
+            bus,
+            srv("grab"),
+            grab_request,
+            timeout=5.0,
+            outputs={"grabbed-image": "image", "image-out": "image"},
+        ),
+        *(
+            ServiceProcessModule(name, bus, srv("process"), process_request, timeout=PROCESS_TIMEOUT)
+            for name in ("PROCESS-IMAGE", "RPL-PROCESS-IMAGE")
+        ),
+        ServiceProcessModule(
+            "RPL-CREATE-ROI", bus, srv("process"), create_roi_request, timeout=PROCESS_TIMEOUT
+        ),
+        ServiceProcessModule(
+            "LOAD-RECIPE-MODULE", bus, srv("load_module"), module_request, timeout=PROCESS_TIMEOUT
+        ),
+        ServiceProcessModule(
+            "UNLOAD-RECIPE-MODULE", bus, srv("unload_module"), module_request, timeout=PROCESS_TIMEOUT
+        ),
         ServiceProcessModule("POINT-CAMERA", bus, keys.srv("pantilt_server", "point"), _point),
         start,
-        ServiceProcessModule("STOP-WATCHING-OUT-FOR-VISUAL-EVENTS", bus, srv("watch"), stop_request,
-                             on_reply=lambda data: start.interpreter.post(start.stopped, data.get("watch"))),
+        ServiceProcessModule(
+            "STOP-WATCHING-OUT-FOR-VISUAL-EVENTS",
+            bus,
+            srv("watch"),
+            stop_request,
+            on_reply=lambda data: start.interpreter.post(start.stopped, data.get("watch")),
+        ),
     ]
     return modules

@@ -20,12 +20,36 @@ from __future__ import annotations
 
 from typing import Any
 
-from src_agent.rpl import (Node, fail, if_, ip_pipeline, ip_step, named, no_op, not_, or_, pm_call, pursue, ref, seq,
-                           try_par, value_of, wait_for, wait_time, with_cleanup, with_failure_handler, with_local_fluents,
-                           with_valve)
+from src_agent.rpl import (
+    Node,
+    fail,
+    if_,
+    ip_pipeline,
+    ip_step,
+    named,
+    no_op,
+    not_,
+    or_,
+    pm_call,
+    pursue,
+    ref,
+    seq,
+    try_par,
+    value_of,
+    wait_for,
+    wait_time,
+    with_cleanup,
+    with_failure_handler,
+    with_local_fluents,
+    with_valve,
+)
 
 FRAME = (240, 320)  # rows, columns: the book's image size
-POSE = (value_of(ref("ROBOT-X")), value_of(ref("ROBOT-Y")), value_of(ref("ROBOT-O")))  # the estimate, when the step runs
+POSE = (
+    value_of(ref("ROBOT-X")),
+    value_of(ref("ROBOT-Y")),
+    value_of(ref("ROBOT-O")),
+)  # the estimate, when the step runs
 POSE_SIGMA = (0.1, 0.1, 0.05)  # m, m, rad: what the localization's estimate is typically off by
 SETTLE = 0.5  # sim s for the head to reach where it was pointed
 CONFIDENCE = 0.7  # the book's threshold for FIND-A-PREDICTED-LINE
@@ -39,13 +63,26 @@ def fig_2_13() -> Node:
 
 def grab(image: str, done: str, size: tuple[int, int] = FRAME, colour: bool = True) -> Node:
     """GRAB-IMAGE into fluent `image` (the index of the image in Recipe's table)."""
-    return seq(pm_call("GRAB-IMAGE", camera=":PANTILT", size=size, colour=colour,
-                       **{"grabbed-image": ref(image), "done": ref(done)}),
-               wait_for(ref(done)))
+    return seq(
+        pm_call(
+            "GRAB-IMAGE",
+            camera=":PANTILT",
+            size=size,
+            colour=colour,
+            **{"grabbed-image": ref(image), "done": ref(done)},
+        ),
+        wait_for(ref(done)),
+    )
 
 
-def process(operator: str, done: str, image: str | None = None, roi: str | None = None,
-            outputs: dict[str, str] | None = None, **params: Any) -> Node:
+def process(
+    operator: str,
+    done: str,
+    image: str | None = None,
+    roi: str | None = None,
+    outputs: dict[str, str] | None = None,
+    **params: Any,
+) -> Node:
     """PROCESS-IMAGE of the image (or region) in fluent `image` (`roi`); each output port
     (result image, region, or a field of the operator's result) into the fluent `outputs` names."""
     ports: dict[str, Any] = {}
@@ -74,20 +111,35 @@ def _point_and_grab(image: str, done: str, pan: float, tilt: float) -> Node:
 def ip_example() -> Node:
     """IP-PIPELINE IP-EXAMPLE(:input img-in, :output img-out): CREATE-ROI, then Canny in it."""
     return ip_pipeline(
-        "IP-EXAMPLE", inputs={"IMAGE": "img-in"}, outputs={"IMAGE": "img-out"},
-        steps=[ip_step("CREATE-ROI", "RPL-CREATE-ROI", outputs=("ROI",), borders=((100, 10), (240, 240))),
-               ip_step("PROCESS-IMAGE", "RPL-PROCESS-IMAGE", outputs=("IMAGE", "ROI"), operator=":CANNY", threshold=80)],
-        connections=[((":INPUT", "IMAGE"), ("PROCESS-IMAGE", "IMAGE")),
-                     ((":INPUT", "IMAGE"), ("CREATE-ROI", "IMAGE")),
-                     (("CREATE-ROI", "ROI"), ("PROCESS-IMAGE", "ROI")),
-                     (("PROCESS-IMAGE", "IMAGE"), (":OUTPUT", "IMAGE"))])
+        "IP-EXAMPLE",
+        inputs={"IMAGE": "img-in"},
+        outputs={"IMAGE": "img-out"},
+        steps=[
+            ip_step("CREATE-ROI", "RPL-CREATE-ROI", outputs=("ROI",), borders=((100, 10), (240, 240))),
+            ip_step(
+                "PROCESS-IMAGE",
+                "RPL-PROCESS-IMAGE",
+                outputs=("IMAGE", "ROI"),
+                operator=":CANNY",
+                threshold=80,
+            ),
+        ],
+        connections=[
+            ((":INPUT", "IMAGE"), ("PROCESS-IMAGE", "IMAGE")),
+            ((":INPUT", "IMAGE"), ("CREATE-ROI", "IMAGE")),
+            (("CREATE-ROI", "ROI"), ("PROCESS-IMAGE", "ROI")),
+            (("PROCESS-IMAGE", "IMAGE"), (":OUTPUT", "IMAGE")),
+        ],
+    )
 
 
 def run_ip_example() -> Node:
     """Grab an image and run IP-EXAMPLE on it; the edge image's index ends up in `img-out`
     (a fluent of the caller)."""
-    return with_local_fluents([("img-in", False), ("grab-done-fl", False)], seq(
-        load_modules("roi", "edges"), grab("img-in", "grab-done-fl"), ip_example()))
+    return with_local_fluents(
+        [("img-in", False), ("grab-done-fl", False)],
+        seq(load_modules("roi", "edges"), grab("img-in", "grab-done-fl"), ip_example()),
+    )
 
 
 def find_a_predicted_line(method: str, image: str, line: str, confidence: str, margin: int = 12) -> Node:
@@ -97,52 +149,140 @@ def find_a_predicted_line(method: str, image: str, line: str, confidence: str, m
     m = method.upper()
     roi_step, match_step = f"{m}-LINE-ROI", f"{m}-MATCH-LINE"
     return ip_pipeline(
-        f"FIND-A-PREDICTED-LINE-{m}", inputs={"IMAGE": image, "LINE": line}, outputs={"CONFIDENCE": confidence},
-        steps=[ip_step(roi_step, "RPL-CREATE-ROI", outputs=("ROI",), margin=margin),
-               ip_step(match_step, "RPL-PROCESS-IMAGE", outputs=("CONFIDENCE",), operator=":MATCH-LINES", method=f":{m}")],
-        connections=[((":INPUT", "IMAGE"), (roi_step, "IMAGE")), ((":INPUT", "LINE"), (roi_step, "LINE")),
-                     ((roi_step, "ROI"), (match_step, "ROI")),
-                     ((":INPUT", "LINE"), (match_step, "PREDICTED")),
-                     ((match_step, "CONFIDENCE"), (":OUTPUT", "CONFIDENCE"))])
+        f"FIND-A-PREDICTED-LINE-{m}",
+        inputs={"IMAGE": image, "LINE": line},
+        outputs={"CONFIDENCE": confidence},
+        steps=[
+            ip_step(roi_step, "RPL-CREATE-ROI", outputs=("ROI",), margin=margin),
+            ip_step(
+                match_step,
+                "RPL-PROCESS-IMAGE",
+                outputs=("CONFIDENCE",),
+                operator=":MATCH-LINES",
+                method=f":{m}",
+            ),
+        ],
+        connections=[
+            ((":INPUT", "IMAGE"), (roi_step, "IMAGE")),
+            ((":INPUT", "LINE"), (roi_step, "LINE")),
+            ((roi_step, "ROI"), (match_step, "ROI")),
+            ((":INPUT", "LINE"), (match_step, "PREDICTED")),
+            ((match_step, "CONFIDENCE"), (":OUTPUT", "CONFIDENCE")),
+        ],
+    )
 
 
-def look_for_predicted_line(furniture: str, methods: tuple[str, ...] = ("HOUGH", "LSD"), threshold: float = CONFIDENCE,
-                            time_bound: float = TIME_BOUND, sigma: tuple[float, float, float] = POSE_SIGMA) -> Node:
+def look_for_predicted_line(
+    furniture: str,
+    methods: tuple[str, ...] = ("HOUGH", "LSD"),
+    threshold: float = CONFIDENCE,
+    time_bound: float = TIME_BOUND,
+    sigma: tuple[float, float, float] = POSE_SIGMA,
+) -> Node:
     """Predict the longest edge of `furniture` from the pose estimate and look for it with
     alternative line detectors in parallel, until one finds it with confidence above
     `threshold`, at most `time_bound` s; the robot and the camera stay put (valves WHEELS,
     CAMERA). Fails with :predicted-line-not-found when no detector was confident enough."""
     confidences = [f"{m.lower()}-confidence-fl" for m in methods]
-    found = or_(*(ref(c) > threshold for c in confidences)) if len(confidences) > 1 else ref(confidences[0]) > threshold
-    return named(f"LOOK-FOR-{furniture.upper()}", with_valve("WHEELS", with_valve("CAMERA", with_local_fluents(
-        [("line-image-fl", False), ("grab-done-fl", False), ("pred-line-fl", False), ("predict-done-fl", False),
-         *((c, 0.0) for c in confidences)],
-        seq(load_modules("roi", "lines", "recognition"),
-            grab("line-image-fl", "grab-done-fl"),
-            process(":PREDICT-EDGES", "predict-done-fl", image="line-image-fl", outputs={"line": "pred-line-fl"},
-                    furniture=furniture, pose=POSE, sigma=sigma),
-            if_(not_(ref("pred-line-fl")), fail(":no-line-predicted", furniture=furniture)),
-            try_par(*(seq(find_a_predicted_line(m, "line-image-fl", "pred-line-fl", c), wait_for(ref(c) > threshold))
-                      for m, c in zip(methods, confidences)),
-                    wait_time(time_bound)),
-            if_(not_(found), fail(":predicted-line-not-found", furniture=furniture)))))))
+    found = (
+        or_(*(ref(c) > threshold for c in confidences))
+        if len(confidences) > 1
+        else ref(confidences[0]) > threshold
+    )
+    return named(
+        f"LOOK-FOR-{furniture.upper()}",
+        with_valve(
+            "WHEELS",
+            with_valve(
+                "CAMERA",
+                with_local_fluents(
+                    [
+                        ("line-image-fl", False),
+                        ("grab-done-fl", False),
+                        ("pred-line-fl", False),
+                        ("predict-done-fl", False),
+                        *((c, 0.0) for c in confidences),
+                    ],
+                    seq(
+                        load_modules("roi", "lines", "recognition"),
+                        grab("line-image-fl", "grab-done-fl"),
+                        process(
+                            ":PREDICT-EDGES",
+                            "predict-done-fl",
+                            image="line-image-fl",
+                            outputs={"line": "pred-line-fl"},
+                            furniture=furniture,
+                            pose=POSE,
+                            sigma=sigma,
+                        ),
+                        if_(not_(ref("pred-line-fl")), fail(":no-line-predicted", furniture=furniture)),
+                        try_par(
+                            *(
+                                seq(
+                                    find_a_predicted_line(m, "line-image-fl", "pred-line-fl", c),
+                                    wait_for(ref(c) > threshold),
+                                )
+                                for m, c in zip(methods, confidences)
+                            ),
+                            wait_time(time_bound),
+                        ),
+                        if_(not_(found), fail(":predicted-line-not-found", furniture=furniture)),
+                    ),
+                ),
+            ),
+        ),
+    )
 
 
 # ------------------------------------------------------------------ the vision tasks
-def recognize_furniture(furniture: str, correction: str, confidence: str, tilt: float = 0.0,
-                        sigma: tuple[float, float, float] = POSE_SIGMA) -> Node:
+def recognize_furniture(
+    furniture: str,
+    correction: str,
+    confidence: str,
+    tilt: float = 0.0,
+    sigma: tuple[float, float, float] = POSE_SIGMA,
+) -> Node:
     """Recognize `furniture` from the estimated pose (§6.4.2): its model edges are projected
     into the image, regions of interest come from the pose uncertainty `sigma`, detected lines
     are matched to the predicted ones. The pose correction and the confidence go into the
     caller's fluents `correction` and `confidence`; fails with :furniture-not-recognized."""
-    return named(f"RECOGNIZE-{furniture.upper()}", with_valve("WHEELS", with_valve("CAMERA", with_local_fluents(
-        [("furniture-image-fl", False), ("grab-done-fl", False), ("recognized-fl", False), ("recognize-done-fl", False)],
-        seq(load_modules("recognition"),
-            _point_and_grab("furniture-image-fl", "grab-done-fl", 0.0, tilt),
-            process(":FIND-FURNITURE", "recognize-done-fl", image="furniture-image-fl",
-                    outputs={"recognized": "recognized-fl", "correction": correction, "confidence": confidence},
-                    furniture=furniture, pose=POSE, sigma=sigma),
-            if_(not_(ref("recognized-fl")), fail(":furniture-not-recognized", furniture=furniture)))))))
+    return named(
+        f"RECOGNIZE-{furniture.upper()}",
+        with_valve(
+            "WHEELS",
+            with_valve(
+                "CAMERA",
+                with_local_fluents(
+                    [
+                        ("furniture-image-fl", False),
+                        ("grab-done-fl", False),
+                        ("recognized-fl", False),
+                        ("recognize-done-fl", False),
+                    ],
+                    seq(
+                        load_modules("recognition"),
+                        _point_and_grab("furniture-image-fl", "grab-done-fl", 0.0, tilt),
+                        process(
+                            ":FIND-FURNITURE",
+                            "recognize-done-fl",
+                            image="furniture-image-fl",
+                            outputs={
+                                "recognized": "recognized-fl",
+                                "correction": correction,
+                                "confidence": confidence,
+                            },
+                            furniture=furniture,
+                            pose=POSE,
+                            sigma=sigma,
+                        ),
+                        if_(
+                            not_(ref("recognized-fl")), fail(":furniture-not-recognized", furniture=furniture)
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    )
 
 
 LETTER_TILT = -0.5  # rad: the camera looks down at a desk top from the approach pose
@@ -151,25 +291,73 @@ LETTER_TILT = -0.5  # rad: the camera looks down at a desk top from the approach
 def check_letter(desk: str, colour: str, verdict: str) -> Node:
     """Look at the letters on `desk` before loading the `colour` one: the fluent `verdict` gets
     expected (a letter of that colour is there), other (letters, none of that colour) or none."""
-    return named("CHECK-LETTER-COLOUR", with_valve("CAMERA", with_local_fluents(
-        [("desk-image-fl", False), ("grab-done-fl", False), ("letters-done-fl", False)],
-        seq(load_modules("recognition"),
-            _point_and_grab("desk-image-fl", "grab-done-fl", 0.0, LETTER_TILT),
-            process(":DESK-LETTERS", "letters-done-fl", image="desk-image-fl", outputs={"verdict": verdict},
-                    desk=desk, colour=colour, pose=POSE, sigma=POSE_SIGMA),
-            pm_call("POINT-CAMERA", pan=0.0, tilt=0.0)))))
+    return named(
+        "CHECK-LETTER-COLOUR",
+        with_valve(
+            "CAMERA",
+            with_local_fluents(
+                [("desk-image-fl", False), ("grab-done-fl", False), ("letters-done-fl", False)],
+                seq(
+                    load_modules("recognition"),
+                    _point_and_grab("desk-image-fl", "grab-done-fl", 0.0, LETTER_TILT),
+                    process(
+                        ":DESK-LETTERS",
+                        "letters-done-fl",
+                        image="desk-image-fl",
+                        outputs={"verdict": verdict},
+                        desk=desk,
+                        colour=colour,
+                        pose=POSE,
+                        sigma=POSE_SIGMA,
+                    ),
+                    pm_call("POINT-CAMERA", pan=0.0, tilt=0.0),
+                ),
+            ),
+        ),
+    )
 
 
 def watch_for_approach(event: str, time_bound: float, period: float = 0.25) -> Node:
     """Stand still and watch for an image region with motion (somebody approaching), at most
     `time_bound` s; the event's designator (id, class, bounding box) goes into fluent `event`.
     The watcher is stopped however the plan ends. Fails with :nobody-approached."""
-    return named("WATCH-FOR-APPROACH", with_valve("WHEELS", with_valve("CAMERA", with_local_fluents(
-        [("watch-status-fl", False), ("new-event-fl", False), ("watch-id-fl", False)],
-        with_cleanup(
-            seq(pm_call("START-WATCHING-OUT-FOR-VISUAL-EVENTS", **{
-                    "class": ":IMAGE-REGION-WITH-MOTION", "period": period, "status": ref("watch-status-fl"),
-                    "new-event": ref("new-event-fl"), "event": ref(event), "watch-out": ref("watch-id-fl")}),
-                pursue(wait_for(ref("new-event-fl")), seq(wait_time(time_bound), fail(":nobody-approached")))),
-            if_(ref("watch-id-fl"), with_failure_handler(  # a watcher gone with its capture server needs no stopping
-                pm_call("STOP-WATCHING-OUT-FOR-VISUAL-EVENTS", watch=value_of(ref("watch-id-fl"))), no_op())))))))
+    return named(
+        "WATCH-FOR-APPROACH",
+        with_valve(
+            "WHEELS",
+            with_valve(
+                "CAMERA",
+                with_local_fluents(
+                    [("watch-status-fl", False), ("new-event-fl", False), ("watch-id-fl", False)],
+                    with_cleanup(
+                        seq(
+                            pm_call(
+                                "START-WATCHING-OUT-FOR-VISUAL-EVENTS",
+                                **{
+                                    "class": ":IMAGE-REGION-WITH-MOTION",
+                                    "period": period,
+                                    "status": ref("watch-status-fl"),
+                                    "new-event": ref("new-event-fl"),
+                                    "event": ref(event),
+                                    "watch-out": ref("watch-id-fl"),
+                                },
+                            ),
+                            pursue(
+                                wait_for(ref("new-event-fl")),
+                                seq(wait_time(time_bound), fail(":nobody-approached")),
+                            ),
+                        ),
+                        if_(
+                            ref("watch-id-fl"),
+                            with_failure_handler(  # a watcher gone with its capture server needs no stopping
+                                pm_call(
+                                    "STOP-WATCHING-OUT-FOR-VISUAL-EVENTS", watch=value_of(ref("watch-id-fl"))
+                                ),
+                                no_op(),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    )

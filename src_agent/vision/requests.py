@@ -44,8 +44,13 @@ def _index(value: Any, what: str) -> int:
 
 
 def _numbers(value: Any, n: int, what: str) -> list[float]:
-    if not isinstance(value, (tuple, list)) or len(value) != n or \
-            not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value):
+    if (
+        not isinstance(value, (tuple, list))
+        or len(value) != n
+        or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value
+        )
+    ):
         raise ValueError(f"{what} must be {n} numbers, got {value!r:.60}")
     return [float(v) for v in value]
 
@@ -60,8 +65,12 @@ def grab_request(params: dict[str, Any]) -> dict[str, Any]:
     """GRAB-IMAGE(:CAMERA :PANTILT :SIZE (240 320) :COLOUR :TRUE) → srv/grab."""
     rows, columns = _numbers(params.get("size", (240, 320)), 2, ":size (rows columns)")
     colour = params.get("colour", params.get("color", True))
-    return {"camera": word(params.get("camera", ":PANTILT")), "height": int(rows), "width": int(columns),
-            "colour": _truth(colour)}
+    return {
+        "camera": word(params.get("camera", ":PANTILT")),
+        "height": int(rows),
+        "width": int(columns),
+        "colour": _truth(colour),
+    }
 
 
 def process_request(params: dict[str, Any]) -> dict[str, Any]:
@@ -82,8 +91,11 @@ def process_request(params: dict[str, Any]) -> dict[str, Any]:
         if not isinstance(params["images"], (tuple, list)):
             raise ValueError(":images is a list of image indices")
         request["images"] = [_index(i, ":images") for i in params["images"]]
-    request["params"] = {k.replace("-", "_"): _plain(v) for k, v in params.items()
-                         if k not in PORTS and not isinstance(v, Fluent)}
+    request["params"] = {
+        k.replace("-", "_"): _plain(v)
+        for k, v in params.items()
+        if k not in PORTS and not isinstance(v, Fluent)
+    }
     return request
 
 
@@ -102,7 +114,11 @@ def create_roi_request(params: dict[str, Any]) -> dict[str, Any]:
         rect = [min(x1, x2) - m, min(y1, y2) - m, abs(x2 - x1) + 2 * m, abs(y2 - y1) + 2 * m]
     else:
         raise ValueError("RPL-CREATE-ROI needs :borders or :line")
-    request = {"image": _index(params.get("image"), ":image"), "operator": "create_roi", "params": {"rect": rect}}
+    request = {
+        "image": _index(params.get("image"), ":image"),
+        "operator": "create_roi",
+        "params": {"rect": rect},
+    }
     if "server" in params:
         request["server"] = params["server"]
     return request
@@ -110,7 +126,10 @@ def create_roi_request(params: dict[str, Any]) -> dict[str, Any]:
 
 def watch_request(params: dict[str, Any]) -> dict[str, Any]:
     """START-WATCHING-OUT-FOR-VISUAL-EVENTS(:CLASS :IMAGE-REGION-WITH-MOTION :PERIOD 0.25)."""
-    request: dict[str, Any] = {"action": "start", "class": word(params.get("class", ":IMAGE-REGION-WITH-MOTION"))}
+    request: dict[str, Any] = {
+        "action": "start",
+        "class": word(params.get("class", ":IMAGE-REGION-WITH-MOTION")),
+    }
     for key in ("period", "server", "width", "height"):
         if key in params:
             request[key] = params[key]

@@ -18,7 +18,10 @@ WALL = {"RHINO_CLOCK": "wall"}
 
 @pytest.fixture(scope="module")
 def modules(router):
-    procs = {name: spawn("-m", f"modules.{name}", env=WALL) for name in ("speech_server", "buttons_server", "map_server")}
+    procs = {
+        name: spawn("-m", f"modules.{name}", env=WALL)
+        for name in ("speech_server", "buttons_server", "map_server")
+    }
     yield procs
     for p in procs.values():
         terminate(p)
@@ -33,10 +36,16 @@ def test_request_reply_and_publish_subscribe(modules, test_bus):
     heard: list[Utterance] = []
     test_bus.subscribe(keys.data("speech_server", "utterance"), Utterance, lambda m, _k: heard.append(m))
     time.sleep(0.3)
-    reply = test_bus.call(keys.srv("speech_server", "say"), {"text": "Please load the red letter", "act": {"act": "load", "item": "red-letter"}})
+    reply = test_bus.call(
+        keys.srv("speech_server", "say"),
+        {"text": "Please load the red letter", "act": {"act": "load", "item": "red-letter"}},
+    )
     assert reply.ok and reply.data["seq"] >= 1
     wait_until(lambda: heard, 2.0, "the utterance to arrive")
-    assert heard[0].text == "Please load the red letter" and heard[0].act == {"act": "load", "item": "red-letter"}
+    assert heard[0].text == "Please load the red letter" and heard[0].act == {
+        "act": "load",
+        "item": "red-letter",
+    }
 
 
 def test_bad_requests_get_a_reason_not_a_timeout(modules, test_bus):
@@ -67,6 +76,7 @@ def test_action_goal_accepted_then_succeeds_times_out_or_is_cancelled(modules, t
             results[name] = res
             if len(results) == 3:
                 done.set()
+
         return on_result
 
     time.sleep(0.3)
@@ -95,11 +105,15 @@ def test_a_press_made_since_the_asking_counts_for_a_controller_that_restarted(mo
     results: list = []
     got = threading.Event()
     for since in (49.0, 51.0):
-        client.send_goal({"colours": [], "timeout": 0.5, "since": since}, lambda r: (results.append(r), got.set()))
+        client.send_goal(
+            {"colours": [], "timeout": 0.5, "since": since}, lambda r: (results.append(r), got.set())
+        )
         assert got.wait(5.0)
         got.clear()
     assert results[0].status == "succeeded" and results[0].data == {"colour": "green", "t": 50.0}
-    assert results[1].status == "failed" and results[1].reason == "timeout"  # older than the asking: not an answer
+    assert (
+        results[1].status == "failed" and results[1].reason == "timeout"
+    )  # older than the asking: not an answer
 
 
 def test_rejected_goal_reports_the_reason(modules, test_bus):
@@ -123,7 +137,9 @@ def test_a_late_joiner_obtains_latched_state(modules, test_bus):
 
 def test_map_query_selects_the_two_a120_desks(modules, test_bus):
     wait_alive(test_bus, ["map_server"])
-    reply = test_bus.call(keys.srv("map_server", "query"), {"query": "select d where d.category = desk and d.room = A-120"})
+    reply = test_bus.call(
+        keys.srv("map_server", "query"), {"query": "select d where d.category = desk and d.room = A-120"}
+    )
     assert reply.ok
     assert sorted(o["name"] for o in reply.data) == ["dieter-desk", "michael-desk"]
     bad = test_bus.call(keys.srv("map_server", "query"), {"query": "select where"})

@@ -30,8 +30,20 @@ def test_action_client_learns_when_the_server_dies(router, test_bus):
         terminate(proc)
 
 
-@pytest.mark.parametrize("name", ["world", "speech_server", "buttons_server", "map_server", "base_server", "laser_server",
-                                  "sonar_server", "camera_server", "pantilt_server"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "world",
+        "speech_server",
+        "buttons_server",
+        "map_server",
+        "base_server",
+        "laser_server",
+        "sonar_server",
+        "camera_server",
+        "pantilt_server",
+    ],
+)
 def test_sigterm_ends_a_module_within_two_seconds(router, test_bus, name):
     proc = spawn("-m", name if name == "world" else f"modules.{name}", env=WALL)
     wait_until(lambda: name in test_bus.alive_modules(0.3), 15.0, f"{name} alive")

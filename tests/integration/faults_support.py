@@ -17,7 +17,6 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 from collections import Counter
 from pathlib import Path
 from typing import Any
@@ -68,10 +67,15 @@ class CourierRun:
 
     def wait_delivered(self, n: int, wall: float) -> None:
         """Until n requests are delivered and the robot parked after the last delivery."""
+
         def done() -> bool:
             with self.lock:
                 kinds = [e.kind for e in self.trace]
-            return len(self.delivered()) >= n and "parked" in kinds[max(i for i, k in enumerate(kinds) if k == "deliver"):]
+            return (
+                len(self.delivered()) >= n
+                and "parked" in kinds[max(i for i, k in enumerate(kinds) if k == "deliver") :]
+            )
+
         try:
             wait_until(done, wall, f"{n} deliveries and the robot parked", step=0.5)
         except AssertionError as exc:
@@ -81,10 +85,25 @@ class CourierRun:
         """What happened, for a failing test: the world's ground truth (speech heard, items moved,
         collisions, with the robot's true pose) and the SRC's navigation and failure events."""
         with self.lock:
-            trace = [f"  src t={e.t:7.1f} {e.kind} {json.dumps(e.data)[:150]}" for e in self.trace
-                     if e.kind in ("nav-start", "nav-end", "failure", "relocalize-start", "relocalize-end", "pickup", "deliver")]
-        world = [f"  world t={e['t']:7.1f} {e['kind']} {e.get('robot_room')} {e.get('robot_pose')} "
-                 f"{e.get('person') or e.get('item') or e.get('object') or ''}" for e in self.harness.world_log]
+            trace = [
+                f"  src t={e.t:7.1f} {e.kind} {json.dumps(e.data)[:150]}"
+                for e in self.trace
+                if e.kind
+                in (
+                    "nav-start",
+                    "nav-end",
+                    "failure",
+                    "relocalize-start",
+                    "relocalize-end",
+                    "pickup",
+                    "deliver",
+                )
+            ]
+        world = [
+            f"  world t={e['t']:7.1f} {e['kind']} {e.get('robot_room')} {e.get('robot_pose')} "
+            f"{e.get('person') or e.get('item') or e.get('object') or ''}"
+            for e in self.harness.world_log
+        ]
         return "\n".join(["world ground truth:", *world, "SRC trace:", *trace[-40:]])
 
     def item_arrivals(self, goal: dict[str, str]) -> Counter:
@@ -105,8 +124,14 @@ class CourierRun:
 
 def start_chaos(*args: str) -> subprocess.Popen:
     """`rhino chaos ... --json` against the running system."""
-    return subprocess.Popen([sys.executable, "-m", "rhino_cli.main", "chaos", *args, "--json"], cwd=ROOT, env=dict(os.environ),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "rhino_cli.main", "chaos", *args, "--json"],
+        cwd=ROOT,
+        env=dict(os.environ),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def stop_chaos(proc: subprocess.Popen, timeout: float = 120.0) -> dict[str, Any]:
@@ -128,10 +153,24 @@ class Pane:
 
     def __init__(self, command: list[str], width: int = 80, height: int = 24) -> None:
         self.socket = f"rhino-test-{os.getpid()}"
-        self.tmux("new-session", "-d", "-s", "console", "-x", str(width), "-y", str(height), "-c", str(ROOT), " ".join(command))
+        self.tmux(
+            "new-session",
+            "-d",
+            "-s",
+            "console",
+            "-x",
+            str(width),
+            "-y",
+            str(height),
+            "-c",
+            str(ROOT),
+            " ".join(command),
+        )
 
     def tmux(self, *args: str) -> subprocess.CompletedProcess:
-        return subprocess.run(["tmux", "-L", self.socket, *args], cwd=ROOT, capture_output=True, text=True, timeout=10)
+        return subprocess.run(
+            ["tmux", "-L", self.socket, *args], cwd=ROOT, capture_output=True, text=True, timeout=10
+        )
 
     def capture(self) -> str:
         return self.tmux("capture-pane", "-p", "-t", "console").stdout

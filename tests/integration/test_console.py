@@ -16,7 +16,9 @@ import pytest
 from tests.integration.faults_support import CourierRun, Pane, robot_x
 from tests.support import ROOT, wait_until
 
-pytestmark = pytest.mark.skipif(shutil.which("tmux") is None, reason="needs tmux (apt-get install tmux; see README)")
+pytestmark = pytest.mark.skipif(
+    shutil.which("tmux") is None, reason="needs tmux (apt-get install tmux; see README)"
+)
 ARROWS = "→↗↑↖←↙↓↘"
 
 
@@ -28,12 +30,16 @@ def plan_pane(screen: str) -> str:
     """The text inside the plan pane (bottom left)."""
     lines = screen.splitlines()
     top = next(i for i, line in enumerate(lines) if "plan" in line and "running tasks" in line)
-    return "\n".join(line[1:39] for line in lines[top + 1:])
+    return "\n".join(line[1:39] for line in lines[top + 1 :])
 
 
 def shows_everything(screen: str) -> bool:
-    return all(word in screen for word in ("A-wing", "fluents", "running tasks", "modules")) and robot_x(screen) is not None \
-        and any(a in "".join(map_rows(screen)) for a in ARROWS) and ("▶ (" in plan_pane(screen) or "ACTIVE-PRIMARIES" in screen)
+    return (
+        all(word in screen for word in ("A-wing", "fluents", "running tasks", "modules"))
+        and robot_x(screen) is not None
+        and any(a in "".join(map_rows(screen)) for a in ARROWS)
+        and ("▶ (" in plan_pane(screen) or "ACTIVE-PRIMARIES" in screen)
+    )
 
 
 @pytest.fixture()
@@ -48,8 +54,12 @@ def test_the_console_shows_fluents_plan_and_map_and_follows_the_robot(courier):
     try:
         screens = [""]
         try:
-            first = wait_until(lambda: shows_everything(screens.append(pane.capture()) or screens[-1]) and screens[-1], 30,
-                               "the console to show every pane", step=0.5)
+            first = wait_until(
+                lambda: shows_everything(screens.append(pane.capture()) or screens[-1]) and screens[-1],
+                30,
+                "the console to show every pane",
+                step=0.5,
+            )
         except AssertionError as exc:
             raise AssertionError(f"{exc}; the pane showed:\n{screens[-1]}") from None
         lines = first.splitlines()

@@ -54,16 +54,24 @@ def assert_no_mail_lost_or_doubled(run: CourierRun) -> None:
 
     def inbox() -> list[str]:
         return sorted(m["subject"] for m in wolframs_mail() if m["id"] not in run.mail_before)
+
     seen: list[list[str]] = [[]]
     try:
-        wait_until(lambda: (seen.append(inbox()) or seen[-1]) == sent, 20, f"wolfram's mailbox to hold {sent}", step=0.5)
+        wait_until(
+            lambda: (seen.append(inbox()) or seen[-1]) == sent,
+            20,
+            f"wolfram's mailbox to hold {sent}",
+            step=0.5,
+        )
     except AssertionError as exc:
         raise AssertionError(f"{exc}; it holds {seen[-1]}") from None
 
 
 def assert_delivered_exactly_once(run: CourierRun, requests: dict[str, tuple[str, str]]) -> None:
     assert run.delivered() == {rid: 1 for rid in requests}, [(e.t, e.kind, e.data) for e in run.trace]
-    assert {item: run.harness.truth["items"][item] for item, _to in requests.values()} == dict(requests.values())
+    assert {item: run.harness.truth["items"][item] for item, _to in requests.values()} == dict(
+        requests.values()
+    )
     assert run.item_arrivals(dict(requests.values())) == {item: 1 for item, _to in requests.values()}
     assert not run.harness.errors
     final = {r["id"]: r["status"] for r in run.harness.src("requests", [])}
@@ -76,27 +84,43 @@ def assert_all_back(run: CourierRun, summary: dict) -> None:
     assert all(m["state"] == "up" for m in states.values()), states
     downs = {e.data.get("module") for e in run.events("module-down")}
     ups = {e.data.get("module") for e in run.events("module-up")}
-    traced = {k["module"] for k in summary["log"]} - {"src_agent", "hli"}  # a dead SRC traces nothing; the HLI is not watched by itself
+    traced = {k["module"] for k in summary["log"]} - {
+        "src_agent",
+        "hli",
+    }  # a dead SRC traces nothing; the HLI is not watched by itself
     assert traced <= downs and traced <= ups, (traced, downs, ups)
 
 
 def report(summary: dict) -> None:
     for k in summary["log"]:
-        print(f"FAULT {k['module']:16s} SIG{k['signal']:4s} t={k['t']:7.1f}  back after {k['back_after']} s wall, "
-              f"HLI restart latency {k['hli_latency']} s")
+        print(
+            f"FAULT {k['module']:16s} SIG{k['signal']:4s} t={k['t']:7.1f}"
+            f"  back after {k['back_after']} s wall, HLI restart latency {k['hli_latency']} s"
+        )
 
 
 @pytest.mark.slow  # ~1 min; the default run keeps the SRC kill below and the HLI's kill tests
 def test_fig_1_3_a_survives_kills_of_colli_planner_localization_and_the_src():
     run = CourierRun(FIG_1_3_A, SPEED)
     try:
-        chaos = start_chaos("--modules", "colli,planner,localization,src_agent", "--rate", "1.5", "--count", "4", "--seed", "7")
+        chaos = start_chaos(
+            "--modules",
+            "colli,planner,localization,src_agent",
+            "--rate",
+            "1.5",
+            "--count",
+            "4",
+            "--seed",
+            "7",
+        )
         run.wait_delivered(len(REQUESTS), wall=240)
         summary = stop_chaos(chaos)
         report(summary)
         assert_delivered_exactly_once(run, REQUESTS)
         last = max(e.t for e in run.events("deliver"))
-        assert summary["kills"] == 4 and sum(k["t"] < last for k in summary["log"]) >= 2  # spread over the deliveries
+        assert (
+            summary["kills"] == 4 and sum(k["t"] < last for k in summary["log"]) >= 2
+        )  # spread over the deliveries
         assert_all_back(run, summary)
     finally:
         run.close()
@@ -109,16 +133,27 @@ def test_an_src_killed_while_the_person_answers_knows_on_restart_that_the_letter
     delivered once — not "nobody-unloaded" with the letter on his desk."""
     run = CourierRun(FIG_1_3_A, SPEED)
     try:
+
         def asked_to_unload() -> bool:
-            return any(e["kind"] == "heard" and e.get("person") == "michael" and (e.get("act") or {}).get("act") == "unload"
-                       for e in list(run.harness.world_log))
+            return any(
+                e["kind"] == "heard"
+                and e.get("person") == "michael"
+                and (e.get("act") or {}).get("act") == "unload"
+                for e in list(run.harness.world_log)
+            )
+
         wait_until(asked_to_unload, 200, "Michael to be asked to take the red letter", step=0.05)
         assert launch.kill("src_agent") == 0
         run.wait_delivered(len(REQUESTS), wall=240)
         assert_delivered_exactly_once(run, REQUESTS)
-        unloads = [e for e in run.harness.world_log if e["kind"] == "item-moved" and e["item"] == "red-letter" and e["to"] == "michael-desk"]
+        unloads = [
+            e
+            for e in run.harness.world_log
+            if e["kind"] == "item-moved" and e["item"] == "red-letter" and e["to"] == "michael-desk"
+        ]
         assert len(unloads) == 1 and unloads[0]["by"] == "michael"
-        # the restarted SRC's own trace (what `rhino trace` and `rhino run --json` show) still has the run before the kill
+        # the restarted SRC's own trace (what `rhino trace` and `rhino run --json` show) still has the
+        # run before the kill
         kinds = [e["kind"] for e in run.harness.src("trace", [])]
         assert kinds.count("pickup") == 2 and kinds.count("request-received") == 2 and "recovered" in kinds
     finally:
@@ -126,23 +161,45 @@ def test_an_src_killed_while_the_person_answers_knows_on_restart_that_the_letter
 
 
 @pytest.mark.slow  # one system per module: ~1 min each
-@pytest.mark.parametrize("module, sig", [(m, "KILL") for m in (
-    "colli", "planner", "localization", "door_estimator", "laser_server", "base_server", "map_server", "email_server",
-    "nl_server", "src_agent")] + [("colli", "STOP")])
+@pytest.mark.parametrize(
+    "module, sig",
+    [
+        (m, "KILL")
+        for m in (
+            "colli",
+            "planner",
+            "localization",
+            "door_estimator",
+            "laser_server",
+            "base_server",
+            "map_server",
+            "email_server",
+            "nl_server",
+            "src_agent",
+        )
+    ]
+    + [("colli", "STOP")],
+)
 def test_fig_1_3_a_survives_a_fault_of(courier, module, sig):
     seed = sum(map(ord, module + sig))  # a different random moment for each module
-    chaos = start_chaos("--modules", module, "--signal", sig, "--rate", "0.6", "--count", "1", "--seed", str(seed))
+    chaos = start_chaos(
+        "--modules", module, "--signal", sig, "--rate", "0.6", "--count", "1", "--seed", str(seed)
+    )
     courier.wait_delivered(len(REQUESTS), wall=240)
     summary = stop_chaos(chaos)
     report(summary)
     assert_delivered_exactly_once(courier, REQUESTS)
-    assert summary["kills"] == 1 and summary["log"][0]["t"] < max(e.t for e in courier.events("deliver"))  # mid-task
+    assert summary["kills"] == 1 and summary["log"][0]["t"] < max(
+        e.t for e in courier.events("deliver")
+    )  # mid-task
     assert_all_back(courier, summary)
     if module in MAIL_MODULES:
         assert_no_mail_lost_or_doubled(courier)
 
 
-SOAK_WALL = float(os.environ.get("RHINO_SOAK_WALL", "900"))  # wall s for the 30 sim min (chaos on a loaded 2-core machine: ~x5)
+SOAK_WALL = float(
+    os.environ.get("RHINO_SOAK_WALL", "900")
+)  # wall s for the 30 sim min (chaos on a loaded 2-core machine: ~x5)
 
 
 @pytest.mark.slow  # 30 sim minutes: 3 to 8 min wall, depending on the machine's load
@@ -151,22 +208,39 @@ def test_chaos_for_30_sim_minutes_loses_and_duplicates_no_request_and_the_consol
     pane = Pane([sys.executable, "-m", "rhino_cli.main", "console"])
     requests = {f"r{i + 1}": (e.action.item, e.action.to) for i, e in enumerate(run.scenario.events)}
     try:
-        chaos = start_chaos("--rate", "3", "--duration", str(run.scenario.end.max_time - run.harness.sim_time() - 20), "--seed", "30")
+        chaos = start_chaos(
+            "--rate",
+            "3",
+            "--duration",
+            str(run.scenario.end.max_time - run.harness.sim_time() - 20),
+            "--seed",
+            "30",
+        )
         screens, t0 = [], time.monotonic()
         while run.harness.sim_time() < run.scenario.end.max_time and time.monotonic() - t0 < SOAK_WALL:
             time.sleep(5.0)
             screens.append(pane.capture())
             assert pane.alive(), screens[-2:]
         summary = stop_chaos(chaos, timeout=30 if run.harness.sim_time() >= run.scenario.end.max_time else 1)
-        print(f"CHAOS {summary['kills']} kills, {summary['survived']} survived; back after {summary['back_after']}, "
-              f"HLI restart latency {summary['hli_restart_latency']}; delivered {sorted(run.delivered().items())} "
-              f"by sim t={run.harness.sim_time():.0f} in {time.monotonic() - t0:.0f} s wall; slowest: "
-              f"{[(k['module'], k['back_after']) for k in sorted(summary['log'], key=lambda k: k['back_after'] or 99)[-3:]]}")
-        assert run.harness.sim_time() >= run.scenario.end.max_time, f"30 sim min did not pass in {SOAK_WALL:.0f} s wall"
+        slowest = [
+            (k["module"], k["back_after"])
+            for k in sorted(summary["log"], key=lambda k: k["back_after"] or 99)[-3:]
+        ]
+        print(
+            f"CHAOS {summary['kills']} kills, {summary['survived']} survived; "
+            f"back after {summary['back_after']}, HLI restart latency {summary['hli_restart_latency']}; "
+            f"delivered {sorted(run.delivered().items())} by sim "
+            f"t={run.harness.sim_time():.0f} in {time.monotonic() - t0:.0f} s wall; slowest: {slowest}"
+        )
+        assert run.harness.sim_time() >= run.scenario.end.max_time, (
+            f"30 sim min did not pass in {SOAK_WALL:.0f} s wall"
+        )
         assert_delivered_exactly_once(run, requests)
         assert summary["kills"] >= 45  # one about every 20 sim s, unless the last victim is slow to come back
         assert_all_back(run, summary)
-        assert len({robot_x(s) for s in screens} - {None}) >= 10 and len(set(screens[-6:])) >= 2  # it followed the robot, and still draws
+        assert (
+            len({robot_x(s) for s in screens} - {None}) >= 10 and len(set(screens[-6:])) >= 2
+        )  # it followed the robot, and still draws
     finally:
         pane.close()
         run.close()

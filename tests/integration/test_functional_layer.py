@@ -57,8 +57,16 @@ def up(tmp_path):
 
     def start(body: str, speed: float = 10.0) -> BusThread:
         # without the SRC: it would park the robot, and these tests drive it themselves
-        res = rhino("up", "--scenario", scenario_file(tmp_path, "t", body), "--speed", str(speed), "--timeout", "30",
-                    env={"RHINO_SRC": "false"})
+        res = rhino(
+            "up",
+            "--scenario",
+            scenario_file(tmp_path, "t", body),
+            "--speed",
+            str(speed),
+            "--timeout",
+            "30",
+            env={"RHINO_SRC": "false"},
+        )
         if res.returncode != 0:
             rhino("down")
             pytest.fail(f"rhino up failed:\n{res.stderr}")
@@ -81,8 +89,17 @@ def test_up_brings_every_module_alive_status_lists_them_and_down_leaves_nothing(
         assert took < 10.0, f"start-up took {took:.1f} s"
         st = json.loads(rhino("status", "--json").stdout)
         names = {m["name"] for m in st["modules"]}
-        assert {"world", "map_server", "base_server", "laser_server", "sonar_server", "camera_server",
-                "pantilt_server", "buttons_server", "speech_server"} <= names
+        assert {
+            "world",
+            "map_server",
+            "base_server",
+            "laser_server",
+            "sonar_server",
+            "camera_server",
+            "pantilt_server",
+            "buttons_server",
+            "speech_server",
+        } <= names
         for m in st["modules"]:
             assert m["pid"] and m["alive"] and m["state"] == "running", m
         pids = [m["pid"] for m in st["modules"]]
@@ -90,7 +107,10 @@ def test_up_brings_every_module_alive_status_lists_them_and_down_leaves_nothing(
         down = rhino("down")
     assert down.returncode == 0, down.stderr
     for pid in pids:
-        assert not Path(f"/proc/{pid}").exists() or "Z" in Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0]
+        assert (
+            not Path(f"/proc/{pid}").exists()
+            or "Z" in Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0]
+        )
 
 
 def test_inproc_hosts_every_module_in_one_process():
@@ -101,7 +121,9 @@ def test_inproc_hosts_every_module_in_one_process():
         from rhino_cli.registry import MODULES
 
         hosted = [m for n, m in mods.items() if n in MODULES]
-        assert len(hosted) == len(MODULES) and all(m["alive"] and m["host"] == "inproc" and m["process"] == "RUNNING" for m in hosted), hosted
+        assert len(hosted) == len(MODULES) and all(
+            m["alive"] and m["host"] == "inproc" and m["process"] == "RUNNING" for m in hosted
+        ), hosted
         assert len({m["pid"] for m in hosted}) == 1 and mods["world"]["pid"] != hosted[0]["pid"]
     finally:
         assert rhino("down").returncode == 0
@@ -178,7 +200,11 @@ def test_bumper_fires_on_contact_and_speeds_respect_the_limits(up):
     stop.clear()
     th = threading.Thread(target=command, args=(0.0, 0.8), daemon=True)
     th.start()
-    wait_until(lambda: truth.latest() and abs(math.sin(math.radians(truth.latest().data["pose"][2])) - 1.0) < 0.05, 10, "the robot to face north")
+    wait_until(
+        lambda: truth.latest() and abs(math.sin(math.radians(truth.latest().data["pose"][2])) - 1.0) < 0.05,
+        10,
+        "the robot to face north",
+    )
     stop.set()
     th.join()
     stop.clear()
@@ -233,15 +259,22 @@ def test_a_door_closed_by_the_cli_blocks_the_doorway(up):
 
 def test_loading_a_letter_by_button_press_moves_it_into_the_robot(up):
     ax, ay, ath = SATD.resolve_pose("meeting-table")
-    tb = up(f"robot:\n  pose: [{ax:.2f}, {ay:.2f}, {math.degrees(ath):.1f}]\n"
-            "people:\n  - {name: wolfram, response: 3}\n"
-            "items:\n  - {id: red-letter, kind: letter, color: red, at: meeting-table}\n")
+    tb = up(
+        f"robot:\n  pose: [{ax:.2f}, {ay:.2f}, {math.degrees(ath):.1f}]\n"
+        "people:\n  - {name: wolfram, response: 3}\n"
+        "items:\n  - {id: red-letter, kind: letter, color: red, at: meeting-table}\n"
+    )
     presses = Latest(tb.bus, keys.data("buttons_server", "press"), ButtonPress)
     truth = Latest(tb.bus, keys.WORLD_TRUTH, Truth)
     wait_until(lambda: truth.latest(), 10, "ground truth")
     assert truth.latest().data["items"]["red-letter"] == "meeting-table"
-    reply = tb.bus.call(keys.srv("speech_server", "say"), {"text": "Please put the red letter into my container and press the red button",
-                                                          "act": {"act": "load", "item": "red-letter"}})
+    reply = tb.bus.call(
+        keys.srv("speech_server", "say"),
+        {
+            "text": "Please put the red letter into my container and press the red button",
+            "act": {"act": "load", "item": "red-letter"},
+        },
+    )
     assert reply.ok
     wait_until(lambda: presses.latest(), 20, "a button press")
     assert presses.latest().colour == "red"
@@ -251,7 +284,9 @@ def test_loading_a_letter_by_button_press_moves_it_into_the_robot(up):
 def test_camera_grab_returns_a_real_image_by_id(up):
     tb = up("robot:\n  pose: [10.6, 12.0, 90]\n")
     wait_until(lambda: "camera_server" in tb.bus.alive_modules(0.3), 10, "camera_server")
-    reply = tb.bus.call(keys.srv("camera_server", "grab"), {"width": 320, "height": 240, "colour": True}, timeout=5)
+    reply = tb.bus.call(
+        keys.srv("camera_server", "grab"), {"width": 320, "height": 240, "colour": True}, timeout=5
+    )
     assert reply.ok, reply.error
     img = np.frombuffer(reply.data["data"], dtype=np.uint8).reshape(240, 320, 3)
     assert img.std() > 10  # walls, door, floor: not blank, not constant
@@ -270,7 +305,7 @@ def test_rhino_drive_takes_the_robot_along_a_route(up):
 
 def test_the_world_holds_sim_time_while_a_critical_module_lags(up):
     tb = up("robot:\n  pose: [15.0, 10.6, 0]\n")
-    from tcx.messages import Progress, Reply
+    from tcx.messages import Progress
 
     def world_info():
         return tb.bus.call(keys.srv("world", "info"), {}).data
@@ -285,13 +320,21 @@ def test_the_world_holds_sim_time_while_a_critical_module_lags(up):
             slow.bus.publish(keys.progress("src_agent"), Progress("src_agent", t))
             return True
 
-        wait_until(lambda: report(behind) and world_info()["held_for"] == ["src_agent"], 5, "the world to hold for the SRC")
+        wait_until(
+            lambda: report(behind) and world_info()["held_for"] == ["src_agent"],
+            5,
+            "the world to hold for the SRC",
+        )
         t1 = world_info()["t"]
         time.sleep(0.5)
         assert world_info()["t"] == t1  # held: time stands still while the module lags
         # it catches up and keeps up: time runs again
-        wait_until(lambda: report(world_info()["t"]) and world_info()["t"] > t1 + 1.0, 5, "sim time to resume")
-        wait_until(lambda: report(0.0) and world_info()["held_for"] == ["src_agent"], 5, "the world to hold again")
+        wait_until(
+            lambda: report(world_info()["t"]) and world_info()["t"] > t1 + 1.0, 5, "sim time to resume"
+        )
+        wait_until(
+            lambda: report(0.0) and world_info()["held_for"] == ["src_agent"], 5, "the world to hold again"
+        )
     finally:
         slow.close()  # a module that dies does not hold the world
     t2 = world_info()["t"]

@@ -15,35 +15,140 @@ from tcx.schema import REGISTRY
 from tests.support import BusThread, rhino, wait_until
 
 TOPICS = [
-    keys.CLOCK, keys.HW_BASE_CMD, keys.HW_PANTILT_CMD, keys.HW_BUTTON_LIGHT, keys.HW_SPEECH,
-    keys.data("base_server", "cmd_vel"), keys.HW_ODOMETRY, keys.HW_BUMPERS, keys.HW_BATTERY,
-    f"{keys.HW_LASER}/front", f"{keys.HW_LASER}/rear", keys.HW_SONAR, keys.HW_BUTTON_PRESS, keys.HW_PANTILT_STATE,
+    keys.CLOCK,
+    keys.HW_BASE_CMD,
+    keys.HW_PANTILT_CMD,
+    keys.HW_BUTTON_LIGHT,
+    keys.HW_SPEECH,
+    keys.data("base_server", "cmd_vel"),
+    keys.HW_ODOMETRY,
+    keys.HW_BUMPERS,
+    keys.HW_BATTERY,
+    f"{keys.HW_LASER}/front",
+    f"{keys.HW_LASER}/rear",
+    keys.HW_SONAR,
+    keys.HW_BUTTON_PRESS,
+    keys.HW_PANTILT_STATE,
     # what the navigation skills listen to
-    keys.data("laser_server", "scan"), keys.data("sonar_server", "scan"), keys.data("base_server", "odometry"),
-    keys.data("base_server", "bumpers"), keys.data("localization", "pose"), keys.data("planner", "replan"),
-    keys.data("door_estimator", "door/A-120"), keys.act("colli", "goto", "feedback"), keys.act("colli", "goto", "result"),
+    keys.data("laser_server", "scan"),
+    keys.data("sonar_server", "scan"),
+    keys.data("base_server", "odometry"),
+    keys.data("base_server", "bumpers"),
+    keys.data("localization", "pose"),
+    keys.data("planner", "replan"),
+    keys.data("door_estimator", "door/A-120"),
+    keys.act("colli", "goto", "feedback"),
+    keys.act("colli", "goto", "result"),
 ]
-MODULES = ["world", "map_server", "base_server", "laser_server", "sonar_server", "camera_server",
-           "pantilt_server", "buttons_server", "speech_server",
-           "localization", "door_estimator", "planner", "colli", "active_localization"]
-SERVICES = [keys.HW_CAMERA_GRAB, keys.srv("world", "door"), keys.srv("map_server", "query"), keys.srv("map_server", "grid"),
-            keys.srv("map_server", "pose"), keys.srv("camera_server", "grab"), keys.srv("camera_server", "image"),
-            keys.srv("pantilt_server", "point"), keys.srv("buttons_server", "light"), keys.srv("speech_server", "say"),
-            keys.act("buttons_server", "wait_press", "goal"), keys.srv("base_server", "params"),
-            keys.srv("localization", "set_pose"), keys.srv("localization", "global"), keys.srv("localization", "restore"),
-            keys.srv("door_estimator", "register"), keys.srv("door_estimator", "unregister"), keys.srv("door_estimator", "restore"),
-            keys.srv("planner", "plan"), keys.srv("planner", "cost"), keys.srv("colli", "set_travel_mode"),
-            keys.srv("colli", "stop"), keys.srv("colli", "restore"), keys.act("colli", "goto", "goal"), keys.act("colli", "goto", "cancel"),
-            keys.act("active_localization", "localize", "goal"), keys.act("active_localization", "localize", "cancel")]
+MODULES = [
+    "world",
+    "map_server",
+    "base_server",
+    "laser_server",
+    "sonar_server",
+    "camera_server",
+    "pantilt_server",
+    "buttons_server",
+    "speech_server",
+    "localization",
+    "door_estimator",
+    "planner",
+    "colli",
+    "active_localization",
+]
+SERVICES = [
+    keys.HW_CAMERA_GRAB,
+    keys.srv("world", "door"),
+    keys.srv("map_server", "query"),
+    keys.srv("map_server", "grid"),
+    keys.srv("map_server", "pose"),
+    keys.srv("camera_server", "grab"),
+    keys.srv("camera_server", "image"),
+    keys.srv("pantilt_server", "point"),
+    keys.srv("buttons_server", "light"),
+    keys.srv("speech_server", "say"),
+    keys.act("buttons_server", "wait_press", "goal"),
+    keys.srv("base_server", "params"),
+    keys.srv("localization", "set_pose"),
+    keys.srv("localization", "global"),
+    keys.srv("localization", "restore"),
+    keys.srv("door_estimator", "register"),
+    keys.srv("door_estimator", "unregister"),
+    keys.srv("door_estimator", "restore"),
+    keys.srv("planner", "plan"),
+    keys.srv("planner", "cost"),
+    keys.srv("colli", "set_travel_mode"),
+    keys.srv("colli", "stop"),
+    keys.srv("colli", "restore"),
+    keys.act("colli", "goto", "goal"),
+    keys.act("colli", "goto", "cancel"),
+    keys.act("active_localization", "localize", "goal"),
+    keys.act("active_localization", "localize", "cancel"),
+]
 
-plain = st.none() | st.booleans() | st.integers(-2**63, 2**63 - 1) | st.floats() | st.text(max_size=12) | st.binary(max_size=16)
-values = st.recursive(plain, lambda c: st.lists(c, max_size=3) | st.dictionaries(st.text(max_size=6), c, max_size=3), max_leaves=10)
-schema_shaped = st.builds(lambda kind, fields: msgpack.packb({"_k": kind, "_v": 1, **fields}, use_bin_type=True),
-                          st.sampled_from(sorted(REGISTRY)), st.dictionaries(st.sampled_from(["t", "v", "w", "x", "ranges", "args", "colour", "text", "odom", "data"]), values, max_size=6))
-call_shaped = st.builds(lambda args: msgpack.packb({"_k": "call", "_v": 1, "args": args}, use_bin_type=True),
-                        st.dictionaries(st.sampled_from(["query", "text", "act", "width", "height", "id", "room", "state", "pan", "colour", "set", "name",
-                                                  "x", "y", "theta", "start", "goal", "via", "from", "to", "doors", "client", "mode", "config"]), values, max_size=4))
-garbage = st.binary(max_size=200) | st.builds(lambda v: msgpack.packb(v, use_bin_type=True), values) | schema_shaped | call_shaped
+plain = (
+    st.none()
+    | st.booleans()
+    | st.integers(-(2**63), 2**63 - 1)
+    | st.floats()
+    | st.text(max_size=12)
+    | st.binary(max_size=16)
+)
+values = st.recursive(
+    plain,
+    lambda c: st.lists(c, max_size=3) | st.dictionaries(st.text(max_size=6), c, max_size=3),
+    max_leaves=10,
+)
+schema_shaped = st.builds(
+    lambda kind, fields: msgpack.packb({"_k": kind, "_v": 1, **fields}, use_bin_type=True),
+    st.sampled_from(sorted(REGISTRY)),
+    st.dictionaries(
+        st.sampled_from(["t", "v", "w", "x", "ranges", "args", "colour", "text", "odom", "data"]),
+        values,
+        max_size=6,
+    ),
+)
+call_shaped = st.builds(
+    lambda args: msgpack.packb({"_k": "call", "_v": 1, "args": args}, use_bin_type=True),
+    st.dictionaries(
+        st.sampled_from(
+            [
+                "query",
+                "text",
+                "act",
+                "width",
+                "height",
+                "id",
+                "room",
+                "state",
+                "pan",
+                "colour",
+                "set",
+                "name",
+                "x",
+                "y",
+                "theta",
+                "start",
+                "goal",
+                "via",
+                "from",
+                "to",
+                "doors",
+                "client",
+                "mode",
+                "config",
+            ]
+        ),
+        values,
+        max_size=4,
+    ),
+)
+garbage = (
+    st.binary(max_size=200)
+    | st.builds(lambda v: msgpack.packb(v, use_bin_type=True), values)
+    | schema_shaped
+    | call_shaped
+)
 
 
 @pytest.fixture(scope="module")
@@ -72,12 +177,33 @@ def test_every_module_survived_and_counted(system_bus):
     for name in MODULES:
         m = by_name[name]
         assert m["alive"] and m["process"] == "RUNNING" and m["state"] == "running", m
-    listeners = ["world", "base_server", "laser_server", "sonar_server", "buttons_server", "pantilt_server",
-                 "localization", "door_estimator", "planner", "colli", "active_localization"]
-    assert all(by_name[n]["malformed"] > 0 for n in listeners), {n: by_name[n]["malformed"] for n in listeners}
+    listeners = [
+        "world",
+        "base_server",
+        "laser_server",
+        "sonar_server",
+        "buttons_server",
+        "pantilt_server",
+        "localization",
+        "door_estimator",
+        "planner",
+        "colli",
+        "active_localization",
+    ]
+    assert all(by_name[n]["malformed"] > 0 for n in listeners), {
+        n: by_name[n]["malformed"] for n in listeners
+    }
     # still working: the map server answers, the world's clock advances
-    reply = system_bus.call(keys.srv("map_server", "query"), {"query": "select d where d.category = desk and d.room = A-120"})
+    reply = system_bus.call(
+        keys.srv("map_server", "query"), {"query": "select d where d.category = desk and d.room = A-120"}
+    )
     assert reply.ok and len(reply.data) == 2
     t1 = json.loads(rhino("bus", "echo", keys.CLOCK, "--count", "1", "--timeout", "5").stdout)["msg"]["t"]
-    wait_until(lambda: json.loads(rhino("bus", "echo", keys.CLOCK, "--count", "1", "--timeout", "5").stdout)["msg"]["t"] > t1,
-               15, "sim time to advance")
+    wait_until(
+        lambda: (
+            json.loads(rhino("bus", "echo", keys.CLOCK, "--count", "1", "--timeout", "5").stdout)["msg"]["t"]
+            > t1
+        ),
+        15,
+        "sim time to advance",
+    )

@@ -12,8 +12,16 @@ from tcx.bus import Unavailable
 from tcx.messages import Reply
 from tests.support import BusThread, rhino, wait_until
 
-WATCHED = ["map_server", "base_server", "laser_server", "sonar_server", "camera_server", "pantilt_server",
-           "buttons_server", "speech_server"]
+WATCHED = [
+    "map_server",
+    "base_server",
+    "laser_server",
+    "sonar_server",
+    "camera_server",
+    "pantilt_server",
+    "buttons_server",
+    "speech_server",
+]
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +69,11 @@ def test_a_killed_module_is_back_within_two_seconds(system, name):
     before = modules(system)[name]["restarts"]
     old = pid_of(name)
     assert rhino("kill", name).returncode == 0
-    wait_until(lambda: modules(system)[name]["restarts"] > before and modules(system)[name]["state"] == "up", 10, f"{name} restarted")
+    wait_until(
+        lambda: modules(system)[name]["restarts"] > before and modules(system)[name]["state"] == "up",
+        10,
+        f"{name} restarted",
+    )
     # the 2 s target is measured (HLI's last_restart_latency), not asserted: timing depends on load
     assert pid_of(name) != old
 
@@ -71,7 +83,14 @@ def test_a_hung_module_is_detected_and_restarted(system):
     before = modules(system)["speech_server"]["restarts"]
     t0 = time.monotonic()
     assert rhino("kill", "speech_server", "--signal", "STOP").returncode == 0
-    wait_until(lambda: modules(system)["speech_server"]["restarts"] > before and modules(system)["speech_server"]["state"] == "up", 10, "restart of the hung module")
+    wait_until(
+        lambda: (
+            modules(system)["speech_server"]["restarts"] > before
+            and modules(system)["speech_server"]["state"] == "up"
+        ),
+        10,
+        "restart of the hung module",
+    )
     took = time.monotonic() - t0
     # never before the 3 s heartbeat timeout; the upper bound leaves room for a slow start under load
     assert 3.0 <= took < 10.0, f"hang handled after {took:.2f} s (heartbeat timeout 3 s)"
@@ -81,11 +100,20 @@ def test_a_hung_module_is_detected_and_restarted(system):
 
 def test_a_restarted_module_gets_its_configuration_back(system):
     wait_until(lambda: modules(system)["sonar_server"]["state"] == "up", 10, "sonar_server up")
-    assert system.call(keys.srv("sonar_server", "params"), {"set": {"enabled": False}}).data["enabled"] is False
+    assert (
+        system.call(keys.srv("sonar_server", "params"), {"set": {"enabled": False}}).data["enabled"] is False
+    )
     time.sleep(0.3)  # the HLI caches the published configuration
     before = modules(system)["sonar_server"]["restarts"]
     assert rhino("kill", "sonar_server").returncode == 0
-    wait_until(lambda: modules(system)["sonar_server"]["restarts"] > before and modules(system)["sonar_server"]["state"] == "up", 10, "restart")
+    wait_until(
+        lambda: (
+            modules(system)["sonar_server"]["restarts"] > before
+            and modules(system)["sonar_server"]["state"] == "up"
+        ),
+        10,
+        "restart",
+    )
     wait_until(lambda: _sonar_enabled(system) is False, 5, "the sonar to be switched off again")
 
 
@@ -97,7 +125,9 @@ def test_the_hli_itself_is_restarted_by_supervisord(system):
 
 def test_a_restarted_hli_still_reconnects_a_module_configured_before_its_restart(system):
     wait_until(lambda: _all_up(system), 20, "every module up")
-    assert system.call(keys.srv("sonar_server", "params"), {"set": {"enabled": False}}).data["enabled"] is False
+    assert (
+        system.call(keys.srv("sonar_server", "params"), {"set": {"enabled": False}}).data["enabled"] is False
+    )
     old = pid_of("hli")
     assert rhino("kill", "hli").returncode == 0
     wait_until(lambda: "hli" in system.alive_modules(0.3) and pid_of("hli") != old, 10, "the HLI back")
@@ -105,5 +135,12 @@ def test_a_restarted_hli_still_reconnects_a_module_configured_before_its_restart
     time.sleep(1.0)  # it asks the modules that are up for their configurations
     before = modules(system)["sonar_server"]["restarts"]
     assert rhino("kill", "sonar_server").returncode == 0
-    wait_until(lambda: modules(system)["sonar_server"]["restarts"] > before and modules(system)["sonar_server"]["state"] == "up", 10, "restart")
+    wait_until(
+        lambda: (
+            modules(system)["sonar_server"]["restarts"] > before
+            and modules(system)["sonar_server"]["state"] == "up"
+        ),
+        10,
+        "restart",
+    )
     wait_until(lambda: _sonar_enabled(system) is False, 5, "the sonar to be switched off again")

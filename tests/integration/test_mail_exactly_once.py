@@ -29,7 +29,9 @@ items:
   - {id: green-book, kind: book, color: green, at: librarian-desk}
 end: {max_time: 3600, when: time}
 """
-RED = "Could you please put the red letter on the meeting table in room A-111 on Michael's desk in room A-120."
+RED = (
+    "Could you please put the red letter on the meeting table in room A-111 on Michael's desk in room A-120."
+)
 GREEN = "Please bring the green book from the librarian's desk to Hanno's desk."
 
 
@@ -59,12 +61,18 @@ def replies_about(item: str, done: str) -> list[str]:
     The request turns "delivered" before the completion mail has gone through email_server and
     the stub, so the mail is waited for rather than read at once.
     """
+
     def bodies() -> list[str]:
-        return [m["body"] for m in mailbox("wolfram") if m["sender"] == "rhino@a-wing.local" and item in m["body"]]
+        return [
+            m["body"] for m in mailbox("wolfram") if m["sender"] == "rhino@a-wing.local" and item in m["body"]
+        ]
+
     try:
         wait_until(lambda: any(b.startswith(done) for b in bodies()), 30, f"the mail '{done} ...'", step=0.5)
     except AssertionError as exc:
-        raise AssertionError(f"{exc}; wolfram's mailbox: {[m['subject'] + ': ' + m['body'] for m in mailbox('wolfram')]}") from None
+        raise AssertionError(
+            f"{exc}; wolfram's mailbox: {[m['subject'] + ': ' + m['body'] for m in mailbox('wolfram')]}"
+        ) from None
     return bodies()
 
 
@@ -81,12 +89,18 @@ def mail_job(bus, body: str, module: str, item: str) -> dict:
     robot = Maildir(Path(os.environ["RHINO_RUN_DIR"]) / "mail", "rhino")
     before = set(robot.new_ids() + robot.cur_ids())
     assert launch.kill(module, "STOP") == 0
-    send(compose("wolfram@a-wing.local", "rhino", f"{item} please", body), "127.0.0.1", smtp_port())  # the stub said 250
+    send(
+        compose("wolfram@a-wing.local", "rhino", f"{item} please", body), "127.0.0.1", smtp_port()
+    )  # the stub said 250
     (mail_id,) = set(robot.new_ids()) - before
     assert robot.is_new(mail_id)  # not acknowledged: the kill falls between the 250 and the acknowledgement
     assert launch.kill(module) == 0
-    done = wait_until(lambda: [r for r in requests(bus) if r["item"] == item and r["status"] in ("delivered", "failed")],
-                      150, f"the {item} delivered after {module} came back", step=0.5)
+    done = wait_until(
+        lambda: [r for r in requests(bus) if r["item"] == item and r["status"] in ("delivered", "failed")],
+        150,
+        f"the {item} delivered after {module} came back",
+        step=0.5,
+    )
     assert not robot.is_new(mail_id)  # acknowledged in the end
     return done[0] | {"mail_id": mail_id}
 
@@ -94,16 +108,33 @@ def mail_job(bus, body: str, module: str, item: str) -> dict:
 def test_a_mail_job_survives_a_killed_email_server_and_is_done_once(courier_system):
     r = mail_job(courier_system, RED, "email_server", "red-letter")
     assert (r["status"], r["source"], r["from"], r["text"], r["at"], r["to"]) == (
-        "delivered", "mail", "wolfram@a-wing.local", RED, "meeting-table", "michael-desk"), r["reason"]
+        "delivered",
+        "mail",
+        "wolfram@a-wing.local",
+        RED,
+        "meeting-table",
+        "michael-desk",
+    ), r["reason"]
     assert [q["item"] for q in requests(courier_system)].count("red-letter") == 1
     replies = replies_about("red letter", "I have delivered the red letter")
-    assert replies.count("I will deliver the red letter on the meeting table in room A-111 to Michael's desk in room A-120.") == 1
+    assert (
+        replies.count(
+            "I will deliver the red letter on the meeting table "
+            "in room A-111 to Michael's desk in room A-120."
+        )
+        == 1
+    )
     assert len([b for b in replies if b.startswith("I have delivered the red letter")]) == 1
 
 
 def test_a_mail_job_survives_a_killed_language_server_and_is_done_once(courier_system):
     r = mail_job(courier_system, GREEN, "nl_server", "green-book")
-    assert (r["status"], r["source"], r["at"], r["to"]) == ("delivered", "mail", "librarian-desk", "hanno-desk"), r["reason"]
+    assert (r["status"], r["source"], r["at"], r["to"]) == (
+        "delivered",
+        "mail",
+        "librarian-desk",
+        "hanno-desk",
+    ), r["reason"]
     assert [q["item"] for q in requests(courier_system)].count("green-book") == 1
     replies = replies_about("green book", "I have delivered the green book to Hanno's desk")
     assert replies.count("I will deliver the green book on the librarian's desk to Hanno's desk.") == 1

@@ -72,7 +72,10 @@ class Recorder:
 def start_system(tmp_path: Path, body: str, speed: float = 20.0) -> tuple[BusThread, Recorder, ActionClient]:
     path = tmp_path / "nav.yaml"
     path.write_text(f"name: nav\n{body}")
-    env = {"RHINO_SRC": "false", **({} if "RHINO_SMTP_PORT" in os.environ else {"RHINO_SMTP_PORT": str(free_port())})}
+    env = {
+        "RHINO_SRC": "false",
+        **({} if "RHINO_SMTP_PORT" in os.environ else {"RHINO_SMTP_PORT": str(free_port())}),
+    }
     res = rhino("up", "--scenario", str(path), "--speed", str(speed), "--timeout", "40", env=env)
     if res.returncode != 0:
         rhino("down")
@@ -85,10 +88,13 @@ def start_system(tmp_path: Path, body: str, speed: float = 20.0) -> tuple[BusThr
 
 
 def goto(client: ActionClient, goal, timeout: float = 90.0, feedback=None, **extra):
-    for _ in range(2):  # `unavailable`: the goal request never reached colli (a fresh session's first query may be lost)
+    # `unavailable`: the goal request never reached colli (a fresh session's first query may be lost)
+    for _ in range(2):
         done = threading.Event()
         out: list = []
-        client.send_goal({"goal": list(goal), **extra}, lambda r: (out.append(r), done.set()), feedback)
+        client.send_goal(
+            {"goal": list(goal), **extra}, lambda r, out=out, done=done: (out.append(r), done.set()), feedback
+        )
         assert done.wait(timeout), f"goto {goal} did not end within {timeout} s"
         if out[0].reason != "unavailable":
             break
@@ -120,9 +126,12 @@ class TestOffice:
         tr = rec.last_truth()
         x, y, heading = tr["pose"]
         est = res.data or {}
-        print(f"goto michael-desk: {res.status} {res.reason}; truth ({x:.2f}, {y:.2f}, {heading:.1f} deg), estimate at the end"
-              f" ({est.get('x', math.nan):.2f}, {est.get('y', math.nan):.2f}, {math.degrees(est.get('theta', math.nan)):.1f} deg), "
-              f"{tr['distance']:.1f} m driven, {tr['collisions']} collisions; modes {sorted({f['mode'] for f in feedback})}")
+        print(
+            f"goto michael-desk: {res.status} {res.reason}; truth ({x:.2f}, {y:.2f}, {heading:.1f} deg), "
+            f"estimate at the end ({est.get('x', math.nan):.2f}, {est.get('y', math.nan):.2f}, "
+            f"{math.degrees(est.get('theta', math.nan)):.1f} deg), {tr['distance']:.1f} m driven, "
+            f"{tr['collisions']} collisions; modes {sorted({f['mode'] for f in feedback})}"
+        )
         assert res.status == "succeeded", (res.reason, res.data)
         assert tr["collisions"] == 0, rec.collisions()
         assert math.hypot(x - goal[0], y - goal[1]) < 0.3
@@ -132,7 +141,6 @@ class TestOffice:
         st = rec.status["localization"].info
         assert st["sim_lag"] is not None and st["mode"] == "tracking"
 
-
     def test_colli_killed_mid_goto_the_client_learns_it_and_a_restarted_colli_drives_again(self, office):
         tb, rec, client = office
         wait_until(lambda: hli_state(tb.bus, "colli")["state"] == "up", 15, "the HLI watching colli")
@@ -140,15 +148,26 @@ class TestOffice:
         done = threading.Event()
         out: list = []
         moving = threading.Event()
-        client.send_goal({"goal": list(SATD.resolve_pose("oleg-desk"))}, lambda r: (out.append(r), done.set()),
-                         lambda f: moving.set() if f.data.get("mode") in ("doorway", "hallway") else None)
+        client.send_goal(
+            {"goal": list(SATD.resolve_pose("oleg-desk"))},
+            lambda r: (out.append(r), done.set()),
+            lambda f: moving.set() if f.data.get("mode") in ("doorway", "hallway") else None,
+        )
         assert moving.wait(60), "the robot never left the office"
         assert rhino("kill", "colli").returncode == 0
         assert done.wait(5.0), "the client did not learn that colli died"
         assert out[0].status == "failed" and out[0].reason == "server-lost"
-        wait_until(lambda: abs(rec.last_truth()["velocity"][0]) < 0.02, 10, "the dead-man switch to stop the robot")
-        wait_until(lambda: hli_state(tb.bus, "colli")["restarts"] > before and hli_state(tb.bus, "colli")["state"] == "up", 15,
-                   "the HLI to restart colli")
+        wait_until(
+            lambda: abs(rec.last_truth()["velocity"][0]) < 0.02, 10, "the dead-man switch to stop the robot"
+        )
+        wait_until(
+            lambda: (
+                hli_state(tb.bus, "colli")["restarts"] > before
+                and hli_state(tb.bus, "colli")["state"] == "up"
+            ),
+            15,
+            "the HLI to restart colli",
+        )
         time.sleep(0.5)  # the restarted colli's routes
         res = goto(client, SATD.resolve_pose("oleg-desk"))
         assert res.status == "succeeded", (res.reason, res.data)
@@ -160,11 +179,16 @@ def test_goto_behind_a_closed_door_fails_unreachable_and_succeeds_once_it_opens(
     tb, rec, client = start_system(tmp_path, "robot:\n  pose: [13.5, 10.6, 0]\ndoors:\n  A-120: closed\n")
     try:
         res = goto(client, SATD.resolve_pose("michael-desk"))
-        print(f"goto behind the closed door: {res.status} {res.reason} {res.data}; doors seen: "
-              f"{ {d: s.state for d, s in rec.doors.items()} }")
+        print(
+            f"goto behind the closed door: {res.status} {res.reason} {res.data}; doors seen: "
+            f"{ {d: s.state for d, s in rec.doors.items()} }"
+        )
         assert res.status == "failed" and res.reason == "unreachable", (res.reason, res.data)
+
         def belief() -> dict:
-            return tb.bus.call(keys.srv("door_estimator", "register"), {"client": "nav-test", "doors": ["A-120"]}).data["doors"]["A-120"]
+            return tb.bus.call(
+                keys.srv("door_estimator", "register"), {"client": "nav-test", "doors": ["A-120"]}
+            ).data["doors"]["A-120"]
 
         assert belief()["state"] == "closed"
         assert rhino("world", "door", "A-120", "open").returncode == 0
@@ -185,16 +209,28 @@ def kidnap_and_localize(tmp_path: Path, kidnap: str, while_driving: bool = False
     down it, run active localization with `goal`, and check that it finds the robot again. The
     standing kidnap fires on a trace event the test publishes in the SRC's place (`when: {event: ...}`)."""
     trigger = "{robot_near: hallway-east}" if while_driving else "{event: test-kidnap}"
-    tb, rec, client = start_system(tmp_path, f"robot:\n  pose: [{21.0 if while_driving else 20.0}, 10.6, "
-                                             f"{0 if while_driving else 180}]\n"
-                                             f"events:\n  - {{when: {trigger}, kidnap: {kidnap}}}\n")
+    tb, rec, client = start_system(
+        tmp_path,
+        f"robot:\n  pose: [{21.0 if while_driving else 20.0}, 10.6, "
+        f"{0 if while_driving else 180}]\n"
+        f"events:\n  - {{when: {trigger}, kidnap: {kidnap}}}\n",
+    )
     try:
         if while_driving:
-            res = goto(client, [27.5, 10.6, 0.0])  # fails (localization-lost) or succeeds once the filter recovers
-            how = f"during a goto ({res.status} {res.reason}{'' if res.status == 'succeeded' else ' ' + str(res.data)})"
+            res = goto(
+                client, [27.5, 10.6, 0.0]
+            )  # fails (localization-lost) or succeeds once the filter recovers
+            how = (
+                "during a goto "
+                f"({res.status} {res.reason}{'' if res.status == 'succeeded' else ' ' + str(res.data)})"
+            )
         else:
+
             def kick() -> bool:  # re-sent: the first samples of a new publisher may be lost
-                tb.bus.publish(keys.data("src_agent", "trace"), SrcEvent(rec.last_pose().t, time.time(), "test-kidnap", {}))
+                tb.bus.publish(
+                    keys.data("src_agent", "trace"),
+                    SrcEvent(rec.last_pose().t, time.time(), "test-kidnap", {}),
+                )
                 return any(e.kind == "kidnap" for e in rec.events)
 
             wait_until(kick, 10, "the kidnap", step=0.3)
@@ -207,7 +243,9 @@ def kidnap_and_localize(tmp_path: Path, kidnap: str, while_driving: bool = False
         done = threading.Event()
         out: list = []
         feedback: list[dict] = []
-        loc.send_goal({"max_steps": 6, **goal}, lambda r: (out.append(r), done.set()), lambda f: feedback.append(f.data))
+        loc.send_goal(
+            {"max_steps": 6, **goal}, lambda r: (out.append(r), done.set()), lambda f: feedback.append(f.data)
+        )
         assert done.wait(120), "active localization did not end"
         loc_res = out[0]
         time.sleep(0.5)
@@ -216,8 +254,10 @@ def kidnap_and_localize(tmp_path: Path, kidnap: str, while_driving: bool = False
         err = math.hypot(est.x - tx, est.y - ty)
         herr = abs((est.theta - math.radians(th) + math.pi) % (2 * math.pi) - math.pi)
         moves = [f["move"] for f in feedback if f.get("move")]
-        print(f"kidnap {kidnap} at t={t_k:.1f} {how}: localize {goal or ''} {loc_res.status} {loc_res.reason} after moves "
-              f"{moves}; estimate {err * 100:.1f} cm / {math.degrees(herr):.1f} deg off the truth")
+        print(
+            f"kidnap {kidnap} at t={t_k:.1f} {how}: localize {goal or ''} {loc_res.status} {loc_res.reason} "
+            f"after moves {moves}; estimate {err * 100:.1f} cm / {math.degrees(herr):.1f} deg off the truth"
+        )
         assert loc_res.status == "succeeded", (loc_res.reason, loc_res.data)
         assert err < 0.2 and herr < math.radians(5.0)
         assert rec.last_truth()["collisions"] == 0, rec.collisions()

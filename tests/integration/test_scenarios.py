@@ -19,8 +19,11 @@ def key_events(result: dict) -> list[tuple[str, str | None]]:
     keep = ("pickup", "deliver", "opportunity", "opportunity-taken")
     out = []
     for e in result["events"]:
-        if e["kind"] in keep or (e["kind"] == "failure" and e.get("request")) or (
-                e["kind"] == "door-detected" and e.get("door") == "A-120" and e["t"] > 40):
+        if (
+            e["kind"] in keep
+            or (e["kind"] == "failure" and e.get("request"))
+            or (e["kind"] == "door-detected" and e.get("door") == "A-120" and e["t"] > 40)
+        ):
             out.append((e["kind"], e.get("request") or e.get("state")))
     return out
 
@@ -31,9 +34,17 @@ def test_fig_1_3_b_the_failed_delivery_is_completed_as_an_opportunity():
     ev = key_events(r)
     order = [e for e in ev if e[0] != "door-detected" or e[1] in ("closed", "open")]
     i = lambda item: order.index(item)  # noqa: E731
-    assert i(("pickup", "r1")) < i(("door-detected", "closed")) < i(("failure", "r1")) < i(("opportunity", "r1")) \
-        < i(("pickup", "r2")) < i(("door-detected", "open")) <= i(("opportunity-taken", "r1")) < i(("deliver", "r1")) \
-        < i(("deliver", "r2")), order
+    assert (
+        i(("pickup", "r1"))
+        < i(("door-detected", "closed"))
+        < i(("failure", "r1"))
+        < i(("opportunity", "r1"))
+        < i(("pickup", "r2"))
+        < i(("door-detected", "open"))
+        <= i(("opportunity-taken", "r1"))
+        < i(("deliver", "r1"))
+        < i(("deliver", "r2"))
+    ), order
     assert {q["id"]: q["status"] for q in r["requests"]} == {"r1": "delivered", "r2": "delivered"}
     assert r["items"] == {"red-letter": "michael-desk", "green-book": "jan-desk"}  # ground truth agrees
     assert r["robot"]["collisions"] == 0, [e for e in r["world_log"] if e["kind"] == "collision"]
@@ -44,7 +55,11 @@ def test_fig_1_3_b_the_failed_delivery_is_completed_as_an_opportunity():
 def test_fig_1_3_c_the_red_letter_fails_after_the_green_book_and_the_robot_parks():
     r = run("fig-1-3-c")
     status = {q["id"]: q for q in r["requests"]}
-    assert status["r2"]["status"] == "delivered" and status["r1"]["status"] == "failed" and "A-120" in status["r1"]["reason"]
+    assert (
+        status["r2"]["status"] == "delivered"
+        and status["r1"]["status"] == "failed"
+        and "A-120" in status["r1"]["reason"]
+    )
     assert r["items"]["green-book"] == "jan-desk" and r["items"]["red-letter"] == "robot"
     assert [e["kind"] for e in r["events"]][-1] == "parked"
     assert r["robot"]["collisions"] == 0, [e for e in r["world_log"] if e["kind"] == "collision"]
@@ -62,13 +77,25 @@ def carrying(result: dict) -> dict[str, tuple[float, float]]:
 def test_chapter_6_1_4_three_requests_and_the_a113_opportunity_taken_when_passing():
     r = run("chapter-6-1-4")
     assert r["ok"] and r["end"] == "idle"
-    assert {q["id"]: q["status"] for q in r["requests"]} == {"r1": "delivered", "r2": "delivered", "r3": "delivered"}
-    assert r["items"] == {"blue-book": "jan-desk", "yellow-letter": "librarian-desk", "red-letter": "michael-desk"}
+    assert {q["id"]: q["status"] for q in r["requests"]} == {
+        "r1": "delivered",
+        "r2": "delivered",
+        "r3": "delivered",
+    }
+    assert r["items"] == {
+        "blue-book": "jan-desk",
+        "yellow-letter": "librarian-desk",
+        "red-letter": "michael-desk",
+    }
     ev = r["events"]
-    assert any(e["kind"] == "opportunity" and e["request"] == "r1" and e["trigger"] == "open(A-113)" for e in ev)
+    assert any(
+        e["kind"] == "opportunity" and e["request"] == "r1" and e["trigger"] == "open(A-113)" for e in ev
+    )
     taken = next(e for e in ev if e["kind"] == "opportunity-taken")
     seen_open = [e["t"] for e in ev if e["kind"] == "door-detected" and e["door"] == "A-113" and e["open"]]
-    assert taken["request"] == "r1" and any(0 <= taken["t"] - t < 2.0 for t in seen_open)  # taken when it saw the door open
+    assert taken["request"] == "r1" and any(
+        0 <= taken["t"] - t < 2.0 for t in seen_open
+    )  # taken when it saw the door open
     assert next(e["t"] for e in ev if e["kind"] == "request-received" and e["request"] == "r3") < taken["t"]
     assert r["robot"]["collisions"] == 0, [e for e in r["world_log"] if e["kind"] == "collision"]
     assert r["same_colour_letters_on_board"] == 0
@@ -98,6 +125,8 @@ def test_chapter_6_4_4_turned_by_70_degrees_the_robot_relocalizes_and_completes_
     start = next(e["t"] for e in ev if e["kind"] == "relocalize-start")
     end = next(e["t"] for e in ev if e["kind"] == "relocalize-end")
     assert kidnap["t"] <= start < end
-    assert [q["status"] for q in r["requests"]] == ["delivered"] and r["items"] == {"blue-letter": "hanno-desk"}
+    assert [q["status"] for q in r["requests"]] == ["delivered"] and r["items"] == {
+        "blue-letter": "hanno-desk"
+    }
     assert next(e["t"] for e in ev if e["kind"] == "deliver") > end
     assert r["robot"]["collisions"] == 0, [e for e in r["world_log"] if e["kind"] == "collision"]

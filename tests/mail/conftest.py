@@ -16,7 +16,11 @@ from tests.support import BusThread, free_port, spawn, terminate, wait_until
 
 @pytest.fixture(scope="module")
 def mail_env(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
-    return {"RHINO_RUN_DIR": str(tmp_path_factory.mktemp("mailrun")), "RHINO_SMTP_PORT": str(free_port()), "RHINO_CLOCK": "wall"}
+    return {
+        "RHINO_RUN_DIR": str(tmp_path_factory.mktemp("mailrun")),
+        "RHINO_SMTP_PORT": str(free_port()),
+        "RHINO_CLOCK": "wall",
+    }
 
 
 def wait_listening(port: int, proc: subprocess.Popen, timeout: float = 20.0) -> None:
@@ -51,8 +55,14 @@ def box(env: dict[str, str], person: str) -> Maildir:
     return Maildir(Path(env["RHINO_RUN_DIR"]) / "mail", person)
 
 
-def send(env: dict[str, str], raw: bytes | str, sender: str = "wolfram@a-wing.local", to: tuple[str, ...] = ("rhino@a-wing.local",)) -> None:
-    """SMTP through the stub; bytes get CRLF line ends, as a mail client sends them (smtplib does so for str only)."""
+def send(
+    env: dict[str, str],
+    raw: bytes | str,
+    sender: str = "wolfram@a-wing.local",
+    to: tuple[str, ...] = ("rhino@a-wing.local",),
+) -> None:
+    """SMTP through the stub; bytes get CRLF line ends, as a mail client sends them (smtplib does so
+    for str only)."""
     if isinstance(raw, bytes):
         raw = re.sub(rb"\r?\n", b"\r\n", raw)
     with smtplib.SMTP("127.0.0.1", int(env["RHINO_SMTP_PORT"]), timeout=10) as smtp:

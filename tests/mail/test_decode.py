@@ -9,7 +9,19 @@ from hypothesis import strategies as st
 
 from modules.email_server.decode import decode_mail, html_to_text
 
-FIELDS = {"id", "sender", "sender_name", "to", "date", "timestamp", "subject", "body", "message_id", "in_reply_to", "notes"}
+FIELDS = {
+    "id",
+    "sender",
+    "sender_name",
+    "to",
+    "date",
+    "timestamp",
+    "subject",
+    "body",
+    "message_id",
+    "in_reply_to",
+    "notes",
+}
 
 
 def message(**headers) -> EmailMessage:
@@ -28,7 +40,12 @@ def test_plain_mail():
     msg.set_content("Could you please bring the yellow book to the library?\n")
     m = decode_mail(msg.as_bytes(), "id1")
     assert set(m) == FIELDS
-    assert (m["id"], m["sender"], m["sender_name"], m["subject"]) == ("id1", "wolfram@a-wing.local", "Wolfram Burgard", "Library book")
+    assert (m["id"], m["sender"], m["sender_name"], m["subject"]) == (
+        "id1",
+        "wolfram@a-wing.local",
+        "Wolfram Burgard",
+        "Library book",
+    )
     assert m["body"] == "Could you please bring the yellow book to the library?\n"
     assert m["date"] == "Fri, 24 Oct 1997 12:03:57 +0200" and m["timestamp"] == 877687437.0
     assert (m["message_id"], m["in_reply_to"], m["notes"]) == ("<1@a-wing.local>", "<0@a-wing.local>", [])
@@ -43,18 +60,27 @@ def test_multipart_alternative_takes_the_plain_text():
 
 def test_html_only_mail_gives_the_visible_text():
     msg = message()
-    msg.set_content("<html><head><style>p {color: red}</style></head><body><p>Bring the <b>red</b> letter&nbsp;to Jan.</p>"
-                    "<script>alert(1)</script><div>Thanks</div></body></html>", subtype="html")
+    msg.set_content(
+        "<html><head><style>p {color: red}</style></head><body><p>Bring "
+        "the <b>red</b> letter&nbsp;to Jan.</p>"
+        "<script>alert(1)</script><div>Thanks</div></body></html>",
+        subtype="html",
+    )
     m = decode_mail(msg.as_bytes())
     assert m["body"] == "Bring the red letter to Jan.\nThanks"
     assert any("HTML-only" in n for n in m["notes"])
 
 
 def test_charsets_declared_and_not():
-    latin = b"From: jan@a-wing.local\nSubject: =?iso-8859-1?q?Gr=FC=DFe?=\nContent-Type: text/plain; charset=iso-8859-1\n\nBring die gr\xfcne Mappe\n"
+    latin = (
+        b"From: jan@a-wing.local\nSubject: =?iso-8859-1?q?Gr=FC=DFe?=\nContent-Type: text/plain; "
+        b"charset=iso-8859-1\n\nBring die gr\xfcne Mappe\n"
+    )
     m = decode_mail(latin)
     assert m["subject"] == "Grüße" and m["body"] == "Bring die grüne Mappe\n"
-    undeclared = b"From: jan@a-wing.local\nSubject: x\n\nBring die gr\xfcne Mappe\n"  # not UTF-8, says nothing
+    undeclared = (
+        b"From: jan@a-wing.local\nSubject: x\n\nBring die gr\xfcne Mappe\n"  # not UTF-8, says nothing
+    )
     m = decode_mail(undeclared)
     assert m["body"] == "Bring die gr\ufffdne Mappe\n" and any("replaced" in n for n in m["notes"])
     bogus = b"From: jan@a-wing.local\nContent-Type: text/plain; charset=klingon\n\nqapla\n"
@@ -87,7 +113,7 @@ def test_bad_date_and_headers():
 
 
 def test_html_to_text_survives_broken_markup():
-    assert html_to_text("<p>one<p>two</div></b><<>") .startswith("one\ntwo")
+    assert html_to_text("<p>one<p>two</div></b><<>").startswith("one\ntwo")
 
 
 @settings(max_examples=300, deadline=None)
@@ -97,8 +123,25 @@ def test_random_bytes_never_crash_the_decoder(raw):
     assert set(m) == FIELDS and isinstance(m["body"], str) and isinstance(m["notes"], list)
 
 
-headers = st.lists(st.tuples(st.sampled_from(["From", "Subject", "Date", "Content-Type", "Content-Transfer-Encoding", "MIME-Version",
-                                               "Content-Disposition", "In-Reply-To", "References"]), st.text(max_size=60)), max_size=8)
+headers = st.lists(
+    st.tuples(
+        st.sampled_from(
+            [
+                "From",
+                "Subject",
+                "Date",
+                "Content-Type",
+                "Content-Transfer-Encoding",
+                "MIME-Version",
+                "Content-Disposition",
+                "In-Reply-To",
+                "References",
+            ]
+        ),
+        st.text(max_size=60),
+    ),
+    max_size=8,
+)
 
 
 @settings(max_examples=300, deadline=None)

@@ -37,10 +37,14 @@ def test_unacknowledged_mail_survives_a_crash_and_acknowledged_mail_stays_quiet(
 
     first.send_signal(signal.SIGKILL)  # dies before anyone acknowledged
     first.wait(5)
-    wait_until(lambda: "email_server" not in bus.alive_modules(0.2), 5.0, "the killed server's token to vanish")
+    wait_until(
+        lambda: "email_server" not in bus.alive_modules(0.2), 5.0, "the killed server's token to vanish"
+    )
     second = spawn("-m", "modules.email_server", env=mail_env)
     wait_until(lambda: announced(msg_id) == 2, 20.0, "the announcement after the restart")
-    assert [m.body for m in heard if m.id == msg_id][-1].strip() == "I will be out of the library for 45 minutes"
+    assert [m.body for m in heard if m.id == msg_id][
+        -1
+    ].strip() == "I will be out of the library for 45 minutes"
     assert bus.call(keys.srv("email_server", "ack"), {"id": msg_id}).ok
     assert terminate(second) < 2.0 and second.returncode == 0
 

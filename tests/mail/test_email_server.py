@@ -33,6 +33,7 @@ class Heard:
         def found():
             with self.lock:
                 return next((m for m in self.items if pred(m)), None)
+
         return wait_until(found, timeout, what)
 
 
@@ -47,7 +48,9 @@ def server(stub, mail_env, bus):
     assert proc.returncode == 0
 
 
-def mime(subject: str, body: str | None = None, html: str | None = None, charset: str = "utf-8") -> EmailMessage:
+def mime(
+    subject: str, body: str | None = None, html: str | None = None, charset: str = "utf-8"
+) -> EmailMessage:
     msg = EmailMessage()
     msg["From"], msg["To"], msg["Subject"] = "Wolfram <wolfram@a-wing.local>", "rhino@a-wing.local", subject
     msg["Date"] = "Fri, 24 Oct 1997 12:03:57 +0200"
@@ -60,23 +63,39 @@ def mime(subject: str, body: str | None = None, html: str | None = None, charset
 
 def test_a_new_mail_is_announced_once_with_its_decoded_fields_and_latched(server, mail_env, bus):
     _, heard, _ = server
-    send(mail_env, mime("Library book", "Could you please bring the yellow book to the library?\n").as_bytes())
+    send(
+        mail_env, mime("Library book", "Could you please bring the yellow book to the library?\n").as_bytes()
+    )
     mail = heard.wait(lambda m: m.subject == "Library book", "the announcement")
-    assert (mail.sender, mail.sender_name, mail.date) == ("wolfram@a-wing.local", "Wolfram", "Fri, 24 Oct 1997 12:03:57 +0200")
-    assert mail.body == "Could you please bring the yellow book to the library?\n" and mail.timestamp == 877687437.0
+    assert (mail.sender, mail.sender_name, mail.date) == (
+        "wolfram@a-wing.local",
+        "Wolfram",
+        "Fri, 24 Oct 1997 12:03:57 +0200",
+    )
+    assert (
+        mail.body == "Could you please bring the yellow book to the library?\n"
+        and mail.timestamp == 877687437.0
+    )
     assert box(mail_env, "rhino").is_new(mail.id)
     wait_until(lambda: bus.get_latched(LAST, Email).id == mail.id, 3.0, "LAST-EMAIL")
     time.sleep(0.5)
     assert sum(m.id == mail.id for m in heard.items) == 1  # a pulse per mail, not per scan
 
 
-@pytest.mark.parametrize("name,msg,expected", [
-    ("html-only", mime("html", html="<html><body><p>Bring the <b>red</b> letter to Jan.</p></body></html>"), "Bring the red letter to Jan."),
-    ("multipart", mime("multi", "plain part", "<p>html part</p>"), "plain part"),
-    ("latin-1", mime("latin", "Bring die grüne Mappe", charset="iso-8859-1"), "Bring die grüne Mappe"),
-    ("empty", mime("empty", ""), ""),
-    ("1 MB", mime("big", "x" * 99 + ("\n" + "x" * 99) * 10_000), "x" * 99),
-])
+@pytest.mark.parametrize(
+    "name,msg,expected",
+    [
+        (
+            "html-only",
+            mime("html", html="<html><body><p>Bring the <b>red</b> letter to Jan.</p></body></html>"),
+            "Bring the red letter to Jan.",
+        ),
+        ("multipart", mime("multi", "plain part", "<p>html part</p>"), "plain part"),
+        ("latin-1", mime("latin", "Bring die grüne Mappe", charset="iso-8859-1"), "Bring die grüne Mappe"),
+        ("empty", mime("empty", ""), ""),
+        ("1 MB", mime("big", "x" * 99 + ("\n" + "x" * 99) * 10_000), "x" * 99),
+    ],
+)
 def test_every_kind_of_mime_mail_is_announced_as_plain_text(server, mail_env, name, msg, expected):
     _, heard, _ = server
     send(mail_env, msg.as_bytes())
@@ -89,7 +108,9 @@ def test_every_kind_of_mime_mail_is_announced_as_plain_text(server, mail_env, na
 def test_binary_attachments_and_raw_8bit_mail(server, mail_env):
     _, heard, _ = server
     msg = mime("attached", "see the plan")
-    msg.add_attachment(os.urandom(50_000), maintype="application", subtype="octet-stream", filename="plan.bin")
+    msg.add_attachment(
+        os.urandom(50_000), maintype="application", subtype="octet-stream", filename="plan.bin"
+    )
     send(mail_env, msg.as_bytes())
     mail = heard.wait(lambda m: m.subject == "attached", "the mail with an attachment")
     assert mail.body.strip() == "see the plan" and any("attachment" in n for n in mail.notes)
@@ -124,22 +145,46 @@ def test_acknowledge_and_list_the_unacknowledged(server, mail_env, bus):
     assert b.id in ids and a.id not in ids
     assert next(m for m in unacked.data["mails"] if m["id"] == b.id)["body"].strip() == "second"
     heard.wait(lambda _m: sum(x.id == b.id for x in heard.items) >= 2, "the re-announcement on srv/unacked")
-    for bad, error in (({"id": "1.M1P1Q1.nowhere"}, "no mail"), ({"id": "../x"}, "not a Maildir"), ({"id": 3}, "string"), ({}, "missing")):
+    for bad, error in (
+        ({"id": "1.M1P1Q1.nowhere"}, "no mail"),
+        ({"id": "../x"}, "not a Maildir"),
+        ({"id": 3}, "string"),
+        ({}, "missing"),
+    ):
         reply = bus.call(SRV["ack"], bad)
         assert not reply.ok and error in reply.error
 
 
 def test_sending_the_robots_mail(server, mail_env, bus):
     _, _, sent = server
-    reply = bus.call(SRV["send"], {"to": "michael", "subject": "Your request", "body": "I will deliver the red letter.",
-                                   "in_reply_to": "<q1@a-wing.local>"}, timeout=5.0)
+    reply = bus.call(
+        SRV["send"],
+        {
+            "to": "michael",
+            "subject": "Your request",
+            "body": "I will deliver the red letter.",
+            "in_reply_to": "<q1@a-wing.local>",
+        },
+        timeout=5.0,
+    )
     assert reply.ok, reply.error
     out = sent.wait(lambda m: m.message_id == reply.data["message_id"], "the sent notification")
-    assert (out.to, out.subject, out.in_reply_to) == ("michael@a-wing.local", "Your request", "<q1@a-wing.local>")
+    assert (out.to, out.subject, out.in_reply_to) == (
+        "michael@a-wing.local",
+        "Your request",
+        "<q1@a-wing.local>",
+    )
     assert out.body.strip() == "I will deliver the red letter."
     raw = [box(mail_env, "michael").read(i) for i in box(mail_env, "michael").new_ids()]
     assert any(reply.data["message_id"].encode() in r and b"From: rhino@a-wing.local" in r for r in raw)
-    refused = bus.call(SRV["send"], {"to": "peters2@cs.uni-bonn.de", "subject": "x", "body": "x"}, timeout=5.0)
+    refused = bus.call(
+        SRV["send"], {"to": "peters2@cs.uni-bonn.de", "subject": "x", "body": "x"}, timeout=5.0
+    )
     assert not refused.ok and "refused" in refused.error and "550" in refused.error
-    for bad in ({"to": "a, b", "body": "x"}, {"to": "michael", "body": 3}, {"body": "x"}, {"to": "michael", "subject": "s", "body": "x" * 2_000_000}):
+    for bad in (
+        {"to": "a, b", "body": "x"},
+        {"to": "michael", "body": 3},
+        {"body": "x"},
+        {"to": "michael", "subject": "s", "body": "x" * 2_000_000},
+    ):
         assert not bus.call(SRV["send"], bad).ok

@@ -27,13 +27,22 @@ def test_deliver_then_acknowledge(tmp_path):
     assert abs(delivery_time(a) - os.path.getmtime(box.cur / (a + ":2,S"))) < 5
 
 
-@pytest.mark.parametrize("address,person", [("rhino@a-wing.local", "rhino"), ("Rhino+tcx@A-Wing.Local", "rhino"),
-                                            ("<michael@a-wing.local>", "michael")])
+@pytest.mark.parametrize(
+    "address,person",
+    [
+        ("rhino@a-wing.local", "rhino"),
+        ("Rhino+tcx@A-Wing.Local", "rhino"),
+        ("<michael@a-wing.local>", "michael"),
+    ],
+)
 def test_person_of_local_addresses(address, person):
     assert person_of(address, "a-wing.local") == person
 
 
-@pytest.mark.parametrize("address", ["bob@gmail.com", "", "rhino", "../x@a-wing.local", "a b@a-wing.local", "x@a-wing.local.evil.com"])
+@pytest.mark.parametrize(
+    "address",
+    ["bob@gmail.com", "", "rhino", "../x@a-wing.local", "a b@a-wing.local", "x@a-wing.local.evil.com"],
+)
 def test_other_addresses_have_no_mailbox(address):
     with pytest.raises(MaildirError):
         person_of(address, "a-wing.local")

@@ -13,7 +13,10 @@ from tcx.messages import MailDelivered
 from tests.mail.conftest import box, send, wait_alive, wait_listening
 from tests.support import free_port, spawn, terminate, wait_until
 
-MAIL = "From: wolfram@a-wing.local\nTo: rhino@a-wing.local\nSubject: Library book\n\nCould you bring the book to the library?\n"
+MAIL = (
+    "From: wolfram@a-wing.local\nTo: rhino@a-wing.local\n"
+    "Subject: Library book\n\nCould you bring the book to the library?\n"
+)
 
 
 def test_mail_for_the_robot_is_in_its_maildir_when_the_stub_says_250(stub, mail_env, bus):
@@ -33,7 +36,10 @@ def test_mail_for_the_robot_is_in_its_maildir_when_the_stub_says_250(stub, mail_
 def test_every_recipient_gets_a_copy_and_plus_addresses_reach_the_person(stub, mail_env):
     send(mail_env, MAIL, to=("rhino+tcx@a-wing.local", "michael@a-wing.local"))
     assert box(mail_env, "michael").new_ids()
-    assert any(b"Delivered-To: rhino+tcx@a-wing.local" in box(mail_env, "rhino").read(i) for i in box(mail_env, "rhino").new_ids())
+    assert any(
+        b"Delivered-To: rhino+tcx@a-wing.local" in box(mail_env, "rhino").read(i)
+        for i in box(mail_env, "rhino").new_ids()
+    )
 
 
 def test_never_an_open_relay(stub, mail_env):
@@ -55,7 +61,9 @@ def test_a_1_mb_mail_is_accepted_and_more_than_2_mib_refused_with_552(stub, mail
     with pytest.raises(smtplib.SMTPSenderRefused) as refused:  # the client announced its SIZE
         send(mail_env, big)
     assert refused.value.smtp_code == 552
-    with smtplib.SMTP("127.0.0.1", int(mail_env["RHINO_SMTP_PORT"]), timeout=10) as smtp:  # no SIZE: refused after DATA
+    with smtplib.SMTP(
+        "127.0.0.1", int(mail_env["RHINO_SMTP_PORT"]), timeout=10
+    ) as smtp:  # no SIZE: refused after DATA
         smtp.ehlo()
         assert smtp.mail("wolfram@a-wing.local")[0] == 250 and smtp.rcpt("rhino@a-wing.local")[0] == 250
         code, _ = smtp.data(big)
@@ -63,7 +71,11 @@ def test_a_1_mb_mail_is_accepted_and_more_than_2_mib_refused_with_552(stub, mail
 
 
 def test_garbage_on_the_smtp_port_does_not_kill_the_stub(stub, mail_env):
-    for junk in (b"\x00\xff" * 500 + b"\r\n", b"HELO\r\nMAIL FROM:<<<>>>\r\nRCPT TO:\r\nDATA\r\n.\r\n", b"x" * 20000 + b"\r\n"):
+    for junk in (
+        b"\x00\xff" * 500 + b"\r\n",
+        b"HELO\r\nMAIL FROM:<<<>>>\r\nRCPT TO:\r\nDATA\r\n.\r\n",
+        b"x" * 20000 + b"\r\n",
+    ):
         with socket.create_connection(("127.0.0.1", int(mail_env["RHINO_SMTP_PORT"])), 2) as s:
             s.sendall(junk)
             s.recv(100)

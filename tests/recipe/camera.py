@@ -7,7 +7,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import threading
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from maps.satd import SatdMap
 from tcx import keys
@@ -37,13 +38,27 @@ class CameraStandIn:
         return {"pan": self.head[0], "tilt": self.head[1]}
 
     def _grab(self, args: dict[str, Any]) -> dict[str, Any]:
-        width, height, colour = int(args.get("width", 320)), int(args.get("height", 240)), bool(args.get("colour", True))
+        width, height, colour = (
+            int(args.get("width", 320)),
+            int(args.get("height", 240)),
+            bool(args.get("colour", True)),
+        )
         with self._lock:
             n = self.grabs
             self.grabs += 1
         view, people = self.scene(n)
         if self.head is not None:
             view = dataclasses.replace(view, pan=self.head[0], tilt=self.head[1])
-        img = self.renderer.render(view, self.doors, self.items, people, size=(height, width), colour=colour, light=self.light)
-        return {"id": n + 1, "t": 0.1 * n, "width": width, "height": height, "channels": 3 if colour else 1,
-                "data": img.tobytes(), "pan": view.pan, "tilt": view.tilt}
+        img = self.renderer.render(
+            view, self.doors, self.items, people, size=(height, width), colour=colour, light=self.light
+        )
+        return {
+            "id": n + 1,
+            "t": 0.1 * n,
+            "width": width,
+            "height": height,
+            "channels": 3 if colour else 1,
+            "data": img.tobytes(),
+            "pan": view.pan,
+            "tilt": view.tilt,
+        }

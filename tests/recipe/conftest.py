@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import subprocess
-from typing import Any, Iterator
+from collections.abc import Iterator
+from typing import Any
 
 import pytest
 
@@ -37,8 +38,11 @@ def start_capture(bus: Bus, *sets: str) -> subprocess.Popen:
         args += ["--set", s]
     proc = spawn(*args, env=WALL)
     wait_until(lambda: "recipe" in bus.alive_modules(0.3), 15.0, "the capture server to come up")
-    wait_until(lambda: all(s["dispatch"]["state"] == "ready" for s in ok(bus, "config")["servers"].values()),
-               15.0, "the processing servers to be ready")
+    wait_until(
+        lambda: all(s["dispatch"]["state"] == "ready" for s in ok(bus, "config")["servers"].values()),
+        15.0,
+        "the processing servers to be ready",
+    )
     return proc
 
 

@@ -43,8 +43,14 @@ def test_a_processing_server_ends_within_2s_of_sigterm_and_is_restarted(camera, 
         os.kill(pid, signal.SIGTERM)
         wait_until(lambda: gone(pid), 2.0, "recipe_ip1 to end after SIGTERM")
         print(f"\nrecipe_ip1 ended {time.monotonic() - t0:.2f} s after SIGTERM")
-        wait_until(lambda: server_info(bus, "ip1")["pid"] != pid and server_info(bus, "ip1")["dispatch"]["state"] == "ready",
-                   10.0, "a new recipe_ip1")
+        wait_until(
+            lambda: (
+                server_info(bus, "ip1")["pid"] != pid
+                and server_info(bus, "ip1")["dispatch"]["state"] == "ready"
+            ),
+            10.0,
+            "a new recipe_ip1",
+        )
         reason = server_info(bus, "ip1")["last_failure"]
         assert "exit code 0" in reason or "liveliness" in reason, reason
     finally:

@@ -17,11 +17,31 @@ import numpy as np
 import pytest
 
 from src_agent.plans.loading import load_item
-from src_agent.rpl import (Interpreter, RealtimeClock, SimulatedProcessModule, Task, TaskStatus, format_plan, pm_call, ref,
-                           seq, wait_for, with_failure_handler, with_local_fluents)
+from src_agent.rpl import (
+    Interpreter,
+    RealtimeClock,
+    SimulatedProcessModule,
+    Task,
+    TaskStatus,
+    format_plan,
+    pm_call,
+    ref,
+    seq,
+    wait_for,
+    with_failure_handler,
+    with_local_fluents,
+)
 from src_agent.vision.modules import vision_process_modules
-from src_agent.vision.plans import (check_letter, grab, load_modules, look_for_predicted_line, process,
-                                    recognize_furniture, run_ip_example, watch_for_approach)
+from src_agent.vision.plans import (
+    check_letter,
+    grab,
+    load_modules,
+    look_for_predicted_line,
+    process,
+    recognize_furniture,
+    run_ip_example,
+    watch_for_approach,
+)
 from tests.recipe.camera import SATD, SHELF_VIEW
 from tests.recipe.conftest import ok, server_info
 from tests.support import terminate, wait_until
@@ -50,9 +70,11 @@ def run(ip: Interpreter, plan, timeout: float = 30.0) -> Task:
 @pytest.fixture
 def camera_at(camera):
     """Point the stand-in's scene at a view (and items); restored afterwards."""
+
     def put(view: CameraView, items=(), people=lambda n: []):
         camera.scene = lambda n: (view, people(n))
         camera.items = list(items)
+
     yield put
     camera.scene, camera.items, camera.head, camera.light = (lambda n: (SHELF_VIEW, [])), [], None, 1.0
 
@@ -122,7 +144,9 @@ def _at_desk(desk: str, colour: str) -> tuple[CameraView, ItemView]:
     ax, ay, ath = f.approach_pose(SATD.approach_distance)
     cx, cy, th = f.pose
     fwd = f.size[1] / 2 - 0.15
-    return CameraView(ax, ay, ath), ItemView("letter", "letter", colour, cx + fwd * math.cos(th), cy + fwd * math.sin(th), f.size[2])
+    return CameraView(ax, ay, ath), ItemView(
+        "letter", "letter", colour, cx + fwd * math.cos(th), cy + fwd * math.sin(th), f.size[2]
+    )
 
 
 @pytest.mark.parametrize("wanted, verdict", [("red", "expected"), ("blue", "other")])
@@ -140,7 +164,9 @@ def _loading_world(ip: Interpreter) -> SimulatedProcessModule:
     ip.fluent("PRESSED-BUTTON", None)
     speech = SimulatedProcessModule("EXECUTE-SPEECH-ACT", 0.05)
     ip.register_process_module(speech)
-    ip.register_process_module(SimulatedProcessModule("WAIT-BUTTON", 0.1, effect=lambda a: ip.fluents["PRESSED-BUTTON"].set("red")))
+    ip.register_process_module(
+        SimulatedProcessModule("WAIT-BUTTON", 0.1, effect=lambda a: ip.fluents["PRESSED-BUTTON"].set("red"))
+    )
     ip.register_primitive("UPDATE-CONTAINER", lambda ctx, rid, colour: None)
     for name in ("HANDOVER-BEGIN", "HANDOVER-END"):
         ip.register_primitive(name, lambda ctx, rid, act: None)
@@ -163,8 +189,12 @@ def test_a_letter_of_the_wrong_colour_is_not_loaded(recipe, recipe_bus, camera_a
 
 def test_watching_for_a_person_approaching(recipe, recipe_bus, camera, camera_at):
     start = camera.grabs
-    camera_at(CameraView(3.0, 10.6, 0.0), people=lambda n: [PersonView("jan", max(5.0, 14.0 - 0.5 * (n - start)), 10.9)]
-              if n - start >= 6 else [])
+    camera_at(
+        CameraView(3.0, 10.6, 0.0),
+        people=lambda n: (
+            [PersonView("jan", max(5.0, 14.0 - 0.5 * (n - start)), 10.9)] if n - start >= 6 else []
+        ),
+    )
     camera.light = None
     ip = controller(recipe_bus)
     event = ip.fluent("APPROACH-EVENT", None)
@@ -191,10 +221,21 @@ def test_a_server_killed_under_a_running_plan(recipe, recipe_bus, camera_at):
     camera_at(SHELF_VIEW)
     ip = controller(recipe_bus)
     retried, stalled = ip.fluent("RETRIED", None), ip.fluent("STALLED", None)
-    plan = with_local_fluents([("image-fl", False), ("grab-done-fl", False), ("stall-done-fl", False)], seq(
-        load_modules("edges", "faults"), grab("image-fl", "grab-done-fl"),
-        process(":STALL", "stall-done-fl", image="image-fl", outputs={"retried": "RETRIED", "stalled": "STALLED"},
-                seconds=1.0, server="ip1")))
+    plan = with_local_fluents(
+        [("image-fl", False), ("grab-done-fl", False), ("stall-done-fl", False)],
+        seq(
+            load_modules("edges", "faults"),
+            grab("image-fl", "grab-done-fl"),
+            process(
+                ":STALL",
+                "stall-done-fl",
+                image="image-fl",
+                outputs={"retried": "RETRIED", "stalled": "STALLED"},
+                seconds=1.0,
+                server="ip1",
+            ),
+        ),
+    )
     before = server_info(recipe_bus, "ip1")
     killer = threading.Timer(1.0, lambda: os.kill(before["pid"], signal.SIGKILL))
     killer.start()
@@ -206,18 +247,34 @@ def test_a_server_killed_under_a_running_plan(recipe, recipe_bus, camera_at):
     assert after["pid"] != before["pid"] and {"edges", "faults"} <= set(after["modules"])
 
 
-def test_a_request_that_kills_its_server_twice_fails_cleanly_and_the_plan_recovers(recipe, recipe_bus, camera_at):
+def test_a_request_that_kills_its_server_twice_fails_cleanly_and_the_plan_recovers(
+    recipe, recipe_bus, camera_at
+):
     camera_at(SHELF_VIEW)
     ip = controller(recipe_bus)
     edges = ip.fluent("EDGE-IMAGE", None)
-    look = lambda op, out: seq(grab("image-fl", "grab-done-fl"),  # noqa: E731
-                               process(op, "done-fl", image="image-fl", outputs={"image": out}, server="ip2"))
-    plan = with_local_fluents([("image-fl", False), ("grab-done-fl", False), ("done-fl", False), ("crash-fl", False)], seq(
-        load_modules("edges", "faults", server="ip2"),
-        with_failure_handler(look(":CRASH", "crash-fl"), look(":CANNY", "EDGE-IMAGE"), catch=":request-refused")))
+
+    def look(op, out):
+        return seq(
+            grab("image-fl", "grab-done-fl"),
+            process(op, "done-fl", image="image-fl", outputs={"image": out}, server="ip2"),
+        )
+
+    plan = with_local_fluents(
+        [("image-fl", False), ("grab-done-fl", False), ("done-fl", False), ("crash-fl", False)],
+        seq(
+            load_modules("edges", "faults", server="ip2"),
+            with_failure_handler(
+                look(":CRASH", "crash-fl"), look(":CANNY", "EDGE-IMAGE"), catch=":request-refused"
+            ),
+        ),
+    )
     task = run(ip, plan, timeout=40.0)
     assert task.status is TaskStatus.SUCCEEDED, task.failure
-    assert isinstance(edges.value, int) and ok(recipe_bus, "image", {"image": edges.value})["source"] == "ip2:canny"
+    assert (
+        isinstance(edges.value, int)
+        and ok(recipe_bus, "image", {"image": edges.value})["source"] == "ip2:canny"
+    )
 
 
 def test_watchers_are_interrupted_when_the_capture_server_goes_down(recipe, recipe_bus, camera_at):
@@ -225,8 +282,10 @@ def test_watchers_are_interrupted_when_the_capture_server_goes_down(recipe, reci
     camera_at(CameraView(3.0, 10.6, 0.0))
     ip = controller(recipe_bus)
     status, watch = ip.fluent("WATCH-STATUS", False), ip.fluent("WATCH-ID", False)
-    start = pm_call("START-WATCHING-OUT-FOR-VISUAL-EVENTS", **{
-        "class": ":IMAGE-REGION-WITH-MOTION", "status": ref("WATCH-STATUS"), "watch-out": ref("WATCH-ID")})
+    start = pm_call(
+        "START-WATCHING-OUT-FOR-VISUAL-EVENTS",
+        **{"class": ":IMAGE-REGION-WITH-MOTION", "status": ref("WATCH-STATUS"), "watch-out": ref("WATCH-ID")},
+    )
     task = run(ip, seq(start, wait_for(ref("WATCH-STATUS").eq("interrupted"))), timeout=3.0)
     assert task.status is TaskStatus.RUNNING and status.value == "active" and isinstance(watch.value, int)
     terminate(recipe)

@@ -18,7 +18,18 @@ from tests.recipe.conftest import call, ok, server_info
 from tests.support import wait_until
 from world.camera import CameraView, PersonView
 
-SERVICES = ["grab", "roi", "process", "load_module", "unload_module", "watch", "image", "config", "restore", "params"]
+SERVICES = [
+    "grab",
+    "roi",
+    "process",
+    "load_module",
+    "unload_module",
+    "watch",
+    "image",
+    "config",
+    "restore",
+    "params",
+]
 
 
 def pixels(bus, image: int) -> np.ndarray:
@@ -33,14 +44,18 @@ def test_roi_canny_lines_pipeline_finds_the_shelf_edges(recipe, recipe_bus):
         ok(bus, "load_module", {"module": m})
     grab = ok(bus, "grab", {"width": 320, "height": 240, "colour": True})
     assert (grab["width"], grab["height"], grab["channels"]) == (320, 240, 3)
-    roi = ok(bus, "roi", {"image": grab["image"], "x": 50, "y": 10, "w": 250, "h": 220})  # around the shelf (cols 70..272)
+    roi = ok(
+        bus, "roi", {"image": grab["image"], "x": 50, "y": 10, "w": 250, "h": 220}
+    )  # around the shelf (cols 70..272)
     edges = ok(bus, "process", {"roi": roi["roi"], "operator": "canny", "params": {"low": 25, "high": 70}})
     assert edges["image"] != grab["image"] and edges["roi"] != roi["roi"]
     lines = ok(bus, "process", {"roi": edges["roi"], "operator": "lines", "params": {"min_length": 60}})
     segs = np.array(lines["result"]["lines"])
     vertical = segs[np.abs(segs[:, 0] - segs[:, 2]) < 3]
     assert len(vertical) >= 2, segs  # the shelf's long vertical edges
-    assert segs[:, [0, 2]].min() >= 50 and segs[:, [0, 2]].max() < 300  # coordinates of the frame, inside the ROI
+    assert (
+        segs[:, [0, 2]].min() >= 50 and segs[:, [0, 2]].max() < 300
+    )  # coordinates of the frame, inside the ROI
     # the result image lives in shared memory: full frame, edges only inside the ROI
     img = pixels(bus, edges["image"])
     assert img.shape == (240, 320) and set(np.unique(img)) <= {0, 255}
@@ -65,8 +80,15 @@ def test_every_operator_module_runs_through_the_bus(recipe, recipe_bus):
     assert run("blobs", image=run("canny", image=a)["image"], params={"min_area": 30})["result"]["blobs"]
     assert run("motion", image=b, images=[a])["result"]["regions"] == []  # a still scene
     x, y, th = SHELF_VIEW.x, SHELF_VIEW.y, SHELF_VIEW.heading
-    found = run("find_furniture", image=a, params={"furniture": "wolfram-shelf", "pose": [x + 0.05, y - 0.05, th + 0.03],
-                                                   "sigma": [0.1, 0.1, math.radians(3)]})["result"]
+    found = run(
+        "find_furniture",
+        image=a,
+        params={
+            "furniture": "wolfram-shelf",
+            "pose": [x + 0.05, y - 0.05, th + 0.03],
+            "sigma": [0.1, 0.1, math.radians(3)],
+        },
+    )["result"]
     assert found["recognized"] and found["confidence"] > 0.7
     assert abs(found["pose"][0] - x) < 0.05 and abs(found["pose"][2] - th) < math.radians(1.5)
     unloaded = ok(bus, "unload_module", {"server": "ip2", "module": "blobs"})
@@ -75,21 +97,24 @@ def test_every_operator_module_runs_through_the_bus(recipe, recipe_bus):
     assert not reply.ok and "not loaded" in reply.error
 
 
-@pytest.mark.parametrize("service, args, words", [
-    ("process", {"image": 10**6, "operator": "canny"}, "no image"),
-    ("process", {"operator": "canny"}, "image or an roi"),
-    ("process", {"image": 1, "operator": "../etc"}, "bad operator"),
-    ("process", {"image": 1, "operator": "canny", "server": "ip9"}, "unknown processing server"),
-    ("process", {"image": 1, "operator": "canny", "params": {"low": "x"}}, "low must be a number"),
-    ("process", {"image": 1, "operator": "canny", "params": {"lo": 1}}, "unknown parameters"),
-    ("load_module", {"module": "os"}, "no operator module"),
-    ("load_module", {"module": "Edges!"}, "bad operator module"),
-    ("roi", {"image": 1, "x": 300, "y": 0, "w": 100, "h": 10}, "does not lie inside"),
-    ("grab", {"width": -3}, "positive integers"),
-    ("grab", {"colour": "yes"}, "colour must be true or false"),
-    ("watch", {"action": "start", "class": "thumb-detected"}, "unknown visual event class"),
-    ("watch", {"action": "stop", "watch": 77}, "no watch"),
-])
+@pytest.mark.parametrize(
+    "service, args, words",
+    [
+        ("process", {"image": 10**6, "operator": "canny"}, "no image"),
+        ("process", {"operator": "canny"}, "image or an roi"),
+        ("process", {"image": 1, "operator": "../etc"}, "bad operator"),
+        ("process", {"image": 1, "operator": "canny", "server": "ip9"}, "unknown processing server"),
+        ("process", {"image": 1, "operator": "canny", "params": {"low": "x"}}, "low must be a number"),
+        ("process", {"image": 1, "operator": "canny", "params": {"lo": 1}}, "unknown parameters"),
+        ("load_module", {"module": "os"}, "no operator module"),
+        ("load_module", {"module": "Edges!"}, "bad operator module"),
+        ("roi", {"image": 1, "x": 300, "y": 0, "w": 100, "h": 10}, "does not lie inside"),
+        ("grab", {"width": -3}, "positive integers"),
+        ("grab", {"colour": "yes"}, "colour must be true or false"),
+        ("watch", {"action": "start", "class": "thumb-detected"}, "unknown visual event class"),
+        ("watch", {"action": "stop", "watch": 77}, "no watch"),
+    ],
+)
 def test_bad_requests_get_a_clear_reason(recipe, recipe_bus, service, args, words):
     bus = recipe_bus
     ok(bus, "load_module", {"module": "edges"})
@@ -106,9 +131,16 @@ def test_watching_for_a_person_approaching_publishes_motion_events(recipe, camer
     hallway = CameraView(3.0, 10.6, 0.0)
     start = camera.grabs
     camera.light = None  # the camera's brightness changes from frame to frame
-    camera.scene = lambda n: (hallway, [PersonView("jan", max(5.0, 14.0 - 0.5 * (n - start)), 10.9)] if n - start >= 6 else [])
+    camera.scene = lambda n: (
+        hallway,
+        [PersonView("jan", max(5.0, 14.0 - 0.5 * (n - start)), 10.9)] if n - start >= 6 else [],
+    )
     try:
-        w = ok(bus, "watch", {"action": "start", "class": "image-region-with-motion", "server": "ip1", "period": 0.1})
+        w = ok(
+            bus,
+            "watch",
+            {"action": "start", "class": "image-region-with-motion", "server": "ip1", "period": 0.1},
+        )
         wait_until(lambda: len(events) >= 3, 10.0, "motion events")
         stopped = ok(bus, "watch", {"action": "stop", "watch": w["watch"]})
     finally:
@@ -123,14 +155,64 @@ def test_watching_for_a_person_approaching_publishes_motion_events(recipe, camer
     assert first.t >= 0.1 * (start + 6) - 1e-6
 
 
-plain = st.none() | st.booleans() | st.integers(-2**63, 2**63 - 1) | st.floats() | st.text(max_size=12) | st.binary(max_size=16)
-values = st.recursive(plain, lambda c: st.lists(c, max_size=3) | st.dictionaries(st.text(max_size=6), c, max_size=3), max_leaves=10)
-arg_names = ["image", "roi", "operator", "params", "server", "module", "images", "timeout", "x", "y", "w", "h", "width", "height",
-             "colour", "camera", "action", "class", "watch", "period", "data", "op", "frame", "extras", "output", "meta", "set", "config"]
-call_shaped = st.builds(lambda args: msgpack.packb({"_k": "call", "_v": 1, "args": args}, use_bin_type=True),
-                        st.dictionaries(st.sampled_from(arg_names), values | st.sampled_from(["canny", "ip1", "edges", "start", "process", "load"]), max_size=5))
-garbage = st.binary(max_size=200) | st.builds(lambda v: msgpack.packb(v, use_bin_type=True), values) | call_shaped
-targets = st.sampled_from([keys.srv("recipe", s) for s in SERVICES] + [keys.srv("recipe_ip1", "control"), keys.srv("recipe_ip2", "control")])
+plain = (
+    st.none()
+    | st.booleans()
+    | st.integers(-(2**63), 2**63 - 1)
+    | st.floats()
+    | st.text(max_size=12)
+    | st.binary(max_size=16)
+)
+values = st.recursive(
+    plain,
+    lambda c: st.lists(c, max_size=3) | st.dictionaries(st.text(max_size=6), c, max_size=3),
+    max_leaves=10,
+)
+arg_names = [
+    "image",
+    "roi",
+    "operator",
+    "params",
+    "server",
+    "module",
+    "images",
+    "timeout",
+    "x",
+    "y",
+    "w",
+    "h",
+    "width",
+    "height",
+    "colour",
+    "camera",
+    "action",
+    "class",
+    "watch",
+    "period",
+    "data",
+    "op",
+    "frame",
+    "extras",
+    "output",
+    "meta",
+    "set",
+    "config",
+]
+call_shaped = st.builds(
+    lambda args: msgpack.packb({"_k": "call", "_v": 1, "args": args}, use_bin_type=True),
+    st.dictionaries(
+        st.sampled_from(arg_names),
+        values | st.sampled_from(["canny", "ip1", "edges", "start", "process", "load"]),
+        max_size=5,
+    ),
+)
+garbage = (
+    st.binary(max_size=200) | st.builds(lambda v: msgpack.packb(v, use_bin_type=True), values) | call_shaped
+)
+targets = st.sampled_from(
+    [keys.srv("recipe", s) for s in SERVICES]
+    + [keys.srv("recipe_ip1", "control"), keys.srv("recipe_ip2", "control")]
+)
 
 
 @settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

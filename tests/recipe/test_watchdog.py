@@ -26,8 +26,16 @@ def test_killed_mid_request_is_restarted_reconfigured_and_the_request_retried(re
     before = server_info(bus, "ip1")
     replies: list = []
     t0 = time.monotonic()
-    thread = threading.Thread(target=lambda: replies.append(
-        call(bus, "process", {"server": "ip1", "image": image, "operator": "stall", "params": {"seconds": 1.0}}, timeout=15)))
+    thread = threading.Thread(
+        target=lambda: replies.append(
+            call(
+                bus,
+                "process",
+                {"server": "ip1", "image": image, "operator": "stall", "params": {"seconds": 1.0}},
+                timeout=15,
+            )
+        )
+    )
     thread.start()
     time.sleep(0.4)  # the stall is running on ip1 now
     os.kill(before["pid"], signal.SIGKILL)
@@ -40,7 +48,10 @@ def test_killed_mid_request_is_restarted_reconfigured_and_the_request_retried(re
     assert "SIGKILL" in after["last_failure"] or "liveliness" in after["last_failure"]
     assert after["modules"] == ["edges", "faults"]
     took = time.monotonic() - t0
-    print(f"\nSIGKILL mid-request: answered after {took:.2f} s = 0.4 s stalled + {took - 1.4:.2f} s restart and reload + 1.0 s retried stall")
+    print(
+        f"\nSIGKILL mid-request: answered after {took:.2f} s = 0.4 s stalled "
+        f"+ {took - 1.4:.2f} s restart and reload + 1.0 s retried stall"
+    )
     # its operator modules were loaded again: a later request that needs them succeeds without a load
     canny = ok(bus, "process", {"server": "ip1", "image": image, "operator": "canny"})
     assert canny["retried"] is False and canny["result"]["edge_pixels"] > 500
@@ -70,8 +81,12 @@ def test_a_hung_server_is_killed_and_restarted(recipe, recipe_bus):
     image = ok(bus, "grab")["image"]
     before = server_info(bus, "ip2")
     t0 = time.monotonic()
-    reply = call(bus, "process", {"server": "ip2", "image": image, "operator": "stall", "params": {"seconds": 60}, "timeout": 40},
-                 timeout=45)
+    reply = call(
+        bus,
+        "process",
+        {"server": "ip2", "image": image, "operator": "stall", "params": {"seconds": 60}, "timeout": 40},
+        timeout=45,
+    )
     took = time.monotonic() - t0
     assert not reply.ok and "hung" in reply.error and "not retried again" in reply.error, reply.error
     assert took < 20, f"two hangs of 2.5 s (+ one restart) should be caught within 20 s, took {took:.1f}"
@@ -87,7 +102,9 @@ def test_requests_to_a_restarting_server_wait_for_it(recipe, recipe_bus):
     image = ok(bus, "grab")["image"]
     os.kill(server_info(bus, "ip1")["pid"], signal.SIGKILL)
     time.sleep(0.05)
-    reply = ok(bus, "process", {"server": "ip1", "image": image, "operator": "canny", "timeout": 20}, timeout=25)
+    reply = ok(
+        bus, "process", {"server": "ip1", "image": image, "operator": "canny", "timeout": 20}, timeout=25
+    )
     assert reply["result"]["edge_pixels"] > 500
     assert "edges" in server_info(bus, "ip1")["modules"]  # loaded again before the request ran
 

@@ -10,7 +10,8 @@ reason) and runs the visual event watchers.
 
 Services (`rhino/recipe/srv/...`):
 
-    grab           {camera?, width?, height?, colour?}        -> {image, t, width, height, channels, pan, tilt}
+    grab           {camera?, width?, height?, colour?}
+                   -> {image, t, width, height, channels, pan, tilt}
     roi            {image, x, y, w, h}                        -> {roi, image, x, y, w, h}
     process        {server?, image | roi, operator, params?, images?, timeout?}
                    -> {done, image?, roi?, result, server, operator, retried, ms}
@@ -35,14 +36,15 @@ import os
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from modules.recipe.dispatch import Dispatcher, Job
+from modules.recipe.events import MOTION_EVENT, Watch, next_reference
 from modules.recipe.names import NAME
 from modules.recipe.store import PREFIX, SlotStore, remove_stale_segments
 from modules.recipe.tables import ImageEntry, Tables
-from modules.recipe.events import MOTION_EVENT, Watch, next_reference
 from modules.recipe.watchdog import Child, Watchdog
 from tcx import keys
 from tcx.bus import Bus, Deferred
@@ -83,9 +85,15 @@ class CaptureServer(Module):
     @staticmethod
     def _check_params(p: dict[str, Any]) -> None:
         servers = p["servers"]
-        if not isinstance(servers, list) or not 1 <= len(servers) <= 8 or len(set(servers)) != len(servers) \
-                or not all(isinstance(s, str) and NAME.match(s) for s in servers):
-            raise ValueError(f"servers must be 1..8 distinct names (lower-case letters, digits, _), got {servers!r:.80}")
+        if (
+            not isinstance(servers, list)
+            or not 1 <= len(servers) <= 8
+            or len(set(servers)) != len(servers)
+            or not all(isinstance(s, str) and NAME.match(s) for s in servers)
+        ):
+            raise ValueError(
+                f"servers must be 1..8 distinct names (lower-case letters, digits, _), got {servers!r:.80}"
+            )
         for key, lo in (("slots", 4), ("slot_bytes", 1024), ("max_watches", 0)):
             if isinstance(p[key], bool) or not isinstance(p[key], int) or p[key] < lo:
                 raise ValueError(f"{key} must be an integer >= {lo}")
@@ -116,19 +124,37 @@ class CaptureServer(Module):
         self.store = SlotStore(f"{PREFIX}{os.getpid()}", self.params["slots"], self.params["slot_bytes"])
         self.tables = Tables(self.store)
         servers: list[str] = self.params["servers"]
-        self.modules: dict[str, list[str]] = {s: [] for s in servers}  # loaded operator modules, in load order
+        self.modules: dict[str, list[str]] = {
+            s: [] for s in servers
+        }  # loaded operator modules, in load order
         self.dispatch = {s: Dispatcher(s, self._sender(s), self.loop.call_later) for s in servers}
-        self.watchdog = Watchdog(servers, self._spawn, self._server_up, self._server_down, self._probe,
-                                 float(self.params["hang_timeout"]), float(self.params["start_timeout"]))
+        self.watchdog = Watchdog(
+            servers,
+            self._spawn,
+            self._server_up,
+            self._server_down,
+            self._probe,
+            float(self.params["hang_timeout"]),
+            float(self.params["start_timeout"]),
+        )
         self.watches: dict[int, Watch] = {}
         self._watch_ids = itertools.count(1)
         self.exported_bytes = 0
         for s in servers:
-            self.bus.subscribe(keys.status(f"recipe_{s}"), Status, lambda m, _k: self.watchdog.heartbeat(m.name, m.pid))
+            self.bus.subscribe(
+                keys.status(f"recipe_{s}"), Status, lambda m, _k: self.watchdog.heartbeat(m.name, m.pid)
+            )
         self.bus.watch_alive(self.watchdog.liveliness)
-        for name, handler in (("grab", self._grab), ("roi", self._roi), ("process", self._process),
-                              ("load_module", self._load_module), ("unload_module", self._unload_module),
-                              ("watch", self._watch), ("image", self._image), ("config", lambda _a: self._config())):
+        for name, handler in (
+            ("grab", self._grab),
+            ("roi", self._roi),
+            ("process", self._process),
+            ("load_module", self._load_module),
+            ("unload_module", self._unload_module),
+            ("watch", self._watch),
+            ("image", self._image),
+            ("config", lambda _a: self._config()),
+        ):
             self.bus.serve(keys.srv(MODULE, name), handler)
         self.watchdog.start()
         self.loop.call_every(TICK, self._tick)
@@ -143,9 +169,14 @@ class CaptureServer(Module):
         self.store.close()
 
     def info(self) -> dict[str, Any]:
-        return {"images": len(self.tables.images), "servers": {s: c.state for s, c in self.watchdog.children.items()},
-                "restarts": sum(c.restarts for c in self.watchdog.children.values()), "frames": self.store.frames_copied,
-                "copied_bytes": self.store.bytes_copied, "watches": len(self.watches)}
+        return {
+            "images": len(self.tables.images),
+            "servers": {s: c.state for s, c in self.watchdog.children.items()},
+            "restarts": sum(c.restarts for c in self.watchdog.children.values()),
+            "frames": self.store.frames_copied,
+            "copied_bytes": self.store.bytes_copied,
+            "watches": len(self.watches),
+        }
 
     def _tick(self) -> None:
         self.watchdog.tick()
@@ -154,9 +185,19 @@ class CaptureServer(Module):
 
     # ------------------------------------------------------------------ processing servers
     def _spawn(self, server: str) -> subprocess.Popen:
-        cmd = [sys.executable, "-m", "modules.recipe.processing", "--set", f"name={server}",
-               "--set", f"store={self.store.segment.name}", "--set", f"slot_bytes={self.params['slot_bytes']}",
-               "--set", f"parent={os.getpid()}"]
+        cmd = [
+            sys.executable,
+            "-m",
+            "modules.recipe.processing",
+            "--set",
+            f"name={server}",
+            "--set",
+            f"store={self.store.segment.name}",
+            "--set",
+            f"slot_bytes={self.params['slot_bytes']}",
+            "--set",
+            f"parent={os.getpid()}",
+        ]
         return subprocess.Popen(cmd, cwd=ROOT, stdin=subprocess.DEVNULL, close_fds=True)
 
     def _sender(self, server: str) -> Callable[[dict[str, Any], float, Callable[[Any], None]], None]:
@@ -168,7 +209,12 @@ class CaptureServer(Module):
         pid = child.pid
 
         def on_reply(reply: Reply | None) -> None:
-            if reply is not None and reply.ok and isinstance(reply.data, dict) and reply.data.get("pid") == pid:
+            if (
+                reply is not None
+                and reply.ok
+                and isinstance(reply.data, dict)
+                and reply.data.get("pid") == pid
+            ):
                 self.watchdog.heartbeat(child.module, pid)
 
         self._sender(child.name)({"op": "modules"}, 2.0, on_reply)
@@ -204,7 +250,12 @@ class CaptureServer(Module):
                     self.loop.call_later(0.2, lambda: next_module(tries + 1))
                     return
                 if reply is None or not reply.ok:
-                    log.error("recipe_%s: reloading %s failed: %s", child.name, module, reply.error if reply else "no reply")
+                    log.error(
+                        "recipe_%s: reloading %s failed: %s",
+                        child.name,
+                        module,
+                        reply.error if reply else "no reply",
+                    )
                 todo.pop(0)
                 next_module()
 
@@ -229,7 +280,9 @@ class CaptureServer(Module):
     def _grab(self, args: dict[str, Any]) -> Deferred:
         camera, width, height, colour = self._grab_args(args)
         pending = Deferred()
-        self._grab_frame(camera, width, height, colour, lambda e: pending.resolve(self._describe_grab(e)), pending.reject)
+        self._grab_frame(
+            camera, width, height, colour, lambda e: pending.resolve(self._describe_grab(e)), pending.reject
+        )
         return pending
 
     @staticmethod
@@ -239,13 +292,22 @@ class CaptureServer(Module):
         if not isinstance(camera, str) or len(camera) > 32:
             raise ValueError("camera must be a camera name (the B21 has one: pantilt)")
         if not all(isinstance(v, int) and not isinstance(v, bool) and 0 < v <= 4096 for v in (width, height)):
-            raise ValueError(f"width and height must be positive integers, got {width!r:.20} x {height!r:.20}")
+            raise ValueError(
+                f"width and height must be positive integers, got {width!r:.20} x {height!r:.20}"
+            )
         if not isinstance(colour, bool):
             raise ValueError("colour must be true or false")
         return camera, width, height, colour
 
-    def _grab_frame(self, camera: str, width: int, height: int, colour: bool,
-                    on_image: Callable[[ImageEntry], None], on_fail: Callable[[str], None]) -> None:
+    def _grab_frame(
+        self,
+        camera: str,
+        width: int,
+        height: int,
+        colour: bool,
+        on_image: Callable[[ImageEntry], None],
+        on_fail: Callable[[str], None],
+    ) -> None:
         def on_reply(reply: Reply | None) -> None:
             if reply is None:
                 on_fail(f"{self.params['camera']} unavailable")
@@ -259,29 +321,50 @@ class CaptureServer(Module):
                     return
                 on_image(entry)
 
-        self.bus.call_async(keys.srv(self.params["camera"], "grab"),
-                            {"camera": camera, "width": width, "height": height, "colour": colour}, on_reply, timeout=3.0)
+        self.bus.call_async(
+            keys.srv(self.params["camera"], "grab"),
+            {"camera": camera, "width": width, "height": height, "colour": colour},
+            on_reply,
+            timeout=3.0,
+        )
 
     def _store_frame(self, data: Any) -> ImageEntry:
         """Validate a camera reply and copy its pixels into a slot: the one copy of the frame."""
         if not isinstance(data, dict):
             raise ValueError("camera reply is not a map")
         h, w, c, pixels = data.get("height"), data.get("width"), data.get("channels"), data.get("data")
-        if not all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in (h, w, c)) or c not in (1, 3):
+        if not all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in (h, w, c)) or c not in (
+            1,
+            3,
+        ):
             raise ValueError(f"camera reply has a bad shape {h!r:.10} x {w!r:.10} x {c!r:.10}")
         if not isinstance(pixels, bytes) or len(pixels) != h * w * c:
-            raise ValueError(f"camera reply carries {len(pixels) if isinstance(pixels, bytes) else 'no'} bytes for a {w}x{h}x{c} image")
+            raise ValueError(
+                f"camera reply carries {len(pixels) if isinstance(pixels, bytes) else 'no'} bytes "
+                f"for a {w}x{h}x{c} image"
+            )
         if len(pixels) > self.store.slot_bytes:
             raise ValueError(f"a {w}x{h}x{c} frame does not fit the {self.store.slot_bytes}-byte slots")
         meta = [data.get(k, 0.0) for k in ("t", "pan", "tilt")]
-        t, pan, tilt = (float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) else 0.0 for v in meta)
+        t, pan, tilt = (
+            float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) else 0.0
+            for v in meta
+        )
         slot = self.tables.reserve()
         self.store.write(slot, pixels)
         return self.tables.add(slot, h, w, c, t, pan, tilt, "camera")
 
     @staticmethod
     def _describe_grab(e: ImageEntry) -> dict[str, Any]:
-        return {"image": e.id, "t": e.t, "width": e.width, "height": e.height, "channels": e.channels, "pan": e.pan, "tilt": e.tilt}
+        return {
+            "image": e.id,
+            "t": e.t,
+            "width": e.width,
+            "height": e.height,
+            "channels": e.channels,
+            "pan": e.pan,
+            "tilt": e.tilt,
+        }
 
     # ------------------------------------------------------------------ tables
     def _roi(self, args: dict[str, Any]) -> dict[str, Any]:
@@ -289,22 +372,48 @@ class CaptureServer(Module):
 
     def _image(self, args: dict[str, Any]) -> dict[str, Any]:
         e = self.tables.image(args["image"])
-        out = {**e.describe(), "segment": self.store.segment.name, "slot": e.slot, "slot_bytes": self.store.slot_bytes}
+        out = {
+            **e.describe(),
+            "segment": self.store.segment.name,
+            "slot": e.slot,
+            "slot_bytes": self.store.slot_bytes,
+        }
         if args.get("data"):
-            out["data"] = self.store.frame(e.slot, e.height, e.width, e.channels).tobytes()  # a copy for the bus
+            out["data"] = self.store.frame(
+                e.slot, e.height, e.width, e.channels
+            ).tobytes()  # a copy for the bus
             self.exported_bytes += len(out["data"])
         return out
 
     def _config(self) -> dict[str, Any]:
         frames = self.store.frames_copied
         return {
-            "servers": {s: {**c.describe(), "modules": list(self.modules[s]), "dispatch": {
-                "state": self.dispatch[s].state, "waiting": len(self.dispatch[s].waiting),
-                "inflight": len(self.dispatch[s].inflight), "retries": self.dispatch[s].retries}}
-                for s, c in self.watchdog.children.items()},
-            "store": {"segment": self.store.segment.name, "slots": self.store.slots, "slot_bytes": self.store.slot_bytes,
-                      "images": len(self.tables.images), "rois": len(self.tables.rois), "pinned": sum(1 for p in self.store.pins if p)},
-            "copies": {"frames": frames, "bytes": self.store.bytes_copied, "exported_bytes": self.exported_bytes},
+            "servers": {
+                s: {
+                    **c.describe(),
+                    "modules": list(self.modules[s]),
+                    "dispatch": {
+                        "state": self.dispatch[s].state,
+                        "waiting": len(self.dispatch[s].waiting),
+                        "inflight": len(self.dispatch[s].inflight),
+                        "retries": self.dispatch[s].retries,
+                    },
+                }
+                for s, c in self.watchdog.children.items()
+            },
+            "store": {
+                "segment": self.store.segment.name,
+                "slots": self.store.slots,
+                "slot_bytes": self.store.slot_bytes,
+                "images": len(self.tables.images),
+                "rois": len(self.tables.rois),
+                "pinned": sum(1 for p in self.store.pins if p),
+            },
+            "copies": {
+                "frames": frames,
+                "bytes": self.store.bytes_copied,
+                "exported_bytes": self.exported_bytes,
+            },
             "watches": [w.describe() for w in self.watches.values()],
             "params": dict(self.params),
         }
@@ -330,12 +439,31 @@ class CaptureServer(Module):
             raise ValueError("images must be a list of at most 4 image indices")
         extras = [self.tables.image(i) for i in extra_ids]
         pending = Deferred()
-        self._submit(server, operator, image, rect, extras, params, self._timeout(args), pending.resolve, pending.reject)
+        self._submit(
+            server,
+            operator,
+            image,
+            rect,
+            extras,
+            params,
+            self._timeout(args),
+            pending.resolve,
+            pending.reject,
+        )
         return pending
 
-    def _submit(self, server: str, operator: str, image: ImageEntry, rect: tuple[int, int, int, int] | None,
-                extras: list[ImageEntry], params: dict[str, Any], timeout: float,
-                on_done: Callable[[dict[str, Any]], None], on_fail: Callable[[str], None]) -> None:
+    def _submit(
+        self,
+        server: str,
+        operator: str,
+        image: ImageEntry,
+        rect: tuple[int, int, int, int] | None,
+        extras: list[ImageEntry],
+        params: dict[str, Any],
+        timeout: float,
+        on_done: Callable[[dict[str, Any]], None],
+        on_fail: Callable[[str], None],
+    ) -> None:
         """Send PROCESS-IMAGE to a server, with a reserved output slot and the inputs pinned."""
         inputs = [image.slot] + [e.slot for e in extras]
         for slot in inputs:  # first, so that reserving the output cannot recycle an input
@@ -348,9 +476,16 @@ class CaptureServer(Module):
             raise
         self.store.pin(output)
         pinned = inputs + [output]
-        request = {"op": "process", "operator": operator, "frame": image.ref(), "roi": list(rect) if rect else None,
-                   "extras": [e.ref() for e in extras], "output": output, "params": params,
-                   "meta": {"t": image.t, "pan": image.pan, "tilt": image.tilt, "image": image.id}}
+        request = {
+            "op": "process",
+            "operator": operator,
+            "frame": image.ref(),
+            "roi": list(rect) if rect else None,
+            "extras": [e.ref() for e in extras],
+            "output": output,
+            "params": params,
+            "meta": {"t": image.t, "pan": image.pan, "tilt": image.tilt, "image": image.id},
+        }
 
         def release() -> None:
             for slot in pinned:
@@ -375,16 +510,26 @@ class CaptureServer(Module):
         job = Job(request, f"{operator} on image {image.id}", time.monotonic() + timeout, done, fail)
         self.dispatch[server].submit(job)
 
-    def _result(self, server: str, operator: str, image: ImageEntry, output: int, data: dict[str, Any]) -> dict[str, Any]:
+    def _result(
+        self, server: str, operator: str, image: ImageEntry, output: int, data: dict[str, Any]
+    ) -> dict[str, Any]:
         """Enter a processing server's result into the tables (a result image is already in `output`)."""
-        reply: dict[str, Any] = {"done": True, "server": server, "operator": operator, "result": data.get("result"), "ms": data.get("ms")}
+        reply: dict[str, Any] = {
+            "done": True,
+            "server": server,
+            "operator": operator,
+            "result": data.get("result"),
+            "ms": data.get("ms"),
+        }
         img, roi = data.get("image"), data.get("roi")
         on = image.id
         if isinstance(img, dict):
             h, w, c = img.get("height"), img.get("width"), img.get("channels")
             if (h, w) != (image.height, image.width) or c not in (1, 3):
                 raise ValueError(f"result image {h!r:.10}x{w!r:.10}x{c!r:.10} does not match its input")
-            entry = self.tables.add(output, h, w, c, image.t, image.pan, image.tilt, f"{server}:{operator}", image.id)
+            entry = self.tables.add(
+                output, h, w, c, image.t, image.pan, image.tilt, f"{server}:{operator}", image.id
+            )
             reply["image"] = on = entry.id
         else:
             self.store.release(output)
@@ -407,10 +552,19 @@ class CaptureServer(Module):
             elif op == "unload" and module in loaded:
                 loaded.remove(module)
             self.publish_config({"modules": {s: list(m) for s, m in self.modules.items()}})
-            pending.resolve({"server": server, "modules": list(loaded), "operators": data.get("operators", [])})
+            pending.resolve(
+                {"server": server, "modules": list(loaded), "operators": data.get("operators", [])}
+            )
 
-        self.dispatch[server].submit(Job({"op": op, "module": module}, f"{op} {module}", time.monotonic() + self._timeout(args),
-                                         done, pending.reject))
+        self.dispatch[server].submit(
+            Job(
+                {"op": op, "module": module},
+                f"{op} {module}",
+                time.monotonic() + self._timeout(args),
+                done,
+                pending.reject,
+            )
+        )
         return pending
 
     def restore(self, config: dict[str, Any]) -> None:
@@ -449,12 +603,16 @@ class CaptureServer(Module):
         if kind not in WATCH_CLASSES:
             raise ValueError(f"unknown visual event class {kind!r:.40} (known: {list(WATCH_CLASSES)})")
         if len(self.watches) >= self.params["max_watches"]:
-            raise ValueError(f"already {len(self.watches)} watches running (at most {self.params['max_watches']})")
+            raise ValueError(
+                f"already {len(self.watches)} watches running (at most {self.params['max_watches']})"
+            )
         server = self._server(args.get("server"))
         period = args.get("period", 0.5)
         if isinstance(period, bool) or not isinstance(period, (int, float)) or not 0.05 <= period <= 60:
             raise ValueError("period must be a number of seconds in [0.05, 60]")
-        _, width, height, _ = self._grab_args({"width": args.get("width", 320), "height": args.get("height", 240)})
+        _, width, height, _ = self._grab_args(
+            {"width": args.get("width", 320), "height": args.get("height", 240)}
+        )
         params = args.get("params") or {}
         if not isinstance(params, dict):
             raise ValueError("params must be a map")
@@ -470,7 +628,14 @@ class CaptureServer(Module):
             w.skipped += 1  # processing is slower than the period: skip this frame
             return
         w.busy = True
-        self._grab_frame("pantilt", w.width, w.height, False, lambda e: self._watch_frame(w, e), lambda r: self._watch_error(w, r))
+        self._grab_frame(
+            "pantilt",
+            w.width,
+            w.height,
+            False,
+            lambda e: self._watch_frame(w, e),
+            lambda r: self._watch_error(w, r),
+        )
 
     def _watch_frame(self, w: Watch, entry: ImageEntry) -> None:
         if w.id not in self.watches:
@@ -491,12 +656,31 @@ class CaptureServer(Module):
                 w.reference, w.age = entry.id, 0
             for region in regions:
                 w.events += 1
-                self.bus.publish(EVENT_KEY, VisualEvent(f"watch-{w.id}/{w.events}", w.kind, list(region["bbox"]), entry.t, entry.id, w.id,
-                                                        {"area": region.get("area"), "reference": ref}))
+                self.bus.publish(
+                    EVENT_KEY,
+                    VisualEvent(
+                        f"watch-{w.id}/{w.events}",
+                        w.kind,
+                        list(region["bbox"]),
+                        entry.t,
+                        entry.id,
+                        w.id,
+                        {"area": region.get("area"), "reference": ref},
+                    ),
+                )
 
         try:
-            self._submit(w.server, "motion", entry, None, [self.tables.image(ref)], w.params, max(2.0, 2 * w.period), done,
-                         lambda r: self._watch_error(w, r))
+            self._submit(
+                w.server,
+                "motion",
+                entry,
+                None,
+                [self.tables.image(ref)],
+                w.params,
+                max(2.0, 2 * w.period),
+                done,
+                lambda r: self._watch_error(w, r),
+            )
         except ValueError as exc:  # StoreFull
             self._watch_error(w, str(exc))
 

@@ -17,8 +17,9 @@ copy of its result.
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import cv2
 import numpy as np
@@ -35,7 +36,7 @@ class OpInput:
     canvas: Callable[[int], np.ndarray] | None = None  # full-frame result image of `channels`
 
     @classmethod
-    def of(cls, image: np.ndarray, roi: Rect | None = None, **meta: Any) -> "OpInput":
+    def of(cls, image: np.ndarray, roi: Rect | None = None, **meta: Any) -> OpInput:
         """An input for calling operators directly (tests, tasks): results live in plain arrays."""
         h, w = image.shape[:2]
         return cls(image, roi or (0, 0, w, h), meta=meta)
@@ -43,7 +44,7 @@ class OpInput:
     @property
     def region(self) -> np.ndarray:
         x, y, w, h = self.roi
-        return self.image[y:y + h, x:x + w]
+        return self.image[y : y + h, x : x + w]
 
     def grey(self) -> np.ndarray:
         """The region in grey levels (a view when the frame is grey already)."""
@@ -55,9 +56,13 @@ class OpInput:
         if channels not in (1, 3):
             raise ValueError(f"result images have 1 or 3 channels, not {channels}")
         h, w = self.image.shape[:2]
-        full = self.canvas(channels) if self.canvas is not None else np.zeros((h, w) if channels == 1 else (h, w, 3), np.uint8)
+        full = (
+            self.canvas(channels)
+            if self.canvas is not None
+            else np.zeros((h, w) if channels == 1 else (h, w, 3), np.uint8)
+        )
         x, y, rw, rh = self.roi
-        return full[y:y + rh, x:x + rw]
+        return full[y : y + rh, x : x + rw]
 
 
 @dataclass
@@ -111,7 +116,9 @@ class Params:
         if isinstance(v, (list, tuple)) and len(v) == 4 and all(_finite(x) for x in v):
             v = [v]
         if not isinstance(v, (list, tuple)) or len(v) > limit:
-            raise ValueError(f"{self.operator}: {key} must be a list of at most {limit} segments [x1, y1, x2, y2]")
+            raise ValueError(
+                f"{self.operator}: {key} must be a list of at most {limit} segments [x1, y1, x2, y2]"
+            )
         for s in v:
             if not isinstance(s, (list, tuple)) or len(s) != 4 or not all(_finite(x) for x in s):
                 raise ValueError(f"{self.operator}: {key}: each segment is [x1, y1, x2, y2], got {s!r:.60}")
@@ -126,7 +133,10 @@ class Params:
     def done(self) -> None:
         unknown = set(self.raw) - self._read
         if unknown:
-            raise ValueError(f"{self.operator}: unknown parameters {sorted(map(str, unknown))} (known: {sorted(self._read)})")
+            raise ValueError(
+                f"{self.operator}: unknown parameters "
+                f"{sorted(map(str, unknown))} (known: {sorted(self._read)})"
+            )
 
     def _get(self, key: str, default: Any) -> Any:
         self._read.add(key)
@@ -168,7 +178,9 @@ def plain(data: Any, operator: str = "operator") -> Any:
         return [plain(v, operator) for v in data]
     if isinstance(data, dict):
         return {str(k): plain(v, operator) for k, v in data.items()}
-    raise ValueError(f"{operator} returned data of type {type(data).__name__}, which cannot travel on the bus")
+    raise ValueError(
+        f"{operator} returned data of type {type(data).__name__}, which cannot travel on the bus"
+    )
 
 
 def clip_rect(x: float, y: float, w: float, h: float, width: int, height: int) -> Rect | None:

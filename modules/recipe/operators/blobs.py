@@ -8,7 +8,9 @@ import numpy as np
 from modules.recipe.operators import OpInput, OpResult, Params
 
 
-def find_blobs(mask: np.ndarray, min_area: int = 20, max_blobs: int = 50, offset: tuple[int, int] = (0, 0)) -> list[dict]:
+def find_blobs(
+    mask: np.ndarray, min_area: int = 20, max_blobs: int = 50, offset: tuple[int, int] = (0, 0)
+) -> list[dict]:
     """Connected non-zero regions, largest first: bbox [x, y, w, h], area, centroid (frame pixels)."""
     n, _, stats, centroids = cv2.connectedComponentsWithStats((mask > 0).astype(np.uint8), connectivity=8)
     blobs = []
@@ -16,8 +18,13 @@ def find_blobs(mask: np.ndarray, min_area: int = 20, max_blobs: int = 50, offset
         x, y, w, h, area = (int(v) for v in stats[i])
         if area >= min_area:
             cx, cy = centroids[i]
-            blobs.append({"bbox": [x + offset[0], y + offset[1], w, h], "area": area,
-                          "centroid": [round(float(cx) + offset[0], 1), round(float(cy) + offset[1], 1)]})
+            blobs.append(
+                {
+                    "bbox": [x + offset[0], y + offset[1], w, h],
+                    "area": area,
+                    "centroid": [round(float(cx) + offset[0], 1), round(float(cy) + offset[1], 1)],
+                }
+            )
     blobs.sort(key=lambda b: -b["area"])
     return blobs[:max_blobs]
 

@@ -28,8 +28,13 @@ MIN_SATURATION = 110
 MIN_VALUE = 50
 
 
-def colour_mask(bgr: np.ndarray, colour: str, min_sat: int = MIN_SATURATION, min_val: int = MIN_VALUE,
-                out: np.ndarray | None = None) -> np.ndarray:
+def colour_mask(
+    bgr: np.ndarray,
+    colour: str,
+    min_sat: int = MIN_SATURATION,
+    min_val: int = MIN_VALUE,
+    out: np.ndarray | None = None,
+) -> np.ndarray:
     """0/255 mask of the pixels of a named colour."""
     if colour not in HUE_BANDS:
         raise ValueError(f"unknown colour {colour!r:.30} (known: {sorted(HUE_BANDS)})")
@@ -49,8 +54,12 @@ class ColourVerdict:
     pixels: int  # pixels of the dominant colour
 
     def to_dict(self) -> dict:
-        return {"colour": self.colour, "confidence": round(self.confidence, 3),
-                "shares": {k: round(v, 4) for k, v in self.shares.items()}, "pixels": self.pixels}
+        return {
+            "colour": self.colour,
+            "confidence": round(self.confidence, 3),
+            "shares": {k: round(v, 4) for k, v in self.shares.items()},
+            "pixels": self.pixels,
+        }
 
 
 def classify_colour(bgr: np.ndarray, expected_pixels: float | None = None) -> ColourVerdict:
@@ -83,9 +92,25 @@ def _segment(inp: OpInput, p: Params) -> OpResult:
         raise ValueError("segment_colour needs a colour image (grab with colour: true)")
     out = colour_mask(inp.region, colour, min_sat, min_val, out=inp.output(1))
     ys, xs = np.nonzero(out)
-    bbox = None if xs.size == 0 else [int(inp.roi[0] + xs.min()), int(inp.roi[1] + ys.min()),
-                                      int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)]
-    return OpResult(image=out, data={"colour": colour, "pixels": int(xs.size), "share": round(xs.size / max(out.size, 1), 4), "bbox": bbox})
+    bbox = (
+        None
+        if xs.size == 0
+        else [
+            int(inp.roi[0] + xs.min()),
+            int(inp.roi[1] + ys.min()),
+            int(xs.max() - xs.min() + 1),
+            int(ys.max() - ys.min() + 1),
+        ]
+    )
+    return OpResult(
+        image=out,
+        data={
+            "colour": colour,
+            "pixels": int(xs.size),
+            "share": round(xs.size / max(out.size, 1), 4),
+            "bbox": bbox,
+        },
+    )
 
 
 def _classify(inp: OpInput, p: Params) -> OpResult:

@@ -8,13 +8,17 @@ import numpy as np
 from modules.recipe.operators import OpInput, OpResult, Params
 
 
-def canny(grey: np.ndarray, low: float = 25.0, high: float = 70.0, blur: int = 5, out: np.ndarray | None = None) -> np.ndarray:
+def canny(
+    grey: np.ndarray, low: float = 25.0, high: float = 70.0, blur: int = 5, out: np.ndarray | None = None
+) -> np.ndarray:
     """Binary edges (0/255) of a grey image, smoothed first by a `blur` x `blur` Gaussian (0: none)."""
     src = cv2.GaussianBlur(grey, (blur | 1, blur | 1), 0) if blur > 1 else grey
     return cv2.Canny(src, low, high, edges=out, L2gradient=True)
 
 
-def sobel(grey: np.ndarray, direction: str = "magnitude", ksize: int = 3, out: np.ndarray | None = None) -> np.ndarray:
+def sobel(
+    grey: np.ndarray, direction: str = "magnitude", ksize: int = 3, out: np.ndarray | None = None
+) -> np.ndarray:
     """Gradient strength as uint8: |d/dx|, |d/dy| or their magnitude, scaled to 0..255."""
     gx = cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=ksize) if direction != "y" else None
     gy = cv2.Sobel(grey, cv2.CV_32F, 0, 1, ksize=ksize) if direction != "x" else None

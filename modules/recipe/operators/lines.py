@@ -20,10 +20,18 @@ from modules.recipe.operators.edges import canny
 _LSD = None
 
 
-def hough_lines(edges: np.ndarray, threshold: int = 25, min_length: float = 15.0, max_gap: float = 4.0,
-                offset: tuple[int, int] = (0, 0), max_lines: int = 200) -> np.ndarray:
+def hough_lines(
+    edges: np.ndarray,
+    threshold: int = 25,
+    min_length: float = 15.0,
+    max_gap: float = 4.0,
+    offset: tuple[int, int] = (0, 0),
+    max_lines: int = 200,
+) -> np.ndarray:
     """Segments in a binary edge image (probabilistic Hough), shifted by `offset` (x, y)."""
-    found = cv2.HoughLinesP(edges, 1.0, math.pi / 180, int(threshold), minLineLength=float(min_length), maxLineGap=float(max_gap))
+    found = cv2.HoughLinesP(
+        edges, 1.0, math.pi / 180, int(threshold), minLineLength=float(min_length), maxLineGap=float(max_gap)
+    )
     if found is None:
         return np.zeros((0, 4))
     segs = found.reshape(-1, 4).astype(float)[:max_lines]
@@ -32,7 +40,9 @@ def hough_lines(edges: np.ndarray, threshold: int = 25, min_length: float = 15.0
     return segs
 
 
-def lsd_lines(grey: np.ndarray, min_length: float = 15.0, offset: tuple[int, int] = (0, 0), max_lines: int = 200) -> np.ndarray:
+def lsd_lines(
+    grey: np.ndarray, min_length: float = 15.0, offset: tuple[int, int] = (0, 0), max_lines: int = 200
+) -> np.ndarray:
     """Segments found by OpenCV's line segment detector in a grey image."""
     global _LSD
     if _LSD is None:
@@ -47,8 +57,12 @@ def lsd_lines(grey: np.ndarray, min_length: float = 15.0, offset: tuple[int, int
     return segs
 
 
-def support(predicted: np.ndarray, detected: np.ndarray, max_distance: float = 3.0,
-            max_angle: float = math.radians(8.0)) -> tuple[np.ndarray, list[list[int]]]:
+def support(
+    predicted: np.ndarray,
+    detected: np.ndarray,
+    max_distance: float = 3.0,
+    max_angle: float = math.radians(8.0),
+) -> tuple[np.ndarray, list[list[int]]]:
     """Per predicted segment: the covered fraction of its length, and the supporting segments.
 
     A detected segment supports only the predicted segment it lies closest to, so that two
@@ -74,7 +88,13 @@ def support(predicted: np.ndarray, detected: np.ndarray, max_distance: float = 3
     b = np.clip((rel2 * t[:, None]).sum(-1), 0, lengths[:, None])
     spans = np.stack([np.minimum(a, b), np.maximum(a, b)], axis=-1)
     aligned = np.abs(t @ d_vec.T) / d_len[None, :] >= math.cos(max_angle)
-    ok = aligned & (e1 <= max_distance) & (e2 <= max_distance) & (spans[..., 1] - spans[..., 0] > 0.5) & (lengths[:, None] > 1e-6)
+    ok = (
+        aligned
+        & (e1 <= max_distance)
+        & (e2 <= max_distance)
+        & (spans[..., 1] - spans[..., 0] > 0.5)
+        & (lengths[:, None] > 1e-6)
+    )
     dist = np.where(ok, (e1 + e2) / 2, np.inf)
     owner = np.argmin(dist, axis=0)
     for j in np.flatnonzero(np.isfinite(dist[owner, np.arange(len(det))])):
@@ -98,8 +118,16 @@ def _detect(inp: OpInput, p: Params) -> np.ndarray:
         return lsd_lines(inp.grey(), min_length, (x, y))
     reg = inp.grey()
     binary = bool(reg.size) and int(np.count_nonzero((reg != 0) & (reg != 255))) == 0
-    edges = reg if binary else canny(reg, p.num("low", 25.0, 0.0, 1000.0), p.num("high", 70.0, 0.0, 1000.0), p.int("blur", 5, 0, 15))
-    return hough_lines(edges, p.int("threshold", 25, 1, 1000), min_length, p.num("max_gap", 4.0, 0.0, 100.0), (x, y))
+    edges = (
+        reg
+        if binary
+        else canny(
+            reg, p.num("low", 25.0, 0.0, 1000.0), p.num("high", 70.0, 0.0, 1000.0), p.int("blur", 5, 0, 15)
+        )
+    )
+    return hough_lines(
+        edges, p.int("threshold", 25, 1, 1000), min_length, p.num("max_gap", 4.0, 0.0, 100.0), (x, y)
+    )
 
 
 def _lines(inp: OpInput, p: Params) -> OpResult:
@@ -119,8 +147,10 @@ def _match(inp: OpInput, p: Params) -> OpResult:
     cover, who = support(predicted, segs, tol, angle)
     lengths = np.hypot(predicted[:, 2] - predicted[:, 0], predicted[:, 3] - predicted[:, 1])
     confidence = float((cover * lengths).sum() / lengths.sum()) if lengths.sum() > 0 else 0.0
-    matches = [{"predicted": i, "coverage": round(float(cover[i]), 3), "lines": np.round(segs[who[i]], 1).tolist()}
-               for i in range(len(predicted))]
+    matches = [
+        {"predicted": i, "coverage": round(float(cover[i]), 3), "lines": np.round(segs[who[i]], 1).tolist()}
+        for i in range(len(predicted))
+    ]
     return OpResult(data={"confidence": round(confidence, 3), "matches": matches, "detected": len(segs)})
 
 

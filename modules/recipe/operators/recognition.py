@@ -8,13 +8,13 @@ from __future__ import annotations
 import math
 from functools import lru_cache
 
+import numpy as np
+
 from maps.satd import MapError, SatdMap
 from modules.recipe.operators import OpInput, OpResult, Params
 from modules.recipe.operators.colour import HUE_BANDS
-import numpy as np
-
 from modules.recipe.tasks.camera import CameraModel
-from modules.recipe.tasks.furniture import occluders_of, model_edges, predict, recognize_furniture, rois
+from modules.recipe.tasks.furniture import model_edges, occluders_of, predict, recognize_furniture, rois
 from modules.recipe.tasks.letter import check_letter_colour, letters_on_desk
 
 
@@ -77,8 +77,14 @@ def _predict_edges(inp: OpInput, p: Params) -> OpResult:
     preds.sort(key=lambda pe: (pe.crease, -pe.length))
     regions = rois(preds, pose, sigma, pan, tilt, cam)
     lines = [np.round(pe.segment, 1).tolist() for pe in preds]
-    return OpResult(roi=regions[0] if regions else None,
-                    data={"lines": lines, "line": lines[0] if lines else None, "rois": [list(r) if r else None for r in regions]})
+    return OpResult(
+        roi=regions[0] if regions else None,
+        data={
+            "lines": lines,
+            "line": lines[0] if lines else None,
+            "rois": [list(r) if r else None for r in regions],
+        },
+    )
 
 
 def _desk_letters(inp: OpInput, p: Params) -> OpResult:
@@ -95,9 +101,15 @@ def _desk_letters(inp: OpInput, p: Params) -> OpResult:
         raise ValueError("desk_letters needs a colour image (grab with colour: true)")
     seen = letters_on_desk(inp.image, satd.furniture[desk], pose, sigma, pan, tilt).to_dict()
     if expected:
-        seen["verdict"] = "none" if not seen["colours"] else "expected" if expected in seen["colours"] else "other"
+        seen["verdict"] = (
+            "none" if not seen["colours"] else "expected" if expected in seen["colours"] else "other"
+        )
     return OpResult(data=seen)
 
 
-OPERATORS = {"find_furniture": _find_furniture, "letter_colour": _letter_colour, "predict_edges": _predict_edges,
-             "desk_letters": _desk_letters}
+OPERATORS = {
+    "find_furniture": _find_furniture,
+    "letter_colour": _letter_colour,
+    "predict_edges": _predict_edges,
+    "desk_letters": _desk_letters,
+}

@@ -34,8 +34,14 @@ def _bounding_roi(inp: OpInput, p: Params) -> OpResult:
         return OpResult(data={"roi": None, "pixels": 0})
     x0, y0 = inp.roi[0], inp.roi[1]
     h, w = inp.image.shape[:2]
-    roi = clip_rect(x0 + xs.min() - margin, y0 + ys.min() - margin, xs.max() - xs.min() + 1 + 2 * margin,
-                    ys.max() - ys.min() + 1 + 2 * margin, w, h)
+    roi = clip_rect(
+        x0 + xs.min() - margin,
+        y0 + ys.min() - margin,
+        xs.max() - xs.min() + 1 + 2 * margin,
+        ys.max() - ys.min() + 1 + 2 * margin,
+        w,
+        h,
+    )
     return OpResult(roi=roi, data={"roi": list(roi) if roi else None, "pixels": int(xs.size)})
 
 

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from modules.recipe import operators
-from modules.recipe.operators import NAME, OpInput, Operator, OpResult, Params, clip_rect, plain
+from modules.recipe.operators import NAME, Operator, OpInput, OpResult, Params, clip_rect, plain
 from modules.recipe.protocol import Control, FrameRef, Load, Modules, Process, Unload, parse_control
 from modules.recipe.scheduler import ControlScheduler
 from modules.recipe.store import SlotReader
@@ -46,7 +46,9 @@ class ProcessingServer(Module):
             raise ValueError(f"bad server name {server!r} (lower-case letters, digits, _)")
         self.name = name or f"recipe_{server}"
         if not self.params["store"]:
-            raise ValueError(f"{self.name}: no image store given (--set store=SEGMENT; the capture server passes it)")
+            raise ValueError(
+                f"{self.name}: no image store given (--set store=SEGMENT; the capture server passes it)"
+            )
         self.reader = SlotReader(str(self.params["store"]), int(self.params["slot_bytes"]))
         self._accepted = dict(self.params)
         self._parent = int(self.params["parent"])
@@ -70,9 +72,16 @@ class ProcessingServer(Module):
         self.reader.close()
 
     def info(self) -> dict[str, Any]:
-        return {"modules": sorted(self.modules), "queued": len(self.scheduler), "done": self.scheduler.done,
-                "failed": self.scheduler.failed, "busy_s": round(self.scheduler.busy_s, 3),
-                "mapped_bytes": self.mapped_bytes, "copied_bytes": self.copied_bytes, "results": self.results}
+        return {
+            "modules": sorted(self.modules),
+            "queued": len(self.scheduler),
+            "done": self.scheduler.done,
+            "failed": self.scheduler.failed,
+            "busy_s": round(self.scheduler.busy_s, 3),
+            "mapped_bytes": self.mapped_bytes,
+            "copied_bytes": self.copied_bytes,
+            "results": self.results,
+        }
 
     def _check_parent(self) -> None:
         if os.getppid() != self._parent:
@@ -98,8 +107,12 @@ class ProcessingServer(Module):
         raise ValueError(f"unknown control message {request!r:.40}")
 
     def _listing(self) -> dict[str, Any]:
-        return {"server": self.name, "pid": os.getpid(), "modules": sorted(self.modules),
-                "operators": sorted(op for ops in self.modules.values() for op in ops)}
+        return {
+            "server": self.name,
+            "pid": os.getpid(),
+            "modules": sorted(self.modules),
+            "operators": sorted(op for ops in self.modules.values() for op in ops),
+        }
 
     def _load(self, req: Load) -> dict[str, Any]:
         if req.module not in self.modules:
@@ -121,7 +134,10 @@ class ProcessingServer(Module):
         for ops in self.modules.values():
             if name in ops:
                 return ops[name]
-        raise ValueError(f"operator {name!r} is not loaded on {self.name} (loaded modules: {sorted(self.modules) or 'none'})")
+        raise ValueError(
+            f"operator {name!r} is not loaded on {self.name} (loaded modules: "
+            f"{sorted(self.modules) or 'none'})"
+        )
 
     def _map(self, ref: FrameRef) -> np.ndarray:
         frame = self.reader.frame(ref.slot, ref.height, ref.width, ref.channels)
@@ -154,7 +170,12 @@ class ProcessingServer(Module):
         ms = (time.perf_counter() - t0) * 1000
         if not isinstance(res, OpResult):
             raise ValueError(f"{req.operator} returned {type(res).__name__}, not an OpResult")
-        reply: dict[str, Any] = {"result": plain(res.data, req.operator), "ms": round(ms, 3), "image": None, "roi": None}
+        reply: dict[str, Any] = {
+            "result": plain(res.data, req.operator),
+            "ms": round(ms, 3),
+            "image": None,
+            "roi": None,
+        }
         if res.image is not None:
             reply["image"] = self._place(res.image, roi, canvas, result_image)
         if res.roi is not None:
@@ -166,17 +187,27 @@ class ProcessingServer(Module):
             reply["roi"] = list(roi)  # the result image's region is the one processed
         return reply
 
-    def _place(self, img: np.ndarray, roi: tuple[int, int, int, int], canvas: list[np.ndarray], result_image: Any) -> dict[str, int]:
+    def _place(
+        self, img: np.ndarray, roi: tuple[int, int, int, int], canvas: list[np.ndarray], result_image: Any
+    ) -> dict[str, int]:
         """Make sure the result image is in the output slot (copying it there if the operator did not)."""
         x, y, w, h = roi
-        if img.dtype != np.uint8 or img.shape[:2] != (h, w) or img.ndim not in (2, 3) or (img.ndim == 3 and img.shape[2] != 3):
-            raise ValueError(f"result image must be uint8 of the region's size {h}x{w} (x1 or x3), got {img.dtype} {img.shape}")
+        if (
+            img.dtype != np.uint8
+            or img.shape[:2] != (h, w)
+            or img.ndim not in (2, 3)
+            or (img.ndim == 3 and img.shape[2] != 3)
+        ):
+            raise ValueError(
+                "result image must be uint8 of the region's size "
+                f"{h}x{w} (x1 or x3), got {img.dtype} {img.shape}"
+            )
         channels = 1 if img.ndim == 2 else 3
         if not (canvas and np.shares_memory(img, canvas[0])):
             if canvas and canvas[0].ndim != img.ndim:
                 raise ValueError("result image has other channels than the canvas it asked for")
             full = canvas[0] if canvas else result_image(channels)
-            np.copyto(full[y:y + h, x:x + w], img)
+            np.copyto(full[y : y + h, x : x + w], img)
             self.copied_bytes += img.nbytes
         self.results += 1
         full = canvas[0]

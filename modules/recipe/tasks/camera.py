@@ -32,8 +32,9 @@ class CameraModel:
         """Focal length in pixels (square pixels: the same vertically)."""
         return (self.width / 2) / math.tan(self.fov / 2)
 
-    def project(self, pose: np.ndarray | tuple[float, float, float], pan: float, tilt: float,
-                points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def project(
+        self, pose: np.ndarray | tuple[float, float, float], pan: float, tilt: float, points: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Image coordinates (N, 2) of world points (N, 3) and whether each one projects.
 
         `pose` is the robot's (x, y, heading); pan and tilt are the head's angles (rad).
@@ -55,5 +56,9 @@ class CameraModel:
         return np.stack([u, v], axis=1), ok
 
     def inside(self, uv: np.ndarray, margin: float = 0.0) -> np.ndarray:
-        return ((uv[:, 0] >= -margin) & (uv[:, 0] <= self.width - 1 + margin)
-                & (uv[:, 1] >= -margin) & (uv[:, 1] <= self.height - 1 + margin))
+        return (
+            (uv[:, 0] >= -margin)
+            & (uv[:, 0] <= self.width - 1 + margin)
+            & (uv[:, 1] >= -margin)
+            & (uv[:, 1] <= self.height - 1 + margin)
+        )

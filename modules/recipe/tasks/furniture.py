@@ -110,12 +110,18 @@ class Recognition:
 
     def to_dict(self) -> dict[str, Any]:
         return {
-            "furniture": self.furniture, "recognized": self.recognized, "confidence": round(self.confidence, 3),
-            "correction": [round(v, 4) for v in self.correction], "pose": [round(v, 4) for v in self.pose],
-            "sigma": [round(v, 4) for v in self.sigma], "edges_predicted": self.edges_predicted,
-            "edges_matched": self.edges_matched, "reason": self.reason,
+            "furniture": self.furniture,
+            "recognized": self.recognized,
+            "confidence": round(self.confidence, 3),
+            "correction": [round(v, 4) for v in self.correction],
+            "pose": [round(v, 4) for v in self.pose],
+            "sigma": [round(v, 4) for v in self.sigma],
+            "edges_predicted": self.edges_predicted,
+            "edges_matched": self.edges_matched,
+            "reason": self.reason,
             "predicted": [[round(v, 1) for v in s] for s in self.predicted],
-            "matched": [[round(v, 1) for v in s] for s in self.matched], "rois": [list(r) for r in self.rois],
+            "matched": [[round(v, 1) for v in s] for s in self.matched],
+            "rois": [list(r) for r in self.rois],
         }
 
 
@@ -126,20 +132,46 @@ def model_edges(f: Furniture) -> list[Edge3D]:
     for i, b in enumerate(f.boxes()):
         part = b.kind if b.kind != "leg" else f"leg {i}"
         side = {
-            "west": (np.array([-1.0, 0, 0]), -b.x0), "east": (np.array([1.0, 0, 0]), b.x1),
-            "south": (np.array([0, -1.0, 0]), -b.y0), "north": (np.array([0, 1.0, 0]), b.y1),
+            "west": (np.array([-1.0, 0, 0]), -b.x0),
+            "east": (np.array([1.0, 0, 0]), b.x1),
+            "south": (np.array([0, -1.0, 0]), -b.y0),
+            "north": (np.array([0, 1.0, 0]), b.y1),
         }
         top, bottom = (np.array([0, 0, 1.0]), b.z1), (np.array([0, 0, -1.0]), -b.z0)
-        corners = {"south-west": (b.x0, b.y0), "south-east": (b.x1, b.y0), "north-east": (b.x1, b.y1), "north-west": (b.x0, b.y1)}
+        corners = {
+            "south-west": (b.x0, b.y0),
+            "south-east": (b.x1, b.y0),
+            "north-east": (b.x1, b.y1),
+            "north-west": (b.x0, b.y1),
+        }
         for name, (px, py) in corners.items():
             ns, ew = name.split("-")
-            edges.append(Edge3D(f"{part} {name} vertical", "vertical", np.array([px, py, b.z0]), np.array([px, py, b.z1]),
-                                (side[ns], side[ew])))
-        runs = {"south": ((b.x0, b.y0), (b.x1, b.y0)), "east": ((b.x1, b.y0), (b.x1, b.y1)),
-                "north": ((b.x1, b.y1), (b.x0, b.y1)), "west": ((b.x0, b.y1), (b.x0, b.y0))}
+            edges.append(
+                Edge3D(
+                    f"{part} {name} vertical",
+                    "vertical",
+                    np.array([px, py, b.z0]),
+                    np.array([px, py, b.z1]),
+                    (side[ns], side[ew]),
+                )
+            )
+        runs = {
+            "south": ((b.x0, b.y0), (b.x1, b.y0)),
+            "east": ((b.x1, b.y0), (b.x1, b.y1)),
+            "north": ((b.x1, b.y1), (b.x0, b.y1)),
+            "west": ((b.x0, b.y1), (b.x0, b.y0)),
+        }
         for name, ((ax, ay), (bx, by)) in runs.items():
             for level, z, face in (("top", b.z1, top), ("bottom", b.z0, bottom)):
-                edges.append(Edge3D(f"{part} {name} {level}", level, np.array([ax, ay, z]), np.array([bx, by, z]), (side[name], face)))
+                edges.append(
+                    Edge3D(
+                        f"{part} {name} {level}",
+                        level,
+                        np.array([ax, ay, z]),
+                        np.array([bx, by, z]),
+                        (side[name], face),
+                    )
+                )
     return edges
 
 
@@ -173,8 +205,15 @@ class Occluders:
         return hit.any(axis=1)
 
 
-def predict(edges: list[Edge3D], pose: Pose, pan: float, tilt: float, cam: CameraModel,
-            occluders: Occluders | None = None, min_length: float = 20.0) -> list[Predicted]:
+def predict(
+    edges: list[Edge3D],
+    pose: Pose,
+    pan: float,
+    tilt: float,
+    cam: CameraModel,
+    occluders: Occluders | None = None,
+    min_length: float = 20.0,
+) -> list[Predicted]:
     """The edges visible from `pose`, each cut to its longest visible run inside the image."""
     eye = np.array([pose[0], pose[1], cam.mount])
     out = []
@@ -211,7 +250,9 @@ def _longest_run(mask: np.ndarray) -> tuple[int, int] | None:
     return best
 
 
-def project_segments(preds: list[Predicted], pose: np.ndarray, pan: float, tilt: float, cam: CameraModel) -> np.ndarray:
+def project_segments(
+    preds: list[Predicted], pose: np.ndarray, pan: float, tilt: float, cam: CameraModel
+) -> np.ndarray:
     """(N, 4) image segments of the predicted edges' visible parts seen from another pose."""
     if not preds:
         return np.zeros((0, 4))
@@ -221,8 +262,16 @@ def project_segments(preds: list[Predicted], pose: np.ndarray, pan: float, tilt:
     return np.concatenate([uv[:n], uv[n:]], axis=1)
 
 
-def rois(preds: list[Predicted], pose: Pose, sigma: Pose, pan: float, tilt: float, cam: CameraModel,
-         k: float = 2.5, margin: float = 6.0) -> list[Rect | None]:
+def rois(
+    preds: list[Predicted],
+    pose: Pose,
+    sigma: Pose,
+    pan: float,
+    tilt: float,
+    cam: CameraModel,
+    k: float = 2.5,
+    margin: float = 6.0,
+) -> list[Rect | None]:
     """Per predicted edge: the image region its projection may fall in for poses k σ off."""
     out: list[Rect | None] = []
     p0 = np.asarray(pose, dtype=float)
@@ -242,8 +291,16 @@ def rois(preds: list[Predicted], pose: Pose, sigma: Pose, pan: float, tilt: floa
 
 
 # ------------------------------------------------------------------ pose fit
-def _residuals(pose: np.ndarray, a: np.ndarray, b: np.ndarray, s1: np.ndarray, s2: np.ndarray,
-               pan: float, tilt: float, cam: CameraModel) -> np.ndarray:
+def _residuals(
+    pose: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    s1: np.ndarray,
+    s2: np.ndarray,
+    pan: float,
+    tilt: float,
+    cam: CameraModel,
+) -> np.ndarray:
     """Signed distances of detected segment ends from their predicted lines (pixels)."""
     n = len(a)
     uv, _ = cam.project(pose, pan, tilt, np.concatenate([a, b]))
@@ -253,8 +310,16 @@ def _residuals(pose: np.ndarray, a: np.ndarray, b: np.ndarray, s1: np.ndarray, s
     return np.concatenate([((s1 - ua) * nrm).sum(axis=1), ((s2 - ua) * nrm).sum(axis=1)])
 
 
-def fit_pose(start: np.ndarray, prior: np.ndarray, sigma: np.ndarray, matches: list[tuple[Predicted, np.ndarray]],
-             pan: float, tilt: float, cam: CameraModel, iterations: int = 4) -> tuple[np.ndarray, np.ndarray]:
+def fit_pose(
+    start: np.ndarray,
+    prior: np.ndarray,
+    sigma: np.ndarray,
+    matches: list[tuple[Predicted, np.ndarray]],
+    pan: float,
+    tilt: float,
+    cam: CameraModel,
+    iterations: int = 4,
+) -> tuple[np.ndarray, np.ndarray]:
     """MAP pose: predicted edges onto their matched segments, with the estimate as Gaussian prior.
 
     Returns the pose and its covariance (3 x 3).
@@ -287,7 +352,9 @@ def fit_pose(start: np.ndarray, prior: np.ndarray, sigma: np.ndarray, matches: l
 
 
 # ------------------------------------------------------------------ recognition
-def detect_in_rois(grey: np.ndarray, regions: list[Rect | None], prm: RecognitionParams) -> tuple[np.ndarray, list[np.ndarray]]:
+def detect_in_rois(
+    grey: np.ndarray, regions: list[Rect | None], prm: RecognitionParams
+) -> tuple[np.ndarray, list[np.ndarray]]:
     """Segments found in each region (Canny over the regions' hull, Hough per region)."""
     live = [r for r in regions if r is not None]
     if not live:
@@ -301,14 +368,26 @@ def detect_in_rois(grey: np.ndarray, regions: list[Rect | None], prm: Recognitio
             per.append(np.zeros((0, 4)))
             continue
         x, y, w, h = r
-        sub = edges[y - hy0:y - hy0 + h, x - hx0:x - hx0 + w]
+        sub = edges[y - hy0 : y - hy0 + h, x - hx0 : x - hx0 + w]
         per.append(hough_lines(sub, prm.hough_threshold, prm.min_line_length, prm.max_line_gap, (x, y)))
-    allsegs = np.unique(np.round(np.concatenate(per), 1), axis=0) if any(len(s) for s in per) else np.zeros((0, 4))
+    allsegs = (
+        np.unique(np.round(np.concatenate(per), 1), axis=0) if any(len(s) for s in per) else np.zeros((0, 4))
+    )
     return allsegs, per
 
 
-def _refine(start: np.ndarray, prior: np.ndarray, sigma: np.ndarray, preds: list[Predicted], detected: np.ndarray,
-            windows: tuple[float, ...], max_angle: float, pan: float, tilt: float, cam: CameraModel) -> tuple[np.ndarray, np.ndarray]:
+def _refine(
+    start: np.ndarray,
+    prior: np.ndarray,
+    sigma: np.ndarray,
+    preds: list[Predicted],
+    detected: np.ndarray,
+    windows: tuple[float, ...],
+    max_angle: float,
+    pan: float,
+    tilt: float,
+    cam: CameraModel,
+) -> tuple[np.ndarray, np.ndarray]:
     """Match within shrinking windows and fit the pose to the matches, window after window."""
     p, cov = start, np.diag(sigma**2)
     lengths = np.array([pe.length for pe in preds])
@@ -321,7 +400,9 @@ def _refine(start: np.ndarray, prior: np.ndarray, sigma: np.ndarray, preds: list
     return p, cov
 
 
-def _score(segs: np.ndarray, lengths: np.ndarray, detected: np.ndarray, tol: float, angle: float) -> tuple[float, np.ndarray, list[list[int]]]:
+def _score(
+    segs: np.ndarray, lengths: np.ndarray, detected: np.ndarray, tol: float, angle: float
+) -> tuple[float, np.ndarray, list[list[int]]]:
     cover, who = support(segs, detected, tol, angle)
     return float((np.minimum(cover, 1.0) * lengths).sum() / max(lengths.sum(), 1e-9)), cover, who
 
@@ -332,8 +413,16 @@ def _angle_ok(pred: np.ndarray, seg: np.ndarray, max_angle: float) -> bool:
     return abs(float(t @ d)) / max(float(np.hypot(*t) * np.hypot(*d)), 1e-9) >= math.cos(max_angle)
 
 
-def recognize_furniture(image: np.ndarray, satd: SatdMap, name: str, pose: Pose, sigma: Pose,
-                        pan: float = 0.0, tilt: float = 0.0, prm: RecognitionParams | None = None) -> Recognition:
+def recognize_furniture(
+    image: np.ndarray,
+    satd: SatdMap,
+    name: str,
+    pose: Pose,
+    sigma: Pose,
+    pan: float = 0.0,
+    tilt: float = 0.0,
+    prm: RecognitionParams | None = None,
+) -> Recognition:
     """Is furniture `name` where the pose estimate says it should be seen, and how is the pose off?
 
     `image` is the camera frame (BGR or grey) grabbed at the estimated `pose` (x, y, θ of the
@@ -372,12 +461,12 @@ def recognize_furniture(image: np.ndarray, satd: SatdMap, name: str, pose: Pose,
     # hypotheses: the estimate, and each candidate match alone (with the prior)
     hyps = [p0]
     cand_angle = math.radians(prm.candidate_angle_deg)
-    leading = np.argsort(-lengths)[:prm.hypothesis_edges]  # the longest outline edges say the most
+    leading = np.argsort(-lengths)[: prm.hypothesis_edges]  # the longest outline edges say the most
     for i in leading:
         pe, segs = preds[i], per_roi[i]
         ok = [s for s in segs if _angle_ok(pe.segment, s, cand_angle)]
         ok.sort(key=lambda s: -float(np.hypot(s[2] - s[0], s[3] - s[1])))
-        for s in ok[:prm.candidates_per_edge]:
+        for s in ok[: prm.candidates_per_edge]:
             hyps.append(fit_pose(p0, p0, sig, [(pe, s)], pan, tilt, cam, iterations=3)[0])
     best, best_score, cov = p0, -1.0, np.diag(sig**2)
     seen: set[tuple[int, ...]] = set()
@@ -389,7 +478,9 @@ def recognize_furniture(image: np.ndarray, satd: SatdMap, name: str, pose: Pose,
         p, c = _refine(h, p0, sig, preds, detected, prm.refine_distances, max_angle, pan, tilt, cam)
         if not _plausible(p, p0, sig, prm.max_mahalanobis):
             continue
-        score = _score(project_segments(preds, p, pan, tilt, cam), lengths, detected, prm.match_distance, max_angle)[0]
+        score = _score(
+            project_segments(preds, p, pan, tilt, cam), lengths, detected, prm.match_distance, max_angle
+        )[0]
         if score > best_score:
             best, best_score, cov = p, score, c
     p = best
@@ -400,16 +491,32 @@ def recognize_furniture(image: np.ndarray, satd: SatdMap, name: str, pose: Pose,
     plausible = _plausible(p, p0, sig, prm.max_mahalanobis)
     matched = int((cover >= 0.5).sum())
     recognized = plausible and conf >= prm.min_confidence and matched >= 2
-    reason = "" if recognized else (
-        "the correction is implausibly large for the pose uncertainty" if not plausible else
-        f"only {matched} of {len(final)} predicted edges found" if matched < 2 else
-        f"confidence {conf:.2f} below {prm.min_confidence}")
+    reason = (
+        ""
+        if recognized
+        else (
+            "the correction is implausibly large for the pose uncertainty"
+            if not plausible
+            else f"only {matched} of {len(final)} predicted edges found"
+            if matched < 2
+            else f"confidence {conf:.2f} below {prm.min_confidence}"
+        )
+    )
     corr = p - p0
     corr[2] = math.remainder(corr[2], 2 * math.pi)
     return Recognition(
-        name, recognized, conf if plausible else 0.0, tuple(float(v) for v in corr), tuple(float(v) for v in p),
-        tuple(float(v) for v in np.sqrt(np.clip(np.diag(cov), 0, None))), len(final), matched, reason,
-        predicted=failed.predicted, matched=[detected[j].tolist() for js in who for j in js], rois=failed.rois,
+        name,
+        recognized,
+        conf if plausible else 0.0,
+        tuple(float(v) for v in corr),
+        tuple(float(v) for v in p),
+        tuple(float(v) for v in np.sqrt(np.clip(np.diag(cov), 0, None))),
+        len(final),
+        matched,
+        reason,
+        predicted=failed.predicted,
+        matched=[detected[j].tolist() for js in who for j in js],
+        rois=failed.rois,
     )
 
 
@@ -425,4 +532,3 @@ def _weighted_lengths(preds: list[Predicted], prm: RecognitionParams) -> np.ndar
 def _plausible(p: np.ndarray, p0: np.ndarray, sigma: np.ndarray, bound: float) -> bool:
     d = (p - p0) / sigma
     return float(np.sqrt(d @ d)) <= bound
-

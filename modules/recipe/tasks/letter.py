@@ -34,17 +34,33 @@ class LetterColour:
     expected_pixels: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
-        return {"colour": self.colour, "confidence": round(self.confidence, 3), "roi": list(self.roi) if self.roi else None,
-                "bbox": self.bbox, "pixels": self.pixels, "expected_pixels": round(self.expected_pixels, 1)}
+        return {
+            "colour": self.colour,
+            "confidence": round(self.confidence, 3),
+            "roi": list(self.roi) if self.roi else None,
+            "bbox": self.bbox,
+            "pixels": self.pixels,
+            "expected_pixels": round(self.expected_pixels, 1),
+        }
 
 
-def letter_region(position: tuple[float, float, float], pose: tuple[float, float, float], sigma: tuple[float, float, float],
-                  pan: float, tilt: float, cam: CameraModel, size: tuple[float, float, float] = LETTER_SIZE,
-                  k: float = 2.0, margin: float = 4.0) -> tuple[Rect | None, np.ndarray, float]:
+def letter_region(
+    position: tuple[float, float, float],
+    pose: tuple[float, float, float],
+    sigma: tuple[float, float, float],
+    pan: float,
+    tilt: float,
+    cam: CameraModel,
+    size: tuple[float, float, float] = LETTER_SIZE,
+    k: float = 2.0,
+    margin: float = 4.0,
+) -> tuple[Rect | None, np.ndarray, float]:
     """The region to look in, the predicted image centre of the letter and its expected area (pixels)."""
     x, y, z = position
     sx, sy, sz = size
-    top = np.array([[x + ex * sx / 2, y + ey * sy / 2, z + sz] for ex, ey in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+    top = np.array(
+        [[x + ex * sx / 2, y + ey * sy / 2, z + sz] for ex, ey in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    )
     pts = np.vstack([top, [[x, y, z + sz]]])
     p0 = np.asarray(pose, dtype=float)
     uv0, ok = cam.project(p0, pan, tilt, pts)
@@ -62,9 +78,16 @@ def letter_region(position: tuple[float, float, float], pose: tuple[float, float
     return clip_rect(lo[0], lo[1], hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, cam.width, cam.height), uv0[-1], area
 
 
-def check_letter_colour(image: np.ndarray, position: tuple[float, float, float], pose: tuple[float, float, float],
-                        sigma: tuple[float, float, float] = (0.1, 0.1, 0.05), pan: float = 0.0, tilt: float = 0.0,
-                        colours: tuple[str, ...] = tuple(HUE_BANDS), size: tuple[float, float, float] = LETTER_SIZE) -> LetterColour:
+def check_letter_colour(
+    image: np.ndarray,
+    position: tuple[float, float, float],
+    pose: tuple[float, float, float],
+    sigma: tuple[float, float, float] = (0.1, 0.1, 0.05),
+    pan: float = 0.0,
+    tilt: float = 0.0,
+    colours: tuple[str, ...] = tuple(HUE_BANDS),
+    size: tuple[float, float, float] = LETTER_SIZE,
+) -> LetterColour:
     """The colour of the letter expected at `position` (x, y, z of the surface it lies on)."""
     if image.ndim != 3 or image.shape[2] != 3:
         raise ValueError("the letter colour check needs a colour (BGR) image")
@@ -76,7 +99,7 @@ def check_letter_colour(image: np.ndarray, position: tuple[float, float, float],
     if roi is None:
         return LetterColour(None, 0.0, None, expected_pixels=expected)
     x, y, w, h = roi
-    region = image[y:y + h, x:x + w]
+    region = image[y : y + h, x : x + w]
     masks = {c: colour_mask(region, c) for c in colours}
     pixels = {c: int(np.count_nonzero(m)) for c, m in masks.items()}
     best: tuple[float, str, dict] | None = None
@@ -110,12 +133,24 @@ class DeskLetters:
         return sorted({lt["colour"] for lt in self.letters})
 
     def to_dict(self) -> dict[str, Any]:
-        return {"desk": self.desk, "letters": self.letters, "colours": self.colours,
-                "roi": list(self.roi) if self.roi else None, "expected_pixels": round(self.expected_pixels, 1)}
+        return {
+            "desk": self.desk,
+            "letters": self.letters,
+            "colours": self.colours,
+            "roi": list(self.roi) if self.roi else None,
+            "expected_pixels": round(self.expected_pixels, 1),
+        }
 
 
-def letters_on_desk(image: np.ndarray, desk: Any, pose: tuple[float, float, float], sigma: tuple[float, float, float],
-                    pan: float = 0.0, tilt: float = 0.0, k: float = 2.0) -> DeskLetters:
+def letters_on_desk(
+    image: np.ndarray,
+    desk: Any,
+    pose: tuple[float, float, float],
+    sigma: tuple[float, float, float],
+    pan: float = 0.0,
+    tilt: float = 0.0,
+    k: float = 2.0,
+) -> DeskLetters:
     """Letters of the four colours on the top of `desk` (a `maps.satd.Furniture`).
 
     The desk top's outline is projected from the estimated pose and widened by the pose
@@ -145,7 +180,7 @@ def letters_on_desk(image: np.ndarray, desk: Any, pose: tuple[float, float, floa
     if roi is None:
         return DeskLetters(desk.name, [], None, expected)
     rx, ry, rw, rh = roi
-    region = image[ry:ry + rh, rx:rx + rw]
+    region = image[ry : ry + rh, rx : rx + rw]
     surface = np.zeros((rh, rw), np.uint8)
     cv2.fillConvexPoly(surface, np.round(uv0 - (rx, ry)).astype(np.int32), 255)
     surface = cv2.dilate(surface, np.ones((2 * grow + 1, 2 * grow + 1), np.uint8))
@@ -156,7 +191,13 @@ def letters_on_desk(image: np.ndarray, desk: Any, pose: tuple[float, float, floa
             bx, by, bw, bh = blob["bbox"]
             window = (slice(by - ry, by - ry + bh), slice(bx - rx, bx - rx + bw))
             inside = sum(int(np.count_nonzero(mm[window])) for mm in masks.values())
-            letters.append({"colour": c, "bbox": blob["bbox"], "area": blob["area"],
-                            "purity": round(int(np.count_nonzero(m[window])) / max(inside, 1), 3)})
+            letters.append(
+                {
+                    "colour": c,
+                    "bbox": blob["bbox"],
+                    "area": blob["area"],
+                    "purity": round(int(np.count_nonzero(m[window])) / max(inside, 1), 3),
+                }
+            )
     letters.sort(key=lambda lt: -lt["area"])
     return DeskLetters(desk.name, letters, roi, expected)

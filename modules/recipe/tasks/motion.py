@@ -12,8 +12,9 @@ over the bus (grab, then the `motion` operator on a processing server).
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 
@@ -44,12 +45,22 @@ class MotionWatcher:
         events = []
         for r in regions:
             self._seq += 1
-            events.append({"id": f"{self.name}/{self._seq}", "class": MOTION_EVENT, "bbox": r["bbox"],
-                           "area": r["area"], "t": t, "image": image})
+            events.append(
+                {
+                    "id": f"{self.name}/{self._seq}",
+                    "class": MOTION_EVENT,
+                    "bbox": r["bbox"],
+                    "area": r["area"],
+                    "t": t,
+                    "image": image,
+                }
+            )
         return events
 
 
-def watch_for_motion(frames: Iterable[tuple[float, np.ndarray]], params: MotionParams | None = None) -> list[dict[str, Any]]:
+def watch_for_motion(
+    frames: Iterable[tuple[float, np.ndarray]], params: MotionParams | None = None
+) -> list[dict[str, Any]]:
     """All motion events over a sequence of (t, frame) grabs."""
     watcher = MotionWatcher(params or MotionParams())
     events: list[dict[str, Any]] = []

@@ -1,4 +1,5 @@
-"""The operator console's panes at 80×24: every module, every fluent, the robot, the items, the running tasks."""
+"""The operator console's panes at 80×24: every module, every fluent, the robot, the items, the
+running tasks."""
 
 import re
 import time
@@ -42,13 +43,26 @@ def test_every_pane_fits_80_by_24():
     st.battery = 0.991
     for name in [f for col in FLUENTS for f in col]:
         st.stamps[name].extend(time.monotonic() - i / 20 for i in range(20, 0, -1))  # updated at 20 Hz
-    st.requests = [{"id": "r1", "item": "red-letter", "to": "michael-desk", "at": "meeting-table", "status": "pending", "picked_up_at": None}]
+    st.requests = [
+        {
+            "id": "r1",
+            "item": "red-letter",
+            "to": "michael-desk",
+            "at": "meeting-table",
+            "status": "pending",
+            "picked_up_at": None,
+        }
+    ]
     lines = screen(st)
     text = "\n".join(lines)
     assert len(lines) == 24 and all(len(line) <= 80 for line in lines)
     assert all(name[:12] in text for name in st.modules)  # every module, none cut off
-    assert all(re.search(re.escape(f) + r" \S+ \d+Hz", text) for col in FLUENTS for f in col), text  # none wrapped
+    assert all(re.search(re.escape(f) + r" \S+ \d+Hz", text) for col in FLUENTS for f in col), (
+        text
+    )  # none wrapped
     assert "↻ 3" in text and "● 2" in text  # states and restart counts
     assert "▶ (CHECK-DOORS)" in text and "r1 red-letter → michael-desk pending" in text
     map_rows = "".join(line[:42] for line in lines[1:12])
-    assert "↑" in map_rows and "*" in map_rows and "o" in map_rows  # robot heading north, the letter to fetch, open doors
+    assert (
+        "↑" in map_rows and "*" in map_rows and "o" in map_rows
+    )  # robot heading north, the letter to fetch, open doors

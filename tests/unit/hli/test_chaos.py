@@ -14,7 +14,9 @@ def drive(chaos: Chaos, until: float, step: float = 0.5) -> list[tuple[float, st
         pending = chaos.pending
         if pending is not None and t >= pending.t + 0.5:
             chaos.back(wall=t, hli_latency=0.4)
-        decision = chaos.due(t, set(MODULES) if chaos.pending is None else set(MODULES) - {chaos.pending.module})
+        decision = chaos.due(
+            t, set(MODULES) if chaos.pending is None else set(MODULES) - {chaos.pending.module}
+        )
         if decision:
             chaos.killed(t, *decision, pid=1000 + len(out), wall=t)
             out.append((t, *decision))
@@ -26,13 +28,15 @@ def test_the_rate_is_kills_per_sim_minute():
     kills = drive(Chaos(MODULES, rate=3, seed=1), until=1800)
     assert 80 <= len(kills) <= 95  # one about every 20 sim s over 30 sim min
     gaps = [b[0] - a[0] for a, b in zip(kills, kills[1:])]
-    assert min(gaps) >= 10 - 0.5 and max(gaps) <= 30 + 0.5 and len(set(gaps)) > 5  # random, within 0.5-1.5 x 20 s
+    assert (
+        min(gaps) >= 10 - 0.5 and max(gaps) <= 30 + 0.5 and len(set(gaps)) > 5
+    )  # random, within 0.5-1.5 x 20 s
 
 
 def test_every_module_has_its_turn_before_one_is_hit_again():
     kills = drive(Chaos(MODULES, rate=6, seed=2), until=600)
     for i in range(0, len(kills) - len(MODULES), len(MODULES)):
-        assert sorted(k[1] for k in kills[i:i + len(MODULES)]) == sorted(MODULES)
+        assert sorted(k[1] for k in kills[i : i + len(MODULES)]) == sorted(MODULES)
 
 
 def test_one_fault_at_a_time():
@@ -46,7 +50,10 @@ def test_one_fault_at_a_time():
 
 
 def test_mixed_signals_but_the_hli_is_never_stopped_and_the_same_seed_repeats():
-    a, b = drive(Chaos(MODULES, rate=6, sig="mixed", seed=4), 900), drive(Chaos(MODULES, rate=6, sig="mixed", seed=4), 900)
+    a, b = (
+        drive(Chaos(MODULES, rate=6, sig="mixed", seed=4), 900),
+        drive(Chaos(MODULES, rate=6, sig="mixed", seed=4), 900),
+    )
     assert a == b
     assert {s for _t, _m, s in a} == {"KILL", "STOP"}
     assert all(s == "KILL" for _t, m, s in a if m == "hli")
@@ -65,8 +72,16 @@ def test_the_summary_reports_how_long_victims_took():
     assert s["back_after"] == {"median": 0.5, "max": 0.5} and s["hli_restart_latency"]["max"] == 0.4
 
 
-@pytest.mark.parametrize("kwargs, error", [({"modules": ["world"]}, "never killed"), ({"modules": ["router", "colli"]}, "never"),
-                                           ({"rate": 0}, "positive"), ({"sig": "HUP"}, "signal"), ({"modules": []}, "no module")])
+@pytest.mark.parametrize(
+    "kwargs, error",
+    [
+        ({"modules": ["world"]}, "never killed"),
+        ({"modules": ["router", "colli"]}, "never"),
+        ({"rate": 0}, "positive"),
+        ({"sig": "HUP"}, "signal"),
+        ({"modules": []}, "no module"),
+    ],
+)
 def test_bad_arguments_are_a_clear_error(kwargs, error):
     args = {"modules": MODULES, "rate": 3.0, **kwargs}
     with pytest.raises(ValueError, match=error):

@@ -68,7 +68,9 @@ def test_a_slow_start_is_checked_not_killed_and_an_exit_while_starting_is_restar
     up(w, "colli", 0.0)
     w.on_alive("colli", False, 1.0)
     assert w.tick(1.0) == [("restart", "colli")]
-    assert w.tick(1.0 + START_CHECK + 0.1) == [("check", "colli")]  # no token yet: is the process still running?
+    assert w.tick(1.0 + START_CHECK + 0.1) == [
+        ("check", "colli")
+    ]  # no token yet: is the process still running?
     assert w.tick(1.0 + START_CHECK + 0.2) == []  # asked once per START_CHECK
     assert w.health["colli"].state == "restarting" and w.health["colli"].restarts == 1
     w.on_alive("colli", True, 9.0)  # a loaded machine: it came after 8 s, and was left alone

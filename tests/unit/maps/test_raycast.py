@@ -16,9 +16,16 @@ SCENE = Segments.from_boxes([b for b in SATD.boxes() if b.seen_at(LASER_HEIGHT)]
 
 
 @settings(max_examples=200, deadline=None)
-@given(x=st.floats(1.0, 40.0), y=st.floats(1.0, 20.0), centre=st.floats(-math.pi, math.pi),
-       lo=st.floats(-3.0, 0.0), width=st.floats(0.0, 3.0))
-def test_a_wedge_keeps_every_segment_a_ray_inside_it_can_hit(x: float, y: float, centre: float, lo: float, width: float) -> None:
+@given(
+    x=st.floats(1.0, 40.0),
+    y=st.floats(1.0, 20.0),
+    centre=st.floats(-math.pi, math.pi),
+    lo=st.floats(-3.0, 0.0),
+    width=st.floats(0.0, 3.0),
+)
+def test_a_wedge_keeps_every_segment_a_ray_inside_it_can_hit(
+    x: float, y: float, centre: float, lo: float, width: float
+) -> None:
     hi = min(lo + width, 3.0)
     rays = centre + np.linspace(lo, hi, 64)
     full = cast((x, y), rays, SCENE, 8.0)

@@ -28,8 +28,9 @@ def segments(satd: SatdMap, doors: dict[str, float], extra: list[Box] | None = N
     return segs
 
 
-def scan(segs: Segments, pose: tuple[float, float, float], rng: np.random.Generator,
-         outliers: float = 0.02) -> tuple[np.ndarray, np.ndarray]:
+def scan(
+    segs: Segments, pose: tuple[float, float, float], rng: np.random.Generator, outliers: float = 0.02
+) -> tuple[np.ndarray, np.ndarray]:
     """A 360-beam scan (ranges, robot-frame angles) from the true `pose`."""
     x, y, th = pose
     angles = b21.laser_angles()
@@ -41,7 +42,9 @@ def scan(segs: Segments, pose: tuple[float, float, float], rng: np.random.Genera
     return np.clip(r, 0.0, b21.LASER_RANGE), angles
 
 
-def compose(pose: tuple[float, float, float], delta: tuple[float, float, float]) -> tuple[float, float, float]:
+def compose(
+    pose: tuple[float, float, float], delta: tuple[float, float, float]
+) -> tuple[float, float, float]:
     """pose ⊕ delta (delta in the frame of pose)."""
     x, y, th = pose
     dx, dy, dth = delta
@@ -93,10 +96,14 @@ def sonar_segments(satd: SatdMap, doors: dict[str, float], extra: list[Box] | No
 class Body:
     """The robot's disc against everything below its height (desk tops too) and the door leaves."""
 
-    def __init__(self, satd: SatdMap, doors: dict[str, float], extra: list[Box] | None = None, height: float = 1.2) -> None:
+    def __init__(
+        self, satd: SatdMap, doors: dict[str, float], extra: list[Box] | None = None, height: float = 1.2
+    ) -> None:
         boxes = [b for b in satd.boxes() if b.z0 < height] + list(extra or [])
         self.boxes = np.array([[b.x0, b.y0, b.x1, b.y1] for b in boxes])
-        self.leaves = np.array([(*satd.doors[n].hinge, *satd.doors[n].leaf_end(a)) for n, a in doors.items()]).reshape(-1, 4)
+        self.leaves = np.array(
+            [(*satd.doors[n].hinge, *satd.doors[n].leaf_end(a)) for n, a in doors.items()]
+        ).reshape(-1, 4)
 
     def clearance(self, x: float, y: float) -> float:
         """Distance from the robot's edge to the nearest surface (negative: collision)."""
@@ -118,12 +125,16 @@ def integrate(pose: tuple[float, float, float], v: float, w: float, dt: float) -
     if abs(w) < 1e-9:
         return (x + v * dt * math.cos(th), y + v * dt * math.sin(th), th)
     th2 = th + w * dt
-    return (x + v / w * (math.sin(th2) - math.sin(th)), y - v / w * (math.cos(th2) - math.cos(th)),
-            (th2 + math.pi) % (2 * math.pi) - math.pi)
+    return (
+        x + v / w * (math.sin(th2) - math.sin(th)),
+        y - v / w * (math.cos(th2) - math.cos(th)),
+        (th2 + math.pi) % (2 * math.pi) - math.pi,
+    )
 
 
-def execute_legs(mcl, pose: tuple[float, float, float], legs, segs: Segments, rng: np.random.Generator
-                 ) -> tuple[float, float, float]:
+def execute_legs(
+    mcl, pose: tuple[float, float, float], legs, segs: Segments, rng: np.random.Generator
+) -> tuple[float, float, float]:
     """Drive relative legs (turn, distance) in 10° / 10 cm steps, feeding odometry and scans to `mcl`."""
     for turn, dist in legs:
         n_turn = max(1, int(abs(turn) / math.radians(10.0)))

@@ -13,7 +13,11 @@ from modules.localization.mcl import Mcl
 from . import synth
 
 TRUE = (14.7, 10.635, 0.0)
-TURNED = (14.7, 10.635, math.pi)  # with all doors closed the hallway looks the same turned by 180 degrees here
+TURNED = (
+    14.7,
+    10.635,
+    math.pi,
+)  # with all doors closed the hallway looks the same turned by 180 degrees here
 
 
 def closed(satd: SatdMap) -> dict[str, float]:
@@ -34,13 +38,17 @@ def test_chosen_move_resolves_a_two_hypothesis_belief(satd: SatdMap) -> None:
     al.set_door_angles(doors)
     decision = al.next_move(from_clusters(e.hypotheses), e.ambiguity, e.accuracy)
     assert decision.reason == "move" and decision.move is not None
-    print(f"move {[(round(math.degrees(t)), d) for t, d in decision.move.legs]}: entropy {decision.entropy:.2f} -> "
-          f"expected {decision.move.expected_entropy:.3f} nats")
+    print(
+        f"move {[(round(math.degrees(t)), d) for t, d in decision.move.legs]}: "
+        f"entropy {decision.entropy:.2f} -> expected {decision.move.expected_entropy:.3f} nats"
+    )
     assert decision.move.expected_entropy < 0.2 * decision.entropy
     pose = synth.execute_legs(mcl, TRUE, decision.move.legs, segs, rng)
     e = mcl.estimate()
     assert e.ambiguity == 1
-    assert math.hypot(e.x - pose[0], e.y - pose[1]) < 0.1 and synth.angle_diff(e.theta, pose[2]) < math.radians(2.0)
+    assert math.hypot(e.x - pose[0], e.y - pose[1]) < 0.1 and synth.angle_diff(
+        e.theta, pose[2]
+    ) < math.radians(2.0)
     assert al.next_move(from_clusters(e.hypotheses), e.ambiguity, e.accuracy).reason == "localized"
 
 
@@ -55,7 +63,9 @@ def test_moves_are_safe_under_every_hypothesis(satd: SatdMap) -> None:
         for (x0, y0), (x1, y1) in zip(path[:-1], path[1:]):
             for s in np.linspace(0.0, 1.0, 30):
                 region = satd.region_at(x0 + s * (x1 - x0), y0 + s * (y1 - y0))
-                assert region is not None and region.kind != "doorway"  # doors are closed: stays in the hallway
+                assert (
+                    region is not None and region.kind != "doorway"
+                )  # doors are closed: stays in the hallway
 
 
 def test_stop_criterion_and_step_bound(satd: SatdMap) -> None:

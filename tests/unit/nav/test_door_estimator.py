@@ -13,8 +13,20 @@ from modules.door_estimator.templates import DoorEstimator
 from . import synth
 
 DOOR = "A-120"  # doorway x 10.1..11.1 in the south hallway wall, hinge at its west jamb
-HALLWAY_POSES = [(10.6, 9.2), (10.6, 11.0), (11.8, 10.0), (12.3, 10.9), (10.0, 9.6)]  # 1.1-3.3 m from the doorway
-POSE_ERRORS = [(0.05, 0.0, 2.0), (-0.05, 0.0, -2.0), (0.0, 0.05, 2.0), (0.0, -0.05, -2.0), (0.035, -0.035, -2.0)]
+HALLWAY_POSES = [
+    (10.6, 9.2),
+    (10.6, 11.0),
+    (11.8, 10.0),
+    (12.3, 10.9),
+    (10.0, 9.6),
+]  # 1.1-3.3 m from the doorway
+POSE_ERRORS = [
+    (0.05, 0.0, 2.0),
+    (-0.05, 0.0, -2.0),
+    (0.0, 0.05, 2.0),
+    (0.0, -0.05, -2.0),
+    (0.035, -0.035, -2.0),
+]
 
 
 def world(satd: SatdMap, angle_deg: float) -> dict[str, float]:
@@ -29,7 +41,9 @@ def looking_at(satd: SatdMap, x: float, y: float) -> tuple[float, float, float]:
 
 
 @pytest.mark.parametrize("angle_deg,state", [(0.0, "closed"), (35.0, "ajar"), (90.0, "open")])
-def test_doors_are_classified_and_measured_from_the_hallway(satd: SatdMap, angle_deg: float, state: str) -> None:
+def test_doors_are_classified_and_measured_from_the_hallway(
+    satd: SatdMap, angle_deg: float, state: str
+) -> None:
     rng = np.random.default_rng(int(angle_deg))
     segs = synth.segments(satd, world(satd, angle_deg))
     errors = []
@@ -41,11 +55,15 @@ def test_doors_are_classified_and_measured_from_the_hallway(satd: SatdMap, angle
             for k in range(3):
                 updates = {u.door: u for u in est.update(estimated, *synth.scan(segs, true, rng), t=0.5 * k)}
             u = updates[DOOR]
-            assert u.state == state, f"{(x, y)} with pose error {(dx, dy, dth)}: {u.state} ({math.degrees(u.angle):.0f} deg)"
+            assert u.state == state, (
+                f"{(x, y)} with pose error {(dx, dy, dth)}: {u.state} ({math.degrees(u.angle):.0f} deg)"
+            )
             assert u.confidence >= 0.8
             errors.append(abs(math.degrees(u.angle) - angle_deg))
-    print(f"{state} ({angle_deg:.0f} deg): angle error mean {np.mean(errors):.1f} deg, max {np.max(errors):.1f} deg "
-          f"over {len(errors)} pose/error combinations")
+    print(
+        f"{state} ({angle_deg:.0f} deg): angle error mean {np.mean(errors):.1f} deg, "
+        f"max {np.max(errors):.1f} deg over {len(errors)} pose/error combinations"
+    )
     assert max(errors) <= 10.0
 
 
@@ -56,7 +74,12 @@ def test_a_fully_open_leaf_hidden_behind_its_jamb_is_still_open(satd: SatdMap) -
     segs = synth.segments(satd, world(satd, 90.0))
     est = DoorEstimator(satd)
     for k in range(3):
-        updates = {u.door: u for u in est.update(looking_at(satd, 9.0, 10.0), *synth.scan(segs, looking_at(satd, 9.0, 10.0), rng), t=k)}
+        updates = {
+            u.door: u
+            for u in est.update(
+                looking_at(satd, 9.0, 10.0), *synth.scan(segs, looking_at(satd, 9.0, 10.0), rng), t=k
+            )
+        }
     assert updates[DOOR].state == "open"
     assert 65.0 <= math.degrees(updates[DOOR].angle) <= 90.0
 
@@ -103,7 +126,9 @@ def test_change_event_when_a_person_closes_the_door(satd: SatdMap) -> None:
 
 
 @pytest.mark.parametrize("before,after", [(0.0, 90.0), (90.0, 0.0)])
-def test_a_door_that_changed_is_seen_while_passing_at_hallway_speed(satd: SatdMap, before: float, after: float) -> None:
+def test_a_door_that_changed_is_seen_while_passing_at_hallway_speed(
+    satd: SatdMap, before: float, after: float
+) -> None:
     """Driving east along the middle of the hallway at 0.9 m/s with a look every 0.4 s (the node's
     `min_period` while moving), a door seen in one state 10 s ago is reported in its new
     state before the robot is level with it — what a courier deciding on a delivery needs."""

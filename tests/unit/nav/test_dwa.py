@@ -30,7 +30,8 @@ class Run:
 
 
 def drive(satd: SatdMap, planner: Planner, start, goal, doors, extra=(), t_max: float = 90.0, via=()) -> Run:
-    """Closed loop: synthetic laser + sonar -> DWA -> exact unicycle motion, modes set by region (Fig. 3.9)."""
+    """Closed loop: synthetic laser + sonar -> DWA -> exact unicycle motion, modes set by region
+    (Fig. 3.9)."""
     rng = np.random.default_rng(0)
     laser = synth.segments(satd, doors, list(extra))
     sonar = synth.sonar_segments(satd, doors, list(extra))
@@ -68,7 +69,9 @@ def assert_dynamics(run: Run) -> None:
     for t, v, w, mode in run.speeds:
         assert abs(v - prev_v) <= b21.MAX_ACCEL * DT + 1e-9, f"t={t:.1f}: linear acceleration"
         assert abs(w - prev_w) <= b21.MAX_TURN_ACCEL * DT + 1e-9, f"t={t:.1f}: angular acceleration"
-        assert 0.0 <= v <= max(MODES[mode].max_speed, prev_v - b21.MAX_ACCEL * DT) + 1e-9, f"t={t:.1f}: {v:.2f} m/s in {mode}"
+        assert 0.0 <= v <= max(MODES[mode].max_speed, prev_v - b21.MAX_ACCEL * DT) + 1e-9, (
+            f"t={t:.1f}: {v:.2f} m/s in {mode}"
+        )
         assert abs(w) <= b21.MAX_TURN_RATE + 1e-9
         prev_v, prev_w = v, w
 
@@ -83,7 +86,10 @@ def test_hallway_to_michaels_desk(satd: SatdMap, planner: Planner, open_doors) -
     run = drive(satd, planner, (18.0, 10.6, math.pi), goal, open_doors)
     dist = math.hypot(run.pose[0] - goal[0], run.pose[1] - goal[1])
     herr = math.degrees(synth.angle_diff(run.pose[2], goal[2]))
-    print(f"desk reached in {run.t:.1f} s: {dist * 100:.1f} cm, {herr:.1f} deg off; min clearance {run.min_clearance:.2f} m")
+    print(
+        f"desk reached in {run.t:.1f} s: {dist * 100:.1f} cm, "
+        f"{herr:.1f} deg off; min clearance {run.min_clearance:.2f} m"
+    )
     assert run.status.phase == "succeeded" and run.status.remaining == 0
     assert dist <= 0.15 and herr <= 10.0
     assert run.min_clearance > 0.0, "collision"
@@ -105,8 +111,12 @@ def test_drives_through_a_via_point(satd: SatdMap, planner: Planner, open_doors)
 
 
 def test_stops_in_front_of_an_unexpected_obstacle(satd: SatdMap, planner: Planner, open_doors) -> None:
-    wall = Box(15.0, 8.17, 15.3, 13.1, 0.0, 1.0, "wall", "cabinets across the hallway")  # not in the planner's map
-    run = drive(satd, planner, (18.0, 10.6, math.pi), satd.resolve_pose("michael-desk"), open_doors, extra=[wall])
+    wall = Box(
+        15.0, 8.17, 15.3, 13.1, 0.0, 1.0, "wall", "cabinets across the hallway"
+    )  # not in the planner's map
+    run = drive(
+        satd, planner, (18.0, 10.6, math.pi), satd.resolve_pose("michael-desk"), open_doors, extra=[wall]
+    )
     print(f"blocked after {run.t:.1f} s at x = {run.pose[0]:.2f}; min clearance {run.min_clearance:.2f} m")
     assert run.status.phase == "failed" and run.status.reason == "blocked"
     assert run.min_clearance > 0.05, "drove into the obstacle"
@@ -143,7 +153,9 @@ def test_window_respects_acceleration_and_mode(satd: SatdMap) -> None:
     assert vs.max() == pytest.approx(0.9 - b21.MAX_ACCEL * DT)
     assert ws.max() <= MODES["doorway"].max_turn + 1e-12
     vs, ws = dwa.window((0.2, 0.0), MODES["hallway"])
-    assert vs.min() == pytest.approx(0.2 - b21.MAX_ACCEL * DT) and vs.max() == pytest.approx(0.2 + b21.MAX_ACCEL * DT)
+    assert vs.min() == pytest.approx(0.2 - b21.MAX_ACCEL * DT) and vs.max() == pytest.approx(
+        0.2 + b21.MAX_ACCEL * DT
+    )
     assert ws.max() == pytest.approx(b21.MAX_TURN_ACCEL * DT)
 
 
@@ -158,7 +170,9 @@ def test_doorway_mode_ignores_sonar(satd: SatdMap, planner: Planner) -> None:
     assert v_door > 0.25 and v_office < v_door
 
 
-def test_a_robot_wedged_against_a_doorway_jamb_drives_away(satd: SatdMap, planner: Planner, open_doors) -> None:
+def test_a_robot_wedged_against_a_doorway_jamb_drives_away(
+    satd: SatdMap, planner: Planner, open_doors
+) -> None:
     """Where bench/nav.py left the robot after a bump at the library's doorway: touching its east
     jamb (x = 8.0). Every arc starts closer to the jamb than the robot's radius; arcs that do not
     get closer still must stay admissible, or the robot stands there, blocked, for every goto."""

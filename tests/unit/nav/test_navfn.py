@@ -1,4 +1,5 @@
-"""The value-iteration planner: exact against a Dijkstra oracle, paths through doorways, door beliefs, via-points."""
+"""The value-iteration planner: exact against a Dijkstra oracle, paths through doorways, door
+beliefs, via-points."""
 
 from __future__ import annotations
 
@@ -22,15 +23,17 @@ def oracle(cost: np.ndarray, resolution: float, sources: np.ndarray) -> np.ndarr
     idx = np.arange(ny * nx).reshape(ny, nx)
     rows, cols, weights = [], [], []
     for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
-        a = idx[0:ny - dr, max(0, -dc):nx - max(0, dc)].ravel()
-        b = idx[dr:ny, max(0, dc):nx - max(0, -dc) or None].ravel()
+        a = idx[0 : ny - dr, max(0, -dc) : nx - max(0, dc)].ravel()
+        b = idx[dr:ny, max(0, dc) : nx - max(0, -dc) or None].ravel()
         ok = free.ravel()[a] & free.ravel()[b]
         a, b = a[ok], b[ok]
         w = math.hypot(dr, dc) * resolution * 0.5 * (cost.ravel()[a] + cost.ravel()[b])
         rows += [a, b]
         cols += [b, a]
         weights += [w, w]
-    graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(ny * nx, ny * nx))
+    graph = coo_matrix(
+        (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(ny * nx, ny * nx)
+    )
     return dijkstra(graph.tocsr(), indices=sources, min_only=True).reshape(ny, nx)
 
 
@@ -92,7 +95,9 @@ def _path_cost(planner: Planner, path: np.ndarray) -> float:
     return total
 
 
-def test_path_from_a117_to_michaels_desk_avoids_walls_and_uses_the_a120_doorway(planner: Planner, satd: SatdMap) -> None:
+def test_path_from_a117_to_michaels_desk_avoids_walls_and_uses_the_a120_doorway(
+    planner: Planner, satd: SatdMap
+) -> None:
     start = satd.resolve_pose("A-117")
     goal = satd.resolve_pose("michael-desk")
     plan = planner.plan(goal[:2])
@@ -101,10 +106,16 @@ def test_path_from_a117_to_michaels_desk_avoids_walls_and_uses_the_a120_doorway(
     assert all(planner.grid.is_free(x, y) for x, y in path), "a path cell lies in the inflated obstacles"
     steps = np.hypot(*np.diff(path, axis=0).T)
     assert steps.max() <= planner.grid.resolution * math.sqrt(2) + 1e-9, "the path jumps"
-    assert any(satd.doors["A-120"].doorway.contains(x, y) for x, y in path), "the path misses the A-120 doorway"
-    assert any(satd.doors["A-117"].doorway.contains(x, y) for x, y in path), "the path misses the A-117 doorway"
+    assert any(satd.doors["A-120"].doorway.contains(x, y) for x, y in path), (
+        "the path misses the A-120 doorway"
+    )
+    assert any(satd.doors["A-117"].doorway.contains(x, y) for x, y in path), (
+        "the path misses the A-117 doorway"
+    )
     assert math.hypot(path[-1][0] - goal[0], path[-1][1] - goal[1]) <= planner.grid.resolution
-    assert _path_cost(planner, path) == pytest.approx(plan.cost(*start[:2]), rel=1e-9)  # greedy policy is optimal
+    assert _path_cost(planner, path) == pytest.approx(
+        plan.cost(*start[:2]), rel=1e-9
+    )  # greedy policy is optimal
 
 
 def test_path_keeps_to_the_middle_of_the_doorway(planner: Planner, satd: SatdMap) -> None:
@@ -114,7 +125,9 @@ def test_path_keeps_to_the_middle_of_the_doorway(planner: Planner, satd: SatdMap
     assert abs(np.mean(xs) - door.centre[0]) < 0.15
 
 
-def test_closed_door_makes_the_room_unreachable_and_reopening_restores_it(planner: Planner, satd: SatdMap) -> None:
+def test_closed_door_makes_the_room_unreachable_and_reopening_restores_it(
+    planner: Planner, satd: SatdMap
+) -> None:
     start = satd.resolve_pose("A-117")[:2]
     goal = satd.resolve_pose("michael-desk")[:2]
     planner.set_door_beliefs({"A-120": 0.0})
@@ -137,7 +150,11 @@ def test_via_points_are_passed_in_order(planner: Planner, satd: SatdMap) -> None
     path = plan.path(*start)
     assert len(plan.stages) == 3 and plan.cost(*start) > direct
     in_door = [i for i, (x, y) in enumerate(path) if via_door.contains(x, y)]
-    near_west = [i for i, (x, y) in enumerate(path) if math.hypot(x - west[0], y - west[1]) <= planner.params.waypoint_radius + 1e-9]
+    near_west = [
+        i
+        for i, (x, y) in enumerate(path)
+        if math.hypot(x - west[0], y - west[1]) <= planner.params.waypoint_radius + 1e-9
+    ]
     assert in_door and near_west and in_door[0] < near_west[0], "via-points not passed in order"
     assert all(planner.grid.is_free(x, y) for x, y in path)
     assert math.hypot(path[-1][0] - goal[0], path[-1][1] - goal[1]) <= planner.grid.resolution

@@ -20,7 +20,10 @@ from tests.unit.nl.helpers import OBJECTS
 
 KM = MapKnowledge.from_map_file()
 NOON = 12 * 3600
-REQUEST = "Could you please deliver the yellow book on the desk in room A-120 to the desk in the library before 12:30."
+REQUEST = (
+    "Could you please deliver the yellow book on the desk "
+    "in room A-120 to the desk in the library before 12:30."
+)
 
 
 class InProcessChannel:
@@ -32,8 +35,17 @@ class InProcessChannel:
         self.acked: list[str] = []
 
     def interpret(self, mail, date, context, done):
-        m = Mail(mail["sender"], mail.get("subject", ""), mail["body"], date, mail.get("message_id", ""), mail.get("in_reply_to", ""))
-        result = self.nl.interpret(m, [Term.read(t) for t in context] if context is not None else None).to_dict()
+        m = Mail(
+            mail["sender"],
+            mail.get("subject", ""),
+            mail["body"],
+            date,
+            mail.get("message_id", ""),
+            mail.get("in_reply_to", ""),
+        )
+        result = self.nl.interpret(
+            m, [Term.read(t) for t in context] if context is not None else None
+        ).to_dict()
         self.ip.post(done, result, None)
 
     def say(self, to, subject, in_reply_to="", *, term=None, text="", examples=False, done=None):
@@ -42,7 +54,9 @@ class InProcessChannel:
             words.append(say(Term.read(term), "rhino", to.split("@")[0]))
         body = " ".join(words) + ("\n" + "\n".join(self.nl.examples()) if examples else "")
         message_id = f"<out{len(self.sent)}@a-wing.local>"
-        self.sent.append({"t": self.ip.now, "to": to, "subject": subject, "body": body, "message_id": message_id})
+        self.sent.append(
+            {"t": self.ip.now, "to": to, "subject": subject, "body": body, "message_id": message_id}
+        )
         if done is not None:
             self.ip.post(done, message_id)
 
@@ -69,9 +83,17 @@ def system(channel_type: type = InProcessChannel):
     ip = Interpreter(VirtualClock(), seed=0)
     events: list[dict] = []
     journal: list[dict] = []
-    courier = Courier(ip, KM, lambda kind, **data: events.append({"t": ip.now, "kind": kind, **data}), journal=journal.append)
-    world = ProjectedWorld(doors={r: "open" for r in KM.doors}, items={"yellow-book": "michael-desk", "red-letter": "meeting-table"},
-                           colours={"red-letter": "red"})
+    courier = Courier(
+        ip,
+        KM,
+        lambda kind, **data: events.append({"t": ip.now, "kind": kind, **data}),
+        journal=journal.append,
+    )
+    world = ProjectedWorld(
+        doors={r: "open" for r in KM.doors},
+        items={"yellow-book": "michael-desk", "red-letter": "meeting-table"},
+        colours={"red-letter": "red"},
+    )
     install(ip, KM, world)
     channel = channel_type(ip)
     dialogue = NewEmailAdaptor(courier, channel, Calendar(NOON), journal.append)
@@ -83,8 +105,14 @@ def system(channel_type: type = InProcessChannel):
 
 
 def mail(n: int, sender: str, body: str, in_reply_to: str = "") -> dict[str, Any]:
-    return {"id": f"m{n}", "sender": f"{sender}@a-wing.local", "subject": "Library book", "body": body,
-            "message_id": f"<in{n}@a-wing.local>", "in_reply_to": in_reply_to}
+    return {
+        "id": f"m{n}",
+        "sender": f"{sender}@a-wing.local",
+        "subject": "Library book",
+        "body": body,
+        "message_id": f"<in{n}@a-wing.local>",
+        "in_reply_to": in_reply_to,
+    }
 
 
 def test_ambiguous_request_query_answer_acknowledge_then_absence_makes_it_impossible():
@@ -100,17 +128,30 @@ def test_ambiguous_request_query_answer_acknowledge_then_absence_makes_it_imposs
     ip.post(dialogue.receive, mail(2, "wolfram", "Michael's desk", in_reply_to=query["message_id"]))
     ip.run_until(10.0)
     ack = channel.sent[1]
-    assert ack["body"] == "I will deliver the yellow book on Michael's desk in room A-120 to the desk in the library before 12:30."
+    assert (
+        ack["body"]
+        == "I will deliver the yellow book on Michael's desk in room A-120 to the desk in the library "
+        "before 12:30."
+    )
     (r,) = courier.requests.values()
-    assert (r.source, r.item, r.at, r.to, r.deadline, r.sender) == ("mail", "yellow-book", "michael-desk", "librarian-desk", 1800.0,
-                                                                    "wolfram@a-wing.local")
+    assert (r.source, r.item, r.at, r.to, r.deadline, r.sender) == (
+        "mail",
+        "yellow-book",
+        "michael-desk",
+        "librarian-desk",
+        1800.0,
+        "wolfram@a-wing.local",
+    )
     assert "QUERY-q1" not in format_plan(courier.top.node)
     ip.post(dialogue.receive, mail(3, "librarian", "I will be out of the library for 45 minutes"))
     ip.run_until(20.0)
     ok, failure = channel.sent[2:4]
     assert ok["to"] == "librarian@a-wing.local" and ok["body"] == "OK. You will be back at 12:45."
     assert failure["to"] == "wolfram@a-wing.local"
-    assert failure["body"].startswith("I can't deliver the yellow book on Michael's desk in room A-120 to the desk in the library before 12:30")
+    assert failure["body"].startswith(
+        "I can't deliver the yellow book on Michael's desk "
+        "in room A-120 to the desk in the library before 12:30"
+    )
     assert "the librarian will be away until 12:45" in failure["body"]
     assert r.status == "failed" and channel.acked == ["m1", "m2", "m3"]
     assert [e["kind"] for e in events if e["kind"] == "request-received"] == ["request-received"]
@@ -122,7 +163,9 @@ def test_no_answer_reminders_then_the_job_is_dropped():
     ip.run_until(3 * REMIND_AFTER + 30.0)
     bodies = [m["body"] for m in channel.sent]
     assert len(bodies) == 4
-    assert bodies[1].startswith("I am still waiting for your answer") and bodies[2].startswith("I am still waiting")
+    assert bodies[1].startswith("I am still waiting for your answer") and bodies[2].startswith(
+        "I am still waiting"
+    )
     assert 599.0 <= channel.sent[1]["t"] - channel.sent[0]["t"] <= 601.0
     assert "dropped" in bodies[3]
     (r,) = courier.requests.values()
@@ -131,20 +174,30 @@ def test_no_answer_reminders_then_the_job_is_dropped():
 
 def test_a_resolved_request_is_carried_out_and_its_completion_mailed():
     ip, courier, dialogue, channel, world, events, _ = system()
-    ip.post(dialogue.receive, mail(1, "wolfram", "Could you please put the red letter on the meeting table in room A-111 on "
-                                                 "Michael's desk in room A-120"))
+    ip.post(
+        dialogue.receive,
+        mail(
+            1,
+            "wolfram",
+            "Could you please put the red letter on the meeting table in room A-111 on "
+            "Michael's desk in room A-120",
+        ),
+    )
     ip.run_until(1.0)
     while not courier.idle() and ip.now < 2000:
         ip.run_until(ip.now + 10.0)
     assert world.items["red-letter"] == "michael-desk"
     bodies = [m["body"] for m in channel.sent]
-    assert bodies[0] == "I will deliver the red letter on the meeting table in room A-111 to Michael's desk in room A-120."
+    assert (
+        bodies[0]
+        == "I will deliver the red letter on the meeting table in room A-111 to Michael's desk in room A-120."
+    )
     assert bodies[1].startswith("I have delivered the red letter to Michael's desk")
     assert len(bodies) == 2
 
 
 def test_a_re_announced_mail_is_no_second_request_and_garbage_gets_examples():
-    ip, courier, dialogue, channel, *_ , journal = system()
+    ip, courier, dialogue, channel, *_, journal = system()
     body = "Deliver the green book from the librarian's desk to Jan's desk"
     ip.post(dialogue.receive, mail(1, "wolfram", body))
     ip.run_until(2.0)
@@ -153,7 +206,10 @@ def test_a_re_announced_mail_is_no_second_request_and_garbage_gets_examples():
     ip.run_until(4.0)
     assert [r.status for r in courier.requests.values()] == ["pending", "rejected"]
     assert channel.acked == ["m1", "m1", "m2"]
-    assert "Forget the green book." in channel.sent[1]["body"] and "did not understand" in channel.sent[1]["body"]
+    assert (
+        "Forget the green book." in channel.sent[1]["body"]
+        and "did not understand" in channel.sent[1]["body"]
+    )
     # a controller restarted from the journal takes neither mail again
     ip2, courier2, dialogue2, channel2, *_ = system()
     courier2.restore(journal)
@@ -165,7 +221,9 @@ def test_a_re_announced_mail_is_no_second_request_and_garbage_gets_examples():
 
 def test_cancel_and_revise_by_mail():
     ip, courier, dialogue, channel, *_ = system()
-    ip.post(dialogue.receive, mail(1, "wolfram", "Deliver the green book from the librarian's desk to Jan's desk"))
+    ip.post(
+        dialogue.receive, mail(1, "wolfram", "Deliver the green book from the librarian's desk to Jan's desk")
+    )
     ip.run_until(2.0)
     ip.post(dialogue.receive, mail(2, "wolfram", "Deliver it before 12:40 instead."))
     ip.run_until(3.0)
@@ -187,8 +245,15 @@ def restarted(journal: list[dict]):
 
 def test_a_completion_mail_waiting_for_the_email_server_is_sent_after_a_restart():
     ip, courier, dialogue, channel, world, events, journal = system(DownChannel)
-    ip.post(dialogue.receive, mail(1, "wolfram", "Could you please put the red letter on the meeting table in room A-111 on "
-                                                 "Michael's desk in room A-120"))
+    ip.post(
+        dialogue.receive,
+        mail(
+            1,
+            "wolfram",
+            "Could you please put the red letter on the meeting table in room A-111 on "
+            "Michael's desk in room A-120",
+        ),
+    )
     ip.run_until(1.0)
     assert [m["body"][:14] for m in channel.sent] == ["I will deliver"]
     channel.down = True  # the email server dies; then the letter is delivered and the controller killed
@@ -196,8 +261,16 @@ def test_a_completion_mail_waiting_for_the_email_server_is_sent_after_a_restart(
         ip.run_until(ip.now + 10.0)
     assert world.items["red-letter"] == "michael-desk" and channel.held == ["Your job r1: done"]
     _, _, channel2 = restarted(list(journal))
-    assert [(m["subject"], m["body"][:15]) for m in channel2.sent] == [("Your job r1: done", "I have delivere")]
-    journal2 = journal + [{"type": "mail-sent", "n": max(r["n"] for r in journal if r["type"] == "mail-out"), "message_id": "<x>"}]
+    assert [(m["subject"], m["body"][:15]) for m in channel2.sent] == [
+        ("Your job r1: done", "I have delivere")
+    ]
+    journal2 = journal + [
+        {
+            "type": "mail-sent",
+            "n": max(r["n"] for r in journal if r["type"] == "mail-out"),
+            "message_id": "<x>",
+        }
+    ]
     _, _, channel3 = restarted(journal2)
     assert channel3.sent == []  # taken by the email server once: never again
 
@@ -225,7 +298,9 @@ def test_a_reminder_the_controller_died_saying_is_said_after_a_restart():
     cut = max(i for i, r in enumerate(journal) if r["type"] == "mail-out")  # killed while saying the reminder
     ip2, dialogue2, channel2 = restarted(journal[:cut])
     ip2.run_until(REMIND_AFTER + 5.0)
-    assert [m["body"][:18] for m in channel2.sent] == ["I am still waiting"]  # not lost: the question still had none
+    assert [m["body"][:18] for m in channel2.sent] == [
+        "I am still waiting"
+    ]  # not lost: the question still had none
     ip2.run_until(3 * REMIND_AFTER + 30.0)
     bodies = [m["body"] for m in channel2.sent]
     assert len(bodies) == 3 and bodies[1].startswith("I am still waiting") and "dropped" in bodies[2]

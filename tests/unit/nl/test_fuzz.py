@@ -8,9 +8,11 @@ from hypothesis import strategies as st
 from modules.nl_server.interpreter import Mail
 from tests.unit.nl.helpers import INTERP
 
-WORDS = ("bring the red letter book desk to from on in room a-120 library michael's my me it instead forget before "
-         "12:30 for 45 minutes i will be out of is closed open do you mean or the first one yes no ok please , . ? ' "
-         "hi rhino put into with named desk-named").split() + ["'s", "-", ":", "!!", "\u00e9t\u00e9", "\x00", "\ufffd"]
+WORDS = (
+    "bring the red letter book desk to from on in room a-120 library michael's my me it "
+    "instead forget before 12:30 for 45 minutes i will be out of is closed open do you "
+    "mean or the first one yes no ok please , . ? ' hi rhino put into with named desk-named"
+).split() + ["'s", "-", ":", "!!", "\u00e9t\u00e9", "\x00", "\ufffd"]
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])

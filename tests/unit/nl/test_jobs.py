@@ -1,4 +1,5 @@
-"""Readings of mail → courier jobs: places for rooms and people, the item designator, mail times in sim time."""
+"""Readings of mail → courier jobs: places for rooms and people, the item designator, mail times
+in sim time."""
 
 from __future__ import annotations
 
@@ -31,9 +32,17 @@ def test_a_room_of_two_people_needs_saying_where():
 
 
 def test_request_from_a_reading():
-    args = request_args(reading("Bring the yellow book on Michael's desk to the library before 12:30"), KM, CAL)
+    args = request_args(
+        reading("Bring the yellow book on Michael's desk to the library before 12:30"), KM, CAL
+    )
     assert {k: args[k] for k in ("item", "at", "to", "colour", "kind", "deadline")} == {
-        "item": "yellow-book", "at": "michael-desk", "to": "librarian-desk", "colour": "yellow", "kind": "book", "deadline": 1800.0}
+        "item": "yellow-book",
+        "at": "michael-desk",
+        "to": "librarian-desk",
+        "colour": "yellow",
+        "kind": "book",
+        "deadline": 1800.0,
+    }
 
 
 def test_a_job_without_where_the_item_is_is_refused_with_the_reason():
@@ -45,4 +54,7 @@ def test_calendar_round_trip_and_place_words():
     assert CAL.iso(1800.0) == "1997-10-24T12:30:00" and CAL.sim_time("1997-10-24T12:47:00") == 2820.0
     assert CAL.clock(2820.0) == "12:47"
     assert [place_text(p, KM) for p in ("michael-desk", "librarian-desk", "meeting-table")] == [
-        "Michael's desk", "the librarian's desk", "the meeting table"]
+        "Michael's desk",
+        "the librarian's desk",
+        "the meeting table",
+    ]

@@ -7,23 +7,34 @@ import pytest
 from modules.nl_server.normalize import clean_body, sentences
 
 
-@pytest.mark.parametrize("text,expected", [
-    ("Could you please bring the book to A-120 before 12.30?", ["could you bring the book to a-120 before 12:30"]),
-    ("I'll be out for forty-five minutes. Thanks!", ["i will be out for 45 minutes", "thanks"]),
-    ("I can't; the library's closed", ["i can not", "the library 's closed"]),
-    ("by eleven o'clock, within twenty five minutes", ["by 11 oclock within 25 minutes"]),
-    ("the first one", ["the first one"]), ("the 2nd one", ["the second one"]), ("at 3pm", ["at 3 pm"]),
-    ("Do you mean 'deliver it' or \u2018deliver that\u2019?", ["do you mean deliver it or deliver that"]),
-    ("mail wolfram@a-wing.local or see http://x.org/a.b", ["mail or see"]),
-    ("  \n  ", []),
-])
+@pytest.mark.parametrize(
+    "text,expected",
+    [
+        (
+            "Could you please bring the book to A-120 before 12.30?",
+            ["could you bring the book to a-120 before 12:30"],
+        ),
+        ("I'll be out for forty-five minutes. Thanks!", ["i will be out for 45 minutes", "thanks"]),
+        ("I can't; the library's closed", ["i can not", "the library 's closed"]),
+        ("by eleven o'clock, within twenty five minutes", ["by 11 oclock within 25 minutes"]),
+        ("the first one", ["the first one"]),
+        ("the 2nd one", ["the second one"]),
+        ("at 3pm", ["at 3 pm"]),
+        ("Do you mean 'deliver it' or \u2018deliver that\u2019?", ["do you mean deliver it or deliver that"]),
+        ("mail wolfram@a-wing.local or see http://x.org/a.b", ["mail or see"]),
+        ("  \n  ", []),
+    ],
+)
 def test_sentences(text, expected):
     assert sentences(text) == expected
 
 
 def test_clean_body_keeps_the_writers_text_and_sets_aside_what_they_quote():
-    body = ("Hi Rhino,\n\nthe first one.\n\nThanks,\nWolfram\n\n"
-            "On Fri, 24 Oct 1997, Rhino wrote:\n> Do you mean 'a' or\n> 'b'?\n-- \nWolfram Burgard\nUniversity of Bonn")
+    body = (
+        "Hi Rhino,\n\nthe first one.\n\nThanks,\nWolfram\n\n"
+        "On Fri, 24 Oct 1997, Rhino wrote:\n> Do you mean 'a' or\n"
+        "> 'b'?\n-- \nWolfram Burgard\nUniversity of Bonn"
+    )
     own, quoted = clean_body(body, "wolfram")
     assert own == "Hi Rhino, the first one."
     assert quoted == "Do you mean 'a' or 'b'?"

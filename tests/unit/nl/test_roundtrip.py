@@ -16,11 +16,37 @@ from tests.unit.nl.test_corpus import CASES
 SPEAKER, ADDRESSEE = person("wolfram"), robot()
 PEOPLE = sorted(o["name"] for o in OBJECTS if o["category"] == "person")
 ROOMS = sorted(o["name"] for o in OBJECTS if o["category"] == "room")
-FURNITURE_NAMES = sorted(o["name"] for o in OBJECTS if o["category"] in ("desk", "table", "shelf", "wastebasket"))
+FURNITURE_NAMES = sorted(
+    o["name"] for o in OBJECTS if o["category"] in ("desk", "table", "shelf", "wastebasket")
+)
 COLOURS = ["RED", "YELLOW", "GREEN", "BLUE", "WHITE", "BLACK", "BROWN", "GREY", "ORANGE", "PURPLE", "PINK"]
 SIZES = ["BIG", "SMALL", "TALL", "HEAVY", "THICK", "THIN"]
-KINDS = ["LETTER", "BOOK", "PARCEL", "PACKAGE", "ENVELOPE", "DOCUMENT", "FOLDER", "FILE", "BOX", "MUG", "CUP", "KEY",
-         "REPORT", "PAPER", "JOURNAL", "MAGAZINE", "NOTE", "FORM", "DISK", "CD", "PRINTOUT", "MANUSCRIPT", "THESIS", "ITEM"]
+KINDS = [
+    "LETTER",
+    "BOOK",
+    "PARCEL",
+    "PACKAGE",
+    "ENVELOPE",
+    "DOCUMENT",
+    "FOLDER",
+    "FILE",
+    "BOX",
+    "MUG",
+    "CUP",
+    "KEY",
+    "REPORT",
+    "PAPER",
+    "JOURNAL",
+    "MAGAZINE",
+    "NOTE",
+    "FORM",
+    "DISK",
+    "CD",
+    "PRINTOUT",
+    "MANUSCRIPT",
+    "THESIS",
+    "ITEM",
+]
 FUNCTIONS = ["LIBRARY", "MEETING-ROOM", "CLASSROOM", "OFFICE", "LAB"]
 
 
@@ -77,13 +103,29 @@ def items(draw):
 
 
 clocks = st.builds(clock, st.integers(0, 23), st.integers(0, 59))
-durations = st.one_of(st.builds(duration, st.integers(1, 300), st.just("MINUTES")), st.builds(duration, st.integers(1, 24), st.just("HOURS")))
+durations = st.one_of(
+    st.builds(duration, st.integers(1, 300), st.just("MINUTES")),
+    st.builds(duration, st.integers(1, 24), st.just("HOURS")),
+)
 deadlines = st.one_of(clocks.map(lambda c: T("BEFORE", c)), durations.map(lambda d: T("WITHIN", d)))
-state_times = st.one_of(durations.map(lambda d: T("FOR", d)), clocks.map(lambda c: T("UNTIL", c)), clocks.map(lambda c: T("AT-TIME", c)),
-                        durations.map(lambda d: T("AFTER", d)), clocks.map(lambda c: T("BEFORE", c)), durations.map(lambda d: T("WITHIN", d)))
-destinations = st.one_of(furniture().map(lambda f: loc("ON", f)), rooms.map(lambda r: loc("IN", r)),
-                         furniture().map(lambda f: loc("IN", f)), people.map(lambda p: loc("AT", p)))
-doors = st.one_of(people.map(lambda p: designator("DOOR", T("OWNER", p))), rooms.map(lambda r: designator("DOOR", T("OF", r))))
+state_times = st.one_of(
+    durations.map(lambda d: T("FOR", d)),
+    clocks.map(lambda c: T("UNTIL", c)),
+    clocks.map(lambda c: T("AT-TIME", c)),
+    durations.map(lambda d: T("AFTER", d)),
+    clocks.map(lambda c: T("BEFORE", c)),
+    durations.map(lambda d: T("WITHIN", d)),
+)
+destinations = st.one_of(
+    furniture().map(lambda f: loc("ON", f)),
+    rooms.map(lambda r: loc("IN", r)),
+    furniture().map(lambda f: loc("IN", f)),
+    people.map(lambda p: loc("AT", p)),
+)
+doors = st.one_of(
+    people.map(lambda p: designator("DOOR", T("OWNER", p))),
+    rooms.map(lambda r: designator("DOOR", T("OF", r))),
+)
 
 
 @st.composite
@@ -95,8 +137,14 @@ def achieves(draw):
 @st.composite
 def holds(draw):
     who = draw(people)
-    state = draw(st.one_of(rooms.map(lambda r: T("OUT-OF", who, r)), st.just(T("AWAY", who)), st.just(T("BACK", who)),
-                           st.builds(lambda x, s: T(s, x), doors | rooms, st.sampled_from(["OPEN", "CLOSED"]))))
+    state = draw(
+        st.one_of(
+            rooms.map(lambda r: T("OUT-OF", who, r)),
+            st.just(T("AWAY", who)),
+            st.just(T("BACK", who)),
+            st.builds(lambda x, s: T(s, x), doors | rooms, st.sampled_from(["OPEN", "CLOSED"])),
+        )
+    )
     when = draw(maybe(state_times))
     return T("HOLDS", state, *([when] if when else []))
 
@@ -108,17 +156,29 @@ def revisions(draw):
     return T("REVISE", draw(st.just(IT) | items()), *changes, *([deadline] if deadline else []))
 
 
-ones = st.one_of(people.map(lambda p: designator("ONE", T("OWNER", p))), st.sampled_from(COLOURS).map(lambda c: designator("ONE", T("COLOR", c))),
-                 furniture().map(lambda f: designator("ONE", T("ON", f))), rooms.map(lambda r: designator("ONE", T("IN", r))))
+ones = st.one_of(
+    people.map(lambda p: designator("ONE", T("OWNER", p))),
+    st.sampled_from(COLOURS).map(lambda c: designator("ONE", T("COLOR", c))),
+    furniture().map(lambda f: designator("ONE", T("ON", f))),
+    rooms.map(lambda r: designator("ONE", T("IN", r))),
+)
 contents = st.one_of(
-    achieves(), holds(), revisions(), (st.just(IT) | items()).map(lambda x: T("CANCEL", x)),
+    achieves(),
+    holds(),
+    revisions(),
+    (st.just(IT) | items()).map(lambda x: T("CANCEL", x)),
     achieves().map(lambda a: T("COMMIT", a)),
     st.builds(lambda a, why: T("FAILED", a, *why), achieves(), st.lists(holds(), max_size=2)),
     st.lists(achieves(), min_size=1, max_size=2).map(lambda rs: T("OR", *rs)),
     (items() | people | furniture() | rooms).map(lambda x: T("WHERE", x)),
     st.builds(lambda x, s: T("WHETHER", T(s, x)), doors | rooms, st.sampled_from(["OPEN", "CLOSED"])),
-    st.just(T("STATUS", ADDRESSEE)), st.sampled_from([1, 2, 3, 4, 5, -1]).map(lambda n: T("CHOOSE", n)),
-    st.sampled_from([T("YES"), T("NO"), T("OK")]), furniture(), rooms, doors, ones,
+    st.just(T("STATUS", ADDRESSEE)),
+    st.sampled_from([1, 2, 3, 4, 5, -1]).map(lambda n: T("CHOOSE", n)),
+    st.sampled_from([T("YES"), T("NO"), T("OK")]),
+    furniture(),
+    rooms,
+    doors,
+    ones,
 )
 
 
@@ -144,7 +204,9 @@ def test_the_corpus_parses_round_trip():
 
 def test_the_book_examples_in_pseudo_english():
     gen = Generator()
-    big_desk = Term.read("(THE BOOK (COLOR YELLOW) (ON (THE DESK (SIZE BIG) (IN (THE ROOM (NUMBER A-120))))))")
+    big_desk = Term.read(
+        "(THE BOOK (COLOR YELLOW) (ON (THE DESK (SIZE BIG) (IN (THE ROOM (NUMBER A-120))))))"
+    )
     assert gen.np(big_desk) == "the yellow book on the big desk in room A-120"
     ack = Term.read("(AND (OK) (HOLDS (BACK (THE PERSON (NAME LIBRARIAN))) (AT-TIME (TIME 12:45))))")
     assert Generator(robot(), person("librarian")).text(ack) == "OK. You will be back at 12:45."

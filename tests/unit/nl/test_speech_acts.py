@@ -11,25 +11,47 @@ from tests.unit.nl.helpers import BOOK_DATE, INTERP, mail
 
 
 def test_the_books_mail_is_a_request_with_sender_receiver_and_time():
-    act = INTERP.interpret(Mail("Hanno Peters <hanno+tcx@a-wing.local>", "Library book",
-                                "Could you please bring the yellow book on the desk in room a-120 to the library before 12:30",
-                                BOOK_DATE, "<42@a-wing.local>")).speech_act
-    assert (act.performative, act.sender, act.receiver, act.time) == ("REQUEST", "hanno", "rhino", "1997-10-24T12:03:57")
+    act = INTERP.interpret(
+        Mail(
+            "Hanno Peters <hanno+tcx@a-wing.local>",
+            "Library book",
+            "Could you please bring the yellow book on the desk in room a-120 to the library before 12:30",
+            BOOK_DATE,
+            "<42@a-wing.local>",
+        )
+    ).speech_act
+    assert (act.performative, act.sender, act.receiver, act.time) == (
+        "REQUEST",
+        "hanno",
+        "rhino",
+        "1997-10-24T12:03:57",
+    )
     kqml = act.to_term()
     assert kqml.head == "REQUEST"
-    assert str(kqml).startswith('(REQUEST :SENDER (THE PERSON (NAME HANNO)) :RECEIVER (THE ROBOT (NAME RHINO)) '
-                                ':TIME (THE TIME-INSTANT (DATE "1997-10-24T12:03:57")) :SUBJECT "Library book" :REPLY-WITH "<42@a-wing.local>"')
+    assert str(kqml).startswith(
+        "(REQUEST :SENDER (THE PERSON (NAME HANNO)) :RECEIVER (THE ROBOT (NAME RHINO)) "
+        ':TIME (THE TIME-INSTANT (DATE "1997-10-24T12:03:57")) '
+        ':SUBJECT "Library book" :REPLY-WITH "<42@a-wing.local>"'
+    )
     assert kqml.args[-2] == ":CONTENT" and kqml.args[-1].head == "ACHIEVE"
     assert Term.read(str(kqml)) == kqml
 
 
-@pytest.mark.parametrize("content,replying,expected", [
-    ("(ACHIEVE (LOC (IT) (THE LOC (AT (THE PERSON (NAME JAN))))))", False, "REQUEST"),
-    ("(ACHIEVE (LOC (IT) (THE LOC (AT (THE PERSON (NAME JAN))))))", True, "REPLY"),
-    ("(CANCEL (IT))", False, "REQUEST"), ("(WHERE (IT))", False, "QUERY"), ("(HOLDS (AWAY (THE PERSON (NAME JAN))))", False, "INFORM"),
-    ("(CHOOSE 1)", False, "REPLY"), ("(THE DESK)", False, "REPLY"), ("(OK)", False, "ACKNOWLEDGE"),
-    ("(AND (OK) (CANCEL (IT)))", False, "REQUEST"), ("(FROB)", False, "UNKNOWN"),
-])
+@pytest.mark.parametrize(
+    "content,replying,expected",
+    [
+        ("(ACHIEVE (LOC (IT) (THE LOC (AT (THE PERSON (NAME JAN))))))", False, "REQUEST"),
+        ("(ACHIEVE (LOC (IT) (THE LOC (AT (THE PERSON (NAME JAN))))))", True, "REPLY"),
+        ("(CANCEL (IT))", False, "REQUEST"),
+        ("(WHERE (IT))", False, "QUERY"),
+        ("(HOLDS (AWAY (THE PERSON (NAME JAN))))", False, "INFORM"),
+        ("(CHOOSE 1)", False, "REPLY"),
+        ("(THE DESK)", False, "REPLY"),
+        ("(OK)", False, "ACKNOWLEDGE"),
+        ("(AND (OK) (CANCEL (IT)))", False, "REQUEST"),
+        ("(FROB)", False, "UNKNOWN"),
+    ],
+)
 def test_performatives(content, replying, expected):
     assert performative(Term.read(content), replying) == expected
     assert performative(None) == "UNKNOWN"
@@ -48,13 +70,30 @@ def test_addresses_and_dates():
     assert mail_date("yesterday") is None and mail_date("") is None
 
 
-@pytest.mark.parametrize("args,error", [({}, "from"), ({"from": 3}, "from"), ({"from": "a@b", "body": ["x"]}, "body"),
-                                        ({"sender": "a@b", "date": 1}, "date")])
+@pytest.mark.parametrize(
+    "args,error",
+    [
+        ({}, "from"),
+        ({"from": 3}, "from"),
+        ({"from": "a@b", "body": ["x"]}, "body"),
+        ({"sender": "a@b", "date": 1}, "date"),
+    ],
+)
 def test_mail_arguments_are_checked(args, error):
     with pytest.raises(ValueError, match=error):
         Mail.from_dict(args)
 
 
 def test_mail_from_an_announced_email():
-    m = Mail.from_dict({"id": "1.M1P1Q1.x", "sender": "jan@a-wing.local", "subject": "s", "body": "b", "date": "", "notes": [], "t": 1.0})
+    m = Mail.from_dict(
+        {
+            "id": "1.M1P1Q1.x",
+            "sender": "jan@a-wing.local",
+            "subject": "s",
+            "body": "b",
+            "date": "",
+            "notes": [],
+            "t": 1.0,
+        }
+    )
     assert (m.sender, m.body) == ("jan@a-wing.local", "b")

@@ -37,15 +37,23 @@ def test_bad_text_is_a_term_error(text):
         Term.read(text)
 
 
-@pytest.mark.parametrize("data", [[], "X", [1], [["A"]], ["A", 1.5], ["A", True], ["A", {"x": 1}], ["A", "has space"], None])
+@pytest.mark.parametrize(
+    "data", [[], "X", [1], [["A"]], ["A", 1.5], ["A", True], ["A", {"x": 1}], ["A", "has space"], None]
+)
 def test_bad_data_is_a_term_error(data):
     with pytest.raises(TermError):
         Term.from_data(data)
 
 
-@given(st.recursive(st.sampled_from(["A", "B-1", "12:30", ":KEY"]) | st.integers(-5, 100) | st.text(max_size=5).map(Text),
-                    lambda kids: st.builds(lambda h, a: Term(h, tuple(a)), st.sampled_from(["F", "THE", "LOC"]), st.lists(kids, max_size=3)),
-                    max_leaves=12).filter(lambda x: isinstance(x, Term)))
+@given(
+    st.recursive(
+        st.sampled_from(["A", "B-1", "12:30", ":KEY"]) | st.integers(-5, 100) | st.text(max_size=5).map(Text),
+        lambda kids: st.builds(
+            lambda h, a: Term(h, tuple(a)), st.sampled_from(["F", "THE", "LOC"]), st.lists(kids, max_size=3)
+        ),
+        max_leaves=12,
+    ).filter(lambda x: isinstance(x, Term))
+)
 def test_text_and_data_round_trip(term):
     assert Term.read(str(term)) == term
     assert Term.read(term.pretty(width=20)) == term
@@ -55,7 +63,9 @@ def test_text_and_data_round_trip(term):
 def test_designator_properties_are_canonical_whatever_the_order():
     owner = Term("OWNER", (person("michael"),))
     room = Term("IN", (designator("ROOM", Term("NUMBER", ("A-120",))),))
-    assert designator("DESK", room, owner, Term("COLOR", ("GREY",))) == designator("DESK", Term("COLOR", ("GREY",)), owner, room)
+    assert designator("DESK", room, owner, Term("COLOR", ("GREY",))) == designator(
+        "DESK", Term("COLOR", ("GREY",)), owner, room
+    )
     assert str(designator("DESK", room, owner)).startswith("(THE DESK (OWNER")
 
 

@@ -19,13 +19,21 @@ FRAME = {"slot": 0, "height": 240, "width": 320, "channels": 3}
 # ------------------------------------------------------------------ protocol and scheduler
 def test_control_messages_are_parsed_or_refused_with_a_reason():
     assert parse_control({"op": "load", "module": "edges"}) == Load("edges")
-    p = parse_control({"op": "process", "operator": "canny", "frame": FRAME, "roi": [0, 0, 10, 10], "output": 3})
+    p = parse_control(
+        {"op": "process", "operator": "canny", "frame": FRAME, "roi": [0, 0, 10, 10], "output": 3}
+    )
     assert isinstance(p, Process) and p.roi == (0, 0, 10, 10) and p.output == 3
-    for bad, words in (({"op": "x"}, "unknown op"), ({"op": "load", "module": "a/b"}, "bad module"),
-                       ({"op": "process", "operator": "canny", "frame": {**FRAME, "channels": 2}}, "channels"),
-                       ({"op": "process", "operator": "canny", "frame": FRAME, "roi": [300, 0, 30, 10]}, "does not lie inside"),
-                       ({"op": "process", "operator": "canny", "frame": FRAME, "meta": {"pan": float("nan")}}, "finite"),
-                       ([], "a map")):
+    for bad, words in (
+        ({"op": "x"}, "unknown op"),
+        ({"op": "load", "module": "a/b"}, "bad module"),
+        ({"op": "process", "operator": "canny", "frame": {**FRAME, "channels": 2}}, "channels"),
+        (
+            {"op": "process", "operator": "canny", "frame": FRAME, "roi": [300, 0, 30, 10]},
+            "does not lie inside",
+        ),
+        ({"op": "process", "operator": "canny", "frame": FRAME, "meta": {"pan": float("nan")}}, "finite"),
+        ([], "a map"),
+    ):
         with pytest.raises(ValueError, match=words):
             parse_control(bad)
 
@@ -68,13 +76,22 @@ class Harness:
         self.now = 0.0
         self.sent: list[tuple[dict, Any]] = []
         self.later: list[tuple[float, Any]] = []
-        self.d = Dispatcher("ip1", lambda req, timeout, cb: self.sent.append((req, cb)), lambda dt, fn: self.later.append((dt, fn)),
-                            clock=lambda: self.now)
+        self.d = Dispatcher(
+            "ip1",
+            lambda req, timeout, cb: self.sent.append((req, cb)),
+            lambda dt, fn: self.later.append((dt, fn)),
+            clock=lambda: self.now,
+        )
         self.outcome: list = []
 
     def job(self, name: str = "canny") -> Job:
-        j = Job({"op": "process", "operator": name}, f"{name} on image 1", self.now + 10.0,
-                lambda data, job: self.outcome.append(("done", data, job.retried)), lambda r: self.outcome.append(("failed", r)))
+        j = Job(
+            {"op": "process", "operator": name},
+            f"{name} on image 1",
+            self.now + 10.0,
+            lambda data, job: self.outcome.append(("done", data, job.retried)),
+            lambda r: self.outcome.append(("failed", r)),
+        )
         self.d.submit(j)
         return j
 
@@ -111,7 +128,13 @@ def test_a_job_that_kills_its_server_twice_fails_with_the_reason():
     h.d.server_down(100, "exited (exit code 70)")
     h.d.set_ready(101)
     h.d.server_down(101, "exited (exit code 70)")
-    assert h.outcome == [("failed", "ip1 exited (exit code 70) while running crash on image 1, and again after its restart; not retried again")]
+    assert h.outcome == [
+        (
+            "failed",
+            "ip1 exited (exit code 70) while running crash on image 1, "
+            "and again after its restart; not retried again",
+        )
+    ]
 
 
 def test_an_unanswered_request_is_held_then_resent_or_counted_against_a_death():
@@ -167,9 +190,16 @@ class Dog:
         self.now = 0.0
         self.events: list = []
         self.procs: list[FakeProc] = []
-        self.w = Watchdog(["ip1"], self.spawn, lambda c: self.events.append(("up", c.pid)),
-                          lambda c, r: self.events.append(("down", c.pid, r)), lambda c: self.events.append(("probe", c.pid)),
-                          hang_timeout=3.0, start_timeout=10.0, clock=lambda: self.now)
+        self.w = Watchdog(
+            ["ip1"],
+            self.spawn,
+            lambda c: self.events.append(("up", c.pid)),
+            lambda c, r: self.events.append(("down", c.pid, r)),
+            lambda c: self.events.append(("probe", c.pid)),
+            hang_timeout=3.0,
+            start_timeout=10.0,
+            clock=lambda: self.now,
+        )
 
     def spawn(self, _name: str) -> FakeProc:
         self.procs.append(FakeProc())

@@ -19,21 +19,27 @@ from maps.satd import MAP_DIR, SatdMap
 from modules.recipe.operators import OpInput, Params, load
 from modules.recipe.operators.edges import canny
 from modules.recipe.operators.lines import hough_lines, support
-from modules.recipe.tasks.furniture import Occluders, model_edges, predict, recognize_furniture
 from modules.recipe.tasks.camera import CameraModel
+from modules.recipe.tasks.furniture import Occluders, model_edges, predict, recognize_furniture
 from world.camera import CameraRenderer, CameraView
 
 SIGMA = (0.10, 0.10, math.radians(3.0))
 SHELF_FRONT = (12.13, 17.0)
 
 
-def a111_viewpoints(satd: SatdMap, n: int, rng: np.random.Generator) -> list[tuple[tuple[float, float, float], float]]:
+def a111_viewpoints(
+    satd: SatdMap, n: int, rng: np.random.Generator
+) -> list[tuple[tuple[float, float, float], float]]:
     """Free poses in A-111 facing the shelf (±8°), with tilts the head might have."""
     out = []
     while len(out) < n:
         x, y = rng.uniform(9.0, 10.3), rng.uniform(14.5, 19.5)
-        if any(fx0 - 0.3 < x < fx1 + 0.3 and fy0 - 0.3 < y < fy1 + 0.3
-               for fx0, fy0, fx1, fy1 in (satd.furniture[f].footprint() for f in ("meeting-table", "wolfram-desk"))):
+        if any(
+            fx0 - 0.3 < x < fx1 + 0.3 and fy0 - 0.3 < y < fy1 + 0.3
+            for fx0, fy0, fx1, fy1 in (
+                satd.furniture[f].footprint() for f in ("meeting-table", "wolfram-desk")
+            )
+        ):
             continue
         heading = math.atan2(SHELF_FRONT[1] - y, SHELF_FRONT[0] - x) + rng.normal(0.0, math.radians(8.0))
         out.append(((x, y, heading), float(rng.uniform(-0.05, 0.15))))
@@ -52,7 +58,9 @@ def run(renderer: CameraRenderer, satd: SatdMap, doors, seed: int, n: int = 20):
 
 
 def errors(true, pose) -> tuple[float, float]:
-    return math.hypot(pose[0] - true[0], pose[1] - true[1]), abs(math.degrees(math.remainder(pose[2] - true[2], 2 * math.pi)))
+    return math.hypot(pose[0] - true[0], pose[1] - true[1]), abs(
+        math.degrees(math.remainder(pose[2] - true[2], 2 * math.pi))
+    )
 
 
 @pytest.mark.parametrize("seed", [0])
@@ -62,10 +70,13 @@ def test_shelf_recognition_from_20_viewpoints_in_a111(renderer, satd, doors, see
     rate = len(hits) / len(rows)
     before = np.array([errors(t, e) for t, e, _ in hits])
     after = np.array([errors(t, r.pose) for t, _, r in hits])
-    print(f"\nwolfram-shelf, seed {seed}: recognized {len(hits)}/{len(rows)} ({rate:.0%}); "
-          f"position error {100 * before[:, 0].mean():.1f} -> {100 * after[:, 0].mean():.1f} cm (mean), "
-          f"max {100 * after[:, 0].max():.1f} cm; heading error {before[:, 1].mean():.2f} -> {after[:, 1].mean():.2f}° (mean), "
-          f"max {after[:, 1].max():.2f}°; confidence {np.mean([r.confidence for *_, r in hits]):.2f}")
+    print(
+        f"\nwolfram-shelf, seed {seed}: recognized {len(hits)}/{len(rows)} ({rate:.0%}); "
+        f"position error {100 * before[:, 0].mean():.1f} -> {100 * after[:, 0].mean():.1f} cm (mean), "
+        f"max {100 * after[:, 0].max():.1f} cm; "
+        f"heading error {before[:, 1].mean():.2f} -> {after[:, 1].mean():.2f}° (mean), "
+        f"max {after[:, 1].max():.2f}°; confidence {np.mean([r.confidence for *_, r in hits]):.2f}"
+    )
     assert rate >= 0.85
     assert after[:, 0].mean() < 0.06 and after[:, 0].mean() < 0.6 * before[:, 0].mean()
     assert after[:, 1].mean() < 1.0 and after[:, 1].mean() < 0.5 * before[:, 1].mean()
@@ -93,14 +104,19 @@ def test_desks_from_their_approach_poses(renderer, satd, doors):
             ax, ay, ath = desk.approach_pose(distance)
             true = (ax, ay, ath + rng.normal(0.0, 0.1))
             est = tuple(np.array(true) + rng.normal(0.0, 1.0, 3) * SIGMA)
-            img = renderer.render(CameraView(*true, 0.0, tilt), doors, [], [], light=float(rng.uniform(0.7, 1.3)))
+            img = renderer.render(
+                CameraView(*true, 0.0, tilt), doors, [], [], light=float(rng.uniform(0.7, 1.3))
+            )
             r = recognize_furniture(img, satd, desk.name, est, SIGMA, 0.0, tilt)
             if r.recognized:
                 hits += 1
                 before.append(errors(true, est)[0])
                 after.append(errors(true, r.pose)[0])
     n = 2 * len(desks)
-    print(f"\ndesks: recognized {hits}/{n}; position error {100 * np.mean(before):.1f} -> {100 * np.mean(after):.1f} cm (mean)")
+    print(
+        f"\ndesks: recognized {hits}/{n}; "
+        f"position error {100 * np.mean(before):.1f} -> {100 * np.mean(after):.1f} cm (mean)"
+    )
     assert hits >= 0.8 * n
     assert np.mean(after) < 0.04
 
@@ -129,13 +145,14 @@ def test_bad_arguments_are_refused(renderer, satd, doors):
     assert not r.recognized and "not in view" in r.reason
 
 
-
 def test_predicted_edges_of_the_shelf_lie_on_its_image_edges(satd):
     """predict_edges: the longest outline edge first, with its region; detected lines cover it."""
     view = CameraView(9.6, 16.2, math.atan2(17.0 - 16.2, 12.13 - 9.6))
     img = CameraRenderer(satd, seed=2).render(view, {n: math.pi / 2 for n in satd.doors}, [], [], light=1.0)
-    out = load("recognition")["predict_edges"](OpInput.of(img, pan=0.0, tilt=0.0),
-                                               Params("predict_edges", {"furniture": "wolfram-shelf", "pose": [view.x, view.y, view.heading]}))
+    out = load("recognition")["predict_edges"](
+        OpInput.of(img, pan=0.0, tilt=0.0),
+        Params("predict_edges", {"furniture": "wolfram-shelf", "pose": [view.x, view.y, view.heading]}),
+    )
     line, lines = np.array(out.data["line"]), np.array(out.data["lines"])
     lengths = np.hypot(lines[:, 2] - lines[:, 0], lines[:, 3] - lines[:, 1])
     assert len(lines) >= 3 and np.hypot(line[2] - line[0], line[3] - line[1]) >= 0.9 * lengths.max()

@@ -30,13 +30,22 @@ def test_letter_colour_is_right_in_at_least_95_percent(renderer, satd, doors):
                 true = (ax + rng.normal(0, 0.05), ay + rng.normal(0, 0.05), 0.0)
                 true = (true[0], true[1], math.atan2(ly - true[1], lx - true[0]) + rng.normal(0, 0.05))
                 est = tuple(np.array(true) + rng.normal(0.0, 1.0, 3) * SIGMA)
-                img = renderer.render(CameraView(*true, 0.0, -0.5), doors, [ItemView("letter", "letter", colour, lx, ly, z)], [], light=light)
+                img = renderer.render(
+                    CameraView(*true, 0.0, -0.5),
+                    doors,
+                    [ItemView("letter", "letter", colour, lx, ly, z)],
+                    [],
+                    light=light,
+                )
                 r = check_letter_colour(img, (lx, ly, z), est, SIGMA, 0.0, -0.5)
                 total += 1
                 right += r.colour == colour
                 confidences.append(r.confidence)
     rate = right / total
-    print(f"\nletter colour: {right}/{total} right ({rate:.1%}); confidence mean {np.mean(confidences):.2f}, min {np.min(confidences):.2f}")
+    print(
+        f"\nletter colour: {right}/{total} right ({rate:.1%}); "
+        f"confidence mean {np.mean(confidences):.2f}, min {np.min(confidences):.2f}"
+    )
     assert rate >= 0.95
 
 
@@ -60,7 +69,9 @@ def test_the_letter_expected_is_told_from_its_neighbours(renderer, satd, doors):
     items = [ItemView(f"l{i}", "letter", c, x, yy, z) for i, (c, yy) in enumerate(zip(COLOURS, ys))]
     img = renderer.render(view, doors, items, [], light=1.0)
     for c, yy in zip(COLOURS, ys):
-        r = check_letter_colour(img, (x, yy, z), (view.x, view.y, view.heading), (0.03, 0.03, 0.01), 0.0, -0.45)
+        r = check_letter_colour(
+            img, (x, yy, z), (view.x, view.y, view.heading), (0.03, 0.03, 0.01), 0.0, -0.45
+        )
         assert r.colour == c and r.confidence > 0.8, r
 
 
@@ -89,13 +100,20 @@ def test_letters_on_a_desk_are_found_wherever_they_lie(renderer, satd, doors):
     owners = {p.desk: p.name for p in satd.people.values()}
     for desk in (f for f in satd.furniture.values() if f.category in ("desk", "table")):
         ax, ay, ath = desk.approach_pose(satd.approach_distance)
-        people = [PersonView(owners[desk.name], *seat_for(satd, desk.name, set()))] if desk.name in owners else []
+        people = (
+            [PersonView(owners[desk.name], *seat_for(satd, desk.name, set()))] if desk.name in owners else []
+        )
         for n in (1, 2, 3):
             colours = list(rng.choice(COLOURS, n, replace=False))
-            items = [ItemView(f"l{i}", "letter", c, *_front_of(desk, (i - (n - 1) / 2) * 0.25), desk.size[2]) for i, c in enumerate(colours)]
+            items = [
+                ItemView(f"l{i}", "letter", c, *_front_of(desk, (i - (n - 1) / 2) * 0.25), desk.size[2])
+                for i, c in enumerate(colours)
+            ]
             true = (ax + rng.normal(0, 0.05), ay + rng.normal(0, 0.05), ath + rng.normal(0, 0.03))
             est = tuple(np.array(true) + rng.normal(0.0, 1.0, 3) * SIGMA)
-            img = renderer.render(CameraView(*true, 0.0, -0.5), doors, items, people, light=float(rng.uniform(0.7, 1.3)))
+            img = renderer.render(
+                CameraView(*true, 0.0, -0.5), doors, items, people, light=float(rng.uniform(0.7, 1.3))
+            )
             seen = letters_on_desk(img, desk, est, SIGMA, 0.0, -0.5)
             total += 1
             right += seen.colours == sorted(colours)
@@ -119,9 +137,20 @@ def test_the_desk_letters_operator_gives_the_verdict(renderer, satd, doors):
 
     desk = satd.furniture["jan-desk"]
     pose = desk.approach_pose(satd.approach_distance)
-    img = renderer.render(CameraView(*pose, 0.0, -0.5), doors, [ItemView("l", "letter", "green", *_front_of(desk), desk.size[2])], [])
+    img = renderer.render(
+        CameraView(*pose, 0.0, -0.5),
+        doors,
+        [ItemView("l", "letter", "green", *_front_of(desk), desk.size[2])],
+        [],
+    )
     op = load("recognition")["desk_letters"]
-    run = lambda **kw: op(OpInput.of(img, pan=0.0, tilt=-0.5), Params("desk_letters", {"desk": "jan-desk", "pose": list(pose), **kw})).data  # noqa: E731
+
+    def run(**kw):
+        return op(
+            OpInput.of(img, pan=0.0, tilt=-0.5),
+            Params("desk_letters", {"desk": "jan-desk", "pose": list(pose), **kw}),
+        ).data
+
     assert run(colour="green")["verdict"] == "expected"
     assert run(colour="red")["verdict"] == "other"
     assert "verdict" not in run() and run()["colours"] == ["green"]

@@ -79,7 +79,9 @@ def test_colour_segmentation_and_classification(renderer, satd, doors):
     ax, ay, ath = desk.approach_pose(satd.approach_distance)
     view = CameraView(ax, ay, ath, 0.0, -0.5)
     for colour in ("red", "yellow", "green", "blue"):
-        img = renderer.render(view, doors, [ItemView("l", "letter", colour, x, y, desk.size[2])], [], light=0.7)
+        img = renderer.render(
+            view, doors, [ItemView("l", "letter", colour, x, y, desk.size[2])], [], light=0.7
+        )
         assert colour_mask(img, colour).any()
         v = classify_colour(img[60:200, 80:240])
         assert v.colour == colour and v.confidence > 0.95
@@ -102,16 +104,19 @@ def test_blobs_motion_roi(frame, renderer, doors):
     assert run("roi", "bounding_roi", OpInput.of(mask)).roi == (10, 10, 192, 93)
 
 
-@pytest.mark.parametrize("module, op, params, words", [
-    ("edges", "canny", {"low": 300, "high": 100}, "low must not exceed high"),
-    ("edges", "canny", {"low": "a"}, "low must be a number"),
-    ("edges", "canny", {"sigma": 1}, "unknown parameters"),
-    ("edges", "sobel", {"ksize": 4}, "odd"),
-    ("colour", "segment_colour", {"colour": "mauve"}, "colour must be one of"),
-    ("lines", "match_lines", {"predicted": [[1, 2, 3]]}, "each segment"),
-    ("roi", "create_roi", {"rect": [500, 500, 10, 10]}, "outside"),
-    ("motion", "motion", {}, "reference frame"),
-])
+@pytest.mark.parametrize(
+    "module, op, params, words",
+    [
+        ("edges", "canny", {"low": 300, "high": 100}, "low must not exceed high"),
+        ("edges", "canny", {"low": "a"}, "low must be a number"),
+        ("edges", "canny", {"sigma": 1}, "unknown parameters"),
+        ("edges", "sobel", {"ksize": 4}, "odd"),
+        ("colour", "segment_colour", {"colour": "mauve"}, "colour must be one of"),
+        ("lines", "match_lines", {"predicted": [[1, 2, 3]]}, "each segment"),
+        ("roi", "create_roi", {"rect": [500, 500, 10, 10]}, "outside"),
+        ("motion", "motion", {}, "reference frame"),
+    ],
+)
 def test_bad_parameters_are_a_clear_error(frame, module, op, params, words):
     with pytest.raises(ValueError, match=words):
         run(module, op, OpInput.of(frame), **params)
@@ -119,8 +124,12 @@ def test_bad_parameters_are_a_clear_error(frame, module, op, params, words):
 
 def test_loading_operator_modules_by_name():
     assert set(operators.load("edges")) == {"canny", "sobel"}
-    for bad, words in (("os", "no operator module"), ("../x", "bad operator module"), ("Edges", "bad operator module"),
-                       ("__init__", "bad operator module")):
+    for bad, words in (
+        ("os", "no operator module"),
+        ("../x", "bad operator module"),
+        ("Edges", "bad operator module"),
+        ("__init__", "bad operator module"),
+    ):
         with pytest.raises(ValueError, match=words):
             operators.load(bad)
 
@@ -128,6 +137,10 @@ def test_loading_operator_modules_by_name():
 def test_result_data_is_made_plain_for_the_bus():
     from modules.recipe.operators import plain
 
-    assert plain({"a": np.int64(3), "b": np.array([[1.5, 2.0]]), "c": (np.float32(0.5), None)}) == {"a": 3, "b": [[1.5, 2.0]], "c": [0.5, None]}
+    assert plain({"a": np.int64(3), "b": np.array([[1.5, 2.0]]), "c": (np.float32(0.5), None)}) == {
+        "a": 3,
+        "b": [[1.5, 2.0]],
+        "c": [0.5, None],
+    }
     with pytest.raises(ValueError, match="cannot travel"):
         plain({"x": object()}, "blobs")

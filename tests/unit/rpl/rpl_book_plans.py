@@ -9,11 +9,40 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from src_agent.rpl import (Activation, Interpreter, Node, ProcessModule, SimulatedProcessModule,
-                           at_location, exec_state, fail, fcall, fl_apply, if_, loop, n_times,
-                           named, no_op, not_, pm_call, prim, pulse, ref, seq, set_fluent,
-                           set_state, swap_plan, try_par, value_of, wait_for, wait_time,
-                           with_cleanup, with_failure_handler, with_local_fluents, with_valve)
+from src_agent.rpl import (
+    Activation,
+    Interpreter,
+    Node,
+    ProcessModule,
+    SimulatedProcessModule,
+    at_location,
+    exec_state,
+    fail,
+    fcall,
+    fl_apply,
+    if_,
+    loop,
+    n_times,
+    named,
+    no_op,
+    not_,
+    pm_call,
+    prim,
+    pulse,
+    ref,
+    seq,
+    set_fluent,
+    set_state,
+    swap_plan,
+    try_par,
+    value_of,
+    wait_for,
+    wait_time,
+    with_cleanup,
+    with_failure_handler,
+    with_local_fluents,
+    with_valve,
+)
 
 
 def angle_diff(a: float, b: float) -> float:
@@ -22,23 +51,38 @@ def angle_diff(a: float, b: float) -> float:
 
 # ---------------------------------------------------------------- TURN-BACKWARDS (3.2)
 
+
 def turn_backwards() -> Node:
     """RPL procedure TURN-BACKWARDS(), the robust version with n-times / try in parallel."""
     return with_valve(
         "WHEELS",
         with_local_fluents(
-            [("turned-far-enough?",
-              fcall("FACING-DIR?", value_of(fcall("REMAINDER", ref("ROBOT-O") + 180, 360)), 5))],
+            [
+                (
+                    "turned-far-enough?",
+                    fcall("FACING-DIR?", value_of(fcall("REMAINDER", ref("ROBOT-O") + 180, 360)), 5),
+                )
+            ],
             seq(
-                n_times(3,
-                        seq(prim("ROBOT-START-TURN-RIGHT"),
-                            try_par(wait_for(ref("turned-far-enough?")),
-                                    wait_for(ref("robot-stopped?")),
-                                    wait_time(10)),
-                            prim("ROBOT-STOP")),
-                        until=ref("turned-far-enough?")),
-                if_(not_(ref("turned-far-enough?")),
-                    fail(":uncompleted-turn", angle=value_of(ref("ROBOT-O")))))))
+                n_times(
+                    3,
+                    seq(
+                        prim("ROBOT-START-TURN-RIGHT"),
+                        try_par(
+                            wait_for(ref("turned-far-enough?")),
+                            wait_for(ref("robot-stopped?")),
+                            wait_time(10),
+                        ),
+                        prim("ROBOT-STOP"),
+                    ),
+                    until=ref("turned-far-enough?"),
+                ),
+                if_(
+                    not_(ref("turned-far-enough?")), fail(":uncompleted-turn", angle=value_of(ref("ROBOT-O")))
+                ),
+            ),
+        ),
+    )
 
 
 class TurnWorld:
@@ -81,26 +125,42 @@ class TurnWorld:
 
 # ---------------------------------------------------------------- TRY-LOAD-LETTER / LOAD-LETTER (3.2.4)
 
+
 def try_load_letter(desig: str) -> Node:
     return seq(
-        n_times(2,
-                seq(pm_call("EXECUTE-SPEECH-ACT",
-                            act=("REQUEST", ":SENDER", "ROBOT",
-                                 ":CONTENT", ("ACHIEVE", ("ON-BOARD", desig))),
-                            channel=":SOUND"),
-                    pm_call("ROBOT-ASK-BUTTON"),
-                    try_par(wait_time(15), wait_for(ref("button-pressed?")))),
-                until=ref("button-pressed?")),
-        if_(not_(ref("button-pressed?")), fail(":nobody-loaded-a-letter")))
+        n_times(
+            2,
+            seq(
+                pm_call(
+                    "EXECUTE-SPEECH-ACT",
+                    act=("REQUEST", ":SENDER", "ROBOT", ":CONTENT", ("ACHIEVE", ("ON-BOARD", desig))),
+                    channel=":SOUND",
+                ),
+                pm_call("ROBOT-ASK-BUTTON"),
+                try_par(wait_time(15), wait_for(ref("button-pressed?"))),
+            ),
+            until=ref("button-pressed?"),
+        ),
+        if_(not_(ref("button-pressed?")), fail(":nobody-loaded-a-letter")),
+    )
 
 
 def load_letter(desig: str) -> Node:
-    return with_valve("WHEELS", with_valve("BUTTONS", seq(
-        try_load_letter(desig),
-        prim("UPDATE-DESIG", desig, color=ref("pressed-button"), loc="CONTAINER"),
-        prim("UPDATE-ROBOT-CONTAINER", add=desig),
-        if_(fcall("LENGTH", fcall("GET-DESIGS", value_of(ref("pressed-button")), "CONTAINER")) > 1,
-            fail("carrying two identical letters")))))
+    return with_valve(
+        "WHEELS",
+        with_valve(
+            "BUTTONS",
+            seq(
+                try_load_letter(desig),
+                prim("UPDATE-DESIG", desig, color=ref("pressed-button"), loc="CONTAINER"),
+                prim("UPDATE-ROBOT-CONTAINER", add=desig),
+                if_(
+                    fcall("LENGTH", fcall("GET-DESIGS", value_of(ref("pressed-button")), "CONTAINER")) > 1,
+                    fail("carrying two identical letters"),
+                ),
+            ),
+        ),
+    )
 
 
 class LetterWorld:
@@ -133,24 +193,37 @@ class LetterWorld:
         def do() -> None:
             self.color.set(color)
             self.pressed.set(True)
+
         self.ip.call_at(when, do)
 
 
 # ---------------------------------------------------------------- ACHIEVE(LOC(RHINO, <x,y>)) (3.3.2)
 
+
 def achieve_loc_plan(x: float, y: float) -> Node:
     """The interruptible, embeddable high-level navigation plan."""
     return with_cleanup(
-        with_valve("WHEELS",
-                   loop(try_par(wait_for(ref("NAVIGATION-INTERRUPTED?")),
-                                seq(swap_plan(fcall("GENERATE-NAV-PLAN",
-                                                    value_of(ref("ROBOT-X")), value_of(ref("ROBOT-Y")),
-                                                    x, y),
-                                              "NAV-STEP"),
-                                    named("NAV-STEP", no_op()))),
-                        until=fcall("IS-CLOSE?", x, y)),
-                   interrupted="NAVIGATION-INTERRUPTED?"),
-        prim("ABORT-NAVIGATION-PROCESS"))
+        with_valve(
+            "WHEELS",
+            loop(
+                try_par(
+                    wait_for(ref("NAVIGATION-INTERRUPTED?")),
+                    seq(
+                        swap_plan(
+                            fcall(
+                                "GENERATE-NAV-PLAN", value_of(ref("ROBOT-X")), value_of(ref("ROBOT-Y")), x, y
+                            ),
+                            "NAV-STEP",
+                        ),
+                        named("NAV-STEP", no_op()),
+                    ),
+                ),
+                until=fcall("IS-CLOSE?", x, y),
+            ),
+            interrupted="NAVIGATION-INTERRUPTED?",
+        ),
+        prim("ABORT-NAVIGATION-PROCESS"),
+    )
 
 
 class RobotGoto(ProcessModule):
@@ -158,7 +231,7 @@ class RobotGoto(ProcessModule):
 
     exclusive = True
 
-    def __init__(self, world: "MotionWorld", speed: float = 1.0, dt: float = 0.5):
+    def __init__(self, world: MotionWorld, speed: float = 1.0, dt: float = 0.5):
         super().__init__("ROBOT-GOTO")
         self.world = world
         self.speed = speed
@@ -220,16 +293,34 @@ class MotionWorld:
 
 # ---------------------------------------------------------------- delivery tours (3.3.2, 3.4.2)
 
+
 def delivery(d: str, obj: str, source: str, destination: str) -> Node:
     """A restartable delivery: its execution state lives in the state store under ``d``."""
     state = exec_state(d, "to-be-acquired")
-    return named(d, if_(state.ne("delivered"), seq(
-        named(f"PICKUP-{d}",
-              if_(state.eq("to-be-acquired"),
-                  at_location(source, seq(pm_call("PICK-UP", obj=obj), set_state(d, "loaded"))))),
-        named(f"PUTDOWN-{d}",
-              if_(state.eq("loaded"),
-                  at_location(destination, seq(pm_call("PUT-DOWN", obj=obj), set_state(d, "delivered"))))))))
+    return named(
+        d,
+        if_(
+            state.ne("delivered"),
+            seq(
+                named(
+                    f"PICKUP-{d}",
+                    if_(
+                        state.eq("to-be-acquired"),
+                        at_location(source, seq(pm_call("PICK-UP", obj=obj), set_state(d, "loaded"))),
+                    ),
+                ),
+                named(
+                    f"PUTDOWN-{d}",
+                    if_(
+                        state.eq("loaded"),
+                        at_location(
+                            destination, seq(pm_call("PUT-DOWN", obj=obj), set_state(d, "delivered"))
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    )
 
 
 def goto_room_plan(room: str) -> Node:
@@ -237,13 +328,18 @@ def goto_room_plan(room: str) -> Node:
     belief change and the plan blocks until a revision takes it away (or gives up after an hour)."""
     return with_failure_handler(
         pm_call("GOTO", room=room),
-        seq(set_fluent("CLOSED-DOOR", room), pulse("CLOSED-DOOR-DETECTED?"), wait_time(3600),
-            fail(":door-closed", room=room)),
-        catch=":door-closed")
+        seq(
+            set_fluent("CLOSED-DOOR", room),
+            pulse("CLOSED-DOOR-DETECTED?"),
+            wait_time(3600),
+            fail(":door-closed", room=room),
+        ),
+        catch=":door-closed",
+    )
 
 
 class Goto(SimulatedProcessModule):
-    def __init__(self, world: "CourierWorld", duration: float):
+    def __init__(self, world: CourierWorld, duration: float):
         super().__init__("GOTO", duration, exclusive=True)
         self.world = world
 
@@ -257,8 +353,9 @@ class Goto(SimulatedProcessModule):
 
 
 class CourierWorld:
-    def __init__(self, ip: Interpreter, goto: float = 5.0, handling: float = 2.0,
-                 closed: tuple[str, ...] = ()):
+    def __init__(
+        self, ip: Interpreter, goto: float = 5.0, handling: float = 2.0, closed: tuple[str, ...] = ()
+    ):
         self.ip = ip
         self.loc = ip.fluent("ROBOT-LOC", "A-100")
         ip.fluent("CLOSED-DOOR", None)
@@ -270,8 +367,7 @@ class CourierWorld:
         for module in (self.goto, self.pick_up, self.put_down):
             ip.register_process_module(module)
         ip.library.register("achieve", ("LOC", "ROBOT", "?room"), goto_room_plan)
-        ip.register_function("DOOR-OPEN?", lambda room: ip.fluent(f"DOOR-{room}-OPEN?", True),
-                             lifted=False)
+        ip.register_function("DOOR-OPEN?", lambda room: ip.fluent(f"DOOR-{room}-OPEN?", True), lifted=False)
 
     def open_door(self, room: str, when: float) -> None:
         self.ip.call_at(when, self.doors[room].set, True)

@@ -4,16 +4,42 @@ import math
 
 import pytest
 
-from src_agent.rpl import (EventTrace, Interpreter, SimulatedProcessModule, TaskStatus,
-                           achieve, fl_distance, format_plan, ip_pipeline, ip_step, par,
-                           pm_call, prim, ref, seq, wait_for, wait_time, with_local_fluents,
-                           with_valve, find, P, fcall)
+from src_agent.rpl import (
+    EventTrace,
+    Interpreter,
+    P,
+    SimulatedProcessModule,
+    TaskStatus,
+    achieve,
+    fcall,
+    find,
+    fl_distance,
+    format_plan,
+    ip_pipeline,
+    ip_step,
+    par,
+    pm_call,
+    prim,
+    ref,
+    seq,
+    wait_for,
+    wait_time,
+    with_local_fluents,
+    with_valve,
+)
 
-from .rpl_book_plans import (LetterWorld, MotionWorld, TurnWorld, angle_diff, load_letter,
-                            try_load_letter, turn_backwards)
-
+from .rpl_book_plans import (
+    LetterWorld,
+    MotionWorld,
+    TurnWorld,
+    angle_diff,
+    load_letter,
+    try_load_letter,
+    turn_backwards,
+)
 
 # ---------------------------------------------------------------- TURN-BACKWARDS
+
 
 def test_turn_backwards_turns_half_way_round():
     ip = Interpreter()
@@ -21,19 +47,19 @@ def test_turn_backwards_turns_half_way_round():
     task = ip.run_until_complete(turn_backwards())
     assert task.status is TaskStatus.SUCCEEDED
     assert angle_diff(world.robot_o.value, 190.0) < 5.0
-    assert world.turn_starts == [0.0]           # one iteration was enough
-    assert 5.5 <= ip.now <= 6.1                 # 180 deg at 30 deg/s, minus the 5 deg tolerance
-    assert world.stopped.value is True          # ROBOT-STOP ran
+    assert world.turn_starts == [0.0]  # one iteration was enough
+    assert 5.5 <= ip.now <= 6.1  # 180 deg at 30 deg/s, minus the 5 deg tolerance
+    assert world.stopped.value is True  # ROBOT-STOP ran
     assert ip.valves["WHEELS"].holder.value is None
 
 
 def test_turn_backwards_retries_after_a_stop_and_completes():
     ip = Interpreter()
     world = TurnWorld(ip, orientation=0.0, rate=30.0)
-    world.bump(2.0)                              # something stops the robot after 60 degrees
+    world.bump(2.0)  # something stops the robot after 60 degrees
     task = ip.run_until_complete(turn_backwards())
     assert task.status is TaskStatus.SUCCEEDED
-    assert world.turn_starts == [0.0, 2.0]      # the n-times loop started a second turn at once
+    assert world.turn_starts == [0.0, 2.0]  # the n-times loop started a second turn at once
     assert angle_diff(world.robot_o.value, 180.0) < 5.0
 
 
@@ -46,21 +72,31 @@ def test_turn_backwards_fails_after_three_timeouts_when_the_wheels_are_stuck():
     assert task.failure.data == {"angle": 0.0}
     assert world.turn_starts == [0.0, 10.0, 20.0]
     assert ip.now == pytest.approx(30.0)
-    assert ip.valves["WHEELS"].holder.value is None   # the valve is released on failure too
+    assert ip.valves["WHEELS"].holder.value is None  # the valve is released on failure too
 
 
 def test_turn_backwards_prints_like_the_listing():
     text = format_plan(turn_backwards())
-    for fragment in ("(with-valve WHEELS", "(with-local-fluents", "(n-times 3",
-                     "(ROBOT-START-TURN-RIGHT)", "(try-in-parallel", "(wait-for turned-far-enough?)",
-                     "(wait-for robot-stopped?)", "(wait-time 10)", "(ROBOT-STOP)",
-                     ":until turned-far-enough?", '(fail ":uncompleted-turn"',
-                     "(FACING-DIR? (fluent-value (REMAINDER (+ ROBOT-O 180) 360)) 5)"):
+    for fragment in (
+        "(with-valve WHEELS",
+        "(with-local-fluents",
+        "(n-times 3",
+        "(ROBOT-START-TURN-RIGHT)",
+        "(try-in-parallel",
+        "(wait-for turned-far-enough?)",
+        "(wait-for robot-stopped?)",
+        "(wait-time 10)",
+        "(ROBOT-STOP)",
+        ":until turned-far-enough?",
+        '(fail ":uncompleted-turn"',
+        "(FACING-DIR? (fluent-value (REMAINDER (+ ROBOT-O 180) 360)) 5)",
+    ):
         assert fragment in text, fragment
     assert text.index("(n-times 3") < text.index("(try-in-parallel") < text.index("(ROBOT-STOP)")
 
 
-# ---------------------------------------------------------------- IN-HALLWAY? (Fig. 2.11) and the doorway plan
+# --------------------------------------------------------------- IN-HALLWAY? (Fig. 2.11) and the doorway plan
+
 
 def test_in_hallway_network_follows_robot_y():
     ip = Interpreter()
@@ -72,7 +108,7 @@ def test_in_hallway_network_follows_robot_y():
     for y in (5.0, 8.0, 10.0, 13.3, 20.0, 9.0):
         robot_y.set(y)
     assert in_hallway.value is True
-    assert seen == [(8.0, True), (13.3, False), (9.0, True)]   # notified only on changes
+    assert seen == [(8.0, True), (13.3, False), (9.0, True)]  # notified only on changes
 
 
 def test_concurrent_reactive_doorway_plan_switches_travel_modes():
@@ -85,14 +121,20 @@ def test_concurrent_reactive_doorway_plan_switches_travel_modes():
     plan = par(
         pm_call("ROBOT-GOTO", x=10.0, y=0.0),
         with_local_fluents(
-            [("distance-to-doorway", fcall("DISTANCE-TO", ref("ROBOT-X"), ref("ROBOT-Y"), 5.0, 0.0)),
-             ("entering-dw?", ref("distance-to-doorway") < 1.0),
-             ("entering-hw?", ref("distance-to-doorway") > 1.0)],
-            seq(prim("SET-NAVIGATION-STRATEGY", "office"),
+            [
+                ("distance-to-doorway", fcall("DISTANCE-TO", ref("ROBOT-X"), ref("ROBOT-Y"), 5.0, 0.0)),
+                ("entering-dw?", ref("distance-to-doorway") < 1.0),
+                ("entering-hw?", ref("distance-to-doorway") > 1.0),
+            ],
+            seq(
+                prim("SET-NAVIGATION-STRATEGY", "office"),
                 wait_for(ref("entering-dw?")),
                 prim("SET-NAVIGATION-STRATEGY", "doorway"),
                 wait_for(ref("entering-hw?")),
-                prim("SET-NAVIGATION-STRATEGY", "hallway"))))
+                prim("SET-NAVIGATION-STRATEGY", "hallway"),
+            ),
+        ),
+    )
     task = ip.run_until_complete(plan)
     assert task.status is TaskStatus.SUCCEEDED
     assert [m for _, m in modes] == ["office", "doorway", "hallway"]
@@ -111,18 +153,29 @@ def test_fluent_distance_network():
 
 # ---------------------------------------------------------------- IP pipeline (3.2.2, Fig. 3.12)
 
+
 def ip_example():
     return ip_pipeline(
         "IP-EXAMPLE",
-        inputs={"IMAGE": "img-in"}, outputs={"IMAGE": "img-out"},
-        steps=[ip_step("CREATE-ROI", "RPL-CREATE-ROI", outputs=("ROI",),
-                       borders=((100, 10), (240, 240))),
-               ip_step("PROCESS-IMAGE", "RPL-PROCESS-IMAGE", outputs=("IMAGE", "ROI"),
-                       operator=":CANNY", threshold=80)],
-        connections=[((":INPUT", "IMAGE"), ("PROCESS-IMAGE", "IMAGE")),
-                     ((":INPUT", "IMAGE"), ("CREATE-ROI", "IMAGE")),
-                     (("CREATE-ROI", "ROI"), ("PROCESS-IMAGE", "ROI")),
-                     (("PROCESS-IMAGE", "IMAGE"), (":OUTPUT", "IMAGE"))])
+        inputs={"IMAGE": "img-in"},
+        outputs={"IMAGE": "img-out"},
+        steps=[
+            ip_step("CREATE-ROI", "RPL-CREATE-ROI", outputs=("ROI",), borders=((100, 10), (240, 240))),
+            ip_step(
+                "PROCESS-IMAGE",
+                "RPL-PROCESS-IMAGE",
+                outputs=("IMAGE", "ROI"),
+                operator=":CANNY",
+                threshold=80,
+            ),
+        ],
+        connections=[
+            ((":INPUT", "IMAGE"), ("PROCESS-IMAGE", "IMAGE")),
+            ((":INPUT", "IMAGE"), ("CREATE-ROI", "IMAGE")),
+            (("CREATE-ROI", "ROI"), ("PROCESS-IMAGE", "ROI")),
+            (("PROCESS-IMAGE", "IMAGE"), (":OUTPUT", "IMAGE")),
+        ],
+    )
 
 
 def _image_operators(ip):
@@ -146,9 +199,13 @@ def test_ip_pipeline_expands_into_local_fluents_and_order_constraints():
     text = format_plan(plan)
     assert "(named-subplan IP-EXAMPLE" in text
     assert "(with-local-fluents" in text
-    for decl in ("(create-roi-done-fl false)", "(create-roi-roi-fl false)",
-                 "(process-image-done-fl false)", "(process-image-image-fl false)",
-                 "(process-image-roi-fl false)"):
+    for decl in (
+        "(create-roi-done-fl false)",
+        "(create-roi-roi-fl false)",
+        "(process-image-done-fl false)",
+        "(process-image-image-fl false)",
+        "(process-image-roi-fl false)",
+    ):
         assert decl in text
     assert "(drive img-out process-image-image-fl" in text
     assert "(:order CREATE-ROI PROCESS-IMAGE)" in text
@@ -169,11 +226,12 @@ def test_ip_pipeline_runs_its_steps_in_data_flow_order():
     roi = ("ROI", "IMG-7", ((100, 10), (240, 240)))
     assert img_out.value == (":CANNY", "IMG-7", roi, 80)
     assert create.events("activate")[0][0] == 0.0
-    assert process.events("activate")[0][0] == 0.5     # only after CREATE-ROI signalled done
+    assert process.events("activate")[0][0] == 0.5  # only after CREATE-ROI signalled done
     assert ip.now == 1.5
 
 
 # ---------------------------------------------------------------- TRY-LOAD-LETTER / LOAD-LETTER (3.2.4)
+
 
 def test_try_load_letter_succeeds_when_the_button_is_pressed_in_the_first_round():
     ip = Interpreter()
@@ -201,7 +259,7 @@ def test_try_load_letter_fails_when_nobody_loads_a_letter():
     task = ip.run_until_complete(try_load_letter("LETTER-1"))
     assert task.status is TaskStatus.FAILED
     assert task.failure.keyword == ":nobody-loaded-a-letter"
-    assert ip.now == 32.0                          # 2 x (1 s speech + 15 s wait)
+    assert ip.now == 32.0  # 2 x (1 s speech + 15 s wait)
     assert len(world.speech.events("activate")) == 2
 
 
@@ -212,7 +270,7 @@ def test_load_letter_updates_designator_and_container_and_holds_its_valves():
     trace = EventTrace(kinds={"with-valve"})
     ip.add_tracer(trace)
     task = ip.spawn(load_letter("LETTER-1"))
-    other = ip.spawn(with_valve("WHEELS", prim("NOTE", "moved")))   # a concurrent plan wanting WHEELS
+    other = ip.spawn(with_valve("WHEELS", prim("NOTE", "moved")))  # a concurrent plan wanting WHEELS
     notes = []
     ip.register_primitive("NOTE", lambda ctx, what: notes.append((ip.now, what)))
     ip.run_until_complete(task)
@@ -220,7 +278,7 @@ def test_load_letter_updates_designator_and_container_and_holds_its_valves():
     assert world.desigs["LETTER-1"] == {"color": "green", "loc": "CONTAINER"}
     assert world.container == ["LETTER-1"]
     ip.run_until_complete(other)
-    assert notes == [(3.0, "moved")]               # it had to wait until LOAD-LETTER released WHEELS
+    assert notes == [(3.0, "moved")]  # it had to wait until LOAD-LETTER released WHEELS
     other_valve = other.children[0]
     starts = [e.time for e in trace.of("start") if e.task is other_valve]
     ends = [e.time for e in trace.of("end") if e.task is other_valve]
@@ -249,6 +307,7 @@ def test_load_letter_failure_propagates_nobody_loaded():
 
 # ---------------------------------------------------------------- interruptible ACHIEVE(LOC) (3.3.2)
 
+
 def test_achieve_loc_resumes_after_a_higher_priority_plan_takes_the_wheels():
     ip = Interpreter()
     world = MotionWorld(ip, 0.0, 0.0)
@@ -275,7 +334,7 @@ def test_achieve_loc_resumes_after_a_higher_priority_plan_takes_the_wheels():
     assert len(world.generated) == 2
     assert (world.x.value, world.y.value) == (10.0, 0.0)
     assert release + math.hypot(6.0, 5.0) <= ip.now <= release + math.hypot(6.0, 5.0) + 0.5
-    assert world.aborts == [ip.now]               # the cleanup routine ran once, at the end
+    assert world.aborts == [ip.now]  # the cleanup routine ran once, at the end
     # transparency: the running plan now contains the generated navigation plan as NAV-STEP
     text = format_plan(achieve_task.ext)
     assert "(named-subplan NAV-STEP (pm-call ROBOT-GOTO :x 10.0 :y 0.0))" in text
@@ -283,16 +342,27 @@ def test_achieve_loc_resumes_after_a_higher_priority_plan_takes_the_wheels():
 
 def test_achieve_loc_plan_prints_like_the_listing():
     from .rpl_book_plans import achieve_loc_plan
+
     text = format_plan(achieve_loc_plan(10, 0))
-    for fragment in ("(with-cleanup", "(with-valve WHEELS", "(loop", "(try-in-parallel",
-                     "(wait-for NAVIGATION-INTERRUPTED?)", "(swap-plan", "(GENERATE-NAV-PLAN",
-                     "(named-subplan NAV-STEP (no-op))", ":until (IS-CLOSE? 10 0)",
-                     "(ABORT-NAVIGATION-PROCESS)", ":interrupted NAVIGATION-INTERRUPTED?"):
+    for fragment in (
+        "(with-cleanup",
+        "(with-valve WHEELS",
+        "(loop",
+        "(try-in-parallel",
+        "(wait-for NAVIGATION-INTERRUPTED?)",
+        "(swap-plan",
+        "(GENERATE-NAV-PLAN",
+        "(named-subplan NAV-STEP (no-op))",
+        ":until (IS-CLOSE? 10 0)",
+        "(ABORT-NAVIGATION-PROCESS)",
+        ":interrupted NAVIGATION-INTERRUPTED?",
+    ):
         assert fragment in text, fragment
 
 
 def test_docs_show_the_listings_as_the_printer_prints_them():
     from pathlib import Path
+
     docs = (Path(__file__).resolve().parents[3] / "docs" / "rpl.md").read_text()
     assert format_plan(turn_backwards()) in docs
     assert format_plan(ip_example()) in docs

@@ -6,9 +6,24 @@ import time
 
 import pytest
 
-from src_agent.rpl import (EventTrace, Interpreter, RealtimeClock, SettableTime,
-                           SimulatedProcessModule, TaskStatus, VirtualClock, loop, par, pm_call,
-                           prim, ref, seq, set_fluent, wait_for, wait_time)
+from src_agent.rpl import (
+    EventTrace,
+    Interpreter,
+    RealtimeClock,
+    SettableTime,
+    SimulatedProcessModule,
+    TaskStatus,
+    VirtualClock,
+    loop,
+    par,
+    pm_call,
+    prim,
+    ref,
+    seq,
+    set_fluent,
+    wait_for,
+    wait_time,
+)
 
 
 def run_projection(seed):
@@ -31,7 +46,7 @@ def test_virtual_clock_is_deterministic_for_a_seed_and_jumps_between_events():
 
 
 def test_realtime_clock_waits_for_time():
-    ip = Interpreter(RealtimeClock(rate_hint=20.0))          # 20 sim seconds per wall second
+    ip = Interpreter(RealtimeClock(rate_hint=20.0))  # 20 sim seconds per wall second
     t0 = time.perf_counter()
     task = ip.run_until_complete(wait_time(2.0), timeout=10)
     wall = time.perf_counter() - t0
@@ -77,13 +92,13 @@ def test_settable_time_feeds_the_realtime_clock():
 
     def world_clock():
         time.sleep(0.05)
-        bus_time.set(200.0)                              # the world's clock jumps ahead
+        bus_time.set(200.0)  # the world's clock jumps ahead
 
     threading.Thread(target=world_clock).start()
     t0 = time.perf_counter()
     ip.run_until_complete(task, timeout=50)
     assert task.status is TaskStatus.SUCCEEDED
-    assert time.perf_counter() - t0 < 2.0                  # did not sleep the full 5 s
+    assert time.perf_counter() - t0 < 2.0  # did not sleep the full 5 s
     assert ip.now >= 200.0
 
 

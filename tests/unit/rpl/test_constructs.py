@@ -2,12 +2,43 @@
 
 import pytest
 
-from src_agent.rpl import (EventTrace, Failure, Interpreter, Stalled, TaskStatus, exec_state,
-                           fail, format_task_path, if_, interrupt_primary, loop, n_times, named,
-                           no_op, not_, par, plan, prim, pulse, pursue, ref, seq, set_fluent,
-                           set_state, try_all, try_par, value_of, wait_for, wait_time, whenever,
-                           with_cleanup, with_failure_handler, with_local_fluents, with_policy,
-                           drive)
+from src_agent.rpl import (
+    EventTrace,
+    Failure,
+    Interpreter,
+    Stalled,
+    TaskStatus,
+    drive,
+    exec_state,
+    fail,
+    format_task_path,
+    if_,
+    interrupt_primary,
+    loop,
+    n_times,
+    named,
+    no_op,
+    not_,
+    par,
+    plan,
+    prim,
+    pulse,
+    pursue,
+    ref,
+    seq,
+    set_fluent,
+    set_state,
+    try_all,
+    try_par,
+    value_of,
+    wait_for,
+    wait_time,
+    whenever,
+    with_cleanup,
+    with_failure_handler,
+    with_local_fluents,
+    with_policy,
+)
 
 S, F, E = TaskStatus.SUCCEEDED, TaskStatus.FAILED, TaskStatus.EVAPORATED
 
@@ -38,6 +69,7 @@ def test_seq_stops_at_the_first_failure(ip):
 
 def format_task_path_of_failure(task):
     from src_agent.rpl import format_path
+
     return format_path(task.node, task.failure.path)
 
 
@@ -47,13 +79,14 @@ def test_par_waits_for_all_and_collects_results(ip):
 
 
 def test_par_fails_when_one_branch_fails_and_evaporates_the_rest_with_their_cleanups(ip):
-    task = ip.spawn(par(seq(wait_time(1), fail(":boom")),
-                        with_cleanup(seq(wait_time(10), log("never")), log("cleaned"))))
+    task = ip.spawn(
+        par(seq(wait_time(1), fail(":boom")), with_cleanup(seq(wait_time(10), log("never")), log("cleaned")))
+    )
     ip.run_until_complete(task)
     assert task.status is F and task.failure.keyword == ":boom"
     par_task = task.children[0]
     assert par_task.children[1].status is E
-    assert ip.log == [(1.0, "cleaned")]       # cleanup ran on evaporation
+    assert ip.log == [(1.0, "cleaned")]  # cleanup ran on evaporation
     assert ip.now == 1.0
 
 
@@ -63,8 +96,9 @@ def test_par_failure_is_not_swallowed_even_when_others_run_forever(ip):
 
 
 def test_try_par_first_success_wins(ip):
-    task = ip.run_until_complete(try_par(seq(wait_time(5), log("slow")), seq(wait_time(2), log("fast")),
-                                         fail(":quick-failure")))
+    task = ip.run_until_complete(
+        try_par(seq(wait_time(5), log("slow")), seq(wait_time(2), log("fast")), fail(":quick-failure"))
+    )
     assert task.status is S and task.result == "fast" and ip.now == 2.0
     assert ip.log == [(2.0, "fast")]
 
@@ -78,9 +112,9 @@ def test_try_par_fails_only_when_all_fail(ip):
 def test_try_all_is_try_in_parallel_under_its_other_name(ip):
     ip.fluent("confidence", 0.0)
     ip.call_at(1.5, ip.fluents["confidence"].set, 0.8)
-    task = ip.run_until_complete(try_all(seq(wait_time(4), log("pipeline done")),
-                                         wait_for(ref("confidence") > 0.7),
-                                         wait_time(5)))
+    task = ip.run_until_complete(
+        try_all(seq(wait_time(4), log("pipeline done")), wait_for(ref("confidence") > 0.7), wait_time(5))
+    )
     assert task.status is S and task.result is True and ip.now == 1.5
 
 
@@ -92,8 +126,9 @@ def test_pursue_ends_with_the_first_branch_to_end(ip):
 
 
 def test_with_policy_ends_with_the_body_and_evaporates_the_policy(ip):
-    task = ip.run_until_complete(with_policy(loop(seq(wait_time(1), log("tick"))),
-                                             seq(wait_time(2.5), log("body"))))
+    task = ip.run_until_complete(
+        with_policy(loop(seq(wait_time(1), log("tick"))), seq(wait_time(2.5), log("body")))
+    )
     assert task.status is S and task.result == "body"
     assert ip.log == [(1.0, "tick"), (2.0, "tick"), (2.5, "body")]
     policy_task = task.children[0].children[0]
@@ -109,8 +144,10 @@ def test_policy_interrupts_the_primary(ip):
     ip.fluent("LOST?", False)
     ip.call_at(2.0, ip.fluents["LOST?"].set, True)
     body = seq(log("start"), wait_time(3), log("primary done"))
-    policy = whenever(ref("LOST?"), interrupt_primary(seq(log("relocalize"), wait_time(4),
-                                                          set_fluent("LOST?", False), log("ok"))))
+    policy = whenever(
+        ref("LOST?"),
+        interrupt_primary(seq(log("relocalize"), wait_time(4), set_fluent("LOST?", False), log("ok"))),
+    )
     task = ip.run_until_complete(with_policy(policy, body))
     assert task.status is S
     # the primary's 3 s wait ended at t=3 while it was suspended; it continues when resumed at 6
@@ -120,8 +157,7 @@ def test_policy_interrupts_the_primary(ip):
 def test_suspended_task_status_is_visible(ip):
     ip.fluent("GO", False)
     ip.call_at(1.0, ip.fluents["GO"].set, True)
-    task = ip.spawn(with_policy(whenever(ref("GO"), interrupt_primary(wait_time(5))),
-                                wait_time(2)))
+    task = ip.spawn(with_policy(whenever(ref("GO"), interrupt_primary(wait_time(5))), wait_time(2)))
     ip.run_until(3.0)
     primary = task.children[0].children[1]
     assert primary.status is TaskStatus.SUSPENDED
@@ -182,7 +218,7 @@ def test_if_branches(ip):
 
 def test_cleanup_runs_on_success_failure_and_evaporation(ip):
     ok = ip.run_until_complete(with_cleanup(log("body"), seq(wait_time(1), log("clean-ok"))))
-    assert ok.status is S and ok.result == "body" and ip.now == 1.0   # waits for its cleanup
+    assert ok.status is S and ok.result == "body" and ip.now == 1.0  # waits for its cleanup
     bad = ip.run_until_complete(with_cleanup(fail(":x"), log("clean-fail")))
     assert bad.status is F and bad.failure.keyword == ":x"
     gone = ip.spawn(with_cleanup(wait_time(100), seq(wait_time(2), log("clean-evap"))))
@@ -191,7 +227,7 @@ def test_cleanup_runs_on_success_failure_and_evaporation(ip):
     assert gone.status is E
     ip.run_for(5)
     assert [w for _, w in ip.log] == ["body", "clean-ok", "clean-fail", "clean-evap"]
-    assert ip.log[-1][0] == pytest.approx(4.0)                        # evaporated at 2, +2 s
+    assert ip.log[-1][0] == pytest.approx(4.0)  # evaporated at 2, +2 s
 
 
 def test_cleanup_failure_after_success_fails_the_construct(ip):
@@ -201,10 +237,18 @@ def test_cleanup_failure_after_success_fails_the_construct(ip):
 
 def test_local_fluents_are_scoped_and_shadow_globals(ip):
     ip.fluent("x", "global")
-    plan_ = seq(with_local_fluents([("x", "local"), ("y", ref("x"))],
-                                   seq(log(value_of(ref("x"))), log(value_of(ref("y"))),
-                                       set_fluent("x", "changed"), log(value_of(ref("x"))))),
-                log(value_of(ref("x"))))
+    plan_ = seq(
+        with_local_fluents(
+            [("x", "local"), ("y", ref("x"))],
+            seq(
+                log(value_of(ref("x"))),
+                log(value_of(ref("y"))),
+                set_fluent("x", "changed"),
+                log(value_of(ref("x"))),
+            ),
+        ),
+        log(value_of(ref("x"))),
+    )
     ip.run_until_complete(plan_)
     assert [w for _, w in ip.log] == ["local", "local", "changed", "global"]
 
@@ -216,32 +260,42 @@ def test_unknown_fluent_fails_cleanly(ip):
 
 def test_failure_handler_catches_by_keyword(ip):
     ip.register_primitive("WHY", lambda ctx: ctx.fluent("FAILURE").value.keyword)
-    caught = ip.run_until_complete(with_failure_handler(fail(":door-closed", room="A-120"), prim("WHY"),
-                                                        catch=":door-closed"))
+    caught = ip.run_until_complete(
+        with_failure_handler(fail(":door-closed", room="A-120"), prim("WHY"), catch=":door-closed")
+    )
     assert caught.status is S and caught.result == ":door-closed"
-    passed = ip.run_until_complete(with_failure_handler(fail(":other"), log("handled"),
-                                                        catch=(":door-closed", ":lost")))
+    passed = ip.run_until_complete(
+        with_failure_handler(fail(":other"), log("handled"), catch=(":door-closed", ":lost"))
+    )
     assert passed.status is F and passed.failure.keyword == ":other" and ip.log == []
     anything = ip.run_until_complete(with_failure_handler(fail(":other"), log("handled")))
     assert anything.status is S
 
 
 def test_plan_order_constraints(ip):
-    steps = plan(named("A", seq(wait_time(2), log("A"))),
-                 named("B", seq(wait_time(1), log("B"))),
-                 named("C", log("C")),
-                 order=[("A", "B"), ("C", "B")])
+    steps = plan(
+        named("A", seq(wait_time(2), log("A"))),
+        named("B", seq(wait_time(1), log("B"))),
+        named("C", log("C")),
+        order=[("A", "B"), ("C", "B")],
+    )
     task = ip.run_until_complete(steps)
     assert task.status is S
     assert ip.log == [(0.0, "C"), (2.0, "A"), (3.0, "B")]
 
 
 def test_plan_order_on_nested_names(ip):
-    steps = plan(named("D1", seq(named("PICK-1", seq(wait_time(1), log("p1"))),
-                                 named("PUT-1", seq(wait_time(5), log("d1"))))),
-                 named("D2", seq(named("PICK-2", seq(wait_time(1), log("p2"))),
-                                 named("PUT-2", seq(wait_time(1), log("d2"))))),
-                 order=[("PUT-1", "PICK-2")])
+    steps = plan(
+        named(
+            "D1",
+            seq(named("PICK-1", seq(wait_time(1), log("p1"))), named("PUT-1", seq(wait_time(5), log("d1")))),
+        ),
+        named(
+            "D2",
+            seq(named("PICK-2", seq(wait_time(1), log("p2"))), named("PUT-2", seq(wait_time(1), log("d2")))),
+        ),
+        order=[("PUT-1", "PICK-2")],
+    )
     ip.run_until_complete(steps)
     assert ip.log == [(1.0, "p1"), (6.0, "d1"), (7.0, "p2"), (8.0, "d2")]
 
@@ -252,8 +306,9 @@ def test_plan_rejects_unknown_order_names():
 
 
 def test_execution_state_guards(ip):
-    guarded = if_(exec_state("D1", "to-be-acquired").eq("to-be-acquired"),
-                  seq(log("pickup"), set_state("D1", "loaded")))
+    guarded = if_(
+        exec_state("D1", "to-be-acquired").eq("to-be-acquired"), seq(log("pickup"), set_state("D1", "loaded"))
+    )
     ip.run_until_complete(guarded)
     ip.run_until_complete(guarded)
     assert ip.log == [(0.0, "pickup")] and ip.state.get("D1") == "loaded"
@@ -266,7 +321,7 @@ def test_drive_makes_a_fluent_follow_another(ip):
     ip.run_until_complete(drive(ref("out"), ref("src"), seq(set_fluent("src", 2), set_fluent("src", 3))))
     assert out.value == 3
     ip.fluents["src"].set(4)
-    assert out.value == 3                              # only while the body runs
+    assert out.value == 3  # only while the body runs
 
 
 def test_pulse_node_and_status_fluent_of_a_task(ip):
@@ -277,7 +332,11 @@ def test_pulse_node_and_status_fluent_of_a_task(ip):
     status.add_waiter(lambda f: seen.append(f.value))
     ip.spawn(seq(wait_time(1), pulse("P")))
     ip.run_until(2)
-    assert seen == [TaskStatus.RUNNING, TaskStatus.SUCCEEDED] and waiter.status is S and ip.fluents["P"].value is False
+    assert (
+        seen == [TaskStatus.RUNNING, TaskStatus.SUCCEEDED]
+        and waiter.status is S
+        and ip.fluents["P"].value is False
+    )
 
 
 def test_tracer_sees_every_construct(ip):
@@ -321,11 +380,12 @@ def test_step_api(ip):
 
 def test_a_plan_can_evaporate_its_own_top_level_task(ip):
     ip.register_primitive("QUIT", lambda ctx: ip.evaporate(ctx.top))
-    task = ip.spawn(par(seq(wait_time(1), prim("QUIT"), log("after quit")),
-                        with_cleanup(wait_time(10), log("cleanup"))))
+    task = ip.spawn(
+        par(seq(wait_time(1), prim("QUIT"), log("after quit")), with_cleanup(wait_time(10), log("cleanup")))
+    )
     ip.run_until(20)
     assert task.status is E
-    assert ip.log == [(1.0, "cleanup")]               # nothing after QUIT started
+    assert ip.log == [(1.0, "cleanup")]  # nothing after QUIT started
     assert all(t.done for t in task.descendants())
 
 

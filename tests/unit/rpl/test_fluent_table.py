@@ -4,21 +4,25 @@ import math
 
 import pytest
 
-from src_agent.rpl import FluentEntry, FluentRegistry, FluentTable, Interpreter, ref, seq, wait_for, prim
+from src_agent.rpl import FluentEntry, FluentRegistry, FluentTable, Interpreter, prim, ref, seq, wait_for
 
 
 def table(fluents):
-    return FluentTable.from_rows([
-        ("rhino/localization/pose", "x", "ROBOT-X"),
-        ("rhino/localization/pose", "y", "ROBOT-Y"),
-        ("rhino/localization/pose", "theta", "ROBOT-O", "rad2deg"),
-        ("rhino/localization/quality", "accuracy", "POS-ACCURACY"),
-        ("rhino/localization/quality", "@ambiguity", "POS-AMBIGUITY"),
-        ("rhino/door_estimator/door/*", "angle", "DOOR-{0}-ANGLE"),
-        ("rhino/*/status", "state.name", "MODULE-{0}-STATE"),
-        ("rhino/email_server/inbox", None, "LAST-EMAIL"),
-        FluentEntry("rhino/email_server/inbox", None, "NEW-EMAIL?", "true", pulse=True),
-    ], fluents, extractors={"@ambiguity": lambda m: len(m["maxima"])})
+    return FluentTable.from_rows(
+        [
+            ("rhino/localization/pose", "x", "ROBOT-X"),
+            ("rhino/localization/pose", "y", "ROBOT-Y"),
+            ("rhino/localization/pose", "theta", "ROBOT-O", "rad2deg"),
+            ("rhino/localization/quality", "accuracy", "POS-ACCURACY"),
+            ("rhino/localization/quality", "@ambiguity", "POS-AMBIGUITY"),
+            ("rhino/door_estimator/door/*", "angle", "DOOR-{0}-ANGLE"),
+            ("rhino/*/status", "state.name", "MODULE-{0}-STATE"),
+            ("rhino/email_server/inbox", None, "LAST-EMAIL"),
+            FluentEntry("rhino/email_server/inbox", None, "NEW-EMAIL?", "true", pulse=True),
+        ],
+        fluents,
+        extractors={"@ambiguity": lambda m: len(m["maxima"])},
+    )
 
 
 def test_entries_update_fluents():
@@ -38,7 +42,7 @@ def test_entries_update_fluents():
 def test_bad_messages_are_counted_and_dropped():
     fluents = FluentRegistry()
     t = table(fluents)
-    t.apply("rhino/localization/pose", {"x": 1.0})            # y and theta missing
+    t.apply("rhino/localization/pose", {"x": 1.0})  # y and theta missing
     t.apply("rhino/localization/pose", {"x": 2.0, "y": 1.0, "theta": "north"})
     assert fluents["ROBOT-X"].value == 2.0 and fluents["ROBOT-Y"].value == 1.0
     assert sum(t.dropped.values()) == 3
@@ -57,4 +61,4 @@ def test_pulsed_entries_wake_plans_through_the_interpreter():
     ip.post(t.apply, "rhino/email_server/inbox", {"from": "peters2", "subject": "Library book"})
     ip.run_until_complete(task)
     assert got == [{"from": "peters2", "subject": "Library book"}]
-    assert ip.fluents["NEW-EMAIL?"].value is False               # a pulse, reset after its cycle
+    assert ip.fluents["NEW-EMAIL?"].value is False  # a pulse, reset after its cycle

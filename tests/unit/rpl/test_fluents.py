@@ -4,9 +4,24 @@ import gc
 
 import pytest
 
-from src_agent.rpl import (DerivedFluent, Fluent, FluentRegistry, Interpreter, TaskStatus, fl_and,
-                           fl_apply, fl_or, pulse, ref, seq, wait_for, wait_time, whenever, prim,
-                           par)
+from src_agent.rpl import (
+    DerivedFluent,
+    Fluent,
+    FluentRegistry,
+    Interpreter,
+    TaskStatus,
+    fl_and,
+    fl_apply,
+    fl_or,
+    par,
+    prim,
+    pulse,
+    ref,
+    seq,
+    wait_for,
+    wait_time,
+    whenever,
+)
 
 
 def test_set_notifies_only_on_change():
@@ -70,10 +85,10 @@ def test_propagation_is_glitch_free():
     """A diamond network must never show a transient value to a waiter."""
     y = Fluent("Y", 0.0)
     low, high = y > 5, y < 10
-    inside = low & high            # depends on y twice
+    inside = low & high  # depends on y twice
     seen = []
     inside.add_waiter(lambda f: seen.append(f.value))
-    y.set(20.0)                    # low becomes true before high becomes false in a naive order
+    y.set(20.0)  # low becomes true before high becomes false in a naive order
     y.set(7.0)
     y.set(2.0)
     assert seen == [True, False]
@@ -86,7 +101,7 @@ def test_dead_networks_are_garbage_collected():
     del net
     gc.collect()
     assert y.n_dependents == 0
-    y.set(2.0)                      # nothing left to propagate into
+    y.set(2.0)  # nothing left to propagate into
 
 
 def test_free_standing_pulse_wakes_every_waiter_even_though_the_value_returns():
@@ -97,7 +112,7 @@ def test_free_standing_pulse_wakes_every_waiter_even_though_the_value_returns():
     assert seen == [True, False] and f.value is False
     f.set(True)
     seen.clear()
-    f.pulse(True)                   # a pulse notifies even if the value does not change
+    f.pulse(True)  # a pulse notifies even if the value does not change
     assert seen == [True]
 
 
@@ -111,7 +126,7 @@ def test_interpreter_pulse_lasts_one_cycle_and_no_waiter_misses_it():
     ip.run_until(10)
     assert sorted(woken) == [(i, 1.0) for i in range(5)]
     assert all(t.status is TaskStatus.SUCCEEDED for t in waiters)
-    assert done.value is False                       # reset at the end of the cycle
+    assert done.value is False  # reset at the end of the cycle
 
 
 def test_derived_fluent_sees_interpreter_pulse():
@@ -149,7 +164,7 @@ def test_whenever_remembers_a_trigger_that_comes_while_the_body_runs():
     for t in (1.0, 2.0, 2.5):
         ip.call_at(t, ip.fluents["PING"].pulse)
     ip.run_until(20)
-    assert runs == [1.0, 4.0]          # the pulses at 2.0 and 2.5 came during the body: one more run
+    assert runs == [1.0, 4.0]  # the pulses at 2.0 and 2.5 came during the body: one more run
 
 
 def test_registry():
@@ -175,4 +190,4 @@ def test_wait_for_a_network_built_from_names_in_a_plan():
     ip.run_until_complete(task)
     assert ip.now == 3.0 and task.result == (True, None)
     gc.collect()
-    assert y.n_dependents == 0        # the wait's network died with the wait
+    assert y.n_dependents == 0  # the wait's network died with the wait

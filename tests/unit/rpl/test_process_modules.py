@@ -4,10 +4,28 @@ import threading
 
 import pytest
 
-from src_agent.rpl import (ACTIVE, DEACTIVATED, FAILED, SUCCEEDED, Activation, Interpreter,
-                           ProcessModule, ProcessModuleRegistry, RealtimeClock,
-                           SimulatedProcessModule, TaskStatus, par, pm_call, ref, seq, try_par,
-                           value_of, wait_for, wait_time, with_local_fluents)
+from src_agent.rpl import (
+    ACTIVE,
+    DEACTIVATED,
+    FAILED,
+    SUCCEEDED,
+    Activation,
+    Interpreter,
+    ProcessModule,
+    ProcessModuleRegistry,
+    RealtimeClock,
+    SimulatedProcessModule,
+    TaskStatus,
+    par,
+    pm_call,
+    ref,
+    seq,
+    try_par,
+    value_of,
+    wait_for,
+    wait_time,
+    with_local_fluents,
+)
 
 
 def test_pm_call_waits_for_success_and_returns_the_result():
@@ -28,11 +46,20 @@ def test_grab_image_fragment_with_local_fluents_and_done_pulse():
         act.params["grabbed-image"].set(17)
 
     ip.register_process_module(SimulatedProcessModule("GRAB-IMAGE", 0.5, effect=grab))
-    plan = with_local_fluents(["IMG-ID-FL", ("DONE-FL", False)],
-                              seq(pm_call("GRAB-IMAGE", camera=":LEFT", size=(240, 320), color=True,
-                                          **{"grabbed-image": ref("IMG-ID-FL"), "done": ref("DONE-FL")}),
-                                  wait_for(ref("DONE-FL")),
-                                  wait_for(value_of(ref("IMG-ID-FL")))))
+    plan = with_local_fluents(
+        ["IMG-ID-FL", ("DONE-FL", False)],
+        seq(
+            pm_call(
+                "GRAB-IMAGE",
+                camera=":LEFT",
+                size=(240, 320),
+                color=True,
+                **{"grabbed-image": ref("IMG-ID-FL"), "done": ref("DONE-FL")},
+            ),
+            wait_for(ref("DONE-FL")),
+            wait_for(value_of(ref("IMG-ID-FL"))),
+        ),
+    )
     task = ip.run_until_complete(plan)
     assert task.status is TaskStatus.SUCCEEDED and task.result == 17
 
@@ -51,19 +78,23 @@ def test_evaporation_deactivates_the_module():
     fast = SimulatedProcessModule("DETECT-DOOR-WITH-CAMERA", 1.0, effect=lambda a: "open")
     ip.register_process_module(slow)
     ip.register_process_module(fast)
-    task = ip.run_until_complete(try_par(pm_call("DETECT-DOOR-WITH-LASER"), pm_call("DETECT-DOOR-WITH-CAMERA")))
+    task = ip.run_until_complete(
+        try_par(pm_call("DETECT-DOOR-WITH-LASER"), pm_call("DETECT-DOOR-WITH-CAMERA"))
+    )
     assert task.result == "open"
     assert [k for _, k, _ in slow.log] == ["activate", "deactivate"]
     assert slow.status.value == DEACTIVATED and not slow.active
     ip.run_until(20)
-    assert [k for _, k, _ in slow.log] == ["activate", "deactivate"]   # it never reported later
+    assert [k for _, k, _ in slow.log] == ["activate", "deactivate"]  # it never reported later
 
 
 def test_registry_replacement_swaps_the_implementation_without_touching_the_plan():
     plan = pm_call("PROCESS-IMAGE", operator=":CANNY")
     outcomes = []
-    for impl in (SimulatedProcessModule("PROCESS-IMAGE", 1.0, effect=lambda a: "edges"),
-                 SimulatedProcessModule("PROCESS-IMAGE", 3.0, failure=":no-edges")):
+    for impl in (
+        SimulatedProcessModule("PROCESS-IMAGE", 1.0, effect=lambda a: "edges"),
+        SimulatedProcessModule("PROCESS-IMAGE", 3.0, failure=":no-edges"),
+    ):
         registry = ProcessModuleRegistry([impl])
         ip = Interpreter(process_modules=registry)
         task = ip.run_until_complete(plan)
@@ -96,14 +127,15 @@ def test_exclusive_module_supersedes_the_running_activation_and_feedback_fluents
     ip = Interpreter()
     goto = Goto("ROBOT-GOTO")
     ip.register_process_module(goto)
-    task = ip.spawn(par(pm_call("ROBOT-GOTO", via=((1, 1),)),
-                        seq(wait_time(1), pm_call("ROBOT-GOTO", via=()))))
+    task = ip.spawn(
+        par(pm_call("ROBOT-GOTO", via=((1, 1),)), seq(wait_time(1), pm_call("ROBOT-GOTO", via=())))
+    )
     ip.run_until(2)
     assert ip.fluents["NR-OF-REMAINING-DESTS"].value == 1
     first, second = goto.started
     assert first.status.value == FAILED and first.failure.keyword == ":superseded"
     assert task.status is TaskStatus.FAILED and task.failure.keyword == ":superseded"
-    assert second.status.value == DEACTIVATED      # evaporated with the failed par
+    assert second.status.value == DEACTIVATED  # evaporated with the failed par
 
 
 def test_activation_reports_from_another_thread_are_posted():
@@ -119,7 +151,7 @@ def test_activation_reports_from_another_thread_are_posted():
         act.feedback("NR-OF-REMAINING-DESTS", 0)
         act.succeed("arrived")
 
-    ip.step()                                         # start the plan: activates the module
+    ip.step()  # start the plan: activates the module
     thread = threading.Thread(target=worker)
     thread.start()
     ip.run_until_complete(task, timeout=5.0)
@@ -153,4 +185,5 @@ def test_random_durations_are_reproducible_for_a_seed():
         ip.register_process_module(SimulatedProcessModule("OP", lambda params, rng: rng.uniform(1, 5)))
         ip.run_until_complete(seq(pm_call("OP"), pm_call("OP"), pm_call("OP")))
         return ip.now
+
     assert run(3) == run(3) != run(4)

@@ -1,16 +1,39 @@
 """Restartable plans (book 3.3.2) and a revision rule applied to a running plan (3.4.2)."""
 
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from src_agent.rpl import (Interpreter, Match, P, RevisionRule, StateStore, TaskStatus, fcall,
-                           find, find_named, format_plan, get_at, named, par, plan, prim,
-                           ref, revise_running, seq, wait_for, whenever, with_policy, with_valve,
-                           without_step, at_location_subplans)
+from src_agent.rpl import (
+    Interpreter,
+    Match,
+    P,
+    RevisionRule,
+    StateStore,
+    TaskStatus,
+    at_location_subplans,
+    fcall,
+    find,
+    find_named,
+    format_plan,
+    get_at,
+    named,
+    par,
+    plan,
+    prim,
+    ref,
+    revise_running,
+    seq,
+    wait_for,
+    whenever,
+    with_policy,
+    with_valve,
+    without_step,
+)
 
 from .rpl_book_plans import CourierWorld, delivery
 
-
 # ---------------------------------------------------------------- restartability property
+
 
 @st.composite
 def tours(draw):
@@ -23,8 +46,12 @@ def tours(draw):
         sequence.append(f"{remaining[i].pop(0)}-D{i}")
         if not remaining[i]:
             del remaining[i]
-    pairs = [(a, b) for k, a in enumerate(sequence) for b in sequence[k + 1:]
-             if a.split("-")[1] != b.split("-")[1]]
+    pairs = [
+        (a, b)
+        for k, a in enumerate(sequence)
+        for b in sequence[k + 1 :]
+        if a.split("-")[1] != b.split("-")[1]
+    ]
     order = draw(st.lists(st.sampled_from(pairs), unique=True, max_size=6)) if pairs else []
     activations = draw(st.lists(st.floats(0.0, 40.0), max_size=6))
     return n, order, activations
@@ -38,14 +65,14 @@ def test_tour_plan_is_restartable(tour):
     world = CourierWorld(ip, goto=3.0, handling=2.0)
     steps = [delivery(f"D{i}", f"obj{i}", f"A-1{i}1", f"A-1{i}2") for i in range(n)]
     tour_plan = plan(*steps, order=order)
-    for run_time in activations:                     # activate, run a while, deactivate
+    for run_time in activations:  # activate, run a while, deactivate
         task = ip.spawn(tour_plan)
         ip.run_for(run_time)
         ip.evaporate(task)
         ip.run_for(0.0)
         assert ip.valves["WHEELS"].holder.value is None
         assert not world.pick_up.active and not world.put_down.active and not world.goto.active
-    task = ip.run_until_complete(tour_plan)          # the last activation runs to the end
+    task = ip.run_until_complete(tour_plan)  # the last activation runs to the end
     assert task.status is TaskStatus.SUCCEEDED
     picks, puts = world.completed(world.pick_up), world.completed(world.put_down)
     # (1) every pickup and putdown executed, (3) each at most once
@@ -66,18 +93,19 @@ def test_deactivation_mid_operation_repeats_only_the_unfinished_operation():
     world = CourierWorld(ip, goto=3.0, handling=2.0)
     tour = plan(delivery("D0", "obj0", "A-101", "A-102"))
     task = ip.spawn(tour)
-    ip.run_for(4.0)                                  # goto done at 3, pick-up under way
+    ip.run_for(4.0)  # goto done at 3, pick-up under way
     ip.evaporate(task)
     assert [k for _, k, _ in world.pick_up.log] == ["activate", "deactivate"]
     ip.run_for(1.0)
     ip.run_until_complete(tour)
     assert len(world.completed(world.pick_up)) == 1 and len(world.completed(world.put_down)) == 1
-    task = ip.run_until_complete(tour)               # a further activation has nothing left to do
+    task = ip.run_until_complete(tour)  # a further activation has nothing left to do
     assert task.status is TaskStatus.SUCCEEDED and task.started_at == task.ended_at
     assert len(world.completed(world.put_down)) == 1
 
 
 # ---------------------------------------------------------------- CLOSED-DOOR-TACTICS on a running plan
+
 
 def closed_door_tactics(ip):
     """If a delivery cannot be completed because of a closed door, move it from the active
@@ -99,13 +127,17 @@ def closed_door_tactics(ip):
         tlc, room = match.bindings["?tlc"], match.bindings["?room"]
         opp_path = find_named(plan_node, "OPPORTUNISTIC-PRIMARIES")
         opportunities = get_at(plan_node, opp_path)
-        opportunity = named(f"OPPORTUNITY-{tlc.name}",
-                            seq(wait_for(fcall("DOOR-OPEN?", room)),
-                                with_valve("WHEELS", tlc, priority=10)))
-        new_opp = opportunities.with_child(0, opportunities.children[0].replace(
-            children=(opportunity, *opportunities.children[0].children)))
-        return [(match.path, match.node.with_child(0, without_step(steps, match.bindings["?index"]))),
-                (opp_path, new_opp)]
+        opportunity = named(
+            f"OPPORTUNITY-{tlc.name}",
+            seq(wait_for(fcall("DOOR-OPEN?", room)), with_valve("WHEELS", tlc, priority=10)),
+        )
+        new_opp = opportunities.with_child(
+            0, opportunities.children[0].replace(children=(opportunity, *opportunities.children[0].children))
+        )
+        return [
+            (match.path, match.node.with_child(0, without_step(steps, match.bindings["?index"]))),
+            (opp_path, new_opp),
+        ]
 
     return RevisionRule("CLOSED-DOOR-TACTICS", applicable, transform)
 
@@ -124,11 +156,18 @@ def test_closed_door_tactics_revises_the_running_plan_without_restarting_complet
     ip.register_primitive("CLOSED-DOOR-TACTICS", tactics)
     src = with_policy(
         whenever(ref("CLOSED-DOOR-DETECTED?"), prim("CLOSED-DOOR-TACTICS")),
-        par(named("ACTIVE-PRIMARIES",
-                  plan(delivery("D1", "letter", "A-111", "A-120"),
-                       delivery("D2", "book", "A-113", "A-114"),
-                       order=[("PICKUP-D2", "PUTDOWN-D1"), ("PUTDOWN-D1", "PUTDOWN-D2")])),
-            named("OPPORTUNISTIC-PRIMARIES", par())))
+        par(
+            named(
+                "ACTIVE-PRIMARIES",
+                plan(
+                    delivery("D1", "letter", "A-111", "A-120"),
+                    delivery("D2", "book", "A-113", "A-114"),
+                    order=[("PICKUP-D2", "PUTDOWN-D1"), ("PUTDOWN-D1", "PUTDOWN-D2")],
+                ),
+            ),
+            named("OPPORTUNISTIC-PRIMARIES", par()),
+        ),
+    )
     world.open_door("A-120", 22.0)
     top = ip.run_until_complete(src)
     assert top.status is TaskStatus.SUCCEEDED
@@ -162,6 +201,7 @@ def test_closed_door_tactics_revises_the_running_plan_without_restarting_complet
 
 def test_at_location_failure_is_not_swallowed_and_releases_wheels():
     from src_agent.rpl import at_location, fail
+
     ip = Interpreter()
     CourierWorld(ip, goto=1.0)
     task = ip.run_until_complete(at_location("A-101", seq(prim_ok(ip), fail(":letter-too-big"))))
@@ -176,6 +216,7 @@ def prim_ok(ip):
 
 def test_at_location_reduction_is_visible_in_the_task_tree():
     from src_agent.rpl import at_location, format_task_tree
+
     ip = Interpreter()
     CourierWorld(ip, goto=1.0)
     task = ip.run_until_complete(at_location("A-101", prim_ok(ip), name="VISIT"))

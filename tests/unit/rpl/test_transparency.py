@@ -2,27 +2,73 @@
 
 import pytest
 
-from src_agent.rpl import (Interpreter, P, PlanLibrary, RevisionRule, TaskStatus, achieve,
-                           at_location, at_location_subplans, fcall, find, find_named, format_path,
-                           format_plan, format_task_tree, get_at, goal_of, goals, insert_child,
-                           maintain, n_times, named, no_op, par, perceive, plan, prim, ref, remove_child,
-                           replace_at, revise_running, seq, swap_plan, try_par, unify, wait_for,
-                           wait_time, with_valve, walk)
+from src_agent.rpl import (
+    Interpreter,
+    P,
+    PlanLibrary,
+    RevisionRule,
+    TaskStatus,
+    achieve,
+    at_location,
+    at_location_subplans,
+    fcall,
+    find,
+    find_named,
+    format_path,
+    format_plan,
+    format_task_tree,
+    get_at,
+    goal_of,
+    goals,
+    insert_child,
+    maintain,
+    n_times,
+    named,
+    no_op,
+    par,
+    perceive,
+    plan,
+    prim,
+    ref,
+    remove_child,
+    replace_at,
+    revise_running,
+    seq,
+    swap_plan,
+    try_par,
+    unify,
+    wait_for,
+    wait_time,
+    walk,
+    with_valve,
+)
 
 
 def tour():
     return plan(
-        named("D1", seq(at_location((10, 20), prim("PICK-UP", "letter"), name="PICKUP-D1"),
-                        at_location((30, 5), prim("PUT-DOWN", "letter"), name="PUTDOWN-D1"))),
-        named("D2", seq(at_location((12, 20), prim("PICK-UP", "book"), name="PICKUP-D2"),
-                        at_location((40, 8), prim("PUT-DOWN", "book"), name="PUTDOWN-D2"))),
-        order=[("PUTDOWN-D1", "PICKUP-D2")])
+        named(
+            "D1",
+            seq(
+                at_location((10, 20), prim("PICK-UP", "letter"), name="PICKUP-D1"),
+                at_location((30, 5), prim("PUT-DOWN", "letter"), name="PUTDOWN-D1"),
+            ),
+        ),
+        named(
+            "D2",
+            seq(
+                at_location((12, 20), prim("PICK-UP", "book"), name="PICKUP-D2"),
+                at_location((40, 8), prim("PUT-DOWN", "book"), name="PUTDOWN-D2"),
+            ),
+        ),
+        order=[("PUTDOWN-D1", "PICKUP-D2")],
+    )
 
 
 def test_short_plans_print_on_one_line():
     p = n_times(3, try_par(wait_time(10), seq(prim("ROBOT-START-TURN-RIGHT"), wait_for(ref("turned?")))))
-    assert format_plan(p, width=100) == ("(n-times 3 (try-in-parallel (wait-time 10) "
-                              "(seq (ROBOT-START-TURN-RIGHT) (wait-for turned?))))")
+    assert format_plan(p, width=100) == (
+        "(n-times 3 (try-in-parallel (wait-time 10) (seq (ROBOT-START-TURN-RIGHT) (wait-for turned?))))"
+    )
 
 
 def test_long_plans_are_indented():
@@ -47,14 +93,18 @@ def test_nodes_compare_structurally_and_are_immutable_data():
 def test_query_at_location_subplans_for_a_scheduler():
     found = at_location_subplans(tour())
     assert [(m.bindings["?name"], m.bindings["?loc"]) for m in found] == [
-        ("PICKUP-D1", (10, 20)), ("PUTDOWN-D1", (30, 5)), ("PICKUP-D2", (12, 20)), ("PUTDOWN-D2", (40, 8))]
+        ("PICKUP-D1", (10, 20)),
+        ("PUTDOWN-D1", (30, 5)),
+        ("PICKUP-D2", (12, 20)),
+        ("PUTDOWN-D2", (40, 8)),
+    ]
     assert format_path(tour(), found[3].path) == "(TOP (STEP D2) (TAGGED D2) (STEP 2))"
 
 
 def test_find_by_pattern_with_variables():
     p = tour()
     matches = find(p, P("at-location", "?loc", name="PUTDOWN-?_"))
-    assert matches == []                              # variables only match whole values
+    assert matches == []  # variables only match whole values
     matches = find(p, P("at-location", ("?x", 20)))
     assert [m.bindings["?x"] for m in matches] == [10, 12]
     [m] = find(p, P("prim", "PUT-DOWN", "book"))
@@ -85,7 +135,8 @@ def test_revision_rule_on_a_plan_tree():
     rule = RevisionRule(
         "SLOW-DOWN-IN-DOORWAYS",
         lambda plan_: find(plan_, P("at-location", (30, 5))),
-        lambda plan_, match: with_valve("CAMERA", match.node))
+        lambda plan_, match: with_valve("CAMERA", match.node),
+    )
     revised = rule.apply(tour())
     assert revised is not None
     [m] = find(revised, P("with-valve", "CAMERA"))
@@ -109,8 +160,13 @@ def test_swap_plan_replaces_a_running_inline_subplan_and_keeps_the_rest():
     ip = Interpreter()
     said = []
     ip.register_primitive("SAY", lambda ctx, what: said.append((ip.now, what)))
-    top = ip.spawn(seq(prim("SAY", "before"), named("NAV-STEP", seq(wait_time(10), prim("SAY", "old"))),
-                       prim("SAY", "after")))
+    top = ip.spawn(
+        seq(
+            prim("SAY", "before"),
+            named("NAV-STEP", seq(wait_time(10), prim("SAY", "old"))),
+            prim("SAY", "after"),
+        )
+    )
     ip.run_until(3)
     ip.swap_named(top, "NAV-STEP", seq(wait_time(1), prim("SAY", "new")))
     ip.run_until_complete(top)
@@ -124,8 +180,9 @@ def test_swap_plan_replaces_a_running_parallel_branch():
     ip = Interpreter()
     said = []
     ip.register_primitive("SAY", lambda ctx, what: said.append((ip.now, what)))
-    top = ip.spawn(par(named("A", seq(wait_time(5), prim("SAY", "A"))),
-                       named("B", seq(wait_time(2), prim("SAY", "B")))))
+    top = ip.spawn(
+        par(named("A", seq(wait_time(5), prim("SAY", "A"))), named("B", seq(wait_time(2), prim("SAY", "B"))))
+    )
     ip.run_until(1)
     old_a = top.children[0].children[0]
     new_a = ip.swap_plan(top, named("A", seq(wait_time(1), prim("SAY", "A'"))), (0, 0))
@@ -138,15 +195,20 @@ def test_revise_running_applies_a_rule_to_a_running_plan():
     ip = Interpreter()
     done = []
     ip.register_primitive("DO", lambda ctx, what: done.append((ip.now, what)))
-    top = ip.spawn(plan(named("S1", seq(wait_time(1), prim("DO", "s1"))),
-                        named("S2", seq(wait_time(4), prim("DO", "s2")))))
+    top = ip.spawn(
+        plan(
+            named("S1", seq(wait_time(1), prim("DO", "s1"))), named("S2", seq(wait_time(4), prim("DO", "s2")))
+        )
+    )
     ip.run_until(2)
-    rule = RevisionRule("SPEED-UP-S2",
-                        lambda p: find(p, P("named", "S2")),
-                        lambda p, m: named("S2", seq(wait_time(0.5), prim("DO", "s2-fast"))))
+    rule = RevisionRule(
+        "SPEED-UP-S2",
+        lambda p: find(p, P("named", "S2")),
+        lambda p, m: named("S2", seq(wait_time(0.5), prim("DO", "s2-fast"))),
+    )
     assert revise_running(ip, top, rule)
     ip.run_until_complete(top)
-    assert done == [(1, "s1"), (2.5, "s2-fast")]     # S1 was complete and was not run again
+    assert done == [(1, "s1"), (2.5, "s2-fast")]  # S1 was complete and was not run again
     assert revise_running(ip, top, RevisionRule("NEVER", lambda p: None, lambda p, m: p)) is False
 
 
@@ -198,11 +260,16 @@ def test_swap_into_a_suspended_subplan_takes_effect_when_it_resumes():
     ip.fluent("URGENT", False)
     ip.call_at(1.0, ip.fluents["URGENT"].set, True)
     from src_agent.rpl import interrupt_primary, whenever, with_policy
-    top = ip.spawn(with_policy(whenever(ref("URGENT"), interrupt_primary(wait_time(3))),
-                               seq(named("WORK", seq(wait_time(10), prim("SAY", "old"))), prim("SAY", "end"))))
+
+    top = ip.spawn(
+        with_policy(
+            whenever(ref("URGENT"), interrupt_primary(wait_time(3))),
+            seq(named("WORK", seq(wait_time(10), prim("SAY", "old"))), prim("SAY", "end")),
+        )
+    )
     ip.run_until(2.0)
     ip.swap_named(top, "WORK", seq(wait_time(1), prim("SAY", "new")))
     ip.run_until(3.5)
-    assert said == []                                 # still suspended: nothing ran
+    assert said == []  # still suspended: nothing ran
     ip.run_until_complete(top)
-    assert said == [(5.0, "new"), (5.0, "end")]        # resumed at 4, the new subplan took 1 s
+    assert said == [(5.0, "new"), (5.0, "end")]  # resumed at 4, the new subplan took 1 s

@@ -1,7 +1,18 @@
 """Valves: mutual exclusion, FIFO within a priority, pre-emption with suspension and resumption."""
 
-from src_agent.rpl import (Interpreter, TaskStatus, par, prim, ref, seq, wait_time,
-                           with_valve, fail, with_local_fluents, whenever)
+from src_agent.rpl import (
+    Interpreter,
+    TaskStatus,
+    fail,
+    par,
+    prim,
+    ref,
+    seq,
+    wait_time,
+    whenever,
+    with_local_fluents,
+    with_valve,
+)
 
 
 def make():
@@ -39,8 +50,9 @@ def test_preemption_suspends_the_holder_and_resumes_it_with_its_waits_intact():
     ip.fluent("interrupted?", False)
     seen = []
     ip.fluents["interrupted?"].add_waiter(lambda f: seen.append((ip.now, f.value)))
-    holder = ip.spawn(with_valve("WHEELS", seq(log("start"), wait_time(3), log("end")),
-                                 interrupted="interrupted?"))
+    holder = ip.spawn(
+        with_valve("WHEELS", seq(log("start"), wait_time(3), log("end")), interrupted="interrupted?")
+    )
     urgent = ip.spawn(seq(wait_time(1), with_valve("WHEELS", seq(log("urgent"), wait_time(4)), priority=5)))
     ip.run_until(2)
     valve_task = holder.children[0]
@@ -63,8 +75,15 @@ def test_equal_priority_does_not_preempt():
 
 def test_nested_requests_of_the_holder_are_granted_at_once():
     ip = make()
-    plan = with_valve("WHEELS", seq(log("outer"), par(with_valve("WHEELS", log("inner 1")),
-                                                      with_valve("WHEELS", seq(wait_time(1), log("inner 2"))))))
+    plan = with_valve(
+        "WHEELS",
+        seq(
+            log("outer"),
+            par(
+                with_valve("WHEELS", log("inner 1")), with_valve("WHEELS", seq(wait_time(1), log("inner 2")))
+            ),
+        ),
+    )
     task = ip.run_until_complete(plan)
     assert task.status is TaskStatus.SUCCEEDED
     assert ip.log == [(0, "outer"), (0, "inner 1"), (1, "inner 2")]
@@ -74,8 +93,11 @@ def test_preemption_sets_the_interrupted_fluents_of_nested_holds_too():
     ip = make()
     ip.fluent("outer-int", False)
     ip.fluent("inner-int", False)
-    ip.spawn(with_valve("WHEELS", with_valve("WHEELS", wait_time(10), interrupted="inner-int"),
-                        interrupted="outer-int"))
+    ip.spawn(
+        with_valve(
+            "WHEELS", with_valve("WHEELS", wait_time(10), interrupted="inner-int"), interrupted="outer-int"
+        )
+    )
     ip.spawn(seq(wait_time(1), with_valve("WHEELS", wait_time(1), priority=1)))
     ip.run_until(1.5)
     assert ip.fluents["outer-int"].value is True and ip.fluents["inner-int"].value is True
@@ -88,13 +110,15 @@ def test_interrupted_plan_notices_the_interruption():
     ip = make()
     plan = with_local_fluents(
         [("int?", False)],
-        with_valve("WHEELS", par(whenever(ref("int?"), log("was interrupted")), wait_time(5)),
-                   interrupted="int?"))
+        with_valve(
+            "WHEELS", par(whenever(ref("int?"), log("was interrupted")), wait_time(5)), interrupted="int?"
+        ),
+    )
     task = ip.spawn(plan)
     ip.spawn(seq(wait_time(1), with_valve("WHEELS", wait_time(1), priority=3)))
     ip.run_until(10)
     assert ip.log == [(2, "was interrupted")]
-    assert task.status is TaskStatus.RUNNING          # the whenever runs forever
+    assert task.status is TaskStatus.RUNNING  # the whenever runs forever
 
 
 def test_valve_released_on_failure_and_on_evaporation():
@@ -106,7 +130,7 @@ def test_valve_released_on_failure_and_on_evaporation():
     ip.run_for(1)
     ip.evaporate(gone)
     ip.run_for(1)
-    assert ip.log == [(2.0, "got it")]             # granted the moment the holder evaporated
+    assert ip.log == [(2.0, "got it")]  # granted the moment the holder evaporated
     assert waiting.status is TaskStatus.SUCCEEDED
 
 
@@ -116,7 +140,7 @@ def test_evaporated_waiter_and_preempted_holder_leave_the_queue():
     waiter = ip.spawn(with_valve("WHEELS", log("waiter")))
     ip.spawn(seq(wait_time(1), with_valve("WHEELS", wait_time(2), priority=9)))
     ip.run_for(2)
-    ip.evaporate(holder)                              # pre-empted and suspended: evaporates cleanly
+    ip.evaporate(holder)  # pre-empted and suspended: evaporates cleanly
     ip.evaporate(waiter)
     ip.run_until(10)
     assert ip.log == [] and ip.valves["WHEELS"].queue == [] and ip.valves["WHEELS"].holder.value is None

@@ -6,12 +6,10 @@ the process modules replaced by the models of `src_agent.projection.models`.
 
 from __future__ import annotations
 
-import pytest
-
 from src_agent.courier import Courier
 from src_agent.knowledge import MapKnowledge
 from src_agent.projection.models import ProjectedWorld, door_event, install
-from src_agent.rpl import Interpreter, VirtualClock, format_plan
+from src_agent.rpl import Interpreter, VirtualClock
 
 KM = MapKnowledge.from_map_file()
 
@@ -29,13 +27,22 @@ def courier_in(world: ProjectedWorld, start: str = "nobody-desk"):
 
 
 def fig_1_3_world() -> ProjectedWorld:
-    return ProjectedWorld(doors={r: "open" for r in KM.doors}, items={"red-letter": "meeting-table", "green-book": "librarian-desk"},
-                          colours={"red-letter": "red", "green-book": "green"})
+    return ProjectedWorld(
+        doors={r: "open" for r in KM.doors},
+        items={"red-letter": "meeting-table", "green-book": "librarian-desk"},
+        colours={"red-letter": "red", "green-book": "green"},
+    )
 
 
 def give_fig_1_3_jobs(ip, courier):
-    ip.post(courier.add_request, {"item": "red-letter", "at": "meeting-table", "to": "michael-desk", "from": "wolfram"})
-    ip.post(courier.add_request, {"item": "green-book", "at": "librarian-desk", "to": "jan-desk", "from": "wolfram"})
+    ip.post(
+        courier.add_request,
+        {"item": "red-letter", "at": "meeting-table", "to": "michael-desk", "from": "wolfram"},
+    )
+    ip.post(
+        courier.add_request,
+        {"item": "green-book", "at": "librarian-desk", "to": "jan-desk", "from": "wolfram"},
+    )
 
 
 def run_until_idle(ip, courier, limit=3000.0):
@@ -55,7 +62,12 @@ def test_fig_1_3_a_red_letter_first_then_green_book():
     give_fig_1_3_jobs(ip, courier)
     t = run_until_idle(ip, courier)
     assert courier.idle(), f"not idle after {t} s: {[(e['kind'], e.get('request')) for e in events][-8:]}"
-    assert kinds(events, "pickup", "deliver") == [("pickup", "r1"), ("deliver", "r1"), ("pickup", "r2"), ("deliver", "r2")]
+    assert kinds(events, "pickup", "deliver") == [
+        ("pickup", "r1"),
+        ("deliver", "r1"),
+        ("pickup", "r2"),
+        ("deliver", "r2"),
+    ]
     assert world.items == {"red-letter": "michael-desk", "green-book": "jan-desk"}
     assert {r.status for r in courier.requests.values()} == {"delivered"}
     assert any(e["kind"] == "plan-adaptation" and e["adaptor"] == "P-2" for e in events)
@@ -68,11 +80,22 @@ def test_fig_1_3_b_the_failed_delivery_becomes_an_opportunity_taken_when_passing
     door_event(ip, KM, world, "A-120", "open", "A-110")
     give_fig_1_3_jobs(ip, courier)
     run_until_idle(ip, courier)
-    seq = [(e["kind"], e.get("request") or e.get("door")) for e in events
-           if e["kind"] in ("pickup", "deliver", "failure", "opportunity", "opportunity-taken")
-           or (e["kind"] == "plan-adaptation" and e["adaptor"] == "CLOSED-DOOR-TACTICS")]
-    assert seq == [("pickup", "r1"), ("failure", "r1"), ("plan-adaptation", "r1"), ("opportunity", "r1"),
-                   ("pickup", "r2"), ("opportunity-taken", "r1"), ("deliver", "r1"), ("deliver", "r2")], seq
+    seq = [
+        (e["kind"], e.get("request") or e.get("door"))
+        for e in events
+        if e["kind"] in ("pickup", "deliver", "failure", "opportunity", "opportunity-taken")
+        or (e["kind"] == "plan-adaptation" and e["adaptor"] == "CLOSED-DOOR-TACTICS")
+    ]
+    assert seq == [
+        ("pickup", "r1"),
+        ("failure", "r1"),
+        ("plan-adaptation", "r1"),
+        ("opportunity", "r1"),
+        ("pickup", "r2"),
+        ("opportunity-taken", "r1"),
+        ("deliver", "r1"),
+        ("deliver", "r2"),
+    ], seq
     assert world.items == {"red-letter": "michael-desk", "green-book": "jan-desk"}
     text = courier.plan_text()
     assert "OPPORTUNISTIC-PRIMARIES" in text and "ACTIVE-PRIMARIES" in text
@@ -87,7 +110,9 @@ def test_fig_1_3_c_the_red_letter_fails_after_the_green_book_and_the_robot_parks
     assert courier.idle()
     r1, r2 = courier.requests["r1"], courier.requests["r2"]
     assert r2.status == "delivered" and r1.status == "failed" and "A-120" in r1.reason
-    assert r2.delivered_at < next(e["t"] for e in events if e["kind"] == "failure" and e.get("reason", "").startswith("door A-120"))
+    assert r2.delivered_at < next(
+        e["t"] for e in events if e["kind"] == "failure" and e.get("reason", "").startswith("door A-120")
+    )
     assert world.items["green-book"] == "jan-desk" and world.items["red-letter"] == "robot"
     assert events[-1]["kind"] == "parked"
 

@@ -17,10 +17,16 @@ from src_agent.rpl import Interpreter, VirtualClock
 
 KM = MapKnowledge.from_map_file()
 YELLOW = {"item": "yellow-letter", "at": "wolfram-desk", "to": "nobody-desk"}
-UNKNOWN = {"item": "letter-a113", "at": "jan-desk", "to": "michael-desk"}  # the colour of its envelope is not known
+UNKNOWN = {
+    "item": "letter-a113",
+    "at": "jan-desk",
+    "to": "michael-desk",
+}  # the colour of its envelope is not known
 
 
-def courier_at(place: str, *requests: dict, debugging: bool = True) -> tuple[Interpreter, Courier, list[dict]]:
+def courier_at(
+    place: str, *requests: dict, debugging: bool = True
+) -> tuple[Interpreter, Courier, list[dict]]:
     ip = Interpreter(VirtualClock(), seed=0)
     events: list[dict] = []
     courier = Courier(ip, KM, lambda kind, **d: events.append({"t": ip.now, "kind": kind, **d}))
@@ -39,7 +45,9 @@ def test_the_belief_holds_the_unknown_colour_and_the_closed_door_and_enumerates_
     snap = Snapshot.of(courier)
     belief = BeliefState.of(snap.requests, snap.phases, {"A-113"}, KM, 0.0, 1800.0)
     assert set(belief.colours) == {"r2"}  # the yellow letter's colour is known
-    assert set(belief.doors) == {"A-113"} and abs(belief.doors["A-113"][None] - 0.7) < 1e-9  # the map's P(open) = 0.3
+    assert (
+        set(belief.doors) == {"A-113"} and abs(belief.doors["A-113"][None] - 0.7) < 1e-9
+    )  # the map's P(open) = 0.3
     scenarios = belief.scenarios(16, random.Random(0))
     assert len(scenarios) == belief.support() == 16
     assert abs(sum(s.weight for s in scenarios) - 1.0) < 1e-9
@@ -49,19 +57,27 @@ def test_the_belief_holds_the_unknown_colour_and_the_closed_door_and_enumerates_
 
 
 def test_the_scheduler_never_plans_an_exclusive_pair_on_board_together():
-    steps = [Step("PICKUP-r1", "r1", "pickup", "wolfram-desk", "yellow", "letter"),
-             Step("PUTDOWN-r1", "r1", "putdown", "nobody-desk", "yellow", "letter"),
-             Step("PICKUP-r2", "r2", "pickup", "jan-desk", None, "letter"),
-             Step("PUTDOWN-r2", "r2", "putdown", "michael-desk", None, "letter")]
+    steps = [
+        Step("PICKUP-r1", "r1", "pickup", "wolfram-desk", "yellow", "letter"),
+        Step("PUTDOWN-r1", "r1", "putdown", "nobody-desk", "yellow", "letter"),
+        Step("PICKUP-r2", "r2", "pickup", "jan-desk", None, "letter"),
+        Step("PUTDOWN-r2", "r2", "putdown", "michael-desk", None, "letter"),
+    ]
     start = (24.55, 3.0, "A-117")
     free, _ = generate_schedule(steps, start, 0.0, KM)
     names = [s.name for s in free]
-    assert names.index("PICKUP-r1") < names.index("PUTDOWN-r2") and names.index("PICKUP-r2") < names.index("PUTDOWN-r1")
+    assert names.index("PICKUP-r1") < names.index("PUTDOWN-r2") and names.index("PICKUP-r2") < names.index(
+        "PUTDOWN-r1"
+    )
     order, ev = generate_schedule(steps, start, 0.0, KM, exclusive=frozenset({frozenset({"r1", "r2"})}))
     names = [s.name for s in order]
     assert ev.violations == ()
-    assert names.index("PUTDOWN-r1") < names.index("PICKUP-r2") or names.index("PUTDOWN-r2") < names.index("PICKUP-r1")
-    assert evaluate(free, start, 0.0, KM, exclusive=frozenset({frozenset({"r1", "r2"})})).violations  # the sweep would break it
+    assert names.index("PUTDOWN-r1") < names.index("PICKUP-r2") or names.index("PUTDOWN-r2") < names.index(
+        "PICKUP-r1"
+    )
+    assert evaluate(
+        free, start, 0.0, KM, exclusive=frozenset({frozenset({"r1", "r2"})})
+    ).violations  # the sweep would break it
 
 
 def test_projecting_the_plan_shows_the_mix_up_exactly_when_the_unknown_letter_is_yellow():
@@ -87,28 +103,39 @@ def test_ppsd_finds_the_probable_flaw_and_separates_the_letters():
 
 
 def test_no_projection_when_no_mix_up_is_possible():
-    _, courier, _ = courier_at("nobody-desk", YELLOW, {"item": "red-letter", "at": "jan-desk", "to": "michael-desk"})
+    _, courier, _ = courier_at(
+        "nobody-desk", YELLOW, {"item": "red-letter", "at": "jan-desk", "to": "michael-desk"}
+    )
     assert not flaw_possible(list(courier.requests.values()), courier.container)
     assert ScheduleDebugger(KM).debug(courier) is False
-    _, courier, _ = courier_at("nobody-desk", YELLOW, {"item": "yellow-letter-2", "at": "jan-desk", "to": "michael-desk"})
+    _, courier, _ = courier_at(
+        "nobody-desk", YELLOW, {"item": "yellow-letter-2", "at": "jan-desk", "to": "michael-desk"}
+    )
     assert flaw_possible(list(courier.requests.values()), courier.container)  # two known yellow letters
 
 
-def run_chapter_6_1_5(debugging: bool, separate_on_opportunity: bool = False) -> tuple[Courier, ProjectedWorld, list[dict]]:
+def run_chapter_6_1_5(
+    debugging: bool, separate_on_opportunity: bool = False
+) -> tuple[Courier, ProjectedWorld, list[dict]]:
     """A-113 closed at first, opened while the robot is in A-111; the unknown letter is yellow.
     `separate_on_opportunity`: make the two letters exclusive once r2 waits as an opportunity."""
     ip, courier, events = courier_at("nobody-desk", debugging=debugging)
     if separate_on_opportunity:
+
         def trace(kind: str, **data) -> None:
             events.append({"t": ip.now, "kind": kind, **data})
             if kind == "opportunity":
                 courier.exclusive.add(frozenset({"r1", "r2"}))
                 courier.update_load_blocked()
+
         courier.trace = trace
-    world = ProjectedWorld(doors={r: "open" for r in KM.doors} | {"A-113": "closed"},
-                           items={"yellow-letter": "wolfram-desk", "letter-a113": "jan-desk"},
-                           colours={"yellow-letter": "yellow", "letter-a113": "yellow"},
-                           staffed={"A-117"}, letters={"yellow-letter", "letter-a113"})
+    world = ProjectedWorld(
+        doors={r: "open" for r in KM.doors} | {"A-113": "closed"},
+        items={"yellow-letter": "wolfram-desk", "letter-a113": "jan-desk"},
+        colours={"yellow-letter": "yellow", "letter-a113": "yellow"},
+        staffed={"A-117"},
+        letters={"yellow-letter", "letter-a113"},
+    )
     install(ip, KM, world)
     door_event(ip, KM, world, "A-113", "open", "A-111")
     courier.start()
@@ -132,19 +159,37 @@ def test_with_debugging_both_letters_are_delivered_and_never_carried_together():
     assert {r.status for r in courier.requests.values()} == {"delivered"}
     assert world.items == {"yellow-letter": "nobody-desk", "letter-a113": "michael-desk"}
     ppsd_events = [e for e in events if e["kind"] == "plan-adaptation" and e["adaptor"] == "PPSD"]
-    assert ppsd_events and ppsd_events[0]["rule"] == "SEPARATE-LETTERS" and sorted(ppsd_events[0]["exclusive"]) == ["r1", "r2"]
+    assert (
+        ppsd_events
+        and ppsd_events[0]["rule"] == "SEPARATE-LETTERS"
+        and sorted(ppsd_events[0]["exclusive"]) == ["r1", "r2"]
+    )
     carried = [(e["kind"], e["request"]) for e in events if e["kind"] in ("pickup", "deliver")]
-    assert carried.index(("deliver", carried[0][1])) == 1  # the first letter is delivered before the second is loaded
+    assert (
+        carried.index(("deliver", carried[0][1])) == 1
+    )  # the first letter is delivered before the second is loaded
 
 
 def test_an_opportunity_waits_while_its_exclusive_partner_is_on_board():
     courier, world, events = run_chapter_6_1_5(debugging=False, separate_on_opportunity=True)
-    seq = [(e["kind"], e.get("request")) for e in events if e["kind"] in ("pickup", "deliver", "opportunity", "opportunity-taken")]
-    assert seq == [("opportunity", "r2"), ("pickup", "r1"), ("deliver", "r1"), ("opportunity-taken", "r2"),
-                   ("pickup", "r2"), ("deliver", "r2")], seq
+    seq = [
+        (e["kind"], e.get("request"))
+        for e in events
+        if e["kind"] in ("pickup", "deliver", "opportunity", "opportunity-taken")
+    ]
+    assert seq == [
+        ("opportunity", "r2"),
+        ("pickup", "r1"),
+        ("deliver", "r1"),
+        ("opportunity-taken", "r2"),
+        ("pickup", "r2"),
+        ("deliver", "r2"),
+    ], seq
     assert not any(kind == "same-colour-on-board" for _, kind, _ in world.log)
     door_seen_open = next(t for t, kind, data in world.log if kind == "door" and data == ("A-113", "open"))
-    assert door_seen_open < courier.requests["r1"].delivered_at  # the door was open while the yellow letter was carried
+    assert (
+        door_seen_open < courier.requests["r1"].delivered_at
+    )  # the door was open while the yellow letter was carried
 
 
 def test_in_the_background_the_revision_reaches_the_interpreter_thread_and_reschedules():
@@ -158,4 +203,6 @@ def test_in_the_background_the_revision_reaches_the_interpreter_thread_and_resch
     assert courier.exclusive == {frozenset({"r1", "r2"})}
     assert ip.fluents["NEW-REQUEST?"].value is True  # P-1/P-2 will schedule the revised plan
     assert [e["adaptor"] for e in events if e["kind"] == "plan-adaptation"] == ["PPSD"]
-    assert debugger.debug(courier) is False and not debugger._worker.is_alive()  # the same situation is not debugged again
+    assert (
+        debugger.debug(courier) is False and not debugger._worker.is_alive()
+    )  # the same situation is not debugged again

@@ -23,6 +23,7 @@ class ActiveLocalize(ProcessModule):
         def done() -> None:
             self.interpreter.fluents["LOST?"].set(False)
             activation.succeed(True)
+
         activation.handle = self.interpreter.call_later(4.0, done)
 
     def deactivate(self, activation: Activation) -> None:
@@ -37,7 +38,9 @@ def courier_interpreter() -> Interpreter:
     ip.register_process_module(ActiveLocalize())
     for name, value in (("LOST?", False), ("BATTERY-LOW?", False), ("BATTERY-FULL?", True)):
         ip.fluent(name, value)
-    free = fl_apply(lambda h: h is None, ip.valves["BUTTONS"].holder, name="BUTTONS-FREE?", none_passthrough=False)
+    free = fl_apply(
+        lambda h: h is None, ip.valves["BUTTONS"].holder, name="BUTTONS-FREE?", none_passthrough=False
+    )
     ip.fluents.add(free)
     ip.keep = free
     return ip
@@ -46,8 +49,11 @@ def courier_interpreter() -> Interpreter:
 def test_relocalization_waits_until_the_letter_is_handed_over():
     ip = courier_interpreter()
     ip.call_at(1.0, ip.fluents["LOST?"].set, True)  # lost one second after asking
-    loading = with_valve("WHEELS", with_valve("BUTTONS", seq(prim("LOG", "asked"), wait_time(5.0), prim("LOG", "pressed"))),
-                         priority=10)
+    loading = with_valve(
+        "WHEELS",
+        with_valve("BUTTONS", seq(prim("LOG", "asked"), wait_time(5.0), prim("LOG", "pressed"))),
+        priority=10,
+    )
     ip.run_until_complete(with_policy(stabilizers(), seq(loading, wait_time(10.0))))
     assert ip.log == [(0.0, "asked"), (5.0, "pressed"), (6.0, "relocalize-start"), (10.0, "relocalize-end")]
 
@@ -55,9 +61,15 @@ def test_relocalization_waits_until_the_letter_is_handed_over():
 def test_relocalization_interrupts_driving_once_the_robot_stays_lost():
     ip = courier_interpreter()
     ip.call_at(1.0, ip.fluents["LOST?"].set, True)
-    driving = with_valve("WHEELS", seq(prim("LOG", "driving"), wait_time(5.0), prim("LOG", "arrived")), priority=10)
+    driving = with_valve(
+        "WHEELS", seq(prim("LOG", "driving"), wait_time(5.0), prim("LOG", "arrived")), priority=10
+    )
     ip.run_until_complete(with_policy(stabilizers(), seq(driving, wait_time(10.0))))
-    assert ip.log[:3] == [(0.0, "driving"), (1.0 + LOST_CONFIRM, "relocalize-start"), (5.0 + LOST_CONFIRM, "relocalize-end")]
+    assert ip.log[:3] == [
+        (0.0, "driving"),
+        (1.0 + LOST_CONFIRM, "relocalize-start"),
+        (5.0 + LOST_CONFIRM, "relocalize-end"),
+    ]
 
 
 def test_single_lost_estimates_do_not_relocalize():
@@ -67,6 +79,8 @@ def test_single_lost_estimates_do_not_relocalize():
     for t in (1.0, 2.0, 3.0):  # three flickers, each shorter than LOST_CONFIRM, with good estimates between
         ip.call_at(t, lost.set, True)
         ip.call_at(t + 0.6 * LOST_CONFIRM, lost.set, False)
-    driving = with_valve("WHEELS", seq(prim("LOG", "driving"), wait_time(5.0), prim("LOG", "arrived")), priority=10)
+    driving = with_valve(
+        "WHEELS", seq(prim("LOG", "driving"), wait_time(5.0), prim("LOG", "arrived")), priority=10
+    )
     ip.run_until_complete(with_policy(stabilizers(), seq(driving, wait_time(1.0))))
     assert ip.log == [(0.0, "driving"), (5.0, "arrived")]

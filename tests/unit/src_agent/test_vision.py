@@ -9,10 +9,26 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from src_agent.plans.loading import load_item
-from src_agent.rpl import (Fluent, Interpreter, Match, Node, RevisionRule, SimulatedProcessModule, TaskStatus, find_named,
-                           format_plan, get_at)
+from src_agent.rpl import (
+    Fluent,
+    Interpreter,
+    Match,
+    Node,
+    RevisionRule,
+    SimulatedProcessModule,
+    TaskStatus,
+    find_named,
+    format_plan,
+    get_at,
+)
 from src_agent.vision.plans import fig_2_13, ip_example, look_for_predicted_line
-from src_agent.vision.requests import create_roi_request, grab_request, module_request, process_request, watch_request
+from src_agent.vision.requests import (
+    create_roi_request,
+    grab_request,
+    module_request,
+    process_request,
+    watch_request,
+)
 
 FIG_3_12 = """\
 (named-subplan IP-EXAMPLE
@@ -59,6 +75,7 @@ def test_fig_2_13_grabs_into_locally_created_fluents():
 
 def test_a_pipeline_is_revised_like_any_plan():
     """A revision rule swaps the edge detector of IP-EXAMPLE; the plan runs with the new one."""
+
     def applicable(plan):
         path = find_named(plan, "PROCESS-IMAGE")
         return Match(path, get_at(plan, path), {}) if path is not None else None
@@ -66,8 +83,12 @@ def test_a_pipeline_is_revised_like_any_plan():
     def transform(plan, match):
         body = match.node.children[0]  # (seq (pm-call RPL-PROCESS-IMAGE ...) (wait-for ...))
         call = body.children[0]
-        sobel = Node(call.kind, call.args, call.children,
-                     [(k, ":SOBEL" if k == "operator" else v) for k, v in call.kwargs if k != "threshold"])
+        sobel = Node(
+            call.kind,
+            call.args,
+            call.children,
+            [(k, ":SOBEL" if k == "operator" else v) for k, v in call.kwargs if k != "threshold"],
+        )
         return match.node.with_child(0, body.with_child(0, sobel))
 
     revised = RevisionRule("USE-SOBEL", applicable, transform).apply(ip_example())
@@ -75,8 +96,14 @@ def test_a_pipeline_is_revised_like_any_plan():
     ip = Interpreter()
     ip.fluent("img-in", 7)
     out = ip.fluent("img-out", None)
-    ip.register_process_module(SimulatedProcessModule("RPL-CREATE-ROI", 0.1, effect=lambda a: a.params["roi-out"].set(3)))
-    seen = SimulatedProcessModule("RPL-PROCESS-IMAGE", 0.2, effect=lambda a: a.params["image-out"].set((a.params["operator"], a.params["roi"])))
+    ip.register_process_module(
+        SimulatedProcessModule("RPL-CREATE-ROI", 0.1, effect=lambda a: a.params["roi-out"].set(3))
+    )
+    seen = SimulatedProcessModule(
+        "RPL-PROCESS-IMAGE",
+        0.2,
+        effect=lambda a: a.params["image-out"].set((a.params["operator"], a.params["roi"])),
+    )
     ip.register_process_module(seen)
     assert ip.run_until_complete(revised).status is TaskStatus.SUCCEEDED
     assert out.value == (":SOBEL", 3)
@@ -87,9 +114,11 @@ class LineWorld:
 
     def __init__(self, ip: Interpreter, confidence: dict[str, tuple[float, float]]):
         self.holders: list[tuple] = []
-        for name, effect in (("GRAB-IMAGE", lambda a: a.params["grabbed-image"].set(11)),
-                             ("PROCESS-IMAGE", lambda a: a.params["line-out"].set([10.0, 20.0, 12.0, 200.0])),
-                             ("RPL-CREATE-ROI", lambda a: a.params["roi-out"].set(5))):
+        for name, effect in (
+            ("GRAB-IMAGE", lambda a: a.params["grabbed-image"].set(11)),
+            ("PROCESS-IMAGE", lambda a: a.params["line-out"].set([10.0, 20.0, 12.0, 200.0])),
+            ("RPL-CREATE-ROI", lambda a: a.params["roi-out"].set(5)),
+        ):
             ip.register_process_module(SimulatedProcessModule(name, 0.1, effect=effect))
         ip.register_process_module(SimulatedProcessModule("LOAD-RECIPE-MODULE", 0.01))
 
@@ -97,8 +126,11 @@ class LineWorld:
             self.holders.append((ip.valves["WHEELS"].holder.value, ip.valves["CAMERA"].holder.value))
             a.params["confidence-out"].set(confidence[a.params["method"]][1])
 
-        ip.register_process_module(SimulatedProcessModule(
-            "RPL-PROCESS-IMAGE", lambda p, rng: confidence[p["method"]][0], effect=match))
+        ip.register_process_module(
+            SimulatedProcessModule(
+                "RPL-PROCESS-IMAGE", lambda p, rng: confidence[p["method"]][0], effect=match
+            )
+        )
 
 
 def test_the_first_confident_detector_ends_the_look():
@@ -129,22 +161,30 @@ def _loading(ip: Interpreter, verdict: str | None):
     ip.fluent("PRESSED-BUTTON", None)
     speech = SimulatedProcessModule("EXECUTE-SPEECH-ACT", 1.0)
     ip.register_process_module(speech)
-    ip.register_process_module(SimulatedProcessModule("WAIT-BUTTON", 5.0, effect=lambda a: ip.fluents["PRESSED-BUTTON"].set("red")))
+    ip.register_process_module(
+        SimulatedProcessModule("WAIT-BUTTON", 5.0, effect=lambda a: ip.fluents["PRESSED-BUTTON"].set("red"))
+    )
     ip.register_primitive("UPDATE-CONTAINER", lambda ctx, rid, colour: None)
     for name in ("HANDOVER-BEGIN", "HANDOVER-END"):
         ip.register_primitive(name, lambda ctx, rid, act: None)
     checks: list[dict] = []
-    ip.register_primitive("EVENT", lambda ctx, kind, **data: checks.append(data) if kind == "letter-check" else None)
+    ip.register_primitive(
+        "EVENT", lambda ctx, kind, **data: checks.append(data) if kind == "letter-check" else None
+    )
     if verdict is not None:
-        for name, effect in (("GRAB-IMAGE", lambda a: a.params["grabbed-image"].set(4)),
-                             ("PROCESS-IMAGE", lambda a: a.params["verdict-out"].set(verdict))):
+        for name, effect in (
+            ("GRAB-IMAGE", lambda a: a.params["grabbed-image"].set(4)),
+            ("PROCESS-IMAGE", lambda a: a.params["verdict-out"].set(verdict)),
+        ):
             ip.register_process_module(SimulatedProcessModule(name, 0.2, effect=effect))
         for name in ("LOAD-RECIPE-MODULE", "POINT-CAMERA"):
             ip.register_process_module(SimulatedProcessModule(name, 0.05))
     return speech, checks
 
 
-@pytest.mark.parametrize("verdict, loaded", [("expected", True), ("none", True), (None, True), ("other", False)])
+@pytest.mark.parametrize(
+    "verdict, loaded", [("expected", True), ("none", True), (None, True), ("other", False)]
+)
 def test_loading_looks_at_the_letter_first(verdict, loaded):
     """`other` (twice): letters on the desk, none of the colour asked for — nobody is asked to load one.
     `none` (nothing seen) and no camera at all (no vision modules): the button press decides."""
@@ -154,7 +194,9 @@ def test_loading_looks_at_the_letter_first(verdict, loaded):
     assert (task.status is TaskStatus.SUCCEEDED) == loaded, task.failure
     assert len(speech.events("activate")) == (1 if loaded else 0)
     looks = 2 if verdict == "other" else 1  # a verdict `other` is checked by a second look
-    assert checks == [{"request": "r1", "desk": "michael-desk", "colour": "red", "verdict": verdict}] * looks  # in the trace
+    assert (
+        checks == [{"request": "r1", "desk": "michael-desk", "colour": "red", "verdict": verdict}] * looks
+    )  # in the trace
     if not loaded:
         assert task.failure.keyword == ":wrong-letter-colour" and task.failure.data["desk"] == "michael-desk"
 
@@ -170,15 +212,39 @@ def test_items_other_than_letters_are_not_looked_at():
 # ------------------------------------------------------------------ request builders
 def test_requests_speak_recipes_names():
     done, out = Fluent("done", False), Fluent("img", False)
-    assert grab_request({"camera": ":PANTILT", "size": (240, 320), "colour": True, "done": done}) == \
-        {"camera": "pantilt", "height": 240, "width": 320, "colour": True}
-    assert process_request({"image": 3, "roi": 9, "operator": ":MATCH-LINES", "method": ":LSD", "min-length": 20,
-                            "predicted": (1, 2, 3, 4), "image-out": out, "done": done}) == \
-        {"operator": "match_lines", "roi": 9, "params": {"method": "lsd", "min_length": 20, "predicted": [1, 2, 3, 4]}}
-    assert create_roi_request({"image": 3, "borders": ((100, 10), (240, 240))})["params"] == {"rect": [100.0, 10.0, 140.0, 230.0]}
-    assert create_roi_request({"image": 3, "line": (10, 20, 12, 200), "margin": 5})["params"] == {"rect": [5.0, 15.0, 12.0, 190.0]}
-    assert watch_request({"class": ":IMAGE-REGION-WITH-MOTION", "period": 0.2}) == \
-        {"action": "start", "class": "image-region-with-motion", "period": 0.2}
+    assert grab_request({"camera": ":PANTILT", "size": (240, 320), "colour": True, "done": done}) == {
+        "camera": "pantilt",
+        "height": 240,
+        "width": 320,
+        "colour": True,
+    }
+    assert process_request(
+        {
+            "image": 3,
+            "roi": 9,
+            "operator": ":MATCH-LINES",
+            "method": ":LSD",
+            "min-length": 20,
+            "predicted": (1, 2, 3, 4),
+            "image-out": out,
+            "done": done,
+        }
+    ) == {
+        "operator": "match_lines",
+        "roi": 9,
+        "params": {"method": "lsd", "min_length": 20, "predicted": [1, 2, 3, 4]},
+    }
+    assert create_roi_request({"image": 3, "borders": ((100, 10), (240, 240))})["params"] == {
+        "rect": [100.0, 10.0, 140.0, 230.0]
+    }
+    assert create_roi_request({"image": 3, "line": (10, 20, 12, 200), "margin": 5})["params"] == {
+        "rect": [5.0, 15.0, 12.0, 190.0]
+    }
+    assert watch_request({"class": ":IMAGE-REGION-WITH-MOTION", "period": 0.2}) == {
+        "action": "start",
+        "class": "image-region-with-motion",
+        "period": 0.2,
+    }
     assert module_request({"name": ":EDGES"}) == {"module": "edges"}
 
 
@@ -187,10 +253,35 @@ def test_an_image_not_grabbed_yet_is_a_clear_error():
         process_request({"image": False, "operator": ":CANNY"})
 
 
-values = st.none() | st.booleans() | st.integers(-5, 500) | st.floats(allow_nan=True) | st.text(max_size=8) | \
-    st.lists(st.integers(-5, 500) | st.floats() | st.text(max_size=3), max_size=5)
-params = st.dictionaries(st.sampled_from(["image", "roi", "operator", "size", "colour", "camera", "borders", "line", "margin",
-                                          "images", "class", "name", "method"]), values | st.lists(values, max_size=3), max_size=6)
+values = (
+    st.none()
+    | st.booleans()
+    | st.integers(-5, 500)
+    | st.floats(allow_nan=True)
+    | st.text(max_size=8)
+    | st.lists(st.integers(-5, 500) | st.floats() | st.text(max_size=3), max_size=5)
+)
+params = st.dictionaries(
+    st.sampled_from(
+        [
+            "image",
+            "roi",
+            "operator",
+            "size",
+            "colour",
+            "camera",
+            "borders",
+            "line",
+            "margin",
+            "images",
+            "class",
+            "name",
+            "method",
+        ]
+    ),
+    values | st.lists(values, max_size=3),
+    max_size=6,
+)
 
 
 @settings(max_examples=200, deadline=None)

@@ -12,8 +12,15 @@ def wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-def drive_to(world: World, x: float, y: float, speed: float = 0.6, tol: float = 0.08,
-             timeout: float = 60.0, dt: float = 0.05) -> bool:
+def drive_to(
+    world: World,
+    x: float,
+    y: float,
+    speed: float = 0.6,
+    tol: float = 0.08,
+    timeout: float = 60.0,
+    dt: float = 0.05,
+) -> bool:
     """Turn toward (x, y) and drive there on true pose; False on timeout (e.g. blocked)."""
     end = world.t + timeout
     while world.t < end:

@@ -31,7 +31,7 @@ def test_reaches_commanded_speed_within_acceleration_limits(make_world):
     assert np.all(np.diff(v) <= b21.MAX_ACCEL * DT + 1e-6)
     t_reach = (np.argmax(v >= 0.8 - 1e-6) + 1) * DT
     assert t_reach == pytest.approx(0.8 / b21.MAX_ACCEL, abs=2 * DT)
-    assert np.all(v[int(1.5 / DT):] == pytest.approx(0.8))
+    assert np.all(v[int(1.5 / DT) :] == pytest.approx(0.8))
     v = record(w, 2.0, (0.0, 0.0))[:, 0]
     assert np.all(np.diff(v) >= -b21.MAX_ACCEL * DT - 1e-6)
     assert v[-1] == pytest.approx(0.0, abs=1e-9)
@@ -85,7 +85,9 @@ def test_the_base_brakes_by_itself_when_commands_stop_coming(make_world):
     x0 = w.truth_pose()[0]
     v = record(w, 3.0)[:, 0]  # no more commands
     watchdog = w.base.WATCHDOG
-    assert np.all(v[: int(watchdog / DT) - 2] == pytest.approx(0.9))  # a short gap between commands is ridden out
+    assert np.all(
+        v[: int(watchdog / DT) - 2] == pytest.approx(0.9)
+    )  # a short gap between commands is ridden out
     assert v[-1] == 0.0 and w.base.watchdog_trips == 1
     assert w.truth_pose()[0] - x0 < 0.9 * watchdog + 0.9**2 / (2 * b21.MAX_ACCEL) + 0.05
 
@@ -116,7 +118,10 @@ def test_odometry_drifts_but_stays_plausible(make_world):
 
 
 def test_odometry_does_not_notice_a_kidnap(make_world):
-    w = make_world("name: t\nrobot: {pose: [16.0, 10.6, 0]}\nevents:\n  - {at: 1.0, kidnap: {rotate: 70, move: [1.0, 0.5]}}\n")
+    w = make_world(
+        "name: t\nrobot: {pose: [16.0, 10.6, 0]}\n"
+        "events:\n  - {at: 1.0, kidnap: {rotate: 70, move: [1.0, 0.5]}}\n"
+    )
     settle(w, 2.0)
     x, y, th = w.truth_pose()
     ox, oy, oth, _, _ = w.odometry()

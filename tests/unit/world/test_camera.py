@@ -50,6 +50,7 @@ def facing(x: float, y: float, tx: float, ty: float, tilt: float = 0.0) -> Camer
 
 # ------------------------------------------------------------------ basic properties
 
+
 def test_shape_dtype_colour_and_grey(renderer: CameraRenderer, satd: SatdMap) -> None:
     view = CameraView(3.0, 10.6, 0.0)
     img = renderer.render(view, all_open(satd), [], [])
@@ -82,7 +83,9 @@ def test_different_poses_give_different_images(renderer: CameraRenderer, satd: S
     assert np.abs(a - b).mean() > 10
     assert np.abs(a - c).mean() > 10
     # pan turns the view like the heading does
-    d = renderer.render(CameraView(3.0, 10.6, 0.0, pan=math.pi / 2), all_open(satd), [], [], light=1.0).astype(int)
+    d = renderer.render(
+        CameraView(3.0, 10.6, 0.0, pan=math.pi / 2), all_open(satd), [], [], light=1.0
+    ).astype(int)
     assert np.abs(b - d).mean() < 6
 
 
@@ -114,12 +117,14 @@ def test_unknown_door_is_an_error(renderer: CameraRenderer) -> None:
 SHELF_CAMERA = (10.6, 13.2)  # the A-111 doorway
 
 
-def _vertical_lines(img: np.ndarray, col_lo: float, col_hi: float, min_len: float) -> list[tuple[int, int, int, int]]:
+def _vertical_lines(
+    img: np.ndarray, col_lo: float, col_hi: float, min_len: float
+) -> list[tuple[int, int, int, int]]:
     grey = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
     edges = cv2.Canny(cv2.GaussianBlur(grey, (5, 5), 0), 30, 90)
     lines = cv2.HoughLinesP(edges, 1, np.pi / 180, threshold=40, minLineLength=int(min_len), maxLineGap=5)
     out = []
-    for x1, y1, x2, y2 in ([] if lines is None else lines.reshape(-1, 4)):
+    for x1, y1, x2, y2 in [] if lines is None else lines.reshape(-1, 4):
         long = math.hypot(x2 - x1, y2 - y1) >= min_len
         vertical = abs(x2 - x1) <= math.tan(math.radians(8)) * abs(y2 - y1)
         if long and vertical and col_lo <= (x1 + x2) / 2 <= col_hi:
@@ -148,9 +153,11 @@ def test_wolfram_shelf_has_long_vertical_edges(renderer: CameraRenderer, satd: S
     for light in (0.7, 1.3):
         img = renderer.render(view, all_open(satd), [], [], light=light)
         lines = _vertical_lines(img, lo - 4, hi + 4, 0.6 * span)
-        xs = sorted({round((l[0] + l[2]) / 2) for l in lines})
+        xs = sorted({round((line[0] + line[2]) / 2) for line in lines})
         assert len(lines) >= 2, f"light {light}: long vertical lines {lines}"
-        assert xs[-1] - xs[0] > 0.3 * (hi - lo), f"light {light}: lines only at {xs}"  # both ends, not one edge
+        assert xs[-1] - xs[0] > 0.3 * (hi - lo), (
+            f"light {light}: lines only at {xs}"
+        )  # both ends, not one edge
 
 
 def test_without_the_shelf_the_region_has_no_long_vertical_edges(satd: SatdMap) -> None:
@@ -174,8 +181,10 @@ def _classify(pixels_bgr: np.ndarray) -> dict[str, float]:
     hsv = cv2.cvtColor(pixels_bgr.reshape(-1, 1, 3), cv2.COLOR_BGR2HSV).reshape(-1, 3).astype(int)
     hue, sat, val = hsv[:, 0], hsv[:, 1], hsv[:, 2]
     vivid = (sat > 100) & (val > 60)
-    return {name: float(np.mean(vivid & np.any([(hue >= a) & (hue <= b) for a, b in bands], axis=0)))
-            for name, bands in HUE_BANDS.items()}
+    return {
+        name: float(np.mean(vivid & np.any([(hue >= a) & (hue <= b) for a, b in bands], axis=0)))
+        for name, bands in HUE_BANDS.items()
+    }
 
 
 def _item_region(view: CameraView, x: float, y: float, z: float, sx: float, sy: float) -> tuple[slice, slice]:
@@ -193,7 +202,9 @@ def _item_region(view: CameraView, x: float, y: float, z: float, sx: float, sy: 
 
 @pytest.mark.parametrize("name", ["red", "yellow", "green", "blue"])
 @pytest.mark.parametrize("where", ["approach-tilted", "back-level"])
-def test_letter_on_desk_has_its_colour(renderer: CameraRenderer, satd: SatdMap, name: str, where: str) -> None:
+def test_letter_on_desk_has_its_colour(
+    renderer: CameraRenderer, satd: SatdMap, name: str, where: str
+) -> None:
     desk = satd.furniture["hanno-desk"]
     x, y = desk.pose[:2]
     z = desk.size[2]
@@ -234,6 +245,7 @@ def test_four_letters_side_by_side_are_segmented_by_colour(renderer: CameraRende
 
 
 # ------------------------------------------------------------------ doors and people
+
 
 def test_open_and_closed_door_differ_in_the_door_region(renderer: CameraRenderer, satd: SatdMap) -> None:
     door = satd.doors["A-120"]

@@ -29,8 +29,17 @@ def test_a_person_closes_a_door_at_human_speed(make_world, satd):
     settle(w, 1.5)
     assert w.door_angles()["A-120"] == 0.0
     moved = [e for e in w.drain_world_events() if e["kind"] == "door-moved"]
-    assert moved == [{"t": pytest.approx(2.0, abs=0.02), "kind": "door-moved", "door": "A-120", "from": 90.0,
-                      "angle": 0.0, "state": "closed", "started": 0.0}]
+    assert moved == [
+        {
+            "t": pytest.approx(2.0, abs=0.02),
+            "kind": "door-moved",
+            "door": "A-120",
+            "from": 90.0,
+            "angle": 0.0,
+            "state": "closed",
+            "started": 0.0,
+        }
+    ]
     w.set_door("A-120", 30)
     settle(w, 1.0)
     assert w.door_angles()["A-120"] == pytest.approx(math.radians(30))

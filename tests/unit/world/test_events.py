@@ -65,7 +65,10 @@ def test_clock_of_day_follows_the_scenario_clock(make_world):
 
 
 def test_truth_snapshot(make_world):
-    w = make_world("name: t\nrobot: {pose: [20.0, 10.6, 90]}\nitems:\n  - {id: a, kind: book, color: blue, at: jan-desk}\n")
+    w = make_world(
+        "name: t\nrobot: {pose: [20.0, 10.6, 90]}\n"
+        "items:\n  - {id: a, kind: book, color: blue, at: jan-desk}\n"
+    )
     hold_command(w, 0.5, 0.0, 2.0)
     snap = w.truth()
     assert snap["t"] == pytest.approx(2.0)

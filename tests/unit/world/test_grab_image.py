@@ -10,7 +10,9 @@ import pytest
 
 from tests.unit.world.driving import settle
 
-pytestmark = pytest.mark.skipif(importlib.util.find_spec("world.camera") is None, reason="world/camera.py not written yet")
+pytestmark = pytest.mark.skipif(
+    importlib.util.find_spec("world.camera") is None, reason="world/camera.py not written yet"
+)
 
 
 def test_grab_image_sizes_and_channels(make_world):

@@ -49,15 +49,19 @@ def test_unloading_puts_the_item_on_the_furniture(make_world):
     items = "items:\n  - {id: green-book, kind: book, color: green, at: robot}\n"
     people = "people:\n  - {name: jan, response: 2}\n"
     w = make_world("name: t\nrobot: {at: jan-desk}\n" + people + items)
-    assert w.say("Please take the green book.", {"act": "unload", "item": "green-book", "to": "jan-desk"}) == ["jan"]
+    assert w.say(
+        "Please take the green book.", {"act": "unload", "item": "green-book", "to": "jan-desk"}
+    ) == ["jan"]
     settle(w, 2.5)
     assert w.items()["green-book"] == "jan-desk"
     assert [c for _, c in w.button_events()] == ["green"]
 
 
 def test_a_visitor_at_nobodys_desk_hears_and_loads(make_world):
-    text = ("name: t\nrobot: {at: nobody-desk}\npeople:\n  - {name: guest, desk: nobody-desk, response: 1}\n"
-            "items:\n  - {id: y, kind: letter, color: yellow, at: nobody-desk}\n")
+    text = (
+        "name: t\nrobot: {at: nobody-desk}\npeople:\n  - {name: guest, desk: nobody-desk, response: 1}\n"
+        "items:\n  - {id: y, kind: letter, color: yellow, at: nobody-desk}\n"
+    )
     w = make_world(text)
     assert w.say("hello", {"act": "load", "item": "y"}) == ["guest"]
     settle(w, 1.5)

@@ -13,14 +13,24 @@ from hypothesis import strategies as st
 
 from maps import b21
 from world.geometry import obstacle_at
-from world.scenario import (AtTime, DoorAction, EndCondition, KidnapAction, OnEvent, RobotIn, RobotNear,
-                            ScenarioError, load_scenario, parse_scenario)
+from world.scenario import (
+    AtTime,
+    DoorAction,
+    EndCondition,
+    KidnapAction,
+    OnEvent,
+    RobotIn,
+    RobotNear,
+    ScenarioError,
+    load_scenario,
+    parse_scenario,
+)
 
 ROOT = Path(__file__).resolve().parents[3]
 SPEC = ROOT.parent / "shared" / "SCENARIOS.md"
 
 # The format example of shared/SCENARIOS.md, verbatim (the spec may not ship with the repository).
-FORMAT_EXAMPLE = '''
+FORMAT_EXAMPLE = """
 name: fig-1-3                   # required
 map: a-wing                     # maps/<map>.yaml (default a-wing)
 speed: 20                       # sim seconds per wall second (default 10)
@@ -43,7 +53,8 @@ items:
 events:                         # each fires once; `at` (sim s or "HH:MM") or `when`
   - at: 0
     mail: {from: wolfram@a-wing.local, subject: Delivery,
-           body: "Could you please put the red letter on the meeting table in room A-111 on Michael's desk in room A-120"}
+           body: "Could you please put the red letter on the meeting table in room A-111 on \
+Michael's desk in room A-120"}
   - at: 0
     request: {item: green-book, to: jan-desk, before: "12:30", from: wolfram}   # internal form, no NL
   - when: {robot_in: A-111}     # robot_in ROOM | robot_near NAME | event KIND (SRC trace kind)
@@ -59,7 +70,7 @@ events:                         # each fires once; `at` (sim s or "HH:MM") or `w
 end:
   max_time: 1800                # sim seconds (default 3600)
   when: idle                    # idle (every request ended, robot parked) | time
-'''
+"""
 
 
 def spec_examples() -> list[str]:
@@ -123,8 +134,12 @@ events:
     assert [e.trigger for e in sc.events[:3]] == [AtTime(600.0), AtTime(1200.0), AtTime(90.5)]
     assert sc.events[2].action.angle == pytest.approx(math.radians(45))
     near = sc.events[3].trigger
-    assert isinstance(near, RobotNear) and (near.x, near.y) == pytest.approx(satd.resolve_pose("nobody-desk")[:2])
-    assert sc.events[4].trigger == OnEvent("door-detected") and sc.events[4].action.sender == "jan@a-wing.local"
+    assert isinstance(near, RobotNear) and (near.x, near.y) == pytest.approx(
+        satd.resolve_pose("nobody-desk")[:2]
+    )
+    assert (
+        sc.events[4].trigger == OnEvent("door-detected") and sc.events[4].action.sender == "jan@a-wing.local"
+    )
     assert sc.people[0].visitor and sc.items[0].at == "robot"
 
 
@@ -145,20 +160,65 @@ BAD = [
     ("name: t\ndoors:\n  A-113: 120\n", 3, "doors.A-113", "<= 90"),
     ("name: t\ndoors:\n  B-1: open\n", 3, "doors.B-1", "unknown door"),
     ("name: t\npeople:\n  - name: bob\n", 3, "people[0].name", "unknown person"),
-    ("name: t\npeople:\n  - name: jan\n    away: [['12:00', '25:00']]\n", 4, "people[0].away[0][1]", "time of day"),
+    (
+        "name: t\npeople:\n  - name: jan\n    away: [['12:00', '25:00']]\n",
+        4,
+        "people[0].away[0][1]",
+        "time of day",
+    ),
     ("name: t\npeople:\n  - name: jan\n    response: -1\n", 4, "people[0].response", ">= 0"),
     ("name: t\nitems:\n  - {id: a, kind: parcel, color: red, at: jan-desk}\n", 3, "items[0].kind", "parcel"),
-    ("name: t\nitems:\n  - {id: a, kind: letter, color: red, at: kitchen}\n", 3, "items[0].at", "unknown furniture"),
-    ("name: t\nitems:\n  - {id: a, kind: letter, at: jan-desk}\n", 3, "items[0]", "missing required key 'color'"),
-    ("name: t\nevents:\n  - {at: 5, when: {robot_in: A-111}, battery: 0.2}\n", 3, "events[0]", "exactly one of at"),
+    (
+        "name: t\nitems:\n  - {id: a, kind: letter, color: red, at: kitchen}\n",
+        3,
+        "items[0].at",
+        "unknown furniture",
+    ),
+    (
+        "name: t\nitems:\n  - {id: a, kind: letter, at: jan-desk}\n",
+        3,
+        "items[0]",
+        "missing required key 'color'",
+    ),
+    (
+        "name: t\nevents:\n  - {at: 5, when: {robot_in: A-111}, battery: 0.2}\n",
+        3,
+        "events[0]",
+        "exactly one of at",
+    ),
     ("name: t\nevents:\n  - {at: 5}\n", 3, "events[0]", "exactly one action"),
     ("name: t\nevents:\n  - at: 5\n    door: A-120\n", 3, "events[0]", "state"),
     ("name: t\nevents:\n  - {at: soon, battery: 0.2}\n", 3, "events[0].at", "sim seconds"),
-    ("name: t\nevents:\n  - {when: {robot_in: kitchen}, battery: 0.2}\n", 3, "events[0].when.robot_in", "unknown room"),
-    ("name: t\nevents:\n  - {when: {robot_near: nowhere}, battery: 0.2}\n", 3, "events[0].when.robot_near", "unknown place"),
-    ("name: t\nevents:\n  - {at: 1, move_item: {id: ghost, to: jan-desk}}\n", 3, "events[0].move_item.id", "unknown item"),
-    ("name: t\nevents:\n  - {at: 1, request: {item: ghost, to: jan-desk}}\n", 3, "events[0].request.item", "unknown item"),
-    ("name: t\nevents:\n  - {at: 1, mail: {from: nobody, body: hi}}\n", 3, "events[0].mail.from", "mail address"),
+    (
+        "name: t\nevents:\n  - {when: {robot_in: kitchen}, battery: 0.2}\n",
+        3,
+        "events[0].when.robot_in",
+        "unknown room",
+    ),
+    (
+        "name: t\nevents:\n  - {when: {robot_near: nowhere}, battery: 0.2}\n",
+        3,
+        "events[0].when.robot_near",
+        "unknown place",
+    ),
+    (
+        "name: t\nevents:\n  - {at: 1, move_item: {id: ghost, to: jan-desk}}\n",
+        3,
+        "events[0].move_item.id",
+        "unknown item",
+    ),
+    (
+        "name: t\nevents:\n  - {at: 1, request: {item: ghost, to: jan-desk}}\n",
+        3,
+        "events[0].request.item",
+        "unknown item",
+    ),
+    (
+        "name: t\nevents:\n  - {at: 1, mail: {from: nobody, body: hi}}\n",
+        3,
+        "events[0].mail.from",
+        "mail address",
+    ),
     ("name: t\nevents:\n\n  - at: 1\n    kidnap: {spin: 3}\n", 5, "events[0].kidnap.spin", "unknown key"),
     ("name: t\nend: {max_time: 0}\n", 2, "end.max_time", "> 0"),
     ("name: t\nend: {when: never}\n", 2, "end.when", "never"),
@@ -197,15 +257,59 @@ def test_load_scenario_reads_files(tmp_path, satd):
 
 
 # ---------------------------------------------------------------- robustness against garbage
-SCALARS = st.one_of(st.none(), st.booleans(), st.integers(-10**20, 10**20), st.floats(allow_nan=True),
-                    st.text(max_size=12), st.sampled_from(["A-111", "jan-desk", "open", "12:30", "robot", "red",
-                                                           "letter", "wolfram", "idle", "nobody-desk"]))
-KEYS = st.sampled_from(["name", "robot", "at", "pose", "doors", "people", "items", "events", "end", "when",
-                        "robot_in", "door", "state", "kidnap", "move", "rotate", "id", "to", "mail", "from",
-                        "body", "battery", "request", "before", "kill", "away", "present", "desk", "color",
-                        "kind", "max_time", "clock", "speed", "seed", "A-113", "bogus"])
-TREES = st.recursive(SCALARS, lambda kids: st.lists(kids, max_size=4) | st.dictionaries(KEYS, kids, max_size=5),
-                     max_leaves=25)
+SCALARS = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-(10**20), 10**20),
+    st.floats(allow_nan=True),
+    st.text(max_size=12),
+    st.sampled_from(
+        ["A-111", "jan-desk", "open", "12:30", "robot", "red", "letter", "wolfram", "idle", "nobody-desk"]
+    ),
+)
+KEYS = st.sampled_from(
+    [
+        "name",
+        "robot",
+        "at",
+        "pose",
+        "doors",
+        "people",
+        "items",
+        "events",
+        "end",
+        "when",
+        "robot_in",
+        "door",
+        "state",
+        "kidnap",
+        "move",
+        "rotate",
+        "id",
+        "to",
+        "mail",
+        "from",
+        "body",
+        "battery",
+        "request",
+        "before",
+        "kill",
+        "away",
+        "present",
+        "desk",
+        "color",
+        "kind",
+        "max_time",
+        "clock",
+        "speed",
+        "seed",
+        "A-113",
+        "bogus",
+    ]
+)
+TREES = st.recursive(
+    SCALARS, lambda kids: st.lists(kids, max_size=4) | st.dictionaries(KEYS, kids, max_size=5), max_leaves=25
+)
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -232,8 +336,28 @@ def test_garbage_structures_only_raise_scenario_error(satd, tree):
 def test_mutated_example_only_raises_scenario_error(satd, data):
     lines = FORMAT_EXAMPLE.splitlines()
     i = data.draw(st.integers(0, len(lines) - 1))
-    junk = data.draw(st.sampled_from(["", "  - ", ": x", "[", "{a: 1}", "A-999", "-3", "12:99", "&a", "*a",
-                                      "!!binary zz", "? [a]", "\t", "yes", "1e999", ".nan"]))
+    junk = data.draw(
+        st.sampled_from(
+            [
+                "",
+                "  - ",
+                ": x",
+                "[",
+                "{a: 1}",
+                "A-999",
+                "-3",
+                "12:99",
+                "&a",
+                "*a",
+                "!!binary zz",
+                "? [a]",
+                "\t",
+                "yes",
+                "1e999",
+                ".nan",
+            ]
+        )
+    )
     cut = data.draw(st.integers(0, len(lines[i])))
     lines[i] = lines[i][:cut] + junk + lines[i][cut:]
     try:
