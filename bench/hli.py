@@ -29,12 +29,12 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from bench.navsystem import isolate, rhino  # noqa: E402
-from modules.hli.supervisor import Supervisor  # noqa: E402
 from rhino_cli import paths  # noqa: E402
 from tcx import keys  # noqa: E402
 from tcx.bus import Bus  # noqa: E402
 from tcx.loop import EventLoop  # noqa: E402
 from tcx.messages import Reply  # noqa: E402
+from tcx.supervisor import Supervisor  # noqa: E402
 
 VICTIMS = (
     "map_server",

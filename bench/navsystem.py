@@ -133,8 +133,8 @@ class System:
     def without_src() -> None:
         """Stop the SRC (it would park the robot and relocalize on its own) and keep the HLI from
         restarting it: the HLI, restarted after the SRC stopped, does not watch a module it never saw."""
-        from modules.hli.supervisor import Supervisor
         from rhino_cli import paths
+        from tcx.supervisor import Supervisor
 
         sup = Supervisor(paths.run_dir())
         procs = {p["name"]: p for p in sup.processes()}
@@ -227,8 +227,8 @@ class System:
     def foreign(self) -> dict[str, set[int]]:
         """Modules heard on this bus whose pids are not this system's processes (another system
         leaking in)."""
-        from modules.hli.supervisor import Supervisor
         from rhino_cli import paths
+        from tcx.supervisor import Supervisor
 
         try:
             ours = {p["pid"] for p in Supervisor(paths.run_dir()).processes() if p["pid"]}

@@ -27,9 +27,10 @@ import time
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from modules.hli.supervisor import SupervisorDown
+from modules import registry
+from tcx.supervisor import SupervisorDown
 
-NEVER = ("world", "router", "mail_stub", "inproc")
+NEVER = registry.NEVER_KILLED
 NO_STOP = ("hli",)  # a stopped HLI would be noticed by nobody
 SIGNALS = ("KILL", "STOP", "mixed")
 BACK_WITHIN = 60.0  # wall s for a victim to come back before the run is given up as failed
@@ -264,9 +265,9 @@ def chaos_main(
     as_json: bool,
 ) -> int:
     """`rhino chaos`: the command line around `ChaosRun`."""
-    from modules.hli.supervisor import Supervisor
     from rhino_cli import paths
     from rhino_cli.client import BusClient
+    from tcx.supervisor import Supervisor
 
     try:
         supervisor = Supervisor(paths.run_dir())

@@ -12,39 +12,20 @@ import time
 from pathlib import Path
 from typing import Any
 
-from modules.hli.supervisor import Supervisor, SupervisorDown
+from modules.registry import HOSTED, INFRA
 from rhino_cli import paths
 from rhino_cli.client import BusClient
-from rhino_cli.registry import MODULES
 from tcx import keys
+from tcx.keeper import await_modules, expected_modules
 from tcx.messages import Status
-from tcx.process import pid_alive
+from tcx.process import live_pids, pid_alive
+from tcx.supervisor import Supervisor, SupervisorDown
 
-INFRA = ("router", "inproc")  # supervisord programs that are not modules themselves
+FRESH_START = ("src_agent.journal*", "src_agent.trace*", "world.checkpoint", "hli.configs.json")
 
 
 def _say(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
-
-
-def expected_modules(sup: Supervisor) -> list[str]:
-    """Module names that should be alive: every started program, inproc expanded."""
-    names: list[str] = []
-    for p in sup.processes():
-        if p["statename"] in ("STOPPED", "EXITED", "FATAL") and p["name"] == "inproc" and not p["pid"]:
-            continue
-        if p["name"] == "inproc":
-            if p["statename"] in ("RUNNING", "STARTING"):
-                names += list(MODULES)
-        elif p["name"] not in INFRA and p["statename"] in (
-            "RUNNING",
-            "STARTING",
-            "BACKOFF",
-            "EXITED",
-            "FATAL",
-        ):
-            names.append(p["name"])
-    return names
 
 
 def up(
@@ -58,6 +39,14 @@ def up(
     if sup.state() is not None:
         _say("rhino is already up (run `rhino down` first)")
         return 1
+    left = live_pids(run)
+    if left:
+        _say(
+            "processes of an earlier run are still running: "
+            + ", ".join(f"{name} (pid {pid})" for name, pid in sorted(left.items()))
+            + "; run `rhino down` to stop them"
+        )
+        return 1
     clock_of_day = "12:00"
     if scenario:
         from maps.satd import SatdMap
@@ -68,12 +57,12 @@ def up(
         except (ScenarioError, OSError) as exc:
             _say(f"rhino up: {exc}")
             return 2
-    (run / "logs").mkdir(parents=True, exist_ok=True)
-    for kept in (
-        "src_agent.journal",
-        "src_agent.trace",
-    ):  # a new system starts with no requests and no history
-        (run / kept).unlink(missing_ok=True)
+    run.mkdir(mode=0o700, parents=True, exist_ok=True)
+    run.chmod(0o700)  # journal, trace, Maildirs and the supervisor socket are nobody else's business
+    (run / "logs").mkdir(mode=0o700, exist_ok=True)
+    for kept in FRESH_START:  # a new system starts with no requests, no history and a world from its scenario
+        for path in run.glob(kept):
+            path.unlink(missing_ok=True)
     env = dict(os.environ)
     env.update(
         {
@@ -96,37 +85,32 @@ def up(
     )
     t0 = time.monotonic()
     _say(f"starting supervisord ({'in-process modules' if inproc else 'one process per module'})")
-    proc = subprocess.run(
-        [sys.executable, "-m", "supervisor.supervisord", "-c", str(paths.SUPERVISORD_CONF)],
-        env=env,
-        cwd=paths.ROOT,
-    )
-    if proc.returncode != 0:
-        _say("supervisord failed to start; see the run directory's supervisord.log")
-        return 1
+    env["RHINO_GENERATION"] = "1"
+    with open(run / "logs" / "keeper.log", "ab") as log_file:
+        keeper = subprocess.Popen(
+            [sys.executable, "-m", "tcx.keeper", "modules.registry"],
+            env=env,
+            cwd=paths.ROOT,
+            stdin=subprocess.DEVNULL,
+            stdout=log_file,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,  # it outlives this command and keeps supervisord running
+        )
     while not sup.running():
-        if time.monotonic() - t0 > timeout:
-            _say("supervisord did not come up")
+        if keeper.poll() is not None or time.monotonic() - t0 > timeout:
+            _say("supervisord did not come up; see the run directory's supervisord.log and logs/keeper.log")
             return 1
         time.sleep(0.05)
-    expected = set(expected_modules(sup)) | {"world"}
+    expected = set(expected_modules(sup, HOSTED, INFRA)) | {"world"}
     with BusClient("rhino-up") as client:
-        alive: set[str] = set()
-        while True:
-            alive = set(client.bus.alive_modules(0.3))
-            missing = expected - alive
-            if not missing:
-                break
-            dead = [p["name"] for p in sup.processes() if p["statename"] in ("EXITED", "FATAL", "BACKOFF")]
-            if dead or time.monotonic() - t0 > timeout:
-                _say(
-                    f"not alive: {', '.join(sorted(missing))}"
-                    + (f"; exited: {', '.join(dead)}" if dead else "")
-                )
-                for name in sorted(set(dead) | (missing & {p["name"] for p in sup.processes()})):
-                    _say(f"--- last lines of {name}'s log:\n{_tail(run / 'logs' / f'{name}.log')}")
-                return 1
-            time.sleep(0.1)
+        missing, dead = await_modules(sup, client.bus, expected, timeout - (time.monotonic() - t0))
+        if missing:
+            _say(
+                f"not alive: {', '.join(sorted(missing))}" + (f"; exited: {', '.join(dead)}" if dead else "")
+            )
+            for name in sorted(set(dead) | (missing & {p["name"] for p in sup.processes()})):
+                _say(f"--- last lines of {name}'s log:\n{_tail(run / 'logs' / f'{name}.log')}")
+            return 1
         if "localization" in expected:
             _tell_start_pose(client.bus, scenario)
         client.bus.call(
@@ -160,49 +144,79 @@ def _tail(path: Path, n: int = 12) -> str:
 
 
 def down(timeout: float = 10.0) -> int:
-    """Stop everything: modules first (in parallel), then the world, then the router.
+    """Stop everything: the keeper first (it must not start supervisord again), then modules (in
+    parallel), then the world, then supervisord with the router; last, whatever the run
+    directory's pid files still name (processes that outlived a killed supervisord).
 
     supervisord's own shutdown stops one process per second; signalling each tier at once
     and then shutting supervisord down takes about as long as the slowest module needs.
     """
     run = paths.run_dir()
+    t0 = time.monotonic()
+    left = live_pids(run)
+    keeper = left.pop("keeper", None)
+    if keeper is not None:
+        _signal(keeper, signal.SIGTERM)
     sup = Supervisor(run)
     try:
         procs = [p for p in sup.processes() if p["pid"]]
-        sup_pid = int((run / "supervisord.pid").read_text().strip())
     except SupervisorDown:
-        _say("rhino is not up")
-        return 0
+        procs = []
+    try:
+        sup_pid: int | None = int((run / "supervisord.pid").read_text().strip())
     except (OSError, ValueError):
         sup_pid = None
-    t0 = time.monotonic()
+    if not procs and not left and keeper is None and not (sup_pid and pid_alive(sup_pid)):
+        _say("rhino is not up")
+        return 0
+    try:  # the HLI first, through supervisord (which restarts it otherwise): it would restart the others
+        sup.stop("hli", True)
+    except Exception:  # not running, or supervisord is gone (XML-RPC faults)
+        pass
     tiers = [
         [p["pid"] for p in procs if p["name"] not in ("world", "router")],
         [p["pid"] for p in procs if p["name"] == "world"],
-        [p["pid"] for p in procs if p["name"] == "router"],
     ]
     for tier in tiers:
-        for pid in tier:
-            _signal(pid, signal.SIGTERM)
-        deadline = time.monotonic() + 3.0
-        while time.monotonic() < deadline and any(pid_alive(p) for p in tier):
-            time.sleep(0.02)
-        for pid in tier:
-            if pid_alive(pid):
-                _signal(pid, signal.SIGKILL)
+        _stop_all(tier)
+    try:  # the router through supervisord too (it restarts it otherwise); its shutdown is then at once
+        sup.stop("router", True)
+    except Exception:  # not running, or supervisord is gone (XML-RPC faults)
+        pass
     try:
         sup.shutdown()
     except SupervisorDown:
-        pass
-    while time.monotonic() - t0 < timeout and ((sup_pid and pid_alive(sup_pid)) or sup.socket.exists()):
+        if sup_pid and pid_alive(sup_pid):
+            _signal(sup_pid, signal.SIGTERM)
+    while time.monotonic() - t0 < timeout and sup_pid and pid_alive(sup_pid):
         time.sleep(0.02)
-    left = [p["pid"] for p in procs if pid_alive(p["pid"])]
+    if sup_pid and not pid_alive(sup_pid):
+        sup.socket.unlink(missing_ok=True)  # left behind by a supervisord that was killed
+    while keeper is not None and pid_alive(keeper) and time.monotonic() - t0 < timeout:
+        time.sleep(0.02)  # it stops a generation that was still coming up, then exits
+    orphans = live_pids(run)
+    _stop_all(list(orphans.values()))
+    pids = {p["pid"] for p in procs} | set(left.values()) | set(orphans.values()) | ({keeper} - {None})
+    still = [pid for pid in pids | {keeper, sup_pid} - {None} if pid and pid_alive(pid)]
     _say(
-        f"rhino is down ({len(procs)} processes stopped in {time.monotonic() - t0:.1f} s"
-        + (f", {len(left)} still running" if left else "")
+        f"rhino is down ({len(pids)} processes stopped in {time.monotonic() - t0:.1f} s"
+        + (f", {len(orphans)} of them orphans of an earlier supervisord" if orphans else "")
+        + (f", {len(still)} still running" if still else "")
         + ")"
     )
-    return 0 if not left else 1
+    return 0 if not still else 1
+
+
+def _stop_all(pids: list[int], grace: float = 3.0) -> None:
+    """SIGTERM every process at once; SIGKILL those still there after `grace` s."""
+    for pid in pids:
+        _signal(pid, signal.SIGTERM)
+    deadline = time.monotonic() + grace
+    while time.monotonic() < deadline and any(pid_alive(p) for p in pids):
+        time.sleep(0.02)
+    for pid in pids:
+        if pid_alive(pid):
+            _signal(pid, signal.SIGKILL)
 
 
 def _signal(pid: int, sig: int) -> None:
@@ -229,10 +243,10 @@ def collect_status(listen: float = 1.3) -> dict[str, Any]:
         client.bus.watch_alive(lambda name, up: alive.add(name) if up else alive.discard(name))
         time.sleep(listen)
     inproc_pid = procs.get("inproc", {}).get("pid") or None
-    names = [n for n in procs if n not in INFRA] + (list(MODULES) if inproc_pid else [])
+    names = [n for n in procs if n not in INFRA] + (list(HOSTED) if inproc_pid else [])
     out: dict[str, Any] = {"up": True, "modules": []}
     for name in dict.fromkeys(names):
-        p = procs["inproc"] if inproc_pid and name in MODULES else procs[name]
+        p = procs["inproc"] if inproc_pid and name in HOSTED else procs[name]
         beat = beats.get(name)
         out["modules"].append(
             {
@@ -244,7 +258,7 @@ def collect_status(listen: float = 1.3) -> dict[str, Any]:
                 "heartbeat_seq": beat.seq if beat else None,
                 "lag": round(beat.lag, 4) if beat else None,
                 "malformed": beat.malformed if beat else None,
-                "host": "inproc" if name in MODULES and inproc_pid else "process",
+                "host": "inproc" if name in HOSTED and inproc_pid else "process",
             }
         )
     return out

@@ -1,4 +1,8 @@
-"""`rhino mail send | inbox`: mail to the robot and the robot's mail to people, via the SMTP stub."""
+"""`rhino mail send | inbox`: mail to the robot and the robot's mail to people, via the SMTP stub.
+
+Composing, sending and reading Maildirs is `maildrop`'s, the same code the stub and the email
+server use; this is only the command line around it.
+"""
 
 from __future__ import annotations
 
@@ -6,10 +10,10 @@ import argparse
 import json
 import sys
 
-DOMAIN = "a-wing.local"
+from maildrop import DOMAIN
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     m = sub.add_parser("mail", help="mail to and from the robot through the SMTP stub")
     msub = m.add_subparsers(dest="mail_command", required=True, metavar="VERB")
     s = msub.add_parser("send", help="send a mail (to the robot by default)")
@@ -29,23 +33,17 @@ def run(args: argparse.Namespace) -> int:
     return send(args) if args.mail_command == "send" else inbox(args.address, args.json)
 
 
-def _address(name: str) -> str:
-    return name if "@" in name else f"{name}@{DOMAIN}"
-
-
 def send(args: argparse.Namespace) -> int:
-    from modules.email_server.outbox import SendError, compose
-    from modules.email_server.outbox import send as smtp_send
-    from modules.mail_stub.config import smtp_port
+    from maildrop import SendError, compose
+    from maildrop import send as smtp_send
 
     try:
-        msg = compose(_address(args.sender), args.to, args.subject, args.body, args.in_reply_to, DOMAIN)
+        msg = compose(args.sender, args.to, args.subject, args.body, args.in_reply_to, DOMAIN)
     except ValueError as exc:
         print(f"rhino mail send: {exc}", file=sys.stderr)
         return 2
-    port = smtp_port()
     try:
-        smtp_send(msg, "127.0.0.1", port)
+        smtp_send(msg)
     except SendError as exc:
         hint = " (is `rhino up` running?)" if "not reachable" in str(exc) else ""
         print(f"rhino mail send: {exc}{hint}", file=sys.stderr)
@@ -56,19 +54,26 @@ def send(args: argparse.Namespace) -> int:
 
 
 def inbox(address: str, as_json: bool) -> int:
+    from maildrop import (
+        Maildir,
+        MaildirError,
+        address_of,
+        delivery_order,
+        delivery_time,
+        mail_root,
+        person_of,
+    )
     from modules.email_server.decode import decode_mail
-    from modules.mail_stub.config import mail_root
-    from modules.mail_stub.maildir import Maildir, MaildirError, delivery_time, person_of
 
     try:
-        box = Maildir(mail_root(), person_of(_address(address), DOMAIN), create=False)
+        box = Maildir(mail_root(), person_of(address_of(address), DOMAIN), create=False)
     except MaildirError as exc:
         print(f"rhino mail inbox: {exc}", file=sys.stderr)
         return 2
     mails = []
     if box.exists:
         seen = set(box.cur_ids())
-        for msg_id in sorted(box.new_ids() + box.cur_ids(), key=lambda i: (delivery_time(i) or 0.0, i)):
+        for msg_id in sorted(box.new_ids() + box.cur_ids(), key=delivery_order):
             mail = decode_mail(box.read(msg_id), msg_id, delivery_time(msg_id))
             mails.append({**mail, "seen": msg_id in seen})
     if as_json:

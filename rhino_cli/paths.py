@@ -1,15 +1,11 @@
-"""Where the project's files and the run directory are."""
+"""Where the project's files are (the run directory is `tcx.config.run_dir`)."""
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
+from tcx.config import PROJECT_ROOT as ROOT
+from tcx.config import run_dir
 
-ROOT = Path(__file__).resolve().parent.parent
 DEPLOY = ROOT / "deploy"
 SUPERVISORD_CONF = DEPLOY / "supervisord.conf"
 
-
-def run_dir() -> Path:
-    """The run directory (logs, supervisor socket, pid file): `RHINO_RUN_DIR` or ./run of the project."""
-    return Path(os.environ.get("RHINO_RUN_DIR") or ROOT / "run").resolve()
+__all__ = ["DEPLOY", "ROOT", "SUPERVISORD_CONF", "run_dir"]

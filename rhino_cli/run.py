@@ -135,8 +135,7 @@ class Harness:
             ).start()  # SMTP off the bus loop
 
     def _mail(self, t: float, d: dict[str, Any], counted: bool) -> None:
-        from modules.email_server.outbox import SendError, compose, send
-        from modules.mail_stub.config import smtp_port
+        from maildrop import SendError, compose, send, smtp_port
 
         subject, body, in_reply_to = d.get("subject") or "", d["body"], ""
         if d.get("reply"):

@@ -10,12 +10,14 @@ ones in projection and tests — the plans are the same.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import asdict
-from typing import Any
+from typing import Any, Protocol
 
 from src_agent.adaptors.ppsd import ScheduleDebugger
 from src_agent.adaptors.scheduler import Step, generate_schedule
+from src_agent.journal import MemoryJournal
 from src_agent.knowledge import HALLWAY_Y, MapKnowledge
 from src_agent.plans.loading import handover_key
 from src_agent.plans.navigation import achieve_loc
@@ -40,6 +42,17 @@ from src_agent.rpl import (
 )
 
 Tracer = Callable[..., None]  # trace(kind, **data)
+
+
+class RecordLog(Protocol):
+    """Where the courier keeps its records: `src_agent.journal.Journal` (durable) or `MemoryJournal`."""
+
+    def append(self, record: dict[str, Any]) -> None: ...
+    def atomic(self) -> Any: ...
+    def next_value(self, counter: str) -> int: ...
+    def raise_counter(self, counter: str, at_least: int) -> None: ...
+
+
 DOORWAY_RADIUS = 1.0
 LOST_ACCURACY = 1.0  # m: POS-ACCURACY beyond this means the robot must relocalize
 PATIENCE = 600.0  # sim s an opportunity waits before the robot checks its door a last time
@@ -54,13 +67,16 @@ class Courier:
         trace: Tracer,
         clock_of_day: Callable[[str], float] | None = None,
         adaptive: bool = True,
-        journal: Callable[[dict[str, Any]], None] | None = None,
+        journal: RecordLog | None = None,
     ) -> None:
         """`adaptive=False` is the baseline: first come, first served, no plan adaptation
         beyond inserting new requests (no scheduling, no CLOSED-DOOR-TACTICS, no P-3)."""
         self.ip, self.km, self.trace = ip, km, trace
         self.adaptive = adaptive
-        self.journal = journal or (lambda record: None)
+        self.journal: RecordLog = journal if journal is not None else MemoryJournal()
+        self._in_transition = 0
+        self._changed: dict[str, Request] = {}  # saved during the transition, told to listeners at its end
+        self.dropped_records = 0  # journal records `restore` could not take back
         self.clock_of_day = clock_of_day
         self.requests: dict[str, Request] = {}
         self.container: dict[
@@ -71,7 +87,6 @@ class Courier:
         self.parked = False
         self.nav_goal: str | None = None  # where the robot is driving now
         self._opportunities: tuple[tuple[str, str], ...] = ()
-        self._seq = 0
         self.exclusive: set[frozenset[str]] = set()  # request pairs never on board together (set by PPSD)
         self.debugger: ScheduleDebugger | None = (
             ScheduleDebugger(km, background=isinstance(ip.clock, RealtimeClock)) if adaptive else None
@@ -193,9 +208,36 @@ class Courier:
         )
 
     # ------------------------------------------------------------ requests (called on the interpreter thread)
+    @contextmanager
+    def _transition(self) -> Iterator[None]:
+        """One state transition: its journal records commit together or, after a crash, not at
+        all ("delivered" and the request's final record); those told of request changes hear
+        of them after the commit, so a completion mail is never said for a delivery that a
+        crash could still undo."""
+        self._in_transition += 1
+        try:
+            with self.journal.atomic():
+                yield
+        finally:
+            self._in_transition -= 1
+            if not self._in_transition:
+                changed, self._changed = list(self._changed.values()), {}
+                for r in changed:
+                    for listener in self.on_saved:
+                        listener(r)
+
+    def _new_id(self) -> str:
+        """A request id never handed out before (the journal's counter outlives restarts)."""
+        while (rid := f"r{self.journal.next_value('request')}") in self.requests:
+            continue
+        return rid
+
     def add_request(self, args: dict[str, Any]) -> Request:
-        self._seq += 1
-        r = parse_request(args, f"r{self._seq}", self.ip.now, self.clock_of_day)
+        with self._transition():
+            return self._add_request(args)
+
+    def _add_request(self, args: dict[str, Any]) -> Request:
+        r = parse_request(args, self._new_id(), self.ip.now, self.clock_of_day)
         if r.id in self.requests:
             raise ValueError(f"request id {r.id!r} exists; use revise")
         for field in ("to", "at"):
@@ -262,11 +304,11 @@ class Courier:
 
     def record_rejected(self, args: dict[str, Any], reason: str) -> Request:
         """A job that could not be understood or cannot be done: on record, never scheduled."""
-        self._seq += 1
-        r = parse_request({"item": "?", "to": "?", **args}, f"r{self._seq}", self.ip.now, self.clock_of_day)
+        r = parse_request({"item": "?", "to": "?", **args}, self._new_id(), self.ip.now, self.clock_of_day)
         r.status, r.reason = "rejected", reason
         self.requests[r.id] = r
-        self._save(r)
+        with self._transition():
+            self._save(r)
         self.trace(
             "request-received",
             request=r.id,
@@ -280,21 +322,29 @@ class Courier:
         return r
 
     def _save(self, r: Request) -> None:
-        self.journal({"type": "request", "request": asdict(r)})
-        for listener in self.on_saved:
-            listener(r)
+        with self._transition():
+            self.journal.append({"type": "request", "request": asdict(r)})
+            self._changed[r.id] = r
 
     def restore(self, records: list[dict[str, Any]]) -> int:
-        """Take back the journal of a previous run of this controller (before `start`)."""
+        """Take back the journal of a previous run of this controller (before `start`); a record
+        that does not fit (a hand-edited or damaged journal) is counted in `dropped_records`
+        and skipped."""
         for rec in records:
-            if rec.get("type") == "request":
-                r = Request(**rec["request"])
-                self.requests[r.id] = r
-            elif rec.get("type") == "state":
-                self.ip.state.set(rec["key"], rec["value"], self.ip.now)
-            elif rec.get("type") == "container":
-                self.container = dict(rec["container"])
-        self._seq = max([int(i[1:]) for i in self.requests if i[1:].isdigit()] + [0])
+            try:
+                if rec.get("type") == "request":
+                    r = Request(**rec["request"])
+                    if not isinstance(r.id, str) or not isinstance(r.status, str):
+                        raise TypeError("a request needs a text id and status")
+                    self.requests[r.id] = r
+                elif rec.get("type") == "state":
+                    self.ip.state.set(rec["key"], rec["value"], self.ip.now)
+                elif rec.get("type") == "container":
+                    self.container = dict(rec["container"])
+            except (KeyError, TypeError, ValueError, AttributeError):
+                self.dropped_records += 1
+        numbered = [int(i[1:]) for i in self.requests if i[1:].isdigit()]
+        self.journal.raise_counter("request", max(numbered, default=0))
         if any(not r.ended for r in self.requests.values()):
             self.ip.fluents["NEW-REQUEST?"].set(True)
         return len(self.requests)
@@ -468,6 +518,10 @@ class Courier:
         self.trace("nav-retry", place=place, reason=getattr(failure, "description", str(failure)))
 
     def _update_container(self, ctx: Any, rid: str, colour: str | None) -> None:
+        with self._transition():
+            self._put_in_container(rid, colour)
+
+    def _put_in_container(self, rid: str, colour: str | None) -> None:
         r = self.requests[rid]
         if colour and r.kind in (None, "letter"):
             r.colour = r.colour or colour
@@ -476,7 +530,7 @@ class Courier:
         ]
         self.container[rid] = r.colour if r.kind == "letter" else None
         self._save(r)
-        self.journal({"type": "container", "container": self.container})
+        self.journal.append({"type": "container", "container": self.container})
         self.update_load_blocked()
         if same:
             raise PlanFailure(Failure("carrying two identical letters", {"requests": [rid, *same]}))
@@ -495,11 +549,11 @@ class Courier:
     def _set_journaled_state(self, key: str, value: Any) -> None:
         """An execution state that must survive a restart of this controller (`restore` replays it)."""
         self.ip.state.set(key, value, self.ip.now)
-        self.journal({"type": "state", "key": key, "value": value})
+        self.journal.append({"type": "state", "key": key, "value": value})
 
     def _empty_container(self, ctx: Any, rid: str) -> None:
         self.container.pop(rid, None)
-        self.journal({"type": "container", "container": self.container})
+        self.journal.append({"type": "container", "container": self.container})
         self.update_load_blocked()
 
     def schedule_debugged(
@@ -535,15 +589,17 @@ class Courier:
 
     def _picked_up(self, ctx: Any, rid: str) -> None:
         self.requests[rid].picked_up_at = self.ip.now
-        self._save(self.requests[rid])
-        self.journal({"type": "state", "key": rid, "value": "loaded"})
+        with self._transition():
+            self._save(self.requests[rid])
+            self.journal.append({"type": "state", "key": rid, "value": "loaded"})
         self.trace("pickup", request=rid, item=self.requests[rid].item)
 
     def _delivered(self, ctx: Any, rid: str) -> None:
         r = self.requests[rid]
         r.status, r.delivered_at, r.reason = "delivered", self.ip.now, None
-        self.journal({"type": "state", "key": rid, "value": "delivered"})
-        self._save(r)
+        with self._transition():
+            self.journal.append({"type": "state", "key": rid, "value": "delivered"})
+            self._save(r)
         if r.mode == "opportunity":
             self.ip.fluents["NEW-REQUEST?"].set(True)  # P-1 drops its door check from the active plan
         self.trace("deliver", request=rid, item=r.item, to=r.to)
@@ -564,9 +620,10 @@ class Courier:
         if not r.ended:
             keyword = getattr(failure, "description", str(failure))
             r.status, r.reason = "failed", keyword.lstrip(":")
-            self._save(r)
-            for act in ("load", "unload"):
-                self._handover_end(ctx, rid, act)
+            with self._transition():
+                self._save(r)
+                for act in ("load", "unload"):
+                    self._handover_end(ctx, rid, act)
             self.trace(
                 "failure",
                 request=rid,

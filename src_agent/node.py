@@ -34,12 +34,15 @@ from src_agent.dialogue.channel import BusMailChannel
 from src_agent.dialogue.jobs import Calendar
 from src_agent.journal import Journal
 from src_agent.knowledge import MapKnowledge
+from src_agent.restarts import STABLE_AFTER, RestartBackoff
 from src_agent.rpl import Interpreter, RealtimeClock, format_task_tree
 from src_agent.vision.modules import vision_process_modules
 from tcx import keys
 from tcx.bus import Deferred, Unavailable
+from tcx.config import run_dir
 from tcx.messages import Battery, Bumpers, DoorState, Email, PoseEstimate, Reply, SrcEvent
 from tcx.module import Module
+from tcx.params import Param
 from tcx.schema import to_dict
 
 log = logging.getLogger(__name__)
@@ -68,7 +71,12 @@ class SrcAgent(Module):
     """The Structured Reactive Controller of the office courier."""
 
     NAME = "src_agent"
-    PARAMS = {"clock": "12:00", "map_timeout": 30.0, "adaptive": True}  # adaptive=false: the FCFS baseline
+    PARAMS = {  # read at start
+        # what clock_of_day_parser reads: H:MM or HH:MM
+        "clock": Param("12:00", pattern=r"([01]?[0-9]|2[0-3]):[0-5]?[0-9]", doc="time of day at sim t = 0"),
+        "map_timeout": Param(30.0, min=0.1, max=600.0, doc="wall s to wait for the map server's map"),
+        "adaptive": Param(True, doc="false: the FCFS baseline (no scheduling, no plan adaptation)"),
+    }
 
     def setup(self) -> None:
         self.km = MapKnowledge(self._map())
@@ -76,13 +84,13 @@ class SrcAgent(Module):
         self._clock_synced = threading.Event()  # a restarted SRC plans on the world's sim time, not from 0
         self.clock.on_tick(lambda _t: self._on_tick())
         self.ip = Interpreter(self.clock_rt)
-        from rhino_cli.paths import run_dir  # the run directory convention of the launch
-
         self.journal = Journal(run_dir() / JOURNAL)
-        self.trace_log = Journal(run_dir() / TRACE_LOG, durable=False)
-        self.events: list[dict[str, Any]] = list(
-            self.trace_log.replay()
+        self.trace_log = Journal(
+            run_dir() / TRACE_LOG, durable=False
         )  # a restarted SRC answers srv/trace in full
+        self._events = len(self.trace_log)
+        self._interpreting = False  # the interpreter thread runs the plans (and sends the heartbeat)
+        self._restarts = 0  # of the top-level plan
         clock_of_day = clock_of_day_parser(self.params["clock"])
         self.courier = Courier(
             self.ip,
@@ -90,15 +98,16 @@ class SrcAgent(Module):
             self.trace,
             clock_of_day,
             adaptive=bool(self.params["adaptive"]),
-            journal=self.journal.append,
+            journal=self.journal,
         )
         self.mail = BusMailChannel(self.bus, self.loop, self.ip.post, self.trace)
         self.dialogue = NewEmailAdaptor(
             self.courier, self.mail, Calendar(-clock_of_day("00:00")), self.journal.append
         )
-        records = list(self.journal.replay())
+        records = self.journal.replay()
         recovered = self.courier.restore(records)
         self.dialogue.restore(records)
+        self._report_damage()
         if recovered:
             log.info("recovered %d requests from the journal", recovered)
             self.trace("recovered", requests=recovered)
@@ -123,7 +132,7 @@ class SrcAgent(Module):
             ("cancel", self._cancel),
         ):
             self.bus.serve(keys.srv(self.NAME, name), self._on_interpreter(handler))
-        self.bus.serve(keys.srv(self.NAME, "trace"), lambda _a: self.events)
+        self.bus.serve(keys.srv(self.NAME, "trace"), lambda _a: self.trace_log.replay())
         self.bus.serve(keys.srv(self.NAME, "fluents"), self._on_interpreter(lambda _a: self._fluent_values()))
         self.bus.serve(keys.srv(self.NAME, "requests"), self._on_interpreter(lambda _a: self._requests()))
         self.bus.serve(keys.srv(self.NAME, "plan"), self._on_interpreter(lambda _a: self.courier.plan_text()))
@@ -221,17 +230,67 @@ class SrcAgent(Module):
             keys.srv("door_estimator", "register"), {"client": self.NAME, "doors": "all"}, done
         )
 
+    def _report_damage(self) -> None:
+        """What the journals could not give back is said in the log and the trace, never dropped silently."""
+        for journal in (self.journal, self.trace_log):
+            if journal.dropped:
+                d = journal.dropped
+                self.trace(
+                    "journal-damaged",
+                    file=journal.path.name,
+                    records=d.records,
+                    bytes=d.bytes,
+                    quarantine=d.quarantine,
+                )
+        unfit = self.courier.dropped_records + self.dialogue.dropped_records
+        if unfit:
+            log.error("%d journal records did not fit and were skipped", unfit)
+            self.trace(
+                "journal-damaged",
+                file=self.journal.path.name,
+                records=unfit,
+                reason="records that do not fit",
+            )
+
+    def heartbeat_via(self, beat: Callable[[], None]) -> None:
+        """The heartbeat comes from the interpreter thread once it runs the plans: a dead or stuck
+        interpreter stops it, and the HLI restarts the process."""
+        if self._interpreting:
+            self.ip.post(beat)
+        elif self._thread.is_alive():  # still starting (waiting for the world's clock)
+            beat()
+
     def _run_interpreter(self) -> None:
-        """Run the top-level plan; should it ever end in a failure, report and start it anew
-        (requests and execution state live outside the plan, so nothing is lost)."""
-        self._clock_synced.wait(10.0)
-        top = self.courier.start()
+        """The plan interpreter's thread. Should it die (a bug), the process ends with an error; the
+        HLI restarts it and the journal brings back what it was doing."""
+        try:
+            self._clock_synced.wait(10.0)
+            self._interpreting = True
+            self._run_top_level()
+        except BaseException as exc:
+            if self.state != "stopping":
+                log.exception("the plan interpreter died")
+                self.fail(f"the plan interpreter died: {exc!r}")
+        finally:
+            self._interpreting = False
+
+    def _run_top_level(self) -> None:
+        """Run the top-level plan; whenever it ends (it should not), report and start it anew after
+        a back-off (requests and execution state live outside the plan, so nothing is lost)."""
+        backoff = RestartBackoff(self.trace)
+        top, started = self.courier.start(), self.ip.now
         while self.state != "stopping":
+            stable = self.ip.call_at(
+                started + STABLE_AFTER, lambda s=started: backoff.running(s, self.ip.now)
+            )
             self.ip.run_until_complete(top)
-            if self.state == "stopping" or top.failure is None and top.status.name != "FAILED":
+            stable.cancel()
+            if self.state == "stopping":
                 return
-            self.trace("failure", reason=f"top-level plan failed: {top.failure}", restart=True)
-            top = self.courier.start()
+            ended = f"failed: {top.failure}" if top.failure is not None else f"ended ({top.status})"
+            self.ip.run_for(backoff.ended(f"top-level plan {ended}", started, self.ip.now))
+            self._restarts += 1
+            top, started = self.courier.start(), self.ip.now
             self.ip.fluents["NEW-REQUEST?"].set(True)
             self.ip.fluents["NEW-EMAIL?"].set(
                 True
@@ -313,6 +372,11 @@ class SrcAgent(Module):
                     pending.resolve(result.result() if hasattr(result, "result") else result)
                 except ValueError as exc:
                     pending.reject(str(exc))
+                except (KeyError, TypeError) as exc:  # every request gets an answer, a bad one says why
+                    pending.reject(f"bad request: missing or ill-typed argument {exc}")
+                except Exception as exc:
+                    log.exception("service handler failed")
+                    pending.reject(f"internal error: {exc}")
                 self._publish_state()
 
             self.ip.post(run)
@@ -321,10 +385,10 @@ class SrcAgent(Module):
         return serve
 
     def _revise(self, args: dict[str, Any]) -> Any:
-        return self.courier.revise_request(str(args["id"]), {k: v for k, v in args.items() if k != "id"})
+        return self.courier.revise_request(_request_id(args), {k: v for k, v in args.items() if k != "id"})
 
     def _cancel(self, args: dict[str, Any]) -> Any:
-        return self.courier.cancel_request(str(args["id"]))
+        return self.courier.cancel_request(_request_id(args))
 
     # ------------------------------------------------------------------ interpreter → bus
     def trace(self, kind: str, **data: Any) -> None:
@@ -333,7 +397,7 @@ class SrcAgent(Module):
             k: v for k, v in data.items() if isinstance(v, (str, int, float, bool, list, dict, type(None)))
         }
         event = {"t": round(self.ip.now, 3), "wall": time.time(), "kind": kind, **clean}
-        self.events.append(event)
+        self._events += 1
         self.trace_log.append(event)
         self.bus.publish(TRACE, SrcEvent(event["t"], event["wall"], kind, clean))
         if kind in (
@@ -372,7 +436,8 @@ class SrcAgent(Module):
         return {
             "requests": len(self.courier.requests),
             "idle": self.courier.idle(),
-            "events": len(self.events),
+            "events": self._events,
+            "top_level_restarts": self._restarts,
             "table_dropped": sum(self.table.dropped.values()),
         }
 
@@ -381,3 +446,10 @@ class SrcAgent(Module):
         self._thread.join(timeout=1.0)
         self.journal.close()
         self.trace_log.close()
+
+
+def _request_id(args: dict[str, Any]) -> str:
+    rid = args.get("id")
+    if not isinstance(rid, str) or not rid:
+        raise ValueError(f"needs 'id', the request's id (a text such as 'r1'), got {rid!r}")
+    return rid

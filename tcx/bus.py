@@ -2,16 +2,24 @@
 
 Every callback that zenoh runs on its own threads only hands the raw sample to the owning
 `EventLoop`; decoding, validation and the module's handler run there. A payload that fails to
-decode is counted per key, logged once per key and kind of error, and dropped.
+decode, or that its handler refuses with `ValueError`, is counted per key, logged once per key
+and kind of error, and dropped. A payload larger than its subscription's or service's limit is
+dropped before it is copied out of zenoh (a flood of 10 MB samples once took a module from 1.5
+to 3.8 GiB).
+
+Expensive services run their handler on a worker thread of their own (`serve(worker=...)`)
+behind a bounded queue, so requests never starve the loop's heartbeat: a module whose loop is
+busy for 3 s is killed by the HLI as hung, and four parallel 20-via plans once did just that.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+import re
 import threading
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -26,9 +34,26 @@ from tcx.schema import Message, is_message
 
 log = logging.getLogger(__name__)
 M = TypeVar("M", bound=Message)
+T = TypeVar("T")
 
 
 WARM_UP = 1.0  # s after opening during which an empty reply may just mean "routes not known yet"
+MIB = 1024 * 1024
+# Default size limit of a subscribed sample and of a service request. The largest legitimate
+# ones are mails (the SMTP stub takes up to 2 MiB; the email server publishes what it read, cut
+# at 4 MiB) and `send` requests (bodies up to 1 MiB); camera images travel in replies, which
+# are not limited. Callers that receive more pass `max_payload` / `max_request`.
+MAX_PAYLOAD = 4 * MIB
+WORKER_QUEUE = 4  # requests waiting for a worker (besides the one it runs) before "busy"
+LOOP_WAIT = 5.0  # s a worker waits for the loop in `on_loop` before giving up
+MAX_LOGGED = 1000  # distinct (key, kind) warnings per bus: hostile input cannot grow the set for ever
+_VARIABLE = re.compile(r"'[^']*'|\"[^\"]*\"|[-+]?\d[\w.+-]*")
+
+
+def _kind(exc: Exception) -> str:
+    """The kind of an error, for logging it once: its text before the first colon, with quoted
+    values and numbers masked (otherwise every distinct bad colour would be a new kind)."""
+    return _VARIABLE.sub("_", str(exc).split(":")[0])[:80]
 
 
 class Deferred:
@@ -37,6 +62,8 @@ class Deferred:
     def __init__(self) -> None:
         self._send: Callable[[Reply], None] | None = None
         self._early: Reply | None = None
+        # A worker's handler binds while the loop may already resolve: the hand-over is locked.
+        self._lock = threading.Lock()
 
     def resolve(self, data: Any = None) -> None:
         self._deliver(data if isinstance(data, Reply) else Reply(ok=True, data=data))
@@ -45,21 +72,85 @@ class Deferred:
         self._deliver(Reply(ok=False, error=error))
 
     def _deliver(self, reply: Reply) -> None:
-        if self._send is None:
-            self._early = reply
-        else:
+        with self._lock:
             send, self._send = self._send, None
+            if send is None:
+                self._early = reply
+        if send is not None:
             send(reply)
 
     def _bind(self, send: Callable[[Reply], None]) -> None:
-        if self._early is not None:
-            send(self._early)
-        else:
-            self._send = send
+        with self._lock:
+            early = self._early
+            if early is None:
+                self._send = send
+        if early is not None:
+            send(early)
 
 
 class Unavailable(RuntimeError):
     """A request that no server answered (no server, or it did not reply in time)."""
+
+
+class _Worker:
+    """A thread that runs the handlers of the services that name it, one request at a time.
+
+    Its queue is bounded: `submit` refuses a request when `limit` are already waiting, so the
+    caller is told "busy" at once instead of waiting behind work it would time out on anyway.
+    The services of one worker share its thread, so state that only their handlers touch needs
+    no lock; state the loop also changes must be snapshotted or locked by the module.
+    """
+
+    def __init__(self, bus_name: str, name: str, limit: int) -> None:
+        self.name = name
+        self.limit = limit
+        self._jobs: deque[tuple[Callable[[], Any], Callable[[str], Any]]] = deque()  # (run, refuse)
+        self._cv = threading.Condition()
+        self._stopping = False
+        self.thread = threading.Thread(target=self._run, name=f"{bus_name}-{name}", daemon=True)
+        self.thread.start()
+
+    def __len__(self) -> int:
+        return len(self._jobs)
+
+    def submit(self, run: Callable[[], Any], refuse: Callable[[str], Any]) -> bool:
+        """Queue `run`; False (nothing queued) when full or stopping. `refuse(reason)` is called
+        instead of `run` for a job still waiting when the worker stops."""
+        with self._cv:
+            if self._stopping or len(self._jobs) >= self.limit:
+                return False
+            self._jobs.append((run, refuse))
+            self._cv.notify()
+        return True
+
+    def stop(self) -> None:
+        """Stop after the running job; the waiting ones are refused."""
+        with self._cv:
+            self._stopping = True
+            left = list(self._jobs)
+            self._jobs.clear()
+            self._cv.notify()
+        for _run, refuse in left:
+            try:
+                refuse(f"unavailable: {self.name} is shutting down")
+            except Exception:  # the session may be closing under us: the caller times out instead
+                log.debug("worker %s: refusing a waiting job failed", self.name)
+
+    def _run(self) -> None:
+        while True:
+            with self._cv:
+                while not self._jobs and not self._stopping:
+                    self._cv.wait()
+                if self._stopping:
+                    return
+                run, _refuse = self._jobs.popleft()
+            try:
+                run()
+            except Exception:  # a job reports its own errors; this keeps the worker alive regardless
+                if self._stopping:  # replying on a session that is closing
+                    log.debug("worker %s: job failed while stopping", self.name, exc_info=True)
+                else:
+                    log.exception("worker %s: job failed", self.name)
 
 
 class Bus:
@@ -77,6 +168,8 @@ class Bus:
         self._lock = threading.Lock()
         self._closed = False
         self._opened = time.monotonic()
+        self._workers: dict[str, _Worker] = {}
+        self.busy: Counter[str] = Counter()  # requests refused per service key because its worker was full
 
     # ------------------------------------------------------------------ publish
     def publish(self, key: str, msg: Message) -> None:
@@ -128,16 +221,27 @@ class Bus:
 
     # ------------------------------------------------------------------ subscribe
     def subscribe(
-        self, key: str, cls: type[M], handler: Callable[[M, str], Any], latest: bool = False
+        self,
+        key: str,
+        cls: type[M],
+        handler: Callable[[M, str], Any],
+        latest: bool = False,
+        max_payload: int = MAX_PAYLOAD,
     ) -> None:
         """Call `handler(msg, key)` on the loop for each valid sample on `key`.
 
         `latest=True` is a ring channel per concrete key: the newest sample wins (sensors);
-        otherwise a FIFO (commands, events).
+        otherwise a FIFO (commands, events). A sample of more than `max_payload` bytes is
+        dropped on zenoh's thread before it is copied, and counted as malformed: a FIFO of
+        copies of a flood of big samples is what exhausted memory.
         """
 
         def on_sample(sample: zenoh.Sample) -> None:
             k = str(sample.key_expr)
+            size = len(sample.payload)
+            if size > max_payload:
+                self._count_soon(k, ValueError(f"payload of {size} bytes exceeds the limit of {max_payload}"))
+                return
             data = sample.payload.to_bytes()
             job = lambda: self._deliver(data, k, cls, handler)  # noqa: E731
             if latest:
@@ -153,38 +257,135 @@ class Bus:
         except DecodeError as exc:
             self.count_malformed(key, exc)
             return
-        handler(msg, key)
+        try:
+            handler(msg, key)
+        except ValueError as exc:
+            # The message passed its schema but its values are bad input (an unknown colour):
+            # the sender's fault, not a bug here, so no traceback per message. Other errors
+            # propagate to the loop, which counts them in `errors` and logs the traceback.
+            self.count_malformed(key, exc, "message refused by its handler")
 
-    def count_malformed(self, key: str, exc: Exception) -> None:
+    def count_malformed(self, key: str, exc: Exception, what: str = "dropped malformed message") -> None:
+        """Count a bad message on `key`; log it once per key and kind of error (on the loop)."""
         self.malformed[key] += 1
-        sig = (key, str(exc).split(":")[0])
-        if sig not in self._logged:
+        sig = (key, f"{what}/{_kind(exc)}")
+        if sig not in self._logged and len(self._logged) < MAX_LOGGED:
             self._logged.add(sig)
-            log.warning("%s: dropped malformed message on %s: %s", self.name, key, exc)
+            log.warning("%s: %s on %s: %s", self.name, what, key, exc)
+
+    def _count_soon(self, key: str, exc: Exception) -> None:
+        """`count_malformed` from a zenoh or worker thread: the counters belong to the loop."""
+        self.loop.post(lambda: self.count_malformed(key, exc))
 
     # ------------------------------------------------------------------ services
     def serve(
-        self, key: str, handler: Callable[[dict[str, Any]], Any], req_cls: type[Message] = Call
+        self,
+        key: str,
+        handler: Callable[[Any], Any],
+        req_cls: type[Message] = Call,
+        *,
+        worker: str | None = None,
+        queue: int = WORKER_QUEUE,
+        max_request: int = MAX_PAYLOAD,
     ) -> None:
-        """Answer queries on `key`; `handler(args)` runs on the loop and returns the reply data.
+        """Answer queries on `key`; `handler(args)` returns the reply data (or a `Deferred`).
 
         A handler that raises `ValueError` (bad request) or any other error gets an
         `ok=False` reply with the message, so the caller learns why instead of timing out.
+
+        The handler runs on the loop, unless `worker` names a worker thread: then it runs
+        there, so a request that computes for seconds never delays the heartbeat (the HLI
+        kills a module whose heartbeat is 3 s late). Services naming the same worker share
+        its thread (their handlers never run concurrently) and its queue of at most `queue`
+        waiting requests (the first service to name it sets the bound); a request beyond it
+        is answered at once with `ok=False`, error "busy: ...". A worker's handler must not
+        touch state the loop mutates, except through `on_loop` or the module's own lock.
+
+        A request of more than `max_request` bytes is answered at once with `ok=False`,
+        error "request too large: ...", without being copied, and counted as malformed.
         """
+        pool = None
+        if worker is not None:
+            if queue < 1:
+                raise ValueError(f"queue must be at least 1, not {queue}")
+            pool = self._workers.get(worker)
+            if pool is None:
+                pool = self._workers[worker] = _Worker(self.name, worker, queue)
 
         def on_query(query: zenoh.Query) -> None:
+            size = len(query.payload) if query.payload is not None else 0
+            if size > max_request:
+                self._count_soon(
+                    key, ValueError(f"request of {size} bytes exceeds the limit of {max_request}")
+                )
+                self._send_reply(
+                    query,
+                    key,
+                    Reply(ok=False, error=f"request too large: {size} bytes (limit {max_request})"),
+                )
+                return
             data = query.payload.to_bytes() if query.payload is not None else b""
-            self.loop.post(lambda: self._answer(query, key, data, handler, req_cls))
+
+            def job() -> None:
+                self._answer(query, key, data, handler, req_cls)
+
+            if pool is None:
+                self.loop.post(job)
+            elif not pool.submit(
+                job, lambda error: self._send_reply(query, key, Reply(ok=False, error=error))
+            ):
+                with self._lock:
+                    self.busy[key] += 1
+                error = f"busy: {key} has {len(pool)} requests waiting (limit {pool.limit}); try again later"
+                self._send_reply(query, key, Reply(ok=False, error=error))
 
         self._declared.append(self.session.declare_queryable(key, on_query))
+
+    def on_loop(self, fn: Callable[[], T], timeout: float = LOOP_WAIT) -> T:
+        """Run `fn` on the loop and return its result (or raise its exception).
+
+        How a worker's handler reads or changes state the loop owns (a snapshot of the world
+        for the camera). Called anywhere but on one of this bus's workers (on the loop itself,
+        or by a test calling a handler directly), it just calls `fn`.
+        """
+        if not self._on_worker():
+            return fn()
+        done = threading.Event()
+        box: list[tuple[bool, Any]] = []
+
+        def job() -> None:
+            try:
+                box.append((True, fn()))
+            except Exception as exc:  # handed to the worker, which raises it in its handler
+                box.append((False, exc))
+            finally:
+                done.set()
+
+        self.loop.post(job)
+        if not done.wait(timeout):
+            raise Unavailable(
+                f"{self.name}: the module's loop did not run the request within {timeout:.1f} s"
+            )
+        ok, value = box[0]
+        if not ok:
+            raise value
+        return value
+
+    def _on_worker(self) -> bool:
+        current = threading.current_thread()
+        return any(w.thread is current for w in self._workers.values())
 
     def _answer(
         self, query: zenoh.Query, key: str, data: bytes, handler: Callable[[Any], Any], req_cls: type[Message]
     ) -> None:
+        """Decode, run the handler and reply: on the loop, or on the service's worker."""
         try:
             req = decode(data, req_cls)
         except DecodeError as exc:
-            self.count_malformed(key, exc)
+            if self._on_worker():
+                self._count_soon(key, exc)
+            else:
+                self.count_malformed(key, exc)
             reply = Reply(ok=False, error=f"bad request: {exc}")
         else:
             try:
@@ -288,10 +489,16 @@ class Bus:
 
     # ------------------------------------------------------------------ shutdown
     def close(self) -> None:
-        """Undeclare everything, then close the session (DESIGN.md §3: never die on close)."""
+        """Undeclare everything, then close the session (DESIGN.md §3: never die on close).
+
+        Requests still waiting for a worker are answered "unavailable" first; a handler that
+        is running finishes on its daemon thread (its reply is lost with the session).
+        """
         if self._closed:
             return
         self._closed = True
+        for pool in self._workers.values():
+            pool.stop()
         for entity in reversed(self._declared + list(self._publishers.values())):
             try:
                 entity.undeclare()

@@ -4,18 +4,90 @@ When a world runs, it owns simulated time and publishes it on `rhino/clock`; eve
 the SRC read sim time from here, extrapolated between clock messages by the achieved speed
 (capped, so a stalled world stalls time rather than letting it run ahead). Without a world
 (`RHINO_CLOCK=wall`) the clock is wall time since the process started.
+
+Readings from the bus are checked before they are believed (`ClockGuard`): one forged
+`rhino/clock` message with t = 1e12 once killed the plan interpreter, whose waits then
+overflowed. A reading must be finite and within MAX_SIM_TIME, never go back, and never jump
+further than the world could have stepped since the last one; a bad one is counted
+(`rejected`), logged once per kind, and ignored. A run of consistent readings on a new time
+line (a new world) is believed after RESYNC_AFTER of them.
 """
 
 from __future__ import annotations
 
+import logging
+import math
 import os
 import time
+from collections import Counter
 from collections.abc import Callable
 
 from tcx import keys
 from tcx.messages import Clock as ClockMsg
 
+log = logging.getLogger(__name__)
 MAX_EXTRAPOLATION = 0.06  # wall s (three clock periods): beyond this without a tick, sim time stands still
+MAX_SIM_TIME = 1e9  # s (about 31 years): no run is longer
+MAX_SPEED = 1000.0  # sim s per wall s: the world refuses to run faster
+JUMP_SLACK = 0.25  # wall s added to the time between two readings (scheduling delays)
+RESYNC_AFTER = (
+    25  # consistent readings on a new time line (half a wall second of ticks) before it is believed
+)
+
+
+class ClockGuard:
+    """Decides whether a clock reading from the bus can be true (plain class: unit-testable).
+
+    `check(t, speed, now)` returns None for a believable reading (and takes it as the last
+    one), or the kind of fault. A jump is bounded by what the world could have stepped at
+    twice the speed believed so far (a forged reading cannot claim its own speed).
+    """
+
+    def __init__(self) -> None:
+        self.last: tuple[float, float] | None = None  # (sim t, wall monotonic) of the last believed reading
+        self.speed = 1.0  # the largest requested speed believed so far
+        self.rejected: Counter[str] = Counter()
+        self._candidate: list[tuple[float, float]] = []  # readings of a new time line, oldest first
+
+    def check(self, t: float, speed: float, now: float) -> str | None:
+        fault = self._fault(t, speed, now)
+        if fault in ("backwards", "jump") and self._resynced(t, now):
+            fault, self.speed = None, max(speed, 1.0)  # a new world: its time line from now on
+        elif fault is None:
+            self._candidate.clear()
+            self.speed = max(self.speed, speed)
+        if fault is not None:
+            self.rejected[fault] += 1
+            return fault
+        self.last = (t, now)
+        return None
+
+    def _fault(self, t: float, speed: float, now: float) -> str | None:
+        if not (math.isfinite(t) and 0.0 <= t <= MAX_SIM_TIME):
+            return "out of range"
+        if not (math.isfinite(speed) and 0.0 <= speed <= MAX_SPEED):
+            return "bad speed"
+        if self.last is None:
+            return None
+        last_t, last_at = self.last
+        if t < last_t - 1e-6:
+            return "backwards"
+        if t - last_t > (now - last_at + JUMP_SLACK) * 2.0 * max(self.speed, 1.0):
+            return "jump"
+        return None
+
+    def _resynced(self, t: float, now: float) -> bool:
+        """Readings that keep arriving on another, self-consistent time line: a new world."""
+        if self._candidate:
+            c_t, c_at = self._candidate[-1]
+            bound = (now - c_at + JUMP_SLACK) * 2.0 * MAX_SPEED
+            if not (c_t - 1e-6 <= t <= c_t + bound):
+                self._candidate.clear()
+        self._candidate.append((t, now))
+        if len(self._candidate) < RESYNC_AFTER:
+            return False
+        self._candidate.clear()
+        return True
 
 
 class Clock:
@@ -31,11 +103,20 @@ class Clock:
         self.paused = False
         self.synced = self.mode == "wall"
         self._listeners: list[Callable[[float], None]] = []
+        self.guard = ClockGuard()
         if bus is not None and self.mode == "sim":
             bus.subscribe(keys.CLOCK, ClockMsg, self._on_tick, latest=True)
 
     def _on_tick(self, msg: ClockMsg, _key: str) -> None:
-        self.update(msg.t, msg.achieved if msg.achieved > 0 else msg.speed, msg.speed, msg.paused)
+        fault = self.guard.check(msg.t, msg.speed, time.monotonic())
+        if fault is not None:
+            if self.guard.rejected[fault] == 1:
+                log.warning(
+                    "ignored a clock reading on %s: %s (t=%r, speed=%r)", keys.CLOCK, fault, msg.t, msg.speed
+                )
+            return
+        achieved = msg.achieved if 0 < msg.achieved <= MAX_SPEED else msg.speed
+        self.update(msg.t, achieved, msg.speed, msg.paused)
 
     def update(self, t: float, speed: float, requested: float | None = None, paused: bool = False) -> None:
         """Take a clock reading (from the bus, or from the world itself)."""

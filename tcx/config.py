@@ -1,4 +1,4 @@
-"""Zenoh session configuration.
+"""Zenoh session configuration, and where a system keeps its files at run time.
 
 Default: peer mode, multicast scouting off, listening on a loopback port of the OS's choice
 and connecting to the loopback router (`RHINO_ROUTER`, default tcp/127.0.0.1:7447), so CI and
@@ -10,10 +10,18 @@ from __future__ import annotations
 
 import json
 import os
+from pathlib import Path
 
 import zenoh
 
 DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
+PROJECT_ROOT = Path(__file__).resolve().parent.parent
+
+
+def run_dir() -> Path:
+    """The run directory of this system (logs, supervisor socket, pid files, Maildirs, the SRC's
+    journal and trace): `RHINO_RUN_DIR`, or ./run of the project."""
+    return Path(os.environ.get("RHINO_RUN_DIR") or PROJECT_ROOT / "run").resolve()
 
 
 def router_endpoint() -> str:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import logging
+import math
 import threading
 import time
 from collections import deque
@@ -18,6 +19,12 @@ from collections.abc import Callable
 from typing import Any
 
 log = logging.getLogger(__name__)
+MAX_DELAY = 1e7  # wall s (about 4 months): a longer delay (or NaN) is scheduled this far out
+
+
+def _delay(delay: float) -> float:
+    """A delay the loop can wait for: negative → now, NaN or huge → MAX_DELAY."""
+    return min(max(0.0, delay), MAX_DELAY) if not math.isnan(delay) else MAX_DELAY
 
 
 class Timer:
@@ -56,10 +63,12 @@ class EventLoop:
             self._cv.notify()
 
     def call_later(self, delay: float, fn: Callable[[], Any]) -> Timer:
-        return self._add(Timer(time.monotonic() + max(0.0, delay), None, fn))
+        return self._add(Timer(time.monotonic() + _delay(delay), None, fn))
 
     def call_every(self, period: float, fn: Callable[[], Any], first: float | None = None) -> Timer:
-        return self._add(Timer(time.monotonic() + (period if first is None else first), period, fn))
+        if not (math.isfinite(period) and period > 0):
+            raise ValueError(f"a timer's period must be a positive number of seconds, not {period!r}")
+        return self._add(Timer(time.monotonic() + _delay(period if first is None else first), period, fn))
 
     def stop(self) -> None:
         with self._cv:
@@ -83,7 +92,7 @@ class EventLoop:
             with self._cv:
                 while not self._stopping and not self._fifo and not self._latest and not self._due():
                     timeout = self._timers[0][0] - time.monotonic() if self._timers else None
-                    self._cv.wait(timeout)
+                    self._cv.wait(None if timeout is None else min(timeout, threading.TIMEOUT_MAX))
                 if self._stopping:
                     return
                 batch.extend(self._fifo)

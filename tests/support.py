@@ -85,3 +85,21 @@ def rhino(
         text=True,
         timeout=timeout,
     )
+
+
+def hold_pid_file(run: Path, name: str) -> subprocess.Popen:
+    """A process that records itself as program `name` of the system in `run` (as an orphan of an
+    earlier run would be) and sleeps; it has written its pid file when this returns."""
+    code = (
+        "import sys, time; from pathlib import Path; from tcx.process import write_pid_file; "
+        "write_pid_file(Path(sys.argv[1]), sys.argv[2]); print('ok', flush=True); time.sleep(60)"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code, str(run), name],
+        cwd=ROOT,
+        env=dict(os.environ),
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    assert proc.stdout is not None and proc.stdout.readline().strip() == "ok"
+    return proc

@@ -30,7 +30,9 @@ from __future__ import annotations
 
 import math
 import zlib
+from collections import OrderedDict
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -49,6 +51,12 @@ NOISE_SIGMA = 3.0
 EDGE_FACTOR = 0.6  # brightness of the columns at the ends of a face
 LIGHT_RANGE = (0.7, 1.3)
 _CULL_MARGIN = math.radians(3.0)
+# Image sizes the camera produces (pixels). The camera server grabs 160x120, 320x240 or
+# 640x480 and Recipe's slots hold 640x480x3; the ceiling leaves room above that. Without it one
+# 4000x4000 grab took 4 s and ~1 GB (the per-size noise banks alone are 4 bytes per sample).
+MIN_SIZE = (16, 12)  # width, height
+MAX_SIZE = (1280, 960)
+GEOMETRY_CACHE = 4  # image sizes (and channel counts) whose constants are kept, least recent dropped
 
 # BGR base colours (before shading).
 PALETTE: dict[str, tuple[int, int, int]] = {
@@ -117,6 +125,19 @@ class PersonView:
     y: float
 
 
+def check_size(width: Any, height: Any) -> tuple[int, int]:
+    """(width, height) as ints, or a `ValueError` naming the limits (a bad grab is refused)."""
+    if not all(isinstance(v, int) and not isinstance(v, bool) for v in (width, height)):
+        raise ValueError(f"image width and height must be integers, got {width!r:.20} x {height!r:.20}")
+    w, h = int(width), int(height)
+    if not (MIN_SIZE[0] <= w <= MAX_SIZE[0] and MIN_SIZE[1] <= h <= MAX_SIZE[1]):
+        raise ValueError(
+            f"image size {w}x{h} is outside the camera's limits: width {MIN_SIZE[0]}..{MAX_SIZE[0]}, "
+            f"height {MIN_SIZE[1]}..{MAX_SIZE[1]} pixels"
+        )
+    return w, h
+
+
 def colour_of(name: str | None, default: tuple[int, int, int] = _UNKNOWN) -> tuple[int, int, int]:
     """BGR base colour for a colour name (case-insensitive); `default` when unknown."""
     if not name:
@@ -163,7 +184,9 @@ class CameraRenderer:
     def __init__(self, satd: SatdMap, seed: int = 0) -> None:
         self.satd = satd
         self._rng = np.random.default_rng(seed)
-        self._geo: dict[tuple[int, int, int], _Geometry] = {}
+        # Per-size constants (~20 bytes per pixel and channel): an LRU, so asking for ever new
+        # sizes cannot grow it (60 sizes once took the world from 233 to 847 MiB).
+        self._geo: OrderedDict[tuple[int, int, int], _Geometry] = OrderedDict()
         self._walls = _Group(
             list(satd.walls), [KIND_COLOURS["wall"]] * len(satd.walls), "wall", top_face=False
         )
@@ -213,9 +236,7 @@ class CameraRenderer:
         light: float | None = None,
     ) -> np.ndarray:
         """The camera image: (H, W, 3) uint8 BGR when `colour`, else (H, W) uint8 grey."""
-        H, W = int(size[0]), int(size[1])
-        if H <= 0 or W <= 0:
-            raise ValueError(f"image size must be positive, got {size!r}")
+        W, H = check_size(size[1], size[0])
         unknown = set(doors) - set(self.satd.doors)
         if unknown:
             raise ValueError(f"unknown doors {sorted(unknown)} (the map's doors are named after their rooms)")
@@ -404,6 +425,9 @@ class CameraRenderer:
                 noise_neg=np.maximum(-noise, 0).astype(np.uint8),
             )
             self._geo[key] = g
+            while len(self._geo) > GEOMETRY_CACHE:
+                self._geo.popitem(last=False)
+        self._geo.move_to_end(key)
         return g
 
     def _noise(self, img: np.ndarray, g: _Geometry) -> np.ndarray:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import time
 from typing import Any
 
@@ -19,6 +20,8 @@ import numpy as np
 from maps import b21
 from maps.satd import SatdMap
 from tcx import keys
+from tcx.clock import MAX_SPEED
+from tcx.config import run_dir
 from tcx.messages import (
     Battery,
     Bumpers,
@@ -38,6 +41,8 @@ from tcx.messages import (
     pack_floats,
 )
 from tcx.module import Module
+from tcx.params import MODULE_NAME, Param
+from world.checkpoint import CHECKPOINT, Checkpoint
 from world.scenario import ScenarioError, load_scenario
 from world.sim import World
 
@@ -48,6 +53,8 @@ BUMPER_RATE = 10.0
 BATTERY_RATE = 1.0
 TRUTH_RATE = 5.0
 CLOCK_PERIOD = 0.02  # wall s
+CHECKPOINT_PERIOD = 1.0  # wall s between checkpoints (and one before each change the modules hear of)
+GRAB_QUEUE = 2  # grabs waiting for the camera worker before "busy" (the camera server asks one at a time)
 
 
 class _Every:
@@ -69,15 +76,21 @@ class WorldNode(Module):
     NAME = "world"
     OWNS_CLOCK = True
     PARAMS = {
-        "speed": None,
-        "scenario": None,
-        "seed": 0,
+        # read at start, except critical, max_lag and silent_after
+        "speed": Param(None, type=float, min=0.001, max=MAX_SPEED, doc="sim s per wall s (null: scenario's)"),
+        "scenario": Param(None, type=str, doc="scenario file; null or empty: the bare office"),
+        "seed": Param(0, min=0, nullable=True, doc="noise and sampled events; 0 or null: the scenario's"),
         "map": "a-wing",
-        "physics_dt": 0.02,
-        "tick": 0.01,
-        "critical": ["localization", "colli", "door_estimator", "src_agent"],
-        "max_lag": 0.3,
-        "silent_after": 2.0,
+        # a longer step lets the base pass through thin obstacles between two collision checks
+        "physics_dt": Param(0.02, min=0.001, max=0.05, doc="sim s per physics step"),
+        "tick": Param(0.01, min=0.001, max=0.1, doc="wall s between pacing ticks"),
+        "critical": Param(
+            ["localization", "colli", "door_estimator", "src_agent"],
+            pattern=MODULE_NAME,
+            doc="modules whose lag holds sim time",
+        ),
+        "max_lag": Param(0.3, min=0.01, max=10.0, doc="sim s a critical module may lag before time is held"),
+        "silent_after": Param(2.0, min=0.1, max=60.0, doc="wall s: a silent module no longer holds time"),
     }
 
     def setup(self) -> None:
@@ -113,6 +126,11 @@ class WorldNode(Module):
             "battery": _Every(BATTERY_RATE),
             "truth": _Every(TRUTH_RATE),
         }
+        self.held = 0.0  # wall seconds sim time was held back for a lagging module
+        supervised = bool(os.environ.get("SUPERVISOR_ENABLED"))
+        self.checkpoint = Checkpoint(run_dir() / CHECKPOINT) if supervised else None
+        if self.checkpoint is not None and int(os.environ.get("RHINO_GENERATION") or 1) > 1:
+            self._resume()
         self.bus.subscribe(keys.HW_BASE_CMD, Velocity, lambda m, _k: self.world.set_base_command(m.v, m.w))
         self.bus.subscribe(keys.HW_PANTILT_CMD, PanTilt, lambda m, _k: self.world.set_pantilt(m.pan, m.tilt))
         self.bus.subscribe(
@@ -124,7 +142,8 @@ class WorldNode(Module):
         self.bus.subscribe(
             keys.data("src_agent", "trace"), SrcEvent, lambda m, _k: self.world.notify_event(m.kind)
         )
-        self.bus.serve(keys.HW_CAMERA_GRAB, self._grab)
+        # on a worker: a render (0.1-0.5 s for a size not rendered lately) must not hold back sim time
+        self.bus.serve(keys.HW_CAMERA_GRAB, self._grab, worker="camera", queue=GRAB_QUEUE)
         self.bus.serve(keys.srv("world", "door"), self._door)
         self.bus.serve(keys.srv("world", "pause"), self._pause)
         self.bus.serve(keys.srv("world", "info"), lambda _a: self._info_service())
@@ -132,10 +151,39 @@ class WorldNode(Module):
         self.progress: dict[
             str, tuple[float, float]
         ] = {}  # alive critical module -> (sim time it has processed, wall time it said so)
-        self.held = 0.0  # wall seconds sim time was held back for a lagging module
         self.bus.subscribe(keys.PROGRESS_ALL, Progress, self._on_progress)
         self.bus.watch_alive(self._on_alive)
         self.loop.call_every(self.params["tick"], self._tick, first=0.0)
+        if self.checkpoint is not None:
+            self.loop.call_every(CHECKPOINT_PERIOD, self._save)
+
+    # ------------------------------------------------------------------ checkpoint
+    def _state(self) -> dict[str, Any]:
+        return {
+            "world": self.world,
+            "external_log": self.external_log,
+            "image_id": self._image_id,
+            "sched": self._sched,
+            "held": self.held,
+        }
+
+    def _save(self) -> None:
+        if self.checkpoint is not None:
+            self.checkpoint.save(self._state())
+
+    def _resume(self) -> None:
+        """Started again by the keeper: the robot and the office as they were when the last world stopped."""
+        assert self.checkpoint is not None
+        state = self.checkpoint.load()
+        if state is None:
+            log.warning("no world checkpoint to resume from: the world starts from its scenario")
+            return
+        self.world, self.external_log = state["world"], state["external_log"]
+        self._image_id, self._sched, self.held = state["image_id"], state["sched"], state["held"]
+        log.info("resumed the world at t=%.2f from its checkpoint", self.world.t)
+
+    def teardown(self) -> None:
+        self._save()  # a world stopped by a dying supervisord is resumed by the next generation
 
     # ------------------------------------------------------------------ backpressure
     def _on_progress(self, msg: Progress, _key: str) -> None:
@@ -222,33 +270,47 @@ class WorldNode(Module):
             self.bus.publish(keys.WORLD_TRUTH, Truth(t, w.truth()))
 
     def _publish_events(self) -> None:
-        for t, colour in self.world.button_events():
+        presses = list(self.world.button_events())
+        changes = list(self.world.drain_world_events())
+        external = list(self.world.drain_external_events())
+        if presses or changes or external:
+            self._save()  # what the modules are about to hear of is in the checkpoint first
+        for t, colour in presses:
             self.bus.publish(keys.HW_BUTTON_PRESS, ButtonPress(t, colour))
-        for ev in self.world.drain_world_events():
+        for ev in changes:
             self.bus.publish(
                 keys.WORLD_EVENTS, WorldEvent(float(ev.get("t", self.world.t)), str(ev.get("kind", "?")), ev)
             )
-        for ev in self.world.drain_external_events():
+        for ev in external:
             entry = ev.as_dict()
             self.external_log.append({"t": self.world.t, **entry})
             self.bus.publish(keys.WORLD_EVENTS, WorldEvent(self.world.t, f"scenario-{ev.kind}", entry))
 
     # ------------------------------------------------------------------ services
     def _grab(self, args: dict[str, Any]) -> dict[str, Any]:
-        width, height = int(args.get("width", 320)), int(args.get("height", 240))
-        colour = bool(args.get("colour", True))
-        img = self.world.grab_image(width, height, colour)
-        pan, tilt = self.world.pantilt()
-        self._image_id += 1
+        """Runs on the camera worker: the scene is taken on the loop, the render happens here."""
+        from world.camera import check_size  # rendering is optional: a world without a camera runs
+
+        width, height = check_size(args.get("width", 320), args.get("height", 240))
+        colour = args.get("colour", True)
+        if not isinstance(colour, bool):
+            raise ValueError(f"colour must be true or false, not {colour!r:.20}")
+
+        def take() -> tuple[Any, float, float, int]:
+            self._image_id += 1
+            return (self.world.camera_scene(), *self.world.pantilt(), self._image_id)
+
+        scene, pan, tilt, hw_id = self.bus.on_loop(take)
+        img = self.world.render_scene(scene, width, height, colour)
         return {
-            "t": self.world.t,
+            "t": scene.t,
             "width": width,
             "height": height,
             "channels": 3 if colour else 1,
             "data": img.tobytes(),
             "pan": pan,
             "tilt": tilt,
-            "hw_id": self._image_id,
+            "hw_id": hw_id,
         }
 
     def _door(self, args: dict[str, Any]) -> dict[str, Any]:

@@ -9,6 +9,7 @@ routes what `drain_external_events` / `drain_world_events` hand back.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -44,6 +45,18 @@ TORSO_HALF = 0.8 * PERSON_RADIUS  # a person's torso at sonar height
 
 def _deg(a: float) -> float:
     return round(math.degrees(a), 3)
+
+
+@dataclass(frozen=True)
+class CameraScene:
+    """A snapshot of what the camera sees at sim time `t` (views of `world.camera`, which is
+    imported only when a camera is used)."""
+
+    t: float
+    view: Any  # camera.CameraView
+    doors: dict[str, float]  # a copy: door -> opening angle (rad)
+    items: tuple[Any, ...]  # camera.ItemView
+    people: tuple[Any, ...]  # camera.PersonView
 
 
 class World:
@@ -87,6 +100,11 @@ class World:
         self._camera: Any = None
         self._update_presence()
         self._fire_events()
+
+    def __getstate__(self) -> dict[str, Any]:
+        """What a checkpoint keeps (world/checkpoint.py): everything but the camera renderer,
+        which is made again on the next grab."""
+        return {**self.__dict__, "_camera": None}
 
     # ================================================================ time
     def step(self, dt: float) -> None:
@@ -230,19 +248,45 @@ class World:
 
     def grab_image(self, width: int = 320, height: int = 240, colour: bool = True) -> np.ndarray:
         """A camera image (H x W x 3 uint8, or H x W grey) from the robot's true pose and head."""
+        return self.render_scene(self.camera_scene(), width, height, colour)
+
+    def camera_scene(self) -> CameraScene:
+        """What the camera sees now, as plain immutable data (cheap: no rendering).
+
+        The world node takes it on its loop and renders on a worker thread, so a grab never
+        holds back the sim clock and the render never reads state the next step changes.
+        """
         from world import camera  # rendering is optional: a world without a camera still runs
 
-        if self._camera is None:
-            self._camera = camera.CameraRenderer(self.satd, seed=self.seed)
         x, y, th = self.truth_pose()
         view = camera.CameraView(x, y, th, self.pan_tilt.pan, self.pan_tilt.tilt)
-        items = [
+        items = tuple(
             camera.ItemView(i.id, i.kind, i.color, ix, iy, iz)
             for i, ix, iy, iz in self.items_state.positions()
-        ]
-        people = [camera.PersonView(name, px, py) for name, (px, py) in self._present.items()]
+        )
+        people = tuple(camera.PersonView(name, px, py) for name, (px, py) in self._present.items())
+        return CameraScene(self.t, view, self.door_angles(), items, people)
+
+    def render_scene(
+        self, scene: CameraScene, width: int = 320, height: int = 240, colour: bool = True
+    ) -> np.ndarray:
+        """Render a `camera_scene`; `ValueError` for a size outside the camera's limits.
+
+        Only one thread may render at a time (the renderer keeps per-size caches and a noise
+        generator): the world node renders on its single camera worker.
+        """
+        from world import camera
+
+        camera.check_size(width, height)
+        if self._camera is None:
+            self._camera = camera.CameraRenderer(self.satd, seed=self.seed)
         return self._camera.render(
-            view, self.door_angles(), items, people, size=(height, width), colour=colour
+            scene.view,
+            dict(scene.doors),
+            list(scene.items),
+            list(scene.people),
+            size=(height, width),
+            colour=colour,
         )
 
     # ================================================================ buttons and speech

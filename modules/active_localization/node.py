@@ -39,12 +39,15 @@ from tcx import keys
 from tcx.actions import ActionClient, ActionServer, GoalHandle
 from tcx.messages import ActionResult, DoorState, PoseEstimate
 from tcx.module import Module
+from tcx.params import Param
 
 log = logging.getLogger(__name__)
 
 POSE = keys.data("localization", "pose")
 DOORS = keys.data("door_estimator", "door/*")
 LEG_TOLERANCE = 0.2  # m
+MAX_STEPS = 50  # moves a goal may ask for
+GOAL_ARGS = frozenset({"max_steps", "global"})
 
 
 def _wrap(a: float) -> float:
@@ -67,7 +70,12 @@ class ActiveLocalization(Module):
     """Relative moves that minimise the expected entropy of the pose belief, executed by colli."""
 
     NAME = "active_localization"
-    PARAMS = {"map": "a-wing", "max_steps": 6, "settle": 1.5, "settle_global": 3.0}
+    PARAMS = {
+        "map": "a-wing",
+        "max_steps": Param(6, min=0, max=50, doc="moves per goal when the goal does not say (as a goal's)"),
+        "settle": Param(1.5, min=0.0, max=30.0, doc="sim s the belief takes in scans after a move"),
+        "settle_global": Param(3.0, min=0.0, max=60.0, doc="sim s after a global relocalization began"),
+    }
 
     def setup(self) -> None:
         self.satd = SatdMap.load(self.params["map"])
@@ -120,12 +128,20 @@ class ActiveLocalization(Module):
 
     # ------------------------------------------------------------------ the action
     def _on_goal(self, handle: GoalHandle) -> None:
+        # A goal the server does not understand is refused with the reason, not half obeyed: a
+        # misspelt "globl" would run a tracking episode where a relocalization was meant. Zero
+        # steps is allowed: it asks whether the robot is localized without moving it.
+        unknown = set(handle.args) - GOAL_ARGS
+        if unknown:
+            raise ValueError(
+                f"unknown arguments {sorted(map(str, unknown))[:5]} (known: {sorted(GOAL_ARGS)})"
+            )
         steps = handle.args.get("max_steps", self.params["max_steps"])
-        if isinstance(steps, bool) or not isinstance(steps, int) or not 0 <= steps <= 50:
-            raise ValueError("max_steps must be an integer between 0 and 50")
+        if isinstance(steps, bool) or not isinstance(steps, int) or not 0 <= steps <= MAX_STEPS:
+            raise ValueError(f"max_steps must be an integer between 0 and {MAX_STEPS}, not {steps!r:.20}")
         uniform = handle.args.get("global", False)
         if not isinstance(uniform, bool):
-            raise ValueError("global must be true or false")
+            raise ValueError(f"global must be true or false, not {uniform!r:.20}")
         if self.episode is not None:
             self._finish("cancelled")
         self.localizer.reset()

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 from typing import Any
 
+from maps import b21
 from modules.base_server.deadman import DeadMan
 from tcx import keys
 from tcx.messages import Battery, Bumpers, Odometry, Velocity
 from tcx.module import Module
+from tcx.params import Param
 
 CMD_VEL = keys.data("base_server", "cmd_vel")
 ODOMETRY = keys.data("base_server", "odometry")
@@ -19,7 +21,14 @@ class BaseServer(Module):
     """Velocity commands with a dead-man stop, odometry, bumpers and battery of the B21 base."""
 
     NAME = "base_server"
-    PARAMS = {"deadman_timeout": 0.5, "max_speed": 0.95, "max_turn_rate": 1.5708}
+    PARAMS = {
+        # read at start; colli commands every 0.1 sim s, the emulated base brakes by itself after 0.75
+        "deadman_timeout": Param(0.5, min=0.1, max=1.0, doc="sim s without a command before a stop"),
+        "max_speed": Param(0.95, min=0.0, max=b21.MAX_SPEED, doc="m/s: commands are clipped to this"),
+        "max_turn_rate": Param(
+            b21.MAX_TURN_RATE, min=0.0, max=b21.MAX_TURN_RATE, doc="rad/s: commands are clipped to this"
+        ),
+    }
 
     def setup(self) -> None:
         self.deadman = DeadMan(self.params["deadman_timeout"])

@@ -4,11 +4,14 @@
 `act/wait_press` {colours, timeout, since} succeeds with the colour pressed, or fails with
 `timeout` after `timeout` sim seconds. With `since` (sim time) a press already made after it
 counts: a controller that restarted while somebody answered it asks with the time it first
-asked, and learns that the press it missed was made.
+asked, and learns that the press it missed was made. A goal with unknown arguments, a
+`timeout` that is not a number in [0, MAX_TIMEOUT] (a NaN one never expired) or a `since` that
+is not a finite number is refused with the reason.
 """
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from typing import Any
 
@@ -21,6 +24,12 @@ from tcx.module import Module
 PRESS = keys.data("buttons_server", "press")
 MODES = ("off", "on", "blink")
 HISTORY = 32  # presses remembered for `since`
+MAX_TIMEOUT = 3600.0  # sim s a wait_press goal may wait (the SRC waits 30 s for an answer)
+GOAL_ARGS = frozenset({"colours", "timeout", "since"})
+
+
+def _number(value: Any) -> bool:
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
 
 
 class ButtonsServer(Module):
@@ -40,9 +49,9 @@ class ButtonsServer(Module):
     def _light(self, args: dict[str, Any]) -> dict[str, str]:
         colour, mode = args["colour"], args.get("mode", "on")
         if colour not in BUTTONS:
-            raise ValueError(f"unknown button {colour!r}; the buttons are {', '.join(BUTTONS)}")
+            raise ValueError(f"unknown button {colour!r:.40}; the buttons are {', '.join(BUTTONS)}")
         if mode not in MODES:
-            raise ValueError(f"unknown light mode {mode!r}; use {', '.join(MODES)}")
+            raise ValueError(f"unknown light mode {mode!r:.40}; use {', '.join(MODES)}")
         self.lights[colour] = mode
         self.bus.publish(keys.HW_BUTTON_LIGHT, ButtonLight(colour, mode))
         return dict(self.lights)
@@ -60,14 +69,27 @@ class ButtonsServer(Module):
                 handle.succeed(colour=msg.colour, t=msg.t)
 
     def _on_goal(self, handle: GoalHandle) -> None:
-        colours = set(handle.args.get("colours") or [])
+        unknown = set(handle.args) - GOAL_ARGS
+        if unknown:
+            raise ValueError(
+                f"unknown arguments {sorted(map(str, unknown))[:5]} (known: {sorted(GOAL_ARGS)})"
+            )
+        given = handle.args.get("colours") or []
+        if not isinstance(given, list) or not all(isinstance(c, str) for c in given):
+            raise ValueError("colours must be a list of button colours")
+        colours = set(given)
         if colours - set(BUTTONS):
-            raise ValueError(f"unknown buttons {sorted(colours - set(BUTTONS))}")
-        timeout = float(handle.args.get("timeout", 60.0))
+            raise ValueError(f"unknown buttons {sorted(colours - set(BUTTONS))[:5]}")
+        timeout = handle.args.get("timeout", 60.0)
+        if not _number(timeout) or not 0.0 <= timeout <= MAX_TIMEOUT:
+            raise ValueError(
+                f"timeout must be a number of sim seconds in [0, {MAX_TIMEOUT:g}], not {timeout!r:.20}"
+            )
+        timeout = float(timeout)
         since = handle.args.get("since")
         if since is not None:
-            if isinstance(since, bool) or not isinstance(since, (int, float)):
-                raise ValueError(f"since must be a sim time in seconds, not {since!r}")
+            if not _number(since):
+                raise ValueError(f"since must be a finite sim time in seconds, not {since!r:.20}")
             made = next(
                 ((t, c) for t, c in self.history if t > since and (not colours or c in colours)), None
             )

@@ -64,6 +64,7 @@ from tcx import keys
 from tcx.actions import ActionServer, GoalHandle
 from tcx.messages import Bumpers, LaserScan, Odometry, PoseEstimate, Replan, SonarScan, Velocity, floats
 from tcx.module import Module
+from tcx.params import Param
 
 log = logging.getLogger(__name__)
 
@@ -137,14 +138,17 @@ class Colli(Module):
     NAME = "colli"
     PARAMS = {
         "map": "a-wing",
-        "travel_mode": "auto",
-        "lost_grace": 2.0,  # sim s lost (see lost_accuracy) before a goto fails with localization-lost
-        "lost_accuracy": 1.0,  # m: a single maximum wider than this counts as lost (0.5..1 m: drive on)
-        "pose_timeout": 3.0,
-        "scan_timeout": 2.0,  # sim s without input before module-down
-        "plan_timeout": 5.0,  # wall s for the planner to answer
-        "feedback_period": 0.5,  # sim s between feedback messages (and on every change)
-        "sonar_age": 0.6,  # sim s: older sonar readings are not used
+        "travel_mode": Param("auto", choices=TRAVEL_MODES, doc="travel mode at start (auto: by position)"),
+        # sim s lost (see lost_accuracy) before a goto fails with localization-lost: longer drives blind
+        "lost_grace": Param(2.0, min=0.0, max=30.0, doc="sim s lost before a goto fails"),
+        # m: a single maximum wider than this counts as lost (0.5..1 m: drive on)
+        "lost_accuracy": Param(1.0, min=0.1, max=5.0, doc="m: a wider maximum counts as lost"),
+        "pose_timeout": Param(3.0, min=0.1, max=30.0, doc="sim s without a pose before module-down"),
+        "scan_timeout": Param(2.0, min=0.1, max=30.0, doc="sim s without a scan before module-down"),
+        "plan_timeout": Param(5.0, min=0.1, max=120.0, doc="wall s for the planner to answer"),
+        # sim s between feedback messages (and on every change)
+        "feedback_period": Param(0.5, min=0.01, max=60.0, doc="sim s between feedback messages"),
+        "sonar_age": Param(0.6, min=0.0, max=5.0, doc="sim s: older sonar readings are not used"),
     }
 
     def setup(self) -> None:

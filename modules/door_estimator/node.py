@@ -33,6 +33,7 @@ from modules.door_estimator.templates import DoorEstimator, DoorParams, DoorUpda
 from tcx import keys
 from tcx.messages import DoorState, LaserScan, PoseEstimate, floats
 from tcx.module import Module
+from tcx.params import Param
 
 log = logging.getLogger(__name__)
 
@@ -51,11 +52,13 @@ class DoorEstimatorNode(Module):
     NAME = "door_estimator"
     PARAMS = {
         "map": "a-wing",
-        "min_period": 0.4,  # sim s between looks while moving
-        "idle_period": 2.0,  # sim s between looks while standing
-        "min_move": 0.2,
-        "min_turn": math.radians(10.0),
-        "angle_report": math.radians(10.0),  # an angle change this large is published without a state change
+        "min_period": Param(0.4, min=0.05, max=10.0, doc="sim s between looks while moving"),
+        "idle_period": Param(2.0, min=0.1, max=60.0, doc="sim s between looks while standing"),
+        "min_move": Param(0.2, min=0.0, max=5.0, doc="m driven that make a look due"),
+        "min_turn": Param(math.radians(10.0), min=0.0, max=math.pi, doc="rad turned that make a look due"),
+        "angle_report": Param(
+            math.radians(10.0), min=0.0, max=math.pi, doc="rad: published without a state change"
+        ),
     }
 
     def setup(self) -> None:

@@ -14,10 +14,12 @@ import email.utils
 import re
 from email import policy
 from email.message import Message
+from email.parser import BytesHeaderParser
 from html.parser import HTMLParser
 from typing import Any
 
 _CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f]")
+_BLANK_LINE = re.compile(rb"\r?\n\r?\n")  # where the headers end
 _BLOCK_TAGS = {
     "p",
     "div",
@@ -44,7 +46,7 @@ def decode_mail(raw: bytes, msg_id: str = "", delivered_at: float | None = None)
     try:
         msg = email.message_from_bytes(raw, policy=policy.compat32)
         fields = _fields(msg, notes, delivered_at)
-    except Exception as exc:  # noqa: BLE001 - any bytes must give a mail, not a crash
+    except Exception as exc:  # any bytes must give a mail, not a crash
         notes.append(f"undecodable message: {type(exc).__name__}")
         fields = {
             "sender": "",
@@ -57,6 +59,17 @@ def decode_mail(raw: bytes, msg_id: str = "", delivered_at: float | None = None)
             **_date(None, delivered_at, notes),
         }
     return {"id": msg_id, **fields, "notes": notes}
+
+
+def header_of(raw: bytes, name: str) -> str:
+    """One header of the mail in `raw`, decoded exactly as `decode_mail` decodes it, without
+    parsing the body (for reading many stored mails' ids cheaply); '' if absent. Never raises."""
+    blank = _BLANK_LINE.search(raw)
+    try:
+        head = raw[: blank.start() + 1] if blank else raw
+        return _header(BytesHeaderParser(policy=policy.compat32).parsebytes(head), name)
+    except Exception:  # any bytes: no header rather than a crash
+        return ""
 
 
 def _fields(msg: Message, notes: list[str], delivered_at: float | None) -> dict[str, Any]:
@@ -87,7 +100,7 @@ def _header(msg: Message, name: str) -> str:
     text = str(value).encode("utf-8", "surrogateescape").decode("utf-8", "replace")
     try:
         text = str(email.header.make_header(email.header.decode_header(text)))
-    except Exception:  # noqa: BLE001 - a malformed encoded word: keep the raw text
+    except Exception:  # a malformed encoded word: keep the raw text
         pass
     return _CONTROL.sub(" ", text.replace("\r", " ").replace("\n", " ")).strip()
 
@@ -177,7 +190,7 @@ def html_to_text(html: str) -> str:
     try:
         parser.feed(html)
         parser.close()
-    except Exception:  # noqa: BLE001 - broken markup: keep what was read
+    except Exception:  # broken markup: keep what was read
         pass
     lines = (" ".join(line.split()) for line in "".join(parser.out).split("\n"))
     return "\n".join(line for line in lines if line)

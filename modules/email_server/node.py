@@ -10,7 +10,9 @@ Services: `srv/ack` {id} → {id, acked, already}; `srv/unacked` {} → {mails: 
 (re-announced too); `srv/send` {to, subject, body, in_reply_to?} → {message_id, to}.
 
 New mail is noticed when the stub publishes `rhino/mail_stub/delivered`, at start-up, and by
-a rescan every `rescan` wall seconds in case a notification was lost.
+a rescan every `rescan` wall seconds in case a notification was lost. A copy of a mail it had
+before (same Message-ID, announced or acknowledged, also before a restart) is never announced:
+it is acknowledged quietly (`inbox`, `dedupe`), so one mail is one job however often it came.
 """
 
 from __future__ import annotations
@@ -18,14 +20,14 @@ from __future__ import annotations
 import threading
 from typing import Any
 
+from maildrop import Maildir, MaildirError, SendError, compose, mail_root, send, smtp_port
 from modules.email_server.inbox import Inbox
-from modules.email_server.outbox import SendError, compose, send
-from modules.mail_stub.config import DELIVERED, mail_root, smtp_port
-from modules.mail_stub.maildir import Maildir, MaildirError
+from modules.mail_stub import DELIVERED
 from tcx import keys
 from tcx.bus import Deferred
 from tcx.messages import Email, MailDelivered, MailSent
 from tcx.module import Module
+from tcx.params import HOSTNAME, MAILBOX, PORT_MAX, Param
 
 MAIL = keys.data("email_server", "mail")
 LAST = keys.data("email_server", "last")
@@ -36,7 +38,12 @@ class EmailServer(Module):
     """The robot's mailbox on the bus: announces mail, keeps it until acknowledged, sends mail."""
 
     NAME = "email_server"
-    PARAMS = {"robot": "rhino", "domain": "a-wing.local", "smtp_port": 0, "rescan": 5.0}
+    PARAMS = {  # read at start
+        "robot": Param("rhino", pattern=MAILBOX, doc="the robot's mailbox (its address's local part)"),
+        "domain": Param("a-wing.local", pattern=HOSTNAME, doc="the mail domain"),
+        "smtp_port": Param(0, min=0, max=PORT_MAX, doc="the stub's SMTP port; 0: RHINO_SMTP_PORT, else 2525"),
+        "rescan": Param(5.0, min=0.1, max=3600.0, doc="wall s between scans of the Maildir"),
+    }
 
     def setup(self) -> None:
         self.address = f"{self.params['robot']}@{self.params['domain']}"
@@ -103,6 +110,10 @@ class EmailServer(Module):
         return {"id": msg_id, "acked": True, "already": not moved}
 
     def _unacked(self, _args: dict[str, Any]) -> dict[str, Any]:
+        fresh = self.inbox.scan()  # copies of known mail that came meanwhile are set aside first
+        if fresh:
+            self._latch(fresh[-1])
+            self._pending.extend(fresh)  # announced below; if nobody listens, again when one does
         mails = self.inbox.unacked()
         for mail in mails:
             self._announce(mail)
@@ -123,7 +134,7 @@ class EmailServer(Module):
 
         def work() -> None:
             try:
-                send(msg, "127.0.0.1", self.port)
+                send(msg, port=self.port)
             except SendError as exc:
                 error = str(exc)
                 self.loop.post(lambda: reply.reject(error))
@@ -145,4 +156,10 @@ class EmailServer(Module):
         reply.resolve({"message_id": msg["Message-ID"], "to": msg["To"]})
 
     def info(self) -> dict[str, Any]:
-        return {"announced": self.announced, "sent": self.sent, "waiting_for_listener": len(self._pending)}
+        return {
+            "announced": self.announced,
+            "sent": self.sent,
+            "waiting_for_listener": len(self._pending),
+            "duplicates": self.inbox.duplicates,
+            "unreadable": self.inbox.unreadable,
+        }

@@ -18,41 +18,55 @@ import threading
 import time
 from typing import Any
 
-from modules.hli.supervisor import Supervisor, SupervisorDown
+from modules import registry
+from modules.hli.configs import STORE, ConfigStore
 from modules.hli.watchdog import Watchdog
 from tcx import keys
+from tcx.config import run_dir
 from tcx.messages import Reply, Status
 from tcx.module import Module
+from tcx.params import Param
+from tcx.supervisor import Supervisor, SupervisorDown
 
 log = logging.getLogger(__name__)
 MODULES_KEY = keys.data("hli", "modules")
-NOT_WATCHED = ("router", "world", "hli", "inproc", "mail_stub")
+NOT_WATCHED = tuple(p.name for p in registry.PROGRAMS if p.role != registry.MODULE)
 INPROC_PROGRAM = "inproc"
 RESTORE_TRIES = 5
 RESTORE_RETRY = 0.3  # s between restore attempts nobody answered
+SAVE_PERIOD = 1.0  # wall s: the module configurations reach the run directory at most this often
 
 
 class Hli(Module):
     """Rhino's HLI: monitors module status, restarts and reconnects failed modules."""
 
     NAME = "hli"
-    PARAMS = {"hang_after": 3.0, "tick": 0.1}
+    PARAMS = {
+        # heartbeats come once per wall second: below 1.5 s a busy but healthy module is "hung"
+        "hang_after": Param(3.0, min=1.5, max=60.0, doc="wall s without a heartbeat: hung (read at start)"),
+        "tick": Param(0.1, min=0.01, max=1.0, doc="wall s between watchdog decisions (read at start)"),
+    }
 
     def setup(self) -> None:
-        from rhino_cli import paths, registry  # the run-directory and module conventions of the launch
-
-        self.supervisor = Supervisor(paths.run_dir())
+        self.supervisor = Supervisor(run_dir())
         procs = {p["name"]: p for p in self.supervisor.processes()}
         self.program_of: dict[str, str] = {}
         inproc = procs.get(INPROC_PROGRAM, {}).get("statename") == "RUNNING"
         for name, _p in procs.items():
-            if name not in NOT_WATCHED and not (inproc and name in registry.MODULES):
+            if name not in NOT_WATCHED and not (inproc and name in registry.HOSTED):
                 self.program_of[name] = name
         if inproc:  # all hosted modules live and die with the one inproc process
-            self.program_of.update({name: INPROC_PROGRAM for name in registry.MODULES})
+            self.program_of.update({name: INPROC_PROGRAM for name in registry.HOSTED})
         self.watchdog = Watchdog(list(self.program_of), self.params["hang_after"])
-        self.configs: dict[str, Any] = {}
-        self.pending_restore: set[str] = set()
+        self.store = ConfigStore(run_dir() / STORE, int(os.environ.get("RHINO_GENERATION") or 1))
+        self.configs: dict[str, Any] = self.store.load()  # a new generation: the last one's, to restore
+        self.pending_restore: set[str] = set(self.configs) & set(self.program_of)
+        if self.pending_restore:
+            log.info(
+                "restoring the configurations of the last generation: %s",
+                ", ".join(sorted(self.pending_restore)),
+            )
+        self._save_due = False
         self._jobs: queue.Queue = queue.Queue()
         self._worker = threading.Thread(target=self._work, name="hli-restarts", daemon=True)
         self._worker.start()
@@ -87,10 +101,25 @@ class Hli(Module):
 
     def _on_config(self, msg: Reply, key: str) -> None:
         self.configs[keys.module_of(key)] = msg.data
+        self._save_soon()
+
+    def _save_soon(self) -> None:
+        """Keep the configurations in the run directory, at most once a wall second."""
+        if not self._save_due:
+            self._save_due = True
+            self.loop.call_later(SAVE_PERIOD, self._save)
+
+    def _save(self) -> None:
+        self._save_due = False
+        try:
+            self.store.save(self.configs)
+        except OSError as exc:
+            log.warning("could not keep the module configurations: %s", exc)
 
     def _fetched_config(self, name: str, reply: Reply | None) -> None:
         if reply is not None and reply.ok:
             self.configs.setdefault(name, reply.data)  # a newer publication may have come first
+            self._save_soon()
 
     def _restore(self, name: str, attempt: int = 1) -> None:
         """Hand a restarted module its configuration back.

@@ -40,6 +40,7 @@ from modules.localization.mcl import Estimate, Mcl, MclParams
 from tcx import keys
 from tcx.messages import LaserScan, PoseEstimate, floats
 from tcx.module import Module
+from tcx.params import Param
 
 log = logging.getLogger(__name__)
 
@@ -73,21 +74,27 @@ class Localization(Module):
     NAME = "localization"
     PARAMS = {
         "map": "a-wing",
-        "initial_pose": None,
-        "seed": 0,
-        "resolution": 0.05,
-        "localized_accuracy": 0.5,  # m: `localized` needs ambiguity 1 and accuracy below this
-        "lost_accuracy": 1.0,  # m: a maximum this wide (or several) means lost (see _localized)
-        "lost_ratio": 0.9,  # scans fitting this much worse than they used to (w_fast / w_slow) mean lost too
-        "min_move": 0.03,
-        "min_turn": math.radians(1.5),  # motion that triggers a sensor update
+        "initial_pose": Param(
+            None, type=list, item=float, length=3, doc="[x, y, theta] to track from; null: global (at start)"
+        ),
+        "seed": Param(0, min=0, doc="seed of the particle filter (at start)"),
+        "resolution": Param(0.05, min=0.01, max=0.5, doc="m per cell of the likelihood field (at start)"),
+        # m: `localized` needs ambiguity 1 and accuracy below this
+        "localized_accuracy": Param(0.5, min=0.01, max=10.0, doc="m: narrower than this is localized"),
+        # m: a maximum this wide (or several) means lost (see _localized)
+        "lost_accuracy": Param(1.0, min=0.05, max=20.0, doc="m: a maximum this wide means lost"),
+        # scans fitting this much worse than they used to (w_fast / w_slow) mean lost too
+        "lost_ratio": Param(0.9, min=0.0, max=1.0, doc="w_fast / w_slow below this means lost"),
+        "min_move": Param(0.03, min=0.0, max=5.0, doc="m driven that trigger a sensor update"),
+        "min_turn": Param(math.radians(1.5), min=0.0, max=math.pi, doc="rad turned that trigger one"),
         # sim s: sensor update at least this often when standing (a turned robot is noticed)
-        "idle_period": 0.5,
-        "idle_weight": 0.25,  # evidence of a scan from the same standpoint as the last update
+        "idle_period": Param(0.5, min=0.05, max=60.0, doc="sim s between updates when standing"),
+        # evidence of a scan from the same standpoint as the last update
+        "idle_weight": Param(0.25, min=0.0, max=1.0, doc="weight of a scan from the same standpoint"),
         # m driven that confirm a regained belief (turning does not: the lasers see all around)
-        "retest_move": 0.5,
-        "budget": 0.6,  # share of a scan period's wall time the sensor update may take
-        "config_period": 1.0,  # sim s between published configurations
+        "retest_move": Param(0.5, min=0.0, max=20.0, doc="m driven that confirm a regained belief"),
+        "budget": Param(0.6, min=0.05, max=1.0, doc="share of a scan period the sensor update may take"),
+        "config_period": Param(1.0, min=0.05, max=60.0, doc="sim s between published configurations"),
     }
 
     def setup(self) -> None:

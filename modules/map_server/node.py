@@ -2,10 +2,16 @@
 
 Latched `rhino/map_server/map` (the map's description); services `srv/query` {query},
 `srv/region` {x, y}, `srv/pose` {name}, `srv/grid` {height, resolution} (bit-packed rows).
+
+Grid arguments are bounded (height within the map's vertical extent, resolution 0.02-1 m) and
+the grids kept are an LRU of GRID_CACHE: caching every height asked for once took the server
+from 191 to 737 MiB in 3000 calls.
 """
 
 from __future__ import annotations
 
+import math
+from collections import OrderedDict
 from typing import Any
 
 import numpy as np
@@ -17,6 +23,48 @@ from tcx.messages import Reply
 from tcx.module import Module
 
 MAP = keys.data("map_server", "map")
+GRID_CACHE = 8  # grids kept (~200 kB each at 0.02 m), least recently asked dropped
+MIN_RESOLUTION, MAX_RESOLUTION = 0.02, 1.0  # m per cell
+
+
+class Grids:
+    """Occupancy grids of one map by (height, resolution): validated arguments, an LRU cache."""
+
+    def __init__(self, satd: SatdMap, size: int = GRID_CACHE) -> None:
+        self.satd = satd
+        self.size = size
+        # the map's vertical extent: above its tallest box (the walls) nothing is occupied
+        self.top = max((b.z1 for b in satd.boxes()), default=3.0)
+        self._grids: OrderedDict[tuple[float, float], dict[str, Any]] = OrderedDict()
+
+    def __len__(self) -> int:
+        return len(self._grids)
+
+    def get(self, height: Any = LASER_HEIGHT, resolution: Any = 0.1) -> dict[str, Any]:
+        for name, v in (("height", height), ("resolution", resolution)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"{name} must be a number of metres, not {v!r:.20}")
+        height, resolution = float(height), float(resolution)
+        if not 0.0 <= height <= self.top:
+            raise ValueError(f"height must be between 0 and {self.top:g} m (the map's vertical extent)")
+        if not MIN_RESOLUTION <= resolution <= MAX_RESOLUTION:
+            raise ValueError(f"resolution must be between {MIN_RESOLUTION} and {MAX_RESOLUTION} m")
+        key = (height, resolution)
+        grid = self._grids.get(key)
+        if grid is None:
+            cells = self.satd.occupancy_grid(height, resolution)
+            grid = self._grids[key] = {
+                "rows": cells.shape[0],
+                "cols": cells.shape[1],
+                "resolution": resolution,
+                "origin": [self.satd.bounds[0], self.satd.bounds[1]],
+                "height": height,
+                "bits": np.packbits(cells, axis=None).tobytes(),
+            }
+            while len(self._grids) > self.size:
+                self._grids.popitem(last=False)
+        self._grids.move_to_end(key)
+        return grid
 
 
 class MapServer(Module):
@@ -28,7 +76,7 @@ class MapServer(Module):
     def setup(self) -> None:
         self.satd = SatdMap.load(self.params["map"])
         self.queries = 0
-        self._grids: dict[tuple[float, float], dict[str, Any]] = {}
+        self.grids = Grids(self.satd)
         self.bus.latch(MAP, Reply(ok=True, data=self.satd.to_dict()))
         self.bus.serve(keys.srv(self.NAME, "query"), self._query)
         self.bus.serve(keys.srv(self.NAME, "region"), self._region)
@@ -61,22 +109,8 @@ class MapServer(Module):
             raise ValueError(str(exc)) from None
 
     def _grid(self, args: dict[str, Any]) -> dict[str, Any]:
-        height = float(args.get("height", LASER_HEIGHT))
-        resolution = float(args.get("resolution", 0.1))
-        if not 0.02 <= resolution <= 1.0:
-            raise ValueError("resolution must be between 0.02 and 1.0 m")
-        key = (height, resolution)
-        if key not in self._grids:
-            grid = self.satd.occupancy_grid(height, resolution)
-            self._grids[key] = {
-                "rows": grid.shape[0],
-                "cols": grid.shape[1],
-                "resolution": resolution,
-                "origin": [self.satd.bounds[0], self.satd.bounds[1]],
-                "height": height,
-                "bits": np.packbits(grid, axis=None).tobytes(),
-            }
-        return self._grids[key]
+        # ~3 ms at the finest resolution: cheap enough for the loop
+        return self.grids.get(args.get("height", LASER_HEIGHT), args.get("resolution", 0.1))
 
     def info(self) -> dict[str, Any]:
-        return {"map": self.satd.name, "queries": self.queries}
+        return {"map": self.satd.name, "queries": self.queries, "grids": len(self.grids)}

@@ -24,6 +24,7 @@ from tcx import keys
 from tcx.bus import Deferred
 from tcx.messages import MailSent, Reply
 from tcx.module import Module
+from tcx.params import MAILBOX, Param
 
 SENT = keys.data("email_server", "sent")
 MAP_QUERY = keys.srv("map_server", "query")
@@ -41,7 +42,10 @@ class NlServer(Module):
     """Interprets mail as speech acts resolved against the map; generates pseudo-English."""
 
     NAME = "nl_server"
-    PARAMS = {"robot": "rhino", "map_timeout": 3.0}
+    PARAMS = {
+        "robot": Param("rhino", pattern=MAILBOX, doc="the robot's name and mailbox"),
+        "map_timeout": Param(3.0, min=0.1, max=120.0, doc="wall s for the map server to answer"),
+    }
 
     def setup(self) -> None:
         grammar()  # compile now rather than on the first mail

@@ -18,6 +18,7 @@ The resolver takes a plain list of map objects (as `SatdMap.objects()` or the ma
 from __future__ import annotations
 
 import itertools
+from collections import OrderedDict
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from datetime import datetime, timedelta
@@ -47,6 +48,7 @@ CATEGORIES = {
 }
 REFERENCE_KINDS = frozenset(CATEGORIES) | {"ROBOT", "ONE"}
 MAX_READINGS = 24
+MEMO = 512  # reference descriptions whose candidates are remembered (an LRU: every mail brings new ones)
 _ROLES = {"PERSON": "person", "ROBOT": "person", "ROOM": "place", "DOOR": "door", "ONE": "answer"}
 _ANSWERS = frozenset({"CHOOSE", "YES", "NO"})
 
@@ -139,7 +141,7 @@ class Resolver:
         self.by_name = {str(o["name"]): o for o in self.objects}
         self.robot = {"name": robot, "category": "robot"}
         self.people = sorted(str(o["name"]) for o in self.objects if o["category"] == "person")
-        self._memo: dict[Term, list[dict[str, Any]]] = {}
+        self._memo: OrderedDict[Term, list[dict[str, Any]]] = OrderedDict()
 
     # ------------------------------------------------------------------ entry point
     def resolve(
@@ -191,6 +193,7 @@ class Resolver:
     def candidates(self, d: Term) -> list[dict[str, Any]]:
         """The map objects a reference description fits (memoized: the map does not change)."""
         if d in self._memo:
+            self._memo.move_to_end(d)
             return self._memo[d]
         kind = kind_of(d)
         if kind == "ROBOT":
@@ -204,6 +207,8 @@ class Resolver:
         for p in props(d):
             pool = [o for o in pool if self._fits(o, p)]
         self._memo[d] = pool
+        while len(self._memo) > MEMO:
+            self._memo.popitem(last=False)
         return pool
 
     def _fits(self, o: dict[str, Any], p: Term) -> bool:

@@ -15,6 +15,14 @@ Door beliefs: it registers for all doors at the door estimator (again whenever t
 comes back), follows their `DoorState`s, draws the believed leaves into the grid and publishes
 `rhino/planner/replan` (`Replan`) when a belief changes what it plans with. Doors never seen
 count as passable. The map comes from `maps/<map>.yaml` directly.
+
+Threads: a 20-via plan computes for ~2 s, so `plan` and `cost` run on worker threads of their
+own (`Bus.serve(worker=...)`, bounded queues: a full one answers "busy"); the loop only follows
+the door beliefs and sends the heartbeat, which four parallel 20-via plans on the loop once
+delayed past the HLI's 3 s. Each worker owns a `Planner` (grid, caches) that no other thread
+touches; the loop publishes the beliefs as one immutable snapshot (version, angles, states),
+which a worker takes at the start of each request and rebuilds its grid from when the version
+has changed.
 """
 
 from __future__ import annotations
@@ -23,6 +31,7 @@ import logging
 import math
 import time
 from collections import OrderedDict
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -32,6 +41,7 @@ from modules.planner.navfn import NavFn, Plan, Planner, PlannerParams
 from tcx import keys
 from tcx.messages import DoorState, Replan
 from tcx.module import Module
+from tcx.params import Param
 
 log = logging.getLogger(__name__)
 
@@ -39,6 +49,42 @@ DOORS = keys.data("door_estimator", "door/*")
 REPLAN = keys.data("planner", "replan")
 START_RADIUS = 0.5  # m: a start estimate inside the inflated border still counts (it can drive out)
 CACHE = 8
+PLAN_QUEUE = 4  # plan requests waiting for the plan worker before "busy" (each may take ~2 s)
+COST_QUEUE = 8  # cost requests waiting for the cost worker (one value iteration each, ~60 ms)
+
+
+@dataclass(frozen=True)
+class Beliefs:
+    """The door beliefs as the loop last took them: replaced whole, never changed in place."""
+
+    version: int
+    angles: dict[str, float]
+    states: dict[str, str]
+
+
+class Planning:
+    """A worker thread's planner and its cache; only that thread touches them."""
+
+    def __init__(self, satd: SatdMap, params: PlannerParams) -> None:
+        self.planner = Planner(satd, params)
+        self.version = 0
+        self.cache: OrderedDict[tuple, Any] = OrderedDict()
+
+    def sync(self, beliefs: Beliefs) -> None:
+        """Plan with `beliefs` from now on (the grid is rebuilt only when they changed)."""
+        if beliefs.version != self.version:
+            self.planner.set_door_beliefs(beliefs.angles)
+            self.version = beliefs.version
+            self.cache.clear()
+
+    def cached(self, key: tuple, make: Any) -> Any:
+        value = self.cache.get(key)
+        if value is None:
+            value = self.cache[key] = make()
+            while len(self.cache) > CACHE:
+                self.cache.popitem(last=False)
+        self.cache.move_to_end(key)
+        return value
 
 
 def _point(value: Any, what: str, n: tuple[int, ...] = (2,)) -> list[float | None]:
@@ -59,21 +105,28 @@ class PlannerNode(Module):
     """Navigation plans (value iteration) to destinations through via-points, and travel costs."""
 
     NAME = "planner"
-    PARAMS = {"map": "a-wing", "resolution": 0.1, "angle_change": math.radians(10.0)}
+    PARAMS = {
+        "map": "a-wing",
+        "resolution": Param(0.1, min=0.02, max=0.5, doc="m per cell of the navigation grid (read at start)"),
+        "angle_change": Param(
+            math.radians(10.0), min=0.0, max=math.pi, doc="rad a door must swing to be planned with anew"
+        ),
+    }
 
     def setup(self) -> None:
         self.satd = SatdMap.load(self.params["map"])
-        self.planner = Planner(self.satd, PlannerParams(resolution=float(self.params["resolution"])))
-        self.beliefs: dict[str, tuple[str, float]] = {}  # door -> (state, angle) planned with
+        params = PlannerParams(resolution=float(self.params["resolution"]))
+        self._planning = Planning(self.satd, params)  # the plan worker's
+        self._costing = Planning(self.satd, params)  # the cost worker's
+        self.beliefs: dict[str, tuple[str, float]] = {}  # door -> (state, angle) planned with (loop)
         self.version = 0
-        self._plans: OrderedDict[tuple, Plan] = OrderedDict()
-        self._costs: OrderedDict[tuple, NavFn] = OrderedDict()
+        self.snapshot = Beliefs(0, {}, {})  # what the workers plan with
         self.plans = self.cost_queries = self.replans = 0
-        self.plan_ms: list[float] = []
+        self.plan_ms: list[float] = []  # rebound, never changed in place: the loop reads it in info()
         self._registered = False
         self.bus.subscribe(DOORS, DoorState, self._on_door)
-        self.bus.serve(keys.srv(self.NAME, "plan"), self._plan)
-        self.bus.serve(keys.srv(self.NAME, "cost"), self._cost)
+        self.bus.serve(keys.srv(self.NAME, "plan"), self._plan, worker="plan", queue=PLAN_QUEUE)
+        self.bus.serve(keys.srv(self.NAME, "cost"), self._cost, worker="cost", queue=COST_QUEUE)
         self.bus.watch_alive(self._on_alive)
 
     # ------------------------------------------------------------------ door beliefs
@@ -127,10 +180,12 @@ class PlannerNode(Module):
         return True
 
     def _doors_changed(self, reason: str) -> None:
-        self.planner.set_door_beliefs({d: a for d, (_s, a) in self.beliefs.items()})
         self.version += 1
-        self._plans.clear()
-        self._costs.clear()
+        self.snapshot = Beliefs(
+            self.version,
+            {d: a for d, (_s, a) in self.beliefs.items()},
+            {d: s for d, (s, _a) in self.beliefs.items()},
+        )
         self.replans += 1
         log.info("replan: %s", reason)
         self.bus.publish(
@@ -152,19 +207,16 @@ class PlannerNode(Module):
             ):
                 raise ValueError(f"({x:.2f}, {y:.2f}) lies outside the map")
         t0 = time.perf_counter()
+        beliefs = self.snapshot
+        planning = self._planning
+        planning.sync(beliefs)
         key = (
             round(goal[0], 2),
             round(goal[1], 2),
             tuple((round(x, 2), round(y, 2)) for x, y in via),
-            self.version,
+            beliefs.version,
         )
-        plan = self._plans.get(key)
-        if plan is None:
-            plan = self.planner.plan((goal[0], goal[1]), via=via)
-            self._plans[key] = plan
-            while len(self._plans) > CACHE:
-                self._plans.popitem(last=False)
-        self._plans.move_to_end(key)
+        plan: Plan = planning.cached(key, lambda: planning.planner.plan((goal[0], goal[1]), via=via))
         sx, sy = start
         first = plan.stages[0]
         snapped = self._snap(first, sx, sy)
@@ -173,11 +225,11 @@ class PlannerNode(Module):
             "reachable": reachable,
             "cost": None,
             "path": [],
-            "doors": {d: s for d, (s, _a) in self.beliefs.items()},
+            "doors": dict(beliefs.states),
         }
         if reachable:
             out["cost"] = round(float(first.values[snapped]), 3)
-            px, py = self.planner.grid.centre(*snapped)
+            px, py = first.grid.centre(*snapped)
             path = plan.path(px, py)
             out["path"] = [
                 [round(float(x), 3), round(float(y), 3)] for x, y in path[:: max(1, len(path) // 400 + 1)]
@@ -185,15 +237,15 @@ class PlannerNode(Module):
             if len(path):
                 out["path"][-1] = [round(float(path[-1][0]), 3), round(float(path[-1][1]), 3)]
         if args.get("values"):
-            radii = [self.planner.params.waypoint_radius] * len(via) + [0.0]
+            radii = [planning.planner.params.waypoint_radius] * len(via) + [0.0]
             out["stages"] = [self._stage(nf, r) for nf, r in zip(plan.stages, radii)]
         self.plans += 1
-        self.plan_ms.append(1e3 * (time.perf_counter() - t0))
-        del self.plan_ms[:-50]
+        self.plan_ms = [*self.plan_ms[-49:], 1e3 * (time.perf_counter() - t0)]
         return out
 
-    def _stage(self, nf: NavFn, radius: float) -> dict[str, Any]:
-        g = self.planner.grid
+    @staticmethod
+    def _stage(nf: NavFn, radius: float) -> dict[str, Any]:
+        g = nf.grid
         return {
             "rows": int(g.shape[0]),
             "cols": int(g.shape[1]),
@@ -205,9 +257,10 @@ class PlannerNode(Module):
             "target": np.packbits(np.isfinite(nf.seeds)).tobytes(),
         }
 
-    def _snap(self, nf: NavFn, x: float, y: float) -> tuple[int, int] | None:
+    @staticmethod
+    def _snap(nf: NavFn, x: float, y: float) -> tuple[int, int] | None:
         """The cell of (x, y), or the cheapest reachable one within START_RADIUS; None if none."""
-        g = self.planner.grid
+        g = nf.grid
         r, c = g.cell(x, y)
         if g.inside(r, c) and math.isfinite(nf.values[r, c]):
             return (r, c)
@@ -227,13 +280,11 @@ class PlannerNode(Module):
         if not isinstance(to, list) or len(to) > 500:
             raise ValueError("'to' must be a list of at most 500 points")
         points = [_point(p, "to point") for p in to]
-        key = (round(src[0], 2), round(src[1], 2), self.version)
-        nf = self._costs.get(key)
-        if nf is None:
-            nf = self.planner.navfn((src[0], src[1]))
-            self._costs[key] = nf
-            while len(self._costs) > CACHE:
-                self._costs.popitem(last=False)
+        beliefs = self.snapshot
+        costing = self._costing
+        costing.sync(beliefs)
+        key = (round(src[0], 2), round(src[1], 2), beliefs.version)
+        nf: NavFn = costing.cached(key, lambda: costing.planner.navfn((src[0], src[1])))
         self.cost_queries += 1
         costs: list[float | None] = []
         for x, y in points:

@@ -126,6 +126,7 @@ class NewEmailAdaptor:
         self._mails_said = 0
         self._answering: str | None = None  # the mail whose answer is being written
         self._failure_reasons: dict[str, list[str]] = {}
+        self.dropped_records = 0  # journal records of the dialogue `restore` could not take back
         self._conversations: tuple[Any, ...] = ()
         self.ip.fluent("NEW-EMAIL?", False)
         self.ip.fluent("LAST-EMAIL", None)
@@ -607,7 +608,11 @@ class NewEmailAdaptor:
         self.journal({"type": "question", "question": asdict(q)})
 
     def restore(self, records: list[dict[str, Any]]) -> None:
-        """Take back what a previous run of the controller journaled (after `Courier.restore`)."""
+        """Take back what a previous run of the controller journaled (after `Courier.restore`); a
+        record of the dialogue that does not fit is counted in `dropped_records` and skipped."""
+        fit = [rec for rec in records if _fits(rec)]
+        self.dropped_records = len(records) - len(fit)
+        records = fit
         self.handled.update({r.mail: f"request {r.id}" for r in self.courier.requests.values() if r.mail})
         self.handled.update({rec["id"]: rec["outcome"] for rec in records if rec.get("type") == "mail"})
         said: dict[int, dict[str, Any]] = {}
@@ -642,3 +647,27 @@ class NewEmailAdaptor:
             self._hand_over(rec)
         if any(q.open for q in self.questions.values()):
             self.ip.fluents["NEW-EMAIL?"].set(True)
+
+
+def _fits(rec: Any) -> bool:
+    """Whether a journal record of the dialogue has the shape `restore` reads (others pass)."""
+    try:
+        kind = rec.get("type")
+        if kind == "mail":
+            return isinstance(rec["id"], str) and isinstance(rec["outcome"], str)
+        if kind == "question":
+            return isinstance(Question(**rec["question"]).id, str)
+        if kind == "absence":
+            return isinstance(rec["person"], str) and isinstance(float(rec["until"]), float)
+        if kind == "mail-out":
+            asks = rec.get("asks")
+            return (
+                isinstance(rec["n"], int)
+                and isinstance(rec["to"], str)
+                and (asks is None or bool(Question(**asks)))
+            )
+        if kind == "mail-sent":
+            return isinstance(rec["n"], int)
+        return True
+    except (AttributeError, KeyError, TypeError, ValueError):
+        return False

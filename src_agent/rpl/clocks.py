@@ -16,6 +16,7 @@ notifies :attr:`Clock.condition`; nothing busy-polls.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections.abc import Callable
@@ -90,7 +91,9 @@ class RealtimeClock(Clock):
                 remaining = (deadline - self._source()) / self.rate_hint
                 if remaining <= 0:
                     return
-                self.condition.wait(remaining)
+                # a deadline further off than the OS can wait: wait as long as it can, then look again;
+                # a NaN deadline never comes (the plan is woken by posted work only)
+                self.condition.wait(None if math.isnan(remaining) else min(remaining, threading.TIMEOUT_MAX))
 
 
 class SettableTime:

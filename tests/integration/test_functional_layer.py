@@ -118,7 +118,7 @@ def test_inproc_hosts_every_module_in_one_process():
     try:
         assert res.returncode == 0, res.stderr
         mods = {m["name"]: m for m in json.loads(rhino("status", "--json").stdout)["modules"]}
-        from rhino_cli.registry import MODULES
+        from modules.registry import HOSTED as MODULES
 
         hosted = [m for n, m in mods.items() if n in MODULES]
         assert len(hosted) == len(MODULES) and all(

@@ -13,10 +13,8 @@ from pathlib import Path
 
 import pytest
 
+from maildrop import Maildir, compose, send, smtp_port
 from modules.email_server.decode import decode_mail
-from modules.email_server.outbox import compose, send
-from modules.mail_stub.config import smtp_port
-from modules.mail_stub.maildir import Maildir
 from rhino_cli import launch
 from tcx import keys
 from tests.support import BusThread, rhino, wait_until

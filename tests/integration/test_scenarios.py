@@ -74,6 +74,7 @@ def carrying(result: dict) -> dict[str, tuple[float, float]]:
     return {k: (v[0], v[1]) for k, v in out.items()}
 
 
+@pytest.mark.slow  # ~1 min; Fig. 1.3 (b) below keeps a door opportunity in the default run
 def test_chapter_6_1_4_three_requests_and_the_a113_opportunity_taken_when_passing():
     r = run("chapter-6-1-4")
     assert r["ok"] and r["end"] == "idle"

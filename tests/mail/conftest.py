@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from modules.mail_stub.maildir import Maildir
+from maildrop import Maildir
 from tests.support import BusThread, free_port, spawn, terminate, wait_until
 
 

@@ -50,8 +50,8 @@ def test_never_an_open_relay(stub, mail_env):
     with pytest.raises(smtplib.SMTPRecipientsRefused) as refused:
         send(mail_env, MAIL, to=("someone@gmail.com",))
     assert refused.value.recipients["someone@gmail.com"][0] == 550
-    with pytest.raises(smtplib.SMTPSenderRefused):
-        send(mail_env, MAIL, sender="")
+    with pytest.raises(smtplib.SMTPRecipientsRefused):  # the null sender is fine, relaying is not
+        send(mail_env, MAIL, sender="", to=("someone@gmail.com",))
     assert len(box(mail_env, "rhino").new_ids()) == count
 
 

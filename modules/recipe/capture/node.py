@@ -43,6 +43,7 @@ from typing import Any
 from modules.recipe.dispatch import Dispatcher, Job
 from modules.recipe.events import MOTION_EVENT, Watch, next_reference
 from modules.recipe.names import NAME
+from modules.recipe.names import NAME as SERVER_NAME  # NAME is the module's name in the class body
 from modules.recipe.store import PREFIX, SlotStore, remove_stale_segments
 from modules.recipe.tables import ImageEntry, Tables
 from modules.recipe.watchdog import Child, Watchdog
@@ -50,6 +51,7 @@ from tcx import keys
 from tcx.bus import Bus, Deferred
 from tcx.messages import Reply, Status, VisualEvent
 from tcx.module import Module
+from tcx.params import MODULE_NAME, Param
 
 log = logging.getLogger(__name__)
 ROOT = Path(__file__).resolve().parents[3]
@@ -65,14 +67,15 @@ class CaptureServer(Module):
 
     NAME = MODULE
     PARAMS = {
-        "servers": ["ip1"],  # processing servers to run (recipe_<name>)
-        "slots": 32,  # images in shared memory
-        "slot_bytes": 640 * 480 * 3,  # the largest frame
-        "camera": "camera_server",  # module whose srv/grab delivers frames
-        "hang_timeout": 3.0,  # s without a heartbeat: hung
-        "start_timeout": 15.0,  # s for a processing server to come up
-        "request_timeout": 10.0,  # s, default deadline of a request
-        "max_watches": 4,
+        "servers": Param(["ip1"], pattern=SERVER_NAME.pattern, doc="processing servers (recipe_<name>)"),
+        "slots": Param(32, min=4, max=256, doc="images in shared memory"),
+        "slot_bytes": Param(640 * 480 * 3, min=1024, max=64 * 2**20, doc="bytes of the largest frame"),
+        "camera": Param("camera_server", pattern=MODULE_NAME, doc="module whose srv/grab delivers frames"),
+        # processing servers beat once per second: a shorter timeout kills healthy ones
+        "hang_timeout": Param(3.0, min=1.5, max=600.0, doc="s without a heartbeat: hung"),
+        "start_timeout": Param(15.0, min=1.0, max=600.0, doc="s for a processing server to come up"),
+        "request_timeout": Param(10.0, min=0.1, max=3600.0, doc="s, default deadline of a request"),
+        "max_watches": Param(4, min=0, max=64, doc="visual-event watches running at once"),
     }
 
     FIXED = ("servers", "slots", "slot_bytes")  # set at start; the others may change at run time

@@ -22,12 +22,14 @@ import numpy as np
 
 from modules.recipe import operators
 from modules.recipe.operators import NAME, Operator, OpInput, OpResult, Params, clip_rect, plain
+from modules.recipe.operators import NAME as SERVER_NAME  # NAME is the module's name in the class body
 from modules.recipe.protocol import Control, FrameRef, Load, Modules, Process, Unload, parse_control
 from modules.recipe.scheduler import ControlScheduler
 from modules.recipe.store import SlotReader
 from tcx import keys
 from tcx.bus import Bus, Deferred
 from tcx.module import Module
+from tcx.params import Param
 
 log = logging.getLogger(__name__)
 PARENT_CHECK = 0.5  # s
@@ -37,7 +39,13 @@ class ProcessingServer(Module):
     """Runs image processing operators on request, in the modules it has been told to load."""
 
     NAME = "recipe_processing"
-    PARAMS = {"name": "ip1", "store": "", "slot_bytes": 640 * 480 * 3, "parent": 0, "queue": 64}
+    PARAMS = {  # the capture server passes them at start; fixed from then on
+        "name": Param("ip1", pattern=SERVER_NAME.pattern, doc="server name; on the bus recipe_<name>"),
+        "store": Param("", pattern=r"[A-Za-z0-9_.-]{0,200}", doc="the capture server's image segment"),
+        "slot_bytes": Param(640 * 480 * 3, min=1024, max=64 * 2**20, doc="bytes per image slot of the store"),
+        "parent": Param(0, min=0, max=2**31 - 1, doc="pid of the capture server; 0: none to watch"),
+        "queue": Param(64, min=1, max=4096, doc="requests waiting at most; more are refused as busy"),
+    }
 
     def __init__(self, bus: Bus, params: dict[str, Any] | None = None, name: str | None = None) -> None:
         super().__init__(bus, params, name)

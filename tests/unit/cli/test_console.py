@@ -7,8 +7,8 @@ import time
 from rich.console import Console
 
 from maps.satd import SatdMap
+from modules.registry import HOSTED as MODULES
 from rhino_cli.console import FLUENTS, ConsoleState, _running_tasks, build
-from rhino_cli.registry import MODULES
 from tcx.messages import PoseEstimate
 
 TREE = """running    [0.00..] (TOP (WITH-POLICY ...))

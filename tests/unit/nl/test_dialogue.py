@@ -13,6 +13,7 @@ from modules.nl_server.terms import Term
 from src_agent.adaptors.new_email import REMIND_AFTER, NewEmailAdaptor
 from src_agent.courier import Courier
 from src_agent.dialogue.jobs import Calendar
+from src_agent.journal import MemoryJournal
 from src_agent.knowledge import MapKnowledge
 from src_agent.projection.models import ProjectedWorld, install
 from src_agent.rpl import Interpreter, VirtualClock, format_plan
@@ -82,12 +83,12 @@ class DownChannel(InProcessChannel):
 def system(channel_type: type = InProcessChannel):
     ip = Interpreter(VirtualClock(), seed=0)
     events: list[dict] = []
-    journal: list[dict] = []
+    journal = MemoryJournal()
     courier = Courier(
         ip,
         KM,
         lambda kind, **data: events.append({"t": ip.now, "kind": kind, **data}),
-        journal=journal.append,
+        journal=journal,
     )
     world = ProjectedWorld(
         doors={r: "open" for r in KM.doors},

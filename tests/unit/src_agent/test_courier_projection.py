@@ -144,7 +144,7 @@ def test_a_restarted_controller_resumes_from_its_journal_without_redelivering(tm
     world = fig_1_3_world()
     journal = Journal(tmp_path / "j")
     ip, courier, events = courier_in(world)
-    courier.journal = journal.append
+    courier.journal = journal
     give_fig_1_3_jobs(ip, courier)
     ip.run_until(1.0)
     while courier.requests["r1"].status != "delivered":

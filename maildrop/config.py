@@ -1,13 +1,17 @@
-"""What the stub's clients share with it: where it listens, where it stores, what it publishes."""
+"""The conventions the stub and its clients must agree on without talking: the mail domain, the
+address and port the stub listens on, and where the Maildirs are.
+
+Deliberately plain (environment and defaults only), so that a CLI command can find the
+Maildirs and the port without a bus.
+"""
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
 
-from tcx import keys
-
-DELIVERED = keys.data("mail_stub", "delivered")
+DOMAIN = "a-wing.local"
+HOST = "127.0.0.1"  # the stub listens on loopback only
 DEFAULT_PORT = 2525
 
 
@@ -21,6 +25,6 @@ def mail_root() -> Path:
     run = (
         os.environ.get("RHINO_RUN_DIR")
         or os.environ.get("RHINO_RUN")
-        or Path(__file__).resolve().parents[2] / "run"
+        or Path(__file__).resolve().parents[1] / "run"
     )
     return Path(run).resolve() / "mail"

@@ -30,6 +30,10 @@ class Supervisor:
             )
         try:
             return getattr(self.proxy.supervisor, method)(*args)
+        except xmlrpc.client.Fault as fault:
+            if "SHUTDOWN_STATE" in fault.faultString:
+                raise SupervisorDown("supervisord is shutting down") from None
+            raise
         except (OSError, xmlrpc.client.ProtocolError, http.client.HTTPException) as exc:
             # a request cut off half-way leaves the connection unusable ("Request-sent"): start afresh
             self._connect()
@@ -42,10 +46,10 @@ class Supervisor:
         """supervisord's state (RUNNING, SHUTDOWN, ...), or None when it does not answer."""
         try:
             return self.call("getState")["statename"]
-        except SupervisorDown:
+        except SupervisorDown as exc:
+            return "SHUTDOWN" if "shutting down" in str(exc) else None
+        except xmlrpc.client.Fault:
             return None
-        except xmlrpc.client.Fault as fault:  # SHUTDOWN_STATE: it is on its way out
-            return "SHUTDOWN" if "SHUTDOWN" in fault.faultString else None
 
     def processes(self) -> list[dict[str, Any]]:
         return self.call("getAllProcessInfo")

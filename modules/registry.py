@@ -1,0 +1,73 @@
+"""The programs of a Rhino system, in one list that the launch, the HLI, chaos and the CLI read.
+
+`deploy/supervisord.conf` starts these programs; this list says what each one is:
+
+* **module**: a functional module or the SRC — liveliness token, heartbeat, watched and
+  restarted by the HLI, a victim for `rhino chaos`;
+* **watchdog**: the HLI itself — restarted by supervisord (nobody else watches the watcher);
+* **environment**: what the robot lives in, not part of it — the emulated hardware and office
+  (world) and the building's mail server (mail_stub): never restarted by the HLI, never
+  killed by chaos;
+* **infrastructure**: supervisord programs that are not modules (no liveliness token) — the
+  zenoh router (restarted by supervisord) and the in-process host of `rhino up --inproc`.
+
+`entry` names the class a module runs ("package.module:Class"): the in-process host
+(`python -m tcx.host modules.registry`) starts the modules that have one in one process.
+`critical` modules are those the world holds sim time for when they lag (its `critical`
+parameter defaults to the same list; a unit test keeps the two equal).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+MODULE, WATCHDOG, ENVIRONMENT, INFRASTRUCTURE = "module", "watchdog", "environment", "infrastructure"
+
+
+@dataclass(frozen=True)
+class Program:
+    name: str
+    role: str
+    entry: str | None = None  # "package.module:Class" (hosted by `--inproc`); None: its own process only
+    critical: bool = False
+
+
+PROGRAMS: tuple[Program, ...] = (
+    Program("router", INFRASTRUCTURE),
+    Program("inproc", INFRASTRUCTURE),
+    Program("world", ENVIRONMENT),
+    Program("hli", WATCHDOG),
+    Program("map_server", MODULE, "modules.map_server.node:MapServer"),
+    Program("base_server", MODULE, "modules.base_server.node:BaseServer"),
+    Program("laser_server", MODULE, "modules.laser_server.node:LaserServer"),
+    Program("sonar_server", MODULE, "modules.sonar_server.node:SonarServer"),
+    Program("camera_server", MODULE, "modules.camera_server.node:CameraServer"),
+    Program("pantilt_server", MODULE, "modules.pantilt_server.node:PanTiltServer"),
+    Program("buttons_server", MODULE, "modules.buttons_server.node:ButtonsServer"),
+    Program("speech_server", MODULE, "modules.speech_server.node:SpeechServer"),
+    Program("mail_stub", ENVIRONMENT, "modules.mail_stub.node:MailStub"),
+    Program("email_server", MODULE, "modules.email_server.node:EmailServer"),
+    Program("nl_server", MODULE, "modules.nl_server.node:NlServer"),
+    Program("localization", MODULE, "modules.localization.node:Localization", critical=True),
+    Program("door_estimator", MODULE, "modules.door_estimator.node:DoorEstimatorNode", critical=True),
+    Program("planner", MODULE, "modules.planner.node:PlannerNode"),
+    Program("colli", MODULE, "modules.colli.node:Colli", critical=True),
+    Program("active_localization", MODULE, "modules.active_localization.node:ActiveLocalization"),
+    Program("recipe", MODULE, "modules.recipe.capture.node:CaptureServer"),
+    Program("src_agent", MODULE, "src_agent.node:SrcAgent", critical=True),
+)
+BY_NAME: dict[str, Program] = {p.name: p for p in PROGRAMS}
+
+# What the in-process host starts, in this order (the same classes the per-module processes run).
+HOSTED: dict[str, str] = {p.name: p.entry for p in PROGRAMS if p.entry is not None}
+MODULES: tuple[str, ...] = tuple(p.name for p in PROGRAMS if p.role == MODULE)  # watched by the HLI
+INFRA: tuple[str, ...] = tuple(p.name for p in PROGRAMS if p.role == INFRASTRUCTURE)  # no liveliness token
+NEVER_KILLED: tuple[str, ...] = tuple(p.name for p in PROGRAMS if p.role in (ENVIRONMENT, INFRASTRUCTURE))
+CRITICAL: tuple[str, ...] = tuple(p.name for p in PROGRAMS if p.critical)
+
+
+def role(name: str) -> str:
+    """The role of a program; a name not in the list (a Recipe processing server, a test's
+    module) is a module."""
+    program = BY_NAME.get(name)
+    return program.role if program is not None else MODULE
