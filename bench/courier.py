@@ -151,6 +151,7 @@ def bench_reaction(km: MapKnowledge, n: int) -> None:
     """The courier's plan on the realtime clock, fluent changes posted from this thread."""
     from src_agent.courier import Courier
     from src_agent.projection.models import Instant
+    from src_agent.projection.ppsd import ScheduleDebugger
     from src_agent.rpl import Interpreter, RealtimeClock
 
     changed = threading.Condition()
@@ -171,7 +172,7 @@ def bench_reaction(km: MapKnowledge, n: int) -> None:
                 changed.notify_all()
 
     ip = Interpreter(RealtimeClock(rate_hint=20.0))  # sim speed of the scenarios
-    courier = Courier(ip, km, trace)
+    courier = Courier(ip, km, trace, debugger=ScheduleDebugger(km, background=True))
     for pm in (
         Instant("ROBOT-GOTO", 1e9),
         TravelMode("SET-TRAVEL-MODE"),

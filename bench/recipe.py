@@ -202,8 +202,8 @@ def plan_figures(bus, seconds: float) -> bool:
     Recipe process modules and the fluents the plan creates for them."""
     import threading
 
+    from src_agent.binding.vision import vision_process_modules
     from src_agent.rpl import Interpreter, RealtimeClock, loop, prim, seq, with_local_fluents
-    from src_agent.vision.modules import vision_process_modules
     from src_agent.vision.plans import grab, ip_example, load_modules
 
     ip = Interpreter(RealtimeClock())

@@ -62,6 +62,7 @@ def bench_mixed(n_tasks: int, sim_seconds: float) -> float:
     for i in range(n_tasks):
         ip.fluent(f"F{i}", 0)
     ip.fluent("T", 0)
+    ip.register_primitive("TICK", lambda ctx: ctx.fluent("T").set(ctx.fluent("T").value + 1))
     ip.spawn(
         par(
             loop(seq(wait_time(0.25), prim("TICK"))),
@@ -77,7 +78,6 @@ def bench_mixed(n_tasks: int, sim_seconds: float) -> float:
             ],
         )
     )
-    ip.register_primitive("TICK", lambda ctx: ctx.fluent("T").set(ctx.fluent("T").value + 1))
     gc.collect()
     t0 = time.perf_counter()
     ip.run_until(sim_seconds)

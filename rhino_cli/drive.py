@@ -97,7 +97,7 @@ def _drive_colli(bus, satd: SatdMap, places: list[str], timeout: float) -> int:
     from tcx.actions import ActionClient
 
     client = ActionClient(bus, "colli", "goto")
-    time.sleep(0.3)  # let the result and feedback subscriptions reach colli
+    client.wait_server(5.0)  # colli's goal service routable (results missed are asked for)
     deadline = time.monotonic() + timeout
     for name in places:
         x, y, th = satd.resolve_pose(name)

@@ -13,7 +13,7 @@ import sys
 from maildrop import DOMAIN
 
 
-def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     m = sub.add_parser("mail", help="mail to and from the robot through the SMTP stub")
     msub = m.add_subparsers(dest="mail_command", required=True, metavar="VERB")
     s = msub.add_parser("send", help="send a mail (to the robot by default)")
@@ -27,6 +27,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     i = msub.add_parser("inbox", help="the mail in ADDR's mailbox (what the robot sent them)")
     i.add_argument("address", help=f"an address in {DOMAIN} or a person's name")
     i.add_argument("--json", action="store_true")
+    m.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -10,7 +10,7 @@ import json
 import sys
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     n = sub.add_parser("nl", help="natural-language interpretation of mail (in-process)")
     nsub = n.add_subparsers(dest="nl_command", required=True, metavar="VERB")
     p = nsub.add_parser("parse", help="speech act, parse and resolution of TEXT as a mail body")
@@ -25,6 +25,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--date", default="", help="the mail's date (RFC 2822 or ISO); default: now")
     p.add_argument("--map", default="a-wing")
     p.add_argument("--json", action="store_true")
+    p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:

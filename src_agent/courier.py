@@ -1,7 +1,10 @@
 """The office courier's Structured Reactive Controller, independent of the bus.
 
-`Courier` owns the interpreter's fluents, the plan library entries, the primitives the plans
-call, the request table and the plan adaptors (as revision rules over the running plan). The
+`Courier` installs its beliefs (the fluent network of `beliefs.py`) in the interpreter, and owns
+the plan library entries, the primitives the plans call, the execution state (what is on
+board, which requests are loaded or delivered) and the plan adaptors (as revision rules over
+the running plan); its requests are in a `RequestBook`, on record in the journal. The
+schedule debugger P-2 consults (PPSD) is handed in by whoever composes the controller. The
 process modules it needs (ROBOT-GOTO, SET-TRAVEL-MODE, EXECUTE-SPEECH-ACT, WAIT-BUTTON,
 ACTIVE-LOCALIZE) are registered by whoever runs it: the bus binding in execution, simulated
 ones in projection and tests — the plans are the same.
@@ -9,54 +12,45 @@ ones in projection and tests — the plans are the same.
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
-from dataclasses import asdict
+import copy
+from collections.abc import Callable
 from typing import Any, Protocol
 
-from src_agent.adaptors.ppsd import ScheduleDebugger
+from src_agent import beliefs
 from src_agent.adaptors.scheduler import Step, generate_schedule
 from src_agent.journal import MemoryJournal
-from src_agent.knowledge import HALLWAY_Y, MapKnowledge
+from src_agent.knowledge import MapKnowledge
 from src_agent.plans.loading import handover_key
 from src_agent.plans.navigation import achieve_loc
 from src_agent.plans.top_level import active_primaries, office_courier, opportunistic_primaries
-from src_agent.requests import Request, parse_request
+from src_agent.request_book import RecordLog, RequestBook
+from src_agent.requests import Request
 from src_agent.rpl import (
     Failure,
     Interpreter,
     Match,
     PlanFailure,
-    RealtimeClock,
     RevisionRule,
     Task,
     find_named,
-    fl_and,
     fl_apply,
-    fl_or,
     format_plan,
     get_at,
     revise_running,
     with_policy,
 )
+from src_agent.snapshot import CourierSnapshot
 
 Tracer = Callable[..., None]  # trace(kind, **data)
 
 
-class RecordLog(Protocol):
-    """Where the courier keeps its records: `src_agent.journal.Journal` (durable) or `MemoryJournal`."""
+class ScheduleDebugging(Protocol):
+    """Debugs the schedule P-2 just made (PPSD); True if it revised the plan already (in line)."""
 
-    def append(self, record: dict[str, Any]) -> None: ...
-    def atomic(self) -> Any: ...
-    def next_value(self, counter: str) -> int: ...
-    def raise_counter(self, counter: str, at_least: int) -> None: ...
+    def debug(self, courier: Courier) -> bool: ...
 
 
-DOORWAY_RADIUS = 1.0
-LOST_ACCURACY = 1.0  # m: POS-ACCURACY beyond this means the robot must relocalize
 PATIENCE = 600.0  # sim s an opportunity waits before the robot checks its door a last time
-NAV_MODULES = ("colli", "planner", "localization", "laser_server", "base_server")
 
 
 class Courier:
@@ -68,17 +62,21 @@ class Courier:
         clock_of_day: Callable[[str], float] | None = None,
         adaptive: bool = True,
         journal: RecordLog | None = None,
+        debugger: ScheduleDebugging | None = None,
     ) -> None:
         """`adaptive=False` is the baseline: first come, first served, no plan adaptation
-        beyond inserting new requests (no scheduling, no CLOSED-DOOR-TACTICS, no P-3)."""
+        beyond inserting new requests (no scheduling, no CLOSED-DOOR-TACTICS, no P-3).
+        `debugger`: the schedule debugger P-2 consults (PPSD, src_agent/projection/ppsd.py),
+        wired in by whoever composes the controller; None schedules heuristically."""
         self.ip, self.km, self.trace = ip, km, trace
         self.adaptive = adaptive
-        self.journal: RecordLog = journal if journal is not None else MemoryJournal()
-        self._in_transition = 0
-        self._changed: dict[str, Request] = {}  # saved during the transition, told to listeners at its end
-        self.dropped_records = 0  # journal records `restore` could not take back
+        self.book = RequestBook(
+            journal if journal is not None else MemoryJournal(),
+            lambda p: p in km.places or p in km.people,
+            clock_of_day,
+        )
+        self._unfit = 0  # execution-state records `recover` could not take back
         self.clock_of_day = clock_of_day
-        self.requests: dict[str, Request] = {}
         self.container: dict[
             str, str | None
         ] = {}  # request id -> letter colour (None: unknown / not a letter)
@@ -88,72 +86,12 @@ class Courier:
         self.nav_goal: str | None = None  # where the robot is driving now
         self._opportunities: tuple[tuple[str, str], ...] = ()
         self.exclusive: set[frozenset[str]] = set()  # request pairs never on board together (set by PPSD)
-        self.debugger: ScheduleDebugger | None = (
-            ScheduleDebugger(km, background=isinstance(ip.clock, RealtimeClock)) if adaptive else None
-        )
+        self.debugger = debugger if adaptive else None
         self.policies: list[
             Any
         ] = []  # further plan adaptors around the top-level plan (the NEW-EMAIL dialogue)
-        self.on_saved: list[
-            Callable[[Request], None]
-        ] = []  # told of every change of a request (mail replies)
-        self._fluents()
+        self._keep = beliefs.install(ip, km)  # the fluent network (Fig. 2.11)
         self._register()
-
-    # ------------------------------------------------------------------ fluents
-    def _fluents(self) -> None:
-        ip = self.ip
-        x, y = ip.fluent("ROBOT-X", None), ip.fluent("ROBOT-Y", None)
-        ip.fluent("ROBOT-O", None)
-        acc, amb = ip.fluent("POS-ACCURACY", None), ip.fluent("POS-AMBIGUITY", 1)
-        battery = ip.fluent("BATTERY-LEVEL", 1.0)
-        ip.fluent("NR-OF-REMAINING-DESTS", 0)
-        ip.fluent("PRESSED-BUTTON", None)
-        for name in ("NEW-REQUEST?", "DOOR-BELIEF-CHANGED?", "SHUTDOWN?"):
-            ip.fluent(name, False)
-        ip.fluent("CLOSED-DOOR", None)
-        ip.fluent(
-            "LOAD-BLOCKED", frozenset()
-        )  # requests not to be loaded now (an exclusive partner is on board)
-        for room in self.km.doors:
-            ip.fluent(f"DOOR-{room}-STATE", None)
-            ip.fluent(f"DOOR-{room}-ANGLE", None)
-        for m in NAV_MODULES:
-            ip.fluent(f"MODULE-STATUS-{m}", "up")
-        doors = [(self.km.door_centre_x(r), d["hinge"][1]) for r, d in self.km.doors.items()]
-
-        def near_door(px: float | None, py: float | None) -> bool:
-            return (
-                px is not None
-                and py is not None
-                and any(math.hypot(px - dx, py - dy) < DOORWAY_RADIUS for dx, dy in doors)
-            )
-
-        in_doorway = fl_apply(near_door, x, y, name="IN-DOORWAY?", none_passthrough=False)
-        in_hallway = fl_and((y > HALLWAY_Y[0]), (y < HALLWAY_Y[1]), ~in_doorway)  # Fig. 2.11: 780 < y < 1330
-        in_hallway.name = "IN-HALLWAY?"
-        in_office = ~fl_or(in_hallway, in_doorway)
-        in_office.name = "IN-OFFICE?"
-        lost = fl_apply(
-            lambda n, a: (n or 1) > 1 or (a is not None and a > LOST_ACCURACY),
-            amb,
-            acc,
-            none_passthrough=False,
-        )
-        lost.name = "LOST?"
-        low, full = battery < 0.2, battery > 0.95
-        low.name, full.name = "BATTERY-LOW?", "BATTERY-FULL?"
-        holder = ip.valves["BUTTONS"].holder
-        buttons_free = fl_apply(lambda h: h is None, holder, name="BUTTONS-FREE?", none_passthrough=False)
-        modules_up = fl_apply(
-            lambda *s: all(v == "up" for v in s),
-            *[ip.fluents[f"MODULE-STATUS-{m}"] for m in NAV_MODULES],
-            name="NAV-MODULES-UP?",
-            none_passthrough=False,
-        )
-        for f in (in_doorway, in_hallway, in_office, lost, low, full, buttons_free, modules_up):
-            ip.fluents.add(f)
-        self._keep = [in_doorway, in_hallway, in_office, lost, low, full, buttons_free, modules_up]
 
     # ------------------------------------------------------------------ library, primitives, functions
     def _register(self) -> None:
@@ -208,56 +146,27 @@ class Courier:
         )
 
     # ------------------------------------------------------------ requests (called on the interpreter thread)
-    @contextmanager
-    def _transition(self) -> Iterator[None]:
-        """One state transition: its journal records commit together or, after a crash, not at
-        all ("delivered" and the request's final record); those told of request changes hear
-        of them after the commit, so a completion mail is never said for a delivery that a
-        crash could still undo."""
-        self._in_transition += 1
-        try:
-            with self.journal.atomic():
-                yield
-        finally:
-            self._in_transition -= 1
-            if not self._in_transition:
-                changed, self._changed = list(self._changed.values()), {}
-                for r in changed:
-                    for listener in self.on_saved:
-                        listener(r)
+    @property
+    def requests(self) -> dict[str, Request]:
+        return self.book.requests
 
-    def _new_id(self) -> str:
-        """A request id never handed out before (the journal's counter outlives restarts)."""
-        while (rid := f"r{self.journal.next_value('request')}") in self.requests:
-            continue
-        return rid
+    @property
+    def journal(self) -> RecordLog:
+        """Where requests and execution states are on record (the book's journal)."""
+        return self.book.journal
+
+    @journal.setter
+    def journal(self, journal: RecordLog) -> None:
+        self.book.journal = journal
+
+    @property
+    def on_saved(self) -> list[Callable[[Request], None]]:
+        """Told of every change of a request, after it is on record (the mail replies)."""
+        return self.book.on_saved
 
     def add_request(self, args: dict[str, Any]) -> Request:
-        with self._transition():
-            return self._add_request(args)
-
-    def _add_request(self, args: dict[str, Any]) -> Request:
-        r = parse_request(args, self._new_id(), self.ip.now, self.clock_of_day)
-        if r.id in self.requests:
-            raise ValueError(f"request id {r.id!r} exists; use revise")
-        for field in ("to", "at"):
-            place = getattr(r, field)
-            if place is not None and place not in self.km.places and place not in self.km.people:
-                r.status, r.reason = "rejected", f"unknown place {place!r}"
-        if r.at is None and r.status == "pending":
-            r.status, r.reason = "rejected", "where the item is was not said"
-        self.requests[r.id] = r
-        self._save(r)
-        self.trace(
-            "request-received",
-            request=r.id,
-            item=r.item,
-            to=r.to,
-            at=r.at,
-            deadline=r.deadline,
-            source=r.source,
-            **({"from": r.sender, "mail": r.mail} if r.source == "mail" else {}),
-        )
+        r = self.book.add(args, self.ip.now)
+        self._received(r)
         if r.status == "rejected":
             self.trace("failure", request=r.id, reason=r.reason)
         else:
@@ -265,50 +174,15 @@ class Courier:
             self.ip.fluents["NEW-REQUEST?"].set(True)
         return r
 
-    def revise_request(self, rid: str, changes: dict[str, Any]) -> Request:
-        r = self._get(rid)
-        if r.ended:
-            raise ValueError(f"request {rid} has ended ({r.status})")
-        for key in ("to", "at"):
-            if key in changes:
-                if changes[key] not in self.km.places and changes[key] not in self.km.people:
-                    raise ValueError(f"unknown place {changes[key]!r}")
-                setattr(r, key, changes[key])
-        if "deadline" in changes:
-            r.deadline = None if changes["deadline"] is None else float(changes["deadline"])
-        if "before" in changes and self.clock_of_day is not None:
-            r.deadline = self.clock_of_day(str(changes["before"]))
-        self._save(r)
-        self.trace("request-revised", request=rid, changes=changes)
-        self.ip.fluents["NEW-REQUEST?"].set(True)
-        return r
-
-    def cancel_request(self, rid: str) -> Request:
-        r = self._get(rid)
-        if not r.ended:
-            r.status, r.reason = "cancelled", "cancelled by the sender"
-            self._save(r)
-            self.trace("request-cancelled", request=rid)
-            self.ip.fluents["NEW-REQUEST?"].set(True)
-        return r
-
-    def fail_request(self, rid: str, reason: str, **data: Any) -> Request:
-        """A job found impossible by what the robot learned (e.g. the person is away): it ends now."""
-        r = self._get(rid)
-        if not r.ended:
-            r.status, r.reason = "failed", reason
-            self._save(r)
-            self.trace("failure", request=rid, reason=reason, **data)
-            self.ip.fluents["NEW-REQUEST?"].set(True)  # P-1 takes it out of the schedule
-        return r
-
     def record_rejected(self, args: dict[str, Any], reason: str) -> Request:
         """A job that could not be understood or cannot be done: on record, never scheduled."""
-        r = parse_request({"item": "?", "to": "?", **args}, self._new_id(), self.ip.now, self.clock_of_day)
-        r.status, r.reason = "rejected", reason
-        self.requests[r.id] = r
-        with self._transition():
-            self._save(r)
+        r = self.book.add_rejected(args, reason, self.ip.now)
+        self._received(r, sender=False)
+        self.trace("failure", request=r.id, reason=reason)
+        return r
+
+    def _received(self, r: Request, sender: bool = True) -> None:
+        mail = {"from": r.sender, "mail": r.mail} if r.source == "mail" and sender else {}
         self.trace(
             "request-received",
             request=r.id,
@@ -317,42 +191,49 @@ class Courier:
             at=r.at,
             deadline=r.deadline,
             source=r.source,
+            **mail,
         )
-        self.trace("failure", request=r.id, reason=reason)
+
+    def revise_request(self, rid: str, changes: dict[str, Any]) -> Request:
+        r = self.book.revise(rid, changes)
+        self.trace("request-revised", request=rid, changes=changes)
+        self.ip.fluents["NEW-REQUEST?"].set(True)
         return r
 
-    def _save(self, r: Request) -> None:
-        with self._transition():
-            self.journal.append({"type": "request", "request": asdict(r)})
-            self._changed[r.id] = r
+    def cancel_request(self, rid: str) -> Request:
+        if self.book.end(rid, "cancelled", "cancelled by the sender"):
+            self.trace("request-cancelled", request=rid)
+            self.ip.fluents["NEW-REQUEST?"].set(True)
+        return self.book.get(rid)
 
-    def restore(self, records: list[dict[str, Any]]) -> int:
+    def fail_request(self, rid: str, reason: str, **data: Any) -> Request:
+        """A job found impossible by what the robot learned (e.g. the person is away): it ends now."""
+        if self.book.end(rid, "failed", reason):
+            self.trace("failure", request=rid, reason=reason, **data)
+            self.ip.fluents["NEW-REQUEST?"].set(True)  # P-1 takes it out of the schedule
+        return self.book.get(rid)
+
+    def recover(self, records: list[dict[str, Any]]) -> int:
         """Take back the journal of a previous run of this controller (before `start`); a record
         that does not fit (a hand-edited or damaged journal) is counted in `dropped_records`
         and skipped."""
+        self.book.recover(records)
         for rec in records:
             try:
-                if rec.get("type") == "request":
-                    r = Request(**rec["request"])
-                    if not isinstance(r.id, str) or not isinstance(r.status, str):
-                        raise TypeError("a request needs a text id and status")
-                    self.requests[r.id] = r
-                elif rec.get("type") == "state":
+                if rec.get("type") == "state":
                     self.ip.state.set(rec["key"], rec["value"], self.ip.now)
                 elif rec.get("type") == "container":
                     self.container = dict(rec["container"])
             except (KeyError, TypeError, ValueError, AttributeError):
-                self.dropped_records += 1
-        numbered = [int(i[1:]) for i in self.requests if i[1:].isdigit()]
-        self.journal.raise_counter("request", max(numbered, default=0))
-        if any(not r.ended for r in self.requests.values()):
+                self._unfit += 1
+        if self.book.pending():
             self.ip.fluents["NEW-REQUEST?"].set(True)
         return len(self.requests)
 
-    def _get(self, rid: str) -> Request:
-        if rid not in self.requests:
-            raise ValueError(f"no request {rid!r}")
-        return self.requests[rid]
+    @property
+    def dropped_records(self) -> int:
+        """Journal records `recover` could not take back."""
+        return self.book.dropped_records + self._unfit
 
     # ------------------------------------------------------------------ the plan
     def start(self) -> Task:
@@ -386,6 +267,33 @@ class Courier:
             p = self.km.place("parking")
             return (p.x, p.y, p.room)
         return (x, y, self.km.room_at(x, y) or "hallway")
+
+    # ------------------------------------------------------------------ snapshots (projection)
+    def snapshot(self) -> CourierSnapshot:
+        """What this controller believes now (copies: the projection may change them)."""
+        x, y, _ = self._robot()
+        reqs = [copy.deepcopy(r) for r in self.requests.values() if not r.ended]
+        return CourierSnapshot(
+            now=self.ip.now,
+            robot=(x, y),
+            requests=reqs,
+            phases={r.id: self.ip.state.get(r.id, "to-be-acquired") for r in reqs},
+            container=dict(self.container),
+            doors={room: self.ip.fluents[f"DOOR-{room}-STATE"].value for room in self.km.doors},
+            exclusive=frozenset(self.exclusive),
+        )
+
+    def restore(self, snap: CourierSnapshot) -> None:
+        """Believe what `snap` says (a fresh controller, before `start`: the projected one)."""
+        for r in snap.requests:
+            self.requests[r.id] = copy.deepcopy(r)
+            self.ip.state.set(r.id, snap.phases[r.id], snap.now)
+        self.container = dict(snap.container)
+        self.exclusive = set(snap.exclusive)
+        self.ip.fluents["ROBOT-X"].set(snap.robot[0])
+        self.ip.fluents["ROBOT-Y"].set(snap.robot[1])
+        for room, state in snap.doors.items():
+            self.ip.fluents[f"DOOR-{room}-STATE"].set(state)
 
     def _steps(self) -> list[Step]:
         steps = []
@@ -504,7 +412,7 @@ class Courier:
             return
         r = self.requests[rid]
         r.mode, r.waiting_for, r.waiting_since = "opportunity", room, self.ip.now
-        self._save(r)
+        self.book.save(r)
         self._revise(
             "CLOSED-DOOR-TACTICS", self._unscheduled_plan("CLOSED-DOOR-TACTICS"), request=rid, door=room
         )
@@ -518,7 +426,7 @@ class Courier:
         self.trace("nav-retry", place=place, reason=getattr(failure, "description", str(failure)))
 
     def _update_container(self, ctx: Any, rid: str, colour: str | None) -> None:
-        with self._transition():
+        with self.book.transition():
             self._put_in_container(rid, colour)
 
     def _put_in_container(self, rid: str, colour: str | None) -> None:
@@ -529,7 +437,7 @@ class Courier:
             o for o, c in self.container.items() if r.kind == "letter" and c is not None and c == r.colour
         ]
         self.container[rid] = r.colour if r.kind == "letter" else None
-        self._save(r)
+        self.book.save(r)
         self.journal.append({"type": "container", "container": self.container})
         self.update_load_blocked()
         if same:
@@ -589,17 +497,16 @@ class Courier:
 
     def _picked_up(self, ctx: Any, rid: str) -> None:
         self.requests[rid].picked_up_at = self.ip.now
-        with self._transition():
-            self._save(self.requests[rid])
+        with self.book.transition():
+            self.book.save(self.requests[rid])
             self.journal.append({"type": "state", "key": rid, "value": "loaded"})
         self.trace("pickup", request=rid, item=self.requests[rid].item)
 
     def _delivered(self, ctx: Any, rid: str) -> None:
         r = self.requests[rid]
-        r.status, r.delivered_at, r.reason = "delivered", self.ip.now, None
-        with self._transition():
+        with self.book.transition():
             self.journal.append({"type": "state", "key": rid, "value": "delivered"})
-            self._save(r)
+            self.book.end(rid, "delivered", None, even_if_ended=True, delivered_at=self.ip.now)
         if r.mode == "opportunity":
             self.ip.fluents["NEW-REQUEST?"].set(True)  # P-1 drops its door check from the active plan
         self.trace("deliver", request=rid, item=r.item, to=r.to)
@@ -609,21 +516,19 @@ class Courier:
 
     def _give_up(self, ctx: Any, rid: str) -> None:
         r = self.requests[rid]
-        if not r.ended and r.mode == "opportunity":
-            r.status, r.reason = "failed", f"door {r.waiting_for} stayed closed"
-            self._save(r)
+        if r.mode == "opportunity" and self.book.end(rid, "failed", f"door {r.waiting_for} stayed closed"):
             self.trace("failure", request=rid, reason=r.reason)
             self._revise("P-1", self._unscheduled_plan(), requests=sorted(x.id for x in self._active()))
 
     def _delivery_failed(self, ctx: Any, rid: str, failure: Any) -> None:
-        r = self.requests[rid]
-        if not r.ended:
-            keyword = getattr(failure, "description", str(failure))
-            r.status, r.reason = "failed", keyword.lstrip(":")
-            with self._transition():
-                self._save(r)
+        keyword = getattr(failure, "description", str(failure))
+        with self.book.transition():
+            ended = self.book.end(rid, "failed", keyword.lstrip(":"))
+            if ended:
                 for act in ("load", "unload"):
                     self._handover_end(ctx, rid, act)
+        if ended:
+            r = self.requests[rid]
             self.trace(
                 "failure",
                 request=rid,

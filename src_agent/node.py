@@ -27,16 +27,17 @@ from collections.abc import Callable
 from typing import Any
 
 from src_agent.adaptors.new_email import NewEmailAdaptor
+from src_agent.binding.courier_modules import courier_process_modules
 from src_agent.binding.fluent_map import courier_fluent_table
-from src_agent.binding.process_modules import ActionProcessModule, ServiceProcessModule
+from src_agent.binding.mail_channel import BusMailChannel
+from src_agent.binding.services import fetch_unacked_mail, register_doors
 from src_agent.courier import Courier
-from src_agent.dialogue.channel import BusMailChannel
 from src_agent.dialogue.jobs import Calendar
 from src_agent.journal import Journal
 from src_agent.knowledge import MapKnowledge
+from src_agent.projection.ppsd import ScheduleDebugger
 from src_agent.restarts import STABLE_AFTER, RestartBackoff
 from src_agent.rpl import Interpreter, RealtimeClock, format_task_tree
-from src_agent.vision.modules import vision_process_modules
 from tcx import keys
 from tcx.bus import Deferred, Unavailable
 from tcx.config import run_dir
@@ -99,19 +100,21 @@ class SrcAgent(Module):
             clock_of_day,
             adaptive=bool(self.params["adaptive"]),
             journal=self.journal,
+            debugger=ScheduleDebugger(self.km, background=True),  # PPSD projects on a worker thread
         )
         self.mail = BusMailChannel(self.bus, self.loop, self.ip.post, self.trace)
         self.dialogue = NewEmailAdaptor(
             self.courier, self.mail, Calendar(-clock_of_day("00:00")), self.journal.append
         )
         records = self.journal.replay()
-        recovered = self.courier.restore(records)
+        recovered = self.courier.recover(records)
         self.dialogue.restore(records)
         self._report_damage()
         if recovered:
             log.info("recovered %d requests from the journal", recovered)
             self.trace("recovered", requests=recovered)
-        self._process_modules()
+        for pm in courier_process_modules(self.bus, self.km, self.trace):
+            self.ip.register_process_module(pm)
         self.table = courier_fluent_table(self.ip.fluents)
         for key, cls in (
             (keys.data("localization", "pose"), PoseEstimate),
@@ -151,7 +154,7 @@ class SrcAgent(Module):
                 }
             ),
         )
-        self._register_doors()
+        register_doors(self.bus, self.NAME, lambda key, data: self.ip.post(self.table.apply, key, data))
         self._thread = threading.Thread(target=self._run_interpreter, name="rpl", daemon=True)
         self._thread.start()
 
@@ -165,70 +168,6 @@ class SrcAgent(Module):
                 if time.monotonic() > deadline:
                     raise SystemExit("src_agent: no map from the map server") from None
                 time.sleep(0.2)  # start-up: waiting for the map server to come up
-
-    def _process_modules(self) -> None:
-        km, bus, ip = self.km, self.bus, self.ip
-
-        def goto_args(params: dict[str, Any]) -> dict[str, Any]:
-            p = km.place(params["place"])
-            return {"goal": [p.x, p.y, p.theta], "via": []}
-
-        def nav_event(phase: str, _name: str, data: dict[str, Any]) -> None:
-            self.trace("nav-start" if phase == "start" else "nav-end", **data)
-
-        for pm in (
-            ActionProcessModule(
-                "ROBOT-GOTO",
-                bus,
-                "colli",
-                "goto",
-                goto_args,
-                {"remaining": "NR-OF-REMAINING-DESTS"},
-                exclusive=True,
-                on_event=nav_event,
-            ),
-            ActionProcessModule(
-                "ACTIVE-LOCALIZE",
-                bus,
-                "active_localization",
-                "localize",
-                lambda p: {"max_steps": 8, "global": True},
-            ),
-            ServiceProcessModule(
-                "SET-TRAVEL-MODE", bus, keys.srv("colli", "set_travel_mode"), lambda p: {"mode": p["mode"]}
-            ),
-            ServiceProcessModule(
-                "EXECUTE-SPEECH-ACT",
-                bus,
-                keys.srv("speech_server", "say"),
-                lambda p: {"text": p["text"], "act": p.get("act")},
-            ),
-            ActionProcessModule(
-                "WAIT-BUTTON",
-                bus,
-                "buttons_server",
-                "wait_press",
-                lambda p: (
-                    {"colours": [], "timeout": float(p.get("timeout", 30.0))}
-                    | ({"since": float(p["since"])} if p.get("since") is not None else {})
-                ),
-                result={"colour": "PRESSED-BUTTON"},
-            ),
-            *vision_process_modules(bus),  # GRAB-IMAGE, PROCESS-IMAGE, ... over Recipe
-        ):
-            ip.register_process_module(pm)
-
-    def _register_doors(self) -> None:
-        def done(reply: Reply | None) -> None:
-            if reply is None or not reply.ok:
-                self.loop.call_later(1.0, self._register_doors)  # the door estimator is not up yet
-                return
-            for door, belief in (reply.data.get("doors") or {}).items():
-                self.ip.post(self.table.apply, f"rhino/door_estimator/door/{door}", {"door": door, **belief})
-
-        self.bus.call_async(
-            keys.srv("door_estimator", "register"), {"client": self.NAME, "doors": "all"}, done
-        )
 
     def _report_damage(self) -> None:
         """What the journals could not give back is said in the log and the trace, never dropped silently."""
@@ -343,12 +282,7 @@ class SrcAgent(Module):
         """The email server (re)started: take the mail it still holds; the language server is back:
         interpret what waits."""
         if up and module == "email_server":
-
-            def got(reply: Reply | None) -> None:
-                for mail in (reply.data or {}).get("mails", []) if reply is not None and reply.ok else []:
-                    self.ip.post(self.dialogue.receive, mail)
-
-            self.bus.call_async(keys.srv("email_server", "unacked"), {}, got, timeout=5.0)
+            fetch_unacked_mail(self.bus, lambda mail: self.ip.post(self.dialogue.receive, mail))
         elif up and module == "nl_server":
             self.ip.post(self.dialogue.retry)
 

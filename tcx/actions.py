@@ -4,19 +4,36 @@ Keys: `rhino/<m>/act/<name>/goal` and `/cancel` are queryables (the reply is the
 acceptance), `/feedback` and `/result` are published with the goal id inside. A client that
 loses the server (its liveliness token vanishes) gets a `failed` result with reason
 `server-lost`, so a crash never leaves a plan waiting forever.
+
+A publication reaches only the subscriptions zenoh has routed at that moment, so a result can
+be lost (a client whose subscriptions are new, a goal that ends within its acceptance). The
+server therefore keeps the results of its last `KEPT_RESULTS` goals and answers
+`act/<name>/get_result {goal_id}` with the result, or status "running" or "unknown". The
+client asks once right after the acceptance when its result subscription may not have been
+routed when it sent the goal (the server had no result subscriber then, or the client's
+subscriptions are younger than `SETTLE`), and then every `POLL` wall s while a goal is
+accepted and its result unheard; a result heard either way is delivered once.
 """
 
 from __future__ import annotations
 
 import itertools
 import os
+import time
+from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 from tcx import keys
 from tcx.bus import Bus
-from tcx.messages import ActionCancel, ActionFeedback, ActionGoal, ActionResult
+from tcx.loop import Timer
+from tcx.messages import ActionCancel, ActionFeedback, ActionGoal, ActionResult, Reply
+
+KEPT_RESULTS = 64  # finished goals whose results the server still answers to get_result
+POLL = 2.0  # wall s between get_result questions for a goal accepted but unanswered
+SETTLE = 1.0  # wall s after which a client's subscriptions are taken to be routed everywhere
+FINAL = ("succeeded", "failed", "cancelled")
 
 
 @dataclass
@@ -46,8 +63,10 @@ class GoalHandle:
         if self.done:
             return
         self.done = True
+        result = ActionResult(self.goal_id, status, reason, data)
         self._server.goals.pop(self.goal_id, None)
-        self._server.bus.publish(self._server.key("result"), ActionResult(self.goal_id, status, reason, data))
+        self._server._keep(result)
+        self._server.bus.publish(self._server.key("result"), result)
 
 
 class ActionServer:
@@ -67,8 +86,10 @@ class ActionServer:
         self.bus, self.module, self.name = bus, module, name
         self.on_goal, self.on_cancel = on_goal, on_cancel
         self.goals: dict[str, GoalHandle] = {}
+        self.results: OrderedDict[str, ActionResult] = OrderedDict()  # the last KEPT_RESULTS
         bus.serve(self.key("goal"), self._goal, ActionGoal)
         bus.serve(self.key("cancel"), self._cancel, ActionCancel)
+        bus.serve(self.key("get_result"), self._get_result)
 
     def key(self, part: str) -> str:
         return keys.act(self.module, self.name, part)
@@ -81,7 +102,26 @@ class ActionServer:
         except ValueError as exc:
             self.goals.pop(goal.goal_id, None)
             return {"accepted": False, "reason": str(exc)}
-        return {"accepted": True}
+        # `routed`: some subscriber of results was known when the goal was accepted (if none
+        # was, the client's was not, and it asks for the result at once).
+        return {"accepted": True, "routed": self.bus.routable(self.key("result"), queryable=False)}
+
+    def _keep(self, result: ActionResult) -> None:
+        self.results[result.goal_id] = result
+        self.results.move_to_end(result.goal_id)
+        while len(self.results) > KEPT_RESULTS:
+            self.results.popitem(last=False)
+
+    def _get_result(self, args: dict[str, Any]) -> dict[str, Any]:
+        """`get_result {goal_id}`: the goal's result (goal_id, status, reason, data), or status
+        "running" (not finished) or "unknown" (never seen here, or finished too long ago)."""
+        goal_id = args.get("goal_id") if isinstance(args, dict) else None
+        if not isinstance(goal_id, str):
+            raise ValueError(f"goal_id must be a string, got {goal_id!r:.60}")
+        result = self.results.get(goal_id)
+        if result is not None:
+            return {"goal_id": goal_id, "status": result.status, "reason": result.reason, "data": result.data}
+        return {"goal_id": goal_id, "status": "running" if goal_id in self.goals else "unknown"}
 
     def _cancel(self, req: ActionCancel) -> dict[str, Any]:
         handle = self.goals.get(req.goal_id)
@@ -98,6 +138,7 @@ class _ClientGoal:
     on_feedback: Callable[[ActionFeedback], Any] | None
     accepted: bool = False
     feedback: list[dict[str, Any]] = field(default_factory=list)
+    poll: Timer | None = None  # asks get_result every POLL s while accepted and unanswered
 
 
 class ActionClient:
@@ -110,7 +151,12 @@ class ActionClient:
         self.goals: dict[str, _ClientGoal] = {}
         bus.subscribe(keys.act(module, name, "feedback"), ActionFeedback, self._on_feedback)
         bus.subscribe(keys.act(module, name, "result"), ActionResult, self._on_result)
+        self._subscribed = time.monotonic()
         bus.watch_alive(self._on_alive)
+
+    def wait_server(self, timeout: float) -> bool:
+        """Block until zenoh routes goals to the server (False after `timeout` s); not on the loop."""
+        return self.bus.wait_routable(keys.act(self.module, self.name, "goal"), timeout, queryable=True)
 
     def send_goal(
         self,
@@ -121,6 +167,7 @@ class ActionClient:
     ) -> str:
         goal_id = f"{self.bus.name}-{os.getpid()}-{next(self._ids)}"
         self.goals[goal_id] = _ClientGoal(on_result, on_feedback)
+        young = time.monotonic() - self._subscribed < SETTLE
 
         def on_ack(reply: Any) -> None:
             goal = self.goals.get(goal_id)
@@ -128,11 +175,16 @@ class ActionClient:
                 return
             if reply is None:
                 self._finish(ActionResult(goal_id, "failed", "unavailable"))
-            elif not reply.ok or not (reply.data or {}).get("accepted"):
-                reason = reply.error or (reply.data or {}).get("reason", "rejected")
+            elif not reply.ok or not isinstance(reply.data, dict) or not reply.data.get("accepted"):
+                data = reply.data if isinstance(reply.data, dict) else {}
+                reason = reply.error or data.get("reason", "rejected")
                 self._finish(ActionResult(goal_id, "failed", f"rejected: {reason}"))
             else:
                 goal.accepted = True
+                if young or not reply.data.get("routed", False):
+                    self._ask_result(goal_id)  # its result may have gone out before we were routed
+                if goal_id in self.goals:
+                    goal.poll = self.bus.loop.call_every(POLL, lambda: self._ask_result(goal_id))
 
         self.bus.call_async(
             keys.act(self.module, self.name, "goal"), ActionGoal(goal_id, args), on_ack, timeout
@@ -154,9 +206,37 @@ class ActionClient:
         if res.goal_id in self.goals:
             self._finish(res)
 
+    def _ask_result(self, goal_id: str) -> None:
+        """Ask the server for a goal's result (on the loop); a final answer finishes the goal."""
+        if goal_id not in self.goals:
+            return
+
+        def on_reply(reply: Reply | None) -> None:
+            data = reply.data if reply is not None and reply.ok and isinstance(reply.data, dict) else {}
+            status = data.get("status")
+            if status in FINAL:
+                reason, extra = data.get("reason", ""), data.get("data")
+                self._finish(
+                    ActionResult(
+                        goal_id,
+                        status,
+                        reason if isinstance(reason, str) else "",
+                        extra if isinstance(extra, dict) else None,
+                    )
+                )
+            elif status == "unknown":  # the server restarted or forgot: the result will never come
+                self._finish(ActionResult(goal_id, "failed", "server-lost"))
+            # "running", or no answer (a busy or restarting server): ask again in POLL s
+
+        self.bus.call_async(
+            keys.act(self.module, self.name, "get_result"), {"goal_id": goal_id}, on_reply, POLL
+        )
+
     def _finish(self, res: ActionResult) -> None:
         goal = self.goals.pop(res.goal_id, None)
         if goal is not None:
+            if goal.poll is not None:
+                goal.poll.cancel()
             goal.on_result(res)
 
     def _on_alive(self, module: str, up: bool) -> None:

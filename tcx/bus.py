@@ -10,6 +10,14 @@ to 3.8 GiB).
 Expensive services run their handler on a worker thread of their own (`serve(worker=...)`)
 behind a bounded queue, so requests never starve the loop's heartbeat: a module whose loop is
 busy for 3 s is killed by the HLI as hung, and four parallel 20-via plans once did just that.
+
+Route readiness: zenoh learns of another process's subscribers and queryables a moment after
+that process (or this session) appears, and a publication or query made before is lost or
+unanswered. `wait_routable` / `when_routable` wait for zenoh's own word (the matching status
+of a publisher or of a querier) instead of a guessed delay; `call`, `call_async` and
+`get_latched` wait so, up to `ROUTE_WAIT`, for a service whose route is not known yet. A
+subscription reaches a peer before any query this session sends it afterwards, so a reply to
+a call proves the peer will also route its publications to subscriptions declared before it.
 """
 
 from __future__ import annotations
@@ -37,7 +45,10 @@ M = TypeVar("M", bound=Message)
 T = TypeVar("T")
 
 
-WARM_UP = 1.0  # s after opening during which an empty reply may just mean "routes not known yet"
+# s a call waits at most for zenoh to know a route to its service (a session that just opened, a
+# module that just started): beyond it, a service without a route is unavailable, not slow.
+ROUTE_WAIT = 1.0
+MAX_ROUTES = 256  # routes followed per bus; the oldest nobody waits for is dropped beyond
 MIB = 1024 * 1024
 # Default size limit of a subscribed sample and of a service request. The largest legitimate
 # ones are mails (the SMTP stub takes up to 2 MiB; the email server publishes what it read, cut
@@ -90,6 +101,131 @@ class Deferred:
 
 class Unavailable(RuntimeError):
     """A request that no server answered (no server, or it did not reply in time)."""
+
+
+def is_service_key(key: str) -> bool:
+    """Whether `key` names a queryable by the conventions of `tcx.keys` (`srv/<name>`, an
+    action's goal, cancel or get_result); other keys are data keys (subscribers)."""
+    parts = key.split("/")
+    return "srv" in parts[:-1] or (len(parts) > 2 and parts[-3] == "act" and parts[-1] in keys.ACT_QUERIES)
+
+
+class _Route:
+    """What zenoh knows of the way to a key: the matching status of a publisher (subscribers
+    exist) or of a querier (queryables exist), kept up to date by a matching listener."""
+
+    __slots__ = ("entity", "own", "listener", "matching", "changes", "waiters")
+
+    def __init__(self, entity: Any, own: bool) -> None:
+        self.entity = entity  # a querier this route declared (own), or the bus's publisher
+        self.own = own
+        self.listener: Any = None
+        self.matching = False
+        self.changes = 0  # matching events seen: an initial reading older than one is stale
+        self.waiters: list[_Waiter] = []
+
+
+class _Waiter:
+    """One `when_routable` request: `fn(ok)` runs on the loop once, True or on timeout False."""
+
+    __slots__ = ("fn", "timer", "done")
+
+    def __init__(self, fn: Callable[[bool], Any]) -> None:
+        self.fn = fn
+        self.timer: Any = None
+        self.done = False
+
+
+class _Subscription:
+    """One `subscribe`: what runs on zenoh's thread (`on_sample`: size check, copy, hand-off)
+    and on the loop (`deliver`: decode, validate, handler). Bound methods made once and
+    arguments passed along with the post: no closure is allocated per sample."""
+
+    __slots__ = (
+        *("bus", "key", "cls", "handler", "max_payload", "fixed", "trace"),
+        *("_post", "_post_latest", "_deliver", "on_sample"),
+    )
+
+    def __init__(
+        self, bus: Bus, key: str, cls: type, handler: Callable, latest: bool, max_payload: int
+    ) -> None:
+        self.bus, self.key, self.cls, self.handler, self.max_payload = bus, key, cls, handler, max_payload
+        self.fixed = "*" not in key and "$" not in key  # a concrete key: every sample's key is `key`
+        self.trace = bus.trace  # instrumented (bench/bus.py) if the bus traced when it subscribed
+        self._post, self._post_latest = bus.loop.post, bus.loop.post_latest
+        traced = self.trace is not None
+        self._deliver = self.deliver_traced if traced else self.deliver
+        if traced:
+            self.on_sample = self._on_sample_traced
+        elif latest:
+            self.on_sample = self._on_sample_latest
+        else:
+            self.on_sample = self._on_sample_fifo
+
+    def _too_big(self, sample: zenoh.Sample, size: int) -> None:
+        self.bus._count_soon(
+            str(sample.key_expr),
+            ValueError(f"payload of {size} bytes exceeds the limit of {self.max_payload}"),
+        )
+
+    def _on_sample_fifo(self, sample: zenoh.Sample) -> None:
+        payload = sample.payload
+        size = len(payload)
+        if size > self.max_payload:
+            self._too_big(sample, size)
+            return
+        key = self.key if self.fixed else str(sample.key_expr)
+        self._post(self._deliver, payload.to_bytes(), key)
+
+    def _on_sample_latest(self, sample: zenoh.Sample) -> None:
+        payload = sample.payload
+        size = len(payload)
+        if size > self.max_payload:
+            self._too_big(sample, size)
+            return
+        if self.fixed:
+            self._post_latest(self, self._deliver, payload.to_bytes(), self.key)
+        else:
+            key = str(sample.key_expr)
+            self._post_latest((self, key), self._deliver, payload.to_bytes(), key)
+
+    def _on_sample_traced(self, sample: zenoh.Sample) -> None:
+        t_arrived = time.monotonic()
+        payload = sample.payload
+        size = len(payload)
+        if size > self.max_payload:
+            self._too_big(sample, size)
+            return
+        key = self.key if self.fixed else str(sample.key_expr)
+        self._post(self._deliver, payload.to_bytes(), key, t_arrived)
+
+    def deliver(self, data: bytes, key: str) -> None:
+        try:
+            msg = decode(data, self.cls)
+        except DecodeError as exc:
+            self.bus.count_malformed(key, exc)
+            return
+        try:
+            self.handler(msg, key)
+        except ValueError as exc:
+            # The message passed its schema but its values are bad input (an unknown colour):
+            # the sender's fault, not a bug here, so no traceback per message. Other errors
+            # propagate to the loop, which counts them in `errors` and logs the traceback.
+            self.bus.count_malformed(key, exc, "message refused by its handler")
+
+    def deliver_traced(self, data: bytes, key: str, t_arrived: float) -> None:
+        t_dequeued = time.monotonic()
+        try:
+            msg = decode(data, self.cls)
+        except DecodeError as exc:
+            self.bus.count_malformed(key, exc)
+            return
+        t_decoded = time.monotonic()
+        try:
+            self.handler(msg, key)
+        except ValueError as exc:
+            self.bus.count_malformed(key, exc, "message refused by its handler")
+        self.trace(key, t_arrived, t_dequeued, t_decoded, time.monotonic())
 
 
 class _Worker:
@@ -167,7 +303,14 @@ class Bus:
         self._latched: dict[str, bytes] = {}
         self._lock = threading.Lock()
         self._closed = False
-        self._opened = time.monotonic()
+        self._routes: dict[tuple[str, bool], _Route] = {}
+        self._route_cv = threading.Condition()  # guards the routes' state; never held in a zenoh call
+        self._route_decl = threading.Lock()  # serializes declaring routes (never taken by a callback)
+        # Instrumentation (bench/bus.py): while set, the subscriptions made keep it and call
+        # `trace(key, arrived, dequeued, decoded, handled)` (time.monotonic() stamps) after their
+        # handler: arrival on zenoh's thread, start on the loop, decoded, handler done. (A
+        # traced subscription is a FIFO: `latest` would drop samples the trace should see.)
+        self.trace: Callable[[str, float, float, float, float], Any] | None = None
         self._workers: dict[str, _Worker] = {}
         self.busy: Counter[str] = Counter()  # requests refused per service key because its worker was full
 
@@ -178,12 +321,15 @@ class Bus:
     def publish_raw(self, key: str, payload: bytes) -> None:
         pub = self._publishers.get(key)
         if pub is None:
-            with self._lock:
-                pub = self._publishers.get(key)
-                if pub is None:
-                    pub = self.session.declare_publisher(key)
-                    self._publishers[key] = pub
+            pub = self._publisher(key)
         pub.put(payload)
+
+    def _publisher(self, key: str) -> zenoh.Publisher:
+        with self._lock:
+            pub = self._publishers.get(key)
+            if pub is None:
+                pub = self._publishers[key] = self.session.declare_publisher(key)
+        return pub
 
     def latch(self, key: str, msg: Message) -> None:
         """Publish `msg` and keep answering queries on `key` with it (late joiners ask)."""
@@ -214,6 +360,112 @@ class Bus:
         self._declared.append(listener)
         return bool(pub.matching_status.matching)
 
+    # ------------------------------------------------------------------ routes
+    def routable(self, key: str, *, queryable: bool | None = None) -> bool:
+        """Whether zenoh knows a subscriber (data key) or a queryable (service key) for `key` now.
+
+        `queryable` says which; by default a key is a service key by the conventions of
+        `tcx.keys` (`is_service_key`). Never blocks; the first question about a key declares
+        what follows its route (a publisher's or a querier's matching listener)."""
+        return self._route(key, is_service_key(key) if queryable is None else queryable).matching
+
+    def wait_routable(self, key: str, timeout: float, *, queryable: bool | None = None) -> bool:
+        """Block until zenoh knows a subscriber (data key) or queryable (service key) for `key`;
+        False after `timeout` s without one (or when the bus closes).
+
+        What a publication or a request that must not be lost waits for, instead of a guessed
+        sleep: a module that just started, or a session that just opened, has no routes for a
+        moment. Not on the loop (it would stall the module): use `when_routable` there."""
+        route = self._route(key, is_service_key(key) if queryable is None else queryable)
+        if route.matching:
+            return True
+        deadline = time.monotonic() + timeout
+        with self._route_cv:
+            while not route.matching and not self._closed:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return False
+                self._route_cv.wait(left)
+            return route.matching and not self._closed
+
+    def when_routable(
+        self, key: str, fn: Callable[[bool], Any], timeout: float, *, queryable: bool | None = None
+    ) -> None:
+        """Non-blocking `wait_routable`: `fn(True)` on the loop as soon as `key` is routable (at
+        once if it is), `fn(False)` on the loop after `timeout` s without a route."""
+        route = self._route(key, is_service_key(key) if queryable is None else queryable)
+        waiter = _Waiter(fn)
+        with self._route_cv:
+            if not route.matching:
+                route.waiters.append(waiter)
+        if route.matching:  # already, or it came while the waiter was being queued
+            self._fire(route, waiter, True)
+            return
+        waiter.timer = self.loop.call_later(timeout, lambda: self._fire(route, waiter, False))
+
+    def _fire(self, route: _Route, waiter: _Waiter, ok: bool) -> None:
+        with self._route_cv:
+            if waiter.done:
+                return
+            waiter.done = True
+            if waiter in route.waiters:
+                route.waiters.remove(waiter)
+        if waiter.timer is not None:
+            waiter.timer.cancel()
+        self.loop.post(waiter.fn, ok)
+
+    def _route(self, key: str, queryable: bool) -> _Route:
+        route = self._routes.get((key, queryable))
+        if route is not None:
+            return route
+        dropped: _Route | None = None
+        with self._route_decl:  # zenoh is called under this lock, never under `_route_cv`
+            route = self._routes.get((key, queryable))
+            if route is not None:
+                return route
+            if queryable:
+                route = _Route(self.session.declare_querier(key), own=True)
+            else:
+                route = _Route(self._publishers.get(key) or self._publisher(key), own=False)
+
+            def on_status(status: zenoh.MatchingStatus, route: _Route = route) -> None:
+                self._set_matching(route, status.matching)  # on zenoh's thread: a flag and a post
+
+            route.listener = route.entity.declare_matching_listener(on_status)
+            seen = route.changes
+            matching = bool(route.entity.matching_status.matching)
+            with self._route_cv:
+                if route.changes == seen:  # no event came meanwhile: the reading is current
+                    route.matching = matching
+                self._routes[(key, queryable)] = route
+                if len(self._routes) > MAX_ROUTES:
+                    oldest = next((rk for rk, r in self._routes.items() if not r.waiters), None)
+                    if oldest is not None and oldest != (key, queryable):
+                        dropped = self._routes.pop(oldest)
+        if dropped is not None:
+            self._undeclare_route(dropped)
+        return route
+
+    def _set_matching(self, route: _Route, matching: bool) -> None:
+        with self._route_cv:
+            route.changes += 1
+            route.matching = matching
+            self._route_cv.notify_all()
+            waiters = route.waiters if matching else []
+            if matching:
+                route.waiters = []
+        for waiter in waiters:
+            self._fire(route, waiter, True)
+
+    @staticmethod
+    def _undeclare_route(route: _Route) -> None:
+        for entity in (route.listener, route.entity if route.own else None):
+            if entity is not None:
+                try:
+                    entity.undeclare()
+                except Exception:  # the session may already be gone
+                    pass
+
     def _answer_latched(self, query: zenoh.Query, key: str) -> None:
         # Replying needs no module state, so it is safe on zenoh's thread and never blocks.
         with query:
@@ -236,34 +488,8 @@ class Bus:
         copies of a flood of big samples is what exhausted memory.
         """
 
-        def on_sample(sample: zenoh.Sample) -> None:
-            k = str(sample.key_expr)
-            size = len(sample.payload)
-            if size > max_payload:
-                self._count_soon(k, ValueError(f"payload of {size} bytes exceeds the limit of {max_payload}"))
-                return
-            data = sample.payload.to_bytes()
-            job = lambda: self._deliver(data, k, cls, handler)  # noqa: E731
-            if latest:
-                self.loop.post_latest(("sub", k), job)
-            else:
-                self.loop.post(job)
-
-        self._declared.append(self.session.declare_subscriber(key, on_sample))
-
-    def _deliver(self, data: bytes, key: str, cls: type[M], handler: Callable[[M, str], Any]) -> None:
-        try:
-            msg = decode(data, cls)
-        except DecodeError as exc:
-            self.count_malformed(key, exc)
-            return
-        try:
-            handler(msg, key)
-        except ValueError as exc:
-            # The message passed its schema but its values are bad input (an unknown colour):
-            # the sender's fault, not a bug here, so no traceback per message. Other errors
-            # propagate to the loop, which counts them in `errors` and logs the traceback.
-            self.count_malformed(key, exc, "message refused by its handler")
+        sub = _Subscription(self, key, cls, handler, latest, max_payload)
+        self._declared.append(self.session.declare_subscriber(key, sub.on_sample))
 
     def count_malformed(self, key: str, exc: Exception, what: str = "dropped malformed message") -> None:
         """Count a bad message on `key`; log it once per key and kind of error (on the loop)."""
@@ -275,7 +501,7 @@ class Bus:
 
     def _count_soon(self, key: str, exc: Exception) -> None:
         """`count_malformed` from a zenoh or worker thread: the counters belong to the loop."""
-        self.loop.post(lambda: self.count_malformed(key, exc))
+        self.loop.post(self.count_malformed, key, exc)
 
     # ------------------------------------------------------------------ services
     def serve(
@@ -417,16 +643,16 @@ class Bus:
     ) -> M:  # type: ignore[assignment]
         """Blocking request/reply; raises `Unavailable` when nobody answers.
 
-        A session that has just opened may not know the routes to queryables yet (an empty
-        answer comes back at once); during its first second it asks again before giving up.
+        A service zenoh knows no route to yet (this session just opened, or its module just
+        started) is waited for, up to `ROUTE_WAIT` and `timeout`; one still without a route
+        then is unavailable (nobody serves it), without waiting out a long timeout.
         """
         deadline = time.monotonic() + timeout
-        while True:
-            for data in self.get_raw(key, args, max(deadline - time.monotonic(), 0.05)):
-                return decode(data, cls)
-            if time.monotonic() - self._opened > WARM_UP or time.monotonic() >= deadline:
-                raise Unavailable(f"no reply from {key} within {timeout:.1f} s (service unavailable)")
-            time.sleep(0.05)  # waiting for zenoh's routing to converge, not for plan time
+        if not self.wait_routable(key, min(timeout, ROUTE_WAIT), queryable=True):
+            raise Unavailable(f"no route to {key} (service unavailable)")
+        for data in self.get_raw(key, args, max(deadline - time.monotonic(), 0.05)):
+            return decode(data, cls)
+        raise Unavailable(f"no reply from {key} within {timeout:.1f} s (service unavailable)")
 
     def get_raw(
         self, key: str, args: dict[str, Any] | Message | None = None, timeout: float = 2.0
@@ -442,7 +668,28 @@ class Bus:
         on_reply: Callable[[Reply | None], Any],
         timeout: float = 2.0,
     ) -> None:
-        """Non-blocking request: `on_reply(reply)` runs on the loop; `None` means unavailable."""
+        """Non-blocking request: `on_reply(reply)` runs on the loop; `None` means unavailable.
+
+        Like `call`, a service without a known route is waited for (on the loop's timers, up to
+        `ROUTE_WAIT` and `timeout`) before the request goes out."""
+        payload = encode(args if is_message(args) else Call(args=args))
+        if self.routable(key, queryable=True):
+            self._get_async(key, payload, on_reply, timeout)
+            return
+        t0 = time.monotonic()
+
+        def routed(ok: bool) -> None:
+            left = timeout - (time.monotonic() - t0)
+            if ok and left > 0:
+                self._get_async(key, payload, on_reply, left)
+            else:
+                on_reply(None)
+
+        self.when_routable(key, routed, min(timeout, ROUTE_WAIT), queryable=True)
+
+    def _get_async(
+        self, key: str, payload: bytes, on_reply: Callable[[Reply | None], Any], timeout: float
+    ) -> None:
         got: list[bytes] = []
 
         def on_zreply(r: zenoh.Reply) -> None:
@@ -452,7 +699,6 @@ class Bus:
         def on_done() -> None:
             self.loop.post(lambda: on_reply(self._decode_reply(key, got[0]) if got else None))
 
-        payload = encode(args if is_message(args) else Call(args=args))
         self.session.get(key, zenoh.handlers.Callback(on_zreply, on_done), payload=payload, timeout=timeout)
 
     def _decode_reply(self, key: str, data: bytes) -> Reply | None:
@@ -463,8 +709,11 @@ class Bus:
             return None
 
     def get_latched(self, key: str, cls: type[M], timeout: float = 2.0) -> M:
-        for data in self.get_raw(key, None, timeout):
-            return decode(data, cls)
+        """The value latched on `key` (waiting for its route like `call`)."""
+        deadline = time.monotonic() + timeout
+        if self.wait_routable(key, min(timeout, ROUTE_WAIT), queryable=True):
+            for data in self.get_raw(key, None, max(deadline - time.monotonic(), 0.05)):
+                return decode(data, cls)
         raise Unavailable(f"no latched value on {key}")
 
     # ------------------------------------------------------------------ liveliness
@@ -497,8 +746,14 @@ class Bus:
         if self._closed:
             return
         self._closed = True
+        with self._route_cv:
+            routes = list(self._routes.values())
+            self._routes.clear()
+            self._route_cv.notify_all()  # a `wait_routable` elsewhere returns False
         for pool in self._workers.values():
             pool.stop()
+        for route in routes:
+            self._undeclare_route(route)
         for entity in reversed(self._declared + list(self._publishers.values())):
             try:
                 entity.undeclare()

@@ -12,6 +12,10 @@ import msgpack
 from tcx.schema import Message, SchemaError, from_dict, to_dict
 
 M = TypeVar("M", bound=Message)
+_Packer, _unpackb = msgpack.Packer, msgpack.unpackb
+# The packer's first buffer: `packb`'s 256 KiB is an mmap and a munmap per message, which a sensor
+# sample (a 2.9 KB scan) pays for in latency (bench/bus.py); bigger messages grow the buffer.
+PACK_BUFFER = 8 * 1024
 
 
 class DecodeError(ValueError):
@@ -19,18 +23,19 @@ class DecodeError(ValueError):
 
 
 def encode(msg: Message) -> bytes:
-    return msgpack.packb(to_dict(msg), use_bin_type=True)
+    return _Packer(use_bin_type=True, buf_size=PACK_BUFFER).pack(to_dict(msg))
 
 
 def decode(data: bytes, cls: type[M]) -> M:
     try:
-        raw = msgpack.unpackb(data, raw=False, strict_map_key=True)
+        raw = _unpackb(data, raw=False, strict_map_key=True)
     except Exception as exc:  # msgpack raises many kinds: all mean "not msgpack"
         raise DecodeError(f"not msgpack: {exc}") from None
-    if not isinstance(raw, dict):
+    if type(raw) is not dict:
         raise DecodeError(f"expected a map, got {type(raw).__name__}")
     try:
-        return from_dict(raw, cls)
+        from_raw = getattr(cls, "_from_raw", None)  # the schema's compiled decoder (tcx.schema)
+        return from_raw(raw) if from_raw is not None else from_dict(raw, cls)
     except SchemaError as exc:
         raise DecodeError(str(exc)) from None
 

@@ -36,8 +36,14 @@ def srv(module: str, name: str) -> str:
     return f"{ROOT}/{module}/srv/{name}"
 
 
+# An action's parts: queryables (the goal, its cancel, and get_result, which answers a goal's
+# result to a client that missed its publication) and published data (feedback, result).
+ACT_QUERIES = ("goal", "cancel", "get_result")
+ACT_PARTS = (*ACT_QUERIES, "feedback", "result")
+
+
 def act(module: str, name: str, part: str) -> str:
-    if part not in ("goal", "feedback", "result", "cancel"):
+    if part not in ACT_PARTS:
         raise ValueError(f"unknown action part {part!r}")
     return f"{ROOT}/{module}/act/{name}/{part}"
 

@@ -17,14 +17,11 @@ import math
 import numpy as np
 
 from maps import b21
+from maps.poses import wrap_angle
 
 
 def _clamp(x: float, lim: float) -> float:
     return max(-lim, min(lim, x))
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 class SynchroBase:
@@ -103,7 +100,7 @@ class Odometry:
         mid = self.theta + dth_o / 2
         self.x += ds_o * math.cos(mid)
         self.y += ds_o * math.sin(mid)
-        self.theta = _wrap(self.theta + dth_o)
+        self.theta = wrap_angle(self.theta + dth_o)
         if h > 0:  # encoder speeds: scaled but free of the random-walk position noise
             self.v = ds * self.scale_trans / h
             self.w = (dth * self.scale_rot + abs(ds) * self.drift_per_m) / h

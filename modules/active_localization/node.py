@@ -33,6 +33,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from maps.poses import wrap_angle
 from maps.satd import SatdMap
 from modules.active_localization.strategy import ActiveLocalizer, Decision, PoseHypothesis, RelativeMove
 from tcx import keys
@@ -48,10 +49,6 @@ DOORS = keys.data("door_estimator", "door/*")
 LEG_TOLERANCE = 0.2  # m
 MAX_STEPS = 50  # moves a goal may ask for
 GOAL_ARGS = frozenset({"max_steps", "global"})
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 @dataclass
@@ -271,7 +268,7 @@ class ActiveLocalization(Module):
             ep.timer = self.loop.call_later(delay, lambda e=ep: self._settled(e))
             return
         turn, dist = ep.legs.pop(0)
-        th = _wrap(est.theta + turn)
+        th = wrap_angle(est.theta + turn)
         goal = [est.x + dist * math.cos(th), est.y + dist * math.sin(th), th]
         ep.goto_id = self.goto.send_goal(
             {"goal": goal, "tolerance": LEG_TOLERANCE, "require_localized": False},

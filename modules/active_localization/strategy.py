@@ -27,6 +27,7 @@ import numpy as np
 from scipy import ndimage
 
 from maps import b21
+from maps.poses import wrap_angle
 from maps.raycast import Segments, cast
 from maps.satd import LASER_HEIGHT, SatdMap
 
@@ -73,7 +74,7 @@ class RelativeMove:
         x, y, th = float(start[0]), float(start[1]), float(start[2])
         out = []
         for turn, dist in self.legs:
-            th = (th + turn + math.pi) % (2 * math.pi) - math.pi
+            th = wrap_angle(th + turn)
             x, y = x + dist * math.cos(th), y + dist * math.sin(th)
             out.append((x, y, th))
         return out

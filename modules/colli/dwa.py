@@ -33,6 +33,7 @@ from typing import Protocol
 import numpy as np
 
 from maps import b21
+from maps.poses import wrap_angle
 from modules.colli.travel_modes import TravelMode
 from modules.colli.travel_modes import mode as get_mode
 
@@ -230,7 +231,7 @@ class Dwa:
         m = get_mode(mode) if isinstance(mode, str) else mode
         p = self.p
         v = max(0.0, vel[0] - p.accel * p.dt)
-        err = (heading - pose[2] - vel[1] * p.latency + math.pi) % (2 * math.pi) - math.pi
+        err = wrap_angle(heading - pose[2] - vel[1] * p.latency)
         w_stop = math.sqrt(2.0 * p.turn_accel * abs(err)) * 0.8  # can still stop on the heading
         w_target = math.copysign(min(m.max_turn, w_stop), err)
         w = min(max(w_target, vel[1] - p.turn_accel * p.dt), vel[1] + p.turn_accel * p.dt)
@@ -328,11 +329,7 @@ class GotoTracker:
         last = self.stage == len(self.stages) - 1
         gx, gy = nf.goal_xy
         if last and math.hypot(gx - x, gy - y) <= self.p.tolerance:
-            err = (
-                abs((self.heading - th + math.pi) % (2 * math.pi) - math.pi)
-                if self.heading is not None
-                else 0.0
-            )
+            err = abs(wrap_angle(self.heading - th)) if self.heading is not None else 0.0
             if err <= self.p.heading_tolerance and (
                 self.heading is None or abs(turn_rate) <= self.p.settled_turn_rate
             ):

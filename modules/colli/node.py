@@ -12,9 +12,10 @@ How a goto runs:
    (navigation functions to the via-points, then to the goal) become `GridNavFn`s, watched by a
    `GotoTracker`. When the planner publishes `replan` (its door beliefs changed) the rest of the
    route is planned again from where the robot is; an unreachable destination fails the goto.
-2. One control step per laser scan (10 Hz sim): the pose is the latest localization estimate
-   moved on by the odometry since the scan it was computed from (and up to the newest odometry
-   reading); the scan's end points are placed with the pose at the scan, sonar echoes with the
+2. One control step per laser scan (10 Hz sim; `ColliController.step` in controller.py): the
+   pose is the latest localization estimate moved on by the odometry since the scan it was
+   computed from (and up to the newest odometry reading: `maps.poses.OdometryHistory`); the
+   scan's end points are placed with the pose at the scan, sonar echoes with the
    pose at the sonar reading (in the modes that use sonar); the tracker decides success, progress
    and failure; the dynamic window (or the final turn in place) gives (v, w) for
    `rhino/base_server/cmd_vel`. The travel mode is `auto` (the book's Fig. 3.9 plan: doorway mode
@@ -45,21 +46,20 @@ Configuration for the HLI: {"travel_mode"}. The map (for travel modes by region)
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import math
 import time
 from collections import Counter, deque
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from maps.poses import compose, relative, wrap
-from maps.satd import LASER_HEIGHT, SatdMap
-from modules.colli.dwa import Dwa, GotoParams, GotoTracker, laser_points, sonar_points
+from maps.poses import OdometryHistory, Pose, Stamped, wrap_angle
+from maps.satd import SatdMap
+from modules.colli.controller import ColliController, ControlParams, Goto, StepInput
+from modules.colli.dwa import GotoParams, GotoTracker
 from modules.colli.stages import GridNavFn, StageError
-from modules.colli.travel_modes import MODES, TravelMode, mode_for_position
+from modules.colli.travel_modes import MODES, doors_on_path
 from tcx import keys
 from tcx.actions import ActionServer, GoalHandle
 from tcx.messages import Bumpers, LaserScan, Odometry, PoseEstimate, Replan, SonarScan, Velocity, floats
@@ -79,57 +79,11 @@ PLAN = keys.srv("planner", "plan")
 NEEDED = ("localization", "laser_server", "sonar_server", "base_server")
 TRAVEL_MODES = ("auto", *MODES)
 PLAN_RETRIES = 2  # plan requests asked again when the planner is alive but did not answer in time
-DOORWAY_RADIUS = 0.8  # m from a doorway's centre where doorway mode starts (Fig. 3.9)
-APPROACH_DECEL = 0.45  # m/s^2 planned when slowing down for a doorway (3/4 of the B21's: latency)
 BEAMS = 360
-
-
-def hidden_obstacles(satd: SatdMap, body_height: float = 1.2, spacing: float = 0.05) -> np.ndarray:
-    """Outline points (N, 2) of the map's obstacles the laser passes under but the body hits.
-
-    The lasers are mounted low and see only the legs of desks and tables; the sonars see the
-    tops only in some modes and with wide cones. The static map knows where the tops are, so
-    they join the dynamic window's obstacles as points (a map-based virtual sensor).
-    """
-    pts: list[np.ndarray] = []
-    for b in satd.boxes():
-        if LASER_HEIGHT < b.z0 < body_height:
-            n_x = max(2, int(math.ceil((b.x1 - b.x0) / spacing)) + 1)
-            n_y = max(2, int(math.ceil((b.y1 - b.y0) / spacing)) + 1)
-            xs, ys = np.linspace(b.x0, b.x1, n_x), np.linspace(b.y0, b.y1, n_y)
-            pts += [
-                np.c_[xs, np.full(n_x, b.y0)],
-                np.c_[xs, np.full(n_x, b.y1)],
-                np.c_[np.full(n_y, b.x0), ys],
-                np.c_[np.full(n_y, b.x1), ys],
-            ]
-    return np.vstack(pts) if pts else np.zeros((0, 2))
 
 
 def _finite(v: Any) -> bool:
     return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
-
-
-@dataclass
-class Goto:
-    handle: GoalHandle
-    goal: tuple[float, float]
-    heading: float | None
-    via: list[tuple[float, float]]
-    tolerance: float
-    require_localized: bool
-    started: float
-    tracker: GotoTracker | None = None
-    passed: int = 0  # via-points passed under earlier plans
-    request: int = 0  # id of the plan request whose answer is awaited (0: none)
-    lost_since: float | None = None
-    bumper_armed: bool = True
-    feedback_t: float = -math.inf
-    feedback_key: tuple = ()
-    mode: str = ""
-    replans: int = 0
-    plan_timeouts: int = 0  # unanswered plan requests while the planner was alive
-    route_doors: set[str] = field(default_factory=set)  # doorways the planned path goes through
 
 
 class Colli(Module):
@@ -156,14 +110,10 @@ class Colli(Module):
         if self.params["travel_mode"] not in TRAVEL_MODES:
             raise ValueError(f"travel_mode must be one of {', '.join(TRAVEL_MODES)}")
         self.travel_mode = str(self.params["travel_mode"])
-        self.dwa = Dwa()
-        self.dwa_params = self.dwa.p
-        self.period = 0.1  # sim s between control steps (EMA): scans are skipped when the loop falls behind
-        self.last_step_t: float | None = None
-        self.hidden = hidden_obstacles(self.satd)
+        self.controller = ColliController(self.satd, ControlParams.from_params(self.params))
         self.goal: Goto | None = None
         self.pose: PoseEstimate | None = None
-        self.odom_hist: deque[tuple[float, tuple[float, float, float]]] = deque(maxlen=100)
+        self.odom_hist = OdometryHistory(maxlen=100)
         self.odom: Odometry | None = None
         self.sonar: tuple[float, np.ndarray, np.ndarray, tuple[float, float, float]] | None = None
         self.bumper = False
@@ -175,7 +125,6 @@ class Colli(Module):
         self.outcomes: Counter[str] = Counter()
         self.steps = 0
         self.step_costs: deque[float] = deque(maxlen=100)
-        self.blackbox: deque[tuple] = deque(maxlen=30)  # the last control steps, logged when a goto fails
         self.sim_lag = 0.0
         self.mode_now = ""
         self._watch = None
@@ -192,6 +141,9 @@ class Colli(Module):
         self.server = ActionServer(self.bus, self.NAME, "goto", self._on_goal, self._on_cancel)
 
     # ------------------------------------------------------------------ configuration
+    def on_params_changed(self, names: set[str]) -> None:
+        self.controller.params = ControlParams.from_params(self.params)
+
     def _set_travel_mode(self, args: dict[str, Any]) -> dict[str, Any]:
         mode = args.get("mode")
         if mode not in TRAVEL_MODES:
@@ -249,7 +201,7 @@ class Colli(Module):
         self.goal = Goto(
             handle,
             (float(goal[0]), float(goal[1])),
-            None if heading is None else wrap(float(heading)),
+            None if heading is None else wrap_angle(float(heading)),
             via,
             float(tol),
             bool(args.get("require_localized", True)),
@@ -299,7 +251,7 @@ class Colli(Module):
         else:
             g.handle.fail(reason, **data)
             if reason in ("bumper", "blocked"):
-                for step in self.blackbox:
+                for step in self.controller.blackbox:
                     log.info(
                         "  step %s",
                         " ".join(
@@ -311,7 +263,7 @@ class Colli(Module):
                             for v in step
                         ),
                     )
-        self.blackbox.clear()
+        self.controller.blackbox.clear()
         log.info("goto %s%s %s", outcome, f" ({reason})" if reason else "", data or "")
 
     def _stop(self) -> None:
@@ -376,26 +328,9 @@ class Colli(Module):
         if g.tracker is not None:
             g.replans += 1
         g.passed = passed
-        g.route_doors = self._route_doors(data.get("path") or [])
+        g.route_doors = doors_on_path(self.satd, data.get("path") or [])
         g.tracker = GotoTracker(stages, g.heading, GotoParams(tolerance=g.tolerance))
         log.info("plan: cost %.1f, %d stage(s)", data.get("cost") or 0.0, len(stages))
-
-    def _route_doors(self, path: list[Any]) -> set[str]:
-        pts = np.asarray(
-            [p[:2] for p in path if isinstance(p, (list, tuple)) and len(p) >= 2], dtype=float
-        ).reshape(-1, 2)
-        out = set()
-        for name, door in self.satd.doors.items():
-            r = door.doorway
-            inside = (
-                (pts[:, 0] >= r.x0)
-                & (pts[:, 0] <= r.x1)
-                & (pts[:, 1] >= r.y0 - 0.3)
-                & (pts[:, 1] <= r.y1 + 0.3)
-            )
-            if inside.any():
-                out.add(name)
-        return out
 
     def _on_replan(self, msg: Replan, _key: str) -> None:
         g = self.goal
@@ -455,7 +390,7 @@ class Colli(Module):
         if self.last_scan_t is not None and msg.t < self.last_scan_t - 1.0:
             self.odom_hist.clear()  # the world started again
         self.last_scan_t = msg.t
-        self.odom_hist.append((msg.t, odom))
+        self.odom_hist.append(msg.t, odom)
         if self.goal is not None:
             t0 = time.perf_counter()
             ranges = np.where(np.isfinite(ranges), ranges, msg.range_max)
@@ -465,31 +400,17 @@ class Colli(Module):
         self.sim_lag = max(0.0, self.clock.now() - msg.t)
 
     # ------------------------------------------------------------------ poses
-    def _odom_at(self, t: float) -> tuple[float, float, float] | None:
-        best = None
-        for ti, od in reversed(self.odom_hist):
-            if abs(ti - t) < 1e-6:
-                return od
-            if abs(ti - t) < 0.15 and (best is None or abs(ti - t) < best[0]):
-                best = (abs(ti - t), od)
-        return best[1] if best else None
-
-    def _pose_for(self, odom: tuple[float, float, float]) -> tuple[float, float, float] | None:
-        """The map pose of the robot when odometry read `odom`, from the latest estimate."""
+    def _estimate(self) -> Stamped | None:
+        """The latest pose estimate as (t, pose)."""
         est = self.pose
-        if est is None:
-            return None
-        ref = self._odom_at(est.t)
-        if ref is None:
-            return None
-        return compose((est.x, est.y, est.theta), relative(ref, odom))
+        return None if est is None else (est.t, (est.x, est.y, est.theta))
 
-    def _pose_now(self) -> tuple[float, float, float] | None:
-        if self.odom is not None and (not self.odom_hist or self.odom.t >= self.odom_hist[-1][0]):
-            return self._pose_for((self.odom.x, self.odom.y, self.odom.theta))
-        if self.odom_hist:
-            return self._pose_for(self.odom_hist[-1][1])
-        return (self.pose.x, self.pose.y, self.pose.theta) if self.pose is not None else None
+    def _pose_now(self) -> Pose | None:
+        """The latest estimate moved on by the odometry since, to the newest odometry reading."""
+        od = self.odom
+        return self.odom_hist.pose_now(
+            self._estimate(), None if od is None else (od.t, (od.x, od.y, od.theta))
+        )
 
     # ------------------------------------------------------------------ control
     def _watchdog(self) -> None:
@@ -509,148 +430,40 @@ class Colli(Module):
     def _control(
         self, t: float, ranges: np.ndarray, angles: np.ndarray, odom: tuple[float, float, float]
     ) -> None:
+        """One control step (`ColliController.step`) on the scan of `t`, and what it decides."""
         g = self.goal
         assert g is not None
         self.steps += 1
-        if self.last_step_t is not None and 0.0 < t - self.last_step_t < 1.0:
-            self.period = min(max(0.7 * self.period + 0.3 * (t - self.last_step_t), 0.1), 0.5)
-        self.last_step_t = t
-        # The dynamic window spans what the base reaches before the next command, and a velocity is
-        # admissible only if the robot can still stop after driving on until that command takes effect.
-        latency = min(self.period + max(0.0, self.clock.now() - t), 0.8)
-        self.dwa.p = dataclasses.replace(self.dwa_params, dt=self.period, latency=latency)
-        est = self.pose
-        if est is None or t - est.t > 1.0:
+        od = self.odom
+        cmd = self.controller.step(
+            g,
+            StepInput(
+                t,
+                self.clock.now(),
+                ranges,
+                angles,
+                odom,
+                self.odom_hist,
+                self.pose,
+                odom_now=None if od is None else (od.t, (od.x, od.y, od.theta)),
+                velocity=self._velocity(),
+                measured_turn=od.w if od is not None else 0.0,
+                bumper=self.bumper,
+                sonar=self.sonar,
+                travel_mode=self.travel_mode,
+            ),
+        )
+        if cmd.mode is not None:
+            self.mode_now = cmd.mode
+        if cmd.action == "brake":
             self._brake()
-            since = est.t if est is not None and est.t >= g.started else g.started
-            if t - since > self.params["pose_timeout"]:
-                self._finish("failed", "module-down", module="localization")
-            return
-        lost = est.ambiguity != 1 or est.accuracy > self.params["lost_accuracy"]
-        if lost and g.require_localized:
-            g.lost_since = t if g.lost_since is None else g.lost_since
-            if t - g.lost_since > self.params["lost_grace"]:
-                self._finish("failed", "localization-lost", ambiguity=est.ambiguity, accuracy=est.accuracy)
-            else:
-                self._brake()
-            return
-        g.lost_since = None
-        if g.tracker is None:
-            return  # waiting for the plan; standing
-        pose_scan = self._pose_for(odom)
-        pose = self._pose_now()
-        if pose_scan is None or pose is None:
-            self._brake()
-            return
-        bumped = False
-        if self.bumper:
-            bumped = g.bumper_armed
-        else:
-            g.bumper_armed = True
-        vel = self._velocity()
-        measured = self.odom.w if self.odom is not None else 0.0
-        status = g.tracker.update(
-            t, pose, bumped, turn_rate=max(abs(vel[1]), abs(measured))
-        )  # commanded and odometry's
-        if status.phase == "succeeded":
-            self._finish("succeeded", x=pose[0], y=pose[1], theta=pose[2])
-            return
-        if status.phase == "failed":
-            self._finish("failed", status.reason or "blocked", x=pose[0], y=pose[1], theta=pose[2])
-            return
-        mode, tmode = self._mode(g, pose, lost or not est.localized)
-        self.mode_now = mode
-        if status.phase == "aligning" and g.heading is not None:
-            v, w = self.dwa.turn_to(pose, vel, g.heading, tmode)
-        else:
-            lx = laser_points(pose_scan, ranges, angles)
-            near = self.hidden[
-                np.abs(self.hidden[:, 0] - pose[0]) + np.abs(self.hidden[:, 1] - pose[1]) < 4.0
-            ]
-            if len(near):
-                lx = np.vstack([lx, near])
-            sx = None
-            if (
-                MODES[mode].use_sonar
-                and self.sonar is not None
-                and t - self.sonar[0] <= self.params["sonar_age"]
-            ):
-                sp = self._pose_for(self.sonar[3])
-                if sp is not None:
-                    sx = sonar_points(sp, self.sonar[1], self.sonar[2])
-            last = g.tracker.stage == len(g.tracker.stages) - 1
-            v, w, info = self.dwa.choose(
-                pose, vel, lx, g.tracker.navfn, tmode, sx, goal=g.goal if last else None
-            )
-            self.blackbox.append(
-                (
-                    t,
-                    pose,
-                    pose_scan,
-                    vel,
-                    (v, w),
-                    mode,
-                    info.admissible,
-                    round(info.free_distance, 2),
-                    round(info.clearance, 2),
-                    info.emergency,
-                    g.tracker.stage,
-                )
-            )
-        self.bus.publish(CMD_VEL, Velocity(v, w))
-        self.cmd, self.cmd_t = (v, w), t
-        key = (status.remaining, status.phase, mode)
-        if key != g.feedback_key or t - g.feedback_t >= self.params["feedback_period"]:
-            g.feedback_key, g.feedback_t = key, t
-            g.handle.feedback(
-                remaining=status.remaining, phase=status.phase, mode=mode, x=pose[0], y=pose[1], theta=pose[2]
-            )
-
-    def _mode(self, g: Goto, pose: tuple[float, float, float], lost: bool = False) -> tuple[str, TravelMode]:
-        """The travel mode here (and its parameters, the speed capped ahead of a doorway).
-
-        `auto` is the book's Fig. 3.9 navigation plan: doorway mode near a doorway the route goes
-        through, hallway mode in the hallway, office mode elsewhere. A doorway merely passed in the
-        hallway does not count. Driving while not localized (active localization's moves), the
-        region is a guess: office mode, slow and with sonars, since a doorway the belief does not
-        know of may be right ahead. A mode set by a client (the SRC's own Fig. 3.9 policy) is
-        taken as it is.
-
-        Whatever the mode, on the way to a doorway of the route the speed is capped so that the
-        robot can slow down to doorway speed by the time it reaches the doorway: that is braking
-        physics, not policy, and a client that switches to doorway mode only at the doorway
-        region would otherwise arrive at hallway speed.
-        """
-        x, y = pose[0], pose[1]
-        if self.travel_mode != "auto":
-            name = self.travel_mode
-        elif lost:
-            name = "office"
-        else:
-            name = mode_for_position(self.satd, x, y, DOORWAY_RADIUS)
-            if name == "doorway":
-                door = min(
-                    self.satd.doors.values(), key=lambda d: math.hypot(x - d.centre[0], y - d.centre[1])
-                )
-                if door.name not in g.route_doors:
-                    region = self.satd.region_at(x, y)
-                    name = (
-                        "hallway"
-                        if region is not None and region.kind in ("hallway", "doorway")
-                        else "office"
-                    )
-        mode = MODES[name]
-        ahead = [
-            math.hypot(x - self.satd.doors[d].centre[0], y - self.satd.doors[d].centre[1])
-            for d in g.route_doors
-        ]
-        if ahead and name != "doorway":
-            d = min(ahead)
-            door_speed = MODES["doorway"].max_speed
-            cap = math.sqrt(door_speed**2 + 2.0 * APPROACH_DECEL * max(0.0, d - DOORWAY_RADIUS))
-            if cap < mode.max_speed:
-                mode = dataclasses.replace(mode, max_speed=cap)
-        return name, mode
+        elif cmd.action == "drive":
+            self.bus.publish(CMD_VEL, Velocity(cmd.v, cmd.w))
+            self.cmd, self.cmd_t = (cmd.v, cmd.w), t
+        if cmd.feedback is not None:
+            g.handle.feedback(**cmd.feedback)
+        if cmd.outcome is not None:
+            self._finish(cmd.outcome, cmd.reason, **cmd.data)
 
     def _velocity(self) -> tuple[float, float]:
         """The velocity the dynamic window starts from: the last command, or odometry's if stale."""

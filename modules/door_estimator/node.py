@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from maps.poses import wrap_angle
 from maps.satd import SatdMap
 from modules.door_estimator.templates import DoorEstimator, DoorParams, DoorUpdate
 from tcx import keys
@@ -123,7 +124,7 @@ class DoorEstimatorNode(Module):
         if dt < self.params["min_period"]:
             return False
         (x0, y0, th0) = self.last_look[1]
-        turned = abs((pose[2] - th0 + math.pi) % (2 * math.pi) - math.pi)
+        turned = abs(wrap_angle(pose[2] - th0))
         moved = (
             math.hypot(pose[0] - x0, pose[1] - y0) >= self.params["min_move"]
             or turned >= self.params["min_turn"]

@@ -30,6 +30,7 @@ import numpy as np
 from scipy.special import logsumexp
 
 from maps import b21
+from maps.poses import wrap_angle
 from maps.raycast import Segments, cast
 from maps.satd import LASER_HEIGHT, Door, SatdMap
 
@@ -248,10 +249,10 @@ class DoorEstimator:
         )
         bearings = np.arctan2(pts[:, 1] - pose[1], pts[:, 0] - pose[0])
         centre = math.atan2(door.centre[1] - pose[1], door.centre[0] - pose[0])
-        rel = (bearings - centre + math.pi) % (2 * math.pi) - math.pi
+        rel = wrap_angle(bearings - centre)
         margin = math.radians(max(self.p.heading_offsets_deg, default=0.0) + 1.0)
         lo, hi = float(rel.min() - margin), float(rel.max() + margin)
-        beam_rel = (angles + pose[2] - centre + math.pi) % (2 * math.pi) - math.pi
+        beam_rel = wrap_angle(angles + pose[2] - centre)
         return np.flatnonzero((beam_rel >= lo) & (beam_rel <= hi)), (centre, lo, hi)
 
     def _other_leaves(self, name: str) -> Segments:

@@ -32,8 +32,7 @@ log = logging.getLogger(__name__)
 MODULES_KEY = keys.data("hli", "modules")
 NOT_WATCHED = tuple(p.name for p in registry.PROGRAMS if p.role != registry.MODULE)
 INPROC_PROGRAM = "inproc"
-RESTORE_TRIES = 5
-RESTORE_RETRY = 0.3  # s between restore attempts nobody answered
+RESTORE_WAIT = 5.0  # wall s a restarted module's srv/restore may take to become routable
 SAVE_PERIOD = 1.0  # wall s: the module configurations reach the run directory at most this often
 
 
@@ -121,20 +120,18 @@ class Hli(Module):
             self.configs.setdefault(name, reply.data)  # a newer publication may have come first
             self._save_soon()
 
-    def _restore(self, name: str, attempt: int = 1) -> None:
+    def _restore(self, name: str) -> None:
         """Hand a restarted module its configuration back.
 
         Its liveliness token can reach the HLI a moment before zenoh routes queries to its
-        `srv/restore`; a restore nobody answered is tried again, RESTORE_TRIES times in all.
+        `srv/restore`: the restore goes out once zenoh reports the route (within RESTORE_WAIT).
         """
         config = self.configs.get(name)
         if config is None:
             return
+        key = keys.srv(name, "restore")
 
         def done(reply: Reply | None) -> None:
-            if reply is None and attempt < RESTORE_TRIES and self.watchdog.health[name].state == "up":
-                self.loop.call_later(RESTORE_RETRY, lambda: self._restore(name, attempt + 1))
-                return
             log.info(
                 "%s reconnected: %s",
                 name,
@@ -143,7 +140,13 @@ class Hli(Module):
                 else f"restore failed ({reply.error if reply else 'no reply'})",
             )
 
-        self.bus.call_async(keys.srv(name, "restore"), {"config": config}, done)
+        def routed(ok: bool) -> None:
+            if not ok:
+                log.info("%s reconnected: restore failed (no route to %s)", name, key)
+            elif self.watchdog.health[name].state == "up":  # not down again meanwhile
+                self.bus.call_async(key, {"config": self.configs.get(name, config)}, done)
+
+        self.bus.when_routable(key, routed, RESTORE_WAIT, queryable=True)
 
     # ------------------------------------------------------------------ decisions and actions
     def _tick(self) -> None:

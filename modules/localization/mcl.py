@@ -60,6 +60,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from maps import b21
+from maps.poses import wrap_angle
 from maps.satd import LASER_HEIGHT, SatdMap
 
 TWO_PI = 2.0 * math.pi
@@ -67,7 +68,7 @@ CHUNK = 20000  # particles per vectorised block of the sensor model
 
 
 def wrap(a: np.ndarray | float) -> np.ndarray | float:
-    return (np.asarray(a) + math.pi) % TWO_PI - math.pi
+    return wrap_angle(np.asarray(a))
 
 
 @dataclass(frozen=True)

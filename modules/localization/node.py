@@ -13,7 +13,8 @@ localization). It starts globally unless `--set initial_pose=[x, y, theta]` says
 
 Keeping up: the sensor update must fit the wall time one scan period takes at the current
 speed. The cost per update is measured; when it exceeds `budget` of that period the filter uses
-fewer beams and fewer particles (levels of `LEVELS`), when it is far below it goes back up.
+fewer beams and fewer particles (levels of `LEVELS`), when it is far below it goes back up
+(`trust.BudgetGovernor`). Whether the estimate is `localized` is `trust.TrustMonitor`'s call.
 Lag (sim now − t of the last processed scan) and the level are in the status info.
 
 Reconnection: about once per sim second it publishes {"pose", "odom", "t"} (the estimate with
@@ -34,9 +35,10 @@ from typing import Any
 
 import numpy as np
 
-from maps.poses import compose, relative, wrap
+from maps.poses import carry, relative, wrap_angle
 from maps.satd import SatdMap
 from modules.localization.mcl import Estimate, Mcl, MclParams
+from modules.localization.trust import LEVELS, BudgetGovernor, TrustMonitor, TrustParams
 from tcx import keys
 from tcx.messages import LaserScan, PoseEstimate, floats
 from tcx.module import Module
@@ -47,8 +49,6 @@ log = logging.getLogger(__name__)
 SCAN = keys.data("laser_server", "scan")
 POSE = keys.data("localization", "pose")
 BEAMS = 360
-# (beam_step, n_max): the cost levels of the sensor update, cheapest last.
-LEVELS = ((4, 5000), (6, 3000), (9, 2000), (12, 1500))
 MAX_HYPOTHESES = 10
 
 
@@ -99,19 +99,16 @@ class Localization(Module):
 
     def setup(self) -> None:
         self.satd = SatdMap.load(self.params["map"])
-        self.level = 0
+        self.governor = BudgetGovernor(self.params["budget"])
         self.mcl = Mcl.from_map(
             self.satd, float(self.params["resolution"]), self._mcl_params(), seed=int(self.params["seed"])
         )
         self.pending: tuple[str, Any] | None = None  # (set_pose|restore, pose) applied at the next scan
-        self.trusted = False  # the belief is a pose to act on (see _localized)
-        self.regained_at: tuple[float, float, float] | None = None
-        self.low_fit = False
-        self.mode = "global"
+        self.trust = TrustMonitor(TrustParams.from_params(self.params), self.mcl)  # see TrustMonitor.assess
         initial = self.params["initial_pose"]
         if initial not in (None, "", []):
             self.pending = ("set_pose", (_pose3(initial, "initial_pose"), (0.1, math.radians(5.0))))
-            self.mode = "tracking"
+            self.trust.track()
         else:
             self.mcl.init_global()
         self.estimate: Estimate | None = None
@@ -121,8 +118,6 @@ class Localization(Module):
         self.last_odom: tuple[float, float, float] | None = None
         self.last_config_t = -math.inf
         self.scans = self.updates = self.dropped = 0
-        self.cost_ema = 0.0
-        self.costs: deque[float] = deque(maxlen=50)
         self.lags: deque[float] = deque(maxlen=100)
         self.sim_lag = 0.0
         self.bus.subscribe(SCAN, LaserScan, self._on_scan, latest=True)
@@ -130,12 +125,15 @@ class Localization(Module):
         self.bus.serve(keys.srv(self.NAME, "global"), self._global)
 
     def _mcl_params(self) -> MclParams:
-        step, n_max = LEVELS[self.level]
-        return MclParams(beam_step=step, n_max=n_max)
+        return MclParams(beam_step=self.governor.beam_step, n_max=self.governor.n_max)
+
+    def on_params_changed(self, names: set[str]) -> None:
+        self.trust.params = TrustParams.from_params(self.params)
+        self.governor.budget = self.params["budget"]
 
     # ------------------------------------------------------------------ services
     def _set_pose(self, args: dict[str, Any]) -> dict[str, Any]:
-        pose = (_number(args, "x"), _number(args, "y"), wrap(_number(args, "theta")))
+        pose = (_number(args, "x"), _number(args, "y"), wrap_angle(_number(args, "theta")))
         sigma = (_number(args, "sigma_xy", 0.1), _number(args, "sigma_theta", math.radians(5.0)))
         if not (0.0 < sigma[0] <= 20.0 and 0.0 < sigma[1] <= 2 * math.pi):
             raise ValueError("sigma_xy must be in (0, 20] m and sigma_theta in (0, 2 pi] rad")
@@ -145,15 +143,14 @@ class Localization(Module):
         ):
             raise ValueError(f"pose ({pose[0]:.2f}, {pose[1]:.2f}) lies outside the map")
         self.pending = ("set_pose", (pose, sigma))
-        self.mode = "tracking"
+        self.trust.track()
         log.info("pose set to (%.2f, %.2f, %.1f deg)", pose[0], pose[1], math.degrees(pose[2]))
         return {"pose": list(pose), "sigma": list(sigma)}
 
     def _global(self, _args: dict[str, Any]) -> dict[str, Any]:
         self.pending = None
         self.mcl.init_global()
-        self.mode = "global"
-        self.trusted = False
+        self.trust.search()
         self.last_update_t = -math.inf
         log.info("global localization started (%d particles)", self.mcl.xs.size)
         return {"particles": int(self.mcl.xs.size)}
@@ -163,7 +160,7 @@ class Localization(Module):
         if pose is None or odom is None:
             return  # was not localized: a global search is what it was doing anyway
         self.pending = ("restore", (_pose3(pose, "pose"), _pose3(odom, "odom")))
-        self.mode = "tracking"
+        self.trust.track()
         log.info("restoring the pose (%.2f, %.2f, %.1f deg)", pose[0], pose[1], math.degrees(pose[2]))
 
     # ------------------------------------------------------------------ scans
@@ -210,13 +207,13 @@ class Localization(Module):
     def _apply_pending(self, odom: tuple[float, float, float]) -> None:
         kind, data = self.pending  # type: ignore[misc]
         self.pending = None
-        self.trusted = True  # told, not guessed
+        self.trust.told()  # told, not guessed
         if kind == "set_pose":
             pose, sigma = data
             self.mcl.init_pose(*pose, sigma=sigma)
         else:  # restore: the saved pose, moved on by the odometry since it was saved
             pose, saved_odom = data
-            here = compose(pose, relative(saved_odom, odom))
+            here = carry(pose, saved_odom, odom)
             self.mcl.init_pose(*here, sigma=(0.15, math.radians(5.0)))
         self.last_update_t = -math.inf
 
@@ -230,86 +227,19 @@ class Localization(Module):
 
     def _account(self, cost: float) -> None:
         """Adapt beams and particles to the wall time one scan period has at this speed."""
-        self.costs.append(cost)
-        if self.mcl.xs.size > LEVELS[0][1] * 2:
-            return  # a global belief costs what it costs; it shrinks by itself
-        self.cost_ema = cost if self.cost_ema == 0.0 else 0.9 * self.cost_ema + 0.1 * cost
-        period = 0.1 / max(self.clock.requested if self.clock.synced else 1.0, 1e-3)
-        budget = self.params["budget"] * period
-        level = self.level
-        if self.cost_ema > budget and level < len(LEVELS) - 1:
-            level += 1
-        elif self.cost_ema < 0.3 * budget and level > 0:
-            level -= 1
-        if level != self.level:
-            log.info(
-                "sensor update %.1f ms for a %.1f ms budget: "
-                "level %d -> %d (beam step %d, at most %d particles)",
-                self.cost_ema * 1e3,
-                budget * 1e3,
-                self.level,
-                level,
-                *LEVELS[level],
-            )
-            self.level = level
+        speed = self.clock.requested if self.clock.synced else 1.0
+        level = self.governor.account(cost, self.mcl.xs.size, speed)
+        if level is not None:
             step, n_max = LEVELS[level]
             self.mcl.p = dataclasses.replace(self.mcl.p, beam_step=step, n_max=n_max)
-            self.cost_ema = 0.5 * budget  # judge the new level by its own costs
 
     def _localized(self, e: Estimate, odom: tuple[float, float, float]) -> bool:
-        """One narrow maximum (ambiguity 1, accuracy below `localized_accuracy`) that is trusted.
-
-        The belief loses the trust when it is really lost (several maxima, one wider than
-        `lost_accuracy`, or scans that fit much worse than they used to, as after a kidnap) and
-        regains it only once it has been tested from another standpoint (`retest_move` driven since
-        it narrowed again): a belief that collapsed while standing in a look-alike place is not yet
-        a pose to act on. A belief that narrowed in a global search is tested once more against the
-        look-alike places the search held on the way (`Mcl.recheck_rivals`).
-        """
-        dropped = (
-            e.likelihood_ratio < self.params["lost_ratio"] and not self.low_fit
-        )  # the fit just got worse
-        self.low_fit = e.likelihood_ratio < self.params["lost_ratio"]
-        if e.ambiguity != 1 or e.accuracy >= self.params["lost_accuracy"] or dropped:
-            if self.trusted:
-                log.info(
-                    "lost: ambiguity %d, accuracy %.2f m, fit ratio %.2f",
-                    e.ambiguity,
-                    e.accuracy,
-                    e.likelihood_ratio,
-                )
-            self.trusted, self.regained_at = False, None
-        narrow = e.ambiguity == 1 and e.accuracy < self.params["localized_accuracy"]
-        if not narrow:
-            self.regained_at = None
-            return False
-        if not self.trusted:
-            if self.regained_at is None:
-                self.regained_at = odom
-            d = relative(self.regained_at, odom)
-            self.trusted = math.hypot(d[0], d[1]) >= self.params["retest_move"]
-            rivals = self.mcl.recheck_rivals() if self.trusted else 0
-            if rivals:  # a global spell's look-alikes must be ruled out once more (see Mcl.recheck_rivals)
-                log.info(
-                    "narrowed to (%.2f, %.2f, %.0f deg): "
-                    "rechecking %d look-alike places the global search held",
-                    e.x,
-                    e.y,
-                    math.degrees(e.theta),
-                    rivals,
-                )
-                self.trusted, self.regained_at = False, None
-                self.estimate = self.mcl.estimate()
-                return False
-            if self.trusted:
-                log.info(
-                    "localized at (%.2f, %.2f, %.0f deg); sensor resets so far %d",
-                    e.x,
-                    e.y,
-                    math.degrees(e.theta),
-                    self.mcl.resets,
-                )
-        return self.trusted
+        """One narrow maximum that is trusted (`TrustMonitor.assess`); the estimate is taken
+        again when the look-alike places of a global search were put back for a recheck."""
+        localized = self.trust.assess(e, odom)
+        if self.trust.rivals:
+            self.estimate = self.mcl.estimate()
+        return localized
 
     def _publish(self, t: float, odom: tuple[float, float, float]) -> None:
         e = self.estimate
@@ -317,8 +247,6 @@ class Localization(Module):
             return
         hyps = [[h.x, h.y, h.theta, h.weight] for h in e.hypotheses[:MAX_HYPOTHESES]]
         localized = self._localized(e, odom)
-        if localized:
-            self.mode = "tracking"
         cov = [
             float(v)
             for v in np.nan_to_num(np.asarray(e.cov, dtype=float).ravel(), nan=1e3, posinf=1e3, neginf=-1e3)
@@ -346,20 +274,20 @@ class Localization(Module):
     def info(self) -> dict[str, Any]:
         e = self.estimate
         return {
-            "mode": self.mode,
+            "mode": self.trust.mode,
             "scans": self.scans,
             "updates": self.updates,
             "dropped_scans": self.dropped,
             "particles": int(self.mcl.xs.size),
-            "level": self.level,
-            "beam_step": LEVELS[self.level][0],
-            "update_ms": round(1e3 * float(np.mean(self.costs)), 2) if self.costs else None,
+            "level": self.governor.level,
+            "beam_step": self.governor.beam_step,
+            "update_ms": round(1e3 * float(np.mean(self.governor.costs)), 2) if self.governor.costs else None,
             "sim_lag": round(self.sim_lag, 3),
             "sim_lag_max": round(max(self.lags), 3) if self.lags else None,
             "ambiguity": e.ambiguity if e else None,
             "accuracy": round(e.accuracy, 3) if e else None,
             "likelihood_ratio": round(e.likelihood_ratio, 3) if e else None,
-            "trusted": self.trusted,
+            "trusted": self.trust.trusted,
             "sensor_resets": self.mcl.resets,
             "rival_rechecks": self.mcl.rechecks,
         }

@@ -34,9 +34,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
-from src_agent.courier import Courier
 from src_agent.dialogue.jobs import Calendar, JobError, item_text, matches, place_of, place_text, request_args
 from src_agent.requests import Request
 from src_agent.rpl import (
@@ -56,6 +55,9 @@ from src_agent.rpl import (
     whenever,
     with_failure_handler,
 )
+
+if TYPE_CHECKING:
+    from src_agent.courier import Courier
 
 REMIND_AFTER = 600.0  # sim s without an answer before the robot reminds the sender of its question
 REMINDERS = 2  # reminders before the robot drops the job

@@ -9,7 +9,7 @@ NR-OF-REMAINING-DESTS and PRESSED-BUTTON are feedback fluents of the process mod
 
 from __future__ import annotations
 
-from src_agent.courier import NAV_MODULES
+from src_agent.beliefs import NAV_MODULES
 from src_agent.rpl import FluentRegistry, FluentTable
 
 POSE = "rhino/localization/pose"

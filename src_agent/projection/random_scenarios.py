@@ -11,7 +11,11 @@ from __future__ import annotations
 import random
 from typing import Any
 
+from src_agent.courier import Courier
 from src_agent.knowledge import MapKnowledge
+from src_agent.projection.models import ProjectedWorld, door_event, install
+from src_agent.projection.ppsd import ScheduleDebugger
+from src_agent.rpl import Interpreter, VirtualClock
 
 COLOURS = ("red", "yellow", "green", "blue")
 
@@ -54,9 +58,6 @@ def random_scenario(km: MapKnowledge, seed: int) -> dict[str, Any]:
 
 def run_projected(scn: dict[str, Any], km: MapKnowledge, adaptive: bool = True) -> dict[str, Any]:
     """Run a scenario dict with the real plans on the causal models; report outcome figures."""
-    from src_agent.courier import Courier
-    from src_agent.projection.models import ProjectedWorld, door_event, install
-    from src_agent.rpl import Interpreter, VirtualClock
 
     ip = Interpreter(VirtualClock(), seed=scn["seed"])
     world = ProjectedWorld(
@@ -67,7 +68,11 @@ def run_projected(scn: dict[str, Any], km: MapKnowledge, adaptive: bool = True) 
     )
     events: list[dict[str, Any]] = []
     courier = Courier(
-        ip, km, lambda kind, **d: events.append({"t": ip.now, "kind": kind, **d}), adaptive=adaptive
+        ip,
+        km,
+        lambda kind, **d: events.append({"t": ip.now, "kind": kind, **d}),
+        adaptive=adaptive,
+        debugger=ScheduleDebugger(km),
     )
     install(ip, km, world)
     x, y, _ = scn["robot"]["pose"]

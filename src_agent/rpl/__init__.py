@@ -5,13 +5,15 @@ Pure Python (stdlib only); the bus binding is built on top of :class:`ProcessMod
 :class:`FluentTable`, :class:`RealtimeClock` and :meth:`Interpreter.post`. See docs/rpl.md.
 """
 
+from .checks import PlanCheckError
 from .clocks import Clock, RealtimeClock, SettableTime, VirtualClock
 from .executors import PrimitiveContext
 from .expr import Call, ExecState, Expr, Op, Ref, ValueOf, and_, exec_state, fcall, not_, or_, ref, value_of
 from .failures import Failure, PlanFailure, Stalled
 from .fluent_table import FluentEntry, FluentTable
 from .fluents import DerivedFluent, Fluent, FluentRegistry, fl_and, fl_apply, fl_distance, fl_or, truthy
-from .interpreter import Interpreter, TimerHandle
+from .interpreter import Interpreter
+from .kernel import Kernel, Scope
 from .library import PlanLibrary, at_location_schema
 from .macros import IPStep, ip_pipeline, ip_step
 from .nodes import (
@@ -66,6 +68,7 @@ from .process_modules import (
 from .query import Match, P, at_location_subplans, find, find_named, get_at, goal_of, goals, unify, walk
 from .state import StateStore
 from .tasks import Task, TaskStatus
+from .threads import Thread, TimerHandle
 from .trace import EventTrace, TraceEvent
 from .transform import RevisionRule, insert_child, remove_child, replace_at, revise_running, without_step
 from .valves import Valve, ValveTable
@@ -89,10 +92,12 @@ __all__ = [
     "IDLE",
     "IPStep",
     "Interpreter",
+    "Kernel",
     "Match",
     "Node",
     "Op",
     "P",
+    "PlanCheckError",
     "PlanFailure",
     "PlanLibrary",
     "PrimitiveContext",
@@ -103,12 +108,14 @@ __all__ = [
     "Ref",
     "RevisionRule",
     "SUCCEEDED",
+    "Scope",
     "SettableTime",
     "SimulatedProcessModule",
     "Stalled",
     "StateStore",
     "Task",
     "TaskStatus",
+    "Thread",
     "TimerHandle",
     "TraceEvent",
     "Valve",

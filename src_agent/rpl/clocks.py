@@ -70,7 +70,7 @@ class RealtimeClock(Clock):
         if time_source is None:
             origin = time.monotonic()
             time_source = lambda: (time.monotonic() - origin) * self.rate_hint  # noqa: E731
-        self._source = time_source
+        self._source: Callable[[], float] = time_source
 
     def now(self) -> float:
         return self._source()

@@ -13,10 +13,10 @@ Process-module calls and valves have their executors next to their runtime objec
 
 from __future__ import annotations
 
-from collections.abc import Generator, Iterator
-from heapq import heappush
+from collections.abc import Callable, Generator, Iterator
 from typing import TYPE_CHECKING, Any
 
+from .checks import PlanCheckError
 from .failures import Failure, PlanFailure
 from .fluents import Fluent, truthy
 from .nodes import REDUCTION, Node
@@ -27,10 +27,12 @@ from .tasks import FAILED, SUCCEEDED, Task
 from .valves import ex_with_valve
 
 if TYPE_CHECKING:
-    from .interpreter import Interpreter
+    from .kernel import Kernel
     from .state import StateStore
 
 Gen = Generator[None, None, Any]
+#: How a construct runs: a generator ``executor(kernel, task)`` (see the module docstring).
+Executor = Callable[["Kernel", Task], Gen]
 
 
 class PrimitiveContext:
@@ -38,7 +40,7 @@ class PrimitiveContext:
 
     __slots__ = ("interpreter", "task")
 
-    def __init__(self, interpreter: Interpreter, task: Task):
+    def __init__(self, interpreter: Kernel, task: Task):
         self.interpreter = interpreter
         self.task = task
 
@@ -69,11 +71,11 @@ def _branch_failure(task: Task) -> Failure:
 # ---- sequencing ----------------------------------------------------------------------------
 
 
-def ex_top_level(ip: Interpreter, task: Task) -> Gen:
+def ex_top_level(ip: Kernel, task: Task) -> Gen:
     return (yield from ip.run_child(task, 0, task.node.children[0]))
 
 
-def ex_seq(ip: Interpreter, task: Task) -> Gen:
+def ex_seq(ip: Kernel, task: Task) -> Gen:
     result = None
     i = 0
     while True:
@@ -84,7 +86,7 @@ def ex_seq(ip: Interpreter, task: Task) -> Gen:
         i += 1
 
 
-def ex_if(ip: Interpreter, task: Task) -> Gen:
+def ex_if(ip: Kernel, task: Task) -> Gen:
     node = task.node
     taken = 0 if ip.truth(task, node.args[0]) else 1
     for slot, branch in enumerate(node.children):
@@ -95,7 +97,7 @@ def ex_if(ip: Interpreter, task: Task) -> Gen:
     return None
 
 
-def ex_n_times(ip: Interpreter, task: Task) -> Gen:
+def ex_n_times(ip: Kernel, task: Task) -> Gen:
     n = ip.value_of(task, task.node.args[0])
     until = task.node.get("until")
     result = None
@@ -107,7 +109,7 @@ def ex_n_times(ip: Interpreter, task: Task) -> Gen:
     return result
 
 
-def ex_loop(ip: Interpreter, task: Task) -> Gen:
+def ex_loop(ip: Kernel, task: Task) -> Gen:
     until = task.node.get("until")
     while True:
         task.iteration += 1
@@ -116,14 +118,14 @@ def ex_loop(ip: Interpreter, task: Task) -> Gen:
         if until is not None and ip.truth(task, until):
             return result
         if ip.dispatches == before:  # the body never waited: let other threads run
-            ip._wake(task.thread)
+            ip.wake(task.thread)
             yield
 
 
 # ---- concurrency ---------------------------------------------------------------------------
 
 
-def _all_succeed(ip: Interpreter, task: Task) -> Gen:
+def _all_succeed(ip: Kernel, task: Task) -> Gen:
     group = Group(ip, task)
     try:
         for i, child in enumerate(task.node.children):
@@ -142,11 +144,11 @@ def _all_succeed(ip: Interpreter, task: Task) -> Gen:
         group.close()
 
 
-def ex_par(ip: Interpreter, task: Task) -> Gen:
+def ex_par(ip: Kernel, task: Task) -> Gen:
     return (yield from _all_succeed(ip, task))
 
 
-def _first_success(ip: Interpreter, task: Task, first_failure_ends: bool) -> Gen:
+def _first_success(ip: Kernel, task: Task, first_failure_ends: bool) -> Gen:
     """The first branch to succeed ends the group (the rest evaporate). A failed branch ends it
     too with `first_failure_ends` (pursue: a race); otherwise only when all failed (try)."""
     group = Group(ip, task)
@@ -171,15 +173,15 @@ def _first_success(ip: Interpreter, task: Task, first_failure_ends: bool) -> Gen
         group.close()
 
 
-def ex_try_par(ip: Interpreter, task: Task) -> Gen:
+def ex_try_par(ip: Kernel, task: Task) -> Gen:
     return (yield from _first_success(ip, task, first_failure_ends=False))
 
 
-def ex_pursue(ip: Interpreter, task: Task) -> Gen:
+def ex_pursue(ip: Kernel, task: Task) -> Gen:
     return (yield from _first_success(ip, task, first_failure_ends=True))
 
 
-def ex_with_policy(ip: Interpreter, task: Task) -> Gen:
+def ex_with_policy(ip: Kernel, task: Task) -> Gen:
     policy, body = task.node.children
     group = Group(ip, task)
     try:
@@ -200,7 +202,7 @@ def ex_with_policy(ip: Interpreter, task: Task) -> Gen:
         group.close()
 
 
-def ex_interrupt_primary(ip: Interpreter, task: Task) -> Gen:
+def ex_interrupt_primary(ip: Kernel, task: Task) -> Gen:
     primary = None
     child = task
     for ancestor in task.ancestors():
@@ -225,7 +227,7 @@ class OrderScope:
 
     __slots__ = ("before", "done")
 
-    def __init__(self, ip: Interpreter, order: tuple):
+    def __init__(self, ip: Kernel, order: tuple[tuple[str, str], ...]):
         self.before: dict[str, list[str]] = {}
         self.done: dict[str, Fluent] = {}
         for first, second in order:
@@ -241,7 +243,7 @@ def _scopes(task: Task) -> Iterator[OrderScope]:
             yield ancestor.ext
 
 
-def order_wait(ip: Interpreter, task: Task, name: str) -> Gen:
+def order_wait(ip: Kernel, task: Task, name: str) -> Gen:
     """Block until every subplan ordered before ``name`` in an enclosing plan has completed."""
     for scope in _scopes(task):
         for first in scope.before.get(name, ()):
@@ -278,12 +280,12 @@ def order_skipped(task: Task, branch: Node) -> None:
                     done.set(True)
 
 
-def ex_plan(ip: Interpreter, task: Task) -> Gen:
+def ex_plan(ip: Kernel, task: Task) -> Gen:
     task.ext = OrderScope(ip, task.node.get("order", ()))
     return (yield from _all_succeed(ip, task))
 
 
-def ex_named(ip: Interpreter, task: Task) -> Gen:
+def ex_named(ip: Kernel, task: Task) -> Gen:
     name = task.node.args[0]
     yield from order_wait(ip, task, name)
     result = yield from ip.run_child(task, 0, task.node.children[0])
@@ -294,9 +296,9 @@ def ex_named(ip: Interpreter, task: Task) -> Gen:
 # ---- waiting -------------------------------------------------------------------------------
 
 
-def ex_wait_for(ip: Interpreter, task: Task) -> Gen:
+def ex_wait_for(ip: Kernel, task: Task) -> Gen:
     fluent = ip.fluent_of(task, task.node.args[0])
-    value = fluent._value
+    value = fluent.peek()
     if truthy(value):
         return value
     waiter = LatchWaiter(ip, task.thread)
@@ -309,23 +311,22 @@ def ex_wait_for(ip: Interpreter, task: Task) -> Gen:
         fluent.remove_waiter(waiter)
 
 
-def ex_wait_time(ip: Interpreter, task: Task) -> Gen:
+def ex_wait_time(ip: Kernel, task: Task) -> Gen:
     seconds = task.node.args[0]
     if type(seconds) not in (int, float):
         seconds = ip.value_of(task, seconds)
     deadline = ip.now + seconds
-    heappush(ip._timers, (deadline, ip._timer_seq, task.thread))
-    ip._timer_seq += 1
+    ip.add_timer(deadline, task.thread)
     while ip.now < deadline:
         yield
 
 
-def ex_whenever(ip: Interpreter, task: Task) -> Gen:
+def ex_whenever(ip: Kernel, task: Task) -> Gen:
     fluent = ip.fluent_of(task, task.node.args[0])
     trigger = TriggerWaiter(ip, task.thread)
     fluent.add_waiter(trigger)
     try:
-        trigger.fired = truthy(fluent._value)
+        trigger.fired = truthy(fluent.peek())
         while True:
             if not trigger.fired:
                 yield
@@ -340,7 +341,7 @@ def ex_whenever(ip: Interpreter, task: Task) -> Gen:
 # ---- scoping, cleanup, failures ------------------------------------------------------------
 
 
-def ex_with_cleanup(ip: Interpreter, task: Task) -> Gen:
+def ex_with_cleanup(ip: Kernel, task: Task) -> Gen:
     failure = None
     result = None
     try:
@@ -360,7 +361,7 @@ def ex_with_cleanup(ip: Interpreter, task: Task) -> Gen:
     return result
 
 
-def ex_with_local_fluents(ip: Interpreter, task: Task) -> Gen:
+def ex_with_local_fluents(ip: Kernel, task: Task) -> Gen:
     env: dict[str, Fluent] = {}
     task.env = env
     for name, init in task.node.args[0]:
@@ -374,7 +375,7 @@ def ex_with_local_fluents(ip: Interpreter, task: Task) -> Gen:
     return (yield from ip.run_child(task, 0, task.node.children[0]))
 
 
-def ex_with_failure_handler(ip: Interpreter, task: Task) -> Gen:
+def ex_with_failure_handler(ip: Kernel, task: Task) -> Gen:
     catch = task.node.get("catch")
     try:
         return (yield from ip.run_child(task, 0, task.node.children[0]))
@@ -386,7 +387,7 @@ def ex_with_failure_handler(ip: Interpreter, task: Task) -> Gen:
     return (yield from ip.run_child(task, 1, task.node.children[1]))
 
 
-def ex_fail(ip: Interpreter, task: Task) -> Gen:
+def ex_fail(ip: Kernel, task: Task) -> Gen:
     node = task.node
     data = {k: ip.value_of(task, v) for k, v in node.kwargs}
     raise PlanFailure(Failure(node.args[0], data, task.path))
@@ -396,14 +397,14 @@ def ex_fail(ip: Interpreter, task: Task) -> Gen:
 # ---- goals, locations, plan swapping -------------------------------------------------------
 
 
-def ex_goal(ip: Interpreter, task: Task) -> Gen:
+def ex_goal(ip: Kernel, task: Task) -> Gen:
     goal = ip.value_of(task, task.node.args[0])
     reduced = ip.library.reduce(task.node.kind, goal)
     task.ext = reduced
     return (yield from ip.run_child(task, REDUCTION, reduced))
 
 
-def ex_at_location(ip: Interpreter, task: Task) -> Gen:
+def ex_at_location(ip: Kernel, task: Task) -> Gen:
     node = task.node
     name = node.get("name")
     if name is not None:
@@ -417,7 +418,7 @@ def ex_at_location(ip: Interpreter, task: Task) -> Gen:
     return result
 
 
-def ex_swap_plan(ip: Interpreter, task: Task) -> Gen:
+def ex_swap_plan(ip: Kernel, task: Task) -> Gen:
     plan_arg, target = task.node.args
     new = ip.value_of(task, plan_arg)
     if not isinstance(new, Node):
@@ -425,7 +426,11 @@ def ex_swap_plan(ip: Interpreter, task: Task) -> Gen:
     for ancestor in task.ancestors():
         path = find_named(ancestor.node, target)
         if path is not None:
-            ip.swap_plan(ancestor, new, path + (0,))
+            try:
+                ip.swap_plan(ancestor, new, path + (0,))
+            except PlanCheckError as error:  # a generated plan that refers to undefined names
+                names = tuple(dict.fromkeys(f"{p.kind} {p.name}" for p in error.problems))
+                raise PlanFailure(Failure(":unknown-names", {"names": names}, task.path)) from error
             return new
     raise PlanFailure(Failure(":unknown-subplan", {"name": target}, task.path))
     yield  # unreachable – marks this executor as a generator
@@ -434,11 +439,11 @@ def ex_swap_plan(ip: Interpreter, task: Task) -> Gen:
 # ---- primitive actions ---------------------------------------------------------------------
 
 
-def _target_fluent(ip: Interpreter, task: Task, target: Any) -> Fluent:
+def _target_fluent(ip: Kernel, task: Task, target: Any) -> Fluent:
     return ip.lookup(task, target) if isinstance(target, str) else ip.fluent_of(task, target)
 
 
-def ex_prim(ip: Interpreter, task: Task) -> Gen:
+def ex_prim(ip: Kernel, task: Task) -> Gen:
     node = task.node
     name = node.args[0]
     fn = ip.primitive(name)
@@ -455,7 +460,7 @@ def ex_prim(ip: Interpreter, task: Task) -> Gen:
     yield  # unreachable – marks this executor as a generator
 
 
-def ex_set_fluent(ip: Interpreter, task: Task) -> Gen:
+def ex_set_fluent(ip: Kernel, task: Task) -> Gen:
     target, value = task.node.args
     value = ip.value_of(task, value)
     _target_fluent(ip, task, target).set(value)
@@ -463,14 +468,14 @@ def ex_set_fluent(ip: Interpreter, task: Task) -> Gen:
     yield  # unreachable – marks this executor as a generator
 
 
-def ex_pulse(ip: Interpreter, task: Task) -> Gen:
+def ex_pulse(ip: Kernel, task: Task) -> Gen:
     target, value = task.node.args
     _target_fluent(ip, task, target).pulse(ip.value_of(task, value))
     return None
     yield  # unreachable – marks this executor as a generator
 
 
-def ex_set_state(ip: Interpreter, task: Task) -> Gen:
+def ex_set_state(ip: Kernel, task: Task) -> Gen:
     key, value = task.node.args
     value = ip.value_of(task, value)
     ip.state.set(key, value, ip.now)
@@ -478,14 +483,14 @@ def ex_set_state(ip: Interpreter, task: Task) -> Gen:
     yield  # unreachable – marks this executor as a generator
 
 
-def ex_drive(ip: Interpreter, task: Task) -> Gen:
+def ex_drive(ip: Kernel, task: Task) -> Gen:
     target = _target_fluent(ip, task, task.node.args[0])
     source = _target_fluent(ip, task, task.node.args[1])
 
     def follow(fluent: Fluent) -> None:
-        target.set(fluent._value)
+        target.set(fluent.peek())
 
-    target.set(source._value)
+    target.set(source.peek())
     source.add_waiter(follow)
     try:
         return (yield from ip.run_child(task, 0, task.node.children[0]))
@@ -493,12 +498,12 @@ def ex_drive(ip: Interpreter, task: Task) -> Gen:
         source.remove_waiter(follow)
 
 
-def ex_no_op(ip: Interpreter, task: Task) -> Gen:
+def ex_no_op(ip: Kernel, task: Task) -> Gen:
     return None
     yield  # unreachable – marks this executor as a generator
 
 
-DEFAULT_EXECUTORS = {
+DEFAULT_EXECUTORS: dict[str, Executor] = {
     "top-level": ex_top_level,
     "seq": ex_seq,
     "par": ex_par,

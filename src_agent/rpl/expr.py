@@ -19,20 +19,14 @@ an equality test.
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any
 
 from .failures import Failure, PlanFailure
 from .fluents import OPS, DerivedFluent, Fluent, format_value
 
-
-class Scope(Protocol):
-    """What expression evaluation needs from the interpreter."""
-
-    def evaluate(self, task: Any, x: Any) -> Any: ...
-    def value(self, x: Any) -> Any: ...
-    def lookup(self, task: Any, name: str) -> Fluent: ...
-    def function(self, name: str) -> tuple[Any, bool]: ...
-    def read_state(self, key: Any, default: Any) -> Any: ...
+if TYPE_CHECKING:
+    from .kernel import Scope
+    from .tasks import Task
 
 
 def _fmt(x: Any) -> str:
@@ -52,16 +46,16 @@ class Expr:
 
     __slots__ = ()
 
-    def _key(self) -> tuple:
+    def _key(self) -> tuple[Any, ...]:
         raise NotImplementedError
 
     def __eq__(self, other: object) -> bool:
-        return type(self) is type(other) and self._key() == other._key()  # type: ignore[attr-defined]
+        return isinstance(other, Expr) and type(self) is type(other) and self._key() == other._key()
 
     def __hash__(self) -> int:
         return hash((type(self).__name__, self._key()))
 
-    def evaluate(self, scope: Scope, task: Any) -> Any:
+    def evaluate(self, scope: Scope, task: Task | None) -> Any:
         raise NotImplementedError
 
     def __repr__(self) -> str:
@@ -139,10 +133,10 @@ class Ref(Expr):
     def __init__(self, name: str):
         self.name = name
 
-    def _key(self) -> tuple:
+    def _key(self) -> tuple[Any, ...]:
         return (self.name,)
 
-    def evaluate(self, scope: Scope, task: Any) -> Fluent:
+    def evaluate(self, scope: Scope, task: Task | None) -> Fluent:
         return scope.lookup(task, self.name)
 
     def __str__(self) -> str:
@@ -154,16 +148,16 @@ class Op(Expr):
 
     __slots__ = ("op", "args")
 
-    def __init__(self, op: str, args: tuple):
+    def __init__(self, op: str, args: tuple[Any, ...]):
         if op not in OPS:
             raise ValueError(f"unknown operator {op!r}")
         self.op = op
         self.args = _freeze(tuple(args))
 
-    def _key(self) -> tuple:
+    def _key(self) -> tuple[Any, ...]:
         return (self.op, self.args)
 
-    def evaluate(self, scope: Scope, task: Any) -> Any:
+    def evaluate(self, scope: Scope, task: Task | None) -> Any:
         args = [scope.evaluate(task, a) for a in self.args]
         if any(isinstance(a, Fluent) for a in args):
             return DerivedFluent(OPS[self.op], tuple(args), op=self.op)
@@ -178,14 +172,14 @@ class Call(Expr):
 
     __slots__ = ("fn", "args")
 
-    def __init__(self, fn: str, args: tuple):
+    def __init__(self, fn: str, args: tuple[Any, ...]):
         self.fn = fn
         self.args = _freeze(tuple(args))
 
-    def _key(self) -> tuple:
+    def _key(self) -> tuple[Any, ...]:
         return (self.fn, self.args)
 
-    def evaluate(self, scope: Scope, task: Any) -> Any:
+    def evaluate(self, scope: Scope, task: Task | None) -> Any:
         function, lifted = scope.function(self.fn)
         args = tuple(scope.evaluate(task, a) for a in self.args)
         try:
@@ -211,10 +205,10 @@ class ValueOf(Expr):
     def __init__(self, expr: Any):
         self.expr = expr
 
-    def _key(self) -> tuple:
+    def _key(self) -> tuple[Any, ...]:
         return (self.expr,)
 
-    def evaluate(self, scope: Scope, task: Any) -> Any:
+    def evaluate(self, scope: Scope, task: Task | None) -> Any:
         return scope.value(scope.evaluate(task, self.expr))
 
     def __str__(self) -> str:
@@ -230,10 +224,10 @@ class ExecState(Expr):
         self.key = key
         self.default = default
 
-    def _key(self) -> tuple:
+    def _key(self) -> tuple[Any, ...]:
         return (self.key, self.default)
 
-    def evaluate(self, scope: Scope, task: Any) -> Any:
+    def evaluate(self, scope: Scope, task: Task | None) -> Any:
         return scope.read_state(self.key, self.default)
 
     def __str__(self) -> str:

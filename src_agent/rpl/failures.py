@@ -24,7 +24,7 @@ class Failure:
 
     description: str
     data: dict[str, Any] = field(default_factory=dict)
-    path: tuple | None = None
+    path: tuple[int, ...] | None = None
     causes: tuple[Failure, ...] = ()
 
     @property

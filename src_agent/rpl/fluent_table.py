@@ -102,7 +102,7 @@ class FluentTable:
 
     @classmethod
     def from_rows(
-        cls, rows: Iterable[FluentEntry | tuple], fluents: FluentRegistry, **kwargs: Any
+        cls, rows: Iterable[FluentEntry | tuple[Any, ...]], fluents: FluentRegistry, **kwargs: Any
     ) -> FluentTable:
         """Rows are entries or tuples ``(key, field, fluent[, transform])``."""
         entries = [row if isinstance(row, FluentEntry) else FluentEntry(*row) for row in rows]
@@ -140,7 +140,7 @@ class FluentTable:
 
     def apply(self, key: str, message: Any) -> int:
         """Update the fluents fed by ``key`` from ``message``; returns how many were updated."""
-        matched = [(e, []) for e in self._exact.get(key, ())]
+        matched: list[tuple[FluentEntry, list[str]]] = [(e, []) for e in self._exact.get(key, ())]
         if self._patterns:
             parts = key.split("/")
             for pattern, entry in self._patterns:

@@ -130,13 +130,21 @@ class Fluent:
         self.name = name
         self._value = value
         self._waiters: dict[Waiter, None] | None = None
-        self._deps: dict[int, weakref.ref] | None = None
+        self._deps: dict[int, weakref.ref[DerivedFluent]] | None = None
         self._pulse_sink: Callable[[Fluent, Any], None] | None = None
         self.level = 0
 
     @property
     def value(self) -> Any:
         """The current value."""
+        return self._value
+
+    def peek(self) -> Any:
+        """The current value, read without any side effect: nothing is registered or woken.
+
+        ``.value`` is the same today; the runtime (waiters, the interpreter, executors) reads with
+        ``peek`` so that it stays side-effect free whatever ``.value`` may do in the future.
+        """
         return self._value
 
     def set(self, value: Any) -> None:
@@ -196,7 +204,11 @@ class Fluent:
         deps = self._deps
         key = id(dependent)
 
-        def forget(ref: weakref.ref, deps: dict = deps, key: int = key) -> None:
+        def forget(
+            ref: weakref.ref[DerivedFluent],
+            deps: dict[int, weakref.ref[DerivedFluent]] = deps,
+            key: int = key,
+        ) -> None:
             if deps.get(key) is ref:
                 del deps[key]
 
@@ -281,7 +293,7 @@ class DerivedFluent(Fluent):
     def __init__(
         self,
         fn: Callable[..., Any],
-        inputs: tuple,
+        inputs: tuple[Any, ...],
         *,
         op: str | None = None,
         name: str | None = None,
@@ -331,7 +343,7 @@ class DerivedFluent(Fluent):
 
 def _propagate(source: Fluent) -> None:
     """Recompute the dependents of ``source`` level by level; notify those that changed."""
-    heap: list = []
+    heap: list[tuple[int, int, DerivedFluent]] = []
     tie = count()
 
     def push_dependents(fluent: Fluent) -> None:
@@ -366,7 +378,7 @@ def fl_apply(
     return DerivedFluent(fn, inputs, name=name, none_passthrough=none_passthrough)
 
 
-def fl_distance(p: tuple, q: tuple, *, name: str | None = None) -> DerivedFluent:
+def fl_distance(p: tuple[Any, ...], q: tuple[Any, ...], *, name: str | None = None) -> DerivedFluent:
     """Euclidean distance between two points whose coordinates are fluents or numbers."""
     if len(p) != len(q):
         raise ValueError("points of different dimension")

@@ -45,60 +45,45 @@ import threading
 from collections import deque
 from collections.abc import Callable, Generator, Iterable
 from heapq import heappop, heappush
+from itertools import count
 from typing import Any
 
 from . import trace as tr
+from .checks import (
+    Known,
+    PlanCheckError,
+    declared_names,
+    find_problems,
+    install_context,
+    install_labels,
+    located,
+)
 from .clocks import Clock, VirtualClock
-from .executors import DEFAULT_EXECUTORS
+from .executors import DEFAULT_EXECUTORS, Executor
 from .expr import Expr
 from .failures import Failure, PlanFailure, Stalled
 from .fluents import Fluent, FluentRegistry, truthy
 from .library import PlanLibrary
 from .nodes import REDUCTION, Node, top_level
-from .printer import format_node_head, format_task_path
+from .printer import (
+    format_code_path,
+    format_node_head,
+    format_path,
+    format_task_path,
+    root_label,
+    task_path_labels,
+)
 from .process_modules import ProcessModule, ProcessModuleRegistry
 from .query import find_named
 from .state import StateStore
 from .tasks import EVAPORATED, FAILED, RUNNING, SUCCEEDED, SUSPENDED, Task, TaskStatus
+from .threads import Thread, TimerHandle
 from .transform import replace_at
 from .valves import ValveTable
 
 log = logging.getLogger("src_agent.rpl")
 
 _PLAIN = (int, float, str, bool, type(None))
-Executor = Callable[["Interpreter", Task], Generator[None, None, Any]]
-
-
-class Thread:
-    """A thread of control: a generator stack executing ``task`` and its inline descendants."""
-
-    __slots__ = ("gen", "task", "current", "queued", "done", "on_end", "pending_throw", "parked", "doomed")
-
-    def __init__(self, task: Task | None, on_end: Callable[[Task], None] | None):
-        self.gen: Generator | None = None
-        self.task = task
-        self.current: Task | None = None
-        self.queued = False
-        self.done = False
-        self.on_end = on_end
-        self.pending_throw: BaseException | None = None
-        self.parked = False
-        self.doomed = False  # evaporated while running: start no further task
-
-
-class TimerHandle:
-    """A callback scheduled on the interpreter's clock; ``cancel()`` drops it."""
-
-    __slots__ = ("time", "fn", "args", "cancelled")
-
-    def __init__(self, time: float, fn: Callable[..., Any], args: tuple):
-        self.time = time
-        self.fn = fn
-        self.args = args
-        self.cancelled = False
-
-    def cancel(self) -> None:
-        self.cancelled = True
 
 
 class _Replace(BaseException):
@@ -116,6 +101,9 @@ class Interpreter:
     ``Interpreter(clock=VirtualClock(), seed=0)`` for projection and tests;
     ``Interpreter(clock=RealtimeClock(bus_time, rate_hint=speed))`` for execution, driven by
     :meth:`run_forever` on its own thread while the bus binding calls :meth:`post`.
+
+    It implements :class:`~.kernel.Kernel`, the interface the executors, waiters, valves and
+    process modules are written against.
     """
 
     def __init__(
@@ -150,9 +138,9 @@ class Interpreter:
             self.register_function(name, fn)
         self._primitives: dict[str, Callable[..., Any]] = dict(primitives or {})
         self._ready: deque[Thread] = deque()
-        self._timers: list = []
-        self._timer_seq = 0
-        self._inbox: deque = deque()
+        self._timers: list[tuple[float, int, Thread | TimerHandle]] = []
+        self._timer_seq = count()
+        self._inbox: deque[tuple[Callable[..., Any], tuple[Any, ...]]] = deque()
         self._pulsed: dict[Fluent, tuple[Any, Any]] = {}
         self._tracers: list[tr.Tracer] = []
         self._n_suspended = 0
@@ -162,6 +150,7 @@ class Interpreter:
         self._running = False
         self._owner_ident = threading.get_ident()  # the thread that runs (or last ran) the plans
         self._stop_requested = False
+        self._known_cache: Known | None = None
         for module in self.process_modules:
             module.setup(self)
 
@@ -223,7 +212,7 @@ class Interpreter:
     def value(self, x: Any) -> Any:
         """Current value of an evaluated argument (fluents are read, tuples element-wise)."""
         if isinstance(x, Fluent):
-            return x._value
+            return x.peek()
         if type(x) is tuple:
             return tuple(self.value(e) for e in x)
         return x
@@ -272,7 +261,7 @@ class Interpreter:
     # ------------------------------------------------------------------ pulses and posts
     def _pulse(self, fluent: Fluent, value: Any) -> None:
         if fluent not in self._pulsed:
-            self._pulsed[fluent] = (fluent._value, value)
+            self._pulsed[fluent] = (fluent.peek(), value)
         else:
             self._pulsed[fluent] = (self._pulsed[fluent][0], value)
         fluent.force(value)
@@ -281,7 +270,7 @@ class Interpreter:
         pulsed = list(self._pulsed.items())
         self._pulsed.clear()
         for fluent, (old, pulsed_value) in pulsed:
-            if fluent._value is pulsed_value:
+            if fluent.peek() is pulsed_value:
                 fluent.set(old)
 
     def post(self, fn: Callable[..., Any], *args: Any) -> None:
@@ -326,14 +315,14 @@ class Interpreter:
         return bool(self._inbox)
 
     # ------------------------------------------------------------------ timers
-    def _add_timer(self, when: float, target: Thread | TimerHandle) -> None:
-        heappush(self._timers, (when, self._timer_seq, target))
-        self._timer_seq += 1
+    def add_timer(self, when: float, target: Thread | TimerHandle) -> None:
+        """At sim time ``when``, wake ``target`` (a thread) or run it (a timer handle)."""
+        heappush(self._timers, (when, next(self._timer_seq), target))
 
     def call_at(self, when: float, fn: Callable[..., Any], *args: Any) -> TimerHandle:
         """Run ``fn(*args)`` on the interpreter thread when the clock reaches ``when``."""
         handle = TimerHandle(when, fn, args)
-        self._add_timer(when, handle)
+        self.add_timer(when, handle)
         return handle
 
     def call_later(self, delay: float, fn: Callable[..., Any], *args: Any) -> TimerHandle:
@@ -343,22 +332,26 @@ class Interpreter:
         timers = self._timers
         while timers and timers[0][0] <= upto:
             target = heappop(timers)[2]
-            if type(target) is Thread:
-                self._wake(target)
+            if isinstance(target, Thread):
+                self.wake(target)
             elif not target.cancelled:
                 target.fn(*target.args)
 
     # ------------------------------------------------------------------ threads
-    def _wake(self, th: Thread) -> None:
+    def wake(self, th: Thread) -> None:
+        """Put ``th`` on the ready queue (no-op if it is queued, done or parked)."""
         if th.queued or th.done or th.parked:
             return
         th.queued = True
         self._ready.append(th)
 
-    def _spawn(
+    def spawn_thread(
         self, node: Node, parent: Task | None, slot: int, on_end: Callable[[Task], None] | None
     ) -> Task:
-        th = Thread(None, on_end)
+        """Start ``node`` as child ``slot`` of ``parent`` in a thread of its own (parallel
+        branches); ``on_end(task)`` is called when the thread ends. Not checked: use
+        :meth:`spawn` for new plans."""
+        th = Thread(on_end)
         task = Task(node, parent, slot, th)
         th.task = task
         th.gen = self._execute(task)
@@ -366,13 +359,13 @@ class Interpreter:
             if parent.children is None:
                 parent.children = {}
             parent.children[slot] = task
-        self._wake(th)
+        self.wake(th)
         return task
 
     def spawn_detached(self, parent: Task, slot: int, node: Node) -> Task:
         """A child task with a thread of its own that outlives its parent (cleanups)."""
         owner = parent.thread
-        return self._spawn(node, parent, slot, lambda _task: self._wake(owner))
+        return self.spawn_thread(node, parent, slot, lambda _task: self.wake(owner))
 
     def _step(self, th: Thread) -> None:
         previous = self._current
@@ -401,9 +394,9 @@ class Interpreter:
         if previous is None and self._deferred_kills:
             kills, self._deferred_kills = self._deferred_kills, []
             for victim in kills:
-                self._kill(victim)
+                self.kill(victim)
 
-    def _kill(self, th: Thread) -> None:
+    def kill(self, th: Thread) -> None:
         """Evaporate a thread: close its generator so every ``finally`` on its stack runs."""
         if th.done:
             return
@@ -422,7 +415,7 @@ class Interpreter:
                 th.on_end(task)
 
     def _blocked(self, th: Thread) -> bool:
-        t = th.current or th.task
+        t: Task | None = th.current or th.task
         while t is not None:
             if t.suspended:
                 return True
@@ -489,7 +482,9 @@ class Interpreter:
         finally:
             th.current = previous
         if replacement is not None:  # a swapped-in plan takes this task's slot
-            return (yield from self.run_child(task.parent, task.slot, replacement))
+            parent = task.parent
+            assert parent is not None  # swap_plan never replaces a top-level task
+            return (yield from self.run_child(parent, task.slot, replacement))
         self._end(task, SUCCEEDED, result)
         return result
 
@@ -524,11 +519,64 @@ class Interpreter:
 
     # ------------------------------------------------------------------ public task control
     def spawn(self, plan: Node, name: str = "TOP") -> Task:
-        """Start ``plan`` as a new top-level task (it runs when the interpreter runs)."""
+        """Start ``plan`` as a new top-level task (it runs when the interpreter runs).
+
+        Raises :class:`~.checks.PlanCheckError` (a ``ValueError``) if the plan refers to a fluent,
+        primitive, process module or function that is not defined (:mod:`.checks`): register
+        them before spawning.
+        """
         node = plan if plan.kind == "top-level" else top_level(name, plan)
-        task = self._spawn(node, None, 0, self._top_ended)
+        self.check_plan(node)
+        task = self.spawn_thread(node, None, 0, self._top_ended)
         self.top_tasks.append(task)
         return task
+
+    def _known(self) -> Known:
+        """What is defined, for :mod:`.checks` (the registries themselves, so it stays current)."""
+        known = self._known_cache
+        if (
+            known is None
+            or known.fluents is not self.fluents
+            or known.process_modules is not self.process_modules
+        ):
+            known = self._known_cache = Known(
+                self.fluents,
+                self._primitives,
+                self.process_modules,
+                self._functions,
+                self._executors,
+                DEFAULT_EXECUTORS,
+                self._at_location_scope,
+            )
+        return known
+
+    def _at_location_scope(self, node: Node) -> frozenset[str]:
+        """The local fluents the plan library's at-location schema binds around the body."""
+        body = node.children[0]
+        schema = self.library.at_location_plan(node.args[0], body, node.get("priority", 0))
+        return declared_names(schema, stop=body)
+
+    def check_plan(self, plan: Node, where: Task | None = None, path: Iterable[int] = ()) -> None:
+        """Raise :class:`~.checks.PlanCheckError` if ``plan`` refers to fluents, primitives,
+        process modules, functions or constructs that are not defined (:mod:`.checks`).
+
+        ``where`` and ``path``: the plan is to be installed at node ``path`` below the running task
+        ``where`` (:meth:`swap_plan`), so the local fluents bound there count as defined. Done by
+        :meth:`spawn` and :meth:`swap_plan` themselves.
+        """
+        problems = find_problems(plan, self._known())
+        if not problems:
+            return
+        if where is None:
+            raise PlanCheckError(f"plan {root_label(plan)}", problems, lambda p: format_path(plan, p))
+        path = tuple(path)
+        if any(p.kind in ("fluent", "process module") for p in problems):  # the running plan's
+            problems = find_problems(plan, self._known(), install_context(where, path, self._known()))
+            if not problems:  # constructs around the install point bind them or catch their failure
+                return
+        parts = install_labels(where, path, task_path_labels(where))
+        what = f"the plan swapped in at {format_code_path(parts)}"
+        raise PlanCheckError(what, problems, located(parts, plan))
 
     def _top_ended(self, task: Task) -> None:
         if task in self.top_tasks:
@@ -543,7 +591,7 @@ class Interpreter:
                 "only tasks with their own thread (top-level tasks, parallel branches) "
                 "can be evaporated from outside; swap_plan replaces inline subplans"
             )
-        self._kill(task.thread)
+        self.kill(task.thread)
 
     def suspend(self, task: Task) -> None:
         """Suspend ``task``'s subtree until a matching :meth:`resume` (suspensions nest)."""
@@ -573,7 +621,7 @@ class Interpreter:
                     th.parked = True
                     self._parked.append(th)
                 else:
-                    self._wake(th)
+                    self.wake(th)
 
     # ------------------------------------------------------------------ plan swapping
     def swap_plan(self, where: Task, new_node: Node, path: Iterable[int] = ()) -> Task | None:
@@ -587,10 +635,13 @@ class Interpreter:
           still running is started again with the new plan.
 
         Ancestors' nodes are updated so that ``where.root.node`` prints the current plan.
-        Returns the new task if one was started at once.
+        Returns the new task if one was started at once. Raises
+        :class:`~.checks.PlanCheckError` (a ``ValueError``), changing nothing, if ``new_node``
+        refers to names that are not defined there (see :meth:`spawn`).
         """
-        target = where
         rest = tuple(path)
+        self.check_plan(new_node, where, rest)
+        target = where
         while rest:
             child = target.children.get(rest[0]) if target.children else None
             if child is None:
@@ -639,11 +690,11 @@ class Interpreter:
             return None
         if th is self._current or th.parked or self._blocked(th):
             th.pending_throw = replace
-            self._wake(th)
+            self.wake(th)
             return None
         th.pending_throw = replace
         self._step(th)
-        return task.parent.children.get(task.slot) if task.parent.children else None
+        return parent.children.get(task.slot) if parent.children else None
 
     def swap_named(self, where: Task, name: str, new_body: Node) -> Task | None:
         """Install ``new_body`` as the body of the first subplan named ``name`` under ``where``."""
@@ -774,7 +825,9 @@ class Interpreter:
         roots = [root] if root is not None else list(self.top_tasks)
         found = [t for r in roots for t in [r, *r.descendants()] if t.node.name == name]
         running = [t for t in found if not t.done]
-        return (running or found or [None])[-1]
+        if running:
+            return running[-1]
+        return found[-1] if found else None
 
 
 _BUILTIN_FUNCTIONS: dict[str, Callable[..., Any]] = {

@@ -14,13 +14,29 @@ semantics that the interpreter implements (``executors.py``).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from typing import Any
 
 from .expr import _freeze
 
 #: Slot of the plan that a goal / at-location task was reduced to (not a child of the node).
 REDUCTION = -1
+
+
+def _plain_repr(node: Node) -> str:
+    return f"Node({node.kind!r}, {node.args!r}, {node.children!r}, {node.kwargs!r})"
+
+
+#: How ``repr(node)`` prints a plan: :mod:`.printer` installs ``format_plan`` when it is imported
+#: (the package imports it, so plans always print as RPL text); printing depends on nodes, not
+#: the other way round.
+_formatter: Callable[[Node], str] = _plain_repr
+
+
+def set_formatter(formatter: Callable[[Node], str]) -> None:
+    """Make ``repr(node)`` (and ``str``) print plans with ``formatter``."""
+    global _formatter
+    _formatter = formatter
 
 
 class Node:
@@ -39,19 +55,25 @@ class Node:
             if not isinstance(child, Node):
                 raise TypeError(f"{kind}: child {child!r} is not a plan node")
         self.kind = kind
-        self.args = _freeze(tuple(args))
-        self.children = tuple(children)
-        items = kwargs.items() if isinstance(kwargs, dict) else (kwargs or ())
-        self.kwargs = tuple((k, _freeze(v)) for k, v in items)
+        self.args: tuple[Any, ...] = _freeze(tuple(args))
+        self.children: tuple[Node, ...] = tuple(children)
+        items = kwargs.items() if isinstance(kwargs, Mapping) else (kwargs or ())
+        self.kwargs: tuple[tuple[str, Any], ...] = tuple((k, _freeze(v)) for k, v in items)
 
     @classmethod
-    def _make(cls, kind: str, args: tuple, children: tuple, kwargs: tuple) -> Node:
+    def _make(
+        cls,
+        kind: str,
+        args: tuple[Any, ...],
+        children: tuple[Node, ...],
+        kwargs: tuple[tuple[str, Any], ...],
+    ) -> Node:
         """Build from parts that are already validated and frozen (tree rewriting)."""
         node = object.__new__(cls)
         node.kind, node.args, node.children, node.kwargs = kind, args, children, kwargs
         return node
 
-    __hash__ = None  # type: ignore[assignment]
+    # Not hashable: defining __eq__ without __hash__ sets __hash__ to None.
 
     def get(self, key: str, default: Any = None) -> Any:
         """Keyword parameter ``key``."""
@@ -68,9 +90,11 @@ class Node:
     def name(self) -> str | None:
         """The tag of a named subplan (or a named at-location / top-level node)."""
         if self.kind in ("named", "top-level"):
-            return self.args[0]
+            name: str = self.args[0]
+            return name
         if self.kind == "at-location":
-            return self.get("name")
+            tag: str | None = self.get("name")
+            return tag
         return None
 
     def replace(
@@ -105,9 +129,7 @@ class Node:
         )
 
     def __repr__(self) -> str:
-        from .printer import format_plan
-
-        return format_plan(self)
+        return _formatter(self)
 
 
 # ---- composition -------------------------------------------------------------------------
@@ -338,7 +360,7 @@ def top_level(name: str, body: Node) -> Node:
     return Node("top-level", (name,), (body,))
 
 
-def _walk(node: Node):
+def _walk(node: Node) -> Iterator[Node]:
     yield node
     for child in node.children:
         yield from _walk(child)

@@ -10,11 +10,15 @@ Code paths print in the book's notation: ``(TOP (STEP 2) (BRANCH 1) (TAGGED NAV-
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Iterable
+from typing import TYPE_CHECKING, Any
 
 from .expr import Expr
 from .fluents import format_value
-from .nodes import REDUCTION, Node
+from .nodes import REDUCTION, Node, set_formatter
+
+if TYPE_CHECKING:
+    from .tasks import Task
 
 _HEADS = {"named": "named-subplan"}
 _DEFAULTS = {("with-valve", "priority"): 0, ("at-location", "priority"): 0}
@@ -38,10 +42,10 @@ def _atom(x: Any) -> Any:
     return format_value(x)
 
 
-def _sexp(node: Node) -> list:
+def _sexp(node: Node) -> list[Any]:
     kind = node.kind
     if kind == "prim":
-        items: list = [node.args[0], *(_atom(a) for a in node.args[1:])]
+        items: list[Any] = [node.args[0], *(_atom(a) for a in node.args[1:])]
     elif kind == "fail":
         items = ["fail", f'"{node.args[0]}"']
     elif kind == "with-local-fluents":
@@ -109,7 +113,9 @@ def format_node_head(node: Node, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 4] + " ...)"
 
 
-def _label(parent: Node, slot: int, iteration: int = 0) -> str | None:
+def step_label(parent: Node, slot: int, iteration: int = 0) -> str | None:
+    """The code-path label of child ``slot`` of ``parent``: ``(STEP 2)``, ``(TAGGED NAV-STEP)``, ...
+    (None for the child of the top-level node, which is the plan itself)."""
     kind = parent.kind
     if kind == "top-level":
         return None  # the top-level task is the plan itself: (TOP ...)
@@ -138,48 +144,71 @@ def _label(parent: Node, slot: int, iteration: int = 0) -> str | None:
     return "(BODY)"
 
 
-def _root_label(node: Node) -> str:
-    return node.args[0] if node.kind == "top-level" else "TOP"
+def root_label(node: Node) -> str:
+    """How the root of a code path prints: the name of a top-level node, else ``TOP``."""
+    if node.kind == "top-level":
+        label: str = node.args[0]
+        return label
+    return "TOP"
 
 
-def format_path(root: Node, path: tuple[int, ...]) -> str:
-    """A node path in the book's code-path notation."""
-    parts = [_root_label(root)]
+def path_labels(root: Node, path: Iterable[int]) -> list[str]:
+    """The code-path labels of the node path ``path`` below ``root`` (without the root's)."""
+    parts = []
     node = root
     for slot in path:
-        label = _label(node, slot)
+        label = step_label(node, slot)
         if label is not None:
             parts.append(label)
         if slot == REDUCTION:
             break
         node = node.children[slot]
+    return parts
+
+
+def format_code_path(parts: Iterable[str]) -> str:
+    """``["TOP", "(STEP 2)"]`` -> ``(TOP (STEP 2))``."""
     return "(" + " ".join(parts) + ")"
 
 
-def format_task_path(task: Any) -> str:
-    """A task's code path, with loop iterations: ``(TOP (STEP 1) (ITERATION 2) ...)``."""
+def format_path(root: Node, path: tuple[int, ...]) -> str:
+    """A node path in the book's code-path notation."""
+    return format_code_path([root_label(root), *path_labels(root, path)])
+
+
+def task_path_labels(task: Task) -> list[str]:
+    """The code-path labels of ``task``, root label first, with loop iterations."""
     chain = [task, *task.ancestors()][::-1]
-    parts = [_root_label(chain[0].node)]
+    parts = [root_label(chain[0].node)]
     for parent, child in zip(chain, chain[1:]):
-        label = _label(parent.node, child.slot, parent.iteration)
+        label = step_label(parent.node, child.slot, parent.iteration)
         if label is not None:
             parts.append(label)
-    return "(" + " ".join(parts) + ")"
+    return parts
 
 
-def format_task_tree(task: Any, width: int = 100) -> str:
+def format_task_path(task: Task) -> str:
+    """A task's code path, with loop iterations: ``(TOP (STEP 1) (ITERATION 2) ...)``."""
+    return format_code_path(task_path_labels(task))
+
+
+def format_task_tree(task: Task, width: int = 100) -> str:
     """The task tree below ``task``: status, time span and node of every recorded task."""
     lines: list[str] = []
 
-    def visit(t: Any, depth: int) -> None:
+    def visit(t: Task, depth: int) -> None:
         span = ""
         if t.started_at is not None:
             end = f"{t.ended_at:.2f}" if t.ended_at is not None else ""
             span = f" [{t.started_at:.2f}..{end}]"
         text = f"{'  ' * depth}{t.status.value:<10}{span} {format_node_head(t.node)}"
         lines.append(text[:width])
-        for slot in sorted(t.children or {}):
-            visit(t.children[slot], depth + 1)
+        children = t.children or {}
+        for slot in sorted(children):
+            visit(children[slot], depth + 1)
 
     visit(task, 0)
     return "\n".join(lines)
+
+
+set_formatter(format_plan)  # repr(node) prints the plan as RPL text

@@ -46,7 +46,7 @@ from .fluents import Fluent
 from .sync import WakeWaiter
 
 if TYPE_CHECKING:
-    from .interpreter import Interpreter
+    from .kernel import Kernel
     from .tasks import Task
 
 IDLE, ACTIVE, SUCCEEDED, FAILED, DEACTIVATED = "idle", "active", "succeeded", "failed", "deactivated"
@@ -57,7 +57,7 @@ class Activation:
 
     __slots__ = ("module", "params", "id", "status", "result", "failure", "handle", "_ip")
 
-    def __init__(self, module: ProcessModule, params: dict[str, Any], ident: int, ip: Interpreter):
+    def __init__(self, module: ProcessModule, params: dict[str, Any], ident: int, ip: Kernel):
         self.module = module
         self.params = params
         self.id = ident
@@ -69,7 +69,7 @@ class Activation:
 
     @property
     def active(self) -> bool:
-        return self.status.value == ACTIVE
+        return bool(self.status.peek() == ACTIVE)
 
     def succeed(self, result: Any = None) -> None:
         """Report success (thread-safe)."""
@@ -98,7 +98,7 @@ class Activation:
         self.module._ended(self)
 
     def __repr__(self) -> str:
-        return f"<Activation {self.module.name}#{self.id} {self.status.value}>"
+        return f"<Activation {self.module.name}#{self.id} {self.status.peek()}>"
 
 
 class ProcessModule:
@@ -110,12 +110,12 @@ class ProcessModule:
         self.name = name
         self.status = Fluent(f"{name}-STATUS", IDLE)
         self.feedback: dict[str, Fluent] = {}
-        self.interpreter: Interpreter | None = None
+        self.interpreter: Kernel | None = None
         self.active: list[Activation] = []
         self._ids = 0
 
     # ---- lifecycle hooks for implementations ----------------------------------------------
-    def setup(self, interpreter: Interpreter) -> None:
+    def setup(self, interpreter: Kernel) -> None:
         """Bind to ``interpreter``; subclasses call ``super().setup`` and create feedback fluents."""
         self.interpreter = interpreter
         for fluent in self.feedback.values():
@@ -137,10 +137,15 @@ class ProcessModule:
                 self.interpreter.fluents.add(fluent)
         return fluent
 
-    # ---- used by the interpreter ---------------------------------------------------------
-    def start(self, params: dict[str, Any]) -> Activation:
+    def _kernel(self) -> Kernel:
+        """The interpreter the module is registered with (an error before :meth:`setup`)."""
         if self.interpreter is None:
             raise RuntimeError(f"process module {self.name} is not registered with an interpreter")
+        return self.interpreter
+
+    # ---- used by the interpreter ---------------------------------------------------------
+    def start(self, params: dict[str, Any]) -> Activation:
+        ip = self._kernel()
         if self.exclusive:
             for old in list(self.active):
                 self.deactivate(old)
@@ -148,7 +153,7 @@ class ProcessModule:
                 old.status.set(FAILED)
                 self._ended(old)
         self._ids += 1
-        activation = Activation(self, params, self._ids, self.interpreter)
+        activation = Activation(self, params, self._ids, ip)
         self.active.append(activation)
         self.status.set(ACTIVE)
         try:
@@ -170,10 +175,10 @@ class ProcessModule:
         if activation in self.active:
             self.active.remove(activation)
         if not self.active:
-            self.status.set(activation.status.value)
+            self.status.set(activation.status.peek())
 
     def __repr__(self) -> str:
-        return f"<{type(self).__name__} {self.name} {self.status.value}>"
+        return f"<{type(self).__name__} {self.name} {self.status.peek()}>"
 
 
 class ProcessModuleRegistry:
@@ -231,7 +236,7 @@ class SimulatedProcessModule(ProcessModule):
 
     def duration_for(self, activation: Activation) -> float:
         d = self._duration
-        return d(activation.params, self.interpreter.rng) if callable(d) else float(d)
+        return d(activation.params, self._kernel().rng) if callable(d) else float(d)
 
     def failure_for(self, activation: Activation) -> str | None:
         f = self._failure
@@ -241,18 +246,18 @@ class SimulatedProcessModule(ProcessModule):
         return self._effect(activation) if self._effect is not None else None
 
     def activate(self, activation: Activation) -> None:
-        ip = self.interpreter
+        ip = self._kernel()
         self.log.append((ip.now, "activate", activation.params))
         activation.handle = ip.call_later(self.duration_for(activation), self._complete, activation)
 
     def deactivate(self, activation: Activation) -> None:
         activation.handle.cancel()
-        self.log.append((self.interpreter.now, "deactivate", activation.params))
+        self.log.append((self._kernel().now, "deactivate", activation.params))
 
     def _complete(self, activation: Activation) -> None:
         if not activation.active:
             return
-        now = self.interpreter.now
+        now = self._kernel().now
         reason = self.failure_for(activation)
         if reason:
             self.log.append((now, "fail", activation.params))
@@ -270,7 +275,7 @@ class SimulatedProcessModule(ProcessModule):
         return [(t, p) for t, k, p in self.log if k == kind]
 
 
-def ex_pm_call(ip: Interpreter, task: Task) -> Generator[None, None, Any]:
+def ex_pm_call(ip: Kernel, task: Task) -> Generator[None, None, Any]:
     node = task.node
     module = ip.process_modules.get(node.args[0])
     params = {k: ip.evaluate(task, v) for k, v in node.kwargs}
@@ -290,7 +295,7 @@ def ex_pm_call(ip: Interpreter, task: Task) -> Generator[None, None, Any]:
     finally:
         activation.status.remove_waiter(waiter)
         module.stop(activation)
-    if activation.status.value == SUCCEEDED:
+    if activation.status.peek() == SUCCEEDED:
         return activation.result
     failure = activation.failure or Failure(":deactivated", {"module": module.name})
     failure.path = task.path

@@ -48,7 +48,13 @@ class NodePattern:
 
     __slots__ = ("kind", "args", "kwargs", "children")
 
-    def __init__(self, kind: str | None, args: tuple, kwargs: dict[str, Any], children: tuple | None):
+    def __init__(
+        self,
+        kind: str | None,
+        args: tuple[Any, ...],
+        kwargs: dict[str, Any],
+        children: tuple[Any, ...] | None,
+    ):
         self.kind = kind
         self.args = args
         self.kwargs = kwargs
@@ -73,7 +79,9 @@ class NodePattern:
         return True
 
 
-def P(kind: str | None = None, *args: Any, children: tuple | None = None, **kwargs: Any) -> NodePattern:
+def P(
+    kind: str | None = None, *args: Any, children: tuple[Any, ...] | None = None, **kwargs: Any
+) -> NodePattern:
     """Node pattern: ``P("named", "NAV-STEP")``, ``P("achieve", ("LOC", "ROBOT", "?xy"))``."""
     return NodePattern(kind, args, kwargs, children)
 
@@ -87,7 +95,7 @@ def _unify(pattern: Any, datum: Any, bindings: dict[str, Any]) -> bool:
         if pattern == "?_":
             return True
         if pattern in bindings:
-            return bindings[pattern] == datum
+            return bool(bindings[pattern] == datum)
         bindings[pattern] = datum
         return True
     if isinstance(pattern, NodePattern):
@@ -98,7 +106,7 @@ def _unify(pattern: Any, datum: Any, bindings: dict[str, Any]) -> bool:
             and len(pattern) == len(datum)
             and all(_unify(p, d, bindings) for p, d in zip(pattern, datum))
         )
-    return pattern == datum
+    return bool(pattern == datum)
 
 
 def unify(pattern: Any, datum: Any, bindings: dict[str, Any] | None = None) -> dict[str, Any] | None:
@@ -150,10 +158,23 @@ def find(
 
 
 def find_named(root: Node, name: str) -> tuple[int, ...] | None:
-    """Path of the first subplan named ``name`` (named subplan or named at-location)."""
-    for path, node in walk(root):
-        if node.name == name and node.kind != "top-level":
+    """Path of the first subplan named ``name`` (named subplan or named at-location), preorder."""
+    # the preorder of walk() without its generator: swap_named looks a name up on every swap
+    stack: list[tuple[tuple[int, ...], Node]] = [((), root)]
+    while stack:
+        path, node = stack.pop()
+        kind = node.kind
+        if kind == "named":
+            if node.args[0] == name:
+                return path
+        elif kind == "at-location":
+            if node.get("name") == name:
+                return path
+        elif kind != "top-level" and name is None:  # Node.name is None for every other kind
             return path
+        children = node.children
+        for i in range(len(children) - 1, -1, -1):
+            stack.append((path + (i,), children[i]))
     return None
 
 

@@ -19,9 +19,10 @@ from typing import TYPE_CHECKING, Any
 from .fluents import Fluent, truthy
 
 if TYPE_CHECKING:
-    from .interpreter import Interpreter
+    from .kernel import Kernel
     from .nodes import Node
     from .tasks import Task
+    from .threads import Thread
 
 UNSET: Any = object()
 
@@ -31,15 +32,17 @@ class LatchWaiter:
 
     __slots__ = ("ip", "thread", "value")
 
-    def __init__(self, ip: Interpreter, thread: Any):
+    def __init__(self, ip: Kernel, thread: Thread):
         self.ip = ip
         self.thread = thread
-        self.value = UNSET
+        self.value: Any = UNSET
 
     def __call__(self, fluent: Fluent) -> None:
-        if self.value is UNSET and truthy(fluent._value):
-            self.value = fluent._value
-            self.ip._wake(self.thread)
+        if self.value is UNSET:
+            value = fluent.peek()
+            if truthy(value):
+                self.value = value
+                self.ip.wake(self.thread)
 
 
 class TriggerWaiter:
@@ -47,15 +50,15 @@ class TriggerWaiter:
 
     __slots__ = ("ip", "thread", "fired")
 
-    def __init__(self, ip: Interpreter, thread: Any):
+    def __init__(self, ip: Kernel, thread: Thread):
         self.ip = ip
         self.thread = thread
         self.fired = False
 
     def __call__(self, fluent: Fluent) -> None:
-        if truthy(fluent._value):
+        if truthy(fluent.peek()):
             self.fired = True
-            self.ip._wake(self.thread)
+            self.ip.wake(self.thread)
 
 
 class WakeWaiter:
@@ -63,12 +66,12 @@ class WakeWaiter:
 
     __slots__ = ("ip", "thread")
 
-    def __init__(self, ip: Interpreter, thread: Any):
+    def __init__(self, ip: Kernel, thread: Thread):
         self.ip = ip
         self.thread = thread
 
     def __call__(self, fluent: Fluent) -> None:
-        self.ip._wake(self.thread)
+        self.ip.wake(self.thread)
 
 
 class Group:
@@ -81,7 +84,7 @@ class Group:
 
     __slots__ = ("ip", "owner", "slots", "events", "pending", "closed")
 
-    def __init__(self, ip: Interpreter, owner: Task):
+    def __init__(self, ip: Kernel, owner: Task):
         self.ip = ip
         self.owner = owner
         self.slots: dict[int, Task] = {}
@@ -90,7 +93,7 @@ class Group:
         self.closed = False
 
     def spawn(self, slot: int, node: Node) -> Task:
-        task = self.ip._spawn(node, self.owner, slot, self._ended)
+        task = self.ip.spawn_thread(node, self.owner, slot, self._ended)
         task.group = self
         self.slots[slot] = task
         self.pending += 1
@@ -99,7 +102,7 @@ class Group:
     def _ended(self, task: Task) -> None:
         if not self.closed and self.slots.get(task.slot) is task:
             self.events.append(task)
-            self.ip._wake(self.owner.thread)
+            self.ip.wake(self.owner.thread)
 
     def take(self) -> Task | None:
         """The next child that ended and has not been taken yet, or None."""
@@ -118,7 +121,7 @@ class Group:
             self.pending -= 1
         new = self.spawn(slot, node)
         if old is not None and not old.done:
-            self.ip._kill(old.thread)
+            self.ip.kill(old.thread)
         return new
 
     def running(self) -> list[Task]:
@@ -128,4 +131,4 @@ class Group:
         self.closed = True
         for task in list(self.slots.values()):
             if not task.done:
-                self.ip._kill(task.thread)
+                self.ip.kill(task.thread)

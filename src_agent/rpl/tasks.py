@@ -12,6 +12,7 @@ use), so plans and monitors can wait on it.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from enum import StrEnum
 from typing import TYPE_CHECKING, Any
 
@@ -20,6 +21,8 @@ from .fluents import Fluent
 if TYPE_CHECKING:
     from .failures import Failure
     from .nodes import Node
+    from .sync import Group
+    from .threads import Thread
 
 
 class TaskStatus(StrEnum):
@@ -71,7 +74,7 @@ class Task:
         "_status_fluent",
     )
 
-    def __init__(self, node: Node, parent: Task | None, slot: int, thread: Any):
+    def __init__(self, node: Node, parent: Task | None, slot: int, thread: Thread):
         self.node = node
         self.parent = parent
         self.slot = slot
@@ -84,7 +87,7 @@ class Task:
         self.ext: Any = None
         self.iteration = 0
         self.suspended = 0
-        self.group: Any = None
+        self.group: Group | None = None
         self.reported = False
         self.started_at: float | None = None
         self.ended_at: float | None = None
@@ -123,13 +126,13 @@ class Task:
         if self._status_fluent is not None:
             self._status_fluent.set(status)
 
-    def ancestors(self):
+    def ancestors(self) -> Iterator[Task]:
         task = self.parent
         while task is not None:
             yield task
             task = task.parent
 
-    def descendants(self):
+    def descendants(self) -> Iterator[Task]:
         """All tasks below this one that are still recorded (depth first)."""
         for child in (self.children or {}).values():
             yield child

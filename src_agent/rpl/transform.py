@@ -21,7 +21,7 @@ from .nodes import Node
 from .query import Match, walk
 
 if TYPE_CHECKING:
-    from .interpreter import Interpreter
+    from .kernel import Kernel
     from .tasks import Task
 
 Path = tuple[int, ...]
@@ -98,7 +98,7 @@ def _ordered(replacements: list[Replacement]) -> list[Replacement]:
     return replacements
 
 
-def revise_running(ip: Interpreter, task: Task, rule: RevisionRule) -> bool:
+def revise_running(ip: Kernel, task: Task, rule: RevisionRule) -> bool:
     """Apply ``rule`` to the running plan of ``task`` (usually a top-level task) in place.
 
     Returns False if the rule does not apply. Paths are relative to ``task.node``.
@@ -106,6 +106,9 @@ def revise_running(ip: Interpreter, task: Task, rule: RevisionRule) -> bool:
     found = rule.matches(task.node)
     if not found:
         return False
-    for path, node in _ordered(rule.replacements(task.node, found[0])):
+    replacements = _ordered(rule.replacements(task.node, found[0]))
+    for path, node in replacements:  # all or nothing: a substitution that would be refused
+        ip.check_plan(node, task, path)  # is refused before any of them is installed
+    for path, node in replacements:
         ip.swap_plan(task, node, path)
     return True

@@ -13,13 +13,13 @@ Equal priorities queue first come, first served.
 
 from __future__ import annotations
 
-from collections.abc import Generator
+from collections.abc import Generator, Iterator
 from typing import TYPE_CHECKING, Any
 
 from .fluents import Fluent
 
 if TYPE_CHECKING:
-    from .interpreter import Interpreter
+    from .kernel import Kernel
     from .tasks import Task
 
 
@@ -53,7 +53,7 @@ class ValveRequest:
 class Valve:
     """A semaphore with a priority queue; ``holder`` is a fluent holding the owning task."""
 
-    def __init__(self, ip: Interpreter, name: str):
+    def __init__(self, ip: Kernel, name: str):
         self.ip = ip
         self.name = name
         self.owner: ValveRequest | None = None
@@ -111,7 +111,7 @@ class Valve:
                     r.interrupted.set(False)
             self.ip.resume(req.task)
         elif wake:
-            self.ip._wake(req.thread)
+            self.ip.wake(req.thread)
 
     def _grant_next(self) -> None:
         if self.queue:
@@ -123,7 +123,7 @@ class Valve:
 class ValveTable:
     """The valves of one interpreter, created on first use."""
 
-    def __init__(self, ip: Interpreter):
+    def __init__(self, ip: Kernel):
         self._ip = ip
         self._valves: dict[str, Valve] = {}
 
@@ -135,11 +135,11 @@ class ValveTable:
 
     __getitem__ = get
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[Valve]:
         return iter(self._valves.values())
 
 
-def ex_with_valve(ip: Interpreter, task: Task) -> Generator[None, None, Any]:
+def ex_with_valve(ip: Kernel, task: Task) -> Generator[None, None, Any]:
     node = task.node
     valve = ip.valves.get(node.args[0])
     flag = node.get("interrupted")

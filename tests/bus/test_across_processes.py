@@ -35,7 +35,8 @@ def test_request_reply_and_publish_subscribe(modules, test_bus):
     wait_alive(test_bus, ["speech_server"])
     heard: list[Utterance] = []
     test_bus.subscribe(keys.data("speech_server", "utterance"), Utterance, lambda m, _k: heard.append(m))
-    time.sleep(0.3)
+    # the subscription reaches the speech server before the call that makes it speak
+    assert test_bus.wait_routable(keys.srv("speech_server", "say"), 5.0)
     reply = test_bus.call(
         keys.srv("speech_server", "say"),
         {"text": "Please load the red letter", "act": {"act": "load", "item": "red-letter"}},
@@ -79,7 +80,7 @@ def test_action_goal_accepted_then_succeeds_times_out_or_is_cancelled(modules, t
 
         return on_result
 
-    time.sleep(0.3)
+    assert client.wait_server(5.0)
     client.send_goal({"colours": ["red"], "timeout": 30}, store("press"))
     client.send_goal({"colours": ["blue"], "timeout": 0.4}, store("timeout"))
     to_cancel = client.send_goal({"colours": ["green"], "timeout": 30}, store("cancel"))
@@ -99,7 +100,7 @@ def test_a_press_made_since_the_asking_counts_for_a_controller_that_restarted(mo
     """The SRC died while somebody answered it: its new life asks with the time it first asked."""
     wait_alive(test_bus, ["buttons_server"])
     client = ActionClient(test_bus, "buttons_server", "wait_press")
-    time.sleep(0.3)
+    assert test_bus.wait_routable(keys.HW_BUTTON_PRESS, 5.0) and client.wait_server(5.0)
     test_bus.publish(keys.HW_BUTTON_PRESS, ButtonPress(50.0, "green"))
     time.sleep(0.3)
     results: list = []
@@ -129,7 +130,8 @@ def test_rejected_goal_reports_the_reason(modules, test_bus):
 
 def test_a_late_joiner_obtains_latched_state(modules, test_bus):
     wait_alive(test_bus, ["map_server"])
-    time.sleep(0.5)  # the map was published long before this client asks
+    # the map was published long before this client asks
+    assert test_bus.wait_routable(keys.data("map_server", "map"), 5.0, queryable=True)
     reply = test_bus.get_latched(keys.data("map_server", "map"), Reply)
     assert reply.ok and reply.data["name"] == "a-wing"
     assert len(reply.data["walls"]) > 20

@@ -55,7 +55,7 @@ def test_a_full_worker_answers_busy_at_once_while_the_loop_goes_on(router, test_
 
         bus.serve(SLOW, slow, worker="slow", queue=1)
         bus.serve("rhino/admission_test/srv/later", later, worker="slow")
-        time.sleep(0.5)
+        assert test_bus.wait_routable(SLOW, 5.0)
         replies: dict[int, Any] = {}
         answered: dict[int, float] = {}
 
@@ -150,10 +150,11 @@ def test_the_planner_workers_plan_with_the_door_beliefs_of_the_loop(planner, tes
     test_bus.subscribe(keys.data("planner", "replan"), Replan, lambda m, _k: replans.append(m))
     plan = keys.srv("planner", "plan")
     cost = keys.srv("planner", "cost")
-    time.sleep(0.3)
+    door = keys.data("door_estimator", "door/A-120")
+    # the planner answers a call only after the replan subscription has reached it
+    assert test_bus.wait_routable(plan, 5.0) and test_bus.wait_routable(door, 5.0)
     assert test_bus.call(plan, {"start": inside, "goal": outside}).data["reachable"]
     assert test_bus.call(cost, {"from": inside, "to": [outside]}).data["costs"][0] is not None
-    door = keys.data("door_estimator", "door/A-120")
     test_bus.publish(door, DoorState(1.0, "A-120", 0.0, "closed", 0.99, True))
     wait_until(lambda: replans, 3.0, "a replan")
     closed = test_bus.call(plan, {"start": inside, "goal": outside}).data

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 import threading
-import time
 from typing import Any
 
 import pytest
@@ -52,7 +51,7 @@ def results(
 def test_wait_press_refuses_timeouts_and_times_it_cannot_wait_for(servers, test_bus):
     wait_until(lambda: "buttons_server" in test_bus.alive_modules(0.3), 15.0, "buttons_server alive")
     client = ActionClient(test_bus, "buttons_server", "wait_press")
-    time.sleep(0.3)
+    assert client.wait_server(5.0)
     bad = [
         {"colours": [], "timeout": math.nan},
         {"colours": [], "timeout": math.inf},
@@ -79,7 +78,7 @@ def test_localize_refuses_unknown_and_ill_typed_arguments(servers, test_bus):
         lambda: "active_localization" in test_bus.alive_modules(0.3), 20.0, "active_localization alive"
     )
     client = ActionClient(test_bus, "active_localization", "localize")
-    time.sleep(0.3)
+    assert client.wait_server(5.0)
     bad = [
         {"max_steps": 3, "globl": True},
         {"max_steps": "3"},

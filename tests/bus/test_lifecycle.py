@@ -27,7 +27,7 @@ def test_action_client_learns_when_the_server_dies(router, test_bus):
         client = ActionClient(test_bus, "buttons_server", "wait_press")
         got = threading.Event()
         res: list = []
-        time.sleep(0.3)
+        assert client.wait_server(5.0)
         client.send_goal({"colours": ["red"], "timeout": 60}, lambda r: (res.append(r), got.set()))
         time.sleep(0.3)
         proc.kill()

@@ -40,7 +40,7 @@ def test_bad_values_are_counted_and_logged_once_without_a_traceback(server, test
     caplog.set_level(logging.WARNING)
     server.subscribe(KEY, ButtonLight, set_light)
     server.subscribe(BUG, ButtonLight, buggy)
-    time.sleep(0.5)
+    assert test_bus.wait_routable(KEY, 5.0) and test_bus.wait_routable(BUG, 5.0)
     for i in range(20):
         test_bus.publish(KEY, ButtonLight(f"colour-{i}", "on"))
     test_bus.publish(KEY, ButtonLight("red", "on"))

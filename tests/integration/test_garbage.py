@@ -1,16 +1,23 @@
-"""Garbage on every key a module listens to never kills it, and is counted."""
+"""Garbage on every key a module listens to never kills it, and is counted.
+
+Each test checks, itself, that the modules it sent garbage to are still there afterwards
+(liveliness token, a service answered, a fresh heartbeat), so each means something run alone.
+"""
 
 from __future__ import annotations
 
 import json
+import threading
 import time
 
 import msgpack
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tcx import keys
+from tcx.bus import Bus
+from tcx.messages import Status
 from tcx.schema import REGISTRY
 from tests.support import BusThread, rhino, wait_until
 
@@ -163,20 +170,81 @@ def system_bus():
     rhino("down")
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(payload=garbage, topic=st.sampled_from(TOPICS), service=st.sampled_from(SERVICES))
-def test_garbage_on_topics_and_services(system_bus, payload, topic, service):
-    system_bus.publish_raw(topic, payload)
-    list(system_bus.session.get(service, payload=payload, timeout=0.3))
+class Heartbeats:
+    """The last heartbeat of every module and when it came (wall monotonic s)."""
+
+    def __init__(self, bus: Bus) -> None:
+        self.lock = threading.Lock()
+        self.last: dict[str, tuple[float, Status]] = {}
+        bus.subscribe(keys.STATUS_ALL, Status, self.on_status)
+
+    def on_status(self, msg: Status, _key: str) -> None:
+        with self.lock:
+            self.last[msg.name] = (time.monotonic(), msg)
+
+    def malformed(self, names: list[str]) -> dict[str, int]:
+        with self.lock:
+            return {n: self.last[n][1].malformed if n in self.last else 0 for n in names}
+
+    def running_since(self, names: list[str], since: float) -> bool:
+        with self.lock:
+            return all(
+                n in self.last and self.last[n][0] > since and self.last[n][1].state == "running"
+                for n in names
+            )
 
 
-def test_every_module_survived_and_counted(system_bus):
-    time.sleep(1.5)
-    st_ = json.loads(rhino("status", "--json").stdout)
-    by_name = {m["name"]: m for m in st_["modules"]}
-    for name in MODULES:
-        m = by_name[name]
-        assert m["alive"] and m["process"] == "RUNNING" and m["state"] == "running", m
+@pytest.fixture(scope="module")
+def heartbeats(system_bus) -> Heartbeats:
+    return Heartbeats(system_bus)
+
+
+def assert_alive_and_answering(bus: Bus, beats: Heartbeats, names: list[str], since: float) -> None:
+    """Each of `names` still has its liveliness token, answers a service call (through its
+    loop) and has sent a heartbeat in state running since `since`."""
+    seen: list[set[str]] = [set()]
+
+    def all_alive() -> bool:  # the bus may still be draining the flood it just sent: ask again
+        seen.append(set(bus.alive_modules(1.0)))
+        return set(names) <= seen[-1]
+
+    try:
+        wait_until(all_alive, 10.0, "every liveliness token")
+    except AssertionError:
+        raise AssertionError(f"no liveliness token: {sorted(set(names) - seen[-1])}") from None
+    for name in names:
+        reply = bus.call(keys.srv(name, "params"), {}, timeout=5.0)
+        assert reply.ok, (name, reply.error)
+    wait_until(lambda: beats.running_since(names, since), 5.0, f"a heartbeat of each of {names}")
+
+
+def test_garbage_on_topics_and_services(system_bus, heartbeats):
+    fuzzed: set[str] = set()
+
+    @settings(max_examples=150, deadline=None)
+    @given(payload=garbage, topic=st.sampled_from(TOPICS), service=st.sampled_from(SERVICES))
+    def send(payload, topic, service):
+        system_bus.publish_raw(topic, payload)
+        list(system_bus.session.get(service, payload=payload, timeout=0.3))
+        fuzzed.add(service)
+
+    send()
+    # every module listens to one of TOPICS (the clock at least) or serves one of SERVICES
+    assert fuzzed, "no garbage was sent"
+    assert_alive_and_answering(system_bus, heartbeats, MODULES, time.monotonic())
+
+
+def test_every_module_survived_and_counted(system_bus, heartbeats):
+    since = time.monotonic()
+    bad = [b"\xc1", msgpack.packb({"_k": "velocity", "_v": 1, "v": "fast"}), msgpack.packb([1, 2])]
+
+    def dose() -> bool:  # garbage of its own on every topic (again while the counts are not in)
+        for topic in TOPICS:
+            system_bus.wait_routable(topic, 5.0)
+            for payload in bad:
+                system_bus.publish_raw(topic, payload)
+        return False
+
     listeners = [
         "world",
         "base_server",
@@ -190,9 +258,18 @@ def test_every_module_survived_and_counted(system_bus):
         "colli",
         "active_localization",
     ]
-    assert all(by_name[n]["malformed"] > 0 for n in listeners), {
-        n: by_name[n]["malformed"] for n in listeners
-    }
+    dose()
+    try:
+        wait_until(
+            lambda: all(heartbeats.malformed(listeners).values()) or dose(), 15.0, "the counts", step=0.5
+        )
+    except AssertionError:
+        raise AssertionError(f"garbage not counted: {heartbeats.malformed(listeners)}") from None
+    status = {m["name"]: m for m in json.loads(rhino("status", "--json").stdout)["modules"]}
+    for name in MODULES:
+        m = status[name]
+        assert m["alive"] and m["process"] == "RUNNING" and m["state"] == "running", m
+    assert_alive_and_answering(system_bus, heartbeats, MODULES, since)
     # still working: the map server answers, the world's clock advances
     reply = system_bus.call(
         keys.srv("map_server", "query"), {"query": "select d where d.category = desk and d.room = A-120"}

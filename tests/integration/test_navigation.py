@@ -168,7 +168,7 @@ class TestOffice:
             15,
             "the HLI to restart colli",
         )
-        time.sleep(0.5)  # the restarted colli's routes
+        assert client.wait_server(10.0)  # the restarted colli's routes
         res = goto(client, SATD.resolve_pose("oleg-desk"))
         assert res.status == "succeeded", (res.reason, res.data)
         assert rec.last_truth()["collisions"] == 0, rec.collisions()
@@ -239,7 +239,7 @@ def kidnap_and_localize(tmp_path: Path, kidnap: str, while_driving: bool = False
         t_k = next(e.t for e in rec.events if e.kind == "kidnap")
         wait_until(lambda: rec.last_pose().t > t_k + 3.0, 20, "estimates after the kidnap")
         loc = ActionClient(tb.bus, "active_localization", "localize")
-        time.sleep(0.3)
+        assert loc.wait_server(10.0)
         done = threading.Event()
         out: list = []
         feedback: list[dict] = []

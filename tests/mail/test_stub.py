@@ -9,6 +9,7 @@ import time
 
 import pytest
 
+from tcx import keys
 from tcx.messages import MailDelivered
 from tests.mail.conftest import box, send, wait_alive, wait_listening
 from tests.support import free_port, spawn, terminate, wait_until
@@ -23,7 +24,8 @@ def test_mail_for_the_robot_is_in_its_maildir_when_the_stub_says_250(stub, mail_
     heard: list[MailDelivered] = []
     bus.subscribe("rhino/mail_stub/delivered", MailDelivered, lambda m, _k: heard.append(m))
     wait_alive(bus, ["mail_stub"])
-    time.sleep(0.3)  # let the subscription's route reach the stub
+    # the subscription reaches the stub before this call's reply comes back
+    assert bus.call(keys.srv("mail_stub", "params"), {}).ok
     before = set(box(mail_env, "rhino").new_ids())
     send(mail_env, MAIL)
     (new,) = set(box(mail_env, "rhino").new_ids()) - before  # stored before sendmail returned

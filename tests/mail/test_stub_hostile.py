@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from tcx import keys
 from tcx.messages import MailDelivered
 from tests.mail.conftest import box, send, wait_alive, wait_listening
 from tests.support import spawn, terminate, wait_until
@@ -53,7 +54,8 @@ def test_one_copy_per_person_however_many_addresses_name_them(stub, mail_env, bu
 
     bus.subscribe("rhino/mail_stub/delivered", MailDelivered, on_delivered)
     wait_alive(bus, ["mail_stub"])
-    time.sleep(0.3)  # let the subscription's route reach the stub
+    # the subscription reaches the stub before this call's reply comes back
+    assert bus.call(keys.srv("mail_stub", "params"), {}).ok
     rhino, michael = _ids(mail_env, "rhino"), _ids(mail_env, "michael")
     send(
         mail_env,

@@ -16,6 +16,7 @@ import time
 import numpy as np
 import pytest
 
+from src_agent.binding.vision import vision_process_modules
 from src_agent.plans.loading import load_item
 from src_agent.rpl import (
     Interpreter,
@@ -31,7 +32,6 @@ from src_agent.rpl import (
     with_failure_handler,
     with_local_fluents,
 )
-from src_agent.vision.modules import vision_process_modules
 from src_agent.vision.plans import (
     check_letter,
     grab,

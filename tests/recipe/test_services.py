@@ -8,7 +8,7 @@ import time
 import msgpack
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tcx import keys
@@ -215,10 +215,36 @@ targets = st.sampled_from(
 )
 
 
-@settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(payload=garbage, key=targets)
-def test_garbage_on_every_service(recipe, recipe_bus, payload, key):
-    list(recipe_bus.session.get(key, payload=payload, timeout=0.5))
+RECIPE_MODULES = ["recipe", "recipe_ip1", "recipe_ip2"]  # the capture server and its processing servers
+
+
+def assert_recipe_alive_and_answering(recipe, bus) -> None:
+    """The capture server's process runs, it and its processing servers keep their liveliness
+    tokens and answer a service call, and the capture server sees both servers up, never
+    restarted (their heartbeats come)."""
+    assert recipe.poll() is None, "the capture server died"
+    alive = set(bus.alive_modules(1.0))
+    assert set(RECIPE_MODULES) <= alive, f"no liveliness token: {sorted(set(RECIPE_MODULES) - alive)}"
+    for name in RECIPE_MODULES:
+        reply = bus.call(keys.srv(name, "params"), {}, timeout=5.0)
+        assert reply.ok, (name, reply.error)
+    servers = ok(bus, "config")["servers"]
+    for s in ("ip1", "ip2"):
+        assert servers[s]["state"] == "up" and servers[s]["restarts"] == 0, servers[s]
+
+
+def test_garbage_on_every_service(recipe, recipe_bus):
+    sent: list[str] = []
+
+    @settings(max_examples=250, deadline=None)
+    @given(payload=garbage, key=targets)
+    def send(payload, key):
+        list(recipe_bus.session.get(key, payload=payload, timeout=0.5))
+        sent.append(key)
+
+    send()
+    assert sent, "no garbage was sent"
+    assert_recipe_alive_and_answering(recipe, recipe_bus)
 
 
 def test_garbage_killed_nothing(recipe, recipe_bus):

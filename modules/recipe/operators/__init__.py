@@ -150,14 +150,19 @@ def _finite(x: Any) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool) and bool(np.isfinite(x))
 
 
+# Operator modules built on the vision tasks live with them (the tasks use the operators here).
+ELSEWHERE = {"recognition": "modules.recipe.tasks.recognition"}
+
+
 def load(name: str) -> dict[str, Operator]:
     """Import operator module `name` and return its operators (LOAD-RECIPE-MODULE)."""
     if not isinstance(name, str) or not NAME.match(name):
         raise ValueError(f"bad operator module name {name!r:.40} (lower-case letters, digits, _)")
+    path = ELSEWHERE.get(name, f"{__name__}.{name}")
     try:
-        mod = importlib.import_module(f"{__name__}.{name}")
+        mod = importlib.import_module(path)
     except ModuleNotFoundError as exc:
-        if exc.name == f"{__name__}.{name}":
+        if exc.name == path:
             raise ValueError(f"no operator module {name!r} in modules/recipe/operators") from None
         raise
     ops = getattr(mod, "OPERATORS", None)

@@ -7,6 +7,7 @@
   courier checks before loading one).
 * `motion.watch_for_motion` / `motion.MotionWatcher` — image-region-with-motion events.
 
-The `recognition` operator module exposes them to processing servers (with the predicted
+The `recognition` operator module (`tasks/recognition.py`, loaded by processing servers like the
+operators of `modules/recipe/operators`) exposes them to processing servers (with the predicted
 edges of a piece of furniture, for FIND-A-PREDICTED-LINE).
 """

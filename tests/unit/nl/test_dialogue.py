@@ -16,6 +16,7 @@ from src_agent.dialogue.jobs import Calendar
 from src_agent.journal import MemoryJournal
 from src_agent.knowledge import MapKnowledge
 from src_agent.projection.models import ProjectedWorld, install
+from src_agent.projection.ppsd import ScheduleDebugger
 from src_agent.rpl import Interpreter, VirtualClock, format_plan
 from tests.unit.nl.helpers import OBJECTS
 
@@ -89,6 +90,7 @@ def system(channel_type: type = InProcessChannel):
         KM,
         lambda kind, **data: events.append({"t": ip.now, "kind": kind, **data}),
         journal=journal,
+        debugger=ScheduleDebugger(KM),
     )
     world = ProjectedWorld(
         doors={r: "open" for r in KM.doors},
@@ -213,7 +215,7 @@ def test_a_re_announced_mail_is_no_second_request_and_garbage_gets_examples():
     )
     # a controller restarted from the journal takes neither mail again
     ip2, courier2, dialogue2, channel2, *_ = system()
-    courier2.restore(journal)
+    courier2.recover(journal)
     dialogue2.restore(journal)
     ip2.post(dialogue2.receive, mail(1, "wolfram", body))
     ip2.run_until(2.0)
@@ -238,7 +240,7 @@ def test_cancel_and_revise_by_mail():
 def restarted(journal: list[dict]):
     """A controller started again from the journal of the last one."""
     ip, courier, dialogue, channel, *_ = system()
-    courier.restore(journal)
+    courier.recover(journal)
     dialogue.restore(journal)
     ip.run_until(1.0)
     return ip, dialogue, channel

@@ -269,10 +269,10 @@ def test_load_letter_updates_designator_and_container_and_holds_its_valves():
     world.press(3.0, "green")
     trace = EventTrace(kinds={"with-valve"})
     ip.add_tracer(trace)
+    notes = []
+    ip.register_primitive("NOTE", lambda ctx, what: notes.append((ip.now, what)))  # before spawning
     task = ip.spawn(load_letter("LETTER-1"))
     other = ip.spawn(with_valve("WHEELS", prim("NOTE", "moved")))  # a concurrent plan wanting WHEELS
-    notes = []
-    ip.register_primitive("NOTE", lambda ctx, what: notes.append((ip.now, what)))
     ip.run_until_complete(task)
     assert task.status is TaskStatus.SUCCEEDED
     assert world.desigs["LETTER-1"] == {"color": "green", "loc": "CONTAINER"}

@@ -87,8 +87,8 @@ def test_settable_time_feeds_the_realtime_clock():
     bus_time.on_set = clock.wake
     ip = Interpreter(clock)
     assert ip.now == pytest.approx(100.0, abs=0.1)
-    task = ip.spawn(seq(wait_time(5.0), prim("NOP")))
     ip.register_primitive("NOP", lambda ctx: None)
+    task = ip.spawn(seq(wait_time(5.0), prim("NOP")))
 
     def world_clock():
         time.sleep(0.05)

@@ -8,6 +8,7 @@ from src_agent.rpl import (
     Interpreter,
     Stalled,
     TaskStatus,
+    achieve,
     drive,
     exec_state,
     fail,
@@ -254,7 +255,11 @@ def test_local_fluents_are_scoped_and_shadow_globals(ip):
 
 
 def test_unknown_fluent_fails_cleanly(ip):
-    task = ip.run_until_complete(wait_for(ref("NO-SUCH-FLUENT")))
+    with pytest.raises(ValueError, match="NO-SUCH-FLUENT"):  # refused at spawn (test_spawn_checks.py)
+        ip.spawn(wait_for(ref("NO-SUCH-FLUENT")))
+    # a plan made at run time (a goal reduction) is not checked: it fails when it reaches the name
+    ip.library.register("achieve", ("WAITED", "?x"), lambda x: wait_for(ref("NO-SUCH-FLUENT")))
+    task = ip.run_until_complete(achieve(("WAITED", 1)))
     assert task.status is F and task.failure.keyword == ":unknown-fluent"
 
 

@@ -16,6 +16,7 @@ from src_agent.rpl import (
     RealtimeClock,
     SimulatedProcessModule,
     TaskStatus,
+    achieve,
     par,
     pm_call,
     ref,
@@ -104,7 +105,11 @@ def test_registry_replacement_swaps_the_implementation_without_touching_the_plan
 
 def test_unknown_module_fails():
     ip = Interpreter()
-    task = ip.run_until_complete(pm_call("NOPE"))
+    with pytest.raises(ValueError, match="NOPE"):  # refused at spawn (test_spawn_checks.py)
+        ip.spawn(pm_call("NOPE"))
+    # a plan made at run time (a goal reduction) is not checked: it fails when it reaches the call
+    ip.library.register("achieve", ("MOVED", "?x"), lambda x: pm_call("NOPE"))
+    task = ip.run_until_complete(achieve(("MOVED", 1)))
     assert task.failure.keyword == ":unknown-process-module"
 
 

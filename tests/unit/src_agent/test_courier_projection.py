@@ -9,6 +9,7 @@ from __future__ import annotations
 from src_agent.courier import Courier
 from src_agent.knowledge import MapKnowledge
 from src_agent.projection.models import ProjectedWorld, door_event, install
+from src_agent.projection.ppsd import ScheduleDebugger
 from src_agent.rpl import Interpreter, VirtualClock
 
 KM = MapKnowledge.from_map_file()
@@ -17,7 +18,12 @@ KM = MapKnowledge.from_map_file()
 def courier_in(world: ProjectedWorld, start: str = "nobody-desk"):
     ip = Interpreter(VirtualClock(), seed=0)
     events: list[dict] = []
-    courier = Courier(ip, KM, lambda kind, **data: events.append({"t": ip.now, "kind": kind, **data}))
+    courier = Courier(
+        ip,
+        KM,
+        lambda kind, **data: events.append({"t": ip.now, "kind": kind, **data}),
+        debugger=ScheduleDebugger(KM),
+    )
     install(ip, KM, world)
     p = KM.place(start)
     ip.fluents["ROBOT-X"].set(p.x)
@@ -157,7 +163,7 @@ def test_a_restarted_controller_resumes_from_its_journal_without_redelivering(tm
     install(ip2, KM, world)
     ip2.fluents["ROBOT-X"].set(x)
     ip2.fluents["ROBOT-Y"].set(y)
-    assert courier2.restore(list(Journal(tmp_path / "j").replay())) == 2
+    assert courier2.recover(list(Journal(tmp_path / "j").replay())) == 2
     courier2.start()
     run_until_idle(ip2, courier2, limit=ip.now + 2000)
     assert courier2.requests["r1"].status == "delivered" and courier2.requests["r2"].status == "delivered"

@@ -131,7 +131,7 @@ def test_request_ids_never_repeat_across_restarts_even_when_the_record_is_lost(t
     j.close()
     j = Journal(tmp_path / "j")
     c2 = courier(j)
-    c2.restore(j.replay())
+    c2.recover(j.replay())
     new = c2.add_request({"item": "green-book", "to": "jan-desk", "at": "librarian-desk"}).id
     assert ids == ["r1", "r2"] and new == "r3"
 
@@ -156,4 +156,4 @@ def test_delivered_and_the_final_request_record_commit_together(tmp_path):
 def test_records_that_do_not_fit_are_counted_not_fatal(bad):
     c = courier(MemoryJournal())
     good = {"type": "request", "request": {"id": "r1", "item": "x", "to": "jan-desk"}}
-    assert c.restore([good, bad]) == 1 and c.dropped_records == 1
+    assert c.recover([good, bad]) == 1 and c.dropped_records == 1

@@ -6,13 +6,13 @@ from __future__ import annotations
 
 import random
 
-from src_agent.adaptors.ppsd import ScheduleDebugger, flaw_possible, ppsd
 from src_agent.adaptors.scheduler import Step, evaluate, generate_schedule
 from src_agent.courier import Courier
 from src_agent.knowledge import MapKnowledge
 from src_agent.projection.belief import BeliefState, Sample
 from src_agent.projection.models import ProjectedWorld, door_event, install
-from src_agent.projection.projector import Snapshot, project
+from src_agent.projection.ppsd import ScheduleDebugger, flaw_possible, ppsd
+from src_agent.projection.projector import project
 from src_agent.rpl import Interpreter, VirtualClock
 
 KM = MapKnowledge.from_map_file()
@@ -29,9 +29,10 @@ def courier_at(
 ) -> tuple[Interpreter, Courier, list[dict]]:
     ip = Interpreter(VirtualClock(), seed=0)
     events: list[dict] = []
-    courier = Courier(ip, KM, lambda kind, **d: events.append({"t": ip.now, "kind": kind, **d}))
-    if not debugging:
-        courier.debugger = None
+    debugger = ScheduleDebugger(KM) if debugging else None
+    courier = Courier(
+        ip, KM, lambda kind, **d: events.append({"t": ip.now, "kind": kind, **d}), debugger=debugger
+    )
     p = KM.place(place)
     ip.fluents["ROBOT-X"].set(p.x)
     ip.fluents["ROBOT-Y"].set(p.y)
@@ -42,7 +43,7 @@ def courier_at(
 
 def test_the_belief_holds_the_unknown_colour_and_the_closed_door_and_enumerates_their_support():
     _, courier, _ = courier_at("nobody-desk", YELLOW, UNKNOWN)
-    snap = Snapshot.of(courier)
+    snap = courier.snapshot()
     belief = BeliefState.of(snap.requests, snap.phases, {"A-113"}, KM, 0.0, 1800.0)
     assert set(belief.colours) == {"r2"}  # the yellow letter's colour is known
     assert (
@@ -82,7 +83,7 @@ def test_the_scheduler_never_plans_an_exclusive_pair_on_board_together():
 
 def test_projecting_the_plan_shows_the_mix_up_exactly_when_the_unknown_letter_is_yellow():
     _, courier, _ = courier_at("nobody-desk", YELLOW, UNKNOWN)
-    snap = Snapshot.of(courier)
+    snap = courier.snapshot()
     yellow = project(snap, KM, Sample(1.0, {"r2": "yellow"}))
     red = project(snap, KM, Sample(1.0, {"r2": "red"}))
     assert {f.kind for f in yellow.flaws} == {"two-same-colour-letters"}
@@ -94,7 +95,7 @@ def test_projecting_the_plan_shows_the_mix_up_exactly_when_the_unknown_letter_is
 
 def test_ppsd_finds_the_probable_flaw_and_separates_the_letters():
     _, courier, _ = courier_at("nobody-desk", YELLOW, UNKNOWN)
-    result = ppsd(Snapshot.of(courier), KM, random.Random(0))
+    result = ppsd(courier.snapshot(), KM, random.Random(0))
     assert result.exclusive == frozenset({frozenset({"r1", "r2"})})
     [revision] = result.revisions
     assert revision["rule"] == "SEPARATE-LETTERS" and abs(revision["probability"] - 0.25) < 1e-9

@@ -35,6 +35,7 @@ def courier_interpreter() -> Interpreter:
     ip.log = []
     ip.register_primitive("EVENT", lambda ctx, kind, **data: ip.log.append((ip.now, kind)))
     ip.register_primitive("LOG", lambda ctx, what: ip.log.append((ip.now, what)))
+    ip.register_primitive("ADAPTOR-FAILED", lambda ctx, adaptor, failure: ip.log.append((ip.now, "failed")))
     ip.register_process_module(ActiveLocalize())
     for name, value in (("LOST?", False), ("BATTERY-LOW?", False), ("BATTERY-FULL?", True)):
         ip.fluent(name, value)

@@ -1,13 +1,16 @@
 """Schemas and the codec: round trips, validation, and garbage that never escapes as a crash."""
 
+import types
+import typing
+
 import msgpack
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tcx.codec import DecodeError, decode, encode
-from tcx.messages import ActionGoal, LaserScan, Odometry, Status, Velocity, floats, pack_floats
-from tcx.schema import REGISTRY
+from tcx.messages import ActionGoal, LaserScan, Odometry, Reply, Status, Velocity, floats, pack_floats
+from tcx.schema import REGISTRY, SchemaError, _from_dict_slow, to_dict
 
 
 def test_round_trip_keeps_every_field():
@@ -81,3 +84,89 @@ def test_non_finite_numbers_are_rejected():
     for bad in (float("nan"), float("inf"), -float("inf")):
         with pytest.raises(DecodeError, match="finite"):
             decode(msgpack.packb({"_k": "velocity", "_v": 1, "v": bad, "w": 0.0}), Velocity)
+
+
+# ---------------------------------------------------------------- the compiled decoders
+odd = st.sampled_from([float("nan"), float("inf"), -float("inf"), -0.0, 2**63 - 1, -(2**63), True, 0])
+
+
+def of_type(tp):
+    """Values of a schema field's declared type (NaN, infinity and ints among the floats)."""
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if tp is float:
+        right = st.floats() | st.integers(-(2**63), 2**63 - 1)
+    elif tp is int:
+        right = st.integers(-(2**63), 2**63 - 1)
+    elif tp in (str, bytes, bool):
+        right = {str: st.text(max_size=8), bytes: st.binary(max_size=8), bool: st.booleans()}[tp]
+    elif origin is list:
+        right = st.lists(of_type(args[0]) if args else json_like, max_size=4)
+    elif origin is dict:
+        right = st.dictionaries(st.text(max_size=6), of_type(args[1]) if args else json_like, max_size=3)
+    elif origin in (typing.Union, types.UnionType):
+        right = st.one_of(*(st.none() if a is type(None) else of_type(a) for a in args))
+    else:  # Any
+        right = json_like
+    return right
+
+
+@settings(max_examples=600, deadline=None)
+@given(kind=st.sampled_from(sorted(REGISTRY)), fill=st.data())
+def test_compiled_decoders_accept_coerce_and_refuse_exactly_like_the_checkers(kind, fill):
+    """Every field of a schema, mostly of its type: the compiled fast path and the general
+    checkers agree on every payload (the same message, or both refuse), and only DecodeError
+    escapes."""
+    cls = REGISTRY[kind]
+    hints = typing.get_type_hints(cls)
+    raw = {"_k": cls.KIND, "_v": cls.VERSION}
+    for name in cls._checkers:
+        choice = fill.draw(st.integers(0, 29))
+        if choice:  # now and then a field is missing, or odd, or anything at all
+            raw[name] = fill.draw(odd if choice == 1 else json_like if choice == 2 else of_type(hints[name]))
+    try:
+        expected = _from_dict_slow(dict(raw), cls)
+    except SchemaError:
+        expected = None
+    try:
+        got = decode(msgpack.packb(raw, use_bin_type=True), cls)
+    except DecodeError:
+        got = None
+    if expected is None:
+        assert got is None, (raw, got)
+    else:
+        assert got is not None and _same(got, expected), (raw, got, expected)
+
+
+def _same(a, b) -> bool:
+    """Equal, with NaN equal to itself (`Any` fields carry what they were given) and types kept."""
+    da, db = to_dict(a), to_dict(b)
+    return repr(da) == repr(db) and all(type(da[k]) is type(db[k]) for k in da)
+
+
+def test_floats_and_lists_of_floats_refuse_nan_and_infinity_and_coerce_ints():
+    scan = LaserScan(1.0, 0.0, 0.01, 8.0, pack_floats([1.0]), [0.0, 0.0, 0.0])
+    for field_name, bad in (
+        ("t", float("nan")),
+        ("range_max", float("inf")),
+        ("odom", [0.0, -float("inf"), 0.0]),
+    ):
+        raw = {**to_dict(scan), field_name: bad}
+        with pytest.raises(DecodeError, match="finite"):
+            decode(msgpack.packb(raw, use_bin_type=True), LaserScan)
+    back = decode(msgpack.packb({**to_dict(scan), "t": 3, "odom": [1, 2.5, 0]}, use_bin_type=True), LaserScan)
+    assert back.t == 3.0 and type(back.t) is float and back.odom == [1.0, 2.5, 0.0]
+    assert all(type(x) is float for x in back.odom)
+    with pytest.raises(DecodeError, match="expected a list"):
+        decode(msgpack.packb({**to_dict(scan), "odom": 1.0}, use_bin_type=True), LaserScan)
+    with pytest.raises(DecodeError, match="expected bytes"):
+        decode(msgpack.packb({**to_dict(scan), "ranges": [1.0]}, use_bin_type=True), LaserScan)
+
+
+def test_optional_fields_take_their_defaults_and_are_checked_when_given():
+    assert decode(msgpack.packb({"_k": "reply", "_v": 1, "ok": True}), Reply) == Reply(True)
+    with pytest.raises(DecodeError, match="expected str"):
+        decode(msgpack.packb({"_k": "reply", "_v": 1, "ok": True, "error": 3}), Reply)
+    st_ = decode(msgpack.packb(to_dict(Status("a", 1, "running", 2, 0.0, 1.0))), Status)
+    assert st_.malformed == 0 and st_.info is None
+    with pytest.raises(DecodeError, match="missing fields \\['pid'\\]"):
+        decode(msgpack.packb({k: v for k, v in to_dict(st_).items() if k != "pid"}), Status)

@@ -37,10 +37,12 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
+from src_agent.courier import Courier
 from src_agent.knowledge import MapKnowledge
 from src_agent.projection.belief import BeliefState, Sample
-from src_agent.projection.projector import HORIZON, Flaw, Snapshot, project
+from src_agent.projection.projector import HORIZON, Flaw, project
 from src_agent.requests import Request
+from src_agent.snapshot import CourierSnapshot
 
 THRESHOLD = 0.05  # a mix-up of letters is a wrong delivery: flaws this probable are eliminated
 SAMPLES = 16  # execution scenarios per projected plan
@@ -80,7 +82,7 @@ def flaw_possible(requests: list[Request], container: dict[str, str | None]) -> 
 
 
 def diagnose(
-    snap: Snapshot,
+    snap: CourierSnapshot,
     km: MapKnowledge,
     exclusive: frozenset[frozenset[str]],
     samples: list[Sample],
@@ -98,7 +100,7 @@ def diagnose(
 
 
 def ppsd(
-    snap: Snapshot,
+    snap: CourierSnapshot,
     km: MapKnowledge,
     rng: random.Random,
     samples: int = SAMPLES,
@@ -155,7 +157,7 @@ class ScheduleDebugger:
         self._last: tuple | None = None
         self._worker: threading.Thread | None = None
 
-    def situation(self, snap: Snapshot) -> tuple:
+    def situation(self, snap: CourierSnapshot) -> tuple:
         """What the debugging depends on, short of the robot's exact position."""
         return (
             tuple((r.id, r.mode, r.colour, snap.phases[r.id], r.at, r.to) for r in snap.requests),
@@ -164,12 +166,12 @@ class ScheduleDebugger:
             tuple(sorted(snap.container.items())),
         )
 
-    def debug(self, courier: Any) -> bool:
+    def debug(self, courier: Courier) -> bool:
         """Run PPSD on the courier's plan if a flaw is possible and the situation is new. A
         revision goes to `courier.schedule_debugged`; True if that happened already (in line)."""
         if not flaw_possible(list(courier.requests.values()), courier.container):
             return False
-        snap = Snapshot.of(courier)
+        snap = courier.snapshot()
         key = self.situation(snap)
         if key == self._last or (self._worker is not None and self._worker.is_alive()):
             return False  # debugged already, or being debugged (the next schedule looks again)
@@ -187,7 +189,7 @@ class ScheduleDebugger:
         self._worker.start()
         return False
 
-    def _adopt(self, courier: Any, result: Debugging, reschedule: bool) -> bool:
+    def _adopt(self, courier: Courier, result: Debugging, reschedule: bool) -> bool:
         pending = {r.id for r in courier.requests.values() if not r.ended}
         revisions = [
             rev for rev in result.revisions if set(rev["exclusive"]) <= pending
@@ -195,5 +197,5 @@ class ScheduleDebugger:
         if not revisions:
             return False
         courier.schedule_debugged(revisions, result.projections, result.wall_ms, reschedule)
-        self._last = self.situation(Snapshot.of(courier))
+        self._last = self.situation(courier.snapshot())
         return True

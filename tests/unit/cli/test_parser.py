@@ -1,0 +1,395 @@
+"""`rhino`'s parser: every command of README's "Using it" picks its handler with the values it
+parses; help exits 0; bad arguments exit 2 with argparse's message, word for word as before the
+commands registered themselves; each handler calls what the command always called; and
+`rhino --help` imports nothing heavy (no zenoh, rich, world or SRC)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import shlex
+import subprocess
+import sys
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import pytest
+
+from rhino_cli import (
+    bus_cmd,
+    chaos_cmd,
+    console_cmd,
+    drive_cmd,
+    launch_cmd,
+    mail_cmd,
+    nl_cmd,
+    request_cmd,
+    run_cmd,
+    views_cmd,
+    world_cmd,
+)
+from rhino_cli.main import build_parser, main
+from rhino_cli.paths import ROOT
+
+SCENARIO = "scenarios/fig-1-3-b.yaml"
+UP = {"speed": None, "scenario": None, "seed": None, "inproc": False, "timeout": 20.0}
+RUN = {"scenario": SCENARIO, "speed": None, "seed": None, "json": False, "inproc": False}
+CHAOS = {"rate": 3.0, "modules": None, "signal": "KILL", "duration": None, "count": None, "seed": None}
+NL = {"nl_command": "parse", "text": "Forget the green book", "sender": "wolfram", "subject": "", "date": ""}
+NL |= {"map": "a-wing"}
+QUERY = '{"query": "select d where d.category = desk"}'
+
+# README's "Using it" block, its [options] spelled out: argv, handler, every other parsed value
+EXAMPLES: list[tuple[str | list[str], Callable[[argparse.Namespace], int], dict[str, Any]]] = [
+    (f"run {SCENARIO}", run_cmd.run, RUN),
+    (f"run {SCENARIO} --speed 20 --json", run_cmd.run, RUN | {"speed": 20.0, "json": True}),
+    (f"run {SCENARIO} --seed 3 --inproc", run_cmd.run, RUN | {"seed": 3, "inproc": True}),
+    ("up", launch_cmd.up, UP),
+    (
+        f"up --speed 5 --scenario {SCENARIO} --seed 7 --inproc",
+        launch_cmd.up,
+        UP | {"speed": 5.0, "scenario": SCENARIO, "seed": 7, "inproc": True},
+    ),
+    ("up --timeout 30", launch_cmd.up, UP | {"timeout": 30.0}),
+    ("status", launch_cmd.status, {"json": False}),
+    ("status --json", launch_cmd.status, {"json": True}),
+    (
+        "request red-letter michael-desk --at meeting-table",
+        request_cmd.request,
+        {"item": "red-letter", "to": "michael-desk", "at": "meeting-table", "before": None},
+    ),
+    (
+        "request red-letter michael-desk --at meeting-table --before 12:30",
+        request_cmd.request,
+        {"item": "red-letter", "to": "michael-desk", "at": "meeting-table", "before": "12:30"},
+    ),
+    (
+        [
+            "mail",
+            "send",
+            "--from",
+            "wolfram",
+            "--subject",
+            "Delivery",
+            "Bring the red letter on the meeting table to Michael's desk",
+        ],
+        mail_cmd.run,
+        {
+            "mail_command": "send",
+            "sender": "wolfram",
+            "subject": "Delivery",
+            "to": "rhino",
+            "in_reply_to": "",
+            "body": "Bring the red letter on the meeting table to Michael's desk",
+        },
+    ),
+    ("mail inbox wolfram", mail_cmd.run, {"mail_command": "inbox", "address": "wolfram", "json": False}),
+    (
+        "mail inbox wolfram --json",
+        mail_cmd.run,
+        {"mail_command": "inbox", "address": "wolfram", "json": True},
+    ),
+    ("nl parse 'Forget the green book' --from wolfram", nl_cmd.run, NL | {"json": False}),
+    ("nl parse 'Forget the green book' --from wolfram --json", nl_cmd.run, NL | {"json": True}),
+    ("console", console_cmd.console, {"duration": None}),
+    ("console --duration 2.5", console_cmd.console, {"duration": 2.5}),
+    ("trace", views_cmd.show, {"json": False}),
+    ("fluents", views_cmd.show, {"json": False}),
+    ("plan", views_cmd.show, {"json": False}),
+    ("tasks --json", views_cmd.show, {"json": True}),
+    (
+        "world door A-120 close",
+        world_cmd.door,
+        {"world_command": "door", "room": "A-120", "state": "close"},
+    ),
+    ("kill colli", launch_cmd.kill, {"module": "colli", "signal": "KILL"}),
+    ("kill colli --signal STOP", launch_cmd.kill, {"module": "colli", "signal": "STOP"}),
+    ("chaos --rate 3", chaos_cmd.chaos, CHAOS | {"json": False}),
+    (
+        "chaos --rate 3 --modules a,b --signal mixed --duration 60 --count 2 --seed 1 --json",
+        chaos_cmd.chaos,
+        CHAOS | {"modules": "a,b", "signal": "mixed", "duration": 60.0, "count": 2, "seed": 1, "json": True},
+    ),
+    ("drive A-117 hallway-east parking", drive_cmd.drive, {"places": ["A-117", "hallway-east", "parking"]}),
+    ("drive", drive_cmd.drive, {"places": ["A-117", "hallway-east", "parking"]}),
+    ("drive parking", drive_cmd.drive, {"places": ["parking"]}),
+    ("bus list", bus_cmd.list_keys, {"bus_command": "list", "duration": 1.0}),
+    (
+        "bus echo rhino/clock --count 3",
+        bus_cmd.echo,
+        {"bus_command": "echo", "key": "rhino/clock", "count": 3, "timeout": None},
+    ),
+    ("bus hz rhino/clock", bus_cmd.hz, {"bus_command": "hz", "key": "rhino/clock", "duration": 2.0}),
+    (
+        ["bus", "call", "rhino/map_server/srv/query", QUERY],
+        bus_cmd.call,
+        {"bus_command": "call", "key": "rhino/map_server/srv/query", "args": QUERY, "timeout": 3.0},
+    ),
+    (
+        "bus call rhino/src_agent/srv/plan",
+        bus_cmd.call,
+        {"bus_command": "call", "key": "rhino/src_agent/srv/plan", "args": "{}", "timeout": 3.0},
+    ),
+    ("down", launch_cmd.down, {}),
+]
+
+
+def _argv(example: str | list[str]) -> list[str]:
+    return shlex.split(example) if isinstance(example, str) else example
+
+
+def _verbs(parser: argparse.ArgumentParser, path: tuple[str, ...] = ()) -> Iterator[tuple[str, ...]]:
+    """Every command and verb path of the parser: ("up",), ..., ("bus",), ("bus", "list"), ..."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield (*path, name)
+                yield from _verbs(sub, (*path, name))
+
+
+COMMANDS = sorted(_verbs(build_parser()))
+
+
+@pytest.fixture(autouse=True)
+def _columns(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("COLUMNS", "80")  # argparse wraps usage and help to the terminal's width
+
+
+@pytest.mark.parametrize(("example", "handler", "values"), EXAMPLES, ids=lambda e: str(e)[:60])
+def test_readme_example_picks_its_handler_and_values(
+    example: str | list[str], handler: Callable[[argparse.Namespace], int], values: dict[str, Any]
+) -> None:
+    argv = _argv(example)
+    assert vars(build_parser().parse_args(argv)) == {"command": argv[0], "handler": handler, **values}
+
+
+def test_every_command_has_an_example_and_readme_shows_every_example_command() -> None:
+    examples = {_argv(e)[0] for e, _h, _v in EXAMPLES}
+    assert examples == {path[0] for path in COMMANDS}
+    readme = (ROOT / "README.md").read_text()
+    block = readme.split("## Using it", 1)[1].split("```bash\n", 1)[1].split("```", 1)[0]
+    shown = [line.split()[1] for line in block.splitlines() if line.startswith(".venv/bin/rhino ")]
+    assert shown and set(shown) <= examples, set(shown) - examples
+
+
+def test_every_leaf_parser_has_a_handler() -> None:
+    """A parse that succeeds ends at a leaf (world, bus, mail and nl require their verb), and the
+    leaf or its command (mail) sets the handler."""
+
+    def leaves(parser: argparse.ArgumentParser, path: str, handler: Any) -> Iterator[tuple[str, Any]]:
+        handler = parser.get_default("handler") or handler
+        subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        if not subs:
+            yield path, handler
+        for action in subs:
+            assert action.required, path
+            for name, sub in action.choices.items():
+                yield from leaves(sub, f"{path} {name}", handler)
+
+    found = dict(leaves(build_parser(), "rhino", None))
+    assert len(found) == 21  # 13 commands without verbs; world has 1 verb, bus 4, mail 2, nl 1
+    assert all(callable(handler) for handler in found.values()), found
+
+
+TOP_HELP = """\
+usage: rhino [-h] COMMAND ...
+
+Rhino's plan-based controller over Eclipse Zenoh.
+
+positional arguments:
+  COMMAND
+    up        start world + modules under supervisord
+    down      stop everything rhino up started
+    status    state of every module
+    kill      fault injection: SIGKILL a module
+    chaos     fault injection: kill random modules at random sim times (Ctrl-C
+              stops)
+    world     exogenous events in the world
+    drive     drive the robot along a route of map places (demo of the
+              functional layer)
+    run       run a scenario headless to its end and print the result
+    request   give the running SRC a delivery request
+    trace     the SRC's event trace
+    fluents   the SRC's fluents
+    plan      the running plan as RPL text
+    tasks     the SRC's task tree with statuses
+    console   operator console (TUI): map, modules, fluents, plan, events; q
+              quits
+    bus       bus introspection
+    mail      mail to and from the robot through the SMTP stub
+    nl        natural-language interpretation of mail (in-process)
+
+options:
+  -h, --help  show this help message and exit
+"""
+
+
+def _exit(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int | str | None, str, str]:
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    out, err = capsys.readouterr()
+    return exc.value.code, out, err
+
+
+def test_help_lists_the_commands_in_order(capsys: pytest.CaptureFixture[str]) -> None:
+    assert _exit(["--help"], capsys) == (0, TOP_HELP, "")
+    assert _exit(["-h"], capsys) == (0, TOP_HELP, "")
+
+
+@pytest.mark.parametrize("path", COMMANDS, ids=" ".join)
+def test_command_help_exits_0(path: tuple[str, ...], capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = _exit([*path, "--help"], capsys)
+    assert (code, err) == (0, "") and out.startswith(f"usage: rhino {' '.join(path)} [-h]")
+
+
+CHOICES = "'up', 'down', 'status', 'kill', 'chaos', 'world', 'drive', 'run', 'request', 'trace', 'fluents', "
+CHOICES += "'plan', 'tasks', 'console', 'bus', 'mail', 'nl'"
+UP_USAGE = """\
+usage: rhino up [-h] [--speed SPEED] [--scenario SCENARIO] [--seed SEED]
+                [--inproc] [--timeout TIMEOUT]
+"""
+CHAOS_USAGE = """\
+usage: rhino chaos [-h] --rate RATE [--modules MODULES]
+                   [--signal {KILL,STOP,mixed}] [--duration DURATION]
+                   [--count COUNT] [--seed SEED] [--json]
+"""
+RUN_USAGE = """\
+usage: rhino run [-h] [--speed SPEED] [--seed SEED] [--json] [--inproc]
+                 scenario
+"""
+
+# recorded from the if-chain `rhino` (before the commands registered themselves), COLUMNS=80
+BAD = [
+    (
+        "frobnicate",
+        f"usage: rhino [-h] COMMAND ...\nrhino: error: argument COMMAND: invalid choice: "
+        f"'frobnicate' (choose from {CHOICES})\n",
+    ),
+    ("", "usage: rhino [-h] COMMAND ...\nrhino: error: the following arguments are required: COMMAND\n"),
+    ("up --speed 0", UP_USAGE + "rhino up: error: argument --speed: must be in (0, 1000]\n"),
+    ("up --speed abc", UP_USAGE + "rhino up: error: argument --speed: not a number: 'abc'\n"),
+    ("up --speed 1001", UP_USAGE + "rhino up: error: argument --speed: must be in (0, 1000]\n"),
+    ("up --seed x", UP_USAGE + "rhino up: error: argument --seed: invalid int value: 'x'\n"),
+    ("run x.yaml --speed 0", RUN_USAGE + "rhino run: error: argument --speed: must be in (0, 1000]\n"),
+    ("chaos --rate 0", CHAOS_USAGE + "rhino chaos: error: argument --rate: must be in (0, 1000]\n"),
+    ("chaos", CHAOS_USAGE + "rhino chaos: error: the following arguments are required: --rate\n"),
+    (
+        "kill",
+        "usage: rhino kill [-h] [--signal {KILL,STOP,CONT,TERM}] module\n"
+        "rhino kill: error: the following arguments are required: module\n",
+    ),
+    (
+        "world door A-120 wobble",
+        "usage: rhino world door [-h] room {open,close}\n"
+        "rhino world door: error: argument state: invalid choice: 'wobble' (choose from 'open', 'close')\n",
+    ),
+    (
+        "world window",
+        "usage: rhino world [-h] EVENT ...\n"
+        "rhino world: error: argument EVENT: invalid choice: 'window' (choose from 'door')\n",
+    ),
+    (
+        "request red-letter michael-desk",
+        "usage: rhino request [-h] --at AT [--before BEFORE] item to\n"
+        "rhino request: error: the following arguments are required: --at\n",
+    ),
+    (
+        "bus frob",
+        "usage: rhino bus [-h] VERB ...\n"
+        "rhino bus: error: argument VERB: invalid choice: 'frob' "
+        "(choose from 'list', 'echo', 'hz', 'call')\n",
+    ),
+    ("status --bogus", "usage: rhino [-h] COMMAND ...\nrhino: error: unrecognized arguments: --bogus\n"),
+    (
+        "mail send",
+        "usage: rhino mail send [-h] --from SENDER [--subject SUBJECT] [--to TO]\n"
+        "                       [--in-reply-to IN_REPLY_TO]\n"
+        "                       body\n"
+        "rhino mail send: error: the following arguments are required: --from, body\n",
+    ),
+]
+
+
+@pytest.mark.parametrize(("argv", "message"), BAD, ids=[a or "(none)" for a, _m in BAD])
+def test_bad_arguments_exit_2_with_argparses_message(
+    argv: str, message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert _exit(shlex.split(argv), capsys) == (2, "", message)
+
+
+DOOR = json.dumps({"room": "A-120", "state": "close"})
+REQUEST = {"item": "red-letter", "to": "michael-desk", "at": "meeting-table"}
+
+# what each handler calls with what (the if-chain's calls): argv, "module.function", its arguments
+CALLS: list[tuple[str, str, tuple[Any, ...]]] = [
+    (f"up --speed 5 --scenario {SCENARIO} --seed 7 --inproc", "launch.up", (5.0, SCENARIO, 7, True, 20.0)),
+    ("up --timeout 3", "launch.up", (None, None, None, False, 3.0)),
+    ("down", "launch.down", ()),
+    ("status --json", "launch.status", (True,)),
+    ("kill colli --signal STOP", "launch.kill", ("colli", "STOP")),
+    (
+        "chaos --rate 3 --modules a,b --signal mixed --duration 60 --count 2 --seed 1 --json",
+        "chaos.chaos_main",
+        (3.0, "a,b", "mixed", 60.0, 2, 1, True),
+    ),
+    ("chaos --rate 3", "chaos.chaos_main", (3.0, None, "KILL", None, None, None, False)),
+    ("world door A-120 close", "bus_tools.call", ("rhino/world/srv/door", DOOR, 3.0)),
+    ("drive A-117 parking", "drive.drive", (["A-117", "parking"],)),
+    (f"run {SCENARIO} --speed 20 --json --seed 3 --inproc", "run.run", (SCENARIO, 20.0, True, 3, True)),
+    (f"run {SCENARIO}", "run.run", (SCENARIO, None, False, None, False)),
+    (
+        "request red-letter michael-desk --at meeting-table",
+        "bus_tools.call",
+        ("rhino/src_agent/srv/request", json.dumps(REQUEST), 5.0),
+    ),
+    (
+        "request red-letter michael-desk --at meeting-table --before 12:30",
+        "bus_tools.call",
+        ("rhino/src_agent/srv/request", json.dumps(REQUEST | {"before": "12:30"}), 5.0),
+    ),
+    ("trace", "src_views.show", ("trace", False)),
+    ("fluents --json", "src_views.show", ("fluents", True)),
+    ("plan", "src_views.show", ("plan", False)),
+    ("tasks --json", "src_views.show", ("tasks", True)),
+    ("console --duration 3", "console.console", (3.0,)),
+    ("console", "console.console", (None,)),
+    ("bus list --duration 2", "bus_tools.list_keys", (2.0,)),
+    ("bus echo K --count 3 --timeout 1", "bus_tools.echo", ("K", 3, 1.0)),
+    ("bus hz K", "bus_tools.hz", ("K", 2.0)),
+    ("bus call K", "bus_tools.call", ("K", "{}", 3.0)),
+    ("bus call K '{\"a\": 1}' --timeout 1", "bus_tools.call", ("K", '{"a": 1}', 1.0)),
+    ("mail inbox wolfram --json", "mail_cmd.inbox", ("wolfram", True)),
+]
+
+
+@pytest.mark.parametrize(("argv", "target", "expected"), CALLS, ids=[c[0][:50] for c in CALLS])
+def test_main_runs_the_handler_which_calls_the_command(
+    argv: str, target: str, expected: tuple[Any, ...], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    calls: list[tuple[Any, ...]] = []
+
+    def fake(*args: Any) -> int:
+        calls.append(args)
+        return 7
+
+    monkeypatch.setattr(f"rhino_cli.{target}", fake)
+    assert main(shlex.split(argv)) == 7
+    assert calls == [expected]
+
+
+def test_help_imports_no_zenoh_rich_world_or_src() -> None:
+    res = subprocess.run(
+        [sys.executable, "-X", "importtime", "-m", "rhino_cli.main", "--help"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert res.returncode == 0 and res.stdout.startswith("usage: rhino [-h] COMMAND ..."), res.stderr
+    imported = set(re.findall(r"^import time:.*\| *([\w.]+)$", res.stderr, re.M))
+    assert "rhino_cli.launch_cmd" in imported  # the log is there: the command modules were imported
+    heavy = {"zenoh", "rich", "world", "src_agent", "tcx", "modules", "maps", "msgpack", "numpy", "yaml"}
+    assert not {name for name in imported if name.split(".")[0] in heavy}
+    implementations = {"launch", "chaos", "run", "drive", "console", "bus_tools", "src_views", "client"}
+    assert not imported & {f"rhino_cli.{name}" for name in implementations}
