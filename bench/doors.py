@@ -64,7 +64,7 @@ def main() -> None:
                 reply = sys_.call(
                     keys.srv("door_estimator", "register"), {"client": "bench", "doors": "all"}, timeout=2.0
                 )
-            except Exception:  # noqa: BLE001 - a missed poll is no sample
+            except Exception:  # a missed poll is no sample
                 time.sleep(0.2)
                 continue
             tr = sys_.last_truth()

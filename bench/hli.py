@@ -30,10 +30,10 @@ sys.path.insert(0, str(ROOT))
 
 from bench.navsystem import isolate, rhino  # noqa: E402
 from rhino_cli import paths  # noqa: E402
-from tcx import keys  # noqa: E402
+from tcx import topics  # noqa: E402
 from tcx.bus import Bus  # noqa: E402
 from tcx.loop import EventLoop  # noqa: E402
-from tcx.messages import Reply  # noqa: E402
+from tcx.messages import ModuleStates  # noqa: E402
 from tcx.supervisor import Supervisor  # noqa: E402
 
 VICTIMS = (
@@ -60,16 +60,16 @@ class Listener:
         self.states: list[tuple[float, str, str]] = []  # (t, module, state) on every change
         self.tokens: list[tuple[float, str, bool]] = []
         self._last: dict[str, str] = {}
-        bus.subscribe(keys.data("hli", "modules"), Reply, self._on_modules)
+        bus.on(topics.MODULES, self._on_modules)
         bus.watch_alive(self._on_alive)
 
-    def _on_modules(self, msg: Reply, _key: str) -> None:
+    def _on_modules(self, msg: ModuleStates, _key: str) -> None:
         now = time.monotonic()
         with self.lock:
-            for name, info in (msg.data or {}).items():
-                if self._last.get(name) != info["state"]:
-                    self._last[name] = info["state"]
-                    self.states.append((now, name, info["state"]))
+            for name, info in msg.modules.items():
+                if self._last.get(name) != info.state:
+                    self._last[name] = info.state
+                    self.states.append((now, name, info.state))
 
     def _on_alive(self, name: str, up: bool) -> None:
         with self.lock:

@@ -232,7 +232,7 @@ class System:
 
         try:
             ours = {p["pid"] for p in Supervisor(paths.run_dir()).processes() if p["pid"]}
-        except Exception:  # noqa: BLE001
+        except Exception:
             return {}
         with self.lock:
             return {n: ps - ours for n, ps in self.pids.items() if ps - ours and not n.startswith("recipe_")}

@@ -130,7 +130,7 @@ def bus_figures(seconds: float, frames: int) -> list[bool]:
                 cfg = call("config", {})
                 if cfg["servers"]["ip1"]["dispatch"]["state"] == "ready":
                     break
-            except Exception:  # noqa: BLE001 - not up yet
+            except Exception:  # not up yet
                 pass
             if time.monotonic() - t0 > 20:
                 raise RuntimeError("recipe did not come up")
@@ -257,8 +257,13 @@ def vision_figures() -> list[bool]:
         t_rec.append(1000 * (time.perf_counter() - t))
         rows.append((true, est, r))
     hits = [(t, e, r) for t, e, r in rows if r.recognized]
-    pos = lambda a, b: math.hypot(a[0] - b[0], a[1] - b[1])  # noqa: E731
-    head = lambda a, b: abs(math.degrees(math.remainder(a[2] - b[2], 2 * math.pi)))  # noqa: E731
+
+    def pos(a, b):
+        return math.hypot(a[0] - b[0], a[1] - b[1])
+
+    def head(a, b):
+        return abs(math.degrees(math.remainder(a[2] - b[2], 2 * math.pi)))
+
     rate = len(hits) / len(rows)
     eb, ea = np.mean([pos(t, e) for t, e, _ in hits]), np.mean([pos(t, r.pose) for t, _, r in hits])
     hb, ha = np.mean([head(t, e) for t, e, _ in hits]), np.mean([head(t, r.pose) for t, _, r in hits])

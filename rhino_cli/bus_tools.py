@@ -12,6 +12,7 @@ from typing import Any
 import zenoh
 
 from rhino_cli.client import BusClient
+from tcx import keys
 from tcx.codec import DecodeError, decode_any
 
 
@@ -40,12 +41,12 @@ def list_keys(duration: float) -> int:
             with lock:
                 seen[str(s.key_expr)] += 1
 
-        _raw_subscribe(client, "rhino/**", on_sample)
+        _raw_subscribe(client, f"{keys.ROOT}/**", on_sample)
         time.sleep(duration)
         services = sorted(
             {
                 str(r.ok.key_expr)
-                for r in client.bus.session.liveliness().get("rhino/alive/*", timeout=0.1)
+                for r in client.bus.session.liveliness().get(keys.ALIVE_ALL, timeout=0.1)
                 if r.ok
             }
         )

@@ -144,18 +144,17 @@ class ChaosRun:
     what `Chaos` decides."""
 
     def __init__(self, bus: Any, supervisor: Any) -> None:
-        from tcx import keys
-        from tcx.messages import Clock, Reply
+        from tcx import topics
+        from tcx.schema import plain
 
         self.bus, self.supervisor = bus, supervisor
         self.lock = threading.Lock()
         self.t: float | None = None
         self.alive: set[str] = set()
         self.hli: dict[str, Any] = {}
-        bus.subscribe(keys.CLOCK, Clock, lambda m, _k: setattr(self, "t", m.t), latest=True)
-        bus.subscribe(keys.data("hli", "modules"), Reply, lambda m, _k: self._on_hli(m.data))
+        bus.on(topics.CLOCK, lambda m, _k: setattr(self, "t", m.t), latest=True)
+        bus.on(topics.MODULES, lambda m, _k: self._on_hli(plain(m.modules)))
         bus.watch_alive(self._on_alive)
-        self._hli_key, self._reply = keys.data("hli", "modules"), Reply
 
     def _on_alive(self, name: str, up: bool) -> None:
         with self.lock:
@@ -169,14 +168,16 @@ class ChaosRun:
         """Every module the HLI watches, and the HLI itself."""
         if any(p["name"] == "inproc" and p["statename"] == "RUNNING" for p in self.supervisor.processes()):
             raise ValueError("the modules run in one process (--inproc): a kill would take them all down")
+        from tcx import topics
         from tcx.bus import Unavailable
+        from tcx.schema import plain
 
         deadline = (
             time.monotonic() + 10.0
         )  # a new session needs a moment to find the router on a loaded machine
         while True:
             try:
-                self.hli = dict(self.bus.get_latched(self._hli_key, self._reply, timeout=2.0).data or {})
+                self.hli = plain(self.bus.last(topics.MODULES, timeout=2.0).modules)
                 break
             except Unavailable:
                 if time.monotonic() > deadline:

@@ -30,9 +30,10 @@ from rich.table import Table
 from rich.text import Text
 
 from rhino_cli.client import BusClient
-from tcx import keys
+from tcx import keys, topics
 from tcx.bus import Unavailable
-from tcx.messages import Battery, DoorState, PoseEstimate, Reply, SrcEvent
+from tcx.messages import Battery, DoorState, ModuleStates, PlanText, PoseEstimate, SrcEvent, SrcRequests
+from tcx.schema import plain
 
 REFRESH = 4.0  # Hz
 MAP_W, MAP_H = 38, 11
@@ -93,28 +94,42 @@ def _subscribe(bus: Any, st: ConsoleState) -> None:
             detail = m.data.get("request") or m.data.get("door") or m.data.get("module") or ""
             st.events.append(f"{m.t:7.1f} {m.kind} {detail}")
 
-    def on_latched(attr: str, m: Reply) -> None:
+    def on_latched(attr: str, m: Any) -> None:
         with st.lock:
-            if attr == "requests":
-                st.requests = (m.data or {}).get("requests", [])
-            else:
-                setattr(st, attr, m.data)
+            setattr(st, attr, _latched_value(m))
 
     def on_battery(m: Battery, _k: str) -> None:
         with st.lock:
             st.battery = m.level
             st.touch("BATTERY-LEVEL")
 
-    bus.subscribe(keys.data("localization", "pose"), PoseEstimate, on_pose, latest=True)
-    bus.subscribe("rhino/door_estimator/door/*", DoorState, on_door)
-    bus.subscribe(keys.data("src_agent", "trace"), SrcEvent, on_event)
-    bus.subscribe(keys.data("base_server", "battery"), Battery, on_battery, latest=True)
-    for attr, key in (
-        ("modules", keys.data("hli", "modules")),
-        ("plan", keys.data("src_agent", "plan")),
-        ("requests", keys.data("src_agent", "requests")),
-    ):
-        bus.subscribe(key, Reply, lambda m, _k, a=attr: on_latched(a, m))
+    bus.on(topics.POSE, on_pose, latest=True)
+    bus.on(topics.DOOR, on_door)
+    bus.on(topics.SRC_TRACE, on_event)
+    bus.on(topics.BATTERY, on_battery, latest=True)
+    for attr, topic in LATCHED.items():
+        if attr != "map":
+            bus.on(topic, lambda m, _k, a=attr: on_latched(a, m))
+
+
+LATCHED = {
+    "map": topics.MAP,
+    "modules": topics.MODULES,
+    "plan": topics.SRC_PLAN,
+    "requests": topics.SRC_REQUESTS,
+}
+
+
+def _latched_value(m: Any) -> Any:
+    """What a pane draws of a latched message: the map and the modules as plain maps, the plan's
+    text, the list of requests."""
+    if isinstance(m, ModuleStates):
+        return plain(m.modules)
+    if isinstance(m, PlanText):
+        return m.text
+    if isinstance(m, SrcRequests):
+        return plain(m.requests)
+    return plain(m)
 
 
 def _poll_latched(bus: Any, st: ConsoleState, stop: threading.Event) -> None:
@@ -123,23 +138,15 @@ def _poll_latched(bus: Any, st: ConsoleState, stop: threading.Event) -> None:
     A latched get can time out on a loaded machine or while a module restarts, so a piece still
     missing is asked for again on the next round rather than leaving a pane blank for good.
     """
-    missing = {
-        "map": keys.data("map_server", "map"),
-        "modules": keys.data("hli", "modules"),
-        "plan": keys.data("src_agent", "plan"),
-        "requests": keys.data("src_agent", "requests"),
-    }
+    missing = dict(LATCHED)
     while True:
-        for attr, key in list(missing.items()):
+        for attr, topic in list(missing.items()):
             try:
-                reply = bus.get_latched(key, Reply, timeout=1.0)
+                msg = bus.last(topic, timeout=1.0)
             except Unavailable:
                 continue
             with st.lock:
-                if attr == "requests":
-                    st.requests = (reply.data or {}).get("requests", [])
-                else:
-                    setattr(st, attr, reply.data)
+                setattr(st, attr, _latched_value(msg))
             del missing[attr]
         if stop.wait(2.0):
             return

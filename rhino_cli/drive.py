@@ -15,11 +15,8 @@ import time
 
 from maps.satd import SatdMap
 from rhino_cli.client import BusClient
-from tcx import keys
+from tcx import topics
 from tcx.messages import Odometry, Velocity
-
-CMD_VEL = keys.data("base_server", "cmd_vel")
-ODOMETRY = keys.data("base_server", "odometry")
 
 
 def route(satd: SatdMap, start: tuple[float, float], places: list[str]) -> list[tuple[float, float]]:
@@ -64,7 +61,7 @@ def drive(places: list[str], timeout: float = 120.0) -> int:
             wps = state["wps"]
             i = int(state["i"])
             if i >= len(wps):
-                bus.publish(CMD_VEL, Velocity(0.0, 0.0))
+                bus.send(topics.CMD_VEL, Velocity(0.0, 0.0))
                 done.set()
                 return
             gx, gy = wps[i]
@@ -82,11 +79,11 @@ def drive(places: list[str], timeout: float = 120.0) -> int:
             )
             w = max(-1.2, min(1.2, 2.0 * err))
             v = 0.0 if abs(err) > 0.6 else min(0.7, 0.8 * dist) * math.cos(err)
-            bus.publish(CMD_VEL, Velocity(v, w))
+            bus.send(topics.CMD_VEL, Velocity(v, w))
 
-        bus.subscribe(ODOMETRY, Odometry, on_odom, latest=True)
+        bus.on(topics.ODOMETRY, on_odom, latest=True)
         ok = done.wait(timeout)
-        bus.publish(CMD_VEL, Velocity(0.0, 0.0))
+        bus.send(topics.CMD_VEL, Velocity(0.0, 0.0))
         time.sleep(0.1)
     print("arrived" if ok else "gave up: route not completed in time", file=sys.stderr)
     return 0 if ok else 1

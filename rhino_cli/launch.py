@@ -15,7 +15,7 @@ from typing import Any
 from modules.registry import HOSTED, INFRA
 from rhino_cli import paths
 from rhino_cli.client import BusClient
-from tcx import keys
+from tcx import keys, topics
 from tcx.keeper import await_modules, expected_modules
 from tcx.messages import Status
 from tcx.process import live_pids, pid_alive
@@ -132,7 +132,7 @@ def _tell_start_pose(bus: Any, scenario: str | None) -> None:
         reply = bus.call(keys.srv("localization", "set_pose"), {"x": x, "y": y, "theta": th}, timeout=3.0)
         if not reply.ok:
             _say(f"localization did not take the start pose: {reply.error}")
-    except Exception as exc:  # noqa: BLE001 - the system is up; the robot can still localize globally
+    except Exception as exc:  # the system is up; the robot can still localize globally
         _say(f"could not tell localization the start pose: {exc}")
 
 
@@ -239,7 +239,7 @@ def collect_status(listen: float = 1.3) -> dict[str, Any]:
                 beats[msg.name] = msg
 
         alive: set[str] = set()
-        client.bus.subscribe(keys.STATUS_ALL, Status, on_status)
+        client.bus.on(topics.STATUS, on_status)
         client.bus.watch_alive(lambda name, up: alive.add(name) if up else alive.discard(name))
         time.sleep(listen)
     inproc_pid = procs.get("inproc", {}).get("pid") or None
@@ -304,7 +304,7 @@ def kill(module: str, sig: str = "KILL") -> int:
     except SupervisorDown as exc:
         _say(str(exc))
         return 1
-    except Exception:  # noqa: BLE001 - supervisord's BAD_NAME fault
+    except Exception:  # supervisord's BAD_NAME fault
         names = ", ".join(p["name"] for p in sup.processes())
         _say(f"no module {module!r}; modules: {names}")
         return 2

@@ -24,4 +24,6 @@ def request(args: argparse.Namespace) -> int:
         "at": args.at,
         **({"before": args.before} if args.before else {}),
     }
-    return bus_tools.call("rhino/src_agent/srv/request", json.dumps(req), 5.0)
+    from tcx import keys
+
+    return bus_tools.call(keys.srv("src_agent", "request"), json.dumps(req), 5.0)

@@ -21,9 +21,10 @@ from typing import Any
 
 from rhino_cli import launch
 from rhino_cli.client import BusClient
-from tcx import keys
+from tcx import keys, topics
 from tcx.bus import Unavailable
 from tcx.messages import Clock, Reply, SrcEvent, Truth, WorldEvent
+from tcx.schema import plain
 
 POLL = 0.5  # wall s between end-condition checks (the harness, not the robot)
 UP_TIMEOUT = 60.0  # wall s for every module to come up: a loaded machine starts slowly
@@ -60,10 +61,10 @@ class Harness:
             dict[str, Any]
         ] = []  # ground truth of what happened to the robot (for the report)
         self.lock = threading.Lock()
-        self.bus.subscribe(keys.WORLD_EVENTS, WorldEvent, self._on_world_event)
-        self.bus.subscribe(keys.WORLD_TRUTH, Truth, self._on_truth)
-        self.bus.subscribe(keys.CLOCK, Clock, lambda m, _k: setattr(self, "clock", m), latest=True)
-        self.bus.subscribe(keys.data("src_agent", "trace"), SrcEvent, self._on_trace)
+        self.bus.on(topics.WORLD_EVENTS, self._on_world_event)
+        self.bus.on(topics.WORLD_TRUTH, self._on_truth)
+        self.bus.on(topics.CLOCK, lambda m, _k: setattr(self, "clock", m), latest=True)
+        self.bus.on(topics.SRC_TRACE, self._on_trace)
         self.seen: set[int] = set()
         fired = self.bus.call(
             keys.srv("world", "external_events"), {}, timeout=3.0
@@ -260,7 +261,7 @@ def run(path: str, speed: float | None, as_json: bool, seed: int | None, inproc:
             requests = h.src("requests", None)
             events = h.src("trace", None)
             modules = (
-                client.bus.get_latched(keys.data("hli", "modules"), Reply).data
+                plain(client.bus.last(topics.MODULES).modules)
                 if "hli" in client.bus.alive_modules(0.3)
                 else {}
             )

@@ -6,13 +6,14 @@ import json
 import sys
 
 from rhino_cli.client import BusClient
+from tcx import keys
 from tcx.bus import Unavailable
 
 
 def show(what: str, as_json: bool) -> int:
     with BusClient(f"rhino-{what}") as client:
         try:
-            reply = client.bus.call(f"rhino/src_agent/srv/{what}", {}, timeout=3.0)
+            reply = client.bus.call(keys.srv("src_agent", what), {}, timeout=3.0)
         except Unavailable as exc:
             print(f"rhino {what}: {exc} (is the system up?)", file=sys.stderr)
             return 1

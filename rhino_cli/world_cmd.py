@@ -17,5 +17,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def door(args: argparse.Namespace) -> int:
     from rhino_cli import bus_tools
+    from tcx import keys
 
-    return bus_tools.call("rhino/world/srv/door", json.dumps({"room": args.room, "state": args.state}), 3.0)
+    door = json.dumps({"room": args.room, "state": args.state})
+    return bus_tools.call(keys.srv("world", "door"), door, 3.0)

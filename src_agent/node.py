@@ -38,21 +38,17 @@ from src_agent.knowledge import MapKnowledge
 from src_agent.projection.ppsd import ScheduleDebugger
 from src_agent.restarts import STABLE_AFTER, RestartBackoff
 from src_agent.rpl import Interpreter, RealtimeClock, format_task_tree
-from tcx import keys
+from tcx import keys, topics
 from tcx.bus import Deferred, Unavailable
 from tcx.config import run_dir
-from tcx.messages import Battery, Bumpers, DoorState, Email, PoseEstimate, Reply, SrcEvent
+from tcx.messages import Bumpers, DoorState, ModuleStates, PlanText, SrcEvent, SrcRequests
 from tcx.module import Module
 from tcx.params import Param
-from tcx.schema import to_dict
+from tcx.schema import plain
 
 log = logging.getLogger(__name__)
-TRACE = keys.data("src_agent", "trace")
 JOURNAL = "src_agent.journal"
 TRACE_LOG = "src_agent.trace"  # the event trace, kept across restarts of the process
-REQUESTS = keys.data("src_agent", "requests")
-PLAN = keys.data("src_agent", "plan")
-MAIL = keys.data("email_server", "mail")
 
 
 def clock_of_day_parser(start: str) -> Callable[[str], float]:
@@ -116,15 +112,12 @@ class SrcAgent(Module):
         for pm in courier_process_modules(self.bus, self.km, self.trace):
             self.ip.register_process_module(pm)
         self.table = courier_fluent_table(self.ip.fluents)
-        for key, cls in (
-            (keys.data("localization", "pose"), PoseEstimate),
-            ("rhino/door_estimator/door/*", DoorState),
-            (keys.data("base_server", "battery"), Battery),
-        ):
-            self.bus.subscribe(key, cls, self._feed, latest=key.endswith("pose"))
-        self.bus.subscribe(keys.data("hli", "modules"), Reply, self._on_modules)
-        self.bus.subscribe(keys.data("base_server", "bumpers"), Bumpers, self._on_bumpers, latest=True)
-        self.bus.subscribe(MAIL, Email, lambda msg, _k: self.ip.post(self.dialogue.receive, to_dict(msg)))
+        self.bus.on(topics.POSE, self._feed, latest=True)
+        self.bus.on(topics.DOOR, self._feed)
+        self.bus.on(topics.BATTERY, self._feed)
+        self.bus.on(topics.MODULES, self._on_modules)
+        self.bus.on(topics.BUMPERS, self._on_bumpers, latest=True)
+        self.bus.on(topics.MAIL, lambda msg, _k: self.ip.post(self.dialogue.receive, plain(msg)))
         self.bus.watch_alive(self._on_alive)
         self._bumped = False
         self._module_states: dict[str, str] = {}
@@ -163,7 +156,7 @@ class SrcAgent(Module):
         deadline = time.monotonic() + self.params["map_timeout"]
         while True:
             try:
-                return self.bus.get_latched(keys.data("map_server", "map"), Reply, timeout=1.0).data
+                return plain(self.bus.last(topics.MAP, timeout=1.0))
             except Unavailable:
                 if time.monotonic() > deadline:
                     raise SystemExit("src_agent: no map from the map server") from None
@@ -248,7 +241,7 @@ class SrcAgent(Module):
         )  # the interpreter thread's responsiveness is what the world waits for
 
     def _feed(self, msg: Any, key: str) -> None:
-        data = to_dict(msg)
+        data = plain(msg)
         if isinstance(msg, DoorState):
             self.ip.post(self._door, msg.door, msg.state, msg.angle)
         self.ip.post(self.table.apply, key, data)
@@ -265,18 +258,17 @@ class SrcAgent(Module):
             )
             self.ip.fluents["DOOR-BELIEF-CHANGED?"].pulse()
 
-    def _on_modules(self, msg: Reply, key: str) -> None:
-        states = msg.data or {}
-        for name, info in states.items():
-            state = info.get("state") if isinstance(info, dict) else None
+    def _on_modules(self, msg: ModuleStates, key: str) -> None:
+        for name, info in msg.modules.items():
+            state = info.state
             before = self._module_states.get(name)
-            if state is None or state == before:
+            if state == before:
                 continue
             self._module_states[name] = state
             if before is not None and (state == "up") != (before == "up"):
                 kind = "module-up" if state == "up" else "module-down"
                 self.ip.post(lambda k=kind, n=name, st=state: self.trace(k, module=n, state=st))
-        self.ip.post(self.table.apply, key, to_dict(msg))
+        self.ip.post(self.table.apply, key, plain(msg))
 
     def _on_alive(self, module: str, up: bool) -> None:
         """The email server (re)started: take the mail it still holds; the language server is back:
@@ -333,7 +325,7 @@ class SrcAgent(Module):
         event = {"t": round(self.ip.now, 3), "wall": time.time(), "kind": kind, **clean}
         self._events += 1
         self.trace_log.append(event)
-        self.bus.publish(TRACE, SrcEvent(event["t"], event["wall"], kind, clean))
+        self.bus.send(topics.SRC_TRACE, SrcEvent(event["t"], event["wall"], kind, clean))
         if kind in (
             "plan-adaptation",
             "deliver",
@@ -346,10 +338,9 @@ class SrcAgent(Module):
             self._publish_state()
 
     def _publish_state(self) -> None:
-        self.bus.latch(
-            REQUESTS, Reply(ok=True, data={"requests": self._requests(), "idle": self.courier.idle()})
-        )
-        self.bus.latch(PLAN, Reply(ok=True, data=self.courier.plan_text()))
+        views = [r.view() for r in self.courier.requests.values()]
+        self.bus.send(topics.SRC_REQUESTS, SrcRequests(views, self.courier.idle()))
+        self.bus.send(topics.SRC_PLAN, PlanText(self.courier.plan_text()))
 
     def _mail_waiting(self) -> int:
         """Mails not yet handled, questions not yet answered, replies not yet sent: the dialogue is

@@ -14,6 +14,8 @@ import re
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from tcx.messages import RequestView
+
 COLOURS = ("red", "yellow", "green", "blue")
 KINDS = ("letter", "book", "parcel", "folder")
 
@@ -46,6 +48,23 @@ class Request:
     @property
     def ended(self) -> bool:
         return self.status != "pending"
+
+    def view(self) -> RequestView:
+        """The request as the SRC publishes it (`rhino/src_agent/requests`)."""
+        return RequestView(
+            id=self.id,
+            item=self.item,
+            to=self.to,
+            status=self.status,
+            source=self.source,
+            at=self.at,
+            sender=self.sender,
+            text=self.text,
+            deadline=self.deadline,
+            reason=self.reason,
+            picked_up_at=self.picked_up_at,
+            delivered_at=self.delivered_at,
+        )
 
     def result(self) -> dict[str, Any]:
         """The request as `rhino run --json` reports it."""

@@ -29,7 +29,7 @@ import threading
 import time
 from collections import Counter, deque
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any, TypeVar, overload
 
 import zenoh
 
@@ -38,7 +38,8 @@ from tcx.codec import DecodeError, decode, encode
 from tcx.config import session_config
 from tcx.loop import EventLoop
 from tcx.messages import Call, Reply
-from tcx.schema import Message, is_message
+from tcx.schema import Message
+from tcx.topics import Topic
 
 log = logging.getLogger(__name__)
 M = TypeVar("M", bound=Message)
@@ -147,7 +148,13 @@ class _Subscription:
     )
 
     def __init__(
-        self, bus: Bus, key: str, cls: type, handler: Callable, latest: bool, max_payload: int
+        self,
+        bus: Bus,
+        key: str,
+        cls: type[Message],
+        handler: Callable[[Any, str], Any],
+        latest: bool,
+        max_payload: int,
     ) -> None:
         self.bus, self.key, self.cls, self.handler, self.max_payload = bus, key, cls, handler, max_payload
         self.fixed = "*" not in key and "$" not in key  # a concrete key: every sample's key is `key`
@@ -201,7 +208,7 @@ class _Subscription:
 
     def deliver(self, data: bytes, key: str) -> None:
         try:
-            msg = decode(data, self.cls)
+            msg: Message = decode(data, self.cls)
         except DecodeError as exc:
             self.bus.count_malformed(key, exc)
             return
@@ -216,7 +223,7 @@ class _Subscription:
     def deliver_traced(self, data: bytes, key: str, t_arrived: float) -> None:
         t_dequeued = time.monotonic()
         try:
-            msg = decode(data, self.cls)
+            msg: Message = decode(data, self.cls)
         except DecodeError as exc:
             self.bus.count_malformed(key, exc)
             return
@@ -225,7 +232,8 @@ class _Subscription:
             self.handler(msg, key)
         except ValueError as exc:
             self.bus.count_malformed(key, exc, "message refused by its handler")
-        self.trace(key, t_arrived, t_dequeued, t_decoded, time.monotonic())
+        if self.trace is not None:
+            self.trace(key, t_arrived, t_dequeued, t_decoded, time.monotonic())
 
 
 class _Worker:
@@ -337,9 +345,11 @@ class Bus:
         first = key not in self._latched
         self._latched[key] = payload
         if first:
-            self._declared.append(
-                self.session.declare_queryable(key, lambda q, k=key: self._answer_latched(q, k))
-            )
+
+            def answer(query: zenoh.Query, k: str = key) -> None:
+                self._answer_latched(query, k)
+
+            self._declared.append(self.session.declare_queryable(key, answer))
         self.publish_raw(key, payload)
 
     def watch_matching(self, key: str, on_change: Callable[[bool], Any]) -> bool:
@@ -354,11 +364,14 @@ class Bus:
             with self._lock:
                 pub = self._publishers.get(key) or self.session.declare_publisher(key)
                 self._publishers[key] = pub
-        listener = pub.declare_matching_listener(
-            lambda status: self.loop.post(lambda: on_change(status.matching))
-        )
+
+        def changed(status: zenoh.MatchingStatus) -> None:
+            self.loop.post(lambda: on_change(status.matching))
+
+        listener = pub.declare_matching_listener(changed)
         self._declared.append(listener)
-        return bool(pub.matching_status.matching)
+        status = pub.matching_status  # a MatchingStatus (zenoh's stubs say bool)
+        return bool(getattr(status, "matching", status))
 
     # ------------------------------------------------------------------ routes
     def routable(self, key: str, *, queryable: bool | None = None) -> bool:
@@ -595,7 +608,8 @@ class Bus:
         ok, value = box[0]
         if not ok:
             raise value
-        return value
+        result: T = value
+        return result
 
     def _on_worker(self) -> bool:
         current = threading.current_thread()
@@ -624,7 +638,7 @@ class Bus:
                 reply = Reply(ok=False, error=str(exc))
             except (KeyError, TypeError) as exc:
                 reply = Reply(ok=False, error=f"bad request: missing or ill-typed argument {exc}")
-            except Exception as exc:  # noqa: BLE001 - reported to the caller, logged here
+            except Exception as exc:  # reported to the caller, logged here
                 log.exception("%s: service %s failed", self.name, key)
                 reply = Reply(ok=False, error=f"internal error: {exc}")
         self._send_reply(query, key, reply)
@@ -634,13 +648,19 @@ class Bus:
         with query:
             query.reply(key, encode(reply))
 
+    @overload
+    def call(self, key: str, args: dict[str, Any] | Message | None = None, timeout: float = 2.0) -> Reply: ...
+
+    @overload
+    def call(self, key: str, args: dict[str, Any] | Message | None, timeout: float, cls: type[M]) -> M: ...
+
     def call(
         self,
         key: str,
         args: dict[str, Any] | Message | None = None,
         timeout: float = 2.0,
-        cls: type[M] = Reply,
-    ) -> M:  # type: ignore[assignment]
+        cls: type[Message] = Reply,
+    ) -> Message:
         """Blocking request/reply; raises `Unavailable` when nobody answers.
 
         A service zenoh knows no route to yet (this session just opened, or its module just
@@ -657,7 +677,7 @@ class Bus:
     def get_raw(
         self, key: str, args: dict[str, Any] | Message | None = None, timeout: float = 2.0
     ) -> list[bytes]:
-        payload = None if args is None else encode(args if is_message(args) else Call(args=args))
+        payload = None if args is None else encode(args if isinstance(args, Message) else Call(args=args))
         replies = self.session.get(key, payload=payload, timeout=timeout)
         return [r.ok.payload.to_bytes() for r in replies if r.ok is not None]
 
@@ -672,7 +692,7 @@ class Bus:
 
         Like `call`, a service without a known route is waited for (on the loop's timers, up to
         `ROUTE_WAIT` and `timeout`) before the request goes out."""
-        payload = encode(args if is_message(args) else Call(args=args))
+        payload = encode(args if isinstance(args, Message) else Call(args=args))
         if self.routable(key, queryable=True):
             self._get_async(key, payload, on_reply, timeout)
             return
@@ -688,7 +708,12 @@ class Bus:
         self.when_routable(key, routed, min(timeout, ROUTE_WAIT), queryable=True)
 
     def _get_async(
-        self, key: str, payload: bytes, on_reply: Callable[[Reply | None], Any], timeout: float
+        self,
+        key: str,
+        payload: bytes | None,
+        on_reply: Callable[[Any], Any],
+        timeout: float,
+        cls: type[Message] = Reply,
     ) -> None:
         got: list[bytes] = []
 
@@ -697,13 +722,13 @@ class Bus:
                 got.append(r.ok.payload.to_bytes())
 
         def on_done() -> None:
-            self.loop.post(lambda: on_reply(self._decode_reply(key, got[0]) if got else None))
+            self.loop.post(lambda: on_reply(self._decode_reply(key, got[0], cls) if got else None))
 
         self.session.get(key, zenoh.handlers.Callback(on_zreply, on_done), payload=payload, timeout=timeout)
 
-    def _decode_reply(self, key: str, data: bytes) -> Reply | None:
+    def _decode_reply(self, key: str, data: bytes, cls: type[M]) -> M | None:
         try:
-            return decode(data, Reply)
+            return decode(data, cls)
         except DecodeError as exc:
             self.count_malformed(key, exc)
             return None
@@ -715,6 +740,34 @@ class Bus:
             for data in self.get_raw(key, None, max(deadline - time.monotonic(), 0.05)):
                 return decode(data, cls)
         raise Unavailable(f"no latched value on {key}")
+
+    # ------------------------------------------------------------------ typed topics (tcx/topics.py)
+    def send(self, topic: Topic[M], msg: M) -> None:
+        """Publish `msg` on `topic`; a latched topic keeps answering late joiners with it."""
+        if type(msg) is not topic.schema:
+            raise TypeError(f"{topic.key} carries {topic.schema.__name__}, not {type(msg).__name__}")
+        if "*" in topic.key:
+            raise ValueError(f"{topic.key} is a family of topics: send on one of them (topic.of(...))")
+        (self.latch if topic.latched else self.publish)(topic.key, msg)
+
+    def on(
+        self,
+        topic: Topic[M],
+        handler: Callable[[M, str], Any],
+        latest: bool = False,
+        max_payload: int = MAX_PAYLOAD,
+    ) -> None:
+        """`handler(msg, key)` on the loop for each message on `topic` that passes its schema
+        (one that does not is counted and logged with its key, never handed to the handler)."""
+        self.subscribe(topic.key, topic.schema, handler, latest, max_payload)
+
+    def last(self, topic: Topic[M], timeout: float = 2.0) -> M:
+        """The value latched on `topic` (raises `Unavailable` when nobody holds one)."""
+        return self.get_latched(topic.key, topic.schema, timeout)
+
+    def last_async(self, topic: Topic[M], on_value: Callable[[M | None], Any], timeout: float = 2.0) -> None:
+        """The value latched on `topic`, to `on_value` on the loop; None when nobody holds one."""
+        self._get_async(topic.key, None, on_value, timeout, topic.schema)
 
     # ------------------------------------------------------------------ liveliness
     def declare_alive(self, module: str) -> None:
@@ -757,11 +810,11 @@ class Bus:
         for entity in reversed(self._declared + list(self._publishers.values())):
             try:
                 entity.undeclare()
-            except Exception:  # noqa: BLE001 - the session may already be gone
+            except Exception:  # the session may already be gone
                 pass
         try:
             self.session.close()
-        except Exception:  # noqa: BLE001
+        except Exception:
             log.debug("%s: session close raised", self.name)
 
     @property

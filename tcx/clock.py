@@ -21,9 +21,14 @@ import os
 import time
 from collections import Counter
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from tcx import keys
 from tcx.messages import Clock as ClockMsg
+from tcx.topics import CLOCK
+
+if TYPE_CHECKING:
+    from tcx.bus import Bus
 
 log = logging.getLogger(__name__)
 MAX_EXTRAPOLATION = 0.06  # wall s (three clock periods): beyond this without a tick, sim time stands still
@@ -91,7 +96,7 @@ class ClockGuard:
 
 
 class Clock:
-    def __init__(self, bus: Bus | None = None, mode: str | None = None) -> None:  # noqa: F821
+    def __init__(self, bus: Bus | None = None, mode: str | None = None) -> None:
         self.mode = mode or os.environ.get("RHINO_CLOCK", "sim")
         if self.mode not in ("sim", "wall"):
             raise ValueError(f"RHINO_CLOCK must be sim or wall, not {self.mode!r}")
@@ -105,7 +110,7 @@ class Clock:
         self._listeners: list[Callable[[float], None]] = []
         self.guard = ClockGuard()
         if bus is not None and self.mode == "sim":
-            bus.subscribe(keys.CLOCK, ClockMsg, self._on_tick, latest=True)
+            bus.on(CLOCK, self._on_tick, latest=True)
 
     def _on_tick(self, msg: ClockMsg, _key: str) -> None:
         fault = self.guard.check(msg.t, msg.speed, time.monotonic())

@@ -9,7 +9,7 @@ from typing import Any, TypeVar
 
 import msgpack
 
-from tcx.schema import Message, SchemaError, from_dict, to_dict
+from tcx.schema import Message, SchemaError, from_dict, is_message, to_dict
 
 M = TypeVar("M", bound=Message)
 _Packer, _unpackb = msgpack.Packer, msgpack.unpackb
@@ -22,8 +22,16 @@ class DecodeError(ValueError):
     """Bytes that are not a valid message of the expected kind and version."""
 
 
+def _nested(obj: Any) -> Any:
+    """msgpack's hook for what it cannot pack: a message inside a message goes as its map."""
+    if is_message(obj):
+        return to_dict(obj)
+    raise TypeError(f"cannot encode {type(obj).__name__}")
+
+
 def encode(msg: Message) -> bytes:
-    return _Packer(use_bin_type=True, buf_size=PACK_BUFFER).pack(to_dict(msg))
+    packed: bytes = _Packer(use_bin_type=True, buf_size=PACK_BUFFER, default=_nested).pack(to_dict(msg))
+    return packed
 
 
 def decode(data: bytes, cls: type[M]) -> M:

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from tcx.schema import message
+from tcx.schema import Message, message
 
 
 def pack_floats(values: Any) -> bytes:
@@ -26,7 +26,7 @@ def floats(data: bytes) -> np.ndarray:
 
 # ---------------------------------------------------------------- infrastructure
 @message("clock")
-class Clock:
+class Clock(Message):
     t: float  # sim seconds since the world started
     speed: float  # requested ceiling, sim s per wall s
     achieved: float  # measured over the last seconds
@@ -35,7 +35,7 @@ class Clock:
 
 
 @message("status")
-class Status:
+class Status(Message):
     name: str
     seq: int
     state: str  # starting | running | degraded | stopping
@@ -47,7 +47,7 @@ class Status:
 
 
 @message("progress")
-class Progress:
+class Progress(Message):
     """How far (in sim time) a module has processed its inputs: the world's backpressure signal."""
 
     name: str
@@ -55,14 +55,14 @@ class Progress:
 
 
 @message("call")
-class Call:
+class Call(Message):
     """Generic request of a service: named arguments (what `rhino bus call KEY JSON` sends)."""
 
     args: dict[str, Any]
 
 
 @message("reply")
-class Reply:
+class Reply(Message):
     ok: bool
     error: str = ""
     data: Any = None
@@ -70,19 +70,19 @@ class Reply:
 
 # ---------------------------------------------------------------- actions
 @message("action-goal")
-class ActionGoal:
+class ActionGoal(Message):
     goal_id: str
     args: dict[str, Any]
 
 
 @message("action-feedback")
-class ActionFeedback:
+class ActionFeedback(Message):
     goal_id: str
     data: dict[str, Any]
 
 
 @message("action-result")
-class ActionResult:
+class ActionResult(Message):
     goal_id: str
     status: str  # succeeded | failed | cancelled
     reason: str = ""
@@ -90,19 +90,19 @@ class ActionResult:
 
 
 @message("action-cancel")
-class ActionCancel:
+class ActionCancel(Message):
     goal_id: str
 
 
 # ---------------------------------------------------------------- base
 @message("velocity")
-class Velocity:
+class Velocity(Message):
     v: float  # m/s
     w: float  # rad/s
 
 
 @message("odometry")
-class Odometry:
+class Odometry(Message):
     t: float
     x: float
     y: float
@@ -112,13 +112,13 @@ class Odometry:
 
 
 @message("bumpers")
-class Bumpers:
+class Bumpers(Message):
     t: float
     contacts: list[bool]
 
 
 @message("battery")
-class Battery:
+class Battery(Message):
     t: float
     level: float  # 0..1
     charging: bool
@@ -126,7 +126,7 @@ class Battery:
 
 # ---------------------------------------------------------------- range sensors
 @message("laser-scan")
-class LaserScan:
+class LaserScan(Message):
     t: float
     angle_min: float
     increment: float
@@ -136,7 +136,7 @@ class LaserScan:
 
 
 @message("sonar-scan")
-class SonarScan:
+class SonarScan(Message):
     t: float
     angle_min: float
     increment: float
@@ -147,7 +147,7 @@ class SonarScan:
 
 # ---------------------------------------------------------------- camera
 @message("image")
-class Image:
+class Image(Message):
     id: int
     t: float
     width: int
@@ -159,26 +159,26 @@ class Image:
 
 
 @message("pantilt")
-class PanTilt:
+class PanTilt(Message):
     pan: float
     tilt: float
 
 
 # ---------------------------------------------------------------- buttons and speech
 @message("button-light")
-class ButtonLight:
+class ButtonLight(Message):
     colour: str
     mode: str  # off | on | blink
 
 
 @message("button-press")
-class ButtonPress:
+class ButtonPress(Message):
     t: float
     colour: str
 
 
 @message("utterance")
-class Utterance:
+class Utterance(Message):
     t: float
     text: str
     act: dict[str, Any] | None = None  # structured content people in the world act on
@@ -186,14 +186,14 @@ class Utterance:
 
 # ---------------------------------------------------------------- world
 @message("world-event")
-class WorldEvent:
+class WorldEvent(Message):
     t: float
     kind: str
     data: dict[str, Any]
 
 
 @message("truth")
-class Truth:
+class Truth(Message):
     """Ground truth: for the recorder, tests and reports only — never for the controller."""
 
     t: float
@@ -202,7 +202,7 @@ class Truth:
 
 # ---------------------------------------------------------------- mail (mail_stub, email_server)
 @message("mail-delivered")
-class MailDelivered:
+class MailDelivered(Message):
     """The SMTP stub stored a message in a Maildir (a hint: the Maildir is the truth)."""
 
     to: str  # the recipient's person name (the Maildir's folder)
@@ -210,7 +210,7 @@ class MailDelivered:
 
 
 @message("email")
-class Email:
+class Email(Message):
     """A mail to the robot, decoded to plain text (LAST-EMAIL / NEW-EMAIL?, book §3.1.2)."""
 
     id: str  # Maildir unique name: stable until acknowledged and after
@@ -228,7 +228,7 @@ class Email:
 
 
 @message("mail-sent")
-class MailSent:
+class MailSent(Message):
     """The robot sent a mail (EXECUTE-SPEECH-ACT on the :EMAIL channel)."""
 
     t: float
@@ -241,7 +241,7 @@ class MailSent:
 
 # --------------------------------------------------------- navigation (localization, door estimator, planner)
 @message("pose-estimate")
-class PoseEstimate:
+class PoseEstimate(Message):
     """Localization's belief: the book's ROBOT-X/Y/O, POS-ACCURACY and POS-AMBIGUITY."""
 
     t: float
@@ -257,7 +257,7 @@ class PoseEstimate:
 
 
 @message("door-state")
-class DoorState:
+class DoorState(Message):
     """The door estimator's belief about one door (angle in radians, 0 closed)."""
 
     t: float
@@ -269,7 +269,7 @@ class DoorState:
 
 
 @message("replan")
-class Replan:
+class Replan(Message):
     """The planner's beliefs changed (a door): plans obtained before are out of date."""
 
     t: float
@@ -279,7 +279,7 @@ class Replan:
 
 # ---------------------------------------------------------------- image processing (recipe)
 @message("visual-event")
-class VisualEvent:
+class VisualEvent(Message):
     """A visual event designator (§3.1.4): its local id, event class, where in which image, when."""
 
     id: str  # local identifier of the watcher's event, e.g. "watch-1/7"
@@ -293,10 +293,84 @@ class VisualEvent:
 
 # ---------------------------------------------------------------- the SRC
 @message("src-event")
-class SrcEvent:
+class SrcEvent(Message):
     """One entry of the SRC's event trace (kinds of SCENARIOS.md: request-received, ...)."""
 
     t: float  # sim time
     wall: float  # wall clock (epoch s): reaction times are measured on it
     kind: str
     data: dict[str, Any]
+
+
+@message("src-request")
+class RequestView(Message):
+    """A request as the SRC reports it (the JSON of `rhino run` says `from` for `sender`)."""
+
+    id: str
+    item: str
+    to: str
+    status: str  # pending | delivered | failed | rejected | cancelled
+    source: str = "request"
+    at: str | None = None
+    sender: str | None = None
+    text: str | None = None
+    deadline: float | None = None
+    reason: str | None = None
+    picked_up_at: float | None = None
+    delivered_at: float | None = None
+
+
+@message("src-requests")
+class SrcRequests(Message):
+    """The SRC's requests and whether it is idle (every request ended, the robot parked)."""
+
+    requests: list[RequestView]
+    idle: bool
+
+
+@message("plan-text")
+class PlanText(Message):
+    """The running plan as RPL text (`rhino plan`)."""
+
+    text: str
+
+
+# ---------------------------------------------------------------- the map, module states and configurations
+@message("map-description")
+class MapDescription(Message):
+    """The SATD map as the map server describes it to clients that draw or reason about it."""
+
+    name: str
+    bounds: list[float]  # x0, y0, x1, y1 (m)
+    walls: list[list[float]]  # x0, y0, x1, y1 each
+    regions: list[dict[str, Any]]  # {name, kind, rect}
+    doors: list[dict[str, Any]]  # {name, hinge, width, side, p_open}
+    objects: list[dict[str, Any]]  # furniture and places: {name, category, room, ...}
+
+
+@message("module-state")
+class ModuleState(Message):
+    """One module as the HLI sees it."""
+
+    state: str  # unknown | up | down | hung | restarting | failed
+    alive: bool
+    restarts: int
+    down_seconds: float
+    reason: str = ""
+    last_restart_latency: float | None = None  # wall s from down to alive again
+
+
+@message("module-states")
+class ModuleStates(Message):
+    """The HLI's table of every module it watches (latched on rhino/hli/modules)."""
+
+    modules: dict[str, ModuleState]
+
+
+@message("module-config")
+class ModuleConfig(Message):
+    """What other modules configured in `module` (registrations, travel mode, last pose): the
+    HLI keeps it and hands it back to the module's `srv/restore` after a restart."""
+
+    module: str
+    config: dict[str, Any]

@@ -30,12 +30,12 @@ from typing import Any, ClassVar, NoReturn
 
 import yaml
 
-from tcx import keys
+from tcx import keys, topics
 from tcx.bus import Bus
 from tcx.clock import Clock
 from tcx.config import run_dir
 from tcx.loop import EventLoop
-from tcx.messages import Progress, Reply, Status
+from tcx.messages import ModuleConfig, Progress, Status
 from tcx.params import Schema, describe, schema_of, spec_of, validate
 from tcx.params import defaults as param_defaults
 from tcx.process import die_with_parent, remove_pid_file, write_pid_file
@@ -123,7 +123,7 @@ class Module:
         The HLI caches it and, after restarting this module, hands it back to `restore`, so
         a restarted module resumes where it was instead of starting from scratch.
         """
-        self.bus.latch(keys.data(self.name, "config"), Reply(ok=True, data=config))
+        self.bus.send(topics.CONFIG.of(self.name), ModuleConfig(self.name, config))
 
     def restore(self, config: dict[str, Any]) -> None:
         """Take back a configuration published before a restart (override)."""
@@ -136,7 +136,7 @@ class Module:
         """
         if t - self._progress_t >= PROGRESS_PERIOD or t < self._progress_t:
             self._progress_t = t
-            self.bus.publish(keys.progress(self.name), Progress(self.name, t))
+            self.bus.send(topics.PROGRESS.of(self.name), Progress(self.name, t))
 
     def stop(self) -> None:
         self.state = "stopping"
@@ -164,7 +164,7 @@ class Module:
             malformed=sum(self.bus.malformed.values()),
             info=self.info(),
         )
-        self.bus.publish(keys.status(self.name), status)
+        self.bus.send(topics.STATUS.of(self.name), status)
 
     def _params_service(self, args: dict[str, Any]) -> dict[str, Any]:
         """`srv/params {set?, describe?}`: set parameters, all or none; answer the values, or with

@@ -27,6 +27,7 @@ parameter nullable.
 
 from __future__ import annotations
 
+import builtins
 import math
 import re
 from collections.abc import Mapping
@@ -103,8 +104,8 @@ class Param:
             raise TypeError("a pattern applies to strings only")
         if (length is not None or item is not None) and kind is not list:
             raise TypeError("item and length apply to lists only")
-        self.type: type = kind
-        self.item: type | None = item if kind is list else None
+        self.type: builtins.type[Any] = kind
+        self.item: builtins.type[Any] | None = item if kind is list else None
         self.min = min
         self.max = max
         self.choices = tuple(choices) if choices is not None else None
@@ -159,7 +160,9 @@ class Param:
         elif kind is bool or kind is str:
             if not isinstance(value, kind):
                 return None
-            if self.pattern is not None and not re.fullmatch(self.pattern, value):
+            if self.pattern is not None and not (
+                isinstance(value, str) and re.fullmatch(self.pattern, value)
+            ):
                 return None
         if self.choices is not None and value not in self.choices:
             return None
@@ -169,7 +172,7 @@ class Param:
         """What the parameter admits, as the second half of "expected ..."."""
         if self.type is list:
             n = f"{self.length} " if self.length is not None else ""
-            text = f"a list of {n}{_PLURAL[self.item]}{self._constraints(plural=True)}"
+            text = f"a list of {n}{_PLURAL[self.item or str]}{self._constraints(plural=True)}"
         elif self.choices is not None:
             text = f"one of {', '.join(map(repr, self.choices))}"
         else:
@@ -194,7 +197,7 @@ class Param:
 
     def describe(self) -> dict[str, Any]:
         """The declaration as plain data (msgpack/JSON), for `srv/params {describe: true}`."""
-        kind = f"list of {_TYPE_NAME[self.item]}" if self.type is list else _TYPE_NAME[self.type]
+        kind = f"list of {_TYPE_NAME[self.item or str]}" if self.type is list else _TYPE_NAME[self.type]
         out: dict[str, Any] = {"type": kind, "expected": self.expected(), "nullable": self.nullable}
         for name in ("min", "max", "pattern", "length"):
             if getattr(self, name) is not None:

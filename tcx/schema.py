@@ -21,7 +21,7 @@ import math
 import types
 import typing
 from collections.abc import Callable
-from typing import Any, ClassVar, TypeVar, Union
+from typing import Any, ClassVar, TypeVar, Union, dataclass_transform
 
 T = TypeVar("T")
 
@@ -31,14 +31,17 @@ class SchemaError(ValueError):
 
 
 class Message:
-    """Base of all schema messages (for typing); see `message`."""
+    """Base of all schema messages; `@message(kind, version)` makes a subclass a dataclass schema."""
 
     KIND: ClassVar[str] = ""
     VERSION: ClassVar[int] = 1
     _checkers: ClassVar[dict[str, Callable[[Any], Any]]] = {}
     _required: ClassVar[frozenset[str]] = frozenset()
+    _from_raw: ClassVar[Callable[[dict[str, Any]], Any] | None] = None  # compiled by `message`
+    _to_raw: ClassVar[Callable[[Any], dict[str, Any]] | None] = None
 
 
+M = TypeVar("M", bound=Message)
 REGISTRY: dict[str, type[Message]] = {}
 
 
@@ -46,6 +49,8 @@ def _checker(tp: Any, where: str) -> Callable[[Any], Any]:
     """Build a function that validates (and lightly coerces) a value of type `tp`."""
     if tp is Any:
         return lambda v: v
+    if isinstance(tp, type) and issubclass(tp, Message) and REGISTRY.get(tp.KIND) is tp:
+        return _nested_checker(tp, where)
     origin = typing.get_origin(tp)
     args = typing.get_args(tp)
     if origin in (Union, types.UnionType):
@@ -67,7 +72,7 @@ def _checker(tp: Any, where: str) -> Callable[[Any], Any]:
         (item,) = args or (Any,)
         ci = _checker(item, where + "[]")
 
-        def check_list(v: Any) -> list:
+        def check_list(v: Any) -> list[Any]:
             if not isinstance(v, (list, tuple)):
                 raise SchemaError(f"{where}: expected a list, got {type(v).__name__}")
             return [ci(x) for x in v]
@@ -77,7 +82,7 @@ def _checker(tp: Any, where: str) -> Callable[[Any], Any]:
         kt, vt = args or (str, Any)
         ck, cv = _checker(kt, where + "{key}"), _checker(vt, where + "{}")
 
-        def check_dict(v: Any) -> dict:
+        def check_dict(v: Any) -> dict[Any, Any]:
             if not isinstance(v, dict):
                 raise SchemaError(f"{where}: expected a map, got {type(v).__name__}")
             return {ck(k): cv(x) for k, x in v.items()}
@@ -111,6 +116,32 @@ def _checker(tp: Any, where: str) -> Callable[[Any], Any]:
 
         return check_plain
     raise TypeError(f"{where}: unsupported schema type {tp!r}")
+
+
+def _nested_checker(tp: type[Message], where: str) -> Callable[[Any], Any]:
+    """A message inside a message (a module's state in the HLI's table): on the wire the map of
+    its own kind and version, decoded and checked like a message of its own."""
+
+    def check_message(v: Any) -> Any:
+        if type(v) is tp:
+            return v
+        if not isinstance(v, dict):
+            raise SchemaError(f"{where}: expected a {tp.KIND} map, got {type(v).__name__}")
+        return from_dict(v, tp)
+
+    return check_message
+
+
+def plain(value: Any) -> Any:
+    """`value` with every message in it turned into a plain map of its fields (no kind, no
+    version): what the fluent table, the console and the result JSON read."""
+    if is_message(value):
+        return {name: plain(getattr(value, name)) for name in value._checkers}
+    if isinstance(value, dict):
+        return {k: plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    return value
 
 
 _EXACT = (str, bytes, bool, int)  # types a value of which needs no check beyond `type(v) is T`
@@ -156,7 +187,9 @@ def _check_lines(tp: Any, v: str, c: str, kw: str) -> list[str]:
     return [f"{v} = {c}({v})"] if kw == "if" else ["else:", f"    {v} = {c}({v})"]
 
 
-def _compile(dc: Any, kind: str, version: int, fields: tuple[dataclasses.Field, ...], hints: dict) -> None:
+def _compile(
+    dc: Any, kind: str, version: int, fields: tuple[dataclasses.Field[Any], ...], hints: dict[str, Any]
+) -> None:
     """Give schema `dc` a compiled `_from_raw(raw)` and `_to_raw(msg)` (see the module docstring).
 
     The code is built from the dataclass's own field names (identifiers) and constants held in
@@ -197,17 +230,18 @@ def _compile(dc: Any, kind: str, version: int, fields: tuple[dataclasses.Field, 
     dc._to_raw = staticmethod(ns["_to_raw"])
 
 
-def message(kind: str, version: int = 1) -> Callable[[type[T]], type[T]]:
-    """Class decorator: make a dataclass schema with this wire kind and version."""
+@dataclass_transform()
+def message(kind: str, version: int = 1) -> Callable[[type[M]], type[M]]:
+    """Class decorator: make a `Message` subclass a dataclass schema with this wire kind and version."""
 
-    def wrap(cls: type[T]) -> type[T]:
+    def wrap(cls: type[M]) -> type[M]:
         dc = dataclasses.dataclass(cls)
         hints = typing.get_type_hints(dc)
-        fields = dataclasses.fields(dc)
-        dc.KIND = kind  # type: ignore[attr-defined]
-        dc.VERSION = version  # type: ignore[attr-defined]
-        dc._checkers = {f.name: _checker(hints[f.name], f"{kind}.{f.name}") for f in fields}  # type: ignore[attr-defined]
-        dc._required = frozenset(  # type: ignore[attr-defined]
+        fields = _fields(dc)
+        dc.KIND = kind
+        dc.VERSION = version
+        dc._checkers = {f.name: _checker(hints[f.name], f"{kind}.{f.name}") for f in fields}
+        dc._required = frozenset(
             f.name
             for f in fields
             if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
@@ -216,19 +250,24 @@ def message(kind: str, version: int = 1) -> Callable[[type[T]], type[T]]:
             _compile(dc, kind, version, fields, hints)
         if kind in REGISTRY:
             raise TypeError(f"message kind {kind!r} declared twice")
-        REGISTRY[kind] = dc  # type: ignore[assignment]
+        REGISTRY[kind] = dc
         return dc
 
     return wrap
 
 
+def _fields(dc: Any) -> tuple[dataclasses.Field[Any], ...]:
+    """The fields of a class `dataclasses.dataclass` has just made (typed as it is not known to be one)."""
+    return dataclasses.fields(dc)
+
+
 def is_message(obj: Any) -> bool:
-    """True for instances of `@message` schemas (they are plain dataclasses, not subclasses)."""
-    return REGISTRY.get(getattr(type(obj), "KIND", None)) is type(obj)
+    """True for instances of `@message` schemas (registered by kind)."""
+    return REGISTRY.get(getattr(type(obj), "KIND", None) or "") is type(obj)
 
 
 def to_dict(msg: Message) -> dict[str, Any]:
-    to_raw = getattr(msg, "_to_raw", None)
+    to_raw = type(msg)._to_raw
     if to_raw is not None:
         return to_raw(msg)
     out: dict[str, Any] = {"_k": msg.KIND, "_v": msg.VERSION}
@@ -237,26 +276,29 @@ def to_dict(msg: Message) -> dict[str, Any]:
     return out
 
 
-def from_dict(raw: dict[str, Any], cls: type[T]) -> T:
+def from_dict(raw: dict[str, Any], cls: type[M]) -> M:
     """Validate the map `raw` as a message of `cls` (raises `SchemaError`)."""
-    from_raw = getattr(cls, "_from_raw", None)
-    return from_raw(raw) if from_raw is not None else _from_dict_slow(raw, cls)
+    from_raw = cls._from_raw
+    if from_raw is not None:
+        msg: M = from_raw(raw)
+        return msg
+    return _from_dict_slow(raw, cls)
 
 
-def _from_dict_slow(raw: dict[str, Any], cls: type[T]) -> T:
+def _from_dict_slow(raw: dict[str, Any], cls: type[M]) -> M:
     """The general path, field by field through the checkers (and every error message)."""
     kind, version = raw.get("_k"), raw.get("_v")
-    if kind != cls.KIND:  # type: ignore[attr-defined]
-        raise SchemaError(f"expected kind {cls.KIND!r}, got {kind!r:.40}")  # type: ignore[attr-defined]
-    if version != cls.VERSION:  # type: ignore[attr-defined]
-        raise SchemaError(f"{kind}: unsupported version {version!r:.20} (expected {cls.VERSION})")  # type: ignore[attr-defined]
-    missing = cls._required - raw.keys()  # type: ignore[attr-defined]
+    if kind != cls.KIND:
+        raise SchemaError(f"expected kind {cls.KIND!r}, got {kind!r:.40}")
+    if version != cls.VERSION:
+        raise SchemaError(f"{kind}: unsupported version {version!r:.20} (expected {cls.VERSION})")
+    missing = cls._required - raw.keys()
     if missing:
         raise SchemaError(f"{kind}: missing fields {sorted(missing)}")
-    values = {name: check(raw[name]) for name, check in cls._checkers.items() if name in raw}  # type: ignore[attr-defined]
+    values = {name: check(raw[name]) for name, check in cls._checkers.items() if name in raw}
     return cls(**values)
 
 
-def from_json_args(cls: type[T], args: dict[str, Any]) -> T:
+def from_json_args(cls: type[M], args: dict[str, Any]) -> M:
     """Build a message from plain (JSON) arguments, validating them like a decode."""
-    return from_dict({"_k": cls.KIND, "_v": cls.VERSION, **args}, cls)  # type: ignore[attr-defined]
+    return from_dict({"_k": cls.KIND, "_v": cls.VERSION, **args}, cls)

@@ -45,23 +45,23 @@ class Supervisor:
     def state(self) -> str | None:
         """supervisord's state (RUNNING, SHUTDOWN, ...), or None when it does not answer."""
         try:
-            return self.call("getState")["statename"]
+            return str(self.call("getState")["statename"])
         except SupervisorDown as exc:
             return "SHUTDOWN" if "shutting down" in str(exc) else None
         except xmlrpc.client.Fault:
             return None
 
     def processes(self) -> list[dict[str, Any]]:
-        return self.call("getAllProcessInfo")
+        return list(self.call("getAllProcessInfo"))
 
     def process(self, name: str) -> dict[str, Any]:
-        return self.call("getProcessInfo", name)
+        return dict(self.call("getProcessInfo", name))
 
     def start(self, name: str, wait: bool = True) -> bool:
-        return self.call("startProcess", name, wait)
+        return bool(self.call("startProcess", name, wait))
 
     def stop(self, name: str, wait: bool = True) -> bool:
-        return self.call("stopProcess", name, wait)
+        return bool(self.call("stopProcess", name, wait))
 
     def shutdown(self) -> None:
         self.call("shutdown")

@@ -19,13 +19,12 @@ import numpy as np
 
 from maps import b21
 from maps.satd import SatdMap
-from tcx import keys
+from tcx import keys, topics
 from tcx.clock import MAX_SPEED
 from tcx.config import run_dir
 from tcx.messages import (
     Battery,
     Bumpers,
-    ButtonLight,
     ButtonPress,
     Clock,
     LaserScan,
@@ -33,10 +32,7 @@ from tcx.messages import (
     PanTilt,
     Progress,
     SonarScan,
-    SrcEvent,
     Truth,
-    Utterance,
-    Velocity,
     WorldEvent,
     pack_floats,
 )
@@ -131,17 +127,13 @@ class WorldNode(Module):
         self.checkpoint = Checkpoint(run_dir() / CHECKPOINT) if supervised else None
         if self.checkpoint is not None and int(os.environ.get("RHINO_GENERATION") or 1) > 1:
             self._resume()
-        self.bus.subscribe(keys.HW_BASE_CMD, Velocity, lambda m, _k: self.world.set_base_command(m.v, m.w))
-        self.bus.subscribe(keys.HW_PANTILT_CMD, PanTilt, lambda m, _k: self.world.set_pantilt(m.pan, m.tilt))
-        self.bus.subscribe(
-            keys.HW_BUTTON_LIGHT, ButtonLight, lambda m, _k: self.world.set_button_light(m.colour, m.mode)
-        )
-        self.bus.subscribe(keys.HW_SPEECH, Utterance, lambda m, _k: self.world.say(m.text, m.act))
+        self.bus.on(topics.HW_BASE_CMD, lambda m, _k: self.world.set_base_command(m.v, m.w))
+        self.bus.on(topics.HW_PANTILT_CMD, lambda m, _k: self.world.set_pantilt(m.pan, m.tilt))
+        self.bus.on(topics.HW_BUTTON_LIGHT, lambda m, _k: self.world.set_button_light(m.colour, m.mode))
+        self.bus.on(topics.HW_SPEECH, lambda m, _k: self.world.say(m.text, m.act))
         # scenario triggers `when: {event: KIND}` follow the SRC's trace (the world reads it; never the
         # reverse)
-        self.bus.subscribe(
-            keys.data("src_agent", "trace"), SrcEvent, lambda m, _k: self.world.notify_event(m.kind)
-        )
+        self.bus.on(topics.SRC_TRACE, lambda m, _k: self.world.notify_event(m.kind))
         # on a worker: a render (0.1-0.5 s for a size not rendered lately) must not hold back sim time
         self.bus.serve(keys.HW_CAMERA_GRAB, self._grab, worker="camera", queue=GRAB_QUEUE)
         self.bus.serve(keys.srv("world", "door"), self._door)
@@ -151,7 +143,8 @@ class WorldNode(Module):
         self.progress: dict[
             str, tuple[float, float]
         ] = {}  # alive critical module -> (sim time it has processed, wall time it said so)
-        self.bus.subscribe(keys.PROGRESS_ALL, Progress, self._on_progress)
+        self.bus.on(topics.PROGRESS, self._on_progress)
+        self._laser = {side: topics.HW_LASER.of(side) for side in ("front", "rear")}
         self.bus.watch_alive(self._on_alive)
         self.loop.call_every(self.params["tick"], self._tick, first=0.0)
         if self.checkpoint is not None:
@@ -233,7 +226,7 @@ class WorldNode(Module):
         if now - self._last_clock >= CLOCK_PERIOD:
             self._last_clock = now
             stopped = self.paused or held  # time stands still for everybody while it is held
-            self.bus.publish(keys.CLOCK, Clock(self.world.t, self.speed, self.achieved, time.time(), stopped))
+            self.bus.send(topics.CLOCK, Clock(self.world.t, self.speed, self.achieved, time.time(), stopped))
             self.clock.update(self.world.t, max(self.achieved, 1e-3), self.speed, stopped)
 
     # ------------------------------------------------------------------ sensors
@@ -241,33 +234,33 @@ class WorldNode(Module):
         w, t, s = self.world, self.world.t, self._sched
         if s["odom"].due(t):
             x, y, th, v, om = w.odometry()
-            self.bus.publish(keys.HW_ODOMETRY, Odometry(t, x, y, th, v, om))
+            self.bus.send(topics.HW_ODOMETRY, Odometry(t, x, y, th, v, om))
         if s["laser"].due(t):
             x, y, th, _v, _w = w.odometry()
             ranges = w.laser_scan()
             front, rear = ranges[90:270], np.concatenate([ranges[270:], ranges[:90]])
             for side, half, a0 in (("front", front, -math.pi / 2), ("rear", rear, math.pi / 2)):
-                self.bus.publish(
-                    f"{keys.HW_LASER}/{side}",
+                self.bus.send(
+                    self._laser[side],
                     LaserScan(t, a0, b21.LASER_INCREMENT, b21.LASER_RANGE, pack_floats(half), [x, y, th]),
                 )
         if s["sonar"].due(t):
             x, y, th, _v, _w = w.odometry()
-            self.bus.publish(
-                keys.HW_SONAR,
+            self.bus.send(
+                topics.HW_SONAR,
                 SonarScan(
                     t, 0.0, math.radians(15.0), b21.SONAR_RANGE, pack_floats(w.sonar_scan()), [x, y, th]
                 ),
             )
         if s["bumpers"].due(t):
-            self.bus.publish(keys.HW_BUMPERS, Bumpers(t, list(w.bumpers())))
+            self.bus.send(topics.HW_BUMPERS, Bumpers(t, list(w.bumpers())))
         if s["battery"].due(t):
             level, charging = w.battery()
-            self.bus.publish(keys.HW_BATTERY, Battery(t, level, charging))
+            self.bus.send(topics.HW_BATTERY, Battery(t, level, charging))
             pan, tilt = w.pantilt()
-            self.bus.publish(keys.HW_PANTILT_STATE, PanTilt(pan, tilt))
+            self.bus.send(topics.HW_PANTILT_STATE, PanTilt(pan, tilt))
         if s["truth"].due(t):
-            self.bus.publish(keys.WORLD_TRUTH, Truth(t, w.truth()))
+            self.bus.send(topics.WORLD_TRUTH, Truth(t, w.truth()))
 
     def _publish_events(self) -> None:
         presses = list(self.world.button_events())
@@ -276,15 +269,16 @@ class WorldNode(Module):
         if presses or changes or external:
             self._save()  # what the modules are about to hear of is in the checkpoint first
         for t, colour in presses:
-            self.bus.publish(keys.HW_BUTTON_PRESS, ButtonPress(t, colour))
+            self.bus.send(topics.HW_BUTTON_PRESS, ButtonPress(t, colour))
         for ev in changes:
-            self.bus.publish(
-                keys.WORLD_EVENTS, WorldEvent(float(ev.get("t", self.world.t)), str(ev.get("kind", "?")), ev)
+            self.bus.send(
+                topics.WORLD_EVENTS,
+                WorldEvent(float(ev.get("t", self.world.t)), str(ev.get("kind", "?")), ev),
             )
         for ev in external:
             entry = ev.as_dict()
             self.external_log.append({"t": self.world.t, **entry})
-            self.bus.publish(keys.WORLD_EVENTS, WorldEvent(self.world.t, f"scenario-{ev.kind}", entry))
+            self.bus.send(topics.WORLD_EVENTS, WorldEvent(self.world.t, f"scenario-{ev.kind}", entry))
 
     # ------------------------------------------------------------------ services
     def _grab(self, args: dict[str, Any]) -> dict[str, Any]:

@@ -36,7 +36,7 @@ from typing import Any
 from maps.poses import wrap_angle
 from maps.satd import SatdMap
 from modules.active_localization.strategy import ActiveLocalizer, Decision, PoseHypothesis, RelativeMove
-from tcx import keys
+from tcx import keys, topics
 from tcx.actions import ActionClient, ActionServer, GoalHandle
 from tcx.messages import ActionResult, DoorState, PoseEstimate
 from tcx.module import Module
@@ -44,8 +44,6 @@ from tcx.params import Param
 
 log = logging.getLogger(__name__)
 
-POSE = keys.data("localization", "pose")
-DOORS = keys.data("door_estimator", "door/*")
 LEG_TOLERANCE = 0.2  # m
 MAX_STEPS = 50  # moves a goal may ask for
 GOAL_ARGS = frozenset({"max_steps", "global"})
@@ -81,8 +79,8 @@ class ActiveLocalization(Module):
         self.pose: PoseEstimate | None = None
         self.episode: Episode | None = None
         self.outcomes: dict[str, int] = {}
-        self.bus.subscribe(POSE, PoseEstimate, self._on_pose, latest=True)
-        self.bus.subscribe(DOORS, DoorState, self._on_door)
+        self.bus.on(topics.POSE, self._on_pose, latest=True)
+        self.bus.on(topics.DOOR, self._on_door)
         self.goto = ActionClient(self.bus, "colli", "goto")
         self.server = ActionServer(self.bus, self.NAME, "localize", self._on_goal, self._on_cancel)
         self.bus.watch_alive(self._on_alive)

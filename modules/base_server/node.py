@@ -6,15 +6,10 @@ from typing import Any
 
 from maps import b21
 from modules.base_server.deadman import DeadMan
-from tcx import keys
-from tcx.messages import Battery, Bumpers, Odometry, Velocity
+from tcx import keys, topics
+from tcx.messages import Odometry, Velocity
 from tcx.module import Module
 from tcx.params import Param
-
-CMD_VEL = keys.data("base_server", "cmd_vel")
-ODOMETRY = keys.data("base_server", "odometry")
-BUMPERS = keys.data("base_server", "bumpers")
-BATTERY = keys.data("base_server", "battery")
 
 
 class BaseServer(Module):
@@ -33,10 +28,10 @@ class BaseServer(Module):
     def setup(self) -> None:
         self.deadman = DeadMan(self.params["deadman_timeout"])
         self.commands = 0
-        self.bus.subscribe(CMD_VEL, Velocity, self._on_cmd)
-        self.bus.subscribe(keys.HW_ODOMETRY, Odometry, self._on_odometry, latest=True)
-        self.bus.subscribe(keys.HW_BUMPERS, Bumpers, lambda m, _k: self.bus.publish(BUMPERS, m), latest=True)
-        self.bus.subscribe(keys.HW_BATTERY, Battery, lambda m, _k: self.bus.latch(BATTERY, m), latest=True)
+        self.bus.on(topics.CMD_VEL, self._on_cmd)
+        self.bus.on(topics.HW_ODOMETRY, self._on_odometry, latest=True)
+        self.bus.on(topics.HW_BUMPERS, lambda m, _k: self.bus.send(topics.BUMPERS, m), latest=True)
+        self.bus.on(topics.HW_BATTERY, lambda m, _k: self.bus.send(topics.BATTERY, m), latest=True)
         self.bus.serve(keys.srv(self.NAME, "stop"), lambda _a: self._stop())
 
     def _on_cmd(self, msg: Velocity, _key: str) -> None:
@@ -44,20 +39,20 @@ class BaseServer(Module):
         w = max(-self.params["max_turn_rate"], min(self.params["max_turn_rate"], msg.w))
         self.deadman.command(self.clock.now())
         self.commands += 1
-        self.bus.publish(keys.HW_BASE_CMD, Velocity(v, w))
+        self.bus.send(topics.HW_BASE_CMD, Velocity(v, w))
         self.loop.call_later(self.clock.wall_delay(self.deadman.timeout) + 0.001, self._check_deadman)
 
     def _check_deadman(self) -> None:
         if self.deadman.check(self.clock.now()):
-            self.bus.publish(keys.HW_BASE_CMD, Velocity(0.0, 0.0))
+            self.bus.send(topics.HW_BASE_CMD, Velocity(0.0, 0.0))
 
     def _stop(self) -> bool:
         self.deadman.tripped = True
-        self.bus.publish(keys.HW_BASE_CMD, Velocity(0.0, 0.0))
+        self.bus.send(topics.HW_BASE_CMD, Velocity(0.0, 0.0))
         return True
 
     def _on_odometry(self, msg: Odometry, _key: str) -> None:
-        self.bus.publish(ODOMETRY, msg)
+        self.bus.send(topics.ODOMETRY, msg)
         if not self.deadman.tripped:
             self._check_deadman()
 

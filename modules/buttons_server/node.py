@@ -16,12 +16,11 @@ from collections import deque
 from typing import Any
 
 from maps.b21 import BUTTONS
-from tcx import keys
+from tcx import keys, topics
 from tcx.actions import ActionServer, GoalHandle
 from tcx.messages import ButtonLight, ButtonPress
 from tcx.module import Module
 
-PRESS = keys.data("buttons_server", "press")
 MODES = ("off", "on", "blink")
 HISTORY = 32  # presses remembered for `since`
 MAX_TIMEOUT = 3600.0  # sim s a wait_press goal may wait (the SRC waits 30 s for an answer)
@@ -43,7 +42,7 @@ class ButtonsServer(Module):
         self.history: deque[tuple[float, str]] = deque(maxlen=HISTORY)
         self.waiting: dict[str, tuple[GoalHandle, set[str]]] = {}
         self.bus.serve(keys.srv(self.NAME, "light"), self._light)
-        self.bus.subscribe(keys.HW_BUTTON_PRESS, ButtonPress, self._on_press)
+        self.bus.on(topics.HW_BUTTON_PRESS, self._on_press)
         self.actions = ActionServer(self.bus, self.NAME, "wait_press", self._on_goal, self._on_cancel)
 
     def _light(self, args: dict[str, Any]) -> dict[str, str]:
@@ -53,16 +52,16 @@ class ButtonsServer(Module):
         if mode not in MODES:
             raise ValueError(f"unknown light mode {mode!r:.40}; use {', '.join(MODES)}")
         self.lights[colour] = mode
-        self.bus.publish(keys.HW_BUTTON_LIGHT, ButtonLight(colour, mode))
+        self.bus.send(topics.HW_BUTTON_LIGHT, ButtonLight(colour, mode))
         return dict(self.lights)
 
     def _on_press(self, msg: ButtonPress, _key: str) -> None:
         if msg.colour not in BUTTONS:
-            self.bus.count_malformed(keys.HW_BUTTON_PRESS, ValueError(f"unknown button {msg.colour!r}"))
+            self.bus.count_malformed(topics.HW_BUTTON_PRESS.key, ValueError(f"unknown button {msg.colour!r}"))
             return
         self.presses += 1
         self.history.append((float(msg.t), msg.colour))
-        self.bus.publish(PRESS, msg)
+        self.bus.send(topics.PRESS, msg)
         for goal_id, (handle, colours) in list(self.waiting.items()):
             if not colours or msg.colour in colours:
                 del self.waiting[goal_id]

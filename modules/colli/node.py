@@ -60,7 +60,7 @@ from modules.colli.controller import ColliController, ControlParams, Goto, StepI
 from modules.colli.dwa import GotoParams, GotoTracker
 from modules.colli.stages import GridNavFn, StageError
 from modules.colli.travel_modes import MODES, doors_on_path
-from tcx import keys
+from tcx import keys, topics
 from tcx.actions import ActionServer, GoalHandle
 from tcx.messages import Bumpers, LaserScan, Odometry, PoseEstimate, Replan, SonarScan, Velocity, floats
 from tcx.module import Module
@@ -68,13 +68,6 @@ from tcx.params import Param
 
 log = logging.getLogger(__name__)
 
-SCAN = keys.data("laser_server", "scan")
-SONAR = keys.data("sonar_server", "scan")
-ODOMETRY = keys.data("base_server", "odometry")
-BUMPERS = keys.data("base_server", "bumpers")
-CMD_VEL = keys.data("base_server", "cmd_vel")
-POSE = keys.data("localization", "pose")
-REPLAN = keys.data("planner", "replan")
 PLAN = keys.srv("planner", "plan")
 NEEDED = ("localization", "laser_server", "sonar_server", "base_server")
 TRAVEL_MODES = ("auto", *MODES)
@@ -129,12 +122,12 @@ class Colli(Module):
         self.mode_now = ""
         self._watch = None
         self._started_wall = time.monotonic()
-        self.bus.subscribe(SCAN, LaserScan, self._on_scan, latest=True)
-        self.bus.subscribe(SONAR, SonarScan, self._on_sonar, latest=True)
-        self.bus.subscribe(ODOMETRY, Odometry, self._on_odometry, latest=True)
-        self.bus.subscribe(BUMPERS, Bumpers, self._on_bumpers, latest=True)
-        self.bus.subscribe(POSE, PoseEstimate, self._on_pose, latest=True)
-        self.bus.subscribe(REPLAN, Replan, self._on_replan)
+        self.bus.on(topics.SCAN, self._on_scan, latest=True)
+        self.bus.on(topics.SONAR, self._on_sonar, latest=True)
+        self.bus.on(topics.ODOMETRY, self._on_odometry, latest=True)
+        self.bus.on(topics.BUMPERS, self._on_bumpers, latest=True)
+        self.bus.on(topics.POSE, self._on_pose, latest=True)
+        self.bus.on(topics.REPLAN, self._on_replan)
         self.bus.serve(keys.srv(self.NAME, "set_travel_mode"), self._set_travel_mode)
         self.bus.serve(keys.srv(self.NAME, "stop"), self._stop_service)
         self.bus.watch_alive(self._on_alive)
@@ -267,7 +260,7 @@ class Colli(Module):
         log.info("goto %s%s %s", outcome, f" ({reason})" if reason else "", data or "")
 
     def _stop(self) -> None:
-        self.bus.publish(CMD_VEL, Velocity(0.0, 0.0))
+        self.bus.send(topics.CMD_VEL, Velocity(0.0, 0.0))
         self.cmd, self.cmd_t = (0.0, 0.0), self.clock.now()
 
     # ------------------------------------------------------------------ plans
@@ -368,7 +361,7 @@ class Colli(Module):
             if ranges.shape[0] != 24 or len(msg.odom) != 3 or not (0 < msg.increment < 1.0):
                 raise ValueError("expected 24 sonar ranges and an odometry pose")
         except ValueError as exc:
-            self.bus.count_malformed(SONAR, exc)
+            self.bus.count_malformed(topics.SONAR.key, exc)
             return
         ranges = np.where(np.isfinite(ranges), ranges, msg.range_max)
         self.sonar = (msg.t, ranges, msg.angle_min + msg.increment * np.arange(24), tuple(msg.odom))  # type: ignore[arg-type]
@@ -384,7 +377,7 @@ class Colli(Module):
             ):
                 raise ValueError(f"expected {BEAMS} beams with a sane geometry")
         except ValueError as exc:
-            self.bus.count_malformed(SCAN, exc)
+            self.bus.count_malformed(topics.SCAN.key, exc)
             return
         odom = (float(msg.odom[0]), float(msg.odom[1]), float(msg.odom[2]))
         if self.last_scan_t is not None and msg.t < self.last_scan_t - 1.0:
@@ -458,7 +451,7 @@ class Colli(Module):
         if cmd.action == "brake":
             self._brake()
         elif cmd.action == "drive":
-            self.bus.publish(CMD_VEL, Velocity(cmd.v, cmd.w))
+            self.bus.send(topics.CMD_VEL, Velocity(cmd.v, cmd.w))
             self.cmd, self.cmd_t = (cmd.v, cmd.w), t
         if cmd.feedback is not None:
             g.handle.feedback(**cmd.feedback)
@@ -474,7 +467,7 @@ class Colli(Module):
         return (0.0, 0.0)
 
     def _brake(self) -> None:
-        self.bus.publish(CMD_VEL, Velocity(0.0, 0.0))
+        self.bus.send(topics.CMD_VEL, Velocity(0.0, 0.0))
         self.cmd, self.cmd_t = (0.0, 0.0), self.clock.now()
 
     def info(self) -> dict[str, Any]:

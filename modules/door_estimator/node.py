@@ -31,20 +31,14 @@ import numpy as np
 from maps.poses import wrap_angle
 from maps.satd import SatdMap
 from modules.door_estimator.templates import DoorEstimator, DoorParams, DoorUpdate
-from tcx import keys
+from tcx import keys, topics
 from tcx.messages import DoorState, LaserScan, PoseEstimate, floats
 from tcx.module import Module
 from tcx.params import Param
 
 log = logging.getLogger(__name__)
 
-SCAN = keys.data("laser_server", "scan")
-POSE = keys.data("localization", "pose")
 BEAMS = 360
-
-
-def door_key(room: str) -> str:
-    return keys.data("door_estimator", f"door/{room}")
 
 
 class DoorEstimatorNode(Module):
@@ -79,8 +73,8 @@ class DoorEstimatorNode(Module):
         # Every scan is kept (FIFO; storing one is cheap): with the newest-only channel, scans that
         # arrived while a look was being computed were dropped, their pose estimates then found no
         # scan to pair with, and a door passed at hallway speed could go unseen.
-        self.bus.subscribe(SCAN, LaserScan, self._on_scan)
-        self.bus.subscribe(POSE, PoseEstimate, self._on_pose, latest=True)
+        self.bus.on(topics.SCAN, self._on_scan)
+        self.bus.on(topics.POSE, self._on_pose, latest=True)
         self.bus.serve(keys.srv(self.NAME, "register"), self._register)
         self.bus.serve(keys.srv(self.NAME, "unregister"), self._unregister)
 
@@ -91,7 +85,7 @@ class DoorEstimatorNode(Module):
             if ranges.shape[0] != BEAMS or not (0 < msg.increment < 0.1) or not (0 < msg.range_max <= 100):
                 raise ValueError(f"expected {BEAMS} beams with a sane geometry")
         except ValueError as exc:
-            self.bus.count_malformed(SCAN, exc)
+            self.bus.count_malformed(topics.SCAN.key, exc)
             return
         ranges = np.where(np.isfinite(ranges), np.clip(ranges, 0.0, msg.range_max), msg.range_max)
         self.scans.append((msg.t, ranges, msg.angle_min + msg.increment * np.arange(BEAMS)))
@@ -167,7 +161,7 @@ class DoorEstimatorNode(Module):
 
     def _latch(self, st: DoorState) -> None:
         self.published[st.door] = st
-        self.bus.latch(door_key(st.door), st)
+        self.bus.send(topics.DOOR.of(st.door), st)
 
     def _belief(self, door: str) -> dict[str, Any]:
         b = self.estimator.beliefs[door]

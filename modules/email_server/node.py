@@ -22,16 +22,11 @@ from typing import Any
 
 from maildrop import Maildir, MaildirError, SendError, compose, mail_root, send, smtp_port
 from modules.email_server.inbox import Inbox
-from modules.mail_stub import DELIVERED
-from tcx import keys
+from tcx import keys, topics
 from tcx.bus import Deferred
 from tcx.messages import Email, MailDelivered, MailSent
 from tcx.module import Module
 from tcx.params import HOSTNAME, MAILBOX, PORT_MAX, Param
-
-MAIL = keys.data("email_server", "mail")
-LAST = keys.data("email_server", "last")
-SENT = keys.data("email_server", "sent")
 
 
 class EmailServer(Module):
@@ -53,11 +48,11 @@ class EmailServer(Module):
         self.sent = 0
         self._pending: list[dict[str, Any]] = []
         self._last_id = ""
-        self.bus.subscribe(DELIVERED, MailDelivered, self._on_delivered)
+        self.bus.on(topics.MAIL_DELIVERED, self._on_delivered)
         self.bus.serve(keys.srv(self.NAME, "ack"), self._ack)
         self.bus.serve(keys.srv(self.NAME, "unacked"), self._unacked)
         self.bus.serve(keys.srv(self.NAME, "send"), self._send)
-        self._listening = self.bus.watch_matching(MAIL, self._on_matching)
+        self._listening = self.bus.watch_matching(topics.MAIL.key, self._on_matching)
         newest = self.inbox.newest()
         if newest is not None:
             self._latch(newest)
@@ -88,13 +83,13 @@ class EmailServer(Module):
                 self._announce(mail)
 
     def _announce(self, mail: dict[str, Any]) -> None:
-        self.bus.publish(MAIL, Email(**mail, t=self.clock.now()))
+        self.bus.send(topics.MAIL, Email(**mail, t=self.clock.now()))
         self.announced += 1
 
     def _latch(self, mail: dict[str, Any]) -> None:
         if mail["id"] != self._last_id:
             self._last_id = mail["id"]
-            self.bus.latch(LAST, Email(**mail, t=self.clock.now()))
+            self.bus.send(topics.LAST_MAIL, Email(**mail, t=self.clock.now()))
 
     # ------------------------------------------------------------------ services
     def _ack(self, args: dict[str, Any]) -> dict[str, Any]:
@@ -147,8 +142,8 @@ class EmailServer(Module):
     def _sent(self, msg: Any, reply: Deferred) -> None:
         self.sent += 1
         body = msg.get_content()
-        self.bus.publish(
-            SENT,
+        self.bus.send(
+            topics.MAIL_SENT,
             MailSent(
                 self.clock.now(), msg["To"], msg["Subject"], body, msg["Message-ID"], msg["In-Reply-To"] or ""
             ),

@@ -21,15 +21,14 @@ from typing import Any
 from modules import registry
 from modules.hli.configs import STORE, ConfigStore
 from modules.hli.watchdog import Watchdog
-from tcx import keys
+from tcx import keys, topics
 from tcx.config import run_dir
-from tcx.messages import Reply, Status
+from tcx.messages import ModuleConfig, ModuleState, ModuleStates, Reply, Status
 from tcx.module import Module
 from tcx.params import Param
 from tcx.supervisor import Supervisor, SupervisorDown
 
 log = logging.getLogger(__name__)
-MODULES_KEY = keys.data("hli", "modules")
 NOT_WATCHED = tuple(p.name for p in registry.PROGRAMS if p.role != registry.MODULE)
 INPROC_PROGRAM = "inproc"
 RESTORE_WAIT = 5.0  # wall s a restarted module's srv/restore may take to become routable
@@ -70,8 +69,8 @@ class Hli(Module):
         self._worker = threading.Thread(target=self._work, name="hli-restarts", daemon=True)
         self._worker.start()
         self.bus.watch_alive(self._on_alive)
-        self.bus.subscribe(keys.STATUS_ALL, Status, self._on_status)
-        self.bus.subscribe("rhino/*/config", Reply, self._on_config)
+        self.bus.on(topics.STATUS, self._on_status)
+        self.bus.on(topics.CONFIG, self._on_config)
         self.loop.call_every(self.params["tick"], self._tick)
         self.loop.call_every(1.0, self._publish)
         self._publish()
@@ -88,9 +87,7 @@ class Hli(Module):
         elif (
             up and name not in self.configs
         ):  # a restarted HLI learns the configurations of the modules already up
-            self.bus.call_async(
-                keys.data(name, "config"), {}, lambda r: self._fetched_config(name, r), timeout=2.0
-            )
+            self.bus.last_async(topics.CONFIG.of(name), lambda c: self._fetched_config(name, c), timeout=2.0)
         if before != self.watchdog.health[name].state:
             log.info("%s: %s -> %s", name, before, self.watchdog.health[name].state)
             self._publish()
@@ -98,8 +95,8 @@ class Hli(Module):
     def _on_status(self, msg: Status, _key: str) -> None:
         self.watchdog.on_heartbeat(msg.name, time.monotonic())
 
-    def _on_config(self, msg: Reply, key: str) -> None:
-        self.configs[keys.module_of(key)] = msg.data
+    def _on_config(self, msg: ModuleConfig, key: str) -> None:
+        self.configs[keys.module_of(key)] = msg.config
         self._save_soon()
 
     def _save_soon(self) -> None:
@@ -115,9 +112,9 @@ class Hli(Module):
         except OSError as exc:
             log.warning("could not keep the module configurations: %s", exc)
 
-    def _fetched_config(self, name: str, reply: Reply | None) -> None:
-        if reply is not None and reply.ok:
-            self.configs.setdefault(name, reply.data)  # a newer publication may have come first
+    def _fetched_config(self, name: str, msg: ModuleConfig | None) -> None:
+        if msg is not None:
+            self.configs.setdefault(name, msg.config)  # a newer publication may have come first
             self._save_soon()
 
     def _restore(self, name: str) -> None:
@@ -185,7 +182,7 @@ class Hli(Module):
             except (SupervisorDown, OSError) as exc:
                 log.warning("could not %s %s: %s", action, name, exc)
                 self._failed(action, name)
-            except Exception as exc:  # noqa: BLE001 - an XML-RPC fault (e.g. ALREADY_STARTED)
+            except Exception as exc:  # an XML-RPC fault (e.g. ALREADY_STARTED)
                 log.warning("supervisord refused to %s %s: %s", action, name, exc)
                 self._failed(action, name)
 
@@ -202,7 +199,8 @@ class Hli(Module):
             time.sleep(0.02)  # waiting for supervisord to reap the killed process
 
     def _publish(self) -> None:
-        self.bus.latch(MODULES_KEY, Reply(ok=True, data=self.watchdog.summary()))
+        summary = self.watchdog.summary()
+        self.bus.send(topics.MODULES, ModuleStates({n: ModuleState(**s) for n, s in summary.items()}))
 
     def teardown(self) -> None:
         self._jobs.put(None)

@@ -6,11 +6,9 @@ import math
 from typing import Any
 
 from modules.laser_server.merge import ScanMerger
-from tcx import keys
+from tcx import topics
 from tcx.messages import LaserScan, floats, pack_floats
 from tcx.module import Module
-
-SCAN = keys.data("laser_server", "scan")
 
 
 class LaserServer(Module):
@@ -21,26 +19,25 @@ class LaserServer(Module):
     def setup(self) -> None:
         self.merger = ScanMerger()
         for side in ("front", "rear"):
-            self.bus.subscribe(
-                f"{keys.HW_LASER}/{side}", LaserScan, lambda m, _k, s=side: self._on_half(s, m)
-            )
+            self.bus.on(topics.HW_LASER.of(side), lambda m, _k, s=side: self._on_half(s, m))
 
     def _on_half(self, side: str, msg: LaserScan) -> None:
         try:
             ranges = floats(msg.ranges)
         except ValueError as exc:
-            self.bus.count_malformed(f"{keys.HW_LASER}/{side}", exc)
+            self.bus.count_malformed(topics.HW_LASER.of(side).key, exc)
             return
         if ranges.shape[0] != 180:
             self.bus.count_malformed(
-                f"{keys.HW_LASER}/{side}", ValueError(f"expected 180 beams, got {ranges.shape[0]}")
+                topics.HW_LASER.of(side).key, ValueError(f"expected 180 beams, got {ranges.shape[0]}")
             )
             return
         out = self.merger.add(side, msg.t, ranges, msg.odom)
         if out is not None:
             t, merged, odom = out
-            self.bus.publish(
-                SCAN, LaserScan(t, -math.pi, math.radians(1.0), msg.range_max, pack_floats(merged), odom)
+            self.bus.send(
+                topics.SCAN,
+                LaserScan(t, -math.pi, math.radians(1.0), msg.range_max, pack_floats(merged), odom),
             )
 
     def info(self) -> dict[str, Any]:

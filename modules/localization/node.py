@@ -39,15 +39,13 @@ from maps.poses import carry, relative, wrap_angle
 from maps.satd import SatdMap
 from modules.localization.mcl import Estimate, Mcl, MclParams
 from modules.localization.trust import LEVELS, BudgetGovernor, TrustMonitor, TrustParams
-from tcx import keys
+from tcx import keys, topics
 from tcx.messages import LaserScan, PoseEstimate, floats
 from tcx.module import Module
 from tcx.params import Param
 
 log = logging.getLogger(__name__)
 
-SCAN = keys.data("laser_server", "scan")
-POSE = keys.data("localization", "pose")
 BEAMS = 360
 MAX_HYPOTHESES = 10
 
@@ -120,7 +118,7 @@ class Localization(Module):
         self.scans = self.updates = self.dropped = 0
         self.lags: deque[float] = deque(maxlen=100)
         self.sim_lag = 0.0
-        self.bus.subscribe(SCAN, LaserScan, self._on_scan, latest=True)
+        self.bus.on(topics.SCAN, self._on_scan, latest=True)
         self.bus.serve(keys.srv(self.NAME, "set_pose"), self._set_pose)
         self.bus.serve(keys.srv(self.NAME, "global"), self._global)
 
@@ -171,7 +169,7 @@ class Localization(Module):
             if ranges.shape[0] != BEAMS or not (0 < msg.increment < 0.1) or not (0 < msg.range_max <= 100):
                 raise ValueError(f"expected {BEAMS} beams with a sane geometry")
         except ValueError as exc:
-            self.bus.count_malformed(SCAN, exc)
+            self.bus.count_malformed(topics.SCAN.key, exc)
             return
         if self.last_t is not None and msg.t < self.last_t - 1.0:  # the world restarted: time went back
             self.last_update_t = -math.inf
@@ -251,8 +249,8 @@ class Localization(Module):
             float(v)
             for v in np.nan_to_num(np.asarray(e.cov, dtype=float).ravel(), nan=1e3, posinf=1e3, neginf=-1e3)
         ]
-        self.bus.publish(
-            POSE,
+        self.bus.send(
+            topics.POSE,
             PoseEstimate(
                 t,
                 float(e.x),

@@ -1,9 +1,5 @@
 """mail_stub: the local SMTP server of the A-wing; stores mail in per-person Maildirs.
 
-The Maildir format and the port/root conventions are in `maildrop`; what is the stub's own is
-its bus key, here so that the email server can subscribe without importing aiosmtpd.
+The Maildir format and the port/root conventions are in `maildrop`; its bus topic (the hint
+that a mail was stored) is `tcx.topics.MAIL_DELIVERED`.
 """
-
-from tcx import keys
-
-DELIVERED = keys.data("mail_stub", "delivered")

@@ -14,8 +14,8 @@ from typing import Any
 from aiosmtpd.controller import Controller
 
 from maildrop import HOST, mail_root, make_root, smtp_port
-from modules.mail_stub import DELIVERED
 from modules.mail_stub.smtp import MAX_SIZE, StubHandler
+from tcx import topics
 from tcx.messages import MailDelivered
 from tcx.module import Module
 from tcx.params import HOSTNAME, PORT_MAX, Param
@@ -60,7 +60,7 @@ class MailStub(Module):
 
     def _stored(self, person: str, msg_id: str) -> None:
         # aiosmtpd's thread: hand the notification to the module's loop.
-        self.loop.post(lambda: self.bus.publish(DELIVERED, MailDelivered(person, msg_id)))
+        self.loop.post(lambda: self.bus.send(topics.MAIL_DELIVERED, MailDelivered(person, msg_id)))
 
     def teardown(self) -> None:
         self.controller.stop()

@@ -18,11 +18,10 @@ import numpy as np
 
 from maps.query import QueryError, select
 from maps.satd import LASER_HEIGHT, MapError, SatdMap
-from tcx import keys
-from tcx.messages import Reply
+from tcx import keys, topics
+from tcx.messages import MapDescription
 from tcx.module import Module
 
-MAP = keys.data("map_server", "map")
 GRID_CACHE = 8  # grids kept (~200 kB each at 0.02 m), least recently asked dropped
 MIN_RESOLUTION, MAX_RESOLUTION = 0.02, 1.0  # m per cell
 
@@ -77,7 +76,7 @@ class MapServer(Module):
         self.satd = SatdMap.load(self.params["map"])
         self.queries = 0
         self.grids = Grids(self.satd)
-        self.bus.latch(MAP, Reply(ok=True, data=self.satd.to_dict()))
+        self.bus.send(topics.MAP, MapDescription(**self.satd.to_dict()))
         self.bus.serve(keys.srv(self.NAME, "query"), self._query)
         self.bus.serve(keys.srv(self.NAME, "region"), self._region)
         self.bus.serve(keys.srv(self.NAME, "pose"), self._pose)

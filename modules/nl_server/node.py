@@ -20,13 +20,12 @@ from modules.nl_server.interpreter import Interpreter, Mail
 from modules.nl_server.parser import grammar
 from modules.nl_server.speech_acts import person_of_address
 from modules.nl_server.terms import Term, TermError
-from tcx import keys
+from tcx import keys, topics
 from tcx.bus import Deferred
 from tcx.messages import MailSent, Reply
 from tcx.module import Module
 from tcx.params import MAILBOX, Param
 
-SENT = keys.data("email_server", "sent")
 MAP_QUERY = keys.srv("map_server", "query")
 
 
@@ -57,7 +56,7 @@ class NlServer(Module):
         self.bus.serve(keys.srv(self.NAME, "interpret"), self._interpret)
         self.bus.serve(keys.srv(self.NAME, "generate"), self._generate)
         self.bus.serve(keys.srv(self.NAME, "examples"), lambda _args: {"examples": examples()})
-        self.bus.subscribe(SENT, MailSent, self._on_sent)
+        self.bus.on(topics.MAIL_SENT, self._on_sent)
         self.bus.watch_alive(self._on_alive)
 
     # ------------------------------------------------------------------ the map

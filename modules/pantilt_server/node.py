@@ -5,11 +5,10 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from tcx import keys
+from tcx import keys, topics
 from tcx.messages import PanTilt
 from tcx.module import Module
 
-STATE = keys.data("pantilt_server", "state")
 PAN_LIMIT = math.radians(160.0)
 TILT_LIMITS = (math.radians(-45.0), math.radians(30.0))
 
@@ -21,9 +20,7 @@ class PanTiltServer(Module):
 
     def setup(self) -> None:
         self.bus.serve(keys.srv(self.NAME, "point"), self._point)
-        self.bus.subscribe(
-            keys.HW_PANTILT_STATE, PanTilt, lambda m, _k: self.bus.latch(STATE, m), latest=True
-        )
+        self.bus.on(topics.HW_PANTILT_STATE, lambda m, _k: self.bus.send(topics.PANTILT, m), latest=True)
 
     def _point(self, args: dict[str, Any]) -> dict[str, float]:
         pan, tilt = float(args.get("pan", 0.0)), float(args.get("tilt", 0.0))
@@ -31,5 +28,5 @@ class PanTiltServer(Module):
             raise ValueError("pan and tilt must be finite numbers (radians)")
         pan = max(-PAN_LIMIT, min(PAN_LIMIT, pan))
         tilt = max(TILT_LIMITS[0], min(TILT_LIMITS[1], tilt))
-        self.bus.publish(keys.HW_PANTILT_CMD, PanTilt(pan, tilt))
+        self.bus.send(topics.HW_PANTILT_CMD, PanTilt(pan, tilt))
         return {"pan": pan, "tilt": tilt}

@@ -38,15 +38,13 @@ import numpy as np
 
 from maps.satd import SatdMap
 from modules.planner.navfn import NavFn, Plan, Planner, PlannerParams
-from tcx import keys
+from tcx import keys, topics
 from tcx.messages import DoorState, Replan
 from tcx.module import Module
 from tcx.params import Param
 
 log = logging.getLogger(__name__)
 
-DOORS = keys.data("door_estimator", "door/*")
-REPLAN = keys.data("planner", "replan")
 START_RADIUS = 0.5  # m: a start estimate inside the inflated border still counts (it can drive out)
 CACHE = 8
 PLAN_QUEUE = 4  # plan requests waiting for the plan worker before "busy" (each may take ~2 s)
@@ -124,7 +122,7 @@ class PlannerNode(Module):
         self.plans = self.cost_queries = self.replans = 0
         self.plan_ms: list[float] = []  # rebound, never changed in place: the loop reads it in info()
         self._registered = False
-        self.bus.subscribe(DOORS, DoorState, self._on_door)
+        self.bus.on(topics.DOOR, self._on_door)
         self.bus.serve(keys.srv(self.NAME, "plan"), self._plan, worker="plan", queue=PLAN_QUEUE)
         self.bus.serve(keys.srv(self.NAME, "cost"), self._cost, worker="cost", queue=COST_QUEUE)
         self.bus.watch_alive(self._on_alive)
@@ -188,8 +186,8 @@ class PlannerNode(Module):
         )
         self.replans += 1
         log.info("replan: %s", reason)
-        self.bus.publish(
-            REPLAN, Replan(self.clock.now(), reason, {d: a for d, (_s, a) in self.beliefs.items()})
+        self.bus.send(
+            topics.REPLAN, Replan(self.clock.now(), reason, {d: a for d, (_s, a) in self.beliefs.items()})
         )
 
     # ------------------------------------------------------------------ services

@@ -53,7 +53,7 @@ class ControlScheduler:
         except ValueError as exc:
             self.failed += 1
             on_fail(str(exc))
-        except Exception as exc:  # noqa: BLE001 - an operator's bug fails its request, not the server
+        except Exception as exc:  # an operator's bug fails its request, not the server
             self.failed += 1
             log.exception("request %r failed", request)
             on_fail(f"internal error: {type(exc).__name__}: {exc}")

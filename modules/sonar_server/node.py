@@ -4,11 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from tcx import keys
+from tcx import topics
 from tcx.messages import SonarScan
 from tcx.module import Module
-
-SCAN = keys.data("sonar_server", "scan")
 
 
 class SonarServer(Module):
@@ -19,7 +17,7 @@ class SonarServer(Module):
 
     def setup(self) -> None:
         self.published = 0
-        self.bus.subscribe(keys.HW_SONAR, SonarScan, self._on_scan, latest=True)
+        self.bus.on(topics.HW_SONAR, self._on_scan, latest=True)
 
     def on_params_changed(self, names: set[str]) -> None:
         self.publish_config({"enabled": self.params["enabled"]})  # colli's travel mode switches sonars
@@ -29,11 +27,11 @@ class SonarServer(Module):
 
     def _on_scan(self, msg: SonarScan, _key: str) -> None:
         if len(msg.ranges) != 24 * 4:
-            self.bus.count_malformed(keys.HW_SONAR, ValueError("expected 24 float32 ranges"))
+            self.bus.count_malformed(topics.HW_SONAR.key, ValueError("expected 24 float32 ranges"))
             return
         if self.params["enabled"]:
             self.published += 1
-            self.bus.publish(SCAN, msg)
+            self.bus.send(topics.SONAR, msg)
 
     def info(self) -> dict[str, Any]:
         return {"enabled": self.params["enabled"], "published": self.published}

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 from typing import Any
 
-from tcx import keys
+from tcx import keys, topics
 from tcx.messages import Utterance
 from tcx.module import Module
 
-UTTERANCE = keys.data("speech_server", "utterance")
 MAX_TEXT = 2000
 
 
@@ -31,8 +30,8 @@ class SpeechServer(Module):
         if act is not None and not isinstance(act, dict):
             raise ValueError("act must be a map, e.g. {act: load, item: red-letter}")
         utterance = Utterance(self.clock.now(), text, act)
-        self.bus.publish(keys.HW_SPEECH, utterance)
-        self.bus.publish(UTTERANCE, utterance)
+        self.bus.send(topics.HW_SPEECH, utterance)
+        self.bus.send(topics.UTTERANCE, utterance)
         self.spoken += 1
         return {"t": utterance.t, "seq": self.spoken}
 

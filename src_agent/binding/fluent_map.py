@@ -11,24 +11,23 @@ from __future__ import annotations
 
 from src_agent.beliefs import NAV_MODULES
 from src_agent.rpl import FluentRegistry, FluentTable
-
-POSE = "rhino/localization/pose"
+from tcx import topics
 
 
 def module_status_rows(modules: tuple[str, ...] = NAV_MODULES) -> list[tuple[str, str, str]]:
-    return [("rhino/hli/modules", f"data.{m}.state", f"MODULE-STATUS-{m}") for m in modules]
+    return [(topics.MODULES.key, f"modules.{m}.state", f"MODULE-STATUS-{m}") for m in modules]
 
 
 def courier_fluent_table(fluents: FluentRegistry) -> FluentTable:
     rows = [
-        (POSE, "x", "ROBOT-X"),
-        (POSE, "y", "ROBOT-Y"),
-        (POSE, "theta", "ROBOT-O"),
-        (POSE, "accuracy", "POS-ACCURACY"),
-        (POSE, "ambiguity", "POS-AMBIGUITY"),
-        ("rhino/door_estimator/door/*", "state", "DOOR-{0}-STATE"),
-        ("rhino/door_estimator/door/*", "angle", "DOOR-{0}-ANGLE"),
-        ("rhino/base_server/battery", "level", "BATTERY-LEVEL"),
+        (topics.POSE.key, "x", "ROBOT-X"),
+        (topics.POSE.key, "y", "ROBOT-Y"),
+        (topics.POSE.key, "theta", "ROBOT-O"),
+        (topics.POSE.key, "accuracy", "POS-ACCURACY"),
+        (topics.POSE.key, "ambiguity", "POS-AMBIGUITY"),
+        (topics.DOOR.key, "state", "DOOR-{0}-STATE"),
+        (topics.DOOR.key, "angle", "DOOR-{0}-ANGLE"),
+        (topics.BATTERY.key, "level", "BATTERY-LEVEL"),
         *module_status_rows(),
     ]
     return FluentTable.from_rows(rows, fluents)

@@ -16,7 +16,7 @@ from collections.abc import Callable
 from typing import Any
 
 from src_agent.rpl import Activation, Fluent, ProcessModule
-from tcx import keys
+from tcx import keys, topics
 from tcx.actions import ActionClient
 from tcx.bus import Bus
 from tcx.messages import ActionFeedback, ActionResult, Reply, VisualEvent
@@ -176,9 +176,7 @@ class VisualEventProcessModule(ServiceProcessModule):
 
     def setup(self, interpreter: Any) -> None:
         super().setup(interpreter)
-        self.bus.subscribe(
-            keys.data(self.module, "event"), VisualEvent, lambda msg, _key: interpreter.post(self._event, msg)
-        )
+        self.bus.on(topics.VISUAL_EVENT, lambda msg, _key: interpreter.post(self._event, msg))
         self.bus.watch_alive(
             lambda module, up: (
                 interpreter.post(self._interrupted) if module == self.module and not up else None

@@ -11,11 +11,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from tcx import keys
+from tcx import keys, topics
 from tcx.bus import Bus
 from tcx.messages import Reply
 
-DOORS = "rhino/door_estimator/door"
 REGISTER_RETRY = 1.0  # wall s before asking a door estimator that did not answer again
 
 
@@ -25,7 +24,7 @@ def register_doors(bus: Bus, client: str, on_beliefs: Callable[[str, dict[str, A
             bus.loop.call_later(REGISTER_RETRY, lambda: register_doors(bus, client, on_beliefs))
             return
         for door, belief in (reply.data.get("doors") or {}).items():
-            on_beliefs(f"{DOORS}/{door}", {"door": door, **belief})
+            on_beliefs(topics.DOOR.of(door).key, {"door": door, **belief})
 
     bus.call_async(keys.srv("door_estimator", "register"), {"client": client, "doors": "all"}, done)
 

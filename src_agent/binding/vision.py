@@ -32,7 +32,10 @@ def _point(params: dict[str, Any]) -> dict[str, Any]:
 def vision_process_modules(bus: Bus) -> list[ProcessModule]:
     """GRAB-IMAGE, PROCESS-IMAGE (and the book's RPL-PROCESS-IMAGE), RPL-CREATE-ROI,
     LOAD-/UNLOAD-RECIPE-MODULE, POINT-CAMERA, START-/STOP-WATCHING-OUT-FOR-VISUAL-EVENTS."""
-    srv = lambda name: keys.srv(RECIPE, name)  # noqa: E731
+
+    def srv(name: str) -> str:
+        return keys.srv(RECIPE, name)
+
     start = VisualEventProcessModule("START-WATCHING-OUT-FOR-VISUAL-EVENTS", bus, RECIPE, watch_request)
 
     def stop_request(params: dict[str, Any]) -> dict[str, Any]:

@@ -69,7 +69,10 @@ class RealtimeClock(Clock):
         self.rate_hint = float(rate_hint)
         if time_source is None:
             origin = time.monotonic()
-            time_source = lambda: (time.monotonic() - origin) * self.rate_hint  # noqa: E731
+
+            def time_source() -> float:
+                return (time.monotonic() - origin) * self.rate_hint
+
         self._source: Callable[[], float] = time_source
 
     def now(self) -> float:

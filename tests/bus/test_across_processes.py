@@ -7,10 +7,10 @@ import time
 
 import pytest
 
-from tcx import keys
+from tcx import keys, topics
 from tcx.actions import ActionClient
 from tcx.bus import Unavailable
-from tcx.messages import ButtonPress, Reply, Utterance
+from tcx.messages import ButtonPress, Utterance
 from tests.support import spawn, terminate, wait_until
 
 WALL = {"RHINO_CLOCK": "wall"}
@@ -131,10 +131,9 @@ def test_rejected_goal_reports_the_reason(modules, test_bus):
 def test_a_late_joiner_obtains_latched_state(modules, test_bus):
     wait_alive(test_bus, ["map_server"])
     # the map was published long before this client asks
-    assert test_bus.wait_routable(keys.data("map_server", "map"), 5.0, queryable=True)
-    reply = test_bus.get_latched(keys.data("map_server", "map"), Reply)
-    assert reply.ok and reply.data["name"] == "a-wing"
-    assert len(reply.data["walls"]) > 20
+    assert test_bus.wait_routable(topics.MAP.key, 5.0, queryable=True)
+    described = test_bus.last(topics.MAP)
+    assert described.name == "a-wing" and len(described.walls) > 20
 
 
 def test_map_query_selects_the_two_a120_desks(modules, test_bus):

@@ -23,8 +23,9 @@ from typing import Any
 
 from maps.satd import SatdMap
 from rhino_cli.run import Harness
-from tcx import keys
-from tcx.messages import Reply, SrcEvent
+from tcx import keys, topics
+from tcx.messages import SrcEvent
+from tcx.schema import plain
 from tests.support import ROOT, BusThread, rhino, wait_until
 from world.scenario import load_scenario
 
@@ -49,12 +50,12 @@ class CourierRun:
             self.trace.append(ev)
 
     def modules(self) -> dict[str, Any]:
-        return self.bus.get_latched(keys.data("hli", "modules"), Reply, timeout=2.0).data
+        return plain(self.bus.last(topics.MODULES, timeout=2.0).modules)
 
     def _all_up(self) -> bool:
         try:
             return all(m["state"] == "up" for m in self.modules().values())
-        except Exception:  # noqa: BLE001 - not latched yet
+        except Exception:  # not latched yet
             return False
 
     def events(self, kind: str) -> list[SrcEvent]:

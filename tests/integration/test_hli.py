@@ -7,9 +7,9 @@ import time
 
 import pytest
 
-from tcx import keys
+from tcx import keys, topics
 from tcx.bus import Unavailable
-from tcx.messages import Reply
+from tcx.schema import plain
 from tests.support import BusThread, rhino, wait_until
 
 WATCHED = [
@@ -41,7 +41,7 @@ def system():
 def _all_up(bus) -> bool:
     try:
         states = modules(bus)
-    except Exception:  # noqa: BLE001 - not latched yet
+    except Exception:  # not latched yet
         return False
     return all(states.get(n, {}).get("state") == "up" for n in WATCHED)
 
@@ -55,7 +55,7 @@ def _sonar_enabled(bus) -> bool | None:
 
 
 def modules(bus) -> dict:
-    return bus.get_latched(keys.data("hli", "modules"), Reply).data
+    return plain(bus.last(topics.MODULES).modules)
 
 
 def pid_of(name: str) -> int:

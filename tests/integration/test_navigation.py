@@ -18,9 +18,10 @@ from pathlib import Path
 import pytest
 
 from maps.satd import SatdMap
-from tcx import keys
+from tcx import keys, topics
 from tcx.actions import ActionClient
-from tcx.messages import DoorState, PoseEstimate, Reply, SrcEvent, Status, Truth, WorldEvent
+from tcx.messages import DoorState, PoseEstimate, SrcEvent, Status, Truth, WorldEvent
+from tcx.schema import plain
 from tests.support import BusThread, free_port, rhino, spawn, terminate, wait_until
 
 SATD = SatdMap.load()
@@ -102,7 +103,7 @@ def goto(client: ActionClient, goal, timeout: float = 90.0, feedback=None, **ext
 
 
 def hli_state(bus, name: str) -> dict:
-    return bus.get_latched(keys.data("hli", "modules"), Reply).data[name]
+    return plain(bus.last(topics.MODULES).modules[name])
 
 
 # ---------------------------------------------------------------------------- goto, restart

@@ -33,7 +33,7 @@ def test_fig_1_3_b_the_failed_delivery_is_completed_as_an_opportunity():
     assert r["ok"] and r["end"] == "idle"
     ev = key_events(r)
     order = [e for e in ev if e[0] != "door-detected" or e[1] in ("closed", "open")]
-    i = lambda item: order.index(item)  # noqa: E731
+    i = order.index
     assert (
         i(("pickup", "r1"))
         < i(("door-detected", "closed"))

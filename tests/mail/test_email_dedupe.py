@@ -10,8 +10,7 @@ from email.message import EmailMessage
 
 from maildrop import Maildir
 from modules.email_server.inbox import Inbox
-from modules.email_server.node import MAIL
-from tcx import keys
+from tcx import keys, topics
 from tcx.messages import Email
 from tests.mail.conftest import box, send, wait_alive
 from tests.support import spawn, terminate, wait_until
@@ -98,7 +97,7 @@ def test_the_email_server_announces_a_message_id_once_across_its_restart(stub, m
         with lock:
             return [m.id for m in heard if m.subject == subject]
 
-    bus.subscribe(MAIL, Email, on_mail)
+    bus.on(topics.MAIL, on_mail)
     server = spawn("-m", "modules.email_server", env=mail_env)
     wait_alive(bus, ["email_server", "mail_stub"])
     raw = mail("Red letter", "<red-1@a-wing.local>")

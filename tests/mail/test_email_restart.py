@@ -7,8 +7,7 @@ import signal
 import threading
 import time
 
-from modules.email_server.node import MAIL
-from tcx import keys
+from tcx import keys, topics
 from tcx.messages import Email
 from tests.mail.conftest import box, send, wait_alive
 from tests.support import spawn, terminate, wait_until
@@ -28,7 +27,7 @@ def test_unacknowledged_mail_survives_a_crash_and_acknowledged_mail_stays_quiet(
         with lock:
             return sum(m.id == msg_id for m in heard)
 
-    bus.subscribe(MAIL, Email, on_mail)
+    bus.on(topics.MAIL, on_mail)
     first = spawn("-m", "modules.email_server", env=mail_env)
     wait_alive(bus, ["email_server"])
     send(mail_env, MSG)  # 250: the mail is in the Maildir

@@ -10,8 +10,7 @@ from email.message import EmailMessage
 
 import pytest
 
-from modules.email_server.node import LAST, MAIL, SENT
-from tcx import keys
+from tcx import keys, topics
 from tcx.messages import Email, MailDelivered, MailSent
 from tests.mail.conftest import box, send, wait_alive
 from tests.support import spawn, terminate, wait_until
@@ -39,8 +38,8 @@ class Heard:
 
 @pytest.fixture(scope="module")
 def server(stub, mail_env, bus):
-    heard = Heard(bus, MAIL, Email)
-    sent = Heard(bus, SENT, MailSent)
+    heard = Heard(bus, topics.MAIL.key, Email)
+    sent = Heard(bus, topics.MAIL_SENT.key, MailSent)
     proc = spawn("-m", "modules.email_server", env=mail_env)
     wait_alive(bus, ["email_server", "mail_stub"])
     yield proc, heard, sent
@@ -77,7 +76,7 @@ def test_a_new_mail_is_announced_once_with_its_decoded_fields_and_latched(server
         and mail.timestamp == 877687437.0
     )
     assert box(mail_env, "rhino").is_new(mail.id)
-    wait_until(lambda: bus.get_latched(LAST, Email).id == mail.id, 3.0, "LAST-EMAIL")
+    wait_until(lambda: bus.last(topics.LAST_MAIL).id == mail.id, 3.0, "LAST-EMAIL")
     time.sleep(0.5)
     assert sum(m.id == mail.id for m in heard.items) == 1  # a pulse per mail, not per scan
 

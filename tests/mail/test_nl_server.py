@@ -7,9 +7,8 @@ import time
 
 import pytest
 
-from modules.email_server.node import SENT
 from modules.nl_server.terms import Term
-from tcx import keys
+from tcx import keys, topics
 from tcx.messages import MailSent
 from tests.mail.conftest import wait_alive
 from tests.support import spawn, terminate, wait_until
@@ -69,7 +68,8 @@ def test_scenario_4_over_the_bus(servers, bus):
         "Do you mean 'deliver the book on Michael's desk in room A-120 to the library' or"
     )
     bus.publish(
-        SENT, MailSent(1.0, "librarian@a-wing.local", "Your request", question, "<q7@a-wing.local>")
+        topics.MAIL_SENT.key,
+        MailSent(1.0, "librarian@a-wing.local", "Your request", question, "<q7@a-wing.local>"),
     )  # as the email server does
     answer = {
         "from": "librarian@a-wing.local",

@@ -71,7 +71,10 @@ def test_every_operator_module_runs_through_the_bus(recipe, recipe_bus):
     for m in ("edges", "roi", "colour", "lines", "blobs", "recognition", "motion"):
         ok(bus, "load_module", {"server": "ip2", "module": m})
     a, b = ok(bus, "grab")["image"], ok(bus, "grab")["image"]
-    run = lambda op, **kw: ok(bus, "process", {"server": "ip2", "operator": op, **kw})  # noqa: E731
+
+    def run(op, **kw):
+        return ok(bus, "process", {"server": "ip2", "operator": op, **kw})
+
     assert run("sobel", image=a)["image"]
     roi = run("create_roi", image=a, params={"around": [200, 100], "size": [40, 40]})
     assert roi["result"]["roi"] == [180, 80, 40, 40] and roi["roi"]

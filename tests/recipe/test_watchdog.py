@@ -111,13 +111,13 @@ def test_requests_to_a_restarting_server_wait_for_it(recipe, recipe_bus):
 
 def test_the_configuration_is_published_and_restored(recipe, recipe_bus):
     """What the HLI keeps for a capture server it restarts: the operator modules per server."""
-    from tcx.messages import Reply
+    from tcx import topics
 
     bus = recipe_bus
     ok(bus, "load_module", {"server": "ip2", "module": "blobs"})
-    latched = bus.get_latched(keys.data("recipe", "config"), Reply)
-    assert "blobs" in latched.data["modules"]["ip2"]
+    latched = bus.last(topics.CONFIG.of("recipe"))
+    assert latched.module == "recipe" and "blobs" in latched.config["modules"]["ip2"]
     ok(bus, "unload_module", {"server": "ip2", "module": "blobs"})
-    assert bus.call(keys.srv("recipe", "restore"), {"config": latched.data}).ok
+    assert bus.call(keys.srv("recipe", "restore"), {"config": latched.config}).ok
     wait_until(lambda: "blobs" in server_info(bus, "ip2")["modules"], 5.0, "blobs loaded again on ip2")
     assert not bus.call(keys.srv("recipe", "restore"), {"config": {"modules": 3}}).ok

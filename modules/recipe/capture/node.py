@@ -47,16 +47,15 @@ from modules.recipe.names import NAME as SERVER_NAME  # NAME is the module's nam
 from modules.recipe.store import PREFIX, SlotStore, remove_stale_segments
 from modules.recipe.tables import ImageEntry, Tables
 from modules.recipe.watchdog import Child, Watchdog
-from tcx import keys
+from tcx import keys, topics
 from tcx.bus import Bus, Deferred
-from tcx.messages import Reply, Status, VisualEvent
+from tcx.messages import Reply, VisualEvent
 from tcx.module import Module
 from tcx.params import MODULE_NAME, Param
 
 log = logging.getLogger(__name__)
 ROOT = Path(__file__).resolve().parents[3]
 MODULE = "recipe"
-EVENT_KEY = keys.data(MODULE, "event")
 TICK = 0.25  # s between watchdog checks
 CONFIG_RETRIES = 5
 WATCH_CLASSES = (MOTION_EVENT,)
@@ -144,9 +143,7 @@ class CaptureServer(Module):
         self._watch_ids = itertools.count(1)
         self.exported_bytes = 0
         for s in servers:
-            self.bus.subscribe(
-                keys.status(f"recipe_{s}"), Status, lambda m, _k: self.watchdog.heartbeat(m.name, m.pid)
-            )
+            self.bus.on(topics.STATUS.of(f"recipe_{s}"), lambda m, _k: self.watchdog.heartbeat(m.name, m.pid))
         self.bus.watch_alive(self.watchdog.liveliness)
         for name, handler in (
             ("grab", self._grab),
@@ -659,8 +656,8 @@ class CaptureServer(Module):
                 w.reference, w.age = entry.id, 0
             for region in regions:
                 w.events += 1
-                self.bus.publish(
-                    EVENT_KEY,
+                self.bus.send(
+                    topics.VISUAL_EVENT,
                     VisualEvent(
                         f"watch-{w.id}/{w.events}",
                         w.kind,

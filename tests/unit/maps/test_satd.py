@@ -38,7 +38,9 @@ def test_approach_poses_face_their_furniture_and_lie_in_its_room():
 
 
 def test_queries_select_by_category_room_owner():
-    names = lambda q: sorted(o["name"] for o in select(M.objects(), q))  # noqa: E731
+    def names(q):
+        return sorted(o["name"] for o in select(M.objects(), q))
+
     assert names("select d where d.category = desk and d.room = A-120") == ["dieter-desk", "michael-desk"]
     assert names("select x where x.owner = michael") == ["michael-desk"]
     assert names("select r where r.category = room and r.role = library") == ["A-110"]

@@ -29,7 +29,7 @@ class FakeBus:
 
     loop = None
 
-    def subscribe(self, *_args: Any, **_kwargs: Any) -> None:
+    def on(self, *_args: Any, **_kwargs: Any) -> None:
         """The sim clock subscribes to `rhino/clock`; nothing is ever delivered here."""
 
 
