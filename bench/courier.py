@@ -4,12 +4,14 @@
                                       [--start K] [--results FILE] [--summarise FILE] [--trace RUN.json ...]
 
 `projection` runs the real plans and adaptors on the causal models on a virtual clock (seconds
-for all scenarios). `system` writes each scenario to a file and runs it with `rhino run --json`
-on the whole distributed system twice: once with the SRC as it is, once with the src_agent
-started as the baseline (`RHINO_SRC_ADAPTIVE=false`: requests in the order they came, no
-scheduling, no CLOSED-DOOR-TACTICS, no assumption monitor) — same scenario file, same seed.
-Each run gets its own router port and run directory. `--start K` skips the first K scenarios
-of the series and `--results FILE` appends every run as a JSON line, so a long series can be
+for all scenarios). `system` runs each scenario on the whole distributed system twice, as one
+`rhino batch` campaign on dask (`--workers N` runs at once, `--scheduler` an existing cluster):
+once with the SRC as it is, once with the src_agent started as the baseline
+(`RHINO_SRC_ADAPTIVE=false`: requests in the order they came, no scheduling, no
+CLOSED-DOOR-TACTICS, no assumption monitor) — same scenario, same seed. Each run is isolated
+(own router port, SMTP port, run directory); `--batch-out FILE` keeps the campaign's results
+(`rhino batch summarise FILE`). `--start K` skips the first K scenarios of the series and
+`--results FILE` appends the bench's figures of every run as JSON lines, so a long series can be
 run in chunks and summarised at the end with `--summarise FILE`. Both modes print, per
 controller, the success rate, mean tour time and the safety figures (items at a wrong place,
 requests left pending, same-coloured letters on board — ground truth over time — collisions).
@@ -27,10 +29,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import socket
 import statistics
-import subprocess
 import sys
 import tempfile
 import threading
@@ -45,48 +44,38 @@ sys.path.insert(0, str(ROOT))
 from src_agent.knowledge import MapKnowledge  # noqa: E402
 from src_agent.projection.random_scenarios import random_scenario, run_projected  # noqa: E402
 
-CONTROLLERS = (("SRC", True), ("FCFS", False))
+CONTROLLERS = (("SRC", True), ("FCFS", False))  # the batch variants
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def system_runs(scenarios: list[dict], workers: int, scheduler: str | None, out: Path) -> list[dict]:
+    """Every scenario under both controllers as `rhino batch` runs (dask; each run on an
+    isolated system: own router port, SMTP port, run directory); the figures of each run."""
+    from rhino_cli.campaign.executor import execute
+    from rhino_cli.campaign.runs import RunSpec
 
-
-def run_system(scn: dict, adaptive: bool, tmp: Path) -> dict:
-    """One `rhino run --json` of the scenario on an isolated system; the figures of the run.
-    A system that did not come up (a loaded machine) is started once more."""
-    res = _run_system(scn, adaptive, tmp)
-    if not res["ok"] and str(res["error"]).startswith("the system did not start"):
-        res = _run_system(scn, adaptive, tmp)
-    return res
-
-
-def _run_system(scn: dict, adaptive: bool, tmp: Path) -> dict:
-    path = tmp / f"{scn['name']}.yaml"
-    path.write_text(yaml.safe_dump(scn, sort_keys=False))
-    run_dir = Path(tempfile.mkdtemp(prefix="run-", dir=tmp))
-    env = {
-        **os.environ,
-        "RHINO_ROUTER": f"tcp/127.0.0.1:{_free_port()}",
-        "RHINO_RUN_DIR": str(run_dir),
-        "RHINO_SMTP_PORT": str(_free_port()),
-        "RHINO_SRC_ADAPTIVE": "true" if adaptive else "false",
-        "RHINO_LOG_LEVEL": os.environ.get("RHINO_LOG_LEVEL", "WARNING"),
-    }
-    cmd = [sys.executable, "-m", "rhino_cli.main"]
-    try:
-        out = subprocess.run(
-            [*cmd, "run", str(path), "--json"], cwd=ROOT, env=env, capture_output=True, text=True, timeout=900
+    specs = [
+        RunSpec(
+            scenario=scn["name"],
+            text=yaml.safe_dump(scn, sort_keys=False),
+            seed=scn["seed"],
+            variant=name,
+            env={"RHINO_SRC_ADAPTIVE": "true" if adaptive else "false"},
+            timeout=900,
         )
-        res = json.loads(out.stdout) if out.stdout.strip() else {"ok": False, "error": out.stderr[-500:]}
-        if not res.get("ok"):
-            res["error"] = f"{res.get('error')}: {out.stderr[-600:]}"
-    except subprocess.TimeoutExpired:
-        res = {"ok": False, "error": "rhino run did not end within 900 s"}
-    finally:
-        subprocess.run([*cmd, "down"], cwd=ROOT, env=env, capture_output=True, timeout=60)
+        for scn in scenarios
+        for name, adaptive in CONTROLLERS
+    ]
+    by_name = {scn["name"]: scn for scn in scenarios}
+
+    def show(res: dict) -> None:
+        print(f"  {res['id']}: {'ok' if res.get('ok') else res.get('error')}", file=sys.stderr, flush=True)
+
+    results = execute(specs, out, workers=workers, scheduler=scheduler, on_result=show)
+    return [figures(by_name[r["scenario"]], r) for r in results]
+
+
+def figures(scn: dict, res: dict) -> dict:
+    """The bench's figures of one system run (a `rhino batch` result)."""
     reqs = res.get("requests") or []
     items = res.get("items") or {}
     at_of = {i["id"]: i["at"] for i in scn["items"]}
@@ -95,7 +84,7 @@ def _run_system(scn: dict, adaptive: bool, tmp: Path) -> dict:
     ends = [e["t"] for e in events if e.get("kind") == "relocalize-end"]
     return {
         "scenario": scn["name"],
-        "controller": "SRC" if adaptive else "FCFS",
+        "controller": res["variant"],
         "ok": bool(res.get("ok")),
         "error": res.get("error"),
         "end": res.get("end"),
@@ -274,6 +263,9 @@ def main() -> None:
     )
     ap.add_argument("--results", type=Path, help="append each system run to this JSON-lines file")
     ap.add_argument("--summarise", type=Path, help="only print the figures of a results file")
+    ap.add_argument("--workers", type=int, default=2, help="system mode: dask workers (runs at once)")
+    ap.add_argument("--scheduler", help="system mode: an existing dask scheduler, e.g. tcp://host:8786")
+    ap.add_argument("--batch-out", type=Path, help="system mode: the `rhino batch` results file (JSON lines)")
     args = ap.parse_args()
     if args.summarise:
         latest = {}  # a scenario run again (after a broken run) counts once, with its last result
@@ -297,15 +289,13 @@ def main() -> None:
         for name, adaptive in CONTROLLERS:
             summarise(name, [run_projected(s, km, adaptive) for s in scenarios])
         return
-    runs: list[dict] = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for s in scenarios:
-            for name, adaptive in CONTROLLERS:
-                runs.append(run_system(s, adaptive, Path(tmp)))
-                print(f"  {s['name']} {name}: {json.dumps(runs[-1])}", file=sys.stderr, flush=True)
-                if args.results:
-                    with args.results.open("a") as f:
-                        f.write(json.dumps(runs[-1]) + "\n")
+    out = args.batch_out or Path(tempfile.mkdtemp(prefix="courier-bench-")) / "runs.jsonl"
+    print(f"batch results (rhino batch summarise {out}): {out}", file=sys.stderr)
+    runs = system_runs(scenarios, args.workers, args.scheduler, out)
+    if args.results:
+        with args.results.open("a") as f:
+            for run in runs:
+                f.write(json.dumps(run) + "\n")
     for name, _ in CONTROLLERS:
         summarise(name, [r for r in runs if r["controller"] == name])
 

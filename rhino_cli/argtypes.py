@@ -8,12 +8,51 @@ from __future__ import annotations
 import argparse
 
 
-def positive(text: str) -> float:
-    """A speed or a rate: a number in (0, 1000]."""
+def _in_range(text: str, high: float, what: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not 0 < value <= 1000:
-        raise argparse.ArgumentTypeError("must be in (0, 1000]")
+        raise argparse.ArgumentTypeError(f"not a {what}: {text!r}") from None
+    if not 0 < value <= high:
+        raise argparse.ArgumentTypeError(f"must be in (0, {high:g}]")
+    return value
+
+
+def positive(text: str) -> float:
+    """A speed or a rate: a number in (0, 1000]."""
+    return _in_range(text, 1000, "number")
+
+
+def seconds(text: str) -> float:
+    """A wall time limit in seconds: (0, 86400]."""
+    return _in_range(text, 86400, "number of seconds")
+
+
+def seeds(text: str) -> list[int]:
+    """A seed list: `0-19`, `3`, `0,4,7-9` (ranges inclusive, at most 10 000 seeds)."""
+    out: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        lo, sep, hi = part.partition("-")
+        try:
+            first = int(lo)
+            last = int(hi) if sep else first
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a seed or a range: {part!r} (e.g. 0-19)") from None
+        if first < 0 or last < first:
+            raise argparse.ArgumentTypeError(f"bad range {part!r}: seeds are ≥ 0 and ranges run upwards")
+        if len(out) + last - first + 1 > 10_000:
+            raise argparse.ArgumentTypeError("more than 10 000 seeds")
+        out.extend(range(first, last + 1))
+    return sorted(set(out))
+
+
+def count(text: str) -> int:
+    """A positive whole number (workers, runs)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if not 1 <= value <= 1024:
+        raise argparse.ArgumentTypeError("must be in 1..1024")
     return value

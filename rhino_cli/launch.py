@@ -24,6 +24,9 @@ from tcx.supervisor import Supervisor, SupervisorDown
 FRESH_START = ("src_agent.journal*", "src_agent.trace*", "world.checkpoint", "hli.configs.json")
 
 
+MAX_SOCKET_PATH = 107  # bytes of a unix socket's path (AF_UNIX), the terminating NUL aside
+
+
 def _say(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
@@ -32,6 +35,9 @@ def up(
     speed: float | None, scenario: str | None, seed: int | None, inproc: bool, timeout: float = 20.0
 ) -> int:
     run = paths.run_dir()
+    if len(str(run / "supervisor.sock")) > MAX_SOCKET_PATH:
+        _say(f"rhino up: run directory path too long for supervisord's socket: {run} (set RHINO_RUN_DIR)")
+        return 2
     sup = Supervisor(run)
     deadline = time.monotonic() + 10.0
     while sup.state() == "SHUTDOWN" and time.monotonic() < deadline:

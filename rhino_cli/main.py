@@ -12,6 +12,7 @@ import argparse
 import sys
 
 from rhino_cli import (
+    batch_cmd,
     bus_cmd,
     chaos_cmd,
     console_cmd,
@@ -32,6 +33,7 @@ COMMANDS = (
     world_cmd,
     drive_cmd,
     run_cmd,
+    batch_cmd,
     request_cmd,
     views_cmd,  # trace, fluents, plan, tasks
     console_cmd,

@@ -14,6 +14,7 @@ otherwise a table). Progress goes to stderr.
 from __future__ import annotations
 
 import json
+import signal
 import sys
 import threading
 import time
@@ -231,6 +232,17 @@ class Harness:
         return "wall-timeout"
 
 
+def _stop_on_sigterm() -> None:
+    """SIGTERM (a campaign's worker stopping the run) ends the run like Ctrl-C: its system is
+    taken down by the `finally` below, not left to the keeper."""
+
+    def stop(_sig: int, _frame: Any) -> None:
+        raise SystemExit(128 + signal.SIGTERM)
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, stop)
+
+
 def run(path: str, speed: float | None, as_json: bool, seed: int | None, inproc: bool) -> int:
     from maps.satd import SatdMap
     from world.scenario import ScenarioError, load_scenario
@@ -241,6 +253,7 @@ def run(path: str, speed: float | None, as_json: bool, seed: int | None, inproc:
         _say(f"rhino run: {exc}")
         return 2
     speed = speed or scenario.speed
+    _stop_on_sigterm()
     wall0 = time.monotonic()
     result: dict[str, Any] = {
         "scenario": scenario.name,
@@ -249,7 +262,12 @@ def run(path: str, speed: float | None, as_json: bool, seed: int | None, inproc:
         "speed": speed,
         "seed": seed or scenario.seed,
     }
-    if launch.up(speed, path, seed, inproc, timeout=UP_TIMEOUT) != 0:
+    try:
+        started = launch.up(speed, path, seed, inproc, timeout=UP_TIMEOUT)
+    except BaseException:  # SIGTERM or Ctrl-C while it starts: nothing is left running
+        launch.down()
+        raise
+    if started != 0:
         launch.down()
         result["error"] = "the system did not start (see the run directory's logs)"
         return _finish(result, as_json, 1)

@@ -504,6 +504,30 @@ class Bus:
         sub = _Subscription(self, key, cls, handler, latest, max_payload)
         self._declared.append(self.session.declare_subscriber(key, sub.on_sample))
 
+    def on_direct(self, topic: Topic[M], handler: Callable[[M], Any]) -> None:
+        """`handler(msg)` on zenoh's own thread, without waking the loop: only for a handler
+        that takes a few microseconds, never blocks and touches nothing the loop reads but by
+        one atomic swap (the clock's reading, the newest odometry). The loop then sleeps
+        through samples that need no work of it: 50 clock ticks a wall second once woke every
+        module 50 times a second."""
+        cls = topic.schema
+
+        def on_sample(sample: zenoh.Sample) -> None:
+            payload = sample.payload
+            if len(payload) > MAX_PAYLOAD:
+                return
+            try:
+                msg = decode(payload.to_bytes(), cls)
+            except DecodeError as exc:
+                self._count_soon(topic.key, exc)
+                return
+            try:
+                handler(msg)
+            except Exception as exc:  # a bug here must not reach zenoh's thread
+                self._count_soon(topic.key, exc)
+
+        self._declared.append(self.session.declare_subscriber(topic.key, on_sample))
+
     def count_malformed(self, key: str, exc: Exception, what: str = "dropped malformed message") -> None:
         """Count a bad message on `key`; log it once per key and kind of error (on the loop)."""
         self.malformed[key] += 1

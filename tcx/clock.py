@@ -31,13 +31,31 @@ if TYPE_CHECKING:
     from tcx.bus import Bus
 
 log = logging.getLogger(__name__)
-MAX_EXTRAPOLATION = 0.06  # wall s (three clock periods): beyond this without a tick, sim time stands still
+MIN_TICK_PERIOD, MAX_TICK_PERIOD = 0.02, 0.1  # wall s between the world's clock messages
+TICK_SIM_PERIOD = 0.1  # sim s: a tick at least this often in sim time, as fast as MIN_TICK_PERIOD allows
+TICKS_MISSED = 3  # clock periods without a tick after which sim time stands still
 MAX_SIM_TIME = 1e9  # s (about 31 years): no run is longer
 MAX_SPEED = 1000.0  # sim s per wall s: the world refuses to run faster
 JUMP_SLACK = 0.25  # wall s added to the time between two readings (scheduling delays)
 RESYNC_AFTER = (
     25  # consistent readings on a new time line (half a wall second of ticks) before it is believed
 )
+
+
+def tick_period(speed: float) -> float:
+    """Wall s between clock messages at a requested `speed`: every 0.1 sim s, but no more than
+    50 a wall second and no fewer than 10 (×1: 10 Hz, ×5 and faster: 50 Hz). Every module
+    wakes for each tick, so at ×1 the ticks of ×20 cost the idle system a third of a core."""
+    if not (math.isfinite(speed) and speed > 0):
+        return MIN_TICK_PERIOD
+    return min(MAX_TICK_PERIOD, max(MIN_TICK_PERIOD, TICK_SIM_PERIOD / speed))
+
+
+def max_extrapolation(speed: float) -> float:
+    """Wall s a module carries sim time on past its last tick before it stands still (a
+    stalled world stalls time): three tick periods, so sim time can run ahead of a stopped
+    world by at most 3 × 0.1 sim s (×1..×5) or 0.06 wall s × speed (faster)."""
+    return TICKS_MISSED * tick_period(speed)
 
 
 class ClockGuard:
@@ -101,18 +119,29 @@ class Clock:
         if self.mode not in ("sim", "wall"):
             raise ValueError(f"RHINO_CLOCK must be sim or wall, not {self.mode!r}")
         self._t0 = time.monotonic()
-        self._sim_t = 0.0
-        self._mono_at = self._t0
-        self.speed = 1.0  # achieved sim s per wall s
+        # (sim t, wall monotonic of it, achieved speed, paused): one tuple, swapped whole, so a
+        # reader on any thread sees one reading, never the fields of two
+        self._reading = (0.0, self._t0, 1.0, False)
+        self._extrapolation = max_extrapolation(1.0)  # of the requested speed
         self.requested = 1.0
-        self.paused = False
         self.synced = self.mode == "wall"
         self._listeners: list[Callable[[float], None]] = []
+        self._loop = bus.loop if bus is not None else None
         self.guard = ClockGuard()
         if bus is not None and self.mode == "sim":
-            bus.on(CLOCK, self._on_tick, latest=True)
+            bus.on_direct(CLOCK, self._on_tick)  # on zenoh's thread: a tick wakes no loop
 
-    def _on_tick(self, msg: ClockMsg, _key: str) -> None:
+    @property
+    def speed(self) -> float:
+        """Achieved sim s per wall s."""
+        return self._reading[2]
+
+    @property
+    def paused(self) -> bool:
+        return self._reading[3]
+
+    def _on_tick(self, msg: ClockMsg) -> None:
+        """A tick from the bus, on zenoh's thread (only ever one thread calls this)."""
         fault = self.guard.check(msg.t, msg.speed, time.monotonic())
         if fault is not None:
             if self.guard.rejected[fault] == 1:
@@ -124,10 +153,20 @@ class Clock:
         self.update(msg.t, achieved, msg.speed, msg.paused)
 
     def update(self, t: float, speed: float, requested: float | None = None, paused: bool = False) -> None:
-        """Take a clock reading (from the bus, or from the world itself)."""
-        self._sim_t, self._mono_at = t, time.monotonic()
-        self.speed, self.paused, self.synced = max(speed, 1e-6), paused, True
+        """Take a clock reading (from the bus, or from the world itself). Listeners run on the
+        loop: at once for the world's own readings, posted (newest wins) for the bus's."""
         self.requested = requested if requested is not None else speed
+        self._extrapolation = max_extrapolation(self.requested)
+        self._reading = (t, time.monotonic(), max(speed, 1e-6), paused)
+        self.synced = True
+        if not self._listeners:
+            return
+        if self._loop is None:
+            self._notify(t)
+        else:
+            self._loop.post_latest(self, self._notify, t)
+
+    def _notify(self, t: float) -> None:
         for fn in self._listeners:
             fn(t)
 
@@ -137,10 +176,10 @@ class Clock:
     def now(self) -> float:
         if self.mode == "wall":
             return time.monotonic() - self._t0
-        if self.paused:
-            return self._sim_t
-        dt = min(time.monotonic() - self._mono_at, MAX_EXTRAPOLATION)
-        return self._sim_t + dt * self.speed
+        t, at, speed, paused = self._reading
+        if paused:
+            return t
+        return t + min(time.monotonic() - at, self._extrapolation) * speed
 
     def wall_delay(self, sim_seconds: float) -> float:
         """How long to wait on the wall clock for `sim_seconds` to pass at the current speed."""

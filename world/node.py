@@ -20,7 +20,7 @@ import numpy as np
 from maps import b21
 from maps.satd import SatdMap
 from tcx import keys, topics
-from tcx.clock import MAX_SPEED
+from tcx.clock import MAX_SPEED, tick_period
 from tcx.config import run_dir
 from tcx.messages import (
     Battery,
@@ -48,7 +48,6 @@ ODOMETRY_RATE = 20.0  # Hz sim
 BUMPER_RATE = 10.0
 BATTERY_RATE = 1.0
 TRUTH_RATE = 5.0
-CLOCK_PERIOD = 0.02  # wall s
 CHECKPOINT_PERIOD = 1.0  # wall s between checkpoints (and one before each change the modules hear of)
 GRAB_QUEUE = 2  # grabs waiting for the camera worker before "busy" (the camera server asks one at a time)
 
@@ -146,7 +145,10 @@ class WorldNode(Module):
         self.bus.on(topics.PROGRESS, self._on_progress)
         self._laser = {side: topics.HW_LASER.of(side) for side in ("front", "rear")}
         self.bus.watch_alive(self._on_alive)
-        self.loop.call_every(self.params["tick"], self._tick, first=0.0)
+        # pacing: as often as `tick`, but no more often than a physics step falls due (×1: 50 Hz)
+        self._pace = max(float(self.params["tick"]), min(self.params["physics_dt"] / self.speed, 0.05))
+        self._clock_period = tick_period(self.speed)
+        self.loop.call_every(self._pace, self._tick, first=0.0)
         if self.checkpoint is not None:
             self.loop.call_every(CHECKPOINT_PERIOD, self._save)
 
@@ -210,7 +212,7 @@ class WorldNode(Module):
         if held:
             self.held += wall_dt
         elif not self.paused:
-            budget_end = now + 0.8 * self.params["tick"] + 0.02
+            budget_end = now + 0.8 * self._pace + 0.02
             target = self.world.t + wall_dt * self.speed
             dt = self.params["physics_dt"]
             while self.world.t + dt / 2 < target and time.monotonic() < budget_end:
@@ -223,7 +225,7 @@ class WorldNode(Module):
         (w0, s0), (w1, s1) = self._window[0], self._window[-1]
         if w1 - w0 > 0.2:
             self.achieved = (s1 - s0) / (w1 - w0)
-        if now - self._last_clock >= CLOCK_PERIOD:
+        if now - self._last_clock >= self._clock_period - self._pace / 2:
             self._last_clock = now
             stopped = self.paused or held  # time stands still for everybody while it is held
             self.bus.send(topics.CLOCK, Clock(self.world.t, self.speed, self.achieved, time.time(), stopped))

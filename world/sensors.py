@@ -52,6 +52,28 @@ def _relabel(segs: Segments, start: int) -> Segments:
     return Segments(segs.p, segs.q, np.arange(start, start + len(segs.label), dtype=np.int64))
 
 
+class SceneMemo:
+    """The last noise-free reading and the scene it was cast in (pose and moving segments): a
+    robot standing in a still office sees the same scene scan after scan, so the rays are cast
+    once and only the noise is drawn anew (the random draws, and so every reading, are the
+    same as when every scan was cast)."""
+
+    def __init__(self) -> None:
+        self._key: bytes | None = None
+        self._value: np.ndarray | None = None
+
+    @staticmethod
+    def key(pose: tuple[float, float, float], dynamic: Segments, *extra: np.ndarray) -> bytes:
+        parts = [np.asarray(pose, dtype=float).tobytes(), dynamic.p.tobytes(), dynamic.q.tobytes()]
+        return b"|".join(parts + [np.asarray(e).tobytes() for e in extra])
+
+    def get(self, key: bytes) -> np.ndarray | None:
+        return self._value if key == self._key else None
+
+    def put(self, key: bytes, value: np.ndarray) -> None:
+        self._key, self._value = key, value
+
+
 class Laser:
     """The merged 360-beam laser scan."""
 
@@ -59,11 +81,17 @@ class Laser:
         self.static = Segments.from_boxes([b for b in satd.boxes() if b.seen_at(LASER_HEIGHT)])
         self.angles = b21.laser_angles()
         self._rng = rng
+        self._ideal = SceneMemo()
 
     def scan(self, pose: tuple[float, float, float], dynamic: Segments, noise: bool = True) -> np.ndarray:
         x, y, th = pose
-        segs = _facing(self.static.near(x, y, b21.LASER_RANGE), x, y) + dynamic.near(x, y, b21.LASER_RANGE)
-        ranges, _ = cast((x, y), self.angles + th, segs, b21.LASER_RANGE)
+        key = self._ideal.key(pose, dynamic)
+        ranges = self._ideal.get(key)
+        if ranges is None:
+            near = dynamic.near(x, y, b21.LASER_RANGE)
+            segs = _facing(self.static.near(x, y, b21.LASER_RANGE), x, y) + near
+            ranges, _ = cast((x, y), self.angles + th, segs, b21.LASER_RANGE)
+            self._ideal.put(key, ranges)
         if not noise:
             return ranges.astype(np.float32)
         n = len(ranges)
@@ -86,16 +114,21 @@ class Sonar:
         offsets = np.linspace(-b21.SONAR_CONE / 2, b21.SONAR_CONE / 2, SONAR_RAYS)
         self.ray_angles = (self.mount[:, None] + offsets[None, :]).ravel()
         self._rng = rng
+        self._ideal = SceneMemo()
 
     def scan(self, pose: tuple[float, float, float], dynamic: Segments, diffuse: np.ndarray) -> np.ndarray:
         """Readings (m from the robot centre); `diffuse[k]` marks dynamic segment k as never specular."""
         x, y, th = pose
-        dyn = _relabel(dynamic, len(self.static.label))
-        segs = _facing(self.static.near(x, y, b21.SONAR_RANGE), x, y) + dyn.near(x, y, b21.SONAR_RANGE)
-        world = self.ray_angles + th
-        ranges, labels = cast((x, y), world, segs, b21.SONAR_RANGE)
-        echo = self._echoes(x, y, world, ranges, labels, dyn, diffuse)
-        r = np.where(echo, ranges, np.inf).reshape(b21.SONAR_COUNT, SONAR_RAYS)
+        key = self._ideal.key(pose, dynamic, diffuse)
+        r = self._ideal.get(key)
+        if r is None:
+            dyn = _relabel(dynamic, len(self.static.label))
+            segs = _facing(self.static.near(x, y, b21.SONAR_RANGE), x, y) + dyn.near(x, y, b21.SONAR_RANGE)
+            world = self.ray_angles + th
+            ranges, labels = cast((x, y), world, segs, b21.SONAR_RANGE)
+            echo = self._echoes(x, y, world, ranges, labels, dyn, diffuse)
+            r = np.where(echo, ranges, np.inf).reshape(b21.SONAR_COUNT, SONAR_RAYS)
+            self._ideal.put(key, r)
         best_ray = np.argmin(r, axis=1)
         own = r[np.arange(b21.SONAR_COUNT), best_ray]
         reading = self._crosstalk(x, y, th, own, best_ray)

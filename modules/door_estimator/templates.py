@@ -27,7 +27,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import logsumexp
 
 from maps import b21
 from maps.poses import wrap_angle
@@ -52,6 +51,17 @@ class DoorParams:
     change_rate: float = 0.01  # per second: probability rate of an exogenous door change
     confidence: float = 0.8  # probability of the state needed to report it (and a change)
     max_range: float = b21.LASER_RANGE
+
+
+def logsumexp(a: np.ndarray, axis: int | None = None) -> np.ndarray:
+    """log(sum(exp(a))) without overflow. scipy.special's costs 0.35 ms a call in its array-API
+    dispatch, a quarter of a look; the arrays here are a few hundred numbers."""
+    a = np.asarray(a, dtype=float)
+    top = np.max(a, axis=axis, keepdims=True)
+    top = np.where(np.isfinite(top), top, 0.0)
+    with np.errstate(divide="ignore"):
+        out = np.log(np.sum(np.exp(a - top), axis=axis, keepdims=True)) + top
+    return out.squeeze(axis=axis) if axis is not None else out.reshape(())
 
 
 @dataclass(frozen=True)
@@ -87,6 +97,8 @@ class DoorEstimator:
         n = int(round(90.0 / params.angle_step_deg)) + 1
         self.angles = np.radians(np.linspace(0.0, 90.0, n))
         self._states = np.array([satd.door_state(float(a)) for a in self.angles])
+        self._in_state = {s: self._states == s for s in ("open", "ajar", "closed")}  # template masks
+        self._angle_of: dict[str, tuple[np.ndarray, float]] = {}  # door -> (belief it is of, angle)
         self._static = Segments.from_boxes([b for b in satd.boxes() if b.seen_at(LASER_HEIGHT)])
         self.beliefs = {name: DoorBelief(self.angles, np.full(n, 1.0 / n)) for name in satd.doors}
         self._leaf_ends = {
@@ -104,7 +116,7 @@ class DoorEstimator:
 
     def state_probabilities(self, door: str) -> dict[str, float]:
         b = self.beliefs[door]
-        return {s: float(b.p[self._states == s].sum()) for s in ("open", "ajar", "closed")}
+        return {s: float(b.p[mask].sum()) for s, mask in self._in_state.items()}
 
     def angle(self, door: str) -> float:
         """Posterior mean of the angle within the most probable state (open, ajar or closed).
@@ -114,10 +126,15 @@ class DoorEstimator:
         middle of what is possible instead of at an arbitrary end.
         """
         b = self.beliefs[door]
+        cached = self._angle_of.get(door)
+        if cached is not None and cached[0] is b.p:  # a belief is replaced, never changed in place
+            return cached[1]
         probs = self.state_probabilities(door)
-        sel = self._states == max(probs, key=probs.get)  # type: ignore[arg-type]
+        sel = self._in_state[max(probs, key=probs.get)]  # type: ignore[arg-type]
         w = b.p[sel]
-        return float(w @ b.angles[sel] / w.sum())
+        angle = float(w @ b.angles[sel] / w.sum())
+        self._angle_of[door] = (b.p, angle)  # every look asks for the angles of all other doors
+        return angle
 
     def known_angles(self) -> dict[str, float]:
         """Best angles of the doors seen with confidence (what a planner blocks doorways with).

@@ -17,6 +17,7 @@ from typing import Any
 import pytest
 
 from rhino_cli import (
+    batch_cmd,
     bus_cmd,
     chaos_cmd,
     console_cmd,
@@ -35,6 +36,10 @@ from rhino_cli.paths import ROOT
 SCENARIO = "scenarios/fig-1-3-b.yaml"
 UP = {"speed": None, "scenario": None, "seed": None, "inproc": False, "timeout": 20.0}
 RUN = {"scenario": SCENARIO, "speed": None, "seed": None, "json": False, "inproc": False}
+BATCH: dict[str, Any] = {
+    **{"seeds": [0], "workers": 2, "scheduler": None, "out": None, "resume": False, "speed": None},
+    **{"variant": None, "timeout": None, "project": False, "chaos": None, "by": "both", "plot": None},
+}
 CHAOS = {"rate": 3.0, "modules": None, "signal": "KILL", "duration": None, "count": None, "seed": None}
 NL = {"nl_command": "parse", "text": "Forget the green book", "sender": "wolfram", "subject": "", "date": ""}
 NL |= {"map": "a-wing"}
@@ -131,6 +136,29 @@ EXAMPLES: list[tuple[str | list[str], Callable[[argparse.Namespace], int], dict[
         bus_cmd.call,
         {"bus_command": "call", "key": "rhino/src_agent/srv/plan", "args": "{}", "timeout": 3.0},
     ),
+    (
+        "batch a.yaml b.yaml --seeds 0-4 --workers 2 --out r.jsonl",
+        batch_cmd.run,
+        BATCH | {"scenarios": ["a.yaml", "b.yaml"], "seeds": [0, 1, 2, 3, 4], "out": "r.jsonl"},
+    ),
+    (
+        "batch a.yaml --variant fcfs:RHINO_SRC_ADAPTIVE=false --resume --chaos 3 --timeout 600 --speed 20",
+        batch_cmd.run,
+        BATCH
+        | {
+            "scenarios": ["a.yaml"],
+            "variant": ["fcfs:RHINO_SRC_ADAPTIVE=false"],
+            "resume": True,
+            "chaos": 3.0,
+            "timeout": 600.0,
+            "speed": 20.0,
+        },
+    ),
+    (
+        "batch summarise r.jsonl --by variant --plot r.png",
+        batch_cmd.run,
+        BATCH | {"scenarios": ["summarise", "r.jsonl"], "by": "variant", "plot": "r.png"},
+    ),
     ("down", launch_cmd.down, {}),
 ]
 
@@ -188,7 +216,7 @@ def test_every_leaf_parser_has_a_handler() -> None:
                 yield from leaves(sub, f"{path} {name}", handler)
 
     found = dict(leaves(build_parser(), "rhino", None))
-    assert len(found) == 21  # 13 commands without verbs; world has 1 verb, bus 4, mail 2, nl 1
+    assert len(found) == 22  # 14 commands without verbs; world has 1 verb, bus 4, mail 2, nl 1
     assert all(callable(handler) for handler in found.values()), found
 
 
@@ -209,6 +237,8 @@ positional arguments:
     drive     drive the robot along a route of map places (demo of the
               functional layer)
     run       run a scenario headless to its end and print the result
+    batch     run many isolated scenario runs in parallel on dask.distributed;
+              `batch summarise FILE`
     request   give the running SRC a delivery request
     trace     the SRC's event trace
     fluents   the SRC's fluents
@@ -243,7 +273,8 @@ def test_command_help_exits_0(path: tuple[str, ...], capsys: pytest.CaptureFixtu
     assert (code, err) == (0, "") and out.startswith(f"usage: rhino {' '.join(path)} [-h]")
 
 
-CHOICES = "'up', 'down', 'status', 'kill', 'chaos', 'world', 'drive', 'run', 'request', 'trace', 'fluents', "
+CHOICES = "'up', 'down', 'status', 'kill', 'chaos', 'world', 'drive', 'run', 'batch', 'request', 'trace', "
+CHOICES += "'fluents', "
 CHOICES += "'plan', 'tasks', 'console', 'bus', 'mail', 'nl'"
 UP_USAGE = """\
 usage: rhino up [-h] [--speed SPEED] [--scenario SCENARIO] [--seed SEED]

@@ -3,7 +3,7 @@
 import threading
 import time
 
-from tcx.clock import MAX_EXTRAPOLATION, Clock
+from tcx.clock import Clock, max_extrapolation, tick_period
 from tcx.loop import EventLoop
 
 
@@ -70,9 +70,24 @@ def test_sim_clock_extrapolates_with_the_achieved_speed_and_stalls_when_ticks_st
     time.sleep(0.02)
     t = clock.now()
     assert 100.3 < t < 101.3
-    time.sleep(0.2)  # beyond MAX_EXTRAPOLATION: time stands still without ticks
-    assert clock.now() == 100.0 + MAX_EXTRAPOLATION * 20.0
+    time.sleep(0.2)  # beyond max_extrapolation(20) = 0.06 wall s: time stands still without ticks
+    assert clock.now() == 100.0 + max_extrapolation(20.0) * 20.0
     assert abs(clock.wall_delay(10.0) - 0.5) < 1e-9
+
+
+def test_ticks_come_every_tenth_of_a_sim_second_within_10_to_50_a_wall_second():
+    assert [tick_period(s) for s in (0.5, 1.0, 2.0, 5.0, 20.0, 1000.0)] == [0.1, 0.1, 0.05, 0.02, 0.02, 0.02]
+    assert tick_period(float("nan")) == tick_period(0.0) == 0.02
+    # a stalled world: time runs on for three tick periods at most (x1: 0.3 sim s, x40: 2.4 sim s)
+    assert abs(max_extrapolation(1.0) - 0.3) < 1e-12
+    assert abs(max_extrapolation(40.0) * 40.0 - 2.4) < 1e-9
+
+
+def test_at_x1_sim_time_stands_still_three_tick_periods_after_the_last_tick():
+    clock = Clock(mode="sim")
+    clock.update(50.0, speed=1.0, requested=1.0)
+    time.sleep(0.45)
+    assert abs(clock.now() - 50.3) < 1e-9
 
 
 def test_paused_clock_stands_still():

@@ -30,6 +30,9 @@ class FakeBus:
     loop = None
 
     def on(self, *_args: Any, **_kwargs: Any) -> None:
+        """Nothing is ever delivered here."""
+
+    def on_direct(self, *_args: Any, **_kwargs: Any) -> None:
         """The sim clock subscribes to `rhino/clock`; nothing is ever delivered here."""
 
 

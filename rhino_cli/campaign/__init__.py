@@ -1,0 +1,1 @@
+"""Campaigns: many isolated `rhino run`s (or projections) on dask.distributed (`rhino batch`)."""
