@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -91,7 +92,8 @@ def batch(args: argparse.Namespace) -> int:
         return 2
     skip = done_ids(out) if args.resume else set()
     todo = [s for s in specs if s.id not in skip]
-    where = args.scheduler or f"a local cluster of {args.workers} worker processes"
+    workers = args.workers or max(1, (os.cpu_count() or 2) // 2)
+    where = args.scheduler or f"a local cluster of {workers} worker processes"
     _say(f"rhino batch: {len(todo)} runs ({len(specs) - len(todo)} already in {out}) on {where}")
     if not todo:
         return 0
@@ -115,7 +117,7 @@ def batch(args: argparse.Namespace) -> int:
             bar.console.print(f"  {result['id']}: {mark}", highlight=False)
 
         try:
-            execute(todo, out, workers=args.workers, scheduler=args.scheduler, on_result=on_result)
+            execute(todo, out, workers=workers, scheduler=args.scheduler, on_result=on_result)
         except KeyboardInterrupt:
             _say(f"rhino batch: stopped; the finished runs are in {out} (--resume goes on)")
             return 130

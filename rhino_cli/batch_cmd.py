@@ -19,7 +19,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     s.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="scenario files (or: summarise FILE)")
     s.add_argument("--seeds", type=seeds, default=[0], help="seeds, e.g. 0-19 or 0,3,5-7 (default 0)")
-    s.add_argument("--workers", type=count, default=2, help="local worker processes (default 2)")
+    s.add_argument(
+        "--workers",
+        type=count,
+        help="local worker processes (default: one per two cores; a whole system keeps ~1.6 cores busy)",
+    )
     s.add_argument("--scheduler", help="address of an existing dask scheduler, e.g. tcp://host:8786")
     s.add_argument("--out", help="results file (JSON lines; default batch-<date-time>.jsonl here)")
     s.add_argument("--resume", action="store_true", help="skip the runs already in --out")

@@ -507,7 +507,7 @@ class Bus:
     def on_direct(self, topic: Topic[M], handler: Callable[[M], Any]) -> None:
         """`handler(msg)` on zenoh's own thread, without waking the loop: only for a handler
         that takes a few microseconds, never blocks and touches nothing the loop reads but by
-        one atomic swap (the clock's reading, the newest odometry). The loop then sleeps
+        one atomic swap (the clock's reading). The loop then sleeps
         through samples that need no work of it: 50 clock ticks a wall second once woke every
         module 50 times a second."""
         cls = topic.schema

@@ -31,7 +31,6 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from maps import b21
 from maps.poses import wrap_angle
@@ -170,8 +169,13 @@ class Dwa:
         # but arcs that keep or grow the distance stay admissible, so a robot wedged against a
         # jamb can turn and drive away instead of standing there blocked.
         margin = p.radius + (min(m.security, now) if now > 0.0 else now)
-        d = _nearest(xs, ys, near, max(margin, p.radius + m.clearance_cap))
-        hit = d < margin - 1e-9  # keeping the distance of now is no collision (to rounding)
+        if len(near):
+            d = np.hypot(
+                xs[:, :, None] - near[None, None, :, 0], ys[:, :, None] - near[None, None, :, 1]
+            ).min(axis=2)
+        else:
+            d = np.full(xs.shape, math.inf)
+        hit = d < margin
         first = np.where(
             hit.any(axis=1), hit.argmax(axis=1), len(self.times)
         )  # index of the first colliding step
@@ -232,17 +236,6 @@ class Dwa:
         w_target = math.copysign(min(m.max_turn, w_stop), err)
         w = min(max(w_target, vel[1] - p.turn_accel * p.dt), vel[1] + p.turn_accel * p.dt)
         return v, w
-
-
-def _nearest(xs: np.ndarray, ys: np.ndarray, points: np.ndarray, bound: float) -> np.ndarray:
-    """Distance from each arc pose to the nearest obstacle point, inf where it is `bound` or
-    more (nothing beyond it counts: not for a collision, not for clearance). A k-d tree over
-    the points: all pairs, as before, cost C·K·N distances (1.6 million a cycle) and were most
-    of colli's CPU."""
-    if not len(points) or not bound > 0:
-        return np.full(xs.shape, math.inf)
-    d, _ = cKDTree(points).query(np.c_[xs.ravel(), ys.ravel()], k=1, distance_upper_bound=bound)
-    return np.asarray(d, dtype=float).reshape(xs.shape)
 
 
 def _arcs(

@@ -124,9 +124,7 @@ class Colli(Module):
         self._started_wall = time.monotonic()
         self.bus.on(topics.SCAN, self._on_scan, latest=True)
         self.bus.on(topics.SONAR, self._on_sonar, latest=True)
-        # 50 odometry readings a sim second, of which a control step reads the newest: kept on
-        # zenoh's thread (one attribute swap), the loop wakes for the scans it works on
-        self.bus.on_direct(topics.ODOMETRY, self._on_odometry)
+        self.bus.on(topics.ODOMETRY, self._on_odometry, latest=True)
         self.bus.on(topics.BUMPERS, self._on_bumpers, latest=True)
         self.bus.on(topics.POSE, self._on_pose, latest=True)
         self.bus.on(topics.REPLAN, self._on_replan)
@@ -351,7 +349,7 @@ class Colli(Module):
         if self.goal is not None and self.goal.request == -1:
             self._request_plan()
 
-    def _on_odometry(self, msg: Odometry) -> None:
+    def _on_odometry(self, msg: Odometry, _key: str) -> None:
         self.odom = msg
 
     def _on_bumpers(self, msg: Bumpers, _key: str) -> None:

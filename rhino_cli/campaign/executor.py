@@ -6,7 +6,9 @@ whole systems at once. Results are appended to a JSON-lines file as runs end (fs
 campaign stopped half-way keeps what it has), `resume` skips the runs already in it. A worker
 that dies mid-run (killed, out of memory) makes that run a result with its error: the
 scheduler is told to give up on a task at the first worker it kills (`allowed-failures` 0)
-rather than run a possibly poisonous run again elsewhere. Ctrl-C cancels what is left, closes
+rather than run a possibly poisonous run again elsewhere, and only as many runs as there are
+worker threads are handed to dask at a time (a queued run would die with the worker too).
+Ctrl-C cancels what is left, closes
 the cluster, and stops any system a run left behind.
 """
 
@@ -98,13 +100,25 @@ def execute(
         return results
     cluster, client = _cluster(workers, scheduler)
     futures: dict[Any, RunSpec] = {}
-    try:
-        for spec in todo:
-            fut = client.submit(
-                run_one, spec.as_dict(), key=f"rhino-run-{spec.id}-{time.time_ns()}", pure=False
-            )
+    waiting = iter(todo)
+    done = as_completed()
+
+    def fill() -> None:
+        """Keep one run per worker thread in flight, no more: a run waits here, not queued on
+        a worker, so a worker that dies takes down only the run it was running."""
+        slots = max(1, sum(client.nthreads().values()))
+        while sum(not f.done() for f in futures) < slots:
+            spec = next(waiting, None)
+            if spec is None:
+                return
+            key = f"rhino-run-{spec.id}-{time.time_ns()}"
+            fut = client.submit(run_one, spec.as_dict(), key=key, pure=False)
             futures[fut] = spec
-        for fut in as_completed(list(futures)):
+            done.add(fut)
+
+    try:
+        fill()
+        for fut in done:
             spec = futures[fut]
             try:
                 result = fut.result()
@@ -122,6 +136,7 @@ def execute(
             results.append(result)
             if on_result is not None:
                 on_result(result)
+            fill()
     finally:
         for fut in futures:
             fut.cancel()

@@ -207,6 +207,7 @@ class _Chaos:
     ) -> None:
         self.spec, self.env, self.up, self.done = spec, env, up, done
         self.proc: subprocess.Popen[str] | None = None
+        self.reader: threading.Thread | None = None
         self.lines: list[str] = []
         self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
@@ -216,8 +217,9 @@ class _Chaos:
             if self.done.is_set():
                 return
         args = ["chaos", "--rate", str(self.spec.chaos), "--seed", str(self.spec.seed), "--json"]
-        self.proc = _spawn(args, self.env)
-        self.reader = _reader(self.proc.stdout, self.lines, None)
+        proc = _spawn(args, self.env)
+        self.reader = _reader(proc.stdout, self.lines, None)
+        self.proc = proc
         self.proc.wait()  # until the system goes down or `finish` stops it
 
     def finish(self) -> dict[str, Any]:
@@ -228,7 +230,8 @@ class _Chaos:
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGINT)
         self.thread.join(timeout=30)
-        self.reader.join(timeout=5)
+        if self.reader is not None:
+            self.reader.join(timeout=5)
         try:
             return dict(json.loads("".join(self.lines)))
         except (json.JSONDecodeError, TypeError, ValueError):

@@ -37,7 +37,7 @@ SCENARIO = "scenarios/fig-1-3-b.yaml"
 UP = {"speed": None, "scenario": None, "seed": None, "inproc": False, "timeout": 20.0}
 RUN = {"scenario": SCENARIO, "speed": None, "seed": None, "json": False, "inproc": False}
 BATCH: dict[str, Any] = {
-    **{"seeds": [0], "workers": 2, "scheduler": None, "out": None, "resume": False, "speed": None},
+    **{"seeds": [0], "workers": None, "scheduler": None, "out": None, "resume": False, "speed": None},
     **{"variant": None, "timeout": None, "project": False, "chaos": None, "by": "both", "plot": None},
 }
 CHAOS = {"rate": 3.0, "modules": None, "signal": "KILL", "duration": None, "count": None, "seed": None}
@@ -139,7 +139,7 @@ EXAMPLES: list[tuple[str | list[str], Callable[[argparse.Namespace], int], dict[
     (
         "batch a.yaml b.yaml --seeds 0-4 --workers 2 --out r.jsonl",
         batch_cmd.run,
-        BATCH | {"scenarios": ["a.yaml", "b.yaml"], "seeds": [0, 1, 2, 3, 4], "out": "r.jsonl"},
+        BATCH | {"scenarios": ["a.yaml", "b.yaml"], "seeds": [0, 1, 2, 3, 4], "out": "r.jsonl", "workers": 2},
     ),
     (
         "batch a.yaml --variant fcfs:RHINO_SRC_ADAPTIVE=false --resume --chaos 3 --timeout 600 --speed 20",
