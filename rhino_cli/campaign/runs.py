@@ -269,7 +269,19 @@ def _project(spec: RunSpec) -> dict[str, Any]:
     scn.setdefault("people", [])
     scn.setdefault("items", [])
     scn["seed"] = spec.seed
+    events = scn.get("events") or []
+    # the projector plays timed events (requests, doors at a time); an event triggered by where
+    # the robot is (`when: {robot_in: ...}`) has no time to put it at, and is left out
+    scn["events"] = [e for e in events if "at" in e]
+    skipped = len(events) - len(scn["events"])
     adaptive = spec.env.get("RHINO_SRC_ADAPTIVE", "true").lower() not in ("0", "false", "no")
     t0 = time.monotonic()
     figures = run_projected(scn, MapKnowledge.from_map_file(), adaptive)
-    return {"ok": True, "error": None, "projected": figures, "wall_time": round(time.monotonic() - t0, 3)}
+    figures.pop("events", None)  # the projected trace is long; the figures are what is summarised
+    return {
+        "ok": True,
+        "error": None,
+        "projected": figures,
+        "events_left_out": skipped,
+        "wall_time": round(time.monotonic() - t0, 3),
+    }

@@ -80,3 +80,14 @@ def test_plot_writes_a_png(tmp_path: Path):
     summary.plot(summary.groups(runs), tmp_path / "p.png")
     assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert json.dumps(runs)  # plain data
+
+
+def test_a_projected_run_plays_the_timed_events_and_reports_its_figures():
+    from rhino_cli.campaign.runs import RunSpec, run_one
+    from rhino_cli.paths import ROOT
+
+    text = (ROOT / "scenarios" / "fig-1-3-b.yaml").read_text()
+    res = run_one(RunSpec(scenario="fig-1-3-b", text=text, seed=0, project=True).as_dict())
+    assert res["ok"], res.get("error")
+    assert res["id"] == "fig-1-3-b/default/seed-0/projected"
+    assert res["projected"]["requests"] == 2 and res["events_left_out"] == 2  # the two `when:` doors
