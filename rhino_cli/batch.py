@@ -91,11 +91,11 @@ def batch(args: argparse.Namespace) -> int:
         _say(f"rhino batch: {exc}")
         return 2
     skip = done_ids(out) if args.resume else set()
-    todo = [s for s in specs if s.id not in skip]
+    to_run = [s for s in specs if s.id not in skip]
     workers = args.workers or max(1, (os.cpu_count() or 2) // 2)
     where = args.scheduler or f"a local cluster of {workers} worker processes"
-    _say(f"rhino batch: {len(todo)} runs ({len(specs) - len(todo)} already in {out}) on {where}")
-    if not todo:
+    _say(f"rhino batch: {len(to_run)} runs ({len(specs) - len(to_run)} already in {out}) on {where}")
+    if not to_run:
         return 0
     failed = 0
     console = Console(stderr=True)
@@ -107,7 +107,7 @@ def batch(args: argparse.Namespace) -> int:
         TimeRemainingColumn(),
         console=console,
     ) as bar:
-        task = bar.add_task("runs", total=len(todo), failed=0)
+        task = bar.add_task("runs", total=len(to_run), failed=0)
 
         def on_result(result: dict[str, Any]) -> None:
             nonlocal failed
@@ -117,16 +117,14 @@ def batch(args: argparse.Namespace) -> int:
             bar.console.print(f"  {result['id']}: {mark}", highlight=False)
 
         try:
-            execute(todo, out, workers=workers, scheduler=args.scheduler, on_result=on_result)
+            execute(to_run, out, workers=workers, scheduler=args.scheduler, on_result=on_result)
         except KeyboardInterrupt:
             _say(f"rhino batch: stopped; the finished runs are in {out} (--resume goes on)")
             return 130
         except OSError as exc:
             _say(f"rhino batch: cannot reach the cluster: {exc}")
             return 1
-    _say(
-        f"rhino batch: {len(todo) - failed} ok, {failed} failed; summarise with `rhino batch summarise {out}`"
-    )
+    _say(f"rhino batch: {len(to_run) - failed} ok, {failed} failed; see `rhino batch summarise {out}`")
     return 0 if not failed else 1
 
 

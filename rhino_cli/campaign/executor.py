@@ -94,13 +94,13 @@ def execute(
     """Run `specs` on dask; append each result to `out` as it ends; return the results."""
     from dask.distributed import as_completed
 
-    todo = list(specs)
+    to_run = list(specs)
     results: list[dict[str, Any]] = []
-    if not todo:
+    if not to_run:
         return results
     cluster, client = _cluster(workers, scheduler)
     futures: dict[Any, RunSpec] = {}
-    waiting = iter(todo)
+    waiting = iter(to_run)
     done = as_completed()
 
     def fill() -> None:
@@ -143,6 +143,6 @@ def execute(
         client.close(timeout=10)
         if cluster is not None:
             cluster.close(timeout=20)
-        for root in {Path(s.root) for s in todo if s.root} | {FALLBACK_ROOT}:
+        for root in {Path(s.root) for s in to_run if s.root} | {FALLBACK_ROOT}:
             sweep(root)
     return results
