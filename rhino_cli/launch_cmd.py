@@ -30,8 +30,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     s.add_argument("--json", action="store_true")
     s.set_defaults(handler=status)
 
-    s = sub.add_parser("kill", help="fault injection: SIGKILL a module")
-    s.add_argument("module")
+    s = sub.add_parser("kill", help="fault injection: SIGKILL one or more modules")
+    s.add_argument("module", nargs="+", help="module names (`rhino status` lists them)")
     s.add_argument("--signal", default="KILL", choices=["KILL", "STOP", "CONT", "TERM"])
     s.set_defaults(handler=kill)
 
@@ -57,4 +57,4 @@ def status(args: argparse.Namespace) -> int:
 def kill(args: argparse.Namespace) -> int:
     from rhino_cli import launch
 
-    return launch.kill(args.module, args.signal)
+    return max(launch.kill(m, args.signal) for m in args.module)

@@ -88,6 +88,7 @@ class Goto:
     replans: int = 0
     plan_timeouts: int = 0  # unanswered plan requests while the planner was alive
     route_doors: set[str] = field(default_factory=set)  # doorways the planned path goes through
+    door_recheck: str = ""  # "": not yet; "asking": standing while the planner is asked again; "done"
 
 
 class PoseBelief(Protocol):
@@ -143,7 +144,9 @@ class Command:
     `action`: `drive` sends (v, w), `brake` sends a stop, `none` sends nothing (waiting for the
     plan, or the goto ends: the process stops the robot then anyway). `outcome` (succeeded |
     failed, with `reason` and the result `data`) ends the goto; `feedback` (remaining, phase,
-    mode, x, y, theta) is due to the client; `mode` is the travel mode the step chose.
+    mode, x, y, theta) is due to the client; `mode` is the travel mode the step chose;
+    `recheck_doors`: the robot is blocked on a route through doorways, and the planner is to be
+    asked once more before the goto fails (see `ColliController.step`).
     """
 
     action: Literal["drive", "brake", "none"]
@@ -154,6 +157,7 @@ class Command:
     data: dict[str, Any] = field(default_factory=dict)
     feedback: dict[str, Any] | None = None
     mode: str | None = None
+    recheck_doors: bool = False
 
 
 BRAKE = Command("brake")
@@ -199,7 +203,7 @@ class ColliController:
                 return Command("none", outcome="failed", reason="localization-lost", data=data)
             return BRAKE
         g.lost_since = None
-        if g.tracker is None:
+        if g.tracker is None or g.door_recheck == "asking":
             return NOTHING  # waiting for the plan; standing
         stamped = (est.t, (est.x, est.y, est.theta))
         pose_scan = s.odometry.pose_for(stamped, s.odom)
@@ -218,6 +222,12 @@ class ColliController:
         if status.phase == "succeeded":
             return Command("none", outcome="succeeded", data=at)
         if status.phase == "failed":
+            if (status.reason or "blocked") == "blocked" and g.route_doors and not g.door_recheck:
+                # Blocked on a route through doorways: most likely a door the plan took for open
+                # is closed, and the door estimator's word may be on its way. The planner is
+                # asked once more (after a look); a route that is gone fails as unreachable.
+                g.door_recheck = "asking"
+                return Command("brake", recheck_doors=True, data=at)
             return Command("none", outcome="failed", reason=status.reason or "blocked", data=at)
         mode, tmode = choose_travel_mode(
             self.satd, pose[0], pose[1], s.travel_mode, g.route_doors, lost or not est.localized

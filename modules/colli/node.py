@@ -12,6 +12,9 @@ How a goto runs:
    (navigation functions to the via-points, then to the goal) become `GridNavFn`s, watched by a
    `GotoTracker`. When the planner publishes `replan` (its door beliefs changed) the rest of the
    route is planned again from where the robot is; an unreachable destination fails the goto.
+   Blocked (no progress) on a route through doorways, the robot stands `door_recheck` sim s —
+   the door estimator's word on a door the plan took for open may be on its way — and asks the
+   planner once more: a route that is gone fails `unreachable`, a new one is driven.
 2. One control step per laser scan (10 Hz sim; `ColliController.step` in controller.py): the
    pose is the latest localization estimate moved on by the odometry since the scan it was
    computed from (and up to the newest odometry reading: `maps.poses.OdometryHistory`); the
@@ -96,6 +99,9 @@ class Colli(Module):
         # sim s between feedback messages (and on every change)
         "feedback_period": Param(0.5, min=0.01, max=60.0, doc="sim s between feedback messages"),
         "sonar_age": Param(0.6, min=0.0, max=5.0, doc="sim s: older sonar readings are not used"),
+        "door_recheck": Param(
+            3.0, min=0.0, max=30.0, doc="sim s blocked on a door route before the planner is asked again"
+        ),
     }
 
     def setup(self) -> None:
@@ -320,6 +326,8 @@ class Colli(Module):
             return
         if g.tracker is not None:
             g.replans += 1
+        if g.door_recheck == "asking":
+            g.door_recheck = "done"  # the new route gets its own chance; blocked again ends the goto
         g.passed = passed
         g.route_doors = doors_on_path(self.satd, data.get("path") or [])
         g.tracker = GotoTracker(stages, g.heading, GotoParams(tolerance=g.tolerance))
@@ -455,6 +463,10 @@ class Colli(Module):
             self.cmd, self.cmd_t = (cmd.v, cmd.w), t
         if cmd.feedback is not None:
             g.handle.feedback(**cmd.feedback)
+        if cmd.recheck_doors:
+            log.info("blocked on a route through %s: asking the planner again", sorted(g.route_doors))
+            delay = self.clock.wall_delay(self.params["door_recheck"])
+            self.loop.call_later(delay, lambda: self._request_plan() if self.goal is g else None)
         if cmd.outcome is not None:
             self._finish(cmd.outcome, cmd.reason, **cmd.data)
 

@@ -44,7 +44,7 @@ def shows_everything(screen: str) -> bool:
 
 @pytest.fixture()
 def courier():
-    run = CourierRun(ROOT / "scenarios" / "fig-1-3-a.yaml", speed=10)
+    run = CourierRun(ROOT / "scenarios" / "fig-1-3-a.yaml", speed=20)
     yield run
     run.close()
 
@@ -68,7 +68,7 @@ def test_the_console_shows_fluents_plan_and_map_and_follows_the_robot(courier):
         seen = [first]
         t0 = time.monotonic()
         while time.monotonic() - t0 < 60 and not courier.events("deliver"):
-            time.sleep(2.0)
+            time.sleep(1.0)
             seen.append(pane.capture())
         assert courier.events("deliver"), "no delivery while watching"
         assert any("o" in "".join(map_rows(s)) for s in seen)  # doors the robot has seen open

@@ -50,31 +50,35 @@ def scenario_file(tmp_path: Path, name: str, body: str) -> str:
     return str(path)
 
 
+def start(tmp_path: Path, body: str, speed: float = 10.0) -> BusThread:
+    """`rhino up` with a scenario, without the SRC (it would park the robot, and these tests
+    drive it themselves); a test bus."""
+    res = rhino(
+        "up",
+        "--scenario",
+        scenario_file(tmp_path, "t", body),
+        "--speed",
+        str(speed),
+        "--timeout",
+        "30",
+        env={"RHINO_SRC": "false"},
+    )
+    if res.returncode != 0:
+        rhino("down")
+        pytest.fail(f"rhino up failed:\n{res.stderr}")
+    return BusThread()
+
+
 @pytest.fixture()
 def up(tmp_path):
     """Start the system with a scenario; yields a test bus; always `rhino down`."""
     started: list[BusThread] = []
 
-    def start(body: str, speed: float = 10.0) -> BusThread:
-        # without the SRC: it would park the robot, and these tests drive it themselves
-        res = rhino(
-            "up",
-            "--scenario",
-            scenario_file(tmp_path, "t", body),
-            "--speed",
-            str(speed),
-            "--timeout",
-            "30",
-            env={"RHINO_SRC": "false"},
-        )
-        if res.returncode != 0:
-            rhino("down")
-            pytest.fail(f"rhino up failed:\n{res.stderr}")
-        tb = BusThread()
-        started.append(tb)
-        return tb
+    def up_with(body: str, speed: float = 10.0) -> BusThread:
+        started.append(start(tmp_path, body, speed))
+        return started[-1]
 
-    yield start
+    yield up_with
     for tb in started:
         tb.close()
     rhino("down")
@@ -139,23 +143,6 @@ def predicted_ranges(pose, doors):
     return r
 
 
-def test_laser_sees_the_walls_where_the_map_predicts_them(up):
-    tb = up("robot:\n  pose: [15.0, 10.6, 90]\n")
-    scans = Latest(tb.bus, keys.data("laser_server", "scan"), LaserScan)
-    truth = Latest(tb.bus, keys.WORLD_TRUTH, Truth)
-    wait_until(lambda: scans.latest() and truth.latest(), 10, "a scan and ground truth")
-    scan, tr = scans.latest(), truth.latest().data
-    measured = floats(scan.ranges)
-    assert measured.shape == (360,) and scan.angle_min == pytest.approx(-math.pi)
-    x, y, heading_deg = tr["pose"]  # ground truth reports headings in degrees
-    expected = predicted_ranges((x, y, math.radians(heading_deg)), tr["doors"])
-    seen = expected < b21.LASER_RANGE - 0.1
-    err = np.abs(measured[seen] - expected[seen])
-    assert seen.sum() > 100
-    assert np.mean(err < 0.08) > 0.9, f"only {np.mean(err < 0.08):.2f} of beams within 8 cm"
-    assert 0.003 < np.median(err) < 0.05  # noisy, but not ground truth passed through
-
-
 def test_sonars_see_a_table_top_that_the_lasers_miss(up):
     ax, ay, ath = SATD.resolve_pose("michael-desk")
     tb = up(f"robot:\n  pose: [{ax + 0.1:.2f}, {ay:.2f}, {math.degrees(ath):.1f}]\n")
@@ -167,56 +154,6 @@ def test_sonars_see_a_table_top_that_the_lasers_miss(up):
     desk_edge = ax + 0.1 - SATD.furniture["michael-desk"].footprint()[2]
     assert ahead_sonar == pytest.approx(desk_edge, abs=0.15)
     assert ahead_laser > desk_edge + 0.5  # between the legs to the wall behind
-
-
-def test_bumper_fires_on_contact_and_speeds_respect_the_limits(up):
-    tb = up("robot:\n  pose: [15.0, 10.6, 0]\n")
-    odo = Latest(tb.bus, keys.data("base_server", "odometry"), Odometry)
-    bumpers = Latest(tb.bus, keys.data("base_server", "bumpers"), Bumpers)
-    truth = Latest(tb.bus, keys.WORLD_TRUTH, Truth)
-    wait_until(lambda: odo.latest(), 10, "odometry")
-    stop = threading.Event()
-
-    def command(v, w):
-        while not stop.is_set():
-            tb.bus.publish(CMD_VEL, Velocity(v, w))
-            time.sleep(0.01)
-
-    # 1. over-commanded speed along the hallway: reaches but never exceeds 0.95 m/s
-    th = threading.Thread(target=command, args=(3.0, 0.0), daemon=True)
-    odo.clear()
-    th.start()
-    wait_until(lambda: odo.latest() and odo.latest().x > 20.0, 20, "the robot to drive 5 m")
-    stop.set()
-    th.join()
-    vs = [(m.t, m.v) for m in odo.items]
-    assert max(v for _, v in vs) == pytest.approx(b21.MAX_SPEED, abs=0.05)
-    assert max(v for _, v in vs) <= b21.MAX_SPEED * 1.05
-    accel = max((v2 - v1) / (t2 - t1) for (t1, v1), (t2, v2) in zip(vs, vs[1:]) if t2 > t1)
-    assert accel <= b21.MAX_ACCEL * 1.3
-    # 2. the dead-man switch stops the base when commands stop
-    wait_until(lambda: abs(odo.latest().v) < 0.02, 5, "the dead-man stop")
-    # 3. drive north into the hallway wall: the bumper fires and the robot stops
-    stop.clear()
-    th = threading.Thread(target=command, args=(0.0, 0.8), daemon=True)
-    th.start()
-    wait_until(
-        lambda: truth.latest() and abs(math.sin(math.radians(truth.latest().data["pose"][2])) - 1.0) < 0.05,
-        10,
-        "the robot to face north",
-    )
-    stop.set()
-    th.join()
-    stop.clear()
-    th = threading.Thread(target=command, args=(0.4, 0.0), daemon=True)
-    th.start()
-    try:
-        wait_until(lambda: any(any(b.contacts) for b in bumpers.items[-3:]), 20, "a bumper contact")
-    finally:
-        stop.set()
-        th.join()
-    y = truth.latest().data["pose"][1]
-    assert y < SATD.hallway.y1 - b21.RADIUS + 0.05  # stopped by the wall, not through it
 
 
 def test_a_door_closed_by_the_cli_blocks_the_doorway(up):
@@ -281,21 +218,6 @@ def test_loading_a_letter_by_button_press_moves_it_into_the_robot(up):
     wait_until(lambda: truth.latest().data["items"]["red-letter"] == "robot", 5, "the letter in the robot")
 
 
-def test_camera_grab_returns_a_real_image_by_id(up):
-    tb = up("robot:\n  pose: [10.6, 12.0, 90]\n")
-    wait_until(lambda: "camera_server" in tb.bus.alive_modules(0.3), 10, "camera_server")
-    reply = tb.bus.call(
-        keys.srv("camera_server", "grab"), {"width": 320, "height": 240, "colour": True}, timeout=5
-    )
-    assert reply.ok, reply.error
-    img = np.frombuffer(reply.data["data"], dtype=np.uint8).reshape(240, 320, 3)
-    assert img.std() > 10  # walls, door, floor: not blank, not constant
-    again = tb.bus.call(keys.srv("camera_server", "image"), {"id": reply.data["id"]})
-    assert again.ok and again.data["data"] == reply.data["data"]
-    bad = tb.bus.call(keys.srv("camera_server", "grab"), {"width": 33, "height": 7})
-    assert not bad.ok and "unsupported size" in bad.error
-
-
 def test_rhino_drive_takes_the_robot_along_a_route(up):
     up("robot:\n  pose: [24.0, 6.0, 90]\n", speed=20)
     res = rhino("drive", "hallway-east", "parking", timeout=120)
@@ -303,39 +225,138 @@ def test_rhino_drive_takes_the_robot_along_a_route(up):
     assert "arrived" in res.stderr
 
 
-def test_the_world_holds_sim_time_while_a_critical_module_lags(up):
-    tb = up("robot:\n  pose: [15.0, 10.6, 0]\n")
-    from tcx.messages import Progress
+@pytest.fixture(scope="class")
+def hallway(tmp_path_factory: pytest.TempPathFactory):
+    """The system of `TestInTheHallway`, up for the class's tests."""
+    tb = start(tmp_path_factory.mktemp("hallway"), "robot:\n  pose: [15.0, 10.6, 0]\n")
+    yield tb
+    tb.close()
+    rhino("down")
 
-    def world_info():
-        return tb.bus.call(keys.srv("world", "info"), {}).data
 
-    wait_until(lambda: world_info()["t"] > 2.0, 10, "sim time to run")
-    slow = BusThread("slow-localization")
-    try:
-        slow.bus.declare_alive("src_agent")  # stands in for the (stopped) SRC, a module the world waits for
-        behind = world_info()["t"] - 3.0
+class TestInTheHallway:
+    """One system (no SRC) with the robot standing in the hallway at (15.0, 10.6) facing east,
+    shared by the tests that only look at it or drive it themselves; the bumper test, which
+    leaves the robot against the wall, runs last."""
 
-        def report(t):  # re-sent: the first samples of a new peer may be lost
-            slow.bus.publish(keys.progress("src_agent"), Progress("src_agent", t))
-            return True
+    def test_laser_sees_the_walls_where_the_map_predicts_them(self, hallway: BusThread) -> None:
+        tb = hallway
+        scans = Latest(tb.bus, keys.data("laser_server", "scan"), LaserScan)
+        truth = Latest(tb.bus, keys.WORLD_TRUTH, Truth)
+        wait_until(lambda: scans.latest() and truth.latest(), 10, "a scan and ground truth")
+        scan, tr = scans.latest(), truth.latest().data
+        measured = floats(scan.ranges)
+        assert measured.shape == (360,) and scan.angle_min == pytest.approx(-math.pi)
+        x, y, heading_deg = tr["pose"]  # ground truth reports headings in degrees
+        expected = predicted_ranges((x, y, math.radians(heading_deg)), tr["doors"])
+        seen = expected < b21.LASER_RANGE - 0.1
+        err = np.abs(measured[seen] - expected[seen])
+        assert seen.sum() > 100
+        assert np.mean(err < 0.08) > 0.9, f"only {np.mean(err < 0.08):.2f} of beams within 8 cm"
+        assert 0.003 < np.median(err) < 0.05  # noisy, but not ground truth passed through
 
-        wait_until(
-            lambda: report(behind) and world_info()["held_for"] == ["src_agent"],
-            5,
-            "the world to hold for the SRC",
+    def test_camera_grab_returns_a_real_image_by_id(self, hallway: BusThread) -> None:
+        tb = hallway
+        wait_until(lambda: "camera_server" in tb.bus.alive_modules(0.3), 10, "camera_server")
+        reply = tb.bus.call(
+            keys.srv("camera_server", "grab"), {"width": 320, "height": 240, "colour": True}, timeout=5
         )
-        t1 = world_info()["t"]
-        time.sleep(0.5)
-        assert world_info()["t"] == t1  # held: time stands still while the module lags
-        # it catches up and keeps up: time runs again
+        assert reply.ok, reply.error
+        img = np.frombuffer(reply.data["data"], dtype=np.uint8).reshape(240, 320, 3)
+        assert img.std() > 10  # walls, door, floor: not blank, not constant
+        again = tb.bus.call(keys.srv("camera_server", "image"), {"id": reply.data["id"]})
+        assert again.ok and again.data["data"] == reply.data["data"]
+        bad = tb.bus.call(keys.srv("camera_server", "grab"), {"width": 33, "height": 7})
+        assert not bad.ok and "unsupported size" in bad.error
+
+    def test_the_world_holds_sim_time_while_a_critical_module_lags(self, hallway: BusThread) -> None:
+        tb = hallway
+        from tcx.messages import Progress
+
+        def world_info():
+            return tb.bus.call(keys.srv("world", "info"), {}).data
+
+        wait_until(lambda: world_info()["t"] > 2.0, 10, "sim time to run")
+        slow = BusThread("slow-localization")
+        try:
+            slow.bus.declare_alive(
+                "src_agent"
+            )  # stands in for the (stopped) SRC, a module the world waits for
+            behind = world_info()["t"] - 3.0
+
+            def report(t):  # re-sent: the first samples of a new peer may be lost
+                slow.bus.publish(keys.progress("src_agent"), Progress("src_agent", t))
+                return True
+
+            wait_until(
+                lambda: report(behind) and world_info()["held_for"] == ["src_agent"],
+                5,
+                "the world to hold for the SRC",
+            )
+            t1 = world_info()["t"]
+            time.sleep(0.5)
+            assert world_info()["t"] == t1  # held: time stands still while the module lags
+            # it catches up and keeps up: time runs again
+            wait_until(
+                lambda: report(world_info()["t"]) and world_info()["t"] > t1 + 1.0, 5, "sim time to resume"
+            )
+            wait_until(
+                lambda: report(0.0) and world_info()["held_for"] == ["src_agent"],
+                5,
+                "the world to hold again",
+            )
+        finally:
+            slow.close()  # a module that dies does not hold the world
+        t2 = world_info()["t"]
+        wait_until(lambda: world_info()["t"] > t2 + 1.0, 5, "sim time to resume after the module died")
+
+    def test_bumper_fires_on_contact_and_speeds_respect_the_limits(self, hallway: BusThread) -> None:
+        tb = hallway
+        odo = Latest(tb.bus, keys.data("base_server", "odometry"), Odometry)
+        bumpers = Latest(tb.bus, keys.data("base_server", "bumpers"), Bumpers)
+        truth = Latest(tb.bus, keys.WORLD_TRUTH, Truth)
+        wait_until(lambda: odo.latest(), 10, "odometry")
+        stop = threading.Event()
+
+        def command(v, w):
+            while not stop.is_set():
+                tb.bus.publish(CMD_VEL, Velocity(v, w))
+                time.sleep(0.01)
+
+        # 1. over-commanded speed along the hallway: reaches but never exceeds 0.95 m/s
+        th = threading.Thread(target=command, args=(3.0, 0.0), daemon=True)
+        odo.clear()
+        th.start()
+        wait_until(lambda: odo.latest() and odo.latest().x > 20.0, 20, "the robot to drive 5 m")
+        stop.set()
+        th.join()
+        vs = [(m.t, m.v) for m in odo.items]
+        assert max(v for _, v in vs) == pytest.approx(b21.MAX_SPEED, abs=0.05)
+        assert max(v for _, v in vs) <= b21.MAX_SPEED * 1.05
+        accel = max((v2 - v1) / (t2 - t1) for (t1, v1), (t2, v2) in zip(vs, vs[1:]) if t2 > t1)
+        assert accel <= b21.MAX_ACCEL * 1.3
+        # 2. the dead-man switch stops the base when commands stop
+        wait_until(lambda: abs(odo.latest().v) < 0.02, 5, "the dead-man stop")
+        # 3. drive north into the hallway wall: the bumper fires and the robot stops
+        stop.clear()
+        th = threading.Thread(target=command, args=(0.0, 0.8), daemon=True)
+        th.start()
         wait_until(
-            lambda: report(world_info()["t"]) and world_info()["t"] > t1 + 1.0, 5, "sim time to resume"
+            lambda: (
+                truth.latest() and abs(math.sin(math.radians(truth.latest().data["pose"][2])) - 1.0) < 0.05
+            ),
+            10,
+            "the robot to face north",
         )
-        wait_until(
-            lambda: report(0.0) and world_info()["held_for"] == ["src_agent"], 5, "the world to hold again"
-        )
-    finally:
-        slow.close()  # a module that dies does not hold the world
-    t2 = world_info()["t"]
-    wait_until(lambda: world_info()["t"] > t2 + 1.0, 5, "sim time to resume after the module died")
+        stop.set()
+        th.join()
+        stop.clear()
+        th = threading.Thread(target=command, args=(0.4, 0.0), daemon=True)
+        th.start()
+        try:
+            wait_until(lambda: any(any(b.contacts) for b in bumpers.items[-3:]), 20, "a bumper contact")
+        finally:
+            stop.set()
+            th.join()
+        y = truth.latest().data["pose"][1]
+        assert y < SATD.hallway.y1 - b21.RADIUS + 0.05  # stopped by the wall, not through it

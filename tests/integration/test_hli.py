@@ -58,24 +58,33 @@ def modules(bus) -> dict:
     return plain(bus.last(topics.MODULES).modules)
 
 
-def pid_of(name: str) -> int:
+def pids_of(names: list[str]) -> dict[str, int]:
     st = json.loads(rhino("status", "--json").stdout)
-    return next(m["pid"] for m in st["modules"] if m["name"] == name)
+    return {m["name"]: m["pid"] for m in st["modules"] if m["name"] in names}
 
 
-@pytest.mark.parametrize("name", WATCHED)
-def test_a_killed_module_is_back_within_two_seconds(system, name):
-    wait_until(lambda: modules(system)[name]["state"] == "up", 10, f"{name} up")
-    before = modules(system)[name]["restarts"]
-    old = pid_of(name)
-    assert rhino("kill", name).returncode == 0
-    wait_until(
-        lambda: modules(system)[name]["restarts"] > before and modules(system)[name]["state"] == "up",
-        10,
-        f"{name} restarted",
-    )
-    # the 2 s target is measured (HLI's last_restart_latency), not asserted: timing depends on load
-    assert pid_of(name) != old
+def pid_of(name: str) -> int:
+    return pids_of([name])[name]
+
+
+def test_every_watched_module_killed_at_once_is_back_in_a_new_process(system):
+    """All eight servers SIGKILLed by one `rhino kill`: the HLI restarts each of them at once
+    (the 2 s target is measured, as HLI's last_restart_latency, not asserted: timing depends on
+    load), and each runs in a new process."""
+    wait_until(lambda: _all_up(system), 10, "every module up")
+    before = {n: modules(system)[n]["restarts"] for n in WATCHED}
+    old = pids_of(WATCHED)
+    t0 = time.monotonic()
+    assert rhino("kill", *WATCHED).returncode == 0
+
+    def back() -> list[str]:
+        states = modules(system)
+        return [n for n in WATCHED if not (states[n]["restarts"] > before[n] and states[n]["state"] == "up")]
+
+    wait_until(lambda: not back(), 20, "every module restarted")
+    print(f"{len(WATCHED)} modules killed at once: all up again after {time.monotonic() - t0:.2f} s")
+    new = pids_of(WATCHED)
+    assert all(new[n] != old[n] for n in WATCHED), (old, new)
 
 
 def test_a_hung_module_is_detected_and_restarted(system):
@@ -117,13 +126,9 @@ def test_a_restarted_module_gets_its_configuration_back(system):
     wait_until(lambda: _sonar_enabled(system) is False, 5, "the sonar to be switched off again")
 
 
-def test_the_hli_itself_is_restarted_by_supervisord(system):
-    old = pid_of("hli")
-    assert rhino("kill", "hli").returncode == 0
-    wait_until(lambda: "hli" in system.alive_modules(0.3) and pid_of("hli") != old, 10, "the HLI back")
-
-
 def test_a_restarted_hli_still_reconnects_a_module_configured_before_its_restart(system):
+    """The HLI itself SIGKILLed: supervisord starts it again, and the new HLI still restarts and
+    reconfigures a module whose configuration was set before its own restart."""
     wait_until(lambda: _all_up(system), 20, "every module up")
     assert (
         system.call(keys.srv("sonar_server", "params"), {"set": {"enabled": False}}).data["enabled"] is False

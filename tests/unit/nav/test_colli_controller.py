@@ -139,6 +139,38 @@ def test_an_obstacle_right_ahead_stops_the_robot(satd: SatdMap, planner: Planner
     assert c.blackbox and c.blackbox[-1][4] == (blocked.v, blocked.w)
 
 
+def blocked_steps(c: ColliController, g: Goto, start: float, seconds: float) -> list[Command]:
+    """Steps of a robot standing before a wall across its way, one every 0.5 s from `start`."""
+    pose = (20.0, HALLWAY_Y, math.pi)
+    return [
+        c.step(g, inputs(start + 0.5 * i, pose, wall_ahead(b21.RADIUS + 0.08), velocity=(0.0, 0.0)))
+        for i in range(int(seconds / 0.5))
+    ]
+
+
+def test_blocked_on_a_route_through_a_doorway_asks_the_planner_once_before_failing(
+    satd: SatdMap, planner: Planner
+) -> None:
+    """A door the plan took for open may be closed: the goto stands and the planner is asked
+    again, instead of failing `blocked` before the door estimator's word arrives."""
+    c = ColliController(satd, PARAMS)
+    g = goto(planner, (12.0, HALLWAY_Y, None), route_doors={"A-120"})
+    cmds = blocked_steps(c, g, 10.0, 15.0)
+    asks = [i for i, cmd in enumerate(cmds) if cmd.recheck_doors]
+    assert len(asks) == 1 and all(cmd.outcome is None for cmd in cmds)
+    assert cmds[asks[0]].action == "brake"
+    assert all(cmd.action == "none" for cmd in cmds[asks[0] + 1 :])  # standing until the plan comes
+    g.tracker = GotoTracker(planner.plan((12.0, HALLWAY_Y)).stages, None, GotoParams(tolerance=0.15))
+    g.door_recheck = "done"  # what the process does with the planner's new route
+    again = blocked_steps(c, g, 30.0, 15.0)
+    assert not any(cmd.recheck_doors for cmd in again)
+    assert again[-1].outcome == "failed" and again[-1].reason == "blocked"
+    c = ColliController(satd, PARAMS)
+    plain = blocked_steps(c, goto(planner, (12.0, HALLWAY_Y, None)), 10.0, 15.0)  # no door on the route
+    assert plain[-1].outcome == "failed" and plain[-1].reason == "blocked"
+    assert not any(cmd.recheck_doors for cmd in plain)
+
+
 def test_while_driving_at_an_obstacle_it_brakes_as_hard_as_allowed(satd: SatdMap, planner: Planner) -> None:
     c = ColliController(satd, PARAMS)
     g = goto(planner, (12.0, HALLWAY_Y, None))
