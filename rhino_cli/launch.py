@@ -84,6 +84,7 @@ def up(
             "RHINO_SRC_STRATEGIC": "false"
             if os.environ.get("RHINO_SRC_STRATEGIC", "true").lower() in ("0", "false", "no")
             else "true",
+            "RHINO_SRC_PLANS": _plan_library(),
             "RHINO_SPLIT": "false" if inproc else "true",
             "RHINO_INPROC": "true" if inproc else "false",
             "RHINO_SRC": "false"
@@ -303,6 +304,15 @@ def status(as_json: bool) -> int:
         )
     Console().print(table)
     return 0
+
+
+def _plan_library() -> str:
+    """The SRC's plan library of learned navigation plans: `RHINO_SRC_PLANS` (a path, or `none`
+    for the default plans: `rhino run --no-learned`), else nav-plans.json in the data directory."""
+    chosen = os.environ.get("RHINO_SRC_PLANS", "")
+    if chosen.lower() == "none":
+        return "none"
+    return str(Path(chosen).resolve()) if chosen else str(paths.data_dir() / "nav-plans.json")
 
 
 def kill(module: str, sig: str = "KILL") -> int:

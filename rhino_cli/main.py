@@ -18,6 +18,7 @@ from rhino_cli import (
     console_cmd,
     drive_cmd,
     launch_cmd,
+    learn_cmd,
     mail_cmd,
     nl_cmd,
     project_cmd,
@@ -36,6 +37,7 @@ COMMANDS = (
     run_cmd,
     batch_cmd,
     project_cmd,  # project, calibrate
+    learn_cmd,  # learn nav
     request_cmd,
     views_cmd,  # trace, fluents, plan, tasks
     console_cmd,

@@ -19,14 +19,29 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         action="store_true",
         help="the SRC without its strategic adaptation methods (no PPSD): situation-based scheduling",
     )
+    plans = s.add_mutually_exclusive_group()
+    plans.add_argument("--plans", metavar="FILE", help="plan library of learned navigation plans to use")
+    plans.add_argument(
+        "--no-learned", action="store_true", help="the default navigation plans only (no learned SRNPs)"
+    )
     s.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     import os
+    import sys
 
     from rhino_cli.run import run as run_scenario
 
     if args.no_strategic:  # read by `launch.up`, as `rhino batch` variants set RHINO_SRC_ADAPTIVE
         os.environ["RHINO_SRC_STRATEGIC"] = "false"
+    if args.no_learned:
+        os.environ["RHINO_SRC_PLANS"] = "none"
+    elif args.plans:
+        from pathlib import Path
+
+        if not Path(args.plans).is_file():
+            print(f"rhino run: no plan library {args.plans}", file=sys.stderr)
+            return 2
+        os.environ["RHINO_SRC_PLANS"] = args.plans
     return run_scenario(args.scenario, args.speed, args.json, args.seed, args.inproc)

@@ -27,6 +27,7 @@ from collections.abc import Callable
 from typing import Any
 
 from src_agent.adaptors.new_email import NewEmailAdaptor
+from src_agent.beliefs import ROBOT_X, ROBOT_Y
 from src_agent.binding.courier_modules import courier_process_modules
 from src_agent.binding.fluent_map import courier_fluent_table
 from src_agent.binding.mail_channel import BusMailChannel
@@ -35,6 +36,8 @@ from src_agent.courier import Courier
 from src_agent.dialogue.jobs import Calendar
 from src_agent.journal import Journal
 from src_agent.knowledge import MapKnowledge
+from src_agent.learning.navigation import LearnedNavigation
+from src_agent.learning.srnp import PlanLibrary, PlanLibraryError
 from src_agent.projection.ppsd import ScheduleDebugger
 from src_agent.projection.runtime_plan import PlanningWorker, RuntimePlan
 from src_agent.restarts import STABLE_AFTER, RestartBackoff
@@ -75,6 +78,9 @@ class SrcAgent(Module):
         "map_timeout": Param(30.0, min=0.1, max=600.0, doc="wall s to wait for the map server's map"),
         "adaptive": Param(True, doc="false: the FCFS baseline (no scheduling, no plan adaptation)"),
         "strategic": Param(True, doc="false: no strategic adaptation (PPSD): situation-based scheduling"),
+        "plans": Param(
+            "", doc="plan library of learned navigation plans (SRNPs); empty or none: the default plans"
+        ),
     }
 
     def setup(self) -> None:
@@ -114,7 +120,7 @@ class SrcAgent(Module):
         if recovered:
             log.info("recovered %d requests from the journal", recovered)
             self.trace("recovered", requests=recovered)
-        for pm in courier_process_modules(self.bus, self.km, self.trace):
+        for pm in courier_process_modules(self.bus, self.km, self.trace, self._learned_navigation()):
             self.ip.register_process_module(pm)
         self.ip.register_process_module(RuntimePlan(self.planner))
         self.table = courier_fluent_table(self.ip.fluents)
@@ -156,6 +162,27 @@ class SrcAgent(Module):
         register_doors(self.bus, self.NAME, self._door_belief)
         self._thread = threading.Thread(target=self._run_interpreter, name="rpl", daemon=True)
         self._thread.start()
+
+    def _learned_navigation(self) -> LearnedNavigation | None:
+        """The plan library's learned SRNPs for ROBOT-GOTO; a library that cannot be read is
+        reported (log and trace, with its path) and the default plans run."""
+        path = str(self.params["plans"])
+        if path in ("", "none"):
+            return None
+        try:
+            library = PlanLibrary.load(path)
+        except PlanLibraryError as exc:
+            log.error("%s: the default navigation plans run", exc)
+            self.trace("plan-library-damaged", path=path, error=str(exc))
+            return None
+        if library.tasks():
+            log.info("learned navigation plans for %s (%s)", ", ".join(library.tasks()), path)
+
+        def robot_xy() -> tuple[float, float] | None:
+            x, y = self.ip.fluents[ROBOT_X].value, self.ip.fluents[ROBOT_Y].value
+            return None if x is None or y is None else (float(x), float(y))
+
+        return LearnedNavigation(library, self.km, robot_xy)
 
     # ------------------------------------------------------------------ start-up
     def _map(self) -> dict[str, Any]:

@@ -24,6 +24,12 @@ def run_dir() -> Path:
     return Path(os.environ.get("RHINO_RUN_DIR") or PROJECT_ROOT / "run").resolve()
 
 
+def data_dir() -> Path:
+    """Where what the robot learned is kept across runs (the plan library of learned navigation
+    plans, the revision rules' success counts): `RHINO_DATA_DIR`, or ./data of the project."""
+    return Path(os.environ.get("RHINO_DATA_DIR") or PROJECT_ROOT / "data").resolve()
+
+
 def router_endpoint() -> str:
     return os.environ.get("RHINO_ROUTER", DEFAULT_ROUTER)
 

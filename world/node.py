@@ -80,7 +80,7 @@ class WorldNode(Module):
         "physics_dt": Param(0.02, min=0.001, max=0.05, doc="sim s per physics step"),
         "tick": Param(0.01, min=0.001, max=0.1, doc="wall s between pacing ticks"),
         "critical": Param(
-            ["localization", "colli", "door_estimator", "src_agent"],
+            ["localization", "colli", "door_estimator", "planner", "src_agent"],
             pattern=MODULE_NAME,
             doc="modules whose lag holds sim time",
         ),

@@ -36,6 +36,7 @@ import numpy as np
 from maps.poses import OdometryHistory, Pose, Stamped
 from maps.satd import LASER_HEIGHT, SatdMap
 from modules.colli.dwa import Dwa, GotoTracker, laser_points, sonar_points
+from modules.colli.nav_params import ModeRegion, active, parameterized, parameters_at
 from modules.colli.travel_modes import MODES, choose_travel_mode
 
 if TYPE_CHECKING:
@@ -88,6 +89,7 @@ class Goto:
     replans: int = 0
     plan_timeouts: int = 0  # unanswered plan requests while the planner was alive
     route_doors: set[str] = field(default_factory=set)  # doorways the planned path goes through
+    subplans: tuple[ModeRegion, ...] = ()  # an SRNP's parameterizations by region (nav_params)
     door_recheck: str = ""  # "": not yet; "asking": standing while the planner is asked again; "done"
 
 
@@ -232,6 +234,14 @@ class ColliController:
         mode, tmode = choose_travel_mode(
             self.satd, pose[0], pose[1], s.travel_mode, g.route_doors, lost or not est.localized
         )
+        inside = active(g.subplans, pose[0], pose[1])
+        subplan = inside[-1].name if inside else None
+        if inside:  # a subplan's parameterization overwrites the mode's while the robot is in its region
+            params = parameters_at(inside, pose[0], pose[1], {})
+            if "travel-mode" in params:
+                mode = params["travel-mode"]
+                tmode = MODES[mode]
+            tmode = parameterized(tmode, params)
         if status.phase == "aligning" and g.heading is not None:
             v, w = self.dwa.turn_to(pose, vel, g.heading, tmode)
         else:
@@ -242,7 +252,7 @@ class ColliController:
             if len(near):
                 lx = np.vstack([lx, near])
             sx = None
-            if MODES[mode].use_sonar and s.sonar is not None and t - s.sonar[0] <= p.sonar_age:
+            if tmode.use_sonar and s.sonar is not None and t - s.sonar[0] <= p.sonar_age:
                 sp = s.odometry.pose_for(stamped, s.sonar[3])
                 if sp is not None:
                     sx = sonar_points(sp, s.sonar[1], s.sonar[2])
@@ -266,8 +276,14 @@ class ColliController:
                 )
             )
         feedback = None
-        key = (status.remaining, status.phase, mode)
+        key = (status.remaining, status.phase, mode, subplan)
         if key != g.feedback_key or t - g.feedback_t >= p.feedback_period:
             g.feedback_key, g.feedback_t = key, t
-            feedback = {"remaining": status.remaining, "phase": status.phase, "mode": mode, **at}
+            feedback = {
+                "remaining": status.remaining,
+                "phase": status.phase,
+                "mode": mode,
+                "subplan": subplan,
+                **at,
+            }
         return Command("drive", v, w, feedback=feedback, mode=mode)

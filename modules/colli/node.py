@@ -1,9 +1,11 @@
 """The colli process: ROBOT-GOTO by the dynamic window, following the planner's policy (book §2.3.1, §3.2.1).
 
 Action `rhino/colli/act/goto` — goal {goal: [x, y, theta|null], via: [[x, y], ...], tolerance?: m,
-require_localized?: bool (default true)} → accepted → feedback {remaining (NR-OF-REMAINING-DESTS),
-phase, mode, x, y, theta} → success {x, y, theta} or failure `blocked` | `unreachable` | `bumper` |
-`localization-lost` | `module-down` (data {module: ...}); cancellable at once (the robot stops).
+require_localized?: bool (default true), subplans?: [{name, region, parameters}] (an SRNP's
+parameterizations by region, `nav_params`)} → accepted → feedback {remaining
+(NR-OF-REMAINING-DESTS), phase, mode, subplan (the active one's name or null), x, y, theta} →
+success {x, y, theta} or failure `blocked` | `unreachable` | `bumper` | `localization-lost` |
+`module-down` (data {module: ...}); cancellable at once (the robot stops).
 A new goal pre-empts the active one (that one ends `cancelled`).
 
 How a goto runs:
@@ -61,6 +63,7 @@ from maps.poses import OdometryHistory, Pose, Stamped, wrap_angle
 from maps.satd import SatdMap
 from modules.colli.controller import ColliController, ControlParams, Goto, StepInput
 from modules.colli.dwa import GotoParams, GotoTracker
+from modules.colli.nav_params import parse_subplans
 from modules.colli.stages import GridNavFn, StageError
 from modules.colli.travel_modes import MODES, doors_on_path
 from tcx import keys, topics
@@ -188,6 +191,7 @@ class Colli(Module):
         tol = args.get("tolerance", 0.15)
         if not _finite(tol) or not 0.02 <= tol <= 3.0:
             raise ValueError("tolerance must be between 0.02 and 3 m")
+        subplans = parse_subplans(args.get("subplans"))  # a plan's parameterizations by region
         b = self.satd.bounds
         for x, y in [goal[:2], *via]:
             if not (b[0] <= x <= b[2] and b[1] <= y <= b[3]):
@@ -206,15 +210,17 @@ class Colli(Module):
             bool(args.get("require_localized", True)),
             t,
             bumper_armed=not self.bumper,
+            subplans=subplans,
         )
         if self._watch is None:
             self._watch = self.loop.call_every(0.25, self._watchdog)
         log.info(
-            "goto (%.2f, %.2f%s) via %s",
+            "goto (%.2f, %.2f%s) via %s%s",
             goal[0],
             goal[1],
             "" if heading is None else f", {math.degrees(heading):.0f} deg",
             via,
+            f" with subplans {[sp.name for sp in subplans]}" if subplans else "",
         )
         self.loop.post(lambda g=self.goal: self._start(g))  # after the acceptance went out
 

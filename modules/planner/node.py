@@ -11,6 +11,12 @@ Services:
 * `srv/cost` {from: [x, y], to: [[x, y], ...]} → {costs: [metres | null]}: travel costs for the
   scheduler, from one value iteration seeded at `from` (the grid graph is symmetric).
 
+Sim time: while a navigation plan is being computed the planner does not report progress, so
+the world holds sim time for it (it is one of the world's critical modules): at `--speed 20` a
+0.3 s plan would otherwise cost the robot 6 sim s standing, and a plan with more via-points
+(a learned SRNP's path constraints) would look slower than it is. Idle, it reports on every
+clock tick.
+
 Door beliefs: it registers for all doors at the door estimator (again whenever the estimator
 comes back), follows their `DoorState`s, draws the believed leaves into the grid and publishes
 `rhino/planner/replan` (`Replan`) when a belief changes what it plans with. Doors never seen
@@ -122,10 +128,16 @@ class PlannerNode(Module):
         self.plans = self.cost_queries = self.replans = 0
         self.plan_ms: list[float] = []  # rebound, never changed in place: the loop reads it in info()
         self._registered = False
+        self._computing = 0  # navigation plans in computation (the plan worker's; the loop reads it)
+        self.clock.on_tick(self._on_tick)
         self.bus.on(topics.DOOR, self._on_door)
         self.bus.serve(keys.srv(self.NAME, "plan"), self._plan, worker="plan", queue=PLAN_QUEUE)
         self.bus.serve(keys.srv(self.NAME, "cost"), self._cost, worker="cost", queue=COST_QUEUE)
         self.bus.watch_alive(self._on_alive)
+
+    def _on_tick(self, t: float) -> None:
+        if not self._computing:  # computing, it lags: the world holds sim time until it answers
+            self.report_progress(t)
 
     # ------------------------------------------------------------------ door beliefs
     def _on_alive(self, name: str, up: bool) -> None:
@@ -204,6 +216,15 @@ class PlannerNode(Module):
                 and self.satd.bounds[1] <= y <= self.satd.bounds[3]
             ):
                 raise ValueError(f"({x:.2f}, {y:.2f}) lies outside the map")
+        self._computing += 1
+        try:
+            return self._compute_plan(args, start, goal, via)
+        finally:
+            self._computing -= 1
+
+    def _compute_plan(
+        self, args: dict[str, Any], start: Any, goal: Any, via: list[tuple[float, ...]]
+    ) -> dict[str, Any]:
         t0 = time.perf_counter()
         beliefs = self.snapshot
         planning = self._planning

@@ -35,7 +35,7 @@ KEPT = (
     *("robot", "modules", "items", "same_colour_letters_on_board", "harness_errors", "events", "world_log"),
 )
 # environment a variant may set (anything else is refused: a variant is not a shell)
-VARIANT_ENV = ("RHINO_SRC_ADAPTIVE", "RHINO_SRC_STRATEGIC", "RHINO_LOG_LEVEL")
+VARIANT_ENV = ("RHINO_SRC_ADAPTIVE", "RHINO_SRC_STRATEGIC", "RHINO_SRC_PLANS", "RHINO_LOG_LEVEL")
 FALLBACK_ROOT = Path(tempfile.gettempdir()) / "rhino-batch"
 MAX_ROOT = 70  # characters: root/<seed>-xxxxxxxx/run/supervisor.sock then fits in a unix socket path
 

@@ -22,6 +22,7 @@ from src_agent.beliefs import NR_OF_REMAINING_DESTS, PRESSED_BUTTON
 from src_agent.binding.process_modules import ActionProcessModule, ServiceProcessModule
 from src_agent.binding.vision import vision_process_modules
 from src_agent.knowledge import MapKnowledge
+from src_agent.learning.navigation import LearnedNavigation
 from src_agent.rpl import ProcessModule
 from tcx import keys
 from tcx.bus import Bus
@@ -34,6 +35,16 @@ BUTTON_TIMEOUT = 30.0  # sim s a handover waits for a press unless the plan says
 def goto_args(params: dict[str, Any], km: MapKnowledge) -> dict[str, Any]:
     p = km.place(params["place"])
     return {"goal": [p.x, p.y, p.theta], "via": []}
+
+
+def learned_goto_args(navigation: LearnedNavigation) -> Args:
+    """ROBOT-GOTO's request with the learned SRNP of the task expanded into it (via points and
+    colli's subplans), when the plan library has one (`LearnedNavigation.expansion`)."""
+
+    def args(params: dict[str, Any], km: MapKnowledge) -> dict[str, Any]:
+        return goto_args(params, km) | navigation.expansion(params["place"])
+
+    return args
 
 
 def localize_args(_params: dict[str, Any], _km: MapKnowledge) -> dict[str, Any]:
@@ -65,6 +76,7 @@ class Action:
     result: dict[str, str] = field(default_factory=dict)  # success result field -> fluent
     exclusive: bool = False  # one activation at a time (a new one supersedes)
     traced: bool = False  # its start and end are events of the trace (nav-start / nav-end)
+    traced_feedback: tuple[str, ...] = ()  # feedback fields whose changes are trace events
 
 
 @dataclass(frozen=True)
@@ -86,6 +98,7 @@ COURIER_MODULES: tuple[Action | Service, ...] = (
         feedback={"remaining": NR_OF_REMAINING_DESTS},
         exclusive=True,
         traced=True,
+        traced_feedback=("subplan",),
     ),
     Action("ACTIVE-LOCALIZE", "active_localization", "localize", localize_args),
     Service("SET-TRAVEL-MODE", "colli", "set_travel_mode", travel_mode_args),
@@ -94,11 +107,17 @@ COURIER_MODULES: tuple[Action | Service, ...] = (
 )
 
 
-def courier_process_modules(bus: Bus, km: MapKnowledge, trace: Callable[..., None]) -> list[ProcessModule]:
-    """The table bound to `bus` (and the Recipe process modules): what the SRC registers."""
+def courier_process_modules(
+    bus: Bus, km: MapKnowledge, trace: Callable[..., None], navigation: LearnedNavigation | None = None
+) -> list[ProcessModule]:
+    """The table bound to `bus` (and the Recipe process modules): what the SRC registers.
+    With `navigation`, ROBOT-GOTO runs the learned SRNPs of its plan library."""
 
     def nav_event(phase: str, _name: str, data: dict[str, Any]) -> None:
-        trace("nav-start" if phase == "start" else "nav-end", **data)
+        if phase == "feedback":  # an SRNP's subplan became active (or none is)
+            trace("subplan", name=data.get("subplan"))
+        else:
+            trace("nav-start" if phase == "start" else "nav-end", **data)
 
     def bound(args: Args) -> Callable[[dict[str, Any]], dict[str, Any]]:
         return lambda params: args(params, km)
@@ -112,11 +131,14 @@ def courier_process_modules(bus: Bus, km: MapKnowledge, trace: Callable[..., Non
                     bus,
                     row.module,
                     row.action,
-                    bound(row.args),
+                    bound(
+                        learned_goto_args(navigation) if row.args is goto_args and navigation else row.args
+                    ),
                     row.feedback,
                     exclusive=row.exclusive,
                     on_event=nav_event if row.traced else None,
                     result=row.result,
+                    traced_feedback=row.traced_feedback,
                 )
             )
         else:

@@ -45,9 +45,12 @@ class ActionProcessModule(ProcessModule):
         exclusive: bool = False,
         on_event: Events | None = None,
         result: dict[str, str] | None = None,
+        traced_feedback: tuple[str, ...] = (),
     ) -> None:
-        """`feedback` maps action feedback fields to fluents, `result` success-result fields."""
+        """`feedback` maps action feedback fields to fluents, `result` success-result fields;
+        a change of a `traced_feedback` field is an event ("feedback", {field: value})."""
         super().__init__(name)
+        self.traced_feedback = traced_feedback
         self.exclusive = exclusive
         self.client = ActionClient(bus, module, action)
         self.args, self.feedback_map, self.result_map = args, feedback or {}, result or {}
@@ -69,10 +72,16 @@ class ActionProcessModule(ProcessModule):
             return
         self.on_event("start", self.name, goal)
 
+        seen: dict[str, Any] = {}
+
         def on_feedback(fb: ActionFeedback) -> None:
             for field, fluent in self.feedback_map.items():
                 if field in fb.data:
                     activation.feedback(fluent, fb.data[field])
+            for field in self.traced_feedback:
+                if field in fb.data and fb.data[field] != seen.get(field):
+                    seen[field] = fb.data[field]
+                    self.on_event("feedback", self.name, {field: fb.data[field]})
 
         def on_result(res: ActionResult) -> None:
             self.on_event("end", self.name, {"status": res.status, "reason": res.reason})

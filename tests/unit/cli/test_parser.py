@@ -43,6 +43,8 @@ RUN = {
     "json": False,
     "inproc": False,
     "no_strategic": False,
+    "plans": None,
+    "no_learned": False,
 }
 BATCH: dict[str, Any] = {
     **{"seeds": [0], "workers": None, "scheduler": None, "out": None, "resume": False, "speed": None},
@@ -59,6 +61,8 @@ EXAMPLES: list[tuple[str | list[str], Callable[[argparse.Namespace], int], dict[
     (f"run {SCENARIO} --speed 20 --json", run_cmd.run, RUN | {"speed": 20.0, "json": True}),
     (f"run {SCENARIO} --seed 3 --inproc", run_cmd.run, RUN | {"seed": 3, "inproc": True}),
     (f"run {SCENARIO} --no-strategic", run_cmd.run, RUN | {"no_strategic": True}),
+    (f"run {SCENARIO} --plans data/nav-plans.json", run_cmd.run, RUN | {"plans": "data/nav-plans.json"}),
+    (f"run {SCENARIO} --no-learned", run_cmd.run, RUN | {"no_learned": True}),
     ("up", launch_cmd.up, UP),
     (
         f"up --speed 5 --scenario {SCENARIO} --seed 7 --inproc",
@@ -117,8 +121,9 @@ EXAMPLES: list[tuple[str | list[str], Callable[[argparse.Namespace], int], dict[
         world_cmd.door,
         {"world_command": "door", "room": "A-120", "state": "close"},
     ),
-    ("kill colli", launch_cmd.kill, {"module": "colli", "signal": "KILL"}),
-    ("kill colli --signal STOP", launch_cmd.kill, {"module": "colli", "signal": "STOP"}),
+    ("kill colli", launch_cmd.kill, {"module": ["colli"], "signal": "KILL"}),
+    ("kill colli --signal STOP", launch_cmd.kill, {"module": ["colli"], "signal": "STOP"}),
+    ("kill colli planner", launch_cmd.kill, {"module": ["colli", "planner"], "signal": "KILL"}),
     ("chaos --rate 3", chaos_cmd.chaos, CHAOS | {"json": False}),
     (
         "chaos --rate 3 --modules a,b --signal mixed --duration 60 --count 2 --seed 1 --json",
@@ -259,7 +264,7 @@ positional arguments:
     up        start world + modules under supervisord
     down      stop everything rhino up started
     status    state of every module
-    kill      fault injection: SIGKILL a module
+    kill      fault injection: SIGKILL one or more modules
     chaos     fault injection: kill random modules at random sim times (Ctrl-C
               stops)
     world     exogenous events in the world
@@ -324,7 +329,7 @@ usage: rhino chaos [-h] --rate RATE [--modules MODULES]
 """
 RUN_USAGE = """\
 usage: rhino run [-h] [--speed SPEED] [--seed SEED] [--json] [--inproc]
-                 [--no-strategic]
+                 [--no-strategic] [--plans FILE | --no-learned]
                  scenario
 """
 
@@ -345,7 +350,7 @@ BAD = [
     ("chaos", CHAOS_USAGE + "rhino chaos: error: the following arguments are required: --rate\n"),
     (
         "kill",
-        "usage: rhino kill [-h] [--signal {KILL,STOP,CONT,TERM}] module\n"
+        "usage: rhino kill [-h] [--signal {KILL,STOP,CONT,TERM}] module [module ...]\n"
         "rhino kill: error: the following arguments are required: module\n",
     ),
     (

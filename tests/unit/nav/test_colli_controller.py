@@ -279,7 +279,7 @@ def test_feedback_on_every_change_and_every_feedback_period(satd: SatdMap, plann
         and first.feedback["remaining"] == 1
         and first.feedback["mode"] == "hallway"
     )
-    assert set(first.feedback) == {"remaining", "phase", "mode", "x", "y", "theta"}
+    assert set(first.feedback) == {"remaining", "phase", "mode", "subplan", "x", "y", "theta"}
     assert c.step(g, inputs(10.1, pose)).feedback is None
     assert c.step(g, inputs(10.5, pose)).feedback is not None  # feedback_period later
     assert c.step(g, inputs(10.6, pose, travel_mode="office")).feedback is not None  # the mode changed
