@@ -43,6 +43,7 @@ AT_START = 0.3  # m: the robot counts as at the start place
 # modes by region, is itself an SRNP of the kind the session learns (§3.3.2).
 DEFAULT_MODE = "office"
 RUN_TIMEOUT = 240.0  # wall s a single goto may take
+RETRIES = 3  # a measured goto that ended blocked or lost is sent again this often
 
 
 class BusRunner:
@@ -50,6 +51,7 @@ class BusRunner:
 
     def __init__(self, bus: Any, km: MapKnowledge, start: str, goal: str, speed: float) -> None:
         self.km, self.start, self.goal = km, km.place(start), goal
+        self.bus = bus
         self.goto = ActionClient(bus, "colli", "goto")
         self.lock = threading.Lock()
         self.pose: PoseEstimate | None = None
@@ -89,19 +91,35 @@ class BusRunner:
             done.clear()
         return out[-1]
 
+    def _mode(self, mode: str) -> bool:
+        reply = self.bus.call(keys.srv("colli", "set_travel_mode"), {"mode": mode}, timeout=5.0)
+        return bool(reply.ok)
+
     def run(self, plan: Srnp, label: str) -> BehaviourTrace | None:
+        """Back to the start with colli's own travel modes (not measured: not the experiment's
+        business), then the task under `plan` from the default parameterization. A measured
+        goto that ends blocked or lost is sent again from where the robot stands, the trace and
+        the clock running on (a robot that stops in a doorway for a while still gets there, late:
+        that is the flaw to learn from); after `RETRIES` the run failed."""
         s = self.start
         xy = self.robot_xy()
         if xy is None or math.hypot(xy[0] - s.x, xy[1] - s.y) > AT_START:
+            if not self._mode("auto"):
+                return None
             back = self._drive({"goal": [s.x, s.y, s.theta]})
             if back is None or back.status != "succeeded":
                 return None
+        if not self._mode(DEFAULT_MODE):
+            return None
         g = self.km.place(self.goal)
         expansion = LearnedNavigation(PlanLibrary(os.devnull, {plan.task: plan}), self.km, self.robot_xy)
         args = {"goal": [g.x, g.y, g.theta], **expansion.expansion(self.goal)}
         with self.lock:
             self.samples = []
-        res = self._drive(args)
+        for _ in range(RETRIES + 1):
+            res = self._drive(args)
+            if res is None or res.status == "succeeded" or res.reason not in ("blocked", "localization-lost"):
+                break
         with self.lock:
             samples, self.samples = self.samples or [], None
         if res is None or res.status != "succeeded":
@@ -148,6 +166,16 @@ def _progress(quiet: bool) -> Any:
     return (lambda _k, _d: None) if quiet else report
 
 
+def _library(plans: str | None, command: str) -> tuple[Path, PlanLibrary | None]:
+    """The plan library (`--plans`, else data/nav-plans.json); None, said why, if unreadable."""
+    path = Path(plans) if plans else paths.data_dir() / "nav-plans.json"
+    try:
+        return path, PlanLibrary.load(path)
+    except PlanLibraryError as exc:
+        _say(f"rhino learn {command}: {exc}")
+        return path, None
+
+
 def _scenario(run: Path, start: Any, seed: int) -> Path:
     path = run / "learn-nav.yaml"
     path.write_text(
@@ -177,11 +205,8 @@ def learn_nav(
     if start == goal:
         _say("rhino learn nav: --from and --to are the same place")
         return 2
-    library_path = Path(plans) if plans else paths.data_dir() / "nav-plans.json"
-    try:
-        library = PlanLibrary.load(library_path)
-    except PlanLibraryError as exc:
-        _say(f"rhino learn nav: {exc}")
+    library_path, library = _library(plans, "nav")
+    if library is None:
         return 2
     stats_path = library_path.with_name("learning-stats.json")
     try:
@@ -201,10 +226,6 @@ def learn_nav(
             runner = BusRunner(client.bus, km, start, goal, speed)
             if not runner.goto.wait_server(20.0):
                 _say("rhino learn nav: colli's goto is not reachable")
-                return 1
-            reply = client.bus.call(keys.srv("colli", "set_travel_mode"), {"mode": DEFAULT_MODE}, timeout=5.0)
-            if not reply.ok:
-                _say(f"rhino learn nav: colli refused the default travel mode: {reply.error}")
                 return 1
             skeleton = Skeleton.of_map(satd)
             learner = XfrmLearn(
@@ -227,6 +248,22 @@ def learn_nav(
         print(json.dumps(result))
     else:
         _report(session, result, saved, wall)
+    return 0
+
+
+def show(plans: str | None) -> int:
+    """`rhino learn show`: every learned plan of the library, printed as the book prints SRNPs."""
+    path, library = _library(plans, "show")
+    if library is None:
+        return 2
+    if not library.tasks():
+        _say(f"no learned plans in {path}")
+        return 0
+    for task in library.tasks():
+        start, goal = task.split("->")
+        srnp = library.get(start, goal)
+        assert srnp is not None
+        print(f";; {task} v{srnp.version}\n{srnp.rpl()}\n")
     return 0
 
 

@@ -37,6 +37,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     n.add_argument("--plot", metavar="FILE", help="draw skeleton, flaws, traces and the learned plan (PNG)")
     n.add_argument("--json", action="store_true", help="print only the session's result JSON on stdout")
     n.set_defaults(handler=learn_nav)
+    show = what.add_parser("show", help="print the plan library's learned navigation plans (RPL)")
+    show.add_argument("--plans", metavar="FILE", help="plan library (default: data/nav-plans.json)")
+    show.set_defaults(handler=learn_show)
 
 
 def learn_nav(args: argparse.Namespace) -> int:
@@ -53,3 +56,9 @@ def learn_nav(args: argparse.Namespace) -> int:
         args.plot,
         args.json,
     )
+
+
+def learn_show(args: argparse.Namespace) -> int:
+    from rhino_cli.learn import show
+
+    return show(args.plans)

@@ -135,9 +135,9 @@ class PlannerNode(Module):
         self.bus.serve(keys.srv(self.NAME, "cost"), self._cost, worker="cost", queue=COST_QUEUE)
         self.bus.watch_alive(self._on_alive)
 
-    def _on_tick(self, t: float) -> None:
+    def _on_tick(self, t: float) -> None:  # on zenoh's thread: the report goes out from the loop
         if not self._computing:  # computing, it lags: the world holds sim time until it answers
-            self.report_progress(t)
+            self.loop.post(lambda: self.report_progress(t))
 
     # ------------------------------------------------------------------ door beliefs
     def _on_alive(self, name: str, up: bool) -> None:

@@ -28,9 +28,15 @@ def key_events(result: dict) -> list[tuple[str, str | None]]:
     return out
 
 
-def test_fig_1_3_b_the_failed_delivery_is_completed_as_an_opportunity():
-    r = run("fig-1-3-b")
+def test_fig_1_3_b_the_failed_delivery_is_completed_as_an_opportunity(tmp_path):
+    """Also: a plan library of learned navigation plans that cannot be read is reported with its
+    path, and the default plans run."""
+    corrupt = tmp_path / "nav-plans.json"
+    corrupt.write_text('{"plans": {"nobody-desk->michael-desk": {"start": 3')
+    r = run("fig-1-3-b", "--plans", str(corrupt))
     assert r["ok"] and r["end"] == "idle"
+    (damaged,) = [e for e in r["events"] if e["kind"] == "plan-library-damaged"]
+    assert damaged["path"] == str(corrupt) and str(corrupt) in damaged["error"]
     ev = key_events(r)
     order = [e for e in ev if e[0] != "door-detected" or e[1] in ("closed", "open")]
     i = order.index

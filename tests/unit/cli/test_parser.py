@@ -23,6 +23,7 @@ from rhino_cli import (
     console_cmd,
     drive_cmd,
     launch_cmd,
+    learn_cmd,
     mail_cmd,
     nl_cmd,
     project_cmd,
@@ -46,6 +47,8 @@ RUN = {
     "plans": None,
     "no_learned": False,
 }
+LEARN = {"learn_command": "nav", "revisions": 4, "runs": 7, "speed": 20.0, "seed": 0, "plans": None}
+LEARN |= {"plot": None, "json": False}
 BATCH: dict[str, Any] = {
     **{"seeds": [0], "workers": None, "scheduler": None, "out": None, "resume": False, "speed": None},
     **{"variant": None, "timeout": None, "project": False, "chaos": None, "by": "both", "plot": None},
@@ -63,6 +66,17 @@ EXAMPLES: list[tuple[str | list[str], Callable[[argparse.Namespace], int], dict[
     (f"run {SCENARIO} --no-strategic", run_cmd.run, RUN | {"no_strategic": True}),
     (f"run {SCENARIO} --plans data/nav-plans.json", run_cmd.run, RUN | {"plans": "data/nav-plans.json"}),
     (f"run {SCENARIO} --no-learned", run_cmd.run, RUN | {"no_learned": True}),
+    (
+        "learn nav --from nobody-desk --to michael-desk --json",
+        learn_cmd.learn_nav,
+        LEARN | {"start": "nobody-desk", "goal": "michael-desk", "json": True},
+    ),
+    (
+        "learn nav --from wolfram-desk --to jan-desk --revisions 2 --runs 5 --plot learn.png",
+        learn_cmd.learn_nav,
+        LEARN | {"start": "wolfram-desk", "goal": "jan-desk", "revisions": 2, "runs": 5, "plot": "learn.png"},
+    ),
+    ("learn show", learn_cmd.learn_show, {"learn_command": "show", "plans": None}),
     ("up", launch_cmd.up, UP),
     (
         f"up --speed 5 --scenario {SCENARIO} --seed 7 --inproc",
@@ -236,7 +250,7 @@ def test_every_command_has_an_example_and_readme_shows_every_example_command() -
 
 
 def test_every_leaf_parser_has_a_handler() -> None:
-    """A parse that succeeds ends at a leaf (world, bus, mail and nl require their verb), and the
+    """A parse that succeeds ends at a leaf (world, bus, mail, nl and learn require their verb), and the
     leaf or its command (mail) sets the handler."""
 
     def leaves(parser: argparse.ArgumentParser, path: str, handler: Any) -> Iterator[tuple[str, Any]]:
@@ -250,7 +264,7 @@ def test_every_leaf_parser_has_a_handler() -> None:
                 yield from leaves(sub, f"{path} {name}", handler)
 
     found = dict(leaves(build_parser(), "rhino", None))
-    assert len(found) == 24  # 16 commands without verbs; world has 1 verb, bus 4, mail 2, nl 1
+    assert len(found) == 26  # 16 commands without verbs; world has 1 verb, bus 4, mail 2, nl 1, learn 2
     assert all(callable(handler) for handler in found.values()), found
 
 
@@ -278,6 +292,7 @@ positional arguments:
     calibrate
               fit the projector's models from real runs (`rhino run --json` /
               `rhino batch` results)
+    learn     XFRMLEARN: learn navigation plans from the robot's own runs
     request   give the running SRC a delivery request
     trace     the SRC's event trace
     fluents   the SRC's fluents
@@ -315,7 +330,7 @@ def test_command_help_exits_0(path: tuple[str, ...], capsys: pytest.CaptureFixtu
 CHOICES = (
     "'up', 'down', 'status', 'kill', 'chaos', 'world', 'drive', 'run', 'batch', 'project', 'calibrate', "
 )
-CHOICES += "'request', 'trace', "
+CHOICES += "'learn', 'request', 'trace', "
 CHOICES += "'fluents', "
 CHOICES += "'plan', 'tasks', 'console', 'bus', 'mail', 'nl'"
 UP_USAGE = """\
@@ -334,7 +349,20 @@ usage: rhino run [-h] [--speed SPEED] [--seed SEED] [--json] [--inproc]
 """
 
 # recorded from the if-chain `rhino` (before the commands registered themselves), COLUMNS=80
+LEARN_USAGE = """\
+usage: rhino learn nav [-h] --from PLACE --to PLACE [--revisions REVISIONS]
+                       [--runs RUNS] [--speed SPEED] [--seed SEED]
+                       [--plans FILE] [--plot FILE] [--json]
+"""
 BAD = [
+    (
+        "learn nav --from a --to b --runs 1",
+        LEARN_USAGE + "rhino learn nav: error: argument --runs: must be from 2 to 50\n",
+    ),
+    (
+        "learn nav --from a --to b --revisions x",
+        LEARN_USAGE + "rhino learn nav: error: argument --revisions: not a whole number: 'x'\n",
+    ),
     (
         "frobnicate",
         f"usage: rhino [-h] COMMAND ...\nrhino: error: argument COMMAND: invalid choice: "

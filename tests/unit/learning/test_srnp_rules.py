@@ -11,6 +11,8 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from maps import b21
 from src_agent.learning.rules import (
@@ -545,3 +547,21 @@ def test_variance_dropped_and_improvement() -> None:
     )
     assert improvement([100.0, 120.0], [80.0, 96.0]) == pytest.approx(0.2)
     assert improvement(DAY1_ORIGINAL, DAY1_LEARNED) == pytest.approx(1 - 108.85 / 157.05)
+
+
+_json = st.recursive(
+    st.none() | st.booleans() | st.floats() | st.integers() | st.text(max_size=6),
+    lambda c: st.lists(c, max_size=4) | st.dictionaries(st.text(max_size=10), c, max_size=5),
+    max_leaves=15,
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(_json)
+def test_arbitrary_json_is_a_plan_or_a_value_error(value) -> None:
+    """A plan library holds whatever its file held: every malformed plan raises ValueError."""
+    for parse in (Srnp.from_json, lambda v: Srnp.from_json({"start": "a", "goal": "b", "subplans": [v]})):
+        try:
+            parse(value)
+        except ValueError:
+            pass
