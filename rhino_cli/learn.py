@@ -58,8 +58,10 @@ class BusRunner:
         self.mode = ""
         self.samples: list[TraceSample] | None = None  # recording while a list
         self.timeout = RUN_TIMEOUT * max(1.0, 20.0 / speed)
+        self.truth: dict[str, Any] = {}  # for the report of a failed run only, never for the trace
         bus.on(topics.POSE, self._on_pose, latest=True)
         bus.on(topics.ODOMETRY, self._on_odometry)
+        bus.on(topics.WORLD_TRUTH, lambda msg, _k: setattr(self, "truth", msg.data), latest=True)
 
     def _on_pose(self, msg: PoseEstimate, _key: str) -> None:
         with self.lock:
@@ -90,6 +92,15 @@ class BusRunner:
                 break
             done.clear()
         return out[-1]
+
+    def _failed(self, label: str, res: ActionResult | None) -> None:
+        """What the next person needs to find out why: colli's last word, the estimate, the truth."""
+        xy, tr = self.robot_xy(), self.truth
+        _say(
+            f"  {label}: goto {'timed out' if res is None else f'{res.status} ({res.reason})'}; estimate "
+            f"{tuple(round(c, 2) for c in xy) if xy else None}, truth {tr.get('pose')}, "
+            f"collisions {tr.get('collisions')}, doors {tr.get('doors')}"
+        )
 
     def _mode(self, mode: str) -> bool:
         reply = self.bus.call(keys.srv("colli", "set_travel_mode"), {"mode": mode}, timeout=5.0)
@@ -123,6 +134,7 @@ class BusRunner:
         with self.lock:
             samples, self.samples = self.samples or [], None
         if res is None or res.status != "succeeded":
+            self._failed(label, res)
             return None
         return BehaviourTrace(f"{plan.start}->{plan.goal}", samples, plan=f"v{plan.version}")
 
