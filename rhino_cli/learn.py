@@ -44,6 +44,9 @@ AT_START = 0.3  # m: the robot counts as at the start place
 DEFAULT_MODE = "office"
 RUN_TIMEOUT = 240.0  # wall s a single goto may take
 RETRIES = 3  # a measured goto that ended blocked or lost is sent again this often
+# A session drives for hours of sim time: a full battery lasts ~60 runs of a 28 m task, and at
+# level 0 the motors get no power. Below LOW the robot docks at the parking place until FULL.
+BATTERY_LOW, BATTERY_FULL = 0.25, 0.9
 
 
 class BusRunner:
@@ -59,6 +62,9 @@ class BusRunner:
         self.samples: list[TraceSample] | None = None  # recording while a list
         self.timeout = RUN_TIMEOUT * max(1.0, 20.0 / speed)
         self.truth: dict[str, Any] = {}  # for the report of a failed run only, never for the trace
+        self.battery = 1.0
+        self.charged = threading.Event()
+        bus.on(topics.BATTERY, self._on_battery, latest=True)
         bus.on(topics.POSE, self._on_pose, latest=True)
         bus.on(topics.ODOMETRY, self._on_odometry)
         bus.on(topics.WORLD_TRUTH, lambda msg, _k: setattr(self, "truth", msg.data), latest=True)
@@ -72,6 +78,25 @@ class BusRunner:
             if self.samples is not None and self.pose is not None:
                 p = self.pose
                 self.samples.append(TraceSample(msg.t, p.x, p.y, p.theta, msg.v, msg.w, self.mode))
+
+    def _on_battery(self, msg: Any, _key: str) -> None:
+        self.battery = float(msg.level)
+        if self.battery >= BATTERY_FULL:
+            self.charged.set()
+
+    def _recharge(self) -> bool:
+        """Dock at the parking place and wait (sim time passes) until the battery is full again."""
+        p = self.km.place("parking")
+        _say(f"  battery at {self.battery:.0%}: docking at the parking place to charge")
+        self.charged.clear()
+        if not self._mode("auto"):
+            return False
+        res = self._drive({"goal": [p.x, p.y, p.theta]})
+        if res is None or res.status != "succeeded":
+            return False
+        ok = self.charged.wait(self.timeout * 20)
+        _say(f"  battery at {self.battery:.0%}: back to work" if ok else "  the battery did not charge")
+        return ok
 
     def robot_xy(self) -> tuple[float, float] | None:
         with self.lock:
@@ -107,11 +132,14 @@ class BusRunner:
         return bool(reply.ok)
 
     def run(self, plan: Srnp, label: str) -> BehaviourTrace | None:
-        """Back to the start with colli's own travel modes (not measured: not the experiment's
-        business), then the task under `plan` from the default parameterization. A measured
+        """Docked to charge first if the battery runs low; back to the start with colli's own
+        travel modes (not measured: not the experiment's business), then the task under `plan`
+        from the default parameterization. A measured
         goto that ends blocked or lost is sent again from where the robot stands, the trace and
         the clock running on (a robot that stops in a doorway for a while still gets there, late:
         that is the flaw to learn from); after `RETRIES` the run failed."""
+        if self.battery < BATTERY_LOW and not self._recharge():
+            return None
         s = self.start
         xy = self.robot_xy()
         if xy is None or math.hypot(xy[0] - s.x, xy[1] - s.y) > AT_START:
