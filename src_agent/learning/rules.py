@@ -19,6 +19,7 @@ import json
 import math
 import os
 import random
+from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -118,8 +119,9 @@ def _overlaps(a: Region, b: Region) -> bool:
     return a.x0 < b.x1 and b.x0 < a.x1 and a.y0 < b.y1 and b.y0 < a.y1
 
 
-class Rule:
-    """A transformation rule: indexed by diagnoses, checks its applicability, inserts a subplan."""
+class Rule(ABC):
+    """A transformation rule: indexed by diagnoses, checks its applicability, inserts a subplan.
+    Each rule's condition and action part is its `propose`."""
 
     name = ""
     subplan = ""  # the name of the subplan it inserts
@@ -128,8 +130,9 @@ class Rule:
     # Rules whose subplan at the same place means the plan has already been revised there.
     revised_by: tuple[str, ...] = ()
 
+    @abstractmethod
     def propose(self, flaw: BehaviourFlaw, ctx: RuleContext) -> Proposal | None:
-        raise NotImplementedError
+        """The subplan this rule would insert for `flaw`, or None where its condition fails."""
 
     def applicable(self, flaw: BehaviourFlaw, ctx: RuleContext, srnp: Srnp | None = None) -> float:
         """Applicability 0..1 of this rule to `flaw` (0: not applicable, or — given the plan — the
