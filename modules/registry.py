@@ -55,6 +55,7 @@ PROGRAMS: tuple[Program, ...] = (
     Program("active_localization", MODULE, "modules.active_localization.node:ActiveLocalization"),
     Program("recipe", MODULE, "modules.recipe.capture.node:CaptureServer"),
     Program("src_agent", MODULE, "src_agent.node:SrcAgent", critical=True),
+    Program("recorder", MODULE),  # started by `--record` only, in a process of its own
 )
 BY_NAME: dict[str, Program] = {p.name: p for p in PROGRAMS}
 

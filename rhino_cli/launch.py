@@ -85,6 +85,7 @@ def up(
             if os.environ.get("RHINO_SRC_STRATEGIC", "true").lower() in ("0", "false", "no")
             else "true",
             "RHINO_SRC_PLANS": _plan_library(),
+            **_recording(),
             "RHINO_SPLIT": "false" if inproc else "true",
             "RHINO_INPROC": "true" if inproc else "false",
             "RHINO_SRC": "false"
@@ -183,9 +184,10 @@ def down(timeout: float = 10.0) -> int:
         sup.stop("hli", True)
     except Exception:  # not running, or supervisord is gone (XML-RPC faults)
         pass
-    tiers = [
-        [p["pid"] for p in procs if p["name"] not in ("world", "router")],
+    tiers = [  # the recorder last: the recording shows everybody stopping
+        [p["pid"] for p in procs if p["name"] not in ("world", "router", "recorder")],
         [p["pid"] for p in procs if p["name"] == "world"],
+        [p["pid"] for p in procs if p["name"] == "recorder"],
     ]
     for tier in tiers:
         _stop_all(tier)
@@ -313,6 +315,23 @@ def _plan_library() -> str:
     if chosen.lower() == "none":
         return "none"
     return str(Path(chosen).resolve()) if chosen else str(paths.data_dir() / "nav-plans.json")
+
+
+def _recording() -> dict[str, str]:
+    """The recorder's switch and file: `RHINO_RECORD` (set by `--record`) names the recording's
+    first part; an earlier recording of that name is replaced (its parts removed)."""
+    chosen = os.environ.get("RHINO_RECORD", "")
+    if not chosen:
+        return {"RHINO_RECORD": "false", "RHINO_RECORD_FILE": ""}
+    from modules.recorder.writer import parts_of
+
+    path = Path(chosen).resolve()
+    old = parts_of(path)
+    if old:
+        _say(f"replacing the recording {path} ({len(old)} part{'s' if len(old) > 1 else ''})")
+        for part in old:
+            part.unlink()
+    return {"RHINO_RECORD": "true", "RHINO_RECORD_FILE": str(path)}
 
 
 def kill(module: str, sig: str = "KILL") -> int:

@@ -20,6 +20,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     s.add_argument("--scenario", help="scenario file for the world (see scenarios/)")
     s.add_argument("--seed", type=int, help="seed of world noise and sampled events")
     s.add_argument("--inproc", action="store_true", help="host all modules in one process (fast tests)")
+    s.add_argument(
+        "--record",
+        nargs="?",
+        const="recording.mcap",
+        metavar="FILE",
+        help="record the bus to MCAP (default FILE: recording.mcap; `rhino replay`, `rhino report`)",
+    )
     s.add_argument("--timeout", type=float, default=20.0, help="seconds to wait for every module to be alive")
     s.set_defaults(handler=up)
 
@@ -37,7 +44,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def up(args: argparse.Namespace) -> int:
+    import os
+
     from rhino_cli import launch
+
+    if args.record:  # read by `launch.up`, as `rhino run --record` sets it
+        os.environ["RHINO_RECORD"] = args.record
 
     return launch.up(args.speed, args.scenario, args.seed, args.inproc, args.timeout)
 

@@ -22,6 +22,7 @@ from rhino_cli import (
     mail_cmd,
     nl_cmd,
     project_cmd,
+    replay_cmd,
     request_cmd,
     run_cmd,
     views_cmd,
@@ -35,6 +36,7 @@ COMMANDS = (
     world_cmd,
     drive_cmd,
     run_cmd,
+    replay_cmd,
     batch_cmd,
     project_cmd,  # project, calibrate
     learn_cmd,  # learn nav

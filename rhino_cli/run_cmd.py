@@ -24,6 +24,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     plans.add_argument(
         "--no-learned", action="store_true", help="the default navigation plans only (no learned SRNPs)"
     )
+    s.add_argument("--record", metavar="FILE", help="record the bus to this MCAP file")
+    s.add_argument("--report", metavar="FILE", help="write a run report at the end (HTML; PNG by the name)")
     s.set_defaults(handler=run)
 
 
@@ -44,4 +46,6 @@ def run(args: argparse.Namespace) -> int:
             print(f"rhino run: no plan library {args.plans}", file=sys.stderr)
             return 2
         os.environ["RHINO_SRC_PLANS"] = args.plans
+    if args.record:
+        os.environ["RHINO_RECORD"] = args.record
     return run_scenario(args.scenario, args.speed, args.json, args.seed, args.inproc)

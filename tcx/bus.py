@@ -341,7 +341,10 @@ class Bus:
 
     def latch(self, key: str, msg: Message) -> None:
         """Publish `msg` and keep answering queries on `key` with it (late joiners ask)."""
-        payload = encode(msg)
+        self.latch_raw(key, encode(msg))
+
+    def latch_raw(self, key: str, payload: bytes) -> None:
+        """`latch` for a message already encoded (a replayed recording's bytes)."""
         first = key not in self._latched
         self._latched[key] = payload
         if first:
@@ -503,6 +506,28 @@ class Bus:
 
         sub = _Subscription(self, key, cls, handler, latest, max_payload)
         self._declared.append(self.session.declare_subscriber(key, sub.on_sample))
+
+    def tap_raw(
+        self, key: str, handler: Callable[[bytes, str, float], Any], max_payload: int = MAX_PAYLOAD
+    ) -> None:
+        """`handler(payload, key, wall_time)` on zenoh's own thread for every sample on `key`,
+        undecoded (the recorder keeps the exact bytes). Like `on_direct`, only for a handler that
+        takes a microsecond and never blocks — it queues the bytes for work done elsewhere."""
+        wall = time.time
+
+        def on_sample(sample: zenoh.Sample) -> None:
+            payload = sample.payload
+            size = len(payload)
+            if size > max_payload:
+                too_big = ValueError(f"payload of {size} bytes exceeds the limit of {max_payload}")
+                self._count_soon(str(sample.key_expr), too_big)
+                return
+            try:
+                handler(payload.to_bytes(), str(sample.key_expr), wall())
+            except Exception as exc:  # a bug here must not reach zenoh's thread
+                self._count_soon(str(sample.key_expr), exc)
+
+        self._declared.append(self.session.declare_subscriber(key, on_sample))
 
     def on_direct(self, topic: Topic[M], handler: Callable[[M], Any]) -> None:
         """`handler(msg)` on zenoh's own thread, without waking the loop: only for a handler
@@ -704,6 +729,17 @@ class Bus:
         payload = None if args is None else encode(args if isinstance(args, Message) else Call(args=args))
         replies = self.session.get(key, payload=payload, timeout=timeout)
         return [r.ok.payload.to_bytes() for r in replies if r.ok is not None]
+
+    def get_raw_async(self, key: str, on_reply: Callable[[bytes, str], Any], timeout: float = 2.0) -> None:
+        """Query `key` without arguments, not waiting: `on_reply(payload, key)` on the loop for
+        each reply (a key expression with wildcards gets one per latched key it matches)."""
+        post = self.loop.post
+
+        def on_zreply(r: zenoh.Reply) -> None:
+            if r.ok is not None:
+                post(on_reply, r.ok.payload.to_bytes(), str(r.ok.key_expr))
+
+        self.session.get(key, zenoh.handlers.Callback(on_zreply), timeout=timeout)
 
     def call_async(
         self,

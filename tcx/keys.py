@@ -64,3 +64,20 @@ def module_of(key: str) -> str:
     """The module a key belongs to ('rhino/colli/act/goto/goal' -> 'colli')."""
     parts = key.split("/")
     return parts[2] if len(parts) > 2 and parts[1] == "alive" else (parts[1] if len(parts) > 1 else "")
+
+
+def matches(pattern: str, key: str) -> bool:
+    """Whether a concrete `key` is one of zenoh key expression `pattern`'s keys: `*` stands for
+    one chunk, `**` for any number of chunks (`rhino/*/status`, `rhino/hw/**`)."""
+    return _matches(pattern.split("/"), key.split("/"))
+
+
+def _matches(pat: list[str], key: list[str]) -> bool:
+    if not pat:
+        return not key
+    head, rest = pat[0], pat[1:]
+    if head == "**":
+        return any(_matches(rest, key[i:]) for i in range(len(key) + 1))
+    if not key:
+        return False
+    return (head == "*" or head == key[0]) and _matches(rest, key[1:])
