@@ -22,6 +22,7 @@ from rhino_cli import (
     mail_cmd,
     nl_cmd,
     project_cmd,
+    recording_cmd,
     replay_cmd,
     request_cmd,
     run_cmd,
@@ -37,6 +38,7 @@ COMMANDS = (
     drive_cmd,
     run_cmd,
     replay_cmd,
+    recording_cmd,
     batch_cmd,
     project_cmd,  # project, calibrate
     learn_cmd,  # learn nav

@@ -159,3 +159,25 @@ def test_damaged_bytes_after_the_magic_never_raise_from_the_reader(tmp_path_fact
 )
 def test_key_expressions_match_as_zenoh_matches_them(pattern, key, hit):
     assert keys.matches(pattern, key) is hit
+
+
+def test_recording_info_prints_channels_counts_and_span_and_names_a_bad_file(tmp_path, capsys):
+    from rhino_cli.main import main
+
+    path = tmp_path / "run.mcap"
+    record(path, [(topics.POSE.key, pose(0.5 * i), 0.5 * i) for i in range(5)])
+    assert main(["recording", "info", str(path), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["messages"] == 10 and info["duration"] == 2.0 and not info["truncated"]
+    assert {c["topic"]: (c["messages"], c["schema"]) for c in info["channels"]} == {
+        topics.POSE.key: (5, ""),
+        views.VIEW_PREFIX + topics.POSE.key: (5, "pose-estimate"),
+    }
+    assert main(["recording", "info", str(path)]) == 0
+    assert "duration: 2.0 sim s" in capsys.readouterr().out
+    (tmp_path / "x.mcap").write_text("{}")
+    assert main(["recording", "info", str(tmp_path / "x.mcap")]) == 2
+    assert (
+        capsys.readouterr().err.strip()
+        == f"rhino recording: {tmp_path / 'x.mcap'}: not an MCAP file (bad magic)"
+    )
