@@ -17,6 +17,7 @@ from rhino_cli import (
     chaos_cmd,
     console_cmd,
     drive_cmd,
+    foxglove_cmd,
     launch_cmd,
     learn_cmd,
     mail_cmd,
@@ -24,6 +25,7 @@ from rhino_cli import (
     project_cmd,
     recording_cmd,
     replay_cmd,
+    report_cmd,
     request_cmd,
     run_cmd,
     views_cmd,
@@ -39,12 +41,14 @@ COMMANDS = (
     run_cmd,
     replay_cmd,
     recording_cmd,
+    report_cmd,
     batch_cmd,
     project_cmd,  # project, calibrate
     learn_cmd,  # learn nav
     request_cmd,
     views_cmd,  # trace, fluents, plan, tasks
     console_cmd,
+    foxglove_cmd,
     bus_cmd,
     mail_cmd,
     nl_cmd,

@@ -243,7 +243,16 @@ def _stop_on_sigterm() -> None:
         signal.signal(signal.SIGTERM, stop)
 
 
-def run(path: str, speed: float | None, as_json: bool, seed: int | None, inproc: bool) -> int:
+def run(
+    path: str,
+    speed: float | None,
+    as_json: bool,
+    seed: int | None,
+    inproc: bool,
+    result: dict[str, Any] | None = None,
+) -> int:
+    """Run the scenario and print its result; `result`, if given, is filled with it too (for a
+    caller that goes on with it once the system is down: `--report`)."""
     from maps.satd import SatdMap
     from world.scenario import ScenarioError, load_scenario
 
@@ -255,13 +264,16 @@ def run(path: str, speed: float | None, as_json: bool, seed: int | None, inproc:
     speed = speed or scenario.speed
     _stop_on_sigterm()
     wall0 = time.monotonic()
-    result: dict[str, Any] = {
-        "scenario": scenario.name,
-        "ok": False,
-        "error": None,
-        "speed": speed,
-        "seed": seed or scenario.seed,
-    }
+    result = {} if result is None else result
+    result.update(
+        {
+            "scenario": scenario.name,
+            "ok": False,
+            "error": None,
+            "speed": speed,
+            "seed": seed or scenario.seed,
+        }
+    )
     try:
         started = launch.up(speed, path, seed, inproc, timeout=UP_TIMEOUT)
     except BaseException:  # SIGTERM or Ctrl-C while it starts: nothing is left running

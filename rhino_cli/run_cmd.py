@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from rhino_cli.argtypes import positive
 
@@ -48,4 +49,34 @@ def run(args: argparse.Namespace) -> int:
         os.environ["RHINO_SRC_PLANS"] = args.plans
     if args.record:
         os.environ["RHINO_RECORD"] = args.record
-    return run_scenario(args.scenario, args.speed, args.json, args.seed, args.inproc)
+    result: dict[str, Any] = {}
+    code = run_scenario(args.scenario, args.speed, args.json, args.seed, args.inproc, result)
+    if not args.report or not result:  # no report asked for, or the scenario did not load
+        return code
+    return _report(args, result, code)
+
+
+def _report(args: argparse.Namespace, result: dict[str, Any], code: int) -> int:
+    """The report of the run just ended — the system is down, so its recording is finished —
+    from the recording if there is one, else from the result. A FILE named .png is the figure,
+    with the HTML beside it. A report that cannot be written fails a run that succeeded."""
+    import sys
+    from pathlib import Path
+
+    from rhino_cli.report import ReportError, build_report, report_result
+
+    out = Path(args.report)
+    html, png = (out.with_suffix(".html"), out) if out.suffix.lower() == ".png" else (out, None)
+    try:
+        if args.record:
+            summary = build_report(Path(args.record), html, png, name=result["scenario"])
+        else:
+            summary = report_result(result, html, png)
+    except ReportError as exc:
+        print(f"rhino run: report: {exc}", file=sys.stderr)
+        return code or 2
+    written = f"{html} and {png}" if png else str(html)
+    print(f"report: {written} ({summary.brief()})", file=sys.stderr)
+    for problem in summary.truncated:
+        print(f"report: {problem}: the report shows what was readable", file=sys.stderr)
+    return code
