@@ -6,6 +6,10 @@ import json
 
 import pytest
 
+from modules.recorder.recording import Recording
+from tcx import keys, topics
+from tcx.codec import DecodeError, decode
+from tcx.messages import SrcEvent
 from tests.support import rhino
 
 
@@ -30,10 +34,12 @@ def key_events(result: dict) -> list[tuple[str, str | None]]:
 
 def test_fig_1_3_b_the_failed_delivery_is_completed_as_an_opportunity(tmp_path):
     """Also: a plan library of learned navigation plans that cannot be read is reported with its
-    path, and the default plans run."""
+    path, and the default plans run; and the run is recorded and reported (`--record`,
+    `--report`): see `check_recording`."""
     corrupt = tmp_path / "nav-plans.json"
     corrupt.write_text('{"plans": {"nobody-desk->michael-desk": {"start": 3')
-    r = run("fig-1-3-b", "--plans", str(corrupt))
+    rec, report = tmp_path / "run.mcap", tmp_path / "report.png"
+    r = run("fig-1-3-b", "--plans", str(corrupt), "--record", str(rec), "--report", str(report))
     assert r["ok"] and r["end"] == "idle"
     (damaged,) = [e for e in r["events"] if e["kind"] == "plan-library-damaged"]
     assert damaged["path"] == str(corrupt) and str(corrupt) in damaged["error"]
@@ -55,6 +61,37 @@ def test_fig_1_3_b_the_failed_delivery_is_completed_as_an_opportunity(tmp_path):
     assert r["items"] == {"red-letter": "michael-desk", "green-book": "jan-desk"}  # ground truth agrees
     assert r["robot"]["collisions"] == 0, [e for e in r["world_log"] if e["kind"] == "collision"]
     assert r["same_colour_letters_on_board"] == 0
+    check_recording(rec, report, r)
+
+
+def check_recording(rec, report, r: dict) -> None:
+    """The recording of the run holds its bus — every raw sample of a declared topic decodes as
+    its schema, the SRC's trace is the result's, the map and ground truth are there — and the
+    report was written from it (one PNG with every panel, an HTML page embedding it)."""
+    info = Recording(rec).info()
+    assert not info.truncated and info.duration == pytest.approx(r["sim_time"], abs=15.0)
+    for key in (topics.MAP.key, topics.POSE.key, topics.SCAN.key, topics.WORLD_TRUTH.key, topics.CLOCK.key):
+        assert info.counts[key] > 0 and info.encodings[key] == "msgpack", key
+    undecodable = []
+    trace: list[SrcEvent] = []
+    for e in Recording(rec).entries(raw_only=True):
+        topic = next((t for t in topics.ALL if keys.matches(t.key, e.topic)), None)
+        if topic is None:
+            continue
+        try:
+            msg = decode(e.data, topic.schema)
+        except DecodeError as exc:
+            undecodable.append((e.topic, str(exc)))
+            continue
+        if topic is topics.SRC_TRACE:
+            trace.append(msg)
+    assert not undecodable, undecodable[:5]
+    recorded = [(ev.kind, ev.data.get("request")) for ev in trace if ev.kind in ("pickup", "deliver")]
+    in_result = [(ev["kind"], ev.get("request")) for ev in r["events"] if ev["kind"] in ("pickup", "deliver")]
+    assert recorded == in_result == [("pickup", "r1"), ("pickup", "r2"), ("deliver", "r1"), ("deliver", "r2")]
+    html = report.with_suffix(".html").read_text()
+    assert report.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and "data:image/png;base64," in html
+    assert "2 delivered" in html
 
 
 @pytest.mark.slow
