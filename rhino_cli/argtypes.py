@@ -72,3 +72,14 @@ def samples(text: str) -> int:
 def seed(text: str) -> int:
     """One seed: a whole number >= 0."""
     return _whole(text, 0, None, "seeds")
+
+
+def port(text: str) -> int:
+    """A TCP port: 0..65535 (0 lets the system pick one; the server prints which)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a port: {text!r}") from None
+    if not 0 <= value <= 65535:
+        raise argparse.ArgumentTypeError("must be in 0..65535")
+    return value

@@ -6,18 +6,9 @@ from __future__ import annotations
 import argparse
 import sys
 
+from rhino_cli.argtypes import port
+
 MISSING = "rhino foxglove needs the optional extra: pip install 'rhino-src[foxglove]'"
-
-
-def port(text: str) -> int:
-    """A TCP port: 0..65535 (0 lets the system pick one; the server prints which)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a port: {text!r}") from None
-    if not 0 <= value <= 65535:
-        raise argparse.ArgumentTypeError("must be in 0..65535")
-    return value
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
