@@ -11,7 +11,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     s = sub.add_parser("replay", help="publish an MCAP recording onto a bus of its own, at its sim times")
     s.add_argument("file", help="the recording (its first part: run.mcap; run.1.mcap, ... follow)")
     s.add_argument("--speed", type=positive, help="sim seconds per wall second (default: as recorded)")
-    s.add_argument("--keys", default="rhino/**", metavar="GLOB", help="key expression of what to replay")
+    s.add_argument(
+        "--keys", metavar="GLOB", help="key expression of what to replay (default: everything recorded)"
+    )
     s.add_argument("--from", dest="start", type=float, metavar="T", help="first sim second replayed")
     s.add_argument("--to", dest="end", type=float, metavar="T", help="last sim second replayed")
     s.add_argument(
@@ -24,5 +26,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def replay(args: argparse.Namespace) -> int:
     from rhino_cli.replay import replay as run_replay
+    from tcx import keys
 
-    return run_replay(args.file, args.speed, args.keys, args.start, args.end, args.onto_live)
+    pattern = args.keys or keys.ALL
+    return run_replay(args.file, args.speed, pattern, args.start, args.end, args.onto_live)

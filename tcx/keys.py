@@ -10,6 +10,8 @@ CLOCK = "rhino/clock"
 ALIVE_ALL = "rhino/alive/*"
 STATUS_ALL = "rhino/*/status"
 PROGRESS_ALL = "rhino/*/progress"
+ALL = "rhino/**"  # everything on the bus (the recorder's and replay's default)
+ALIVE_CHANNEL = "rhino/alive"  # the recorder's channel of liveliness tokens appearing and vanishing
 
 # The world's side of the emulated hardware (only world and the hardware servers use these).
 HW_BASE_CMD = "rhino/hw/base/cmd"

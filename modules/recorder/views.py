@@ -27,7 +27,7 @@ from tcx.topics import Topic
 
 MAX_KEYS = 10_000
 VIEW_PREFIX = "json/"  # a view channel's topic is the bus key with this prefix
-ALIVE_CHANNEL = "rhino/alive"  # liveliness tokens appearing and vanishing ({module, alive})
+ALIVE_CHANNEL = keys.ALIVE_CHANNEL  # liveliness tokens appearing and vanishing ({module, alive})
 
 # Byte fields that carry little-endian float32 arrays, by message kind.
 FLOAT32_FIELDS: dict[str, frozenset[str]] = {
