@@ -7,6 +7,7 @@ EXAMPLES = (
     "Put the red letter on the meeting table in room A-111 on Dieter's desk.",
     "Deliver the green book from the librarian's desk to Jan's desk within 30 minutes.",
     "Bring me the blue folder from Hanno's office.",
+    "Get the red letter from the meeting table and put it on Jan's desk by 3.",
     "Forget the green book.",
     "Deliver it before 11:00 instead.",
     "I will be out of the library for 45 minutes.",

@@ -11,7 +11,19 @@ the robot's mail is quoted in the answers people send it.
 
 from __future__ import annotations
 
-from modules.nl_server.terms import IT, Arg, Term, is_designator, kind_group, kind_of, name_of, party, props
+from modules.nl_server.hints import Find, hint_parts
+from modules.nl_server.terms import (
+    IT,
+    Arg,
+    Term,
+    TermError,
+    is_designator,
+    kind_group,
+    kind_of,
+    name_of,
+    party,
+    props,
+)
 
 ROLE_NAMES = frozenset(
     {"librarian", "secretary", "janitor", "porter"}
@@ -25,6 +37,8 @@ ROOM_FUNCTIONS = {
 }
 ORDINALS = {1: "first", 2: "second", 3: "third", 4: "fourth", 5: "fifth", -1: "last"}
 QUESTIONS = frozenset({"WHERE", "WHETHER", "STATUS", "OR"})
+HEDGE_WORDS = {"CERTAIN": "certainly", "LIKELY": "probably", "POSSIBLE": "maybe"}
+RELATION_WORDS = {"IN": "in", "ON": "on", "NEXT-TO": "next to", "IN-FRONT-OF": "in front of"}
 
 
 class GenerationError(ValueError):
@@ -47,8 +61,13 @@ class Generator:
         h = t.head
         if h == "ACHIEVE":
             return self.achieve(t)
+        if h == "FIND":
+            return self.find(t)
+        if h == "TELL":
+            return self.tell(t)
         if h == "COMMIT":
-            return "I will " + self.achieve(_term(t, 0))
+            what = _term(t, 0)
+            return "I will " + (self.find(what) if what.head == "FIND" else self.achieve(what))
         if h == "FAILED":
             reasons = [self.clause(s) for s in t.args[1:] if isinstance(s, Term)]
             return (
@@ -95,6 +114,54 @@ class Generator:
         words = ["deliver", self.np(obj), self.destination(dest)]
         words += [self.tspec(s) for s in t.args[1:] if isinstance(s, Term)]
         return " ".join(words)
+
+    def find(self, t: Term) -> str:
+        """'look for the red letter within 10 minutes, probably in room A-120 or in room A-111,
+        and bring it to me': the deadline before the hints, so that 'in' is never a duration."""
+        if t.head != "FIND" or not t.args or not isinstance(t.args[0], Term):
+            raise GenerationError(f"expected a FIND term, not {t}")
+        f = Find.of(t)
+        words = ["look for", self.np(f.item)]
+        if f.deadline is not None:
+            words.append(self.tspec(f.deadline))
+        if f.hints:
+            if len(f.hints[0].args) > 1:  # "..., probably in room A-120" (but "look for it in A-120")
+                words[-1] += ","
+            words.append(self.hints(f.hints))
+        if f.destination is not None:
+            words[-1] += ","
+            words += ["and bring it", self.destination(f.destination)]
+        return " ".join(words)
+
+    def tell(self, t: Term) -> str:
+        """'it is probably in room A-120 or in room A-111'."""
+        subject = _term(t, 0)
+        hints = [h for h in t.args[1:] if isinstance(h, Term)]
+        if not hints:
+            raise GenerationError("a TELL needs at least one hint")
+        return f"{self.np(subject, subject=True)} is {self.hints(hints)}"
+
+    def hints(self, hints: tuple[Term, ...] | list[Term]) -> str:
+        alternatives = []
+        for h in hints:
+            try:
+                relation, place, strength = hint_parts(h)
+            except TermError as exc:
+                raise GenerationError(str(exc)) from None
+            if relation not in RELATION_WORDS:
+                raise GenerationError(f"no English for the relation {relation}")
+            said = f"{strength} %" if isinstance(strength, int) else HEDGE_WORDS.get(str(strength), "")
+            alternatives.append(" ".join(w for w in (said, RELATION_WORDS[relation], self.np(place)) if w))
+        return ", or ".join(alternatives)
+
+    def refusal(self, term: Term | None, reason: str) -> str:
+        """The reply to a job the robot cannot take: 'I cannot search for your red letter: ...'."""
+        what = "do that"
+        if term is not None and term.head == "FIND":
+            what = "search for " + self.np(_term(term, 0))
+        elif term is not None and term.head == "ACHIEVE":
+            what = "deliver " + self.np(_term(_term(term, 0), 0))
+        return f"I cannot {what}: {reason}."
 
     def revise(self, t: Term) -> str:
         words = ["deliver", self.np(_term(t, 0))]

@@ -5,6 +5,7 @@
     result.speech_act.performative   # REQUEST
     result.parse.term                # (ACHIEVE (LOC (THE BOOK ...) (THE LOC ...)) (BEFORE ...))
     result.resolution.status         # ambiguous: result.resolution.readings has one per desk
+    result.resolution.reply          # of an impossible job: "I cannot search for your red letter: ..."
 
 To clarify, the robot sends `interp.generate(Term("OR", tuple(r.term for r in readings)),
 speaker="rhino", addressee="wolfram")` and calls `remember_sent(message_id, to, body)` with
@@ -21,7 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from modules.nl_server.examples import examples
-from modules.nl_server.generator import say
+from modules.nl_server.generator import Generator, say
 from modules.nl_server.normalize import clean_body
 from modules.nl_server.parser import Parser, ParseResult
 from modules.nl_server.resolver import Resolution, Resolver
@@ -93,6 +94,8 @@ class Interpreter:
             resolution = Resolution("unparsable", [], parsed.reason)
         else:
             resolution = self.resolver.resolve(parsed.term, date, context)
+            if resolution.status == "impossible":
+                resolution.reply = Generator(addressee, speaker).refusal(parsed.term, resolution.reason)
         act = SpeechAct(
             performative(parsed.term, bool(context)),
             sender,

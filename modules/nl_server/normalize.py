@@ -3,13 +3,17 @@
 Mail carries more than the one sentence the robot understands: greetings, quoted earlier
 mail, signatures, "please". `clean_body` keeps the writer's own text (and, separately, what
 they quoted: a reply quotes the robot's question). `sentences` splits it and turns each
-sentence into the grammar's tokens: lower case, "'s" split off, contractions expanded,
-"12.30" and "3pm" as times, number words before units as digits, politeness words dropped.
+sentence into the grammar's tokens: lower case, "'s" split off, contractions expanded (also
+written without the apostrophe: "dont"), "12.30" and "3pm" as times, "80%" as "80 percent",
+number words before units as digits, politeness words dropped, and typing errors repaired
+(`Speller`: a word the grammar does not know becomes the one word of its vocabulary a single
+edit away — "teh" → "the", "pleas" → "please", "libary" → "library").
 """
 
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable
 
 MAX_TEXT = 5000  # characters of a body's own text: short messages, or a question of the robot quoted
 MAX_SENTENCES = 12
@@ -22,6 +26,12 @@ _CLOSING = re.compile(
     re.I,
 )
 _NAME_LINE = re.compile(r"^([A-Z][a-zA-Z.-]*\s*){1,3}[,.]?$")
+# A closing after the last sentence, on its line: "... by 11? Cheers, Wolfram"
+_LAST_CLOSING = re.compile(
+    r"(?<=[.!?;])\s*(thanks|thank you|many thanks|thx|cheers|best|regards|bye|ciao)\b"
+    r"[\s,.!]*([A-Za-z][\w.-]*[\s,.!]*){0,2}$",
+    re.I,
+)
 
 _ADDRESS = re.compile(r"\S+@\S+|https?://\S+|www\.\S+")
 _CONTRACTIONS = [
@@ -35,12 +45,20 @@ _CONTRACTIONS = [
     (re.compile(r"\bi'd\b"), "i would"),
     (re.compile(r"\bo'clock\b"), "oclock"),
     (re.compile(r"\blet's\b"), "let us"),
+    (re.compile(r"\b(ca|wo|do|does|did|is|are|was|could|would|should)nt\b"), r"\1 not"),
+    (re.compile(r"\bca not\b"), "can not"),
+    (re.compile(r"\bwo not\b"), "will not"),
+    (re.compile(r"\bim\b"), "i am"),
+    (re.compile(r"\bits\b"), "it 's"),
+    (re.compile(r"\bu\b"), "you"),  # chat shorthand
+    (re.compile(r"\bur\b"), "your"),
 ]
 _QUOTES = str.maketrans({"\u2018": "'", "\u2019": "'", "\u201c": '"', "\u201d": '"', "`": "'", "\u00b4": "'"})
-_NOISE_WORDS = {"please", "pls", "plz", "kindly"}
+NOISE_WORDS = frozenset({"please", "pls", "plz", "kindly"})
 _ORDINALS = {"1st": "first", "2nd": "second", "3rd": "third", "4th": "fourth", "5th": "fifth"}
 _UNITS = {"minute", "minutes", "min", "mins", "hour", "hours", "hr", "hrs"}
-_TIME_PREPS = {"before", "by", "until", "till", "at"}
+_TIME_PREPS = {"before", "by", "until", "till", "at", "past"}
+_COUNTED = _UNITS | {"am", "pm", "oclock", "percent"}
 _SMALL = {
     w: i
     for i, w in enumerate(
@@ -49,7 +67,9 @@ _SMALL = {
         "seventeen eighteen nineteen".split()
     )
 }
-_TENS = {"twenty": 20, "thirty": 30, "forty": 40, "fifty": 50, "sixty": 60, "ninety": 90}
+_TENS = {w: 10 * i for i, w in enumerate("twenty thirty forty fifty sixty seventy eighty ninety".split(), 2)}
+NUMBER_WORDS = frozenset(_SMALL) | frozenset(_TENS)
+MAX_SPELL = 15  # longer words are not corrected (and cost nothing)
 
 
 def clean_body(body: str, sender_name: str = "") -> tuple[str, str]:
@@ -71,26 +91,90 @@ def clean_body(body: str, sender_name: str = "") -> tuple[str, str]:
         before = next((line for line in reversed(own[:-1]) if line), "")
         if not last or _CLOSING.match(last):
             own.pop()
-        elif _NAME_LINE.match(last) and (
-            _CLOSING.match(before) or (sender_name and sender_name.lower() in last.lower())
-        ):
-            own.pop()  # a signature: "Thanks,\nWolfram"
+        elif (_NAME_LINE.match(last) and _CLOSING.match(before)) or _signed(last, sender_name):
+            own.pop()  # a signature: "Thanks,\nWolfram", "wolfram"
         else:
             break
-    return " ".join(line for line in own if line), " ".join(quoted)
+    return _LAST_CLOSING.sub("", " ".join(line for line in own if line)), " ".join(quoted)
 
 
-def sentences(text: str) -> list[str]:
+def _signed(line: str, sender_name: str) -> bool:
+    """A line of at most three words with the sender's name: "wolfram", "- Wolfram B."."""
+    words = re.findall(r"[a-z]+", line.lower())
+    return bool(sender_name) and 0 < len(words) <= 3 and sender_name.lower() in words
+
+
+class Speller:
+    """Repairs typing errors against a vocabulary: the grammar's words and the names it knows.
+
+    A word it does not know becomes the one vocabulary word a single edit away (a letter left
+    out, added, changed, or two swapped), swaps first — "deks" is "desk" rather than "desks".
+    Short words are easily another word by one edit, so a word of three letters is only
+    unswapped ("teh"); one shorter, or with two equally near words ("gren": green or grey?),
+    stays as written, and the parser reports it. A name with an "s" is a possessive written
+    without its apostrophe ("jans desk")."""
+
+    def __init__(
+        self,
+        words: Iterable[str],
+        classes: Iterable[str] = (),
+        names: Iterable[str] = (),
+        keep: Iterable[str] = (),
+    ) -> None:
+        self.names = frozenset(names)
+        self.words = frozenset(words) | self.names | NOISE_WORDS  # "pleas" is "please" (then dropped)
+        patterns = [f"(?:{c})" for c in classes]
+        self.classes = re.compile("|".join(patterns)) if patterns else None
+        self.keep = frozenset(keep) | NUMBER_WORDS
+        self._memo: dict[str, str] = {}
+
+    def known(self, word: str) -> bool:
+        return word in self.words or bool(self.classes and self.classes.fullmatch(word))
+
+    def correct(self, word: str) -> str:
+        """The word as meant: itself, a vocabulary word, or "<name> 's"."""
+        if word in self._memo:
+            return self._memo[word]
+        fixed = word
+        if word[-1:] == "s" and word[:-1] in self.names:
+            fixed = word[:-1] + " 's"
+        elif (
+            3 <= len(word) <= MAX_SPELL and word.isalpha() and word not in self.keep and not self.known(word)
+        ):
+            swapped = {word[:i] + word[i + 1] + word[i] + word[i + 2 :] for i in range(len(word) - 1)}
+            for candidates in (swapped, _edits(word) if len(word) > 3 else set()):
+                found = sorted(c for c in candidates if c != word and self.known(c))
+                if found:
+                    fixed = found[0] if len(found) == 1 else word
+                    break
+        if len(self._memo) < 4096:
+            self._memo[word] = fixed
+        return fixed
+
+
+def _edits(word: str) -> set[str]:
+    """Every word one letter left out, changed or added away from `word`."""
+    letters = "abcdefghijklmnopqrstuvwxyz"
+    splits = [(word[:i], word[i:]) for i in range(len(word) + 1)]
+    return (
+        {a + b[1:] for a, b in splits if b}
+        | {a + c + b[1:] for a, b in splits if b for c in letters}
+        | {a + c + b for a, b in splits for c in letters}
+    )
+
+
+def sentences(text: str, speller: Speller | None = None) -> list[str]:
     """The normalized token strings of each sentence of `text` (empty ones left out)."""
     text = _ADDRESS.sub(" ", text.translate(_QUOTES).lower())
     text = re.sub(r"\b([ap])\.m\.", r"\1m", text)
     text = re.sub(r"(?<![\d:.])(\d{1,2})[.:](\d{2})(?![\d:.])", r"\1:\2", text)  # 12.30 -> 12:30
-    return [s for s in (normalize(part) for part in re.split(r"(?<!\d)[.!?;]+|[.!?;]+(?!\d)", text)) if s]
+    parts = re.split(r"(?<!\d)[.!?;]+|[.!?;]+(?!\d)", text)
+    return [s for s in (normalize(part, speller) for part in parts) if s]
 
 
-def normalize(sentence: str) -> str:
+def normalize(sentence: str, speller: Speller | None = None) -> str:
     """One sentence as the grammar's space-separated tokens."""
-    s = sentence.lower().translate(_QUOTES)
+    s = sentence.lower().translate(_QUOTES).replace("%", " percent ")
     for pattern, repl in _CONTRACTIONS:
         s = pattern.sub(repl, s)
     s = re.sub(r"(\w)'s\b", r"\1 's", s)
@@ -103,8 +187,9 @@ def normalize(sentence: str) -> str:
             continue
         for part in w.replace("'", " ").split():  # quotes around quoted sentences, stray apostrophes
             part = part.strip("-:")
-            if part and part not in _NOISE_WORDS:
-                words.append(_ORDINALS.get(part, part))
+            for word in speller.correct(part).split() if speller is not None else [part]:
+                if word not in NOISE_WORDS:
+                    words.append(_ORDINALS.get(word, word))
     return " ".join(_numbers(words))
 
 
@@ -117,7 +202,7 @@ def _numbers(words: list[str]) -> list[str]:
         if used:
             after = words[i + used] if i + used < len(words) else ""
             before = out[-1] if out else ""
-            if after in _UNITS or after in ("am", "pm", "oclock") or before in _TIME_PREPS:
+            if after in _COUNTED or before in _TIME_PREPS or out[-2:] == ["quarter", "to"]:
                 out.append(str(value))
                 i += used
                 continue

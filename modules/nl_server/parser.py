@@ -11,6 +11,10 @@ For speed, a sentence is first parsed from the part of the grammar its words poi
 (requests, states, questions, answers) and only when that fails from the whole grammar,
 which also gives the error message. Bad input of any kind gives a `ParseFailure` with a
 reason a person can act on, never another exception.
+
+Before parsing, typing errors are repaired against the grammar's own vocabulary (its literal
+words and word classes) and the names of the people the robot knows (`normalize.Speller`);
+after it, the sentences of the mail are joined into the jobs they give (discourse.py).
 """
 
 from __future__ import annotations
@@ -32,8 +36,10 @@ from lark.exceptions import (
     UnexpectedToken,
     VisitError,
 )
+from lark.lexer import PatternStr
 
-from modules.nl_server.normalize import MAX_SENTENCES, MAX_TEXT, sentences
+from modules.nl_server.discourse import combine
+from modules.nl_server.normalize import MAX_SENTENCES, MAX_TEXT, Speller, sentences
 from modules.nl_server.semantics import SemanticError, Semantics
 from modules.nl_server.terms import Term, is_designator, name_of
 
@@ -43,11 +49,19 @@ MAX_TOKENS = 400  # the robot parses its own questions, one reading per option
 MAX_READINGS = 64  # trees expanded from one sentence's parse forest
 
 _VERBS = frozenset(
-    "deliver take carry move transport send return bring get fetch put place lay leave".split()
+    "deliver take carry move transport send return bring get fetch put place lay leave "
+    "pick grab collect drop go drive head".split()
 )
 _CANCEL = frozenset("forget cancel mind abort skip need".split())
+_SEARCH = frozenset("find look search locate lost misplaced".split())
+_CHAIN = frozenset("and then go drive head".split())
 _STATE = frozenset("will am is are be stays can could".split())
+_HINTS = frozenset(
+    "was probably maybe perhaps possibly might may should must think left lost misplaced percent".split()
+)
 _QUERY_START = frozenset("where what is are".split())
+# Word classes open to any word (names, numbers): not a vocabulary to correct typing errors to.
+_OPEN_CLASSES = frozenset({"NAME", "NUMBER", "TIME", "ROOM"})
 
 
 class ParseFailure(ValueError):
@@ -71,7 +85,7 @@ def grammar() -> Lark:
         parser="earley",
         lexer="basic",
         ambiguity="explicit",
-        start=["start", "request_s", "state_s", "query_s", "answer_s"],
+        start=["start", "request_s", "chain_s", "find_s", "state_s", "query_s", "answer_s"],
         ordered_sets=False,
     )
 
@@ -80,6 +94,7 @@ class Parser:
     def __init__(self, known_names: Iterable[str] = ()) -> None:
         self.lark = grammar()
         self.known_names = {n.lower() for n in known_names}
+        self.speller = speller(self.lark, self.known_names)
 
     def parse(self, text: str, speaker: Term, addressee: Term) -> ParseResult:
         """All sentences of `text` (a cleaned mail body): greetings dropped, 'OK' kept only alone."""
@@ -91,7 +106,7 @@ class Parser:
                 [],
                 f"the mail is too long for me ({len(text)} characters); I understand one short sentence",
             )
-        parts = sentences(text)
+        parts = sentences(text, self.speller)
         if len(parts) > MAX_SENTENCES:
             return ParseResult(
                 None, parts, f"the mail has {len(parts)} sentences; I understand one request at a time"
@@ -103,7 +118,7 @@ class Parser:
             except ParseFailure as exc:
                 return ParseResult(None, parts, str(exc))
         content = [t for t in terms if t.head != "NOISE"]
-        meaningful = [t for t in content if t.head != "OK"] or content[:1]
+        meaningful = combine([t for t in content if t.head != "OK"]) or content[:1]
         if not meaningful:
             return ParseResult(None, parts, "the mail only greets me; it asks or tells me nothing")
         return ParseResult(meaningful[0] if len(meaningful) == 1 else Term("AND", tuple(meaningful)), parts)
@@ -130,7 +145,7 @@ class Parser:
         return self._best(tree, speaker, addressee)
 
     def _best(self, tree: Tree, speaker: Term, addressee: Term) -> Term:
-        readings: dict[Term, tuple[int, bool, str]] = {}
+        readings: dict[Term, tuple[tuple[int, int], bool, str]] = {}
         errors: list[str] = []
         for reading in _expand(tree):
             try:
@@ -180,13 +195,28 @@ class Parser:
         return [str(t) for t in tokens if t.type == "NAME" and str(t) not in self.known_names]
 
 
+def speller(lark: Lark, names: Iterable[str]) -> Speller:
+    """The typing-error repair of a grammar: its literal words, its closed word classes, the names."""
+    words, classes = set(), []
+    for t in lark.terminals:
+        if isinstance(t.pattern, PatternStr):
+            words.add(t.pattern.value)
+        elif t.name not in _OPEN_CLASSES:
+            classes.append(t.pattern.value)
+    return Speller(words, classes, names)
+
+
 def _start_for(words: list[str]) -> str:
     """The part of the grammar a sentence's words point to; 'start' when unsure."""
     ws = set(words)
     if "mean" in ws or words[0] in _QUERY_START:
         return "query_s"
-    if words[0] == "i" and ws & _STATE:
+    if ws & _SEARCH or ("need" in ws and not ws & _VERBS and "not" not in ws):
+        return "find_s"
+    if (words[0] == "i" and ws & _STATE) or (ws & _HINTS and not ws & _VERBS):
         return "state_s"
+    if ws & _VERBS and ws & _CHAIN:
+        return "chain_s"
     if ws & _VERBS or ws & _CANCEL:
         return "request_s"
     if ws & _STATE:
@@ -211,10 +241,9 @@ def _expand(tree: Any) -> list[Any]:
     ]
 
 
-def _preference(term: Term) -> int:
-    """Smaller is preferred: the total size of the item descriptions of the deliveries."""
-    return sum(
-        t.args[0].size()
-        for t in term.walk()
-        if t.head == "LOC" and len(t.args) == 2 and is_designator(t.args[0])
-    )
+def _preference(term: Term) -> tuple[int, int]:
+    """Smaller is preferred: fewer clauses (a hint said of the request's place is no hint), then
+    the total size of the item descriptions of the deliveries."""
+    clauses = len(term.args) if term.head == "AND" else 1
+    items = [t.args[0] for t in term.walk() if t.head == "LOC" and len(t.args) == 2]
+    return clauses, sum(i.size() for i in items if isinstance(i, Term) and is_designator(i))

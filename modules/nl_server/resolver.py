@@ -11,6 +11,21 @@ An answer to the robot's question ("the first one", "Michael's desk") is resolve
 the readings of that question (`context`). Times relative to the mail ("within ten minutes",
 "for 45 minutes") become absolute ones from the mail's date.
 
+The places of a search's hints are resolved too, but a description that fits several objects
+("next to the desk in A-120") is no question to ask: the robot looks at each, the hint's
+probability shared among them. A resolved search reading carries its job (`Reading.job`), the
+plain data the SRC's search takes:
+
+    {"kind": "find", "item": ["THE", "LETTER", ["COLOR", "RED"]],
+     "hints": [{"room": "A-120", "relation": "next-to", "landmark": "michael-desk", "p": 0.6}, ...],
+     "deadline": "1997-10-24T10:13:57" | None, "deliver_to": "wolfram" | None}
+
+`item` is the item's designator in term data (as a delivery reading's `data` holds it), `deadline`
+the ISO time a delivery reading has as `times["deadline"]`, `deliver_to` the map object a
+delivery's destination resolves to (`refs["destination"]`). A search that cannot be made — a
+place the map does not have, percentages over 100 %, a deadline past — is `impossible` with the
+reason; the interpreter adds the reply sentence (`Resolution.reply`).
+
 The resolver takes a plain list of map objects (as `SatdMap.objects()` or the map server's
 `select` query give them), so tests and the CLI use it without a bus.
 """
@@ -25,8 +40,10 @@ from datetime import datetime, timedelta
 from typing import Any
 
 from modules.nl_server.generator import Generator, clock_text
+from modules.nl_server.hints import Find, hint_parts, probabilities
 from modules.nl_server.terms import (
     FURNITURE,
+    IT,
     Term,
     designator,
     is_designator,
@@ -61,15 +78,17 @@ class Reading:
     refs: dict[str, str] = field(default_factory=dict)  # role (source, destination, person, ...) → map object
     text: str = ""
     times: dict[str, Any] = field(default_factory=dict)
+    job: dict[str, Any] | None = None  # a search's job (see the module docstring)
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        out = {
             "term": str(self.term),
             "data": self.term.to_data(),
             "text": self.text,
             "refs": self.refs,
             "times": self.times,
         }
+        return out if self.job is None else out | {"job": self.job}
 
 
 @dataclass
@@ -77,12 +96,14 @@ class Resolution:
     status: str  # resolved | ambiguous | impossible | unparsable
     readings: list[Reading] = field(default_factory=list)
     reason: str = ""
+    reply: str = ""  # of an impossible job: the robot's answer ("I cannot search for ...: ...")
 
     def to_dict(self) -> dict[str, Any]:
         return {
             "status": self.status,
             "readings": [r.to_dict() for r in self.readings],
             "reason": self.reason,
+            "reply": self.reply,
         }
 
 
@@ -121,8 +142,10 @@ def references(term: Term) -> list[Ref]:
                     path + (i,),
                     "destination"
                     if t.head == "DESTINATION"
+                    else "hint"
+                    if t.head == "PROBABILITY"
                     else role
-                    if t.head in ("LOC", "ACHIEVE")
+                    if t.head in ("LOC", "ACHIEVE") or role == "hint"
                     else None,
                 )
 
@@ -154,7 +177,20 @@ class Resolver:
             return self._answer(content, context or [], date)
         if content.head == "AND":
             return self._conjunction(content, date)
-        refs = references(content)
+        if content.head == "FIND" and content.args[:1] == (IT,):
+            return Resolution("impossible", [], "you did not say what I should look for")
+        hints = [a for a in content.args if isinstance(a, Term) and a.head == "PROBABILITY"]
+        places: list[list[dict[str, Any]]] = []
+        for h in hints:
+            place = hint_parts(h)[1]
+            found = self.candidates(place) if kind_group(place) in ("room", "furniture") else []
+            if not found:
+                return Resolution("impossible", [], self._unknown_place(place))
+            places.append(found)
+        shares, contradiction = probabilities(hints)
+        if contradiction:
+            return Resolution("impossible", [], contradiction)
+        refs = [r for r in references(content) if not r.role.startswith("hint")]
         options: list[list[dict[str, Any]]] = []
         for r in refs:
             found = self.candidates(r.designator)
@@ -175,7 +211,10 @@ class Resolver:
             for r, o, found in zip(refs, combo, options):
                 if len(found) > 1:
                     term = replace_at(term, r.path, self.specialize(r.designator, o, found))
-            readings.append(Reading(term, bound, Generator().text(term), times))
+            searched = _looked_at(hints, places, shares)
+            bound |= {f"hint{i}": h["landmark"] or h["room"] for i, h in enumerate(searched, 1)}
+            job = _search_job(term, searched, times, bound) if term.head == "FIND" else None
+            readings.append(Reading(term, bound, Generator().text(term), times, job))
             if len(readings) == MAX_READINGS:
                 break
         if not readings:
@@ -304,6 +343,15 @@ class Resolver:
         phrase = gen.np(d)
         return f"there is no {phrase[4:] if phrase.startswith('the ') else phrase} in my map"
 
+    def _unknown_place(self, d: Term) -> str:
+        """Why the robot cannot look at a hint's place."""
+        if not is_designator(d) or kind_group(d) not in ("room", "furniture"):
+            return "I can only look in rooms and on or next to furniture"
+        number = d.value("NUMBER")
+        if kind_of(d) == "ROOM" and number is not None:
+            return f"I do not know a room {number}"
+        return self.explain(d)
+
     # ------------------------------------------------------------------ answers and conjunctions
     def _answer(self, content: Term, context: list[Term], date: datetime) -> Resolution:
         if not context:
@@ -409,6 +457,39 @@ class Resolver:
         if out:
             out["mail_date"] = date.isoformat(timespec="seconds")
         return out, late
+
+
+def _looked_at(
+    hints: list[Term], places: list[list[dict[str, Any]]], shares: list[float]
+) -> list[dict[str, Any]]:
+    """The hints as places to search, each map object a description fits with its share."""
+    out = []
+    for h, found, p in zip(hints, places, shares):
+        relation = hint_parts(h)[0].lower()
+        for o in found:
+            room = o["category"] == "room"
+            out.append(
+                {
+                    "room": str(o["name"]) if room else o.get("room"),
+                    "relation": relation,
+                    "landmark": None if room else str(o["name"]),
+                    "p": round(p / len(found), 3),
+                }
+            )
+    return out
+
+
+def _search_job(
+    term: Term, hints: list[dict[str, Any]], times: dict[str, Any], refs: dict[str, str]
+) -> dict[str, Any]:
+    """The job of a search reading, plain data for the SRC (see the module docstring)."""
+    return {
+        "kind": "find",
+        "item": Find.of(term).item.to_data(),
+        "hints": hints,
+        "deadline": times.get("deadline"),
+        "deliver_to": refs.get("destination"),
+    }
 
 
 def _term0(p: Term | None) -> Term:

@@ -5,19 +5,28 @@ the sender, "you", "your" the receiver, so "bring it to my desk" from Michael sa
 (THE DESK (OWNER (THE PERSON (NAME MICHAEL)))). A tree that makes no sense as a request
 ("put it on room A-120", two destinations) raises `SemanticError`; the parser then prefers
 another reading of the sentence, or reports the reason.
+
+A chain ("get X from Y and bring it to Z", "go to Y, get X and ...") is one delivery, its
+pronoun the item the first verb named. A search request keeps the hints on where to look apart
+from the item (hints.py), each with the hedge that was said for it; a sentence's hedge ("I
+think", "it might be") is said for its first place. A request followed in the same sentence by
+a hint or a deadline ("find my letter it is probably in A-120") is an AND of the two, which
+discourse.py joins like sentences of one mail.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from lark import Token, Transformer
 from lark.visitors import Discard
 
+from modules.nl_server.hints import TIME_LIMITS, Find, hint, tell
 from modules.nl_server.terms import (
     IT,
     PEOPLE,
+    Arg,
     Term,
     clock,
     designator,
@@ -87,6 +96,34 @@ class _Recipient:
     person: Term
 
 
+@dataclass(frozen=True)
+class _Carry:
+    """The second verb of a chain: how the item goes, and where ("and put it on Z")."""
+
+    verb: str
+    dest: _Dest | None
+
+
+@dataclass(frozen=True)
+class _Strength:
+    value: Arg  # CERTAIN | LIKELY | POSSIBLE, or a percentage
+
+
+@dataclass(frozen=True)
+class _Hint:
+    """A place to look, as said: its relation (None: "or A-111", the relation of the place
+    before) and how sure the writer is (None until a hedge or percentage is found for it)."""
+
+    relation: str | None
+    place: Term
+    strength: Arg | None = None
+
+
+@dataclass(frozen=True)
+class _Hints:
+    hints: tuple[Term, ...]
+
+
 def _where(prep: str, place: Term, what: str) -> str:
     """The relation a preposition and the kind of place give (ON a desk, IN a room, AT a person)."""
     group = kind_group(place)
@@ -133,7 +170,8 @@ class Achieve:
             kind_of(self.obj), *props(self.obj), Term(relation, (self.source,)), det=self.obj.head
         )
 
-    def request(self, sender: Term) -> Term:
+    def goal(self, sender: Term) -> Term:
+        """Where the item goes: the destination said, or for "bring"/"get" without one the sender."""
         dest = self.destination()
         if dest is None:
             if self.verb != "fetch":
@@ -141,7 +179,10 @@ class Achieve:
                     "the sentence does not say where the item should go (say e.g. 'to the library')"
                 )
             dest = loc("AT", sender)
-        args: tuple[Any, ...] = (Term("LOC", (self.item(), dest)),)
+        return dest
+
+    def request(self, sender: Term) -> Term:
+        args: tuple[Any, ...] = (Term("LOC", (self.item(), self.goal(sender))),)
         return Term("ACHIEVE", args + ((self.deadline,) if self.deadline is not None else ()))
 
     def revise(self) -> Term:
@@ -154,6 +195,42 @@ class Achieve:
         if not changes:
             raise SemanticError("'instead' of what? say the new destination or time")
         return Term("REVISE", (self.item(), *changes))
+
+
+@dataclass(frozen=True)
+class Look:
+    """A search request as the sentence states it: the object, where to look, what then, by when."""
+
+    obj: Term
+    hints: tuple[Term, ...] = ()
+    carry: _Carry | None = None
+    deadline: Term | None = None
+
+    def term(self, sender: Term) -> Term:
+        dest = None
+        if self.carry is not None:
+            dest = Achieve(self.carry.verb, self.obj, dest=self.carry.dest).goal(sender)
+        return Find(self.obj, dest, self.deadline, self.hints).term()
+
+
+def _one_deadline(c: list[Any]) -> Term | None:
+    found = [x for x in c if isinstance(x, Term) and x.head in TIME_LIMITS]
+    if len(found) > 1:
+        raise SemanticError("the sentence gives two deadlines; name one")
+    return found[0] if found else None
+
+
+def _carried(obj: Term) -> Term:
+    """The object of a delivery or search: an item or 'it', never furniture or people."""
+    if obj != IT and kind_group(obj) != "item":
+        raise SemanticError("the robot carries items such as letters and books, not furniture or people")
+    return obj
+
+
+def _with_clauses(main: Term, c: list[Any]) -> Term:
+    """A request and the hints or deadlines said after it in the same sentence (`c`'s terms)."""
+    asides = _terms(c)
+    return Term("AND", (main, *asides)) if asides else main
 
 
 class _Word(str):
@@ -173,6 +250,16 @@ def _tspec(head: str) -> Any:
 
     def method(self: Semantics, c: list[Any]) -> Term:
         return Term(head, tuple(_terms(c)))
+
+    return method
+
+
+def _constant(value: Any) -> Any:
+    """The transformer method of a rule whose words all mean one thing: the verbs of a class
+    ("bring", "get", "fetch": FETCH), the relations and hedges of hints, the pronouns."""
+
+    def method(self: Semantics, _c: list[Any]) -> Any:
+        return value
 
     return method
 
@@ -197,7 +284,7 @@ class Semantics(Transformer):  # type: ignore[type-arg]
         (content,) = _terms(children)
         return content
 
-    start = request_s = state_s = query_s = answer_s = _sentence
+    start = request_s = chain_s = find_s = state_s = query_s = answer_s = _sentence
 
     def noise(self, _c: list[Any]) -> Term:
         return Term("NOISE")
@@ -205,17 +292,20 @@ class Semantics(Transformer):  # type: ignore[type-arg]
     def prefix(self, _c: list[Any]) -> Any:
         return Discard
 
-    suffix = modal = forget = be = away_w = prefix
+    suffix = modal = forget = be = away_w = and_then = find_v = left_v = hint_sep = prefix
 
     # ------------------------------------------------------------------ requests
     def request(self, c: list[Any]) -> Term:
-        return c[-1].request(self.speaker)
+        achieve = next(x for x in c if isinstance(x, Achieve))
+        return _with_clauses(achieve.request(self.speaker), c)
 
     def revise(self, c: list[Any]) -> Term:
         return c[-1].revise()
 
     def commit(self, c: list[Any]) -> Term:
-        return Term("COMMIT", (c[0].request(self.speaker),))
+        what = c[0]
+        job = what.term(self.speaker) if isinstance(what, Look) else what.request(self.speaker)
+        return Term("COMMIT", (job,))
 
     def failed(self, c: list[Any]) -> Term:
         return Term("FAILED", (c[0].request(self.speaker), *_terms(c[1:])))
@@ -223,17 +313,10 @@ class Semantics(Transformer):  # type: ignore[type-arg]
     def cancel(self, c: list[Any]) -> Term:
         return Term("CANCEL", (_terms(c)[-1],))
 
-    def it(self, _c: list[Any]) -> Term:
-        return IT
-
-    def deliver_v(self, _c: list[Any]) -> _Verb:
-        return _Verb("deliver")
-
-    def fetch_v(self, _c: list[Any]) -> _Verb:
-        return _Verb("fetch")
-
-    def put_v(self, _c: list[Any]) -> _Verb:
-        return _Verb("put")
+    it = _constant(IT)
+    deliver_v = _constant(_Verb("deliver"))
+    fetch_v = _constant(_Verb("fetch"))
+    put_v = _constant(_Verb("put"))
 
     def recipient(self, c: list[Any]) -> _Recipient:
         return _Recipient(c[0])
@@ -248,9 +331,132 @@ class Semantics(Transformer):  # type: ignore[type-arg]
         deadline = next((a for a in args if isinstance(a, Term)), None)
         if recipient is not None and dest is not None:
             raise SemanticError("the sentence names two receivers; name one")
-        if obj != IT and kind_group(obj) != "item":
-            raise SemanticError("the robot carries items such as letters and books, not furniture or people")
-        return Achieve(verb, obj, source, dest, recipient, deadline)
+        return Achieve(verb, _carried(obj), source, dest, recipient, deadline)
+
+    def chain(self, c: list[Any]) -> Achieve:
+        carry = next(x for x in c if isinstance(x, _Carry))
+        source = next((x.place for x in c if isinstance(x, _Source)), None)
+        return Achieve(carry.verb, _carried(c[1]), source, carry.dest, None, _one_deadline(c))
+
+    def via(self, c: list[Any]) -> Achieve:
+        went, then = c[0], c[-1]
+        if then.source is not None:
+            raise SemanticError("the sentence gives two places for the item; name one")
+        return replace(then, source=went.place)
+
+    take_v = _constant(_Verb("get"))
+    drop_v = _constant(_Verb("put"))
+
+    def carry(self, c: list[Any]) -> _Carry:
+        verb = next(x for x in c if isinstance(x, _Verb))
+        return _Carry(verb.kind, next((x for x in c if isinstance(x, _Dest)), None))
+
+    def carry_dest(self, c: list[Any]) -> _Dest:
+        return c[0]
+
+    def go_to(self, c: list[Any]) -> _Source:
+        return _Source(c[0])
+
+    # ------------------------------------------------------------------ search requests
+    def find(self, c: list[Any]) -> Term:
+        look = next(x for x in c if isinstance(x, Look))
+        return _with_clauses(look.term(self.speaker), c)
+
+    def look(self, c: list[Any]) -> Look:
+        obj = _carried(next(x for x in c if isinstance(x, Term)))
+        if obj != IT and any(p.head in LOCATION_PROPS for p in props(obj)):
+            raise SemanticError("say where I should look as a room or a piece of furniture")
+        hints = next((x.hints for x in c if isinstance(x, _Hints)), ())
+        carry = next((x for x in c if isinstance(x, _Carry)), None)
+        return Look(obj, hints, carry, _one_deadline(c))
+
+    def search_in(self, c: list[Any]) -> Look:
+        return replace(self.look(c[1:]), hints=(self._hint("IN", c[0], None),))
+
+    def lost(self, c: list[Any]) -> Term:
+        return _with_clauses(self.look(c[:1]).term(self.speaker), c[1:])
+
+    def need(self, c: list[Any]) -> Term:
+        obj, deadline = _terms(c)
+        return Term("REVISE", (_carried(obj), deadline))
+
+    # ------------------------------------------------------------------ hints
+    def tell(self, c: list[Any]) -> Term:
+        """A TELL: the subject, and the hints with the sentence's hedge said for the first place."""
+        subject = next((x for x in c if isinstance(x, Term)), IT)
+        if subject != IT and kind_group(subject) != "item":
+            raise SemanticError("I can only look for things such as letters and books")
+        hints = next(x.hints for x in c if isinstance(x, _Hints))
+        said = [x.value for x in c if isinstance(x, _Strength)]
+        first = hints[0]
+        if said and len(first.args) == 1:
+            hints = (Term(first.head, (*first.args, said[-1])), *hints[1:])
+        return tell(subject, hints)
+
+    tell_hedged = tell_left = tell_bare = tell
+
+    def hsubj(self, c: list[Any]) -> Term:
+        return c[0]
+
+    def hbe(self, c: list[Any]) -> Any:
+        return next((x for x in c if isinstance(x, _Strength)), Discard)
+
+    def hints(self, c: list[Any]) -> _Hints:
+        """Each place with its strength; a place after "or" without a relation takes the one before."""
+        out: list[Term] = []
+        before = ("IN", "room")
+        for h in c:
+            if not isinstance(h, _Hint):
+                continue
+            group = kind_group(h.place)
+            rel = h.relation
+            if rel is None:
+                rel = before[0] if before[1] == group else "IN" if group == "room" else "ON"
+            out.append(self._hint(rel, h.place, h.strength))
+            before = (rel, group)
+        return _Hints(tuple(out))
+
+    @staticmethod
+    def _hint(relation: str, place: Term, strength: Arg | None) -> Term:
+        if kind_group(place) == "room" and relation != "IN":
+            raise SemanticError(f"a thing cannot be {relation.lower().replace('-', ' ')} a room; say 'in'")
+        return hint(relation, place, strength)
+
+    def hint_alt(self, c: list[Any]) -> _Hint:
+        strengths = [x.value for x in c if isinstance(x, _Strength)]
+        if len(strengths) > 1:
+            raise SemanticError("say how sure you are once for each place")
+        where = next(x for x in c if isinstance(x, _Hint))
+        return replace(where, strength=strengths[0] if strengths else None)
+
+    def hint_bare(self, c: list[Any]) -> _Hint:
+        place = next(x for x in c if isinstance(x, Term))
+        return self.hint_alt([_Hint(None, place), *(x for x in c if isinstance(x, _Strength))])
+
+    def hplace(self, c: list[Any]) -> _Hint:
+        return _Hint(c[0], c[1])
+
+    def hplace_in_room(self, c: list[Any]) -> _Hint:
+        room, relation, furniture = c
+        if furniture.get("IN") is not None:
+            raise SemanticError("the sentence gives two rooms for one place; name one")
+        return _Hint(relation, with_prop(furniture, Term("IN", (room,))))
+
+    h_in = _constant("IN")
+    h_on = _constant("ON")
+    h_next_to = _constant("NEXT-TO")
+    h_in_front_of = _constant("IN-FRONT-OF")
+    h_certain = _constant(_Strength("CERTAIN"))
+    h_likely = _constant(_Strength("LIKELY"))
+    h_possible = _constant(_Strength("POSSIBLE"))
+
+    def hedge(self, c: list[Any]) -> _Strength:
+        return c[0]
+
+    pct_after = hedge
+
+    def pct(self, c: list[Any]) -> _Strength:
+        return _Strength(int(_token(c)))
 
     def dargs(self, c: list[Any]) -> list[Any]:
         return c
@@ -271,17 +477,19 @@ class Semantics(Transformer):  # type: ignore[type-arg]
 
     # ------------------------------------------------------------------ noun phrases
     def item(self, c: list[Any]) -> Term:
-        det, owner = self._det(c[0])
-        kind = _word(c)
-        extra = [x for x in c[1:] if isinstance(x, Term)]
-        return designator(kind, *owner, *extra, det=det)
+        det, owner, rest = self._det(c)
+        return designator(_word(c), *owner, *_terms(rest), det=det)
 
     @staticmethod
-    def _det(d: Any) -> tuple[str, list[Term]]:
-        """(determiner, [owner]) of a determiner or a possessive."""
-        if isinstance(d, Term):  # a possessive: (OWNER person)
-            return "THE", [d]
-        return d, []
+    def _det(c: list[Any]) -> tuple[str, list[Term], list[Any]]:
+        """(determiner, [owner], the other children) of a noun phrase; without one (people
+        write "bring red letter to Michael") it is THE."""
+        first = c[0] if c else None
+        if isinstance(first, _Det):
+            return first, [], c[1:]
+        if isinstance(first, Term) and first.head == "OWNER":  # a possessive
+            return "THE", [first], c[1:]
+        return "THE", [], c
 
     def det_the(self, _c: list[Any]) -> _Det:
         return _Det("THE")
@@ -335,9 +543,9 @@ class Semantics(Transformer):  # type: ignore[type-arg]
         return Term("OWNER", (c[0],))
 
     def furniture(self, c: list[Any]) -> Term:
-        det, owner = self._det(c[0])
+        det, owner, rest = self._det(c)
         kind, implied = next(x for x in c if isinstance(x, tuple))
-        extra = [x for x in c[1:] if isinstance(x, Term)]
+        extra = _terms(rest)
         if owner and any(p.head == "OWNER" for p in extra):
             raise SemanticError("the sentence names two owners of one piece of furniture")
         return designator(kind, *implied, *owner, *extra, det=det)
@@ -380,20 +588,32 @@ class Semantics(Transformer):  # type: ignore[type-arg]
         return self.addressee
 
     # ------------------------------------------------------------------ time
-    def clock(self, c: list[Any]) -> Term:
+    def clock(self, c: list[Any], past: int = 0) -> Term:
+        """A time of day; an hour without am/pm is one of the office day (7:00 to 18:59): "by 3"
+        is 15:00, "by 9" 9:00. `past`: minutes after (or, negative, before) the hour said."""
         text = _token(c)
         ampm = next((x for x in c if isinstance(x, _Word)), None)
         hour_s, _, minute_s = text.partition(":")
         hour, minute = int(hour_s), int(minute_s or 0)
-        if hour > 23 or minute > 59 or (ampm and not 1 <= hour <= 12):
+        if hour > 23 or minute > 59 or (ampm and not 1 <= hour <= 12) or (past and (minute or hour > 12)):
             raise SemanticError(f"{text}{' ' + ampm.lower() if ampm else ''} is not a time of day")
         if ampm == "PM" and hour < 12:
             hour += 12
         elif ampm == "AM" and hour == 12:
             hour = 0
         elif ampm is None and 1 <= hour <= 6:
-            hour += 12  # office hours: "until 3" is 15:00
-        return clock(hour, minute)
+            hour += 12
+        minutes = (hour * 60 + minute + past) % (24 * 60)
+        return clock(minutes // 60, minutes % 60)
+
+    def half_past(self, c: list[Any]) -> Term:
+        return self.clock(c, 30)
+
+    def quarter_past(self, c: list[Any]) -> Term:
+        return self.clock(c, 15)
+
+    def quarter_to(self, c: list[Any]) -> Term:
+        return self.clock(c, -15)
 
     def noon(self, _c: list[Any]) -> Term:
         return clock(12, 0)

@@ -4,6 +4,12 @@ The performative says what a mail is for — a request, a query, information, a 
 robot's question, an acknowledgement — independently of its content, so the dialogue plans
 can say which answers are valid and when one is due. The sender, receiver and time come
 from the mail's header.
+
+A search request is written as the book writes it (§6.4.3): the REQUEST names what to find and
+by when, and each hint is a TELL of its own with the probability worked out for it —
+
+    (REQUEST ... :CONTENT (FIND (THE LETTER (COLOR RED))) :DEADLINE (WITHIN (DURATION 10 MINUTES)))
+    (TELL ... :CONTENT (PROBABILITY (NEXT-TO (THE DESK (OWNER (THE PERSON (NAME MICHAEL))))) 0.6))
 """
 
 from __future__ import annotations
@@ -14,11 +20,13 @@ from dataclasses import dataclass
 from datetime import datetime
 from typing import Any
 
+from modules.nl_server.hints import Find, p_symbol, probabilities
 from modules.nl_server.terms import Arg, Term, Text, is_designator, party
 
 PERFORMATIVES = ("REQUEST", "QUERY", "INFORM", "REPLY", "ACKNOWLEDGE", "UNKNOWN")
 _BY_HEAD = {
     "ACHIEVE": "REQUEST",
+    "FIND": "REQUEST",
     "CANCEL": "REQUEST",
     "REVISE": "REQUEST",
     "WHERE": "QUERY",
@@ -26,6 +34,7 @@ _BY_HEAD = {
     "STATUS": "QUERY",
     "OR": "QUERY",
     "HOLDS": "INFORM",
+    "TELL": "INFORM",
     "COMMIT": "INFORM",
     "FAILED": "INFORM",
     "CHOOSE": "REPLY",
@@ -50,15 +59,8 @@ class SpeechAct:
 
     def to_term(self, robot: str = "rhino") -> Term:
         """(REQUEST :SENDER (THE PERSON (NAME WOLFRAM)) :RECEIVER (THE ROBOT (NAME RHINO))
-        :TIME ... :CONTENT ...)"""
-        fields: list[Arg] = [
-            ":SENDER",
-            party(self.sender, robot),
-            ":RECEIVER",
-            party(self.receiver, robot),
-            ":TIME",
-            Term("THE", ("TIME-INSTANT", Term("DATE", (Text(self.time),)))),
-        ]
+        :TIME ... :CONTENT ...); a search's hints are its `tells`."""
+        fields = self._header(robot)
         for key, value in (
             (":SUBJECT", self.subject),
             (":REPLY-WITH", self.reply_with),
@@ -66,9 +68,34 @@ class SpeechAct:
         ):
             if value:
                 fields += [key, Text(value)]
-        if self.content is not None:
+        if self.content is not None and self.content.head == "FIND":
+            find = Find.of(self.content)
+            fields += [":CONTENT", Find(find.item, find.destination).term()]
+            fields += [":DEADLINE", find.deadline] if find.deadline is not None else []
+        elif self.content is not None:
             fields += [":CONTENT", self.content]
         return Term(self.performative, tuple(fields))
+
+    def tells(self, robot: str = "rhino") -> list[Term]:
+        """One (TELL ... :CONTENT (PROBABILITY <place> <p>)) for each hint of a search request."""
+        if self.content is None or self.content.head not in ("FIND", "TELL"):
+            return []
+        hints = [h for h in self.content.args if isinstance(h, Term) and h.head == "PROBABILITY"]
+        shares, _ = probabilities(hints)
+        return [
+            Term("TELL", (*self._header(robot), ":CONTENT", Term("PROBABILITY", (h.args[0], p_symbol(p)))))
+            for h, p in zip(hints, shares)
+        ]
+
+    def _header(self, robot: str) -> list[Arg]:
+        return [
+            ":SENDER",
+            party(self.sender, robot),
+            ":RECEIVER",
+            party(self.receiver, robot),
+            ":TIME",
+            Term("THE", ("TIME-INSTANT", Term("DATE", (Text(self.time),)))),
+        ]
 
     def to_dict(self, robot: str = "rhino") -> dict[str, Any]:
         return {
@@ -81,6 +108,7 @@ class SpeechAct:
             "reply_with": self.reply_with,
             "in_reply_to": self.in_reply_to,
             "term": str(self.to_term(robot)),
+            "tells": [str(t) for t in self.tells(robot)],
         }
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import pytest
 
+from src_agent.dialogue.jobs import Calendar, request_args
+from src_agent.knowledge import MapKnowledge
 from tests.unit.nl.helpers import FN, INTERP, LIBRARY, MORNING, ROBOT, ROOM, P, T, mail
 
 DESK_A120 = f"(THE DESK (IN {ROOM('A-120')}))"
@@ -501,3 +503,295 @@ def test_every_example_is_understood_and_possible():
     for sentence in INTERP.examples():
         res = INTERP.interpret(mail("wolfram", sentence, MORNING)).resolution
         assert res.status in ("resolved", "ambiguous"), (sentence, res.reason)
+
+
+# ---------------------------------------------------------------- the language people actually write
+# Mail as people type it — typos, lower case, missing articles, run-ons, "thx", signatures —
+# each with the job it gives: a courier request (as the SRC makes it from the reading, with the
+# deadline's clock), a search job (the reading's `job`), or the reason it cannot be done.
+KM = MapKnowledge.from_map_file()
+
+
+def deliver(item: str, at: str, to: str, by: str | None = None) -> dict:
+    return {"deliver": {"item": item, "at": at, "to": to, "by": by}}
+
+
+def find(item: str, *hints: tuple, deadline: str | None = None, deliver_to: str | None = None) -> dict:
+    return {
+        "find": {
+            "kind": "find",
+            "item": T(item).to_data(),
+            "hints": [dict(zip(("room", "relation", "landmark", "p"), h)) for h in hints],
+            "deadline": deadline and f"1997-10-24T{deadline}",
+            "deliver_to": deliver_to,
+        }
+    }
+
+
+def error(status: str, reason: str) -> dict:
+    return {"error": (status, reason)}
+
+
+MINE = f"(OWNER {P('wolfram')})"
+RED_LETTER = f"(THE LETTER (COLOR RED) {MINE})"
+MAIL_CASES = [
+    # ---------------------------------------------------------------- chains, typos, missing articles
+    (
+        "Hi Rhino,\n\nget the blue letter from Hanno's desk and bring it to the library by 3\n\n"
+        "Thanks,\nWolfram",
+        deliver("blue-letter", "hanno-desk", "librarian-desk", "15:00"),
+    ),
+    (
+        "pleas bring teh red letter from the meeting table to michael asap",
+        deliver("red-letter", "meeting-table", "michael-desk"),
+    ),
+    (
+        "bring red letter from meeting table to michael",
+        deliver("red-letter", "meeting-table", "michael-desk"),
+    ),
+    ("Could u take the parcel from jan's desk to hanno? thx", deliver("parcel", "jan-desk", "hanno-desk")),
+    (
+        "rhino pls take the green book from the librarians desk and put it on jans desk",
+        deliver("green-book", "librarian-desk", "jan-desk"),
+    ),
+    (
+        "fetch the report from my desk and bring it to dieter in ten mins",
+        deliver("report", "wolfram-desk", "dieter-desk", "10:13"),
+    ),
+    (
+        "go to the library, get the green book and bring it to jan",
+        deliver("green-book", "librarian-desk", "jan-desk"),
+    ),
+    ("go to hanno's office and get the blue folder", deliver("blue-folder", "hanno-desk", "wolfram-desk")),
+    (
+        "pick up the yellow book on michael's desk and drop it off at the library before half past two",
+        deliver("yellow-book", "michael-desk", "librarian-desk", "14:30"),
+    ),
+    (
+        "get the red letter from the meeting table, then put it on oleg's desk",
+        deliver("red-letter", "meeting-table", "oleg-desk"),
+    ),
+    (
+        "take the mug from the meeting table and put it in the wastebasket in A-111",
+        deliver("mug", "meeting-table", "wastebasket-A-111"),
+    ),
+    (
+        "grab the box from A-119 and bring it over to me by 11 am",
+        deliver("box", "oleg-desk", "wolfram-desk", "11:00"),
+    ),
+    (
+        "collect the letter from dieter and deliver it to michael within twenty minutes",
+        deliver("letter", "dieter-desk", "michael-desk", "10:23"),
+    ),
+    (
+        "get the green book from the librarain and bring it to me",
+        deliver("green-book", "librarian-desk", "wolfram-desk"),
+    ),
+    (
+        "bring the yelow book from the libary to hanno by 4",
+        deliver("yellow-book", "librarian-desk", "hanno-desk", "16:00"),
+    ),
+    (
+        "could you get the red letter from the meeting table and bring it to michael's desk by 11? "
+        "cheers, wolfram",
+        deliver("red-letter", "meeting-table", "michael-desk", "11:00"),
+    ),
+    (
+        "the green book is on the librarian's desk; please take it to jan",
+        deliver("green-book", "librarian-desk", "jan-desk"),
+    ),
+    (
+        "bring the letter on the meeting table to hanno. I need it by 11.",
+        deliver("letter", "meeting-table", "hanno-desk", "11:00"),
+    ),
+    (
+        "The red letter is probably on the meeting table. Could you bring it to Michael by 11?",
+        deliver("red-letter", "meeting-table", "michael-desk", "11:00"),
+    ),
+    (
+        "hey rhino\nget the red letter from the meeting table and bring it to dieter\n-- \nWolfram Burgard",
+        deliver("red-letter", "meeting-table", "dieter-desk"),
+    ),
+    (
+        "bring teh green book from jan to the libary please thanks",
+        deliver("green-book", "jan-desk", "librarian-desk"),
+    ),
+    (
+        "take the box from my desk and bring it to oleg by quarter past eleven",
+        deliver("box", "wolfram-desk", "oleg-desk", "11:15"),
+    ),
+    (
+        "get the parcel from jan and bring it to me. thx!\nwolfram",
+        deliver("parcel", "jan-desk", "wolfram-desk"),
+    ),
+    (
+        "could you please take the thesis from dieter's desk and put it onto the meeting table before noon",
+        deliver("thesis", "dieter-desk", "meeting-table", "12:00"),
+    ),
+    ("get the report from A-113 and bring it back to me", deliver("report", "jan-desk", "wolfram-desk")),
+    # ---------------------------------------------------------------- search requests with hints
+    (
+        "Could you find my red letter? It is probably in A-120, next to Michael's desk, or in A-111. "
+        "I need it in 10 minutes.",
+        find(
+            RED_LETTER,
+            ("A-120", "next-to", "michael-desk", 0.6),
+            ("A-111", "in", None, 0.32),
+            deadline="10:13:57",
+        ),
+    ),
+    (
+        "where is my red letter? I think I left it on the meeting table",
+        find(RED_LETTER, ("A-111", "on", "meeting-table", 0.6)),
+    ),
+    (
+        "Where's my red letter? It's either in A-120 or in A-111.",
+        find(RED_LETTER, ("A-120", "in", None, 0.4), ("A-111", "in", None, 0.4)),
+    ),
+    ("look for the blue book", find("(THE BOOK (COLOR BLUE))")),
+    (
+        "search for my green folder in the library",
+        find(f"(THE FOLDER (COLOR GREEN) {MINE})", ("A-110", "in", None, 0.8)),
+    ),
+    ("search the library for the green book", find("(THE BOOK (COLOR GREEN))", ("A-110", "in", None, 0.8))),
+    (
+        "find my keys, maybe in the library or perhaps on jan's desk",
+        find(f"(THE KEY {MINE})", ("A-110", "in", None, 0.3), ("A-113", "on", "jan-desk", 0.3)),
+    ),
+    (
+        "find the red letter, 50% in A-120, 30% in A-111",
+        find("(THE LETTER (COLOR RED))", ("A-120", "in", None, 0.5), ("A-111", "in", None, 0.3)),
+    ),
+    (
+        "find my report and bring it to me by 11. I probably left it in A-120",
+        find(f"(THE REPORT {MINE})", ("A-120", "in", None, 0.6), deadline="11:00:00", deliver_to="wolfram"),
+    ),
+    (
+        "find teh red letter pls, it's definitely in A-120",
+        find("(THE LETTER (COLOR RED))", ("A-120", "in", None, 0.9)),
+    ),
+    (
+        "hi rhino can you find my mug it might be on the meeting table or on my desk thanks",
+        find(
+            f"(THE MUG {MINE})", ("A-111", "on", "meeting-table", 0.3), ("A-111", "on", "wolfram-desk", 0.56)
+        ),
+    ),
+    (
+        "look for the letter in front of the shelf in the library",
+        find(
+            "(THE LETTER)",
+            ("A-110", "in-front-of", "library-shelf-1", 0.4),
+            ("A-110", "in-front-of", "library-shelf-2", 0.4),
+        ),
+    ),
+    (
+        "i lost my keys. they are probably in the meeting room. could you find them in ten minutes?",
+        find(f"(THE KEY {MINE})", ("A-111", "in", None, 0.6), deadline="10:13:57"),
+    ),
+    (
+        "find the thesis. it is 60 percent on jan's desk and 40 percent in A-117",
+        find("(THE THESIS)", ("A-113", "on", "jan-desk", 0.6), ("A-117", "in", None, 0.4)),
+    ),
+    (
+        "find my red letter, it is probably next to michael's desk. i need it by half past ten",
+        find(RED_LETTER, ("A-120", "next-to", "michael-desk", 0.6), deadline="10:30:00"),
+    ),
+    (
+        "find the green book and take it to the library, it is probably in A-113",
+        find("(THE BOOK (COLOR GREEN))", ("A-113", "in", None, 0.6), deliver_to="A-110"),
+    ),
+    (
+        "I can't find my red letter, it might be on jan's desk",
+        find(RED_LETTER, ("A-113", "on", "jan-desk", 0.3)),
+    ),
+    (
+        "could you look for the blue folder? it should be in hanno's office, near hanno's desk",
+        find("(THE FOLDER (COLOR BLUE))", ("A-112", "next-to", "hanno-desk", 0.6)),
+    ),
+    (
+        "look for my red letter. It is usually on my desk, sometimes next to dieter's desk",
+        find(RED_LETTER, ("A-111", "on", "wolfram-desk", 0.6), ("A-120", "next-to", "dieter-desk", 0.3)),
+    ),
+    (
+        "find the red letter within the next 20 minutes it is probably on the meeting table",
+        find("(THE LETTER (COLOR RED))", ("A-111", "on", "meeting-table", 0.6), deadline="10:23:57"),
+    ),
+    (
+        "find the red letter. there's a 70% chance that it's on my desk",
+        find("(THE LETTER (COLOR RED))", ("A-111", "on", "wolfram-desk", 0.7)),
+    ),
+    (
+        "My red letter is probably on the meeting table. Find it and bring it to me.",
+        find(RED_LETTER, ("A-111", "on", "meeting-table", 0.6), deliver_to="wolfram"),
+    ),
+    (
+        "I lost my keys. Could you find them and bring them to me?",
+        find(f"(THE KEY {MINE})", deliver_to="wolfram"),
+    ),
+    (
+        "find my letter by 3 pm. It might be on Jan's desk.",
+        find(f"(THE LETTER {MINE})", ("A-113", "on", "jan-desk", 0.3), deadline="15:00:00"),
+    ),
+    (
+        "could you look for my keys, they might be in A-113 or in A-117, i need them in half an hour",
+        find(
+            f"(THE KEY {MINE})", ("A-113", "in", None, 0.3), ("A-117", "in", None, 0.56), deadline="10:33:57"
+        ),
+    ),
+    # ---------------------------------------------------------------- what cannot be done, and why
+    ("find my red letter. it is 80% in A-120 and 50% in A-111", error("impossible", "add up to 130 %")),
+    ("find my red letter, 70 % in A-120, 70 % in A-111", error("impossible", "add up to 140 %")),
+    ("Could you find my red letter? It might be in A-999", error("impossible", "I do not know a room A-999")),
+    ("find the red letter next to bob's desk", error("impossible", "I know no person called Bob")),
+    ("find my letter by 9 am", error("impossible", "deadline 9:00 had passed")),
+    (
+        "get the blue letter from hanno's desk and bring it to the library by 9",
+        error("impossible", "deadline 9:00 had passed"),
+    ),
+    (
+        "find the letter. it is in A-111 next to michael's desk",
+        error("impossible", "Michael's desk is in room A-120, not in room A-111"),
+    ),
+    ("find it", error("impossible", "did not say what I should look for")),
+    ("find the red letter on room A-120", error("unparsable", "cannot be on a room")),
+    ("find the letter next to the piano", error("unparsable", 'do not know the word "piano"')),
+    (
+        "take the red letter from the meeting table and put it on the library",
+        error("unparsable", "on a room"),
+    ),
+    (
+        "find the red letter, it is 60% on my desk or 50% on jan's desk",
+        error("impossible", "add up to 110 %"),
+    ),
+    ("find the red letter. it is probably next to A-120", error("unparsable", "cannot be next to a room")),
+]
+
+
+def job_of(body: str, date: str = MORNING) -> dict:
+    """What the mail asks for, in the form the SRC takes it (or why it can't be done)."""
+    res = INTERP.interpret(mail("wolfram", body, date)).resolution
+    if res.status != "resolved":
+        return {"error": (res.status, res.reason)}
+    reading = res.readings[0].to_dict()
+    if "job" in reading:
+        return {"find": reading["job"]}
+    args = request_args(reading, KM, Calendar(0))
+    return {
+        "deliver": {k: args[k] for k in ("item", "at", "to")} | {"by": reading["times"].get("deadline_clock")}
+    }
+
+
+@pytest.mark.parametrize("body,expected", MAIL_CASES, ids=[c[0][:48] for c in MAIL_CASES])
+def test_mail_as_people_write_it(body, expected):
+    got = job_of(body)
+    if "error" in expected:
+        status, reason = expected["error"]
+        assert got.get("error", (None, ""))[0] == status and reason in got["error"][1], got
+    else:
+        assert got == expected
+
+
+def test_the_new_corpus_is_large_and_varied():
+    assert len(MAIL_CASES) >= 40
+    kinds = [next(iter(e)) for _, e in MAIL_CASES]
+    assert min(kinds.count(k) for k in ("deliver", "find", "error")) >= 10

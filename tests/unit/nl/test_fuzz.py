@@ -11,8 +11,11 @@ from tests.unit.nl.helpers import INTERP
 WORDS = (
     "bring the red letter book desk to from on in room a-120 library michael's my me it "
     "instead forget before 12:30 for 45 minutes i will be out of is closed open do you "
-    "mean or the first one yes no ok please , . ? ' hi rhino put into with named desk-named"
-).split() + ["'s", "-", ":", "!!", "\u00e9t\u00e9", "\x00", "\ufffd"]
+    "mean or the first one yes no ok please , . ? ' hi rhino put into with named desk-named "
+    "get and then go pick up drop off at find look search where probably maybe certainly "
+    "think left might be next near front 80% 150 % percent need by 3 pm half past quarter "
+    "teh pleas libary thx jans it's they lost a-999 bob's either somewhere ; "
+).split() + ["'s", "-", ":", "!!", "\u00e9t\u00e9", "\x00", "\ufffd", "%"]
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -25,6 +28,13 @@ def test_random_text_gives_a_clean_result(body):
         assert res.reason and result.parse.term is None and result.speech_act.performative == "UNKNOWN"
     else:
         assert result.parse.term is not None and res.readings or res.status == "impossible"
+    if res.status == "impossible":
+        assert res.reply.startswith("I cannot ") and res.reason in res.reply
+    for reading in res.readings:
+        job = reading.job
+        if job is not None:  # a search job: plain data, probabilities in [0, 1]
+            assert job["kind"] == "find" and all(0 <= h["p"] <= 1 for h in job["hints"])
+            assert sum(h["p"] for h in job["hints"]) <= 1.0 + 1e-6
     result.to_dict()
 
 

@@ -1,6 +1,7 @@
 """The parser reads every sentence the generator writes back into the same term (book §3.1.2:
 the robot's mail is quoted in people's answers). Terms are drawn at random from the map's
-people, rooms and furniture and the grammar's colours, sizes and kinds of items."""
+people, rooms and furniture and the grammar's colours, sizes and kinds of items; searches
+with hints and hedges (§6.4.3) as well, and their acknowledgement ("I will look for ...")."""
 
 from __future__ import annotations
 
@@ -8,10 +9,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from modules.nl_server.generator import Generator
+from modules.nl_server.hints import RELATIONS, Find, hint, probabilities, tell
 from modules.nl_server.normalize import clean_body
 from modules.nl_server.terms import IT, Term, clock, designator, duration, loc, person, robot
-from tests.unit.nl.helpers import INTERP, OBJECTS
-from tests.unit.nl.test_corpus import CASES
+from tests.unit.nl.helpers import INTERP, OBJECTS, mail
+from tests.unit.nl.test_corpus import CASES, MAIL_CASES
 
 SPEAKER, ADDRESSEE = person("wolfram"), robot()
 PEOPLE = sorted(o["name"] for o in OBJECTS if o["category"] == "person")
@@ -83,13 +85,13 @@ def furniture(draw):
 
 
 @st.composite
-def items(draw):
+def items(draw, placed=True):
     ps = [T("COLOR", c) for c in [draw(maybe(st.sampled_from(COLOURS)))] if c]
     ps += [T("SIZE", s) for s in [draw(maybe(st.sampled_from(SIZES)))] if s]
     owned = draw(st.integers(0, 4)) == 0
     if owned:
         ps.append(T("OWNER", draw(people)))
-    where = draw(st.sampled_from(["none", "on", "in-room", "in-furniture", "with"]))
+    where = draw(st.sampled_from(["none", "on", "in-room", "in-furniture", "with"])) if placed else "none"
     if where == "on":
         ps.append(T("ON", draw(furniture())))
     elif where == "in-room":
@@ -156,6 +158,20 @@ def revisions(draw):
     return T("REVISE", draw(st.just(IT) | items()), *changes, *([deadline] if deadline else []))
 
 
+strengths = st.none() | st.sampled_from(["CERTAIN", "LIKELY", "POSSIBLE"]) | st.integers(0, 100)
+hints = st.one_of(
+    st.builds(lambda r, s: hint("IN", r, s), rooms, strengths),
+    st.builds(hint, st.sampled_from(RELATIONS), furniture(), strengths),
+)
+searches = st.builds(
+    lambda item, hs, deadline, dest: Find(item, dest, deadline, tuple(hs)).term(),
+    st.just(IT) | items(placed=False),
+    st.lists(hints, max_size=3),
+    maybe(deadlines),
+    maybe(destinations),
+)
+tells = st.builds(tell, st.just(IT) | items(placed=False), st.lists(hints, min_size=1, max_size=3))
+
 ones = st.one_of(
     people.map(lambda p: designator("ONE", T("OWNER", p))),
     st.sampled_from(COLOURS).map(lambda c: designator("ONE", T("COLOR", c))),
@@ -179,6 +195,9 @@ contents = st.one_of(
     rooms,
     doors,
     ones,
+    searches,
+    searches.map(lambda f: T("COMMIT", f)),
+    tells,
 )
 
 
@@ -194,12 +213,21 @@ def test_every_generated_sentence_parses_back_to_its_term(term):
 
 
 def test_the_corpus_parses_round_trip():
-    for sender, body, *_ in CASES:
+    for sender, body, *_ in CASES + [("wolfram", body) for body, _ in MAIL_CASES]:
         speaker = person(sender)
         term = INTERP.parser.parse(clean_body(body)[0], speaker, ADDRESSEE).term
         if term is not None:
             text = Generator(speaker, ADDRESSEE).text(term)
             assert INTERP.parser.parse(clean_body(text)[0], speaker, ADDRESSEE).term == term, text
+
+
+@settings(max_examples=100, deadline=None)
+@given(searches)
+def test_a_search_read_back_has_the_same_probabilities(term):
+    """Same meaning: the hints' probabilities of the acknowledgement are those of the request."""
+    back = parse(Generator(SPEAKER, ADDRESSEE).text(T("COMMIT", term)))
+    assert back is not None and back.head == "COMMIT"
+    assert probabilities(Find.of(back.args[0]).hints) == probabilities(Find.of(term).hints)
 
 
 def test_the_book_examples_in_pseudo_english():
@@ -210,3 +238,21 @@ def test_the_book_examples_in_pseudo_english():
     assert gen.np(big_desk) == "the yellow book on the big desk in room A-120"
     ack = Term.read("(AND (OK) (HOLDS (BACK (THE PERSON (NAME LIBRARIAN))) (AT-TIME (TIME 12:45))))")
     assert Generator(robot(), person("librarian")).text(ack) == "OK. You will be back at 12:45."
+
+
+def test_the_robot_acknowledges_a_search_with_its_hints_and_deadline():
+    request = INTERP.interpret(
+        mail(
+            "wolfram",
+            "Could you find my red letter? It is probably in A-120, next to Michael's desk, or in A-111. "
+            "I need it in 10 minutes.",
+        )
+    )
+    (reading,) = request.resolution.readings
+    ack = INTERP.generate(T("COMMIT", reading.term), speaker="rhino", addressee="wolfram")
+    assert ack == (
+        "I will look for your red letter within 10 minutes, probably next to Michael's desk in room A-120, "
+        "or in room A-111."
+    )
+    back = INTERP.parser.parse(ack, robot(), person("wolfram")).term
+    assert back == T("COMMIT", reading.term)
