@@ -53,6 +53,15 @@ class ScheduleDebugging(Protocol):
     def adopt(self, courier: Courier, result: Any) -> bool: ...
 
 
+class SearchPlanning(Protocol):
+    """Orders the places to look at for a search request (`src_agent.search`): from the robot's
+    position `start`, the places of `hints` outside the rooms `without`, best first."""
+
+    def order(
+        self, hints: list[dict[str, Any]], start: tuple[float, float], without: frozenset[str]
+    ) -> list[str]: ...
+
+
 PATIENCE = 600.0  # sim s an opportunity waits before the robot checks its door a last time
 
 
@@ -66,12 +75,15 @@ class Courier:
         adaptive: bool = True,
         journal: RecordLog | None = None,
         debugger: ScheduleDebugging | None = None,
+        searcher: SearchPlanning | None = None,
     ) -> None:
         """`adaptive=False` is the baseline: first come, first served, no plan adaptation
         beyond inserting new requests (no scheduling, no CLOSED-DOOR-TACTICS, no P-3).
         `debugger`: the schedule debugger P-2 consults (PPSD, src_agent/projection/ppsd.py),
-        wired in by whoever composes the controller; None schedules heuristically."""
+        wired in by whoever composes the controller; None schedules heuristically. `searcher`
+        plans searches anew when a door closes one room off (None: the rest of the order stays)."""
         self.ip, self.km, self.trace = ip, km, trace
+        self.searcher = searcher
         self.adaptive = adaptive
         self.book = RequestBook(
             journal if journal is not None else MemoryJournal(),
@@ -149,6 +161,9 @@ class Courier:
             ),
             "NAV-GOAL": self._nav_goal,
             "DELIVERY-FAILED": self._delivery_failed,
+            "SEARCHED": self._searched,
+            "FOUND": self._found,
+            "SEARCH-SKIPPED": self._search_skipped,
             "EVENT": lambda ctx, kind, **data: self.trace(kind, **data),
         }
         for name, fn in prims.items():
@@ -234,6 +249,10 @@ class Courier:
         return self.book.on_saved
 
     def add_request(self, args: dict[str, Any]) -> Request:
+        """A new request (srv/request, a mail); one with `hints` and no `at` is a search, its
+        places ordered here. Malformed arguments and bad hints raise ValueError with the reason."""
+        if args.get("hints") is not None and args.get("at") is None and args.get("search") is None:
+            args = {**args, "search": self._search_order(args["hints"])}
         r = self.book.add(args, self.ip.now)
         self._received(r)
         if r.status == "rejected":
@@ -241,6 +260,7 @@ class Courier:
         else:
             self.parked = False
             self.ip.fluents["NEW-REQUEST?"].set(True)
+            self._watch_search_deadline(r)
         return r
 
     def record_rejected(self, args: dict[str, Any], reason: str) -> Request:
@@ -261,6 +281,7 @@ class Courier:
             deadline=r.deadline,
             source=r.source,
             **mail,
+            **({"search": list(r.search), "hints": r.hints} if r.search is not None else {}),
         )
 
     def revise_request(self, rid: str, changes: dict[str, Any]) -> Request:
@@ -297,6 +318,8 @@ class Courier:
                 self._unfit += 1
         if self.book.pending():
             self.ip.fluents["NEW-REQUEST?"].set(True)
+        for r in self.book.pending():
+            self._watch_search_deadline(r)
         return len(self.requests)
 
     @property
@@ -376,7 +399,8 @@ class Courier:
         for r in self._active():
             phase = self.ip.state.get(r.id, "to-be-acquired")
             if phase == "to-be-acquired":
-                steps.append(Step(f"PICKUP-{r.id}", r.id, "pickup", r.at, r.colour, r.kind))
+                at = r.at or (r.search[0] if r.search else r.to)  # a search: where it looks first
+                steps.append(Step(f"PICKUP-{r.id}", r.id, "pickup", at, r.colour, r.kind))
             if phase in ("to-be-acquired", "loaded"):
                 steps.append(Step(f"PUTDOWN-{r.id}", r.id, "putdown", r.to, r.colour, r.kind, r.deadline))
         return steps
@@ -446,7 +470,7 @@ class Courier:
         if (
             goal is not None
             and self.km.room_of_place(goal) in closed
-            and any(goal in (r.to, r.at) for r in self._active())
+            and any(goal in _places(r) for r in self._active())
             and self.ip.fluents["CLOSED-DOOR"].value is None
         ):
             # the door of the room the robot is driving to was just seen closed: do not wait
@@ -455,7 +479,7 @@ class Courier:
         affected = [
             r.id
             for r in self._active()
-            if {self.km.room_of_place(p) for p in (r.to, r.at) if p != self.nav_goal} & closed
+            if {self.km.room_of_place(p) for p in _places(r) if p != self.nav_goal} & closed
         ]
         # revise when what the schedule assumes about the doors changed (a closed door of a later
         # step seen, or gone), not at every door seen
@@ -483,7 +507,10 @@ class Courier:
 
     def _report_closed_door(self, ctx: Any, place: str) -> None:
         room = self.km.room_of_place(place)
-        rid = next((r.id for r in self._active() if r.to == place or r.at == place), None)
+        rid = next(
+            (r.id for r in self._active() if place in _places(r)),
+            None,
+        )
         if self.ip.fluents["CLOSED-DOOR"].value == (rid, room):
             return  # already reported (by the assumption monitor or the navigation plan)
         self.trace("failure", request=rid, reason="door-closed", door=room)
@@ -500,12 +527,77 @@ class Courier:
             self._delivery_failed(ctx, rid, Failure(":door-closed", {"door": room}))
             return
         r = self.requests[rid]
+        if r.search is not None and r.at is None:
+            self._search_without(r, room)
+            return
         r.mode, r.waiting_for, r.waiting_since = "opportunity", room, self.ip.now
         self.book.save(r)
         self._revise(
             "CLOSED-DOOR-TACTICS", self._unscheduled_plan("CLOSED-DOOR-TACTICS"), request=rid, door=room
         )
         self.trace("opportunity", request=rid, trigger=f"open({room})")
+
+    # ------------------------------------------------------------------ searches (§6.4.3)
+    def _search_without(self, r: Request, room: str) -> None:
+        """Fig. 6.15: the door of `room` is closed — the search goes on without that room's
+        places, planned anew from where the robot is (the plan is swapped by P-2's rule)."""
+        left = [p for p in (r.search or []) if self.km.room_of_place(p) != room]
+        if self.searcher is not None:  # the new plan, with the room's probability mass taken out
+            left = [p for p in self._search_order(r.hints, frozenset({room})) if p not in r.searched]
+        r.search = left
+        self.book.save(r)
+        self.trace("search-replanned", request=r.id, without=room, order=list(left))
+        if not left:
+            self._delivery_failed(None, r.id, Failure(":not-found", {"door": room}))
+            return
+        self._revise("CLOSED-DOOR-TACTICS", self._unscheduled_plan("CLOSED-DOOR-TACTICS"), request=r.id)
+
+    def _search_order(self, hints: Any, without: frozenset[str] = frozenset()) -> list[str]:
+        """The search plan of `hints` from where the robot is, leaving out rooms whose doors the
+        robot believes closed (and `without`)."""
+        if self.searcher is None:
+            raise ValueError("this controller has no search planner")
+        if not isinstance(hints, list) or not all(isinstance(h, dict) for h in hints):
+            raise ValueError(f"hints must be a list of {{room, relation, landmark, p}}, got {hints!r}")
+        closed = frozenset(
+            rm for rm in self.km.doors if self.ip.fluents[f"DOOR-{rm}-STATE"].value == "closed"
+        )
+        x, y, _ = self._robot()
+        return self.searcher.order(hints, (x, y), closed | without)
+
+    def _watch_search_deadline(self, r: Request) -> None:
+        """A search with a deadline ends when the deadline comes and the item is not found yet:
+        the sender hears where the robot looked (a late find is no use to someone who needs it)."""
+        if r.search is not None and r.deadline is not None:
+            self.ip.call_at(max(r.deadline, self.ip.now), self._search_deadline, r.id)
+
+    def _search_deadline(self, rid: str) -> None:
+        r = self.requests[rid]
+        if r.ended or r.search is None or self.ip.state.get(rid, "to-be-acquired") != "to-be-acquired":
+            return
+        looked = f"I looked at {', '.join(r.searched)}" if r.searched else "I had not looked anywhere yet"
+        self.fail_request(rid, f"not found before the deadline ({looked})", searched=list(r.searched))
+
+    def _searched(self, ctx: Any, rid: str, place: str, verdict: str | None) -> None:
+        r = self.requests[rid]
+        r.searched.append(place)
+        if r.search is not None and place in r.search and verdict != "expected":
+            r.search.remove(place)  # (a place where it was seen stays until FOUND: it is loaded there)
+        self.book.save(r)
+        self.trace("search-look", request=rid, place=place, verdict=verdict)
+
+    def _found(self, ctx: Any, rid: str, place: str) -> None:
+        r = self.requests[rid]
+        r.at, r.search = place, None  # from now on an ordinary delivery from where it was found
+        self.book.save(r)
+        self.trace("found", request=rid, item=r.item, place=place, searched=list(r.searched))
+
+    def _search_skipped(self, ctx: Any, rid: str, place: str, why: Any) -> None:
+        r = self.requests[rid]
+        if r.search is not None and place in r.search:
+            r.search.remove(place)
+            self.book.save(r)
+        self.trace("search-skip", request=rid, place=place, reason=getattr(why, "description", str(why)))
 
     # ------------------------------------------------------------------ primitives of the plans
     def _nav_goal(self, ctx: Any, place: str) -> None:
@@ -657,8 +749,12 @@ class Courier:
 
     def _delivery_failed(self, ctx: Any, rid: str, failure: Any) -> None:
         keyword = getattr(failure, "description", str(failure))
+        reason = keyword.lstrip(":")
+        if keyword == ":not-found":
+            looked = self.requests[rid].searched
+            reason = "not found" + (f" (I looked at {', '.join(looked)})" if looked else "")
         with self.book.transition():
-            ended = self.book.end(rid, "failed", keyword.lstrip(":"))
+            ended = self.book.end(rid, "failed", reason)
             if ended:
                 for act in ("load", "unload"):
                     self._handover_end(ctx, rid, act)
@@ -675,3 +771,9 @@ class Courier:
     def _parked(self, ctx: Any) -> None:
         self.parked = True
         self.trace("parked")
+
+
+def _places(r: Request) -> list[str]:
+    """Where a request takes the robot: its destination, where the item is or (a search) the
+    places still to look at."""
+    return [r.to, *([r.at] if r.at is not None else (r.search or []))]

@@ -42,6 +42,7 @@ from src_agent.projection.ppsd import ScheduleDebugger
 from src_agent.projection.runtime_plan import PlanningWorker, RuntimePlan
 from src_agent.restarts import STABLE_AFTER, RestartBackoff
 from src_agent.rpl import Interpreter, RealtimeClock, format_task_tree
+from src_agent.search.places import PlaceSearch
 from tcx import keys, topics
 from tcx.bus import Deferred, Unavailable
 from tcx.config import run_dir
@@ -99,6 +100,8 @@ class SrcAgent(Module):
         self._interpreting = False  # the interpreter thread runs the plans (and sends the heartbeat)
         self._restarts = 0  # of the top-level plan
         clock_of_day = clock_of_day_parser(self.params["clock"])
+        searcher = PlaceSearch(self.km, str(description.get("name") or "a-wing"))  # §6.4.3
+        threading.Thread(target=searcher.warm, name="search-warm-up", daemon=True).start()
         self.courier = Courier(
             self.ip,
             self.km,
@@ -108,6 +111,7 @@ class SrcAgent(Module):
             journal=self.journal,
             # PPSD through RUNTIME-PLAN: the strategic method of the plan adaptors
             debugger=ScheduleDebugger(self.km, background=True) if self.params["strategic"] else None,
+            searcher=searcher,
         )
         self.mail = BusMailChannel(self.bus, self.loop, self.ip.post, self.trace)
         self.dialogue = NewEmailAdaptor(

@@ -94,11 +94,13 @@ class RequestBook:
             r = parse_request(args, self.new_id(), now, self.clock_of_day)
             if r.id in self.requests:
                 raise ValueError(f"request id {r.id!r} exists; use revise")
-            for place in (r.to, r.at):
+            for place in (r.to, r.at, *(r.search or [])):
                 if place is not None and not self.known_place(place):
                     r.status, r.reason = "rejected", f"unknown place {place!r}"
-            if r.at is None and r.status == "pending":
+            if r.at is None and r.search is None and r.status == "pending":
                 r.status, r.reason = "rejected", "where the item is was not said"
+            if r.search is not None and (r.kind != "letter" or not r.colour) and r.status == "pending":
+                r.status, r.reason = "rejected", "the robot can search only for letters of a known colour"
             self.requests[r.id] = r
             self.save(r)
             return r

@@ -1,11 +1,11 @@
 """Delivery requests and their life: what the courier was asked, and what became of it.
 
 A request names an item (a designator: an id and what is known of its colour and kind), where
-it lies (`at`, furniture), where it should go (`to`), an optional deadline (sim seconds) and
-the sender. Its status follows SCENARIOS.md: pending → delivered | failed | rejected (and
-cancelled); `phase` says where the courier is with it (to-be-acquired, loaded, delivered — the
-execution state of its restartable plan) and `mode` whether it is an active or an
-opportunistic primary.
+it lies (`at`, furniture; for a search, the places to look at instead), where it should go
+(`to`), an optional deadline (sim seconds) and the sender. Its status follows SCENARIOS.md:
+pending → delivered | failed | rejected (and cancelled); `phase` says where the courier is with
+it (to-be-acquired, loaded, delivered — the execution state of its restartable plan) and
+`mode` whether it is an active or an opportunistic primary.
 """
 
 from __future__ import annotations
@@ -44,6 +44,12 @@ class Request:
     picked_up_at: float | None = None
     delivered_at: float | None = None
     attempts: dict[str, int] = field(default_factory=dict)
+    # A search (§6.4.3: "find my red letter"): `at` is unknown; `search` lists the places still
+    # to look at, in the search plan's order, `hints` what the sender said, `searched` where
+    # the robot has looked. None: an ordinary delivery.
+    search: list[str] | None = None
+    hints: list[dict[str, Any]] = field(default_factory=list)
+    searched: list[str] = field(default_factory=list)
 
     @property
     def ended(self) -> bool:
@@ -108,6 +114,8 @@ def parse_request(
         "mail",
         "address",
         "term",
+        "search",
+        "hints",
     }
     if unknown:
         raise ValueError(f"unknown request fields {sorted(unknown)}")
@@ -134,4 +142,14 @@ def parse_request(
         colour=colour,
         kind=kind,
         received_at=now,
+        search=_places(args.get("search"), "search"),
+        hints=list(args.get("hints") or []),
     )
+
+
+def _places(value: Any, what: str) -> list[str] | None:
+    if value is None:
+        return None
+    if not isinstance(value, list) or not all(isinstance(p, str) and p for p in value):
+        raise ValueError(f"{what} must be a list of place names, got {value!r}")
+    return list(value)

@@ -36,7 +36,16 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
-from src_agent.dialogue.jobs import Calendar, JobError, item_text, matches, place_of, place_text, request_args
+from src_agent.dialogue.jobs import (
+    Calendar,
+    JobError,
+    find_args,
+    item_text,
+    matches,
+    place_of,
+    place_text,
+    request_args,
+)
 from src_agent.requests import Request
 from src_agent.rpl import (
     Match,
@@ -276,6 +285,11 @@ class NewEmailAdaptor:
             if res["status"] == "ambiguous":
                 return self._ask(mail, res["readings"])
             return self._reject(mail, res["reason"])
+        if head == "FIND":
+            if res["status"] == "resolved" and (res["readings"][0].get("job") or {}).get("kind") == "find":
+                return self._search(mail, res["readings"][0])
+            reason = res["reason"] or "I cannot search for that"
+            return self._reject(mail, reason, said=res.get("reply") or None)
         if head in ("CANCEL", "REVISE"):
             return self._change(mail, data, res)
         if head == "HOLDS" and res["status"] == "resolved":
@@ -309,7 +323,34 @@ class NewEmailAdaptor:
         self._check_absences()
         return f"request {r.id}"
 
-    def _reject(self, mail: dict[str, Any], reason: str, examples: bool = False) -> str:
+    def _search(self, mail: dict[str, Any], reading: dict[str, Any]) -> str:
+        """A search request (§6.4.3): the courier orders the places from the hints and looks."""
+        try:
+            args = find_args(reading["job"], str(mail["sender"]), self.km, self.calendar)
+            r = self.courier.add_request(
+                {
+                    **args,
+                    "from": mail["sender"],
+                    "address": mail["sender"],
+                    "source": "mail",
+                    "text": mail.get("body", "").strip(),
+                    "mail": mail["id"],
+                    "term": reading.get("term"),
+                }
+            )
+        except (JobError, ValueError) as exc:
+            return self._reject(mail, str(exc))
+        if r.status == "rejected":
+            self._say(mail, text=f"I can't do that: {r.reason}.")
+            return f"rejected {r.id}"
+        self._say(mail, term=f"(COMMIT {reading['term']})")
+        return f"request {r.id}"
+
+    def _reject(
+        self, mail: dict[str, Any], reason: str, examples: bool = False, said: str | None = None
+    ) -> str:
+        """On record as rejected with `reason`; the sender is told it (or `said`, the language
+        server's own sentence for it)."""
         r = self.courier.record_rejected(
             {
                 "from": mail.get("sender"),
@@ -321,7 +362,7 @@ class NewEmailAdaptor:
             reason,
         )
         self.notified.add(r.id)
-        self._say(mail, text=f"I can't do what you asked: {reason}.", examples=examples)
+        self._say(mail, text=said or f"I can't do what you asked: {reason}.", examples=examples)
         return f"rejected {r.id}"
 
     def _unparsable(self, mail: dict[str, Any], reason: str) -> str:

@@ -41,9 +41,10 @@ class Evaluation:
     violations: tuple[str, ...]
     cost: float  # metres driven
     finish: float  # estimated sim time at the end
+    weight: int = 0  # of the violations: a put-down before its pick-up outweighs every missed deadline
 
     def key(self) -> tuple[int, float]:
-        return (len(self.violations), self.cost)
+        return (self.weight, self.cost)
 
 
 Exclusive = frozenset[frozenset[str]]  # pairs of request ids never to be carried together
@@ -137,7 +138,7 @@ def _walk(
             picked.add(step.request)
         elif step.kind == "putdown":
             if step.request not in picked:
-                n_violations += 1
+                n_violations += n + 1  # a hard constraint: worse than every deadline missed
                 if explain:
                     violations.append(f"{step.name} before its pick-up")
             board.pop(step.request, None)
@@ -166,8 +167,10 @@ def evaluate(
     unknown colour). Steps in rooms behind doors believed `closed` cost more the earlier they
     come (the assumption monitor P-3 pushes them late: the door may open meanwhile).
     """
-    violations, _, cost, t = _walk(order, start, now, _Legs(km, closed), on_board, exclusive, urgent, True)
-    return Evaluation(tuple(violations), cost, t)
+    violations, weight, cost, t = _walk(
+        order, start, now, _Legs(km, closed), on_board, exclusive, urgent, True
+    )
+    return Evaluation(tuple(violations), cost, t, weight)
 
 
 def hallway_sort(

@@ -149,3 +149,41 @@ def place_text(name: str, km: MapKnowledge) -> str:
 
 def item_text(r: Any) -> str:
     return "the " + (" ".join(w for w in (r.colour, r.kind) if w) or str(r.item).replace("-", " "))
+
+
+def sender_person(sender: str, km: MapKnowledge) -> str | None:
+    """The person of the office a mail address belongs to ('wolfram@a-wing.local' → wolfram)."""
+    name = sender.split("@", 1)[0].strip().lower()
+    return name if name in km.people else None
+
+
+def find_args(job: dict[str, Any], sender: str, km: MapKnowledge, calendar: Calendar) -> dict[str, Any]:
+    """The courier request of a search reading's job (`kind: find`, book §6.4.3), without the
+    search plan (the courier orders the places); `JobError` says why there is none.
+
+    The robot finds letters by their colour (the Recipe letter-colour operator), so it can
+    search for a letter of a colour; the found letter goes where the job says, else to the
+    sender's desk ("find my red letter" — the sender wants it)."""
+    colour, kind = item_designator(job.get("item"))
+    if kind != "letter" or colour is None:
+        what = " ".join(w for w in (colour, kind) if w and w != "one") or "that"
+        raise JobError(
+            f"I can only search for letters of a colour (my camera tells letters by colour), not {what}"
+        )
+    hints = job.get("hints")
+    if not isinstance(hints, list) or not hints:
+        raise JobError(f"please tell me where the {colour} letter might be")
+    person = sender_person(sender, km)
+    to = place_of(job.get("deliver_to"), km) or (place_of(person, km) if person else None)
+    if to is None:
+        raise JobError(f"please say where the {colour} letter should go when I have found it")
+    args: dict[str, Any] = {
+        "item": item_id(colour, kind),
+        "to": to,
+        "kind": kind,
+        "colour": colour,
+        "hints": [dict(h) for h in hints],
+    }
+    if job.get("deadline"):
+        args["deadline"] = calendar.sim_time(str(job["deadline"]))
+    return args

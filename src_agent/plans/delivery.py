@@ -10,6 +10,7 @@ from __future__ import annotations
 from functools import lru_cache
 
 from src_agent.plans.loading import load_item, unload_item
+from src_agent.plans.search import search_for
 from src_agent.requests import Request
 from src_agent.rpl import (
     Node,
@@ -40,26 +41,36 @@ def delivery(r: Request) -> Node:
     A plan is data made only from these fields of the request: the scheduler rebuilds the
     tour at every revision (and a projection at every projected one), so one tree per
     request is built and shared."""
-    return _delivery(r.id, r.item, r.at, r.to, r.colour, r.kind, describe(r))
+    search = tuple(r.search) if r.at is None and r.search is not None else None
+    return _delivery(r.id, r.item, r.at, r.to, r.colour, r.kind, describe(r), search)
 
 
 @lru_cache(maxsize=1024)
-def _delivery(d: str, item: str, at: str, to: str, colour: str | None, kind: str | None, what: str) -> Node:
+def _delivery(
+    d: str,
+    item: str,
+    at: str | None,
+    to: str,
+    colour: str | None,
+    kind: str | None,
+    what: str,
+    search: tuple[str, ...] | None = None,
+) -> Node:
+    """A search request (`search`: the places still to look at) finds the item first: its
+    pick-up is the search (`src_agent.plans.search`)."""
     state = exec_state(d, "to-be-acquired")
-    pickup = named(
-        f"PICKUP-{d}",
-        if_(
-            state.eq("to-be-acquired"),
-            at_location(
-                at,
-                seq(
-                    load_item(d, item, what, colour if kind == "letter" else None, at),
-                    set_state(d, "loaded"),
-                    prim("PICKED-UP", d),
-                ),
+    if search is not None:
+        acquire = search_for(d, item, what, colour or "", search)
+    else:
+        acquire = at_location(
+            at,
+            seq(
+                load_item(d, item, what, colour if kind == "letter" else None, at),
+                set_state(d, "loaded"),
+                prim("PICKED-UP", d),
             ),
-        ),
-    )
+        )
+    pickup = named(f"PICKUP-{d}", if_(state.eq("to-be-acquired"), acquire))
     putdown = named(
         f"PUTDOWN-{d}",
         if_(
