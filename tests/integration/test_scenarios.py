@@ -184,3 +184,26 @@ def test_chapter_6_4_4_turned_by_70_degrees_the_robot_relocalizes_and_completes_
     }
     assert next(e["t"] for e in ev if e["kind"] == "deliver") > end
     assert r["robot"]["collisions"] == 0, [e for e in r["world_log"] if e["kind"] == "collision"]
+
+
+def test_chapter_6_4_3_the_robot_searches_elsewhere_when_the_likely_room_is_closed_and_delivers():
+    """Book §6.4.3: Hanno's mail with hints and a deadline; A-120 (the likeliest room) is closed.
+    The robot sets off for Michael's desk, meets the closed door, plans the search anew without
+    A-120, sees the letter on Wolfram's desk with the camera (it is never told where it lies),
+    brings it to Hanno and mails him."""
+    r = run("chapter-6-4-3")
+    assert r["ok"] and r["end"] == "idle"
+    ev = {e["kind"]: e for e in r["events"]}  # (the last of each kind)
+    assert ev["request-received"]["search"][0] == "michael-desk"
+    assert (
+        ev["search-replanned"]["without"] == "A-120" and "michael-desk" not in ev["search-replanned"]["order"]
+    )
+    looks = [e["place"] for e in r["events"] if e["kind"] == "search-look"]
+    assert looks[-1] == "wolfram-desk" and not {"michael-desk", "dieter-desk"} & set(looks)  # A-120's
+    assert ev["found"]["place"] == "wolfram-desk"
+    (req,) = r["requests"]
+    assert (req["status"], req["at"], r["items"]["red-letter"]) == ("delivered", "wolfram-desk", "hanno-desk")
+    assert req["delivered_at"] < req["deadline"]
+    bodies = [m["body"] for m in r["mail_out"]]
+    assert bodies[0].startswith("I will look for your red letter within 10 minutes")
+    assert bodies[-1].startswith("I have delivered the red letter to Hanno's desk")
