@@ -166,9 +166,10 @@ def find_args(job: dict[str, Any], sender: str, km: MapKnowledge, calendar: Cale
     sender's desk ("find my red letter" — the sender wants it)."""
     colour, kind = item_designator(job.get("item"))
     if kind != "letter" or colour is None:
-        what = " ".join(w for w in (colour, kind) if w and w != "one") or "that"
+        what = " ".join(w for w in (colour, kind) if w and w != "one")
         raise JobError(
-            f"I can only search for letters of a colour (my camera tells letters by colour), not {what}"
+            "I can only search for letters of a colour (my camera tells letters by their colour), "
+            + (f"not for the {what}" if what else "and you did not say which")
         )
     hints = job.get("hints")
     if not isinstance(hints, list) or not hints:
