@@ -61,6 +61,8 @@ class SearchPlanning(Protocol):
         self, hints: list[dict[str, Any]], start: tuple[float, float], without: frozenset[str]
     ) -> list[str]: ...
 
+    def alternatives(self, place: str) -> list[str]: ...
+
 
 PATIENCE = 600.0  # sim s an opportunity waits before the robot checks its door a last time
 
@@ -254,6 +256,8 @@ class Courier:
         if args.get("hints") is not None and args.get("at") is None and args.get("search") is None:
             args = {**args, "search": self._search_order(args["hints"])}
         r = self.book.add(args, self.ip.now)
+        if r.search is not None and self.searcher is not None:
+            self._add_views(r)
         self._received(r)
         if r.status == "rejected":
             self.trace("failure", request=r.id, reason=r.reason)
@@ -545,7 +549,7 @@ class Courier:
         if self.searcher is not None:  # the new plan, with the room's probability mass taken out
             left = [p for p in self._search_order(r.hints, frozenset({room})) if p not in r.searched]
         r.search = left
-        self.book.save(r)
+        self._add_views(r)
         self.trace("search-replanned", request=r.id, without=room, order=list(left))
         if not left:
             self._delivery_failed(None, r.id, Failure(":not-found", {"door": room}))
@@ -564,6 +568,12 @@ class Courier:
         )
         x, y, _ = self._robot()
         return self.searcher.order(hints, (x, y), closed | without)
+
+    def _add_views(self, r: Request) -> None:
+        """The alternative viewpoints of the places `r` will look at (Fig. 6.14), journaled."""
+        if self.searcher is not None:
+            r.views |= {p: self.searcher.alternatives(p) for p in r.search or [] if p not in r.views}
+        self.book.save(r)
 
     def _watch_search_deadline(self, r: Request) -> None:
         """A search with a deadline ends when the deadline comes and the item is not found yet:
@@ -775,5 +785,8 @@ class Courier:
 
 def _places(r: Request) -> list[str]:
     """Where a request takes the robot: its destination, where the item is or (a search) the
-    places still to look at."""
-    return [r.to, *([r.at] if r.at is not None else (r.search or []))]
+    places still to look at and their alternative viewpoints."""
+    if r.at is not None:
+        return [r.to, r.at]
+    search = r.search or []
+    return [r.to, *search, *(v for p in search for v in r.views.get(p, []))]

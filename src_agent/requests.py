@@ -46,10 +46,12 @@ class Request:
     attempts: dict[str, int] = field(default_factory=dict)
     # A search (§6.4.3: "find my red letter"): `at` is unknown; `search` lists the places still
     # to look at, in the search plan's order, `hints` what the sender said, `searched` where
-    # the robot has looked. None: an ordinary delivery.
+    # the robot has looked, `views` the alternative viewpoints of each place (Fig. 6.14). None:
+    # an ordinary delivery.
     search: list[str] | None = None
     hints: list[dict[str, Any]] = field(default_factory=list)
     searched: list[str] = field(default_factory=list)
+    views: dict[str, list[str]] = field(default_factory=dict)  # a place → where else to look at it from
 
     @property
     def ended(self) -> bool:

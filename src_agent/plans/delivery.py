@@ -41,7 +41,11 @@ def delivery(r: Request) -> Node:
     A plan is data made only from these fields of the request: the scheduler rebuilds the
     tour at every revision (and a projection at every projected one), so one tree per
     request is built and shared."""
-    search = tuple(r.search) if r.at is None and r.search is not None else None
+    search = (
+        tuple((p, tuple(r.views.get(p, ()))) for p in r.search)
+        if r.at is None and r.search is not None
+        else None
+    )
     return _delivery(r.id, r.item, r.at, r.to, r.colour, r.kind, describe(r), search)
 
 
@@ -54,10 +58,10 @@ def _delivery(
     colour: str | None,
     kind: str | None,
     what: str,
-    search: tuple[str, ...] | None = None,
+    search: tuple[tuple[str, tuple[str, ...]], ...] | None = None,
 ) -> Node:
-    """A search request (`search`: the places still to look at) finds the item first: its
-    pick-up is the search (`src_agent.plans.search`)."""
+    """A search request (`search`: the places still to look at, each with its alternative
+    viewpoints) finds the item first: its pick-up is the search (`src_agent.plans.search`)."""
     state = exec_state(d, "to-be-acquired")
     if search is not None:
         acquire = search_for(d, item, what, colour or "", search)

@@ -9,7 +9,8 @@ the request goes on as a delivery. Each look is guarded:
 * a place whose door the robot believes closed is not driven to (the search goes on elsewhere);
   when the robot meets the closed door on its way, CLOSED-DOOR-TACTICS takes the room out of the
   search and plans the rest anew (Fig. 6.15) — the plan is swapped, not patched;
-* a place it cannot reach (blocked, unreachable) is skipped and noted (Fig. 6.14);
+* a place it cannot reach (blocked, unreachable) is looked at from its alternative viewpoints
+  (beside or behind the piece), and skipped and noted when none can be reached (Fig. 6.14);
 * every look is reported (SEARCHED), so a plan swapped in after a revision skips the places
   already looked at: the execution state is the request's `searched` list.
 
@@ -42,11 +43,14 @@ from src_agent.rpl import (
 )
 from src_agent.vision.plans import check_letter
 
-SKIPPED = (":door-closed", ":unreachable", ":navigation-failed", ":blocked")
+BLOCKED = (":unreachable", ":navigation-failed", ":blocked")  # another viewpoint may do
+SKIPPED = (":door-closed", *BLOCKED)
 
 
-def look_at(rid: str, item: str, what: str, colour: str, place: str) -> Node:
-    """One step of the search: look at `place` for the `colour` letter; load it there if seen."""
+def look_at(rid: str, item: str, what: str, colour: str, place: str, views: tuple[str, ...] = ()) -> Node:
+    """One step of the search: look at `place` for the `colour` letter — from its approach, or
+    when that cannot be reached from the alternative viewpoints `views` (Fig. 6.14) —; load it
+    there if seen."""
     verdict = "search-verdict"
     state = exec_state(rid, "to-be-acquired")
     look = with_local_fluents(
@@ -70,7 +74,7 @@ def look_at(rid: str, item: str, what: str, colour: str, place: str) -> Node:
         if_(
             not_(fcall("BELIEVED-CLOSED?", place)),
             with_failure_handler(
-                at_location(place, look),
+                _from_viewpoints(rid, place, (place, *views), look),
                 prim("SEARCH-SKIPPED", rid, place, value_of(ref("FAILURE"))),
                 catch=SKIPPED,
             ),
@@ -79,14 +83,29 @@ def look_at(rid: str, item: str, what: str, colour: str, place: str) -> Node:
     )
 
 
+def _from_viewpoints(rid: str, place: str, points: tuple[str, ...], look: Node) -> Node:
+    """`look` at the first of `points` that can be reached; the failure of the last goes on."""
+    node = at_location(points[-1], look)
+    for point in reversed(points[:-1]):
+        node = with_failure_handler(
+            at_location(point, look),
+            seq(prim("EVENT", "search-viewpoint-blocked", request=rid, place=place, viewpoint=point), node),
+            catch=BLOCKED,
+        )
+    return node
+
+
 @lru_cache(maxsize=512)  # plans are immutable data: one tree per arguments, shared
-def search_for(rid: str, item: str, what: str, colour: str, places: tuple[str, ...]) -> Node:
-    """PICKUP of a request whose item must be found first: the looks in order, then :not-found."""
+def search_for(
+    rid: str, item: str, what: str, colour: str, places: tuple[tuple[str, tuple[str, ...]], ...]
+) -> Node:
+    """PICKUP of a request whose item must be found first: the looks in order (each place with
+    its alternative viewpoints), then :not-found."""
     state = exec_state(rid, "to-be-acquired")
     return named(
         f"SEARCH-FOR-{rid}",
         seq(
-            *(look_at(rid, item, what, colour, p) for p in places),
+            *(look_at(rid, item, what, colour, p, views) for p, views in places),
             if_(state.eq("to-be-acquired"), fail(":not-found", request=rid)),
         ),
     )

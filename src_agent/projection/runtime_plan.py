@@ -31,12 +31,14 @@ from itertools import count
 from multiprocessing.connection import Connection
 from typing import Any
 
+from maps.satd import SatdMap
 from src_agent.beliefs import BEST_PLAN, BETTER_PLAN
 from src_agent.beliefs import PLANNING_DONE as DONE
 from src_agent.knowledge import MapKnowledge
 from src_agent.projection.ppsd import SAMPLES, Debugging, ppsd
 from src_agent.projection.routes import routes_for
 from src_agent.rpl import Activation, ProcessModule
+from src_agent.search.places import add_viewpoints
 from src_agent.snapshot import CourierSnapshot
 
 Job = tuple[int, CourierSnapshot, int, int]  # id, task, seed, samples
@@ -56,6 +58,7 @@ def _serve(conn: Connection, description: dict[str, Any]) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the SRC stops it (a ^C goes to the group)
     os.nice(NICE)  # deliberation yields to the control loops of the modules on a busy machine
     km = MapKnowledge(description)
+    add_viewpoints(km, SatdMap.load(km.name))  # a search plan's alternative viewpoints are places
     routes_for(km.name).warm([(p.x, p.y) for p in km.places.values()])
     while True:
         try:
@@ -87,6 +90,7 @@ class PlanningWorker:
             child.close()
         else:
             self._km = MapKnowledge(description)
+            add_viewpoints(self._km, SatdMap.load(self._km.name))
         self._runner = threading.Thread(target=self._run, name="runtime-plan", daemon=True)
         self._runner.start()
 

@@ -15,6 +15,7 @@ anywhere does not send the robot to every desk of the building.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from functools import cached_property
 from typing import Any
@@ -22,7 +23,8 @@ from typing import Any
 import numpy as np
 
 from maps.satd import SatdMap
-from src_agent.knowledge import MapKnowledge
+from modules.planner.navfn import NavGrid
+from src_agent.knowledge import MapKnowledge, Place
 from src_agent.search.hints import Hint, prior_grid
 from src_agent.search.space import SearchSpace
 from src_agent.search.travel import GridTravelTime
@@ -32,11 +34,38 @@ LOOK_S = 8.0  # sim s at a place: the camera points down, an image is grabbed, R
 COVER = 0.95  # share of the mass on reachable tops the order covers
 MIN_SHARE = 1e-3  # a place with less of the mass on tops is not looked at
 NEAR = 1.0  # m: floor this close to a top counts for it (the nearest top, when several are)
+SIDES = {"left": math.pi / 2, "right": -math.pi / 2, "back": math.pi}  # from a piece's front
 
 
 def hints_of(data: Sequence[dict[str, Any]]) -> list[Hint]:
     """Hints from plain data ({room, relation, landmark, p}); `HintError` names a bad one."""
     return [Hint(h.get("room"), h.get("relation"), h.get("landmark"), float(h.get("p", 0.0))) for h in data]
+
+
+def add_viewpoints(km: MapKnowledge, satd: SatdMap) -> dict[str, list[Place]]:
+    """Fig. 6.14's alternative viewpoints, added to `km`'s places: per desk and table, poses
+    beside and behind it at the approach distance, facing it, in the planner's (inflated) free
+    space of the same room — `<name>/view-left` etc. As places of the map knowledge they are
+    driven to by at-location like any place (by the SRC and by the projector's models)."""
+    grid = NavGrid(satd)
+    out: dict[str, list[Place]] = {}
+    for name, piece in satd.furniture.items():
+        if name not in km.places or piece.category not in ("desk", "table"):
+            continue
+        room = km.room_of_place(name)
+        x, y, th = piece.pose
+        views = []
+        for side, turn in SIDES.items():
+            a = th + turn
+            reach = (piece.size[0] if side != "back" else piece.size[1]) / 2 + satd.approach_distance
+            vx, vy = x + reach * math.cos(a), y + reach * math.sin(a)
+            r, c = grid.cell(vx, vy)
+            if grid.inside(r, c) and grid.free[r, c] and satd.room_of(vx, vy) == room:
+                heading = math.atan2(math.sin(a + math.pi), math.cos(a + math.pi))
+                views.append(Place(f"{name}/view-{side}", vx, vy, heading, room))
+                km.places.setdefault(views[-1].name, views[-1])
+        out[name] = views
+    return out
 
 
 class PlaceSearch:
@@ -48,6 +77,11 @@ class PlaceSearch:
 
     def __init__(self, km: MapKnowledge, map_name: str = "a-wing") -> None:
         self.km, self.map_name = km, map_name
+        self.views = add_viewpoints(km, self.satd)
+
+    def alternatives(self, place: str) -> list[str]:
+        """Fig. 6.14: the places to look at `place` from when its approach is blocked."""
+        return [v.name for v in self.views.get(place, [])]
 
     def warm(self) -> None:
         """Build what `order` needs now (cached properties: thread-safe to race with `order`)."""

@@ -168,3 +168,35 @@ def test_only_letters_of_a_colour_can_be_searched_for(searcher):
     ip, courier, *_ = courier_in(set(), None, searcher)
     r = courier.add_request({"item": "green-book", "to": "jan-desk", "hints": BOOK_HINTS})
     assert (r.status, r.reason) == ("rejected", "the robot can search only for letters of a known colour")
+
+
+def test_a_blocked_approach_is_replaced_by_an_alternative_viewpoint(searcher):
+    """Fig. 6.14: somebody stands in front of Michael's desk (the goto there fails :blocked); the
+    robot looks at the desk from beside it and finds the letter; every alternative blocked too
+    would skip the desk."""
+    ip, courier, world, events, looks = courier_in(set(), "michael-desk", searcher)
+    reached: list[str] = []
+
+    def arrive(a):
+        p = KM.place(a.params["place"])
+        reached.append(p.name)
+        ip.fluents["ROBOT-X"].set(p.x)
+        ip.fluents["ROBOT-Y"].set(p.y)
+
+    ip.register_process_module(
+        SimulatedProcessModule(
+            "ROBOT-GOTO",
+            5.0,
+            failure=lambda params: ":blocked" if params["place"] == "michael-desk" else None,
+            effect=arrive,
+        )
+    )
+    r = courier.add_request(
+        {"item": "red-letter", "kind": "letter", "colour": "red", "to": "hanno-desk", "hints": BOOK_HINTS}
+    )
+    assert r.views["michael-desk"] == ["michael-desk/view-left", "michael-desk/view-right"]
+    ip.run_until(300.0)
+    (blocked,) = [e for e in events if e["kind"] == "search-viewpoint-blocked"]
+    assert (blocked["place"], blocked["viewpoint"]) == ("michael-desk", "michael-desk")
+    assert reached[0] == "michael-desk/view-left" and looks == ["michael-desk"]
+    assert courier.requests[r.id].at == "michael-desk"  # found there, whichever side it was seen from
