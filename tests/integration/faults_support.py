@@ -5,11 +5,12 @@ harness play the people (it hands the SRC the scenario's requests when they fall
 records what the tests judge: the SRC's trace as it is published (it outlives an SRC restart,
 which the SRC's own trace service does not), the world's ground truth, the HLI's module states.
 `rhino chaos` runs as a real subprocess next to it; `Pane` runs a command (the console) in a
-detached tmux session, the terminal it draws on.
+detached tmux session, the terminal it draws on and the keyboard it is typed at.
 """
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import re
@@ -24,8 +25,10 @@ from typing import Any
 from maps.satd import SatdMap
 from rhino_cli.run import Harness
 from tcx import keys, topics
+from tcx.config import run_dir
 from tcx.messages import SrcEvent
 from tcx.schema import plain
+from tcx.supervisor import Supervisor
 from tests.support import ROOT, BusThread, rhino, wait_until
 from world.scenario import load_scenario
 
@@ -42,8 +45,12 @@ class CourierRun:
         self.lock = threading.Lock()
         self.trace: list[SrcEvent] = []
         self.bus.subscribe(keys.data("src_agent", "trace"), SrcEvent, self._on_trace)
-        wait_until(self._all_up, 60, "the HLI to report every module up", step=0.2)
-        self.harness = Harness(self.scenario, self.tb)
+        try:
+            wait_until(self._all_up, 60, "the HLI to report every module up", step=0.2)
+            self.harness = Harness(self.scenario, self.tb)
+        except BaseException:  # no fixture tears down what a failed set-up started
+            self.close()
+            raise
 
     def _on_trace(self, ev: SrcEvent, _key: str) -> None:
         with self.lock:
@@ -53,10 +60,14 @@ class CourierRun:
         return plain(self.bus.last(topics.MODULES, timeout=2.0).modules)
 
     def _all_up(self) -> bool:
+        """Every module supervisord runs is up in the HLI's eyes (the recorder, which only
+        `--record` starts, stays `unknown` to the HLI without a recording)."""
         try:
-            return all(m["state"] == "up" for m in self.modules().values())
-        except Exception:  # not latched yet
+            running = {p["name"] for p in Supervisor(run_dir()).processes() if p["statename"] == "RUNNING"}
+            states = self.modules()
+        except Exception:  # not latched yet, supervisord not answering yet
             return False
+        return all(m["state"] == "up" for name, m in states.items() if name in running)
 
     def events(self, kind: str) -> list[SrcEvent]:
         with self.lock:
@@ -152,8 +163,10 @@ def stop_chaos(proc: subprocess.Popen, timeout: float = 120.0) -> dict[str, Any]
 class Pane:
     """A detached tmux session of its own (private server socket) running one command."""
 
+    _made = itertools.count()
+
     def __init__(self, command: list[str], width: int = 80, height: int = 24) -> None:
-        self.socket = f"rhino-test-{os.getpid()}"
+        self.socket = f"rhino-test-{os.getpid()}-{next(Pane._made)}"
         self.tmux(
             "new-session",
             "-d",
@@ -165,7 +178,9 @@ class Pane:
             str(height),
             "-c",
             str(ROOT),
-            " ".join(command),
+            # the size is the pane's: a COLUMNS or LINES that reached the tmux server (ncurses in
+            # the test process exports them) would pin the command's idea of it at 80×24
+            " ".join(["env", "-u", "COLUMNS", "-u", "LINES", *command]),
         )
 
     def tmux(self, *args: str) -> subprocess.CompletedProcess:
@@ -175,6 +190,14 @@ class Pane:
 
     def capture(self) -> str:
         return self.tmux("capture-pane", "-p", "-t", "console").stdout
+
+    def keys(self, *keys: str, literal: bool = False) -> None:
+        """Type `keys` (tmux key names, or with `literal` the text as it is)."""
+        self.tmux("send-keys", "-t", "console", *(["-l"] if literal else []), *keys)
+
+    def pid(self) -> int:
+        """The process the pane runs (the command itself: the shell execs it)."""
+        return int(self.tmux("display-message", "-p", "-t", "console", "#{pane_pid}").stdout)
 
     def alive(self) -> bool:
         return self.tmux("has-session", "-t", "console").returncode == 0

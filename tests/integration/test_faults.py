@@ -203,6 +203,7 @@ SOAK_WALL = float(
 
 
 @pytest.mark.slow  # 30 sim minutes: 3 to 8 min wall, depending on the machine's load
+@pytest.mark.timeout(SOAK_WALL + 300)  # the soak's own bound, and the summary and teardown after it
 def test_chaos_for_30_sim_minutes_loses_and_duplicates_no_request_and_the_console_stays_up():
     run = CourierRun(ROOT / "scenarios" / "chaos-30min.yaml", speed=10)
     pane = Pane([sys.executable, "-m", "rhino_cli.main", "console"])

@@ -22,11 +22,15 @@ from rhino_cli import (
     chaos_cmd,
     console_cmd,
     drive_cmd,
+    foxglove_cmd,
     launch_cmd,
     learn_cmd,
     mail_cmd,
     nl_cmd,
     project_cmd,
+    recording_cmd,
+    replay_cmd,
+    report_cmd,
     request_cmd,
     run_cmd,
     views_cmd,
@@ -36,7 +40,7 @@ from rhino_cli.main import build_parser, main
 from rhino_cli.paths import ROOT
 
 SCENARIO = "scenarios/fig-1-3-b.yaml"
-UP = {"speed": None, "scenario": None, "seed": None, "inproc": False, "timeout": 20.0}
+UP = {"speed": None, "scenario": None, "seed": None, "inproc": False, "record": None, "timeout": 20.0}
 RUN = {
     "scenario": SCENARIO,
     "speed": None,
@@ -46,6 +50,8 @@ RUN = {
     "no_strategic": False,
     "plans": None,
     "no_learned": False,
+    "record": None,
+    "report": None,
 }
 LEARN = {"learn_command": "nav", "revisions": 4, "runs": 7, "speed": 20.0, "seed": 0, "plans": None}
 LEARN |= {"plot": None, "json": False}
@@ -56,6 +62,8 @@ BATCH: dict[str, Any] = {
 CHAOS = {"rate": 3.0, "modules": None, "signal": "KILL", "duration": None, "count": None, "seed": None}
 NL = {"nl_command": "parse", "text": "Forget the green book", "sender": "wolfram", "subject": "", "date": ""}
 NL |= {"map": "a-wing"}
+REPLAY = {"file": "run.mcap", "speed": None, "keys": None, "start": None, "end": None}
+REPLAY |= {"onto_live": False}
 QUERY = '{"query": "select d where d.category = desk"}'
 
 # README's "Using it" block, its [options] spelled out: argv, handler, every other parsed value
@@ -77,7 +85,35 @@ EXAMPLES: list[tuple[str | list[str], Callable[[argparse.Namespace], int], dict[
         LEARN | {"start": "wolfram-desk", "goal": "jan-desk", "revisions": 2, "runs": 5, "plot": "learn.png"},
     ),
     ("learn show", learn_cmd.learn_show, {"learn_command": "show", "plans": None}),
+    (
+        f"run {SCENARIO} --record run.mcap --report report.html",
+        run_cmd.run,
+        RUN | {"record": "run.mcap", "report": "report.html"},
+    ),
     ("up", launch_cmd.up, UP),
+    ("up --record", launch_cmd.up, UP | {"record": "recording.mcap"}),
+    ("up --record r.mcap", launch_cmd.up, UP | {"record": "r.mcap"}),
+    ("replay run.mcap", replay_cmd.replay, REPLAY),
+    (
+        "replay run.mcap --speed 4 --keys 'rhino/localization/**' --from 10 --to 60 --onto-live",
+        replay_cmd.replay,
+        REPLAY
+        | {"speed": 4.0, "keys": "rhino/localization/**", "start": 10.0, "end": 60.0}
+        | {"onto_live": True},
+    ),
+    (
+        "recording info run.mcap --json",
+        recording_cmd.show_info,
+        {"recording_command": "info", "file": "run.mcap", "json": True},
+    ),
+    ("report run.mcap", report_cmd.report, {"source": "run.mcap", "output": "report.html", "png": None}),
+    (
+        "report run.mcap -o report.html --png report.png",
+        report_cmd.report,
+        {"source": "run.mcap", "output": "report.html", "png": "report.png"},
+    ),
+    ("foxglove", foxglove_cmd.run, {"port": 8765, "host": "127.0.0.1"}),
+    ("foxglove --port 8765", foxglove_cmd.run, {"port": 8765, "host": "127.0.0.1"}),
     (
         f"up --speed 5 --scenario {SCENARIO} --seed 7 --inproc",
         launch_cmd.up,
@@ -89,12 +125,26 @@ EXAMPLES: list[tuple[str | list[str], Callable[[argparse.Namespace], int], dict[
     (
         "request red-letter michael-desk --at meeting-table",
         request_cmd.request,
-        {"item": "red-letter", "to": "michael-desk", "at": "meeting-table", "before": None},
+        {"item": "red-letter", "to": "michael-desk", "at": "meeting-table", "before": None, "find": None},
+    ),
+    (
+        "request red-letter hanno-desk --find A-120:next-to:michael-desk:0.6 --find A-111:0.3",
+        request_cmd.request,
+        {
+            "item": "red-letter",
+            "to": "hanno-desk",
+            "at": None,
+            "before": None,
+            "find": [
+                {"room": "A-120", "relation": "next-to", "landmark": "michael-desk", "p": 0.6},
+                {"room": "A-111", "relation": "in", "landmark": None, "p": 0.3},
+            ],
+        },
     ),
     (
         "request red-letter michael-desk --at meeting-table --before 12:30",
         request_cmd.request,
-        {"item": "red-letter", "to": "michael-desk", "at": "meeting-table", "before": "12:30"},
+        {"item": "red-letter", "to": "michael-desk", "at": "meeting-table", "before": "12:30", "find": None},
     ),
     (
         [
@@ -124,8 +174,9 @@ EXAMPLES: list[tuple[str | list[str], Callable[[argparse.Namespace], int], dict[
     ),
     ("nl parse 'Forget the green book' --from wolfram", nl_cmd.run, NL | {"json": False}),
     ("nl parse 'Forget the green book' --from wolfram --json", nl_cmd.run, NL | {"json": True}),
-    ("console", console_cmd.console, {"duration": None}),
-    ("console --duration 2.5", console_cmd.console, {"duration": 2.5}),
+    ("console", console_cmd.console, {"duration": None, "replay": None}),
+    ("console --duration 2.5", console_cmd.console, {"duration": 2.5, "replay": None}),
+    ("console --replay run.mcap", console_cmd.console, {"duration": None, "replay": "run.mcap"}),
     ("trace", views_cmd.show, {"json": False}),
     ("fluents", views_cmd.show, {"json": False}),
     ("plan", views_cmd.show, {"json": False}),
@@ -264,7 +315,9 @@ def test_every_leaf_parser_has_a_handler() -> None:
                 yield from leaves(sub, f"{path} {name}", handler)
 
     found = dict(leaves(build_parser(), "rhino", None))
-    assert len(found) == 26  # 16 commands without verbs; world has 1 verb, bus 4, mail 2, nl 1, learn 2
+    assert (
+        len(found) == 30
+    )  # 19 commands without verbs; world has 1 verb, bus 4, mail 2, nl 1, learn 2, recording 1
     assert all(callable(handler) for handler in found.values()), found
 
 
@@ -285,6 +338,12 @@ positional arguments:
     drive     drive the robot along a route of map places (demo of the
               functional layer)
     run       run a scenario headless to its end and print the result
+    replay    publish an MCAP recording onto a bus of its own, at its sim
+              times
+    recording
+              inspect MCAP recordings made with --record
+    report    a run report (one HTML file with pictures) from a recording or a
+              result JSON
     batch     run many isolated scenario runs in parallel on dask.distributed;
               `batch summarise FILE`
     project   predict what the SRC's plan for a scenario will do (PHAM
@@ -293,13 +352,15 @@ positional arguments:
               fit the projector's models from real runs (`rhino run --json` /
               `rhino batch` results)
     learn     XFRMLEARN: learn navigation plans from the robot's own runs
-    request   give the running SRC a delivery request
+    request   give the running SRC a delivery request (or a search with
+              --find)
     trace     the SRC's event trace
     fluents   the SRC's fluents
     plan      the running plan as RPL text
     tasks     the SRC's task tree with statuses
-    console   operator console (TUI): map, modules, fluents, plan, events; q
-              quits
+    console   operator console (TUI): map, modules, fluents, plan, events,
+              actions; q quits
+    foxglove  serve the bus (live or a replay) to the Foxglove app
     bus       bus introspection
     mail      mail to and from the robot through the SMTP stub
     nl        natural-language interpretation of mail (in-process)
@@ -328,14 +389,13 @@ def test_command_help_exits_0(path: tuple[str, ...], capsys: pytest.CaptureFixtu
 
 
 CHOICES = (
-    "'up', 'down', 'status', 'kill', 'chaos', 'world', 'drive', 'run', 'batch', 'project', 'calibrate', "
+    "'up', 'down', 'status', 'kill', 'chaos', 'world', 'drive', 'run', 'replay', 'recording', 'report', "
 )
-CHOICES += "'learn', 'request', 'trace', "
-CHOICES += "'fluents', "
-CHOICES += "'plan', 'tasks', 'console', 'bus', 'mail', 'nl'"
+CHOICES += "'batch', 'project', 'calibrate', 'learn', 'request', 'trace', 'fluents', "
+CHOICES += "'plan', 'tasks', 'console', 'foxglove', 'bus', 'mail', 'nl'"
 UP_USAGE = """\
 usage: rhino up [-h] [--speed SPEED] [--scenario SCENARIO] [--seed SEED]
-                [--inproc] [--timeout TIMEOUT]
+                [--inproc] [--record [FILE]] [--timeout TIMEOUT]
 """
 CHAOS_USAGE = """\
 usage: rhino chaos [-h] --rate RATE [--modules MODULES]
@@ -345,6 +405,7 @@ usage: rhino chaos [-h] --rate RATE [--modules MODULES]
 RUN_USAGE = """\
 usage: rhino run [-h] [--speed SPEED] [--seed SEED] [--json] [--inproc]
                  [--no-strategic] [--plans FILE | --no-learned]
+                 [--record FILE] [--report FILE]
                  scenario
 """
 
@@ -393,8 +454,17 @@ BAD = [
     ),
     (
         "request red-letter michael-desk",
-        "usage: rhino request [-h] --at AT [--before BEFORE] item to\n"
-        "rhino request: error: the following arguments are required: --at\n",
+        "usage: rhino request [-h] (--at AT | --find ROOM[:RELATION:LANDMARK]:P)\n"
+        "                     [--before BEFORE]\n"
+        "                     item to\n"
+        "rhino request: error: one of the arguments --at --find is required\n",
+    ),
+    (
+        "request red-letter michael-desk --find A-120:1.5",
+        "usage: rhino request [-h] (--at AT | --find ROOM[:RELATION:LANDMARK]:P)\n"
+        "                     [--before BEFORE]\n"
+        "                     item to\n"
+        "rhino request: error: argument --find: a hint's probability must be in (0, 1], got 1.5\n",
     ),
     (
         "bus frob",
@@ -438,8 +508,8 @@ CALLS: list[tuple[str, str, tuple[Any, ...]]] = [
     ("chaos --rate 3", "chaos.chaos_main", (3.0, None, "KILL", None, None, None, False)),
     ("world door A-120 close", "bus_tools.call", ("rhino/world/srv/door", DOOR, 3.0)),
     ("drive A-117 parking", "drive.drive", (["A-117", "parking"],)),
-    (f"run {SCENARIO} --speed 20 --json --seed 3 --inproc", "run.run", (SCENARIO, 20.0, True, 3, True)),
-    (f"run {SCENARIO}", "run.run", (SCENARIO, None, False, None, False)),
+    (f"run {SCENARIO} --speed 20 --json --seed 3 --inproc", "run.run", (SCENARIO, 20.0, True, 3, True, {})),
+    (f"run {SCENARIO}", "run.run", (SCENARIO, None, False, None, False, {})),
     (
         "request red-letter michael-desk --at meeting-table",
         "bus_tools.call",
@@ -454,8 +524,9 @@ CALLS: list[tuple[str, str, tuple[Any, ...]]] = [
     ("fluents --json", "src_views.show", ("fluents", True)),
     ("plan", "src_views.show", ("plan", False)),
     ("tasks --json", "src_views.show", ("tasks", True)),
-    ("console --duration 3", "console.console", (3.0,)),
-    ("console", "console.console", (None,)),
+    ("console --duration 3", "console.app.run", (3.0, None)),
+    ("console", "console.app.run", (None, None)),
+    ("console --replay run.mcap", "console.app.run", (None, "run.mcap")),
     ("bus list --duration 2", "bus_tools.list_keys", (2.0,)),
     ("bus echo K --count 3 --timeout 1", "bus_tools.echo", ("K", 3, 1.0)),
     ("bus hz K", "bus_tools.hz", ("K", 2.0)),
