@@ -1,10 +1,14 @@
 """How fast the PHAM projector samples, and how well it predicts the real system (book §4.5).
 
-    .venv/bin/python bench/projection.py [--scenario FILE] [--n 200]
+    .venv/bin/python bench/projection.py [--scenario FILE] [--n 200] [--profile [K]]
     .venv/bin/python bench/projection.py --validate REAL.jsonl [--bases DIR] [--n 200]
 
 Speed: projects `--n` execution scenarios of a scenario's plan (`rhino project`'s code) and
-prints scenarios per second (wall and per CPU second) and timeline events per scenario.
+prints scenarios per second (wall and per CPU second), timeline events per scenario and the
+route planning the run needed (navigation functions computed, paths descended: the first
+projections of a process plan their routes). `--profile K` projects them once more under
+cProfile and prints the K functions with the most time of their own (and the K with the most
+time below them): profiled runs take about four times as long, so the shares are what counts.
 
 Validation: REAL.jsonl holds `rhino batch` results of scenarios written by
 `src_agent.projection.validation.sampled_scenario` (a base scenario's robot, items and t=0
@@ -24,7 +28,10 @@ start belief and prints beside the real runs:
 from __future__ import annotations
 
 import argparse
+import cProfile
+import io
 import json
+import pstats
 import statistics
 import sys
 import time
@@ -42,15 +49,18 @@ from src_agent.projection.inference import (  # noqa: E402
     start_snapshot,
     summarise,
 )
+from src_agent.projection.routes import routes_for  # noqa: E402
 from world.scenario import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def speed(path: str, n: int) -> None:
+def speed(path: str, n: int, profile: int = 0) -> None:
     scenario = load_scenario(path)
     km = MapKnowledge.from_map_file(scenario.map)
     project_scenario(scenario, km, 20, 99)  # warm the route cache (navigation functions)
+    routes = routes_for(km.name)
+    plans, paths = routes.plans, routes.paths
     cpu = time.process_time()
     summary, _ = project_scenario(scenario, km, n, 0)
     cpu = time.process_time() - cpu
@@ -61,6 +71,28 @@ def speed(path: str, n: int) -> None:
         f"{summary['scenarios_per_s'] * events:.0f} events/s"
     )
     print(f"  CPU  {cpu:.2f} s: {n / cpu:.1f} scenarios per CPU second (target >= 100, goal 1000)")
+    print(
+        f"  route planning in the run: {routes.plans - plans} navigation functions computed, "
+        f"{routes.paths - paths} paths descended (the rest were cached)"
+    )
+    if profile:
+        print_profile(scenario, km, n, profile)
+
+
+def print_profile(scenario: Any, km: MapKnowledge, n: int, k: int) -> None:
+    """The same projections once more under cProfile: the `k` functions with the most time of
+    their own, and the `k` with the most time spent below them."""
+    profiler = cProfile.Profile()
+    profiler.enable()
+    project_scenario(scenario, km, n, 0)
+    profiler.disable()
+    for order, what in (("tottime", "own time"), ("cumtime", "time below them")):
+        out = io.StringIO()
+        stats = pstats.Stats(profiler, stream=out)
+        stats.strip_dirs().sort_stats(order).print_stats(k)
+        table = out.getvalue()
+        print(f"\nprofile: the {k} functions with the most {what} ({n} scenarios, under cProfile)")
+        print(table[table.index("   ncalls") :].rstrip())
 
 
 def real_order(run: dict[str, Any], ids: list[str]) -> tuple[str, ...]:
@@ -141,10 +173,13 @@ def main() -> int:
     ap.add_argument("--n", type=int, default=200)
     ap.add_argument("--validate", metavar="REAL_JSONL")
     ap.add_argument("--bases", type=Path, default=ROOT / "scenarios", help="where the base scenarios are")
+    ap.add_argument(
+        "--profile", type=int, nargs="?", const=15, default=0, metavar="K", help="print a profile (top K)"
+    )
     args = ap.parse_args()
     if args.validate:
         return validate(args.validate, args.bases, args.n)
-    speed(args.scenario, args.n)
+    speed(args.scenario, args.n, args.profile)
     return 0
 
 

@@ -107,7 +107,7 @@ def _walk(
     n_violations = 0
     picked = set(board)
     here, t, cost = start, now, 0.0
-    due = [r for r in urgent if any(s.request == r and s.kind == "putdown" for s in order)]
+    due = [r for r in urgent if any(s.request == r and s.kind == "putdown" for s in order)] if urgent else []
     n = len(order)
     for i, step in enumerate(order):
         if due and step.request not in due:
@@ -119,11 +119,7 @@ def _walk(
         penalty = CLOSED_PENALTY * (n - i) / n if there[2] in legs.closed else 0.0
         cost, t, here = cost + d + penalty, t + d / SPEED + HANDLING, there
         if step.kind == "pickup":
-            if (
-                step.item_kind == "letter"
-                and step.colour is not None
-                and step.colour in [c for c in board.values() if c]
-            ):
+            if step.item_kind == "letter" and step.colour is not None and _on_board(step.colour, board):
                 n_violations += 1
                 if explain:
                     violations.append(f"two {step.colour} letters on board at {step.name}")
@@ -149,6 +145,14 @@ def _walk(
                 if explain:
                     violations.append(f"{step.name} misses its deadline by {t - step.deadline:.0f} s")
     return violations, n_violations, cost, t
+
+
+def _on_board(colour: str, board: dict[str, str | None]) -> bool:
+    """Whether a letter of `colour` is on `board` (a loop: it runs for every candidate order)."""
+    for c in board.values():
+        if c and c == colour:
+            return True
+    return False
 
 
 def evaluate(
@@ -198,13 +202,26 @@ def repair(
     rounds: int = 20,
     exclusive: Exclusive = frozenset(),
     urgent: tuple[str, ...] = (),
+    *,
+    keys: dict[tuple[int, ...], tuple[int, float]] | None = None,
 ) -> list[Step]:
-    """Reinsert steps at their least-cost positions until nothing improves."""
+    """Reinsert steps at their least-cost positions until nothing improves.
+
+    `keys`: the key of each order met so far, by the identity of its steps, to share between
+    repairs of the same steps with the same arguments (reinsertions make the same order many
+    times: a step put back where it was, two neighbours swapped either way round; and the
+    repairs of both hallway sweeps meet the same orders)."""
     legs = _Legs(km, closed)
+    if keys is None:
+        keys = {}
 
     def key(cand: list[Step]) -> tuple[int, float]:
-        _, n_violations, cost, _ = _walk(cand, start, now, legs, on_board, exclusive, urgent, False)
-        return (n_violations, cost)
+        ids = tuple(map(id, cand))
+        found = keys.get(ids)
+        if found is None:
+            _, n_violations, cost, _ = _walk(cand, start, now, legs, on_board, exclusive, urgent, False)
+            found = keys[ids] = (n_violations, cost)
+        return found
 
     best = list(order)
     best_key = key(best)
@@ -264,6 +281,7 @@ def _schedule(
     first of every scenario, and the ones made before their draws part)."""
     board = dict(on_board)
     candidates = []
+    keys: dict[tuple[int, ...], tuple[int, float]] = {}  # of the orders of these very steps
     for westward in (True, False):
         order = repair(
             hallway_sort(list(steps), start, km, westward),
@@ -274,6 +292,7 @@ def _schedule(
             closed,
             exclusive=exclusive,
             urgent=urgent,
+            keys=keys,
         )
         candidates.append((evaluate(order, start, now, km, board, closed, exclusive, urgent).key(), order))
     _, order = min(candidates, key=lambda c: c[0])

@@ -37,11 +37,14 @@ revision is in the trace.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 from src_agent.plans.delivery import check_door, delivery, opportunity
 from src_agent.requests import Request
 from src_agent.rpl import (
     Node,
     at_location,
+    derived_plan,
     if_,
     named,
     par,
@@ -66,6 +69,7 @@ RECHARGE_PRIORITY = 40
 LOST_CONFIRM = 1.0  # sim s that LOST? must hold before the robot relocalizes
 
 
+@lru_cache(maxsize=1)  # plans are immutable data: one tree, shared by every controller
 def stabilizers() -> Node:
     lost = ref("LOST?") & ref("BUTTONS-FREE?")
     relocalize = whenever(
@@ -135,17 +139,42 @@ def active_primaries(
 ) -> Node:
     """The deliveries, the final door checks of waiting opportunities (after their remaining
     patience) and parking, ordered."""
+    if not (schedule or requests or waiting):
+        return _idle_primaries()  # every controller starts with it
     steps = [delivery(r) for r in requests] + [check_door(r, room, wait) for r, room, wait in waiting]
-    park = named("PARK", at_location("parking", prim("PARKED")))
     chain = schedule + [f"CHECK-{r.id}" for r, _, _ in waiting] + ["PARK"]
-    return plan(*steps, park, order=list(zip(chain, chain[1:])))
+    return plan(*steps, _park(), order=list(zip(chain, chain[1:])))
+
+
+@lru_cache(maxsize=1)  # plans are immutable data: one tree per arguments, shared
+def _park() -> Node:
+    return named("PARK", at_location("parking", prim("PARKED")))
+
+
+@lru_cache(maxsize=1)
+def _idle_primaries() -> Node:
+    return plan(_park(), order=[])
 
 
 def opportunistic_primaries(waiting: list[tuple[Request, str, float]]) -> Node:
+    if not waiting:
+        return _no_opportunities()
     return par(*[opportunity(r, room) for r, room, _ in waiting])
 
 
+@lru_cache(maxsize=1)
+def _no_opportunities() -> Node:
+    return par()
+
+
 def office_courier(active: Node, opportunistic: Node) -> Node:
+    """Built once per primaries (`derived_plan`): every controller starts with the same."""
+    return derived_plan(
+        "office-courier", (active, opportunistic), lambda: _office_courier(active, opportunistic)
+    )
+
+
+def _office_courier(active: Node, opportunistic: Node) -> Node:
     return with_policy(
         stabilizers(),
         with_courier_adaptors(

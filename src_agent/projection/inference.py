@@ -20,7 +20,7 @@ from src_agent.courier import Courier
 from src_agent.knowledge import MapKnowledge
 from src_agent.projection.belief import BeliefState, Sample
 from src_agent.projection.calibration import Calibration
-from src_agent.projection.projector import HORIZON, ExecutionScenario, project
+from src_agent.projection.projector import HORIZON, ExecutionScenario, collected_per_scenario, project
 from src_agent.projection.routes import Unreachable, routes_for
 from src_agent.rpl import Interpreter, VirtualClock
 from src_agent.snapshot import CourierSnapshot
@@ -107,13 +107,18 @@ def project_samples(
     """The outcomes of projecting `samples` from the belief `snap` (`keep` collects the
     execution scenarios themselves; `progress(done, total)` is told as they go)."""
     out = []
-    for i, sample in enumerate(samples):
-        if progress is not None:
-            progress(i, len(samples))
-        es = project(snap, km, sample, horizon=horizon, calibration=calibration)
-        out.append(outcome(es, snap.now))
-        if keep is not None:
-            keep.append(es)
+    with collected_per_scenario() as collect:
+        for i, sample in enumerate(samples):
+            if progress is not None:
+                progress(i, len(samples))
+            es = project(snap, km, sample, horizon=horizon, calibration=calibration)
+            out.append(outcome(es, snap.now))
+            if keep is not None:
+                keep.append(es)
+            else:
+                es.discard()
+            del es  # the scenario is garbage now (unless kept): collect it while it is young
+            collect()
     return out
 
 

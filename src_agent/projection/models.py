@@ -35,7 +35,7 @@ from modules.door_estimator.templates import DoorParams
 from src_agent.beliefs import DOORWAY_RADIUS, IN_DOORWAY, IN_HALLWAY, IN_OFFICE, LOST_ACCURACY
 from src_agent.knowledge import HALLWAY_Y, MapKnowledge
 from src_agent.projection.calibration import Calibration, default_calibration
-from src_agent.projection.exogenous import EffectRule, ExogenousEvents, PoissonRule
+from src_agent.projection.exogenous import EffectRule, ExogenousEvents, PoissonRule, StateIs
 from src_agent.projection.pham import FollowPath, Point, angle_between, heading_of
 from src_agent.projection.regions import Box, Crossing, Disc, HalfPlane, Region, Union, crossings
 from src_agent.projection.routes import Unreachable, routes_for
@@ -106,6 +106,19 @@ class Geometry:
             if r["kind"] in ("room", "hallway")
         }
         self._schedules: dict[tuple[tuple[Point, ...], frozenset[str]], list[Crossing]] = {}
+        self._km = km
+        self._rooms: dict[tuple[float, float], str | None] = {}
+
+    def room_at(self, x: float, y: float) -> str | None:
+        """`MapKnowledge.room_at`, kept per point: most navigation tasks start where one ended."""
+        key = (x, y)
+        if key in self._rooms:
+            return self._rooms[key]
+        room = self._km.room_at(x, y)
+        if len(self._rooms) > 4096:
+            self._rooms.clear()
+        self._rooms[key] = room
+        return room
 
     def schedule(self, nav: FollowPath, watching: frozenset[str]) -> list[tuple[float, Crossing]]:
         """The crossings of the rest of `nav`'s route with the regions (kept per route: the
@@ -149,7 +162,7 @@ class Goto(ProcessModule):
         ip, w = self.interpreter, self.world
         target = self.km.place(activation.params["place"])
         here = (ip.fluents["ROBOT-X"].value, ip.fluents["ROBOT-Y"].value)
-        rooms = {self.km.room_at(*here), target.room}
+        rooms = {self.geo.room_at(*here), target.room}
         closed = frozenset(
             r
             for r in rooms
@@ -204,7 +217,8 @@ class Goto(ProcessModule):
 
     # ---------------------------------------------------------------- the schedule
     def _schedule(self, when: float, fn: Callable[..., None], *args: Any) -> None:
-        self._cancel()
+        if self._handle is not None:  # (_cancel inlined: at every event of a navigation task)
+            self._handle.cancel()
         self._handle = self.interpreter.call_at(when, fn, *args)
 
     def _cancel(self) -> None:
@@ -213,12 +227,25 @@ class Goto(ProcessModule):
             self._handle = None
 
     def _watched(self) -> frozenset[str]:
+        """The position conditions something waits on or reads now (asked at every crossing)."""
         fl = self.interpreter.fluents
-        return frozenset(
-            name
-            for name in self.geo.conditions
-            if (f := fl.get(name)) is not None and (f.n_waiters or f.n_dependents)
-        )
+        watched = []
+        for name in self.geo.conditions:
+            f = fl.get(name)
+            if f is not None and (f.n_waiters or f.n_dependents):
+                watched.append(name)
+        return frozenset(watched)
+
+    def _watches_more(self) -> bool:
+        """Whether something waits on or reads a position condition the schedule was not made
+        for (`_watched() - watching`, without looking at those it was made for: usually all)."""
+        fl = self._kernel().fluents
+        for name in self.geo.conditions:
+            if name not in self.watching:
+                f = fl.get(name)
+                if f is not None and (f.n_waiters or f.n_dependents):
+                    return True
+        return False
 
     def _move(self, nav: FollowPath) -> None:
         ip = self.interpreter
@@ -250,14 +277,17 @@ class Goto(ProcessModule):
         nav.jump(ip.now, nav.speed)
         nav.s = min(s + PAST, nav.length)  # exactly at the crossing (not the rounding of t)
         now = []
-        while self.crossings and self.crossings[0][0] <= s + PAST:
-            now.append(self.crossings.popleft()[1])
-        if any(not c.region.startswith("view:") for c in now):
-            self._materialise()  # a condition's region or a room: the fluents must see it
+        pending, upto = self.crossings, s + PAST
+        while pending and pending[0][0] <= upto:
+            now.append(pending.popleft()[1])
+        for c in now:
+            if not c.region.startswith("view:"):
+                self._materialise()  # a condition's region or a room: the fluents must see it
+                break
         for c in now:
             if self._assert_crossing(c) or self.current is None:
                 return  # navigation failed on what it saw
-        if not self._watched() <= self.watching:  # the plan waits on a new position condition
+        if self._watches_more():  # the plan waits on a new position condition
             self.reschedulings += 1
             w.timeline.event(ip.now, "reschedule", watching=sorted(self._watched()))
             self._plan_crossings(nav)
@@ -595,8 +625,8 @@ def _lose_localization(ip: Interpreter, world: ProjectedWorld) -> None:
     world.timeline.event(ip.now, "localization-lost", causes=[("lost",)])
 
 
-def _while(world: ProjectedWorld, room: str, state: str) -> Callable[[], bool]:
-    return lambda: world.doors[room] == state
+def _while(world: ProjectedWorld, room: str, state: str) -> StateIs:
+    return StateIs(world.doors, room, state)
 
 
 def _door_to(

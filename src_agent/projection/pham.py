@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import random
+from bisect import bisect_left
 from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -152,29 +153,29 @@ class FollowPath:
     materialises the state at t and continues with flow v.
     """
 
+    __slots__ = ("path", "cum", "length", "t", "s", "speed")
+
     def __init__(self, path: Sequence[Point], t: float) -> None:
         self.path = list(path)
         self.cum = [0.0]
         for (ax, ay), (bx, by) in zip(self.path, self.path[1:]):
             self.cum.append(self.cum[-1] + math.hypot(bx - ax, by - ay))
+        self.length = self.cum[-1]  # (the route never changes: read at every event of the task)
         self.t, self.s, self.speed = t, 0.0, 0.0
-
-    @property
-    def length(self) -> float:
-        return self.cum[-1]
 
     def s_at(self, t: float) -> float:
         return min(self.length, self.s + max(0.0, t - self.t) * self.speed)
 
     def point_at(self, s: float) -> Point:
         s = min(max(s, 0.0), self.length)
-        for i in range(1, len(self.cum)):
-            if s <= self.cum[i] or i == len(self.cum) - 1:
-                seg = self.cum[i] - self.cum[i - 1]
-                u = 0.0 if seg <= 0 else (s - self.cum[i - 1]) / seg
-                (ax, ay), (bx, by) = self.path[i - 1], self.path[i]
-                return (ax + (bx - ax) * u, ay + (by - ay) * u)
-        return self.path[-1]
+        cum = self.cum
+        if len(cum) < 2:
+            return self.path[-1]
+        i = min(bisect_left(cum, s, 1), len(cum) - 1)  # the first leg that ends at or after s
+        seg = cum[i] - cum[i - 1]
+        u = 0.0 if seg <= 0 else (s - cum[i - 1]) / seg
+        (ax, ay), (bx, by) = self.path[i - 1], self.path[i]
+        return (ax + (bx - ax) * u, ay + (by - ay) * u)
 
     def at(self, t: float) -> Point:
         return self.point_at(self.s_at(t))

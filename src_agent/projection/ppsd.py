@@ -57,7 +57,7 @@ from src_agent.courier import Courier
 from src_agent.knowledge import MapKnowledge
 from src_agent.projection.belief import BeliefState, Sample
 from src_agent.projection.detectors import Det, binomial_tail, classify_flaw
-from src_agent.projection.projector import HORIZON, Flaw, project
+from src_agent.projection.projector import HORIZON, Flaw, collected_per_scenario, project
 from src_agent.requests import Request
 from src_agent.snapshot import CourierSnapshot
 
@@ -195,12 +195,16 @@ def diagnose(
     probability: dict[Flaw, float] = {}
     occurrences: dict[Flaw, int] = {}
     finish = 0.0
-    for sample in samples:
-        es = project(snap, km, sample, constraints, horizon)
-        finish += sample.weight * es.finish
-        for flaw in {f for f in es.flaws if f.kind in FLAW_CLASSES}:
-            probability[flaw] = probability.get(flaw, 0.0) + sample.weight
-            occurrences[flaw] = occurrences.get(flaw, 0) + 1
+    with collected_per_scenario() as collect:
+        for sample in samples:
+            es = project(snap, km, sample, constraints, horizon)
+            finish += sample.weight * es.finish
+            for flaw in {f for f in es.flaws if f.kind in FLAW_CLASSES}:
+                probability[flaw] = probability.get(flaw, 0.0) + sample.weight
+                occurrences[flaw] = occurrences.get(flaw, 0) + 1
+            es.discard()
+            del es
+            collect()
     weight = sum(s.weight for s in samples) or 1.0
     return Diagnosis(
         {f: p / weight for f, p in probability.items()}, occurrences, len(samples), finish / weight

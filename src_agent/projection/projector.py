@@ -17,7 +17,10 @@ whether an exogenous event comes first.
 
 from __future__ import annotations
 
+import gc
 import random
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -35,7 +38,7 @@ from src_agent.snapshot import CourierSnapshot
 
 HORIZON = 1800.0  # sim s projected at most
 
-__all__ = ["HORIZON", "ExecutionScenario", "Flaw", "project", "run"]
+__all__ = ["HORIZON", "ExecutionScenario", "Flaw", "collected_per_scenario", "project", "run"]
 
 
 @dataclass
@@ -47,19 +50,66 @@ class ExecutionScenario:
     world: ProjectedWorld | None = None
     reschedulings: int = 0
     stats: dict[str, Any] = field(default_factory=dict)
+    interpreter: Interpreter | None = field(default=None, repr=False, compare=False)  # that projected
 
     @property
     def events(self) -> list[dict[str, Any]]:
         return [{"t": e.t, "kind": e.kind, **e.data} for e in self.timeline.events]
+
+    def discard(self) -> None:
+        """Nobody looks at this scenario again: evaporate its projected controller's plan now.
+
+        That is what the garbage collector does with a dropped scenario (every suspended
+        generator of the plan is closed, its ``finally`` clauses run); done here in one pass
+        down the task tree, before the scenario is dropped, it costs a fraction of one finalizer
+        per generator, and what is left for the collector is a third of the objects. The
+        timeline may get the events of the evaporation (a navigation cancelled at the horizon).
+        """
+        ip, self.interpreter = self.interpreter, None
+        if ip is not None:
+            for task in list(ip.top_tasks):
+                ip.evaporate(task)
+
+
+@contextmanager
+def collected_per_scenario() -> Iterator[Callable[[], None]]:
+    """Collect the cyclic garbage of a batch of projections once per scenario: ``with
+    collected_per_scenario() as collect:`` project, `ExecutionScenario.discard` and drop the
+    scenario (or keep it), ``collect()``.
+
+    Why: a projected controller is one cluster of reference cycles (tasks and their threads,
+    generators, fluents and their waiters, the plan adaptors' closures) that lives exactly as
+    long as its scenario. Left to the automatic collector, which runs every 700 allocations,
+    those objects survive the collections made while the scenario runs, are promoted to the
+    oldest generation and are found dead only by full collections of the whole heap: a third
+    of the projection's time. In a batch the automatic collector is paused and ``collect()``
+    collects the youngest generation, which then holds the whole dead scenario: one pass over
+    its objects. What the caller keeps moves on to the next generation as usual; when the
+    batch ends the collector runs as before (it is paused only if it was running). Nothing
+    projected depends on when garbage is collected.
+    """
+    if not gc.isenabled():  # someone else decides (a batch inside a batch, a test)
+        yield _collect_young
+        return
+    gc.disable()
+    try:
+        yield _collect_young
+    finally:
+        gc.enable()
+
+
+def _collect_young() -> None:
+    gc.collect(0)
 
 
 def run(ip: Interpreter, courier: Courier, exogenous: ExogenousEvents, end: float) -> None:
     """Project until the courier is idle or `end`: endogenous events from the interpreter's
     timers, exogenous ones drawn in between."""
     while ip.now < end and not courier.idle():
-        ip.run_until(ip.now)  # what is due now (threads woken, plans revised) sets the next timers
-        if courier.idle():
-            break
+        if ip.pending(ip.now):  # (after a step run to its bound nothing is left, but at first)
+            ip.run_until(ip.now)  # what is due now (threads woken, plans revised) sets the next timers
+            if courier.idle():
+                break
         due = ip.next_due()
         bound = end if due is None or due > end else due
         hit = exogenous.next_between(ip.now, bound)
@@ -140,4 +190,5 @@ def project(
         world,
         models.goto.reschedulings,
         {"exogenous": models.exogenous.drawn},
+        ip,
     )

@@ -437,10 +437,26 @@ def _segments(pts: list[tuple[float, float]]) -> list[_Segment]:
     return segs
 
 
+_BOUNDS: dict[int, tuple[Region, Bounds]] = {}
+
+
+def _bounds(region: Region) -> Bounds:
+    """`region.bounds()`, kept per region object: regions are immutable, and a composite one
+    (the doorway discs of a whole wing) computes its box from all its parts at every call."""
+    found = _BOUNDS.get(id(region))
+    if found is not None and found[0] is region:
+        return found[1]
+    box = region.bounds()
+    if len(_BOUNDS) >= 1024:
+        _BOUNDS.clear()
+    _BOUNDS[id(region)] = (region, box)  # (the region is held: its id is not reused meanwhile)
+    return box
+
+
 def _region_crossings(
     name: str, region: Region, start: tuple[float, float], segs: list[_Segment]
 ) -> list[Crossing]:
-    rx0, rx1, ry0, ry1 = region.bounds()
+    rx0, rx1, ry0, ry1 = _bounds(region)
     state = region.contains(*start)
     found: list[Crossing] = []
     params: list[float] = []

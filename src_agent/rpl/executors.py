@@ -13,14 +13,14 @@ Process-module calls and valves have their executors next to their runtime objec
 
 from __future__ import annotations
 
-from collections.abc import Callable, Generator, Iterator
+from collections.abc import Callable, Generator
 from typing import TYPE_CHECKING, Any
 
 from .checks import PlanCheckError
 from .expr import ref, value_of
 from .failures import Failure, PlanFailure
 from .fluents import Fluent, truthy
-from .nodes import REDUCTION, Node, prim, seq, wait_for, whenever, with_failure_handler
+from .nodes import REDUCTION, Node, derived_plan, prim, seq, wait_for, whenever, with_failure_handler
 from .process_modules import ex_pm_call
 from .query import find_named, walk
 from .sync import UNSET, Group, LatchWaiter, TriggerWaiter
@@ -221,7 +221,11 @@ def ex_with_policy(ip: Kernel, task: Task) -> Gen:
 def adaptation_loop(node: Node) -> Node:
     """What a with-plan-adaptor runs beside its body: whenever the trigger happens, (wait for
     its ``when``,) run each tactical then each strategic method, a failing one reported through
-    the built-in primitive ADAPTATION-FAILED and skipped."""
+    the built-in primitive ADAPTATION-FAILED and skipped. Built once per adaptor node."""
+    return derived_plan("adaptation-loop", (node,), lambda: _adaptation_loop(node))
+
+
+def _adaptation_loop(node: Node) -> Node:
     name, trigger = node.args
     methods = [
         with_failure_handler(prim(method), prim("ADAPTATION-FAILED", name, method, value_of(ref("FAILURE"))))
@@ -273,15 +277,25 @@ class OrderScope:
                     self.done[name] = ip.new_fluent(f"{name}-DONE?", False)
 
 
-def _scopes(task: Task) -> Iterator[OrderScope]:
-    for ancestor in task.ancestors():
+def _scopes(task: Task) -> list[OrderScope]:
+    """The order scopes of the plans around ``task``, innermost first (a loop, not a generator:
+    every named subplan asks before and after it runs)."""
+    scopes = []
+    ancestor = task.parent
+    while ancestor is not None:
         if ancestor.node.kind == "plan" and isinstance(ancestor.ext, OrderScope):
-            yield ancestor.ext
+            scopes.append(ancestor.ext)
+        ancestor = ancestor.parent
+    return scopes
 
 
 def order_wait(ip: Kernel, task: Task, name: str) -> Gen:
     """Block until every subplan ordered before ``name`` in an enclosing plan has completed."""
-    for scope in _scopes(task):
+    return _order_wait(ip, task, name, _scopes(task))
+
+
+def _order_wait(ip: Kernel, task: Task, name: str, scopes: list[OrderScope]) -> Gen:
+    for scope in scopes:
         for first in scope.before.get(name, ()):
             done = scope.done[first]
             if done.value:
@@ -296,7 +310,11 @@ def order_wait(ip: Kernel, task: Task, name: str) -> Gen:
 
 
 def order_done(task: Task, name: str) -> None:
-    for scope in _scopes(task):
+    _order_done(_scopes(task), name)
+
+
+def _order_done(scopes: list[OrderScope], name: str) -> None:
+    for scope in scopes:
         done = scope.done.get(name)
         if done is not None:
             done.set(True)
@@ -323,9 +341,11 @@ def ex_plan(ip: Kernel, task: Task) -> Gen:
 
 def ex_named(ip: Kernel, task: Task) -> Gen:
     name = task.node.args[0]
-    yield from order_wait(ip, task, name)
+    scopes = _scopes(task)  # (a task's ancestors and their scopes stay what they are)
+    if scopes:
+        yield from _order_wait(ip, task, name, scopes)
     result = yield from ip.run_child(task, 0, task.node.children[0])
-    order_done(task, name)
+    _order_done(scopes, name)
     return result
 
 
@@ -443,14 +463,14 @@ def ex_goal(ip: Kernel, task: Task) -> Gen:
 def ex_at_location(ip: Kernel, task: Task) -> Gen:
     node = task.node
     name = node.get("name")
-    if name is not None:
-        yield from order_wait(ip, task, name)
+    scopes = _scopes(task) if name is not None else []
+    if scopes:
+        yield from _order_wait(ip, task, name, scopes)
     loc = ip.value_of(task, node.args[0])
     reduced = ip.library.at_location_plan(loc, node.children[0], node.get("priority", 0))
     task.ext = reduced
     result = yield from ip.run_child(task, REDUCTION, reduced)
-    if name is not None:
-        order_done(task, name)
+    _order_done(scopes, name)
     return result
 
 
@@ -484,7 +504,7 @@ def ex_prim(ip: Kernel, task: Task) -> Gen:
     name = node.args[0]
     fn = ip.primitive(name)
     args = [ip.evaluate(task, a) for a in node.args[1:]]
-    kwargs = {k: ip.evaluate(task, v) for k, v in node.kwargs}
+    kwargs = {k: ip.evaluate(task, v) for k, v in node.kwargs} if node.kwargs else {}
     try:
         return fn(PrimitiveContext(ip, task), *args, **kwargs)
     except PlanFailure:

@@ -149,7 +149,8 @@ class Fluent:
 
     def set(self, value: Any) -> None:
         """Assign ``value``; waiters and dependents are notified if it differs from the old one."""
-        if self._value is value or _same(self._value, value):
+        old = self._value
+        if old is value or (type(old) is type(value) and _same(old, value)):
             return
         self._value = value
         self._changed()
@@ -188,7 +189,11 @@ class Fluent:
     @property
     def n_dependents(self) -> int:
         """Live derived fluents that read this one (dead networks do not count)."""
-        return sum(1 for r in (self._deps or {}).values() if r() is not None)
+        n = 0
+        for r in (self._deps or {}).values():
+            if r() is not None:
+                n += 1
+        return n
 
     def _changed(self) -> None:
         waiters = self._waiters
@@ -288,7 +293,7 @@ class DerivedFluent(Fluent):
     long as somebody holds its output.
     """
 
-    __slots__ = ("fn", "inputs", "op", "label", "none_passthrough")
+    __slots__ = ("fn", "inputs", "op", "label", "none_passthrough", "_fluent_slots")
 
     def __init__(
         self,
@@ -312,12 +317,18 @@ class DerivedFluent(Fluent):
                 level = max(level, source.level)
                 source._add_dependent(self)
         self.level = level + 1
+        # where the inputs that are fluents are (the others are constants): read at every change
+        self._fluent_slots = tuple(i for i, source in enumerate(self.inputs) if isinstance(source, Fluent))
         self._value = self._compute()
 
     def _compute(self) -> Any:
-        args = [s._value if isinstance(s, Fluent) else s for s in self.inputs]
-        if self.none_passthrough and any(a is None for a in args):
-            return None
+        args = list(self.inputs)
+        for i in self._fluent_slots:
+            args[i] = args[i]._value
+        if self.none_passthrough:
+            for a in args:
+                if a is None:
+                    return None
         return self.fn(*args)
 
     def set(self, value: Any) -> None:
@@ -328,7 +339,8 @@ class DerivedFluent(Fluent):
 
     def _recompute(self) -> bool:
         value = self._compute()
-        if self._value is value or _same(self._value, value):
+        old = self._value
+        if old is value or (type(old) is type(value) and _same(old, value)):
             return False
         self._value = value
         return True
@@ -345,14 +357,7 @@ def _propagate(source: Fluent) -> None:
     """Recompute the dependents of ``source`` level by level; notify those that changed."""
     heap: list[tuple[int, int, DerivedFluent]] = []
     tie = count()
-
-    def push_dependents(fluent: Fluent) -> None:
-        for ref in tuple((fluent._deps or {}).values()):
-            dependent = ref()
-            if dependent is not None:
-                heapq.heappush(heap, (dependent.level, next(tie), dependent))
-
-    push_dependents(source)
+    _push_dependents(source, heap, tie)
     seen: set[Fluent] = set()
     while heap:
         _, _, dependent = heapq.heappop(heap)
@@ -365,7 +370,16 @@ def _propagate(source: Fluent) -> None:
                 for waiter in tuple(waiters):
                     waiter(dependent)
             if dependent._deps:
-                push_dependents(dependent)
+                _push_dependents(dependent, heap, tie)
+
+
+def _push_dependents(fluent: Fluent, heap: list[tuple[int, int, DerivedFluent]], tie: count[int]) -> None:
+    """Queue the live dependents of ``fluent`` by level (a module function, not a closure made
+    at every change: every ROBOT-X/-Y update propagates)."""
+    for ref in tuple((fluent._deps or {}).values()):
+        dependent = ref()
+        if dependent is not None:
+            heapq.heappush(heap, (dependent.level, next(tie), dependent))
 
 
 def fl_apply(

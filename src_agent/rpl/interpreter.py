@@ -125,7 +125,8 @@ class Interpreter:
         self.now = self.clock.now()
         self.rng = random.Random(seed)
         self.fluents = fluents if fluents is not None else FluentRegistry()
-        self.fluents.bind_pulse_sink(self._pulse)
+        self._pulse_sink = self._pulse  # one bound method for every fluent of this interpreter
+        self.fluents.bind_pulse_sink(self._pulse_sink)
         self.library = library if library is not None else PlanLibrary()
         self.process_modules = process_modules if process_modules is not None else ProcessModuleRegistry()
         self.state = state if state is not None else StateStore()
@@ -268,7 +269,7 @@ class Interpreter:
     def new_fluent(self, name: str | None, value: Any = None) -> Fluent:
         """A fluent owned by this interpreter (its pulses last one cycle)."""
         fluent = Fluent(name, value)
-        fluent._pulse_sink = self._pulse
+        fluent._pulse_sink = self._pulse_sink
         return fluent
 
     def fluent(self, name: str, value: Any = None) -> Fluent:
@@ -339,7 +340,7 @@ class Interpreter:
     def call_at(self, when: float, fn: Callable[..., Any], *args: Any) -> TimerHandle:
         """Run ``fn(*args)`` on the interpreter thread when the clock reaches ``when``."""
         handle = TimerHandle(when, fn, args)
-        self.add_timer(when, handle)
+        heappush(self._timers, (when, next(self._timer_seq), handle))  # (add_timer inlined)
         return handle
 
     def call_later(self, delay: float, fn: Callable[..., Any], *args: Any) -> TimerHandle:
@@ -352,6 +353,15 @@ class Interpreter:
         while timers and isinstance(timers[0][2], TimerHandle) and timers[0][2].cancelled:
             heappop(timers)
         return timers[0][0] if timers else None
+
+    def pending(self, upto: float) -> bool:
+        """Whether running until ``upto`` would do anything: a thread ready, work posted, a
+        pulse to end or a timer due by then. A projector asks before each step, most of which
+        find the interpreter idle."""
+        if self._ready or self._inbox or self._pulsed:
+            return True
+        timers = self._timers
+        return bool(timers) and timers[0][0] <= upto
 
     def _fire_due(self, upto: float) -> None:
         timers = self._timers
@@ -384,7 +394,8 @@ class Interpreter:
             if parent.children is None:
                 parent.children = {}
             parent.children[slot] = task
-        self.wake(th)
+        th.queued = True  # wake(th) inlined: a new thread is neither queued, done nor parked
+        self._ready.append(th)
         return task
 
     def spawn_detached(self, parent: Task, slot: int, node: Node) -> Task:
@@ -749,6 +760,7 @@ class Interpreter:
     def _run(self, done: Callable[[], bool] | None, until: float | None) -> bool:
         clock = self.clock
         virtual = clock.virtual
+        has_work = self._has_work
         self._enter()
         try:
             while True:
@@ -768,8 +780,10 @@ class Interpreter:
                     deadline = t_next
                 if deadline is None and virtual:
                     return False
-                clock.wait(deadline, self._has_work)
-                self._refresh_now()
+                clock.wait(deadline, has_work)
+                now = clock.now()  # (_refresh_now inlined: once per timer)
+                if now > self.now:
+                    self.now = now
                 if t_next is not None and self.now >= t_next:
                     self._fire_due(self.now)
         finally:

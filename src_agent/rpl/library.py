@@ -19,7 +19,18 @@ from typing import Any
 
 from .expr import ref
 from .failures import Failure, PlanFailure
-from .nodes import Node, achieve, loop, pursue, seq, set_fluent, wait_for, with_local_fluents, with_valve
+from .nodes import (
+    Node,
+    achieve,
+    derived_plan,
+    loop,
+    pursue,
+    seq,
+    set_fluent,
+    wait_for,
+    with_local_fluents,
+    with_valve,
+)
 from .query import unify
 
 Builder = Callable[..., Node]
@@ -76,8 +87,17 @@ def at_location_schema(loc: Any, body: Node, priority: int = 0) -> Node:
     seq(achieve LOC(ROBOT, loc), body, done <- true) } until done.
 
     ``pursue`` rather than try-in-parallel, so that a failing body fails the at-location instead
-    of waiting for an interruption that may never come.
+    of waiting for an interruption that may never come. Built once per place, body and
+    priority (`derived_plan`): every at-location that runs is reduced to it.
     """
+    if type(loc) is not str or type(priority) is not int:  # (a place name, as plans give it)
+        return _at_location_schema(loc, body, priority)
+    return derived_plan(
+        ("at-location", loc, priority), (body,), lambda: _at_location_schema(loc, body, priority)
+    )
+
+
+def _at_location_schema(loc: Any, body: Node, priority: int) -> Node:
     interrupted, done = "at-location-interrupted?", "at-location-done?"
     return with_local_fluents(
         [(interrupted, False), (done, False)],

@@ -14,7 +14,7 @@ semantics that the interpreter implements (``executors.py``).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Hashable, Iterable, Iterator, Mapping, Sequence
 from typing import Any
 
 from .expr import _freeze
@@ -40,9 +40,13 @@ def set_formatter(formatter: Callable[[Node], str]) -> None:
 
 
 class Node:
-    """One plan construct. Compare with ``==`` (structural); nodes are not hashable."""
+    """One plan construct. Compare with ``==`` (structural); nodes are not hashable.
 
-    __slots__ = ("kind", "args", "children", "kwargs")
+    ``_names`` caches :func:`names_below` (nodes are immutable, so it never goes stale); it is
+    not part of the plan and plays no part in comparing, printing or rewriting it.
+    """
+
+    __slots__ = ("kind", "args", "children", "kwargs", "_names")
 
     def __init__(
         self,
@@ -59,6 +63,7 @@ class Node:
         self.children: tuple[Node, ...] = tuple(children)
         items = kwargs.items() if isinstance(kwargs, Mapping) else (kwargs or ())
         self.kwargs: tuple[tuple[str, Any], ...] = tuple((k, _freeze(v)) for k, v in items)
+        self._names: frozenset[str] | None = None
 
     @classmethod
     def _make(
@@ -71,6 +76,7 @@ class Node:
         """Build from parts that are already validated and frozen (tree rewriting)."""
         node = object.__new__(cls)
         node.kind, node.args, node.children, node.kwargs = kind, args, children, kwargs
+        node._names = None
         return node
 
     # Not hashable: defining __eq__ without __hash__ sets __hash__ to None.
@@ -287,11 +293,14 @@ def plan(*steps: Node, order: Iterable[tuple[str, str]] = ()) -> Node:
     if len(steps) == 1 and isinstance(steps[0], (list, tuple)):
         steps = tuple(steps[0])
     order = tuple((a, b) for a, b in order)
-    known = {n.name for s in steps for n in _walk(s) if n.name is not None}
-    for a, b in order:
-        for nm in (a, b):
-            if nm not in known:
-                raise ValueError(f"plan :order names unknown subplan {nm!r}")
+    if order:  # the names the steps know already (`names_below`), else every name in them
+        known = frozenset().union(*[names_below(s) for s in steps])
+        if not all(a in known and b in known for a, b in order):
+            known = frozenset(n.name for s in steps for n in _walk(s) if n.name is not None)
+        for a, b in order:
+            for nm in (a, b):
+                if nm not in known:
+                    raise ValueError(f"plan :order names unknown subplan {nm!r}")
     return Node("plan", (), steps, {"order": order})
 
 
@@ -384,6 +393,69 @@ def no_op() -> Node:
 def top_level(name: str, body: Node) -> Node:
     """The root of a spawned plan; its only child is the plan itself."""
     return Node("top-level", (name,), (body,))
+
+
+_DERIVED: dict[Hashable, tuple[tuple[Node, ...], Node]] = {}
+_DERIVED_MAX = 4096
+
+
+def derived_plan(key: Hashable, sources: tuple[Node, ...], build: Callable[[], Node]) -> Node:
+    """``build()``: a plan made from the plan nodes ``sources`` (and what ``key`` says), built
+    once per source objects and then shared.
+
+    Plans are immutable data, so a plan made from the same nodes is the same plan; nodes are
+    not hashable, so it is kept by their identity (the entry holds the sources, so no id is
+    reused while it stands). A projection starts hundreds of controllers that reduce the same
+    at-locations and start the same plan adaptors: this spares building their trees anew.
+    A ``key`` that is not hashable (a goal made of a dict) builds every time."""
+    try:
+        k = (key, *[id(n) for n in sources])
+        hit = _DERIVED.get(k)
+    except TypeError:
+        return build()
+    if hit is not None and all(a is b for a, b in zip(hit[0], sources)):
+        return hit[1]
+    node = build()
+    if len(_DERIVED) >= _DERIVED_MAX:
+        _DERIVED.clear()
+    _DERIVED[k] = (sources, node)
+    return node
+
+
+_NO_NAMES: frozenset[str] = frozenset()
+
+
+def names_below(node: Node) -> frozenset[str]:
+    """The names a lookup by name can find in ``node``'s subtree (itself included): the tags
+    of named subplans and of named at-locations (a top-level node's name is not looked up).
+
+    Kept on every node, so :func:`~.query.find_named` descends only into subtrees that hold
+    the name: a revised plan shares its unchanged subtrees, which then know their names
+    already, and the courier looks its subplans up by name at every revision."""
+    names = node._names
+    if names is not None:
+        return names
+    pending = [node]  # a stack, not recursion: names below the children first
+    while pending:
+        n = pending[-1]
+        missing = [c for c in n.children if c._names is None]
+        if missing:
+            pending.extend(missing)
+            continue
+        pending.pop()
+        if n._names is not None:  # reached twice (a subtree shared by two parents)
+            continue
+        kind = n.kind
+        own = n.args[0] if kind == "named" else n.get("name") if kind == "at-location" else None
+        children = n.children
+        if not children:
+            below = _NO_NAMES
+        elif len(children) == 1:
+            below = children[0]._names or _NO_NAMES
+        else:
+            below = frozenset().union(*[c._names or _NO_NAMES for c in children])
+        n._names = below | {own} if own is not None and own not in below else below
+    return node._names or _NO_NAMES
 
 
 def _walk(node: Node) -> Iterator[Node]:

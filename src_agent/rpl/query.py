@@ -18,7 +18,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
-from .nodes import Node
+from .nodes import Node, names_below
 
 GOAL_KINDS = ("achieve", "perceive", "maintain")
 #: Constructs whose subplan is their (first) body: looking "through" them finds the purpose.
@@ -159,10 +159,13 @@ def find(
 
 def find_named(root: Node, name: str) -> tuple[int, ...] | None:
     """Path of the first subplan named ``name`` (named subplan or named at-location), preorder."""
-    # the preorder of walk() without its generator: swap_named looks a name up on every swap
+    # the preorder of walk() without its generator, into the subtrees that hold the name only
+    # (`names_below`): the courier looks a name up at every revision and swap
     stack: list[tuple[tuple[int, ...], Node]] = [((), root)]
     while stack:
         path, node = stack.pop()
+        if name is not None and name not in (node._names or names_below(node)):
+            continue
         kind = node.kind
         if kind == "named":
             if node.args[0] == name:

@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections import deque
 from typing import TYPE_CHECKING, Any
 
-from .fluents import Fluent, truthy
+from .fluents import Fluent
 
 if TYPE_CHECKING:
     from .kernel import Kernel
@@ -39,8 +39,8 @@ class LatchWaiter:
 
     def __call__(self, fluent: Fluent) -> None:
         if self.value is UNSET:
-            value = fluent.peek()
-            if truthy(value):
+            value = fluent.peek()  # (truthy() inlined: a waiter runs at every change)
+            if value is not None and value:
                 self.value = value
                 self.ip.wake(self.thread)
 
@@ -56,7 +56,8 @@ class TriggerWaiter:
         self.fired = False
 
     def __call__(self, fluent: Fluent) -> None:
-        if truthy(fluent.peek()):
+        value = fluent.peek()  # (truthy() inlined: a waiter runs at every change)
+        if value is not None and value:
             self.fired = True
             self.ip.wake(self.thread)
 
@@ -82,7 +83,7 @@ class Group:
     construct for any reason evaporates the children still running.
     """
 
-    __slots__ = ("ip", "owner", "slots", "events", "pending", "closed")
+    __slots__ = ("ip", "owner", "slots", "events", "pending", "closed", "_on_end")
 
     def __init__(self, ip: Kernel, owner: Task):
         self.ip = ip
@@ -91,9 +92,10 @@ class Group:
         self.events: deque[Task] = deque()
         self.pending = 0
         self.closed = False
+        self._on_end = self._ended  # one bound method for all the children
 
     def spawn(self, slot: int, node: Node) -> Task:
-        task = self.ip.spawn_thread(node, self.owner, slot, self._ended)
+        task = self.ip.spawn_thread(node, self.owner, slot, self._on_end)
         task.group = self
         self.slots[slot] = task
         self.pending += 1
