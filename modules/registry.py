@@ -19,6 +19,7 @@ parameter defaults to the same list; a unit test keeps the two equal).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 MODULE, WATCHDOG, ENVIRONMENT, INFRASTRUCTURE = "module", "watchdog", "environment", "infrastructure"
@@ -30,6 +31,7 @@ class Program:
     role: str
     entry: str | None = None  # "package.module:Class" (hosted by `--inproc`); None: its own process only
     critical: bool = False
+    switch: str | None = None  # the environment variable that starts it ("true"); None: always started
 
 
 PROGRAMS: tuple[Program, ...] = (
@@ -55,7 +57,7 @@ PROGRAMS: tuple[Program, ...] = (
     Program("active_localization", MODULE, "modules.active_localization.node:ActiveLocalization"),
     Program("recipe", MODULE, "modules.recipe.capture.node:CaptureServer"),
     Program("src_agent", MODULE, "src_agent.node:SrcAgent", critical=True),
-    Program("recorder", MODULE),  # started by `--record` only, in a process of its own
+    Program("recorder", MODULE, switch="RHINO_RECORD"),  # `--record` only, in a process of its own
 )
 BY_NAME: dict[str, Program] = {p.name: p for p in PROGRAMS}
 
@@ -72,3 +74,10 @@ def role(name: str) -> str:
     module) is a module."""
     program = BY_NAME.get(name)
     return program.role if program is not None else MODULE
+
+
+def started(name: str, env: Mapping[str, str]) -> bool:
+    """Whether supervisord starts program `name` in a system launched with `env` (the recorder
+    only with `--record`): the HLI watches, and chaos kills, only what runs."""
+    program = BY_NAME.get(name)
+    return program is None or program.switch is None or env.get(program.switch) == "true"

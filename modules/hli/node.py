@@ -51,7 +51,11 @@ class Hli(Module):
         self.program_of: dict[str, str] = {}
         inproc = procs.get(INPROC_PROGRAM, {}).get("statename") == "RUNNING"
         for name, _p in procs.items():
-            if name not in NOT_WATCHED and not (inproc and name in registry.HOSTED):
+            if (
+                name not in NOT_WATCHED
+                and registry.started(name, os.environ)
+                and not (inproc and name in registry.HOSTED)
+            ):
                 self.program_of[name] = name
         if inproc:  # all hosted modules live and die with the one inproc process
             self.program_of.update({name: INPROC_PROGRAM for name in registry.HOSTED})

@@ -92,3 +92,13 @@ def test_a_restarted_module_that_never_shows_its_token_is_restarted_after_the_st
         t += 0.5
         acts = w.tick(t)
     assert t > 1.0 + START_LIMIT
+
+
+def test_the_recorder_is_watched_only_when_the_system_records():
+    """A program supervisord starts only on a switch (the recorder, `--record`) is never "down"
+    in a system started without it: the HLI does not watch it and chaos does not wait for it."""
+    from modules import registry
+
+    assert not registry.started("recorder", {"RHINO_RECORD": "false"})
+    assert registry.started("recorder", {"RHINO_RECORD": "true"})
+    assert registry.started("colli", {}) and registry.started("a_test_module", {})
