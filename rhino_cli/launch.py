@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from modules.registry import HOSTED, INFRA
+from modules.registry import BY_NAME, HOSTED, INFRA
 from rhino_cli import paths
 from rhino_cli.client import BusClient
 from tcx import keys, topics
@@ -255,7 +255,9 @@ def collect_status(listen: float = 1.3) -> dict[str, Any]:
         client.bus.watch_alive(lambda name, up: alive.add(name) if up else alive.discard(name))
         time.sleep(listen)
     inproc_pid = procs.get("inproc", {}).get("pid") or None
-    names = [n for n in procs if n not in INFRA] + (list(HOSTED) if inproc_pid else [])
+    names = [n for n in procs if n not in INFRA and not _switched_off(n, procs[n])] + (
+        list(HOSTED) if inproc_pid else []
+    )
     out: dict[str, Any] = {"up": True, "modules": []}
     for name in dict.fromkeys(names):
         p = procs["inproc"] if inproc_pid and name in HOSTED else procs[name]
@@ -274,6 +276,12 @@ def collect_status(listen: float = 1.3) -> dict[str, Any]:
             }
         )
     return out
+
+
+def _switched_off(name: str, process: dict[str, Any]) -> bool:
+    """A program started only on a switch (the recorder: `--record`) that this system did not start."""
+    program = BY_NAME.get(name)
+    return program is not None and program.switch is not None and process["statename"] == "STOPPED"
 
 
 def status(as_json: bool) -> int:
