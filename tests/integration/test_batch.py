@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 from rhino_cli.campaign import summary
 from rhino_cli.campaign.executor import execute
 from rhino_cli.campaign.runs import RunSpec
@@ -21,6 +23,7 @@ end:
 """
 
 
+@pytest.mark.slow  # two whole systems at once: 39 s of the 12-minute CI budget
 def test_two_isolated_runs_at_once_on_an_in_process_local_cluster(tmp_path: Path):
     from dask.distributed import LocalCluster
 

@@ -19,6 +19,8 @@ import signal
 import time
 from pathlib import Path
 
+import pytest
+
 from tcx import keys
 from tcx.config import run_dir
 from tcx.messages import Clock
@@ -61,6 +63,7 @@ def tear(journal: Path) -> int:
     return len(data)
 
 
+@pytest.mark.slow  # four infrastructure faults in one run: 51 s of the 12-minute CI budget
 def test_router_supervisord_and_src_killed_time_forged_journal_torn_every_request_once():
     run = CourierRun(FIG_1_3_A, SPEED)
     try:
