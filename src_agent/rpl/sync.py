@@ -13,7 +13,6 @@
 
 from __future__ import annotations
 
-from collections import deque
 from typing import TYPE_CHECKING, Any
 
 from .fluents import Fluent
@@ -89,7 +88,7 @@ class Group:
         self.ip = ip
         self.owner = owner
         self.slots: dict[int, Task] = {}
-        self.events: deque[Task] = deque()
+        self.events: list[Task] = []  # (a list: it holds a child or two, a deque's block is 0.5 KiB)
         self.pending = 0
         self.closed = False
         self._on_end = self._ended  # one bound method for all the children
@@ -109,7 +108,7 @@ class Group:
     def take(self) -> Task | None:
         """The next child that ended and has not been taken yet, or None."""
         while self.events:
-            task = self.events.popleft()
+            task = self.events.pop(0)
             if self.slots.get(task.slot) is task and not task.reported:
                 task.reported = True
                 self.pending -= 1
