@@ -526,10 +526,10 @@ class ConsoleApp(App[None]):
         )
 
     def on_mount(self) -> None:
-        try:  # SIGTERM quits as q does, the terminal given back as it was
+        # SIGTERM quits as q does, the terminal given back as it was (where signals can be had:
+        # not on every platform, only in the main thread)
+        with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
             asyncio.get_running_loop().add_signal_handler(signal.SIGTERM, self.exit)
-        except (NotImplementedError, RuntimeError, ValueError):
-            pass  # no signals here, or not the main thread
         self.query_one("#map-box").border_subtitle = LEGEND
         self.query_one("#modules-box").border_title = panes.MODULES_TITLE
         self.query_one("#fluents-box").border_title = "fluents · update rate"
