@@ -2,14 +2,19 @@
 
 One file (`maps/<name>.yaml`) describes the environment; this module turns it into
 
-* symbolic objects (rooms, doorways, doors, furniture, places, people) with attributes that
-  the map server's queries and the language server's reference resolution use,
+* symbolic objects (rooms, doorways, doors, furniture, places, people, exhibits) with
+  attributes that the map server's queries and the language server's reference resolution use,
 * geometry: wall and furniture boxes with a height range, door leaves, regions, so that the
   world (pymunk), the sensors' ray caster, the occupancy grids and the camera renderer all
   derive from the same numbers.
 
 Units are metres and radians inside the code; the file uses degrees for headings.
 It imports no zenoh: the map server process is a thin wrapper around `SatdMap`.
+
+A museum map (book §6.2, MINERVA; `maps/museum.yaml`) adds two optional sections: `exhibits`
+(each stands on a plinth, an obstacle box of its own, and has a presentation pose the robot
+presents it from) and `tour_pairs` (the unordered exhibit pairs that fit together topic-wise: a
+tour may go from one to the other). Maps without them (the A-wing) have no exhibits and no pairs.
 """
 
 from __future__ import annotations
@@ -29,6 +34,12 @@ LASER_HEIGHT = 0.25  # the B21's lasers are mounted low: they see table legs onl
 SONAR_HEIGHT = 0.85  # the sonar ring; its wide cones reach down to table tops
 TABLE_HEIGHT = 0.73  # the height at which table and desk tops are obstacles
 LEG_SIZE = 0.05
+# A rope barrier (category `barrier`) is only its rope: a band this deep below its height. At
+# 0.8..0.95 m it is above the low lasers and inside the sonar cones; its posts are left out (thin,
+# and at the ends, where the robot does not go). Minerva's problem: obstacles the lasers miss.
+ROPE_BAND = 0.15
+EXHIBIT_SIZE = (0.8, 0.8, 1.2)  # a plinth's default extent along x, along y, and height (m)
+PRESENTATION_FACING = math.radians(30.0)  # a presentation pose must face its exhibit this closely
 
 
 class MapError(ValueError):
@@ -45,7 +56,7 @@ class Box:
     y1: float
     z0: float
     z1: float
-    kind: str  # wall | table-top | leg | shelf | wastebasket
+    kind: str  # wall | table-top | leg | shelf | wastebasket | pillar | barrier | exhibit | ...
     owner: str = ""  # the furniture or wall it belongs to
 
     def seen_at(self, z: float) -> bool:
@@ -138,6 +149,8 @@ class Furniture:
                 for ly in (y0 + 0.03, y1 - 0.03 - s)
             ]
             return [top, *legs]
+        if self.category == "barrier":
+            return [Box(x0, y0, x1, y1, h - ROPE_BAND, h, "barrier", self.name)]
         return [Box(x0, y0, x1, y1, 0.0, h, self.category, self.name)]
 
 
@@ -146,6 +159,33 @@ class Place:
     name: str
     pose: tuple[float, float, float]
     role: str = ""
+
+
+@dataclass(frozen=True)
+class Exhibit:
+    """A museum exhibit (book §6.2): what a tour presents.
+
+    `pose` is the exhibit's own position (x, y): the centre of the plinth it stands on, an
+    axis-aligned obstacle box of `size` (extent along x, along y, height) that the world, the
+    sensors and the planners see like furniture. `presentation` is the pose (x, y, heading) the
+    robot presents from, facing the exhibit; `talk_s` the length of its oral presentation (s).
+    """
+
+    name: str
+    topic: str
+    pose: tuple[float, float]
+    presentation: tuple[float, float, float]
+    talk_s: float
+    size: tuple[float, float, float] = EXHIBIT_SIZE
+
+    def footprint(self) -> tuple[float, float, float, float]:
+        x, y = self.pose
+        hx, hy = self.size[0] / 2, self.size[1] / 2
+        return (x - hx, y - hy, x + hx, y + hy)
+
+    def box(self) -> Box:
+        x0, y0, x1, y1 = self.footprint()
+        return Box(x0, y0, x1, y1, 0.0, self.size[2], "exhibit", self.name)
 
 
 @dataclass(frozen=True)
@@ -175,6 +215,12 @@ def _pose(raw: Any, where: str) -> tuple[float, float, float]:
     ):
         raise MapError(f"{where}: pose must be [x, y, heading_deg], got {raw!r}")
     return (float(raw[0]), float(raw[1]), math.radians(float(raw[2])))
+
+
+def _size(raw: Any, where: str) -> tuple[float, float, float]:
+    if not (isinstance(raw, (list, tuple)) and len(raw) == 3):
+        raise MapError(f"{where}: size must be three numbers, got {raw!r}")
+    return (float(raw[0]), float(raw[1]), float(raw[2]))
 
 
 class SatdMap:
@@ -253,14 +299,14 @@ class SatdMap:
         self.furniture: dict[str, Furniture] = {}
         for f in d["furniture"]:
             name = f["name"]
-            if f["room"] not in self.rooms:
+            if f["room"] not in self.rooms and f["room"] != self.hallway.name:  # pillars stand in the hall
                 raise MapError(f"furniture {name}: unknown room {f['room']!r}")
             self.furniture[name] = Furniture(
                 name,
                 f["category"],
                 f["room"],
                 _pose(f["pose"], name),
-                tuple(float(v) for v in f["size"]),
+                _size(f["size"], f"furniture {name}"),
                 f.get("owner"),
                 dict(f.get("attributes", {})),
                 bool(f.get("movable", False)),
@@ -274,6 +320,89 @@ class SatdMap:
                 raise MapError(f"person {p['name']}: unknown desk {p['desk']!r}")
             self.people[p["name"]] = Person(p["name"], p["desk"], f"{p['name']}@{self.mail_domain}")
         self.walls: list[Box] = self._derive_walls()
+        self.exhibits: dict[str, Exhibit] = self._exhibits(d.get("exhibits") or [])
+        self.tour_pairs: frozenset[frozenset[str]] = self._tour_pairs(d.get("tour_pairs"))
+
+    def _exhibits(self, raw: list[dict[str, Any]]) -> dict[str, Exhibit]:
+        """The exhibits, each checked: a new name, its plinth and its presentation pose inside the
+        bounds and in free space, the presentation pose facing the exhibit."""
+        out: dict[str, Exhibit] = {}
+        taken = {**dict.fromkeys(self.rooms, "room"), **dict.fromkeys(self.furniture, "furniture")}
+        taken |= {**dict.fromkeys(self.places, "place"), **dict.fromkeys(self.people, "person")}
+        static = [*self.walls, *(b for f in self.furniture.values() for b in f.boxes())]
+        for e in raw:
+            name = str(e["name"])
+            if name in out:
+                raise MapError(f"exhibit {name}: duplicate exhibit name")
+            if name in taken:
+                raise MapError(f"exhibit {name}: the name is already a {taken[name]}'s")
+            topic, talk = e["topic"], e["talk_s"]
+            if not (isinstance(topic, str) and topic):
+                raise MapError(f"exhibit {name}: topic must be a word, got {topic!r}")
+            if not (isinstance(talk, (int, float)) and math.isfinite(talk) and talk > 0):
+                raise MapError(f"exhibit {name}: talk_s must be a positive number of seconds, got {talk!r}")
+            pos = e["pose"]
+            if not (
+                isinstance(pos, (list, tuple))
+                and len(pos) == 2
+                and all(isinstance(v, (int, float)) for v in pos)
+            ):
+                raise MapError(f"exhibit {name}: pose must be the exhibit's position [x, y], got {pos!r}")
+            size = _size(e.get("size", EXHIBIT_SIZE), f"exhibit {name}")
+            if min(size) <= 0:
+                raise MapError(f"exhibit {name}: size must be three positive extents [x, y, height]")
+            ex = Exhibit(
+                name,
+                topic,
+                (float(pos[0]), float(pos[1])),
+                _pose(e["presentation"], f"exhibit {name} presentation"),
+                float(talk),
+                size,
+            )
+            others = [*static, *(o.box() for o in out.values())]
+            self._check_free(f"exhibit {name}: its position", ex.pose, others)
+            px, py, pth = ex.presentation
+            self._check_free(f"exhibit {name}: its presentation pose", (px, py), [*others, ex.box()])
+            off = _wrap(math.atan2(ex.pose[1] - py, ex.pose[0] - px) - pth)
+            if abs(off) > PRESENTATION_FACING:
+                raise MapError(
+                    f"exhibit {name}: the presentation pose does not face the exhibit "
+                    f"({math.degrees(off):+.0f} degrees off)"
+                )
+            out[name] = ex
+        return out
+
+    def _check_free(self, what: str, xy: tuple[float, float], boxes: Iterable[Box]) -> None:
+        x, y = xy
+        bx0, by0, bx1, by1 = self.bounds
+        if not (bx0 < x < bx1 and by0 < y < by1):
+            raise MapError(f"{what} ({x:g}, {y:g}) lies outside the map bounds {list(self.bounds)}")
+        for b in boxes:
+            if b.x0 <= x <= b.x1 and b.y0 <= y <= b.y1:
+                raise MapError(f"{what} ({x:g}, {y:g}) lies inside {b.kind} {b.owner}")
+
+    def _tour_pairs(self, raw: list[Any] | None) -> frozenset[frozenset[str]]:
+        """The unordered pairs of exhibits that fit together topic-wise (book §6.2.2). When the
+        section is there, every exhibit must be in a pair (one in none could never be toured)."""
+        if raw is None:
+            return frozenset()
+        pairs: set[frozenset[str]] = set()
+        for entry in raw:
+            if not (isinstance(entry, (list, tuple)) and len(entry) == 2):
+                raise MapError(f"tour pair {entry!r}: must be two exhibit names")
+            for name in entry:
+                if name not in self.exhibits:
+                    raise MapError(f"tour pair {list(entry)}: unknown exhibit {name!r}")
+            if entry[0] == entry[1]:
+                raise MapError(f"tour pair {list(entry)}: an exhibit does not pair with itself")
+            pair = frozenset(entry)
+            if pair in pairs:
+                raise MapError(f"tour pair {list(entry)}: duplicate (pairs are unordered)")
+            pairs.add(pair)
+        lonely = [name for name in self.exhibits if not any(name in p for p in pairs)]
+        if lonely:
+            raise MapError(f"tour_pairs: exhibit(s) in no pair: {', '.join(lonely)}")
+        return frozenset(pairs)
 
     def _derive_walls(self) -> list[Box]:
         bx0, by0, bx1, by1 = self.bounds
@@ -305,10 +434,12 @@ class SatdMap:
 
     # ---------------------------------------------------------------- geometry
     def boxes(self) -> list[Box]:
-        """Every static obstacle box: walls and furniture (doors are separate: they move)."""
+        """Every static obstacle box: walls, furniture and exhibit plinths (doors are separate: they
+        move)."""
         out = list(self.walls)
         for f in self.furniture.values():
             out += f.boxes()
+        out += [e.box() for e in self.exhibits.values()]
         return out
 
     def regions(self) -> list[Region]:
@@ -339,17 +470,25 @@ class SatdMap:
         return "ajar"
 
     def resolve_pose(self, name: str) -> tuple[float, float, float]:
-        """A pose for a room, furniture (its approach pose), place, person or door name."""
+        """A pose for a room, furniture (its approach pose), place, exhibit (its presentation pose:
+        navigation targets an exhibit by name), person or door name."""
         if name in self.furniture:
             return self.furniture[name].approach_pose(self.approach_distance)
         if name in self.places:
             return self.places[name].pose
+        if name in self.exhibits:
+            return self.exhibits[name].presentation
         if name in self.people:
             return self.resolve_pose(self.people[name].desk)
         if name in self.rooms:
             cx, cy = self.rooms[name].region.centre
             return (cx, cy, math.pi / 2 if self.rooms[name].side == "south" else -math.pi / 2)
-        raise MapError(f"unknown place {name!r} (not a room, furniture, place or person of map {self.name})")
+        kinds = (
+            "room, furniture, place, exhibit or person"
+            if self.exhibits
+            else "room, furniture, place or person"
+        )
+        raise MapError(f"unknown place {name!r} (not a {kinds} of map {self.name})")
 
     def occupancy_grid(
         self,
@@ -417,13 +556,24 @@ class SatdMap:
                 "role": p.role,
                 "pose": [p.pose[0], p.pose[1], math.degrees(p.pose[2])],
             }
-        for p in self.people.values():
+        for e in self.exhibits.values():
+            px, py, pth = e.presentation
             yield {
-                "name": p.name,
+                "name": e.name,
+                "category": "exhibit",
+                "room": self.room_of(*e.pose),
+                "topic": e.topic,
+                "talk_s": e.talk_s,
+                "pose": [e.pose[0], e.pose[1], 0.0],
+                "approach": [px, py, round(math.degrees(pth), 1)],
+            }
+        for person in self.people.values():
+            yield {
+                "name": person.name,
                 "category": "person",
-                "room": self.furniture[p.desk].room,
-                "desk": p.desk,
-                "mail": p.mail,
+                "room": self.furniture[person.desk].room,
+                "desk": person.desk,
+                "mail": person.mail,
             }
 
     def to_dict(self) -> dict[str, Any]:

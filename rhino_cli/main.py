@@ -28,6 +28,7 @@ from rhino_cli import (
     report_cmd,
     request_cmd,
     run_cmd,
+    tours_cmd,
     views_cmd,
     world_cmd,
 )
@@ -45,6 +46,7 @@ COMMANDS = (
     batch_cmd,
     project_cmd,  # project, calibrate
     learn_cmd,  # learn nav
+    tours_cmd,  # tours stats
     request_cmd,
     views_cmd,  # trace, fluents, plan, tasks
     console_cmd,

@@ -33,6 +33,7 @@ from rhino_cli import (
     report_cmd,
     request_cmd,
     run_cmd,
+    tours_cmd,
     views_cmd,
     world_cmd,
 )
@@ -85,6 +86,12 @@ EXAMPLES: list[tuple[str | list[str], Callable[[argparse.Namespace], int], dict[
         LEARN | {"start": "wolfram-desk", "goal": "jan-desk", "revisions": 2, "runs": 5, "plot": "learn.png"},
     ),
     ("learn show", learn_cmd.learn_show, {"learn_command": "show", "plans": None}),
+    ("tours stats", tours_cmd.stats, {"tours_command": "stats", "db": None, "json": False}),
+    (
+        "tours stats --db t.sqlite --json",
+        tours_cmd.stats,
+        {"tours_command": "stats", "db": "t.sqlite", "json": True},
+    ),
     (
         f"run {SCENARIO} --record run.mcap --report report.html",
         run_cmd.run,
@@ -316,8 +323,8 @@ def test_every_leaf_parser_has_a_handler() -> None:
 
     found = dict(leaves(build_parser(), "rhino", None))
     assert (
-        len(found) == 30
-    )  # 19 commands without verbs; world has 1 verb, bus 4, mail 2, nl 1, learn 2, recording 1
+        len(found) == 31
+    )  # 19 commands without verbs; world has 1 verb, bus 4, mail 2, nl 1, learn 2, recording 1, tours 1
     assert all(callable(handler) for handler in found.values()), found
 
 
@@ -352,6 +359,7 @@ positional arguments:
               fit the projector's models from real runs (`rhino run --json` /
               `rhino batch` results)
     learn     XFRMLEARN: learn navigation plans from the robot's own runs
+    tours     museum tours (MINERVA, book §6.2): the learned travel times
     request   give the running SRC a delivery request (or a search with
               --find)
     trace     the SRC's event trace
@@ -391,7 +399,7 @@ def test_command_help_exits_0(path: tuple[str, ...], capsys: pytest.CaptureFixtu
 CHOICES = (
     "'up', 'down', 'status', 'kill', 'chaos', 'world', 'drive', 'run', 'replay', 'recording', 'report', "
 )
-CHOICES += "'batch', 'project', 'calibrate', 'learn', 'request', 'trace', 'fluents', "
+CHOICES += "'batch', 'project', 'calibrate', 'learn', 'tours', 'request', 'trace', 'fluents', "
 CHOICES += "'plan', 'tasks', 'console', 'foxglove', 'bus', 'mail', 'nl'"
 UP_USAGE = """\
 usage: rhino up [-h] [--speed SPEED] [--scenario SCENARIO] [--seed SEED]
