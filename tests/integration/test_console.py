@@ -36,7 +36,7 @@ CONSOLE = [sys.executable, "-m", "rhino_cli.main", "console"]
 ARROWS = "→↗↑↖←↙↓↘"
 ROOMS = [f"A-{n}" for n in range(110, 123)]
 SIZES = ((100, 30), (200, 60))
-CPU_WINDOW = 15.0  # wall s the console's CPU time is measured over (while the robot fetches a letter)
+CPU_WINDOW = 8.0  # wall s the console's CPU time is measured over (while the robot fetches a letter)
 CPU_SHARE = 0.10  # of one core, at speed 20
 
 
