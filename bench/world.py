@@ -6,7 +6,11 @@ steps at the world process's physics period and every sensor is read at its `map
 so that `--speed 20` leaves the world process headroom. Also prints the cost of one laser and
 one sonar scan.
 
-    .venv/bin/python bench/world.py [--sim-seconds 300]
+`--map museum` drives laps of the exhibition hall instead; `--visitors N` fills the museum with
+N visitors (world/visitors.py, 30 % of them drawn to the robot), to compare the crowd's cost
+with the empty hall's (`--visitors 0`).
+
+    .venv/bin/python bench/world.py [--sim-seconds 300] [--map museum [--visitors 15]]
 """
 
 from __future__ import annotations
@@ -31,7 +35,10 @@ from world.sim import World
 
 TARGET = 20.0
 PHYSICS_DT = 0.02  # the world process's default step
-LAP = [(26.0, 10.2), (26.0, 11.8), (4.0, 11.8), (4.0, 10.2)]
+LAPS = {
+    "a-wing": [(26.0, 10.2), (26.0, 11.8), (4.0, 11.8), (4.0, 10.2)],
+    "museum": [(32.0, 8.5), (32.0, 9.5), (8.0, 9.5), (8.0, 8.5)],  # between the rows of pillars
+}
 
 
 def command_toward(world: World, goal: tuple[float, float]) -> bool:
@@ -46,9 +53,13 @@ def command_toward(world: World, goal: tuple[float, float]) -> bool:
     return False
 
 
-def run(sim_seconds: float) -> dict[str, float]:
-    satd = SatdMap.load("a-wing")
-    scenario = parse_scenario("name: bench\nrobot: {pose: [4.0, 10.2, 0]}\n", "bench", satd)
+def run(sim_seconds: float, map_name: str = "a-wing", visitors: int | None = None) -> dict[str, float]:
+    satd = SatdMap.load(map_name)
+    lap = LAPS[map_name]
+    text = f"name: bench\nmap: {map_name}\nrobot: {{pose: [{lap[-1][0]}, {lap[-1][1]}, 0]}}\n"
+    if visitors is not None:
+        text += f'visitors: {{attracted: 0.3, schedule: [["00:00", {visitors}]]}}\n'
+    scenario = parse_scenario(text, "bench", satd)
     world = World(satd, scenario, seed=1)
     next_laser = next_sonar = 0.0
     laser_time = sonar_time = 0.0
@@ -56,8 +67,8 @@ def run(sim_seconds: float) -> dict[str, float]:
     goal = 0
     t0 = time.perf_counter()
     while world.t < sim_seconds:
-        if command_toward(world, LAP[goal]):
-            goal = (goal + 1) % len(LAP)
+        if command_toward(world, lap[goal]):
+            goal = (goal + 1) % len(lap)
         world.step(PHYSICS_DT)
         world.odometry()
         world.bumpers()
@@ -88,10 +99,14 @@ def run(sim_seconds: float) -> dict[str, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sim-seconds", type=float, default=300.0)
-    r = run(ap.parse_args().sim_seconds)
+    ap.add_argument("--map", default="a-wing", choices=sorted(LAPS))
+    ap.add_argument("--visitors", type=int, help="museum visitors (a `visitors:` section with this count)")
+    args = ap.parse_args()
+    r = run(args.sim_seconds, args.map, args.visitors)
+    crowd = "" if args.visitors is None else f", {args.visitors} visitors"
     print(
-        f"world: {r['sim']:.0f} sim s in {r['wall']:.2f} wall s, driven {r['distance']:.0f} m, "
-        f"{r['collisions']} collisions"
+        f"world ({args.map}{crowd}): {r['sim']:.0f} sim s in {r['wall']:.2f} wall s, "
+        f"driven {r['distance']:.0f} m, {r['collisions']} collisions"
     )
     print(f"laser_scan: {r['laser_ms']:.3f} ms/call   sonar_scan: {r['sonar_ms']:.3f} ms/call")
     verdict = "PASS" if r["rtf"] >= TARGET else "MISS"

@@ -37,6 +37,7 @@ approach_distance: 0.6
 places:
   - {name: charger, pose: [39.2, 12.5, 180], role: charger}
   - {name: central-area, pose: [20.0, 8.5, 0], role: central-area}   # where tours start and end
+  - {name: entrance, pose: [20.0, 0.9, 90], role: entrance}   # visitors come in and go out here (world/visitors.py)
 people: []
 mail_domain: museum.local
 robot_mail: minerva@museum.local

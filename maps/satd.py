@@ -46,6 +46,19 @@ class MapError(ValueError):
     """A map file that cannot be used, with the offending entry named."""
 
 
+def resolve_place(satd: SatdMap, name: Any) -> tuple[float, float, float]:
+    """`satd.resolve_pose(name)` for a name that arrived in a request (any value): MapError (a
+    ValueError) for anything that is not a name of the map."""
+    if not isinstance(name, str) or not name or len(name) > 200:
+        raise MapError(f"place must be a name of map {satd.name} (a string), not {name!r:.40}")
+    return satd.resolve_pose(name)
+
+
+def known_maps() -> list[str]:
+    """The names of the maps in the maps folder (`maps/<name>.yaml`), sorted."""
+    return sorted(p.stem for p in MAP_DIR.glob("*.yaml"))
+
+
 @dataclass(frozen=True)
 class Box:
     """An axis-aligned obstacle box with a vertical extent (z0..z1) and a surface kind."""
@@ -240,7 +253,10 @@ class SatdMap:
         if not path.suffix:
             path = MAP_DIR / f"{name_or_path}.yaml"
         if not path.exists():
-            raise MapError(f"map {name_or_path!r} not found (looked for {path.name} in the maps folder)")
+            raise MapError(
+                f"map {name_or_path!r} not found (looked for {path.name} in the maps folder;"
+                f" known maps: {', '.join(known_maps())})"
+            )
         with open(path, encoding="utf-8") as fh:
             data = yaml.safe_load(fh)
         return cls(data, source=path.name)

@@ -36,10 +36,8 @@ def parse_variant(text: str) -> tuple[str, dict[str, str]]:
 
 def plan(args: argparse.Namespace, root: Path | None) -> list[RunSpec]:
     """The runs of a campaign: every scenario × variant × seed. Scenario files are checked first."""
-    from maps.satd import SatdMap
     from world.scenario import ScenarioError, load_scenario
 
-    satd = SatdMap.load()
     if args.project and args.chaos:
         raise ValueError("--chaos kills modules of a running system: not with --project")
     variants = [parse_variant(v) for v in args.variant or ["default"]]
@@ -48,7 +46,7 @@ def plan(args: argparse.Namespace, root: Path | None) -> list[RunSpec]:
     specs: list[RunSpec] = []
     for path in args.scenarios:
         try:
-            scenario = load_scenario(path, satd)
+            scenario = load_scenario(path)  # on the map its `map:` names
             text = Path(path).read_text()
         except (ScenarioError, OSError) as exc:
             raise ValueError(f"{path}: {exc}") from None

@@ -3,7 +3,8 @@
 When colli is alive, every place is one ROBOT-GOTO of colli (`rhino/colli/act/goto`: planner,
 localization, dynamic window). Otherwise, as a demonstration of the functional layer alone, it
 inserts the doorways between rooms into the route and steers towards each waypoint with a
-proportional controller on the base server's odometry.
+proportional controller on the base server's odometry. Place names are those of the map the
+running system uses (its map server's).
 """
 
 from __future__ import annotations
@@ -12,11 +13,13 @@ import math
 import sys
 import threading
 import time
+from typing import Any
 
 from maps.satd import SatdMap
 from rhino_cli.client import BusClient
-from tcx import topics
+from tcx import keys, topics
 from tcx.messages import Odometry, Velocity
+from tcx.params import system_map
 
 
 def route(satd: SatdMap, start: tuple[float, float], places: list[str]) -> list[tuple[float, float]]:
@@ -38,15 +41,25 @@ def route(satd: SatdMap, start: tuple[float, float], places: list[str]) -> list[
     return points
 
 
+def running_map(bus: Any) -> str:
+    """The map of the running system (its map server's), else the one `RHINO_MAP` names."""
+    try:
+        reply = bus.call(keys.srv("map_server", "params"), {}, timeout=1.0)
+    except Exception:  # no map server: nothing runs, or it is restarting
+        return system_map()
+    name = reply.data.get("map") if reply.ok and isinstance(reply.data, dict) else None
+    return name if isinstance(name, str) and name else system_map()
+
+
 def drive(places: list[str], timeout: float = 120.0) -> int:
-    satd = SatdMap.load()
-    for name in places:
-        try:
-            satd.resolve_pose(name)
-        except ValueError as exc:
-            print(f"rhino drive: {exc}", file=sys.stderr)
-            return 2
     with BusClient("rhino-drive") as client:
+        satd = SatdMap.load(running_map(client.bus))  # place names of the map the system runs on
+        for name in places:
+            try:
+                satd.resolve_pose(name)
+            except ValueError as exc:
+                print(f"rhino drive: {exc}", file=sys.stderr)
+                return 2
         if "colli" in client.bus.alive_modules(0.5):
             return _drive_colli(client.bus, satd, places, timeout)
     done = threading.Event()

@@ -18,6 +18,7 @@ from rhino_cli.client import BusClient
 from tcx import keys, topics
 from tcx.keeper import await_modules, expected_modules
 from tcx.messages import Status
+from tcx.params import DEFAULT_MAP, MAP_ENV
 from tcx.process import live_pids, pid_alive
 from tcx.supervisor import Supervisor, SupervisorDown
 
@@ -32,8 +33,15 @@ def _say(msg: str) -> None:
 
 
 def up(
-    speed: float | None, scenario: str | None, seed: int | None, inproc: bool, timeout: float = 20.0
+    speed: float | None,
+    scenario: str | None,
+    seed: int | None,
+    inproc: bool,
+    timeout: float = 20.0,
+    map_name: str | None = None,
 ) -> int:
+    """Start the system. The map (`map_name`, `rhino up --map`) is the scenario's when none is
+    given, else the A-wing; every program gets it as `RHINO_MAP` (`tcx.params.MAP`)."""
     run = paths.run_dir()
     if len(str(run / "supervisor.sock")) > MAX_SOCKET_PATH:
         _say(f"rhino up: run directory path too long for supervisord's socket: {run} (set RHINO_RUN_DIR)")
@@ -53,16 +61,11 @@ def up(
             + "; run `rhino down` to stop them"
         )
         return 1
-    clock_of_day = "12:00"
-    if scenario:
-        from maps.satd import SatdMap
-        from world.scenario import ScenarioError, load_scenario
-
-        try:
-            clock_of_day = load_scenario(scenario, SatdMap.load()).clock_of_day(0)[:5]
-        except (ScenarioError, OSError) as exc:
-            _say(f"rhino up: {exc}")
-            return 2
+    try:
+        chosen, start = select_map(map_name, scenario)
+    except ValueError as exc:
+        _say(f"rhino up: {exc}")
+        return 2
     run.mkdir(mode=0o700, parents=True, exist_ok=True)
     run.chmod(0o700)  # journal, trace, Maildirs and the supervisor socket are nobody else's business
     (run / "logs").mkdir(mode=0o700, exist_ok=True)
@@ -77,7 +80,8 @@ def up(
             "RHINO_SPEED": "" if speed is None else str(speed),
             "RHINO_SCENARIO": str(Path(scenario).resolve()) if scenario else "",
             "RHINO_SEED": "" if seed is None else str(seed),
-            "RHINO_CLOCK_OF_DAY": clock_of_day,
+            "RHINO_CLOCK_OF_DAY": start.clock_of_day(0)[:5],
+            MAP_ENV: chosen,
             "RHINO_SRC_ADAPTIVE": "false"
             if os.environ.get("RHINO_SRC_ADAPTIVE", "true").lower() in ("0", "false", "no")
             else "true",
@@ -123,7 +127,7 @@ def up(
                 _say(f"--- last lines of {name}'s log:\n{_tail(run / 'logs' / f'{name}.log')}")
             return 1
         if "localization" in expected:
-            _tell_start_pose(client.bus, scenario)
+            _tell_start_pose(client.bus, start.robot.pose)
         client.bus.call(
             keys.srv("world", "pause"), {"paused": False}
         )  # sim time starts when everybody is there
@@ -131,14 +135,37 @@ def up(
     return 0
 
 
-def _tell_start_pose(bus: Any, scenario: str | None) -> None:
-    """Tell the localization where the world put the robot: the scenario's start pose (or the default one)."""
-    from maps.satd import SatdMap
-    from world.scenario import load_scenario, parse_scenario
+def select_map(map_name: str | None, scenario: str | None) -> tuple[str, Any]:
+    """The map a system runs on and its scenario (the file's, or the map's default one:
+    the robot at its start pose); ValueError with a one-line reason, before anything starts.
 
-    satd = SatdMap.load()
-    sc = load_scenario(scenario, satd) if scenario else parse_scenario("name: default\n", "<default>", satd)
-    x, y, th = sc.robot.pose
+    `map_name` (`--map`) must be one of the maps folder's; a scenario runs on its own `map:`,
+    and one for another map than `--map` names is an error (not a silent switch of maps).
+    """
+    from maps.satd import SatdMap, known_maps
+    from world.scenario import ScenarioError, load_scenario, parse_scenario
+
+    known = known_maps()
+    if map_name is not None and map_name not in known:
+        raise ValueError(f"no map {map_name!r} (known maps: {', '.join(known)})")
+    if scenario:
+        try:
+            sc = load_scenario(scenario)  # on the map its `map:` names
+        except (ScenarioError, OSError) as exc:
+            raise ValueError(str(exc)) from None
+        if map_name is not None and sc.map != map_name:
+            raise ValueError(
+                f"{scenario}: the scenario is for map {sc.map!r}, not {map_name!r} (--map);"
+                " leave --map out to run the scenario's map"
+            )
+        return sc.map, sc
+    chosen = map_name or DEFAULT_MAP
+    return chosen, parse_scenario(f"name: default\nmap: {chosen}\n", "<default>", SatdMap.load(chosen))
+
+
+def _tell_start_pose(bus: Any, pose: tuple[float, float, float]) -> None:
+    """Tell the localization where the world put the robot: the scenario's start pose (or the map's)."""
+    x, y, th = pose
     try:
         reply = bus.call(keys.srv("localization", "set_pose"), {"x": x, "y": y, "theta": th}, timeout=3.0)
         if not reply.ok:

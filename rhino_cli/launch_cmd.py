@@ -18,6 +18,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="sim seconds per wall second (a ceiling; default: the scenario's, else 10)",
     )
     s.add_argument("--scenario", help="scenario file for the world (see scenarios/)")
+    s.add_argument(
+        "--map",
+        metavar="NAME",
+        help="the map every module runs on (maps/NAME.yaml; default: the scenario's, else a-wing)",
+    )
     s.add_argument("--seed", type=int, help="seed of world noise and sampled events")
     s.add_argument("--inproc", action="store_true", help="host all modules in one process (fast tests)")
     s.add_argument(
@@ -51,7 +56,7 @@ def up(args: argparse.Namespace) -> int:
     if args.record:  # read by `launch.up`, as `rhino run --record` sets it
         os.environ["RHINO_RECORD"] = args.record
 
-    return launch.up(args.speed, args.scenario, args.seed, args.inproc, args.timeout)
+    return launch.up(args.speed, args.scenario, args.seed, args.inproc, args.timeout, args.map)
 
 
 def down(args: argparse.Namespace) -> int:

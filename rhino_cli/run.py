@@ -253,11 +253,10 @@ def run(
 ) -> int:
     """Run the scenario and print its result; `result`, if given, is filled with it too (for a
     caller that goes on with it once the system is down: `--report`)."""
-    from maps.satd import SatdMap
     from world.scenario import ScenarioError, load_scenario
 
     try:
-        scenario = load_scenario(path, SatdMap.load())
+        scenario = load_scenario(path)  # on its own map: `launch.up` starts the system on it too
     except (ScenarioError, OSError) as exc:
         _say(f"rhino run: {exc}")
         return 2

@@ -52,11 +52,13 @@ class Module:
     Parameters: `PARAMS` maps each name to its declaration, a plain default (a parameter of
     that value's type) or a `tcx.params.Param` with a range, choices or a pattern and a doc
     (`"max_speed": Param(0.95, min=0.0, max=b21.MAX_SPEED, doc="m/s ceiling")`); `self.params`
-    is a plain dict name → value. Values given at start (`--set key=value`) and at run time are
-    checked against the declarations: a bad start value is a ValueError (the process exits with
-    the reason); `srv/params {set: {name: value, ...}}` applies all of its values or, if any is
-    unknown or refused, none and answers the reason (`max_speed: expected a number in [0, 0.95],
-    got 'fast'`). `srv/params {}` answers the current values; `srv/params {describe: true}` the
+    is a plain dict name → value. A parameter the whole system shares (`tcx.params.MAP`, env
+    `RHINO_MAP`) starts from its environment variable. Values given at start (`--set
+    key=value`) and at run time are checked against the declarations: a bad start value is a
+    ValueError (the process exits with the reason); `srv/params {set: {name: value, ...}}`
+    applies all of its values or, if any is unknown or refused, none and answers the reason
+    (`max_speed: expected a number in [0, 0.95], got 'fast'`). `srv/params {}` answers the
+    current values; `srv/params {describe: true}` the
     schema, name → {type, expected, min?, max?, choices?, pattern?, length?, nullable, doc,
     default, value}: what an operator can set, and to what (`rhino bus call
     rhino/<module>/srv/params '{"describe": true}'`).
@@ -71,9 +73,10 @@ class Module:
         self.param_schema: Schema = schema_of(self.PARAMS)
         try:
             given = validate(self.param_schema, params or {})
+            start = param_defaults(self.PARAMS)  # a shared parameter's value from the environment
         except ValueError as exc:  # run_module turns it into an exit with this message
             raise ValueError(f"{self.name}: {exc}") from None
-        self.params: dict[str, Any] = {**param_defaults(self.PARAMS), **given}
+        self.params: dict[str, Any] = {**start, **given}
         self.bus = bus
         self.loop: EventLoop = bus.loop
         self.clock = Clock(None if self.OWNS_CLOCK else bus)

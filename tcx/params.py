@@ -23,12 +23,21 @@ element's, or `type=`). An int is accepted where a float is declared (and stored
 a bool is never a number; NaN and infinity are refused; an integral float is accepted where an
 int is declared. A default of None must say its type (`Param(None, type=str)`) and makes the
 parameter nullable.
+
+A parameter a whole system shares names the environment variable that carries it (`env=`):
+when that variable is set and not empty, its text is the start value instead of the default
+(checked like any other value; `--set` still wins). `MAP` is the one there is: every module
+that reads the SATD map declares `"map": MAP`, and `rhino up` sets `RHINO_MAP` for every
+program it starts, so the world and all modules run on the same map (`rhino up --map museum`,
+or a scenario's `map:`) without a `--set` per program; the modules the in-process host starts
+(which get no `--set`) follow it too.
 """
 
 from __future__ import annotations
 
 import builtins
 import math
+import os
 import re
 from collections.abc import Mapping
 from typing import Any
@@ -39,6 +48,9 @@ MODULE_NAME = r"[a-z][a-z0-9_]{0,63}"  # a module on the bus: rhino/<module>/...
 HOSTNAME = r"[A-Za-z0-9]([A-Za-z0-9-]{0,61}[A-Za-z0-9])?(\.[A-Za-z0-9]([A-Za-z0-9-]{0,61}[A-Za-z0-9])?)*"
 MAILBOX = r"[a-z0-9][a-z0-9._-]{0,63}"  # a person's Maildir name (the mail stub's maildir module)
 PORT_MAX = 65535
+MAP_NAME = r"[a-z0-9][a-z0-9_-]{0,63}"  # an SATD map: maps/<name>.yaml
+MAP_ENV = "RHINO_MAP"  # the map of the running system (set by `rhino up` for every program)
+DEFAULT_MAP = "a-wing"
 _NOUN = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}
 _PLURAL = {bool: "booleans", int: "integers", float: "numbers", str: "strings"}
 _TYPE_NAME = {bool: "boolean", int: "integer", float: "number", str: "string"}
@@ -68,7 +80,19 @@ class Param:
     when the module's class is defined, not a surprise when a value is set.
     """
 
-    __slots__ = ("default", "type", "item", "min", "max", "choices", "pattern", "length", "nullable", "doc")
+    __slots__ = (
+        "default",
+        "type",
+        "item",
+        "min",
+        "max",
+        "choices",
+        "pattern",
+        "length",
+        "nullable",
+        "doc",
+        "env",
+    )
 
     def __init__(
         self,
@@ -83,6 +107,7 @@ class Param:
         length: int | None = None,
         nullable: bool = False,
         doc: str = "",
+        env: str | None = None,
     ) -> None:
         kind = type
         if kind is None:
@@ -113,6 +138,9 @@ class Param:
         self.length = length
         self.nullable = nullable or default is None
         self.doc = doc
+        self.env = env
+        if env is not None and kind is not str:
+            raise TypeError("env applies to string parameters only (its text is the value)")
         try:
             self.default = self.check(default)  # as it is stored: 5 declared a float is 5.0
         except ValueError as exc:
@@ -138,6 +166,17 @@ class Param:
         if out is None:
             raise ValueError(f"expected {self.expected()}, got {_shown(value)}")
         return out
+
+    def start_value(self) -> Any:
+        """The value a module starts with: the text of `env` when that variable is set and not
+        empty (ValueError naming the variable if the declaration refuses it), else the default."""
+        text = os.environ.get(self.env) if self.env is not None else None
+        if not text:
+            return list(self.default) if isinstance(self.default, list) else self.default
+        try:
+            return self.check(text)
+        except ValueError as exc:
+            raise ValueError(f"{self.env}: {exc}") from None
 
     def _scalar(self, kind: type | None, value: Any) -> Any:
         """The checked scalar, or None when it is refused (callers say why)."""
@@ -206,6 +245,8 @@ class Param:
             out["choices"] = list(self.choices)
         out["doc"] = self.doc
         out["default"] = self.default
+        if self.env is not None:
+            out["env"] = self.env
         return out
 
 
@@ -238,13 +279,35 @@ def schema_of(declared: Mapping[str, Any]) -> Schema:
 
 
 def defaults(declared: Mapping[str, Any]) -> dict[str, Any]:
-    """name → default of a `PARAMS` mapping (plain values and `Param`s alike); lists are copied,
-    so a module that changes its list in place does not change its class's default."""
+    """name → start value of a `PARAMS` mapping (plain values and `Param`s alike: the default, or
+    a shared parameter's environment variable, see `Param.start_value`); lists are copied, so a
+    module that changes its list in place does not change its class's default. ValueError
+    naming the parameter and the variable when the environment holds a value it refuses."""
     out: dict[str, Any] = {}
     for name, value in declared.items():
-        default = value.default if isinstance(value, Param) else value
-        out[name] = list(default) if isinstance(default, list) else default
+        if isinstance(value, Param):
+            try:
+                out[name] = value.start_value()
+            except ValueError as exc:
+                raise ValueError(f"{name}: {exc}") from None
+        else:
+            out[name] = list(value) if isinstance(value, list) else value
     return out
+
+
+def system_map() -> str:
+    """The map of the running system, for code that is no module (`MAP` is the modules' way):
+    `RHINO_MAP` when set and not empty, else the A-wing."""
+    return os.environ.get(MAP_ENV) or DEFAULT_MAP
+
+
+# The SATD map a module reads (`"map": MAP`): the system's (RHINO_MAP), else the A-wing.
+MAP = Param(
+    DEFAULT_MAP,
+    pattern=MAP_NAME,
+    env=MAP_ENV,
+    doc="SATD map maps/<name>.yaml (at start; default: the system's, RHINO_MAP, else a-wing)",
+)
 
 
 def validate(schema: Schema, updates: Mapping[Any, Any]) -> dict[str, Any]:

@@ -1,4 +1,5 @@
-"""The world: a pymunk emulation of Rhino (an RWI B21) and the A-wing office, free of any bus.
+"""The world: a pymunk emulation of Rhino (an RWI B21) and its building (the A-wing office, the
+museum), free of any bus.
 
 `world.node` (the process) wraps this core; tests and benchmarks use it directly.
 Units: metres, seconds, radians (robot frame angles as in `maps.b21`); `truth()` and the trace
@@ -10,7 +11,9 @@ Scenario files (shared/SCENARIOS.md) — `world.scenario`::
     parse_scenario(text, source="<scenario>", satd=None) -> Scenario
     ScenarioError(ValueError): .source .line .key .problem; str() = "file:LINE: key.path: problem"
     Scenario: name map speed clock clock_seconds seed description robot doors people items events end
-              clock_of_day(t) -> "HH:MM:SS"; sim_time(clock_seconds) -> s
+              visitors; clock_of_day(t) -> "HH:MM:SS"; sim_time(clock_seconds) -> s
+    VisitorSetup: schedule ((clock s, count), ...) attracted seed_offset entrance entrance_pose;
+              count_at(clock_seconds) -> int
     Event: index line trigger action; .kind ("door", "kidnap", "move_item", "battery", "mail",
            "request", "kill"); .external (mail/request/kill); .as_dict()
     triggers AtTime(t) | RobotIn(room) | RobotNear(name, x, y, radius) | OnEvent(kind)
@@ -39,10 +42,13 @@ The simulation — `world.sim.World(satd, scenario=None, seed=None)` (seed None:
                                         {"act": "unload", "item": ID, "to": FURNITURE}
     heard: list[dict]                   {t, person, text, act}
     items() -> {id: furniture | "robot"}; present_people() -> {name: (x, y)}
+    visitors: world.visitors.Visitors | None    museum visitors (a scenario's `visitors:`)
+    visitor_positions() -> {id: (x, y)}
     notify_event(kind)                  for scenario events `when: {event: KIND}`
     drain_external_events() -> [Event]  mail / request / kill events that fell due
     drain_world_events() -> [dict]      door-moved, item-moved, collision, button, heard, kidnap
-    truth() -> dict                     JSON-ready ground truth snapshot
+    truth() -> dict                     JSON-ready ground truth snapshot (with `visitors`: id,
+                                        pose, state, attracted, when there are visitors)
     clock_of_day(t=None) -> "HH:MM:SS"
 """
 

@@ -13,6 +13,7 @@ from maps.satd import Box, SatdMap
 
 ROBOT_BODY_HEIGHT = 1.0  # the B21's body hits every box that starts below this height
 PERSON_RADIUS = 0.2  # a person's footprint for physics, lasers (legs) and sonars (torso)
+VISITOR_RADIUS = 0.25  # a museum visitor's body (world/visitors.py): physics, lasers and sonars
 
 
 def body_boxes(satd: SatdMap) -> list[Box]:

@@ -37,7 +37,7 @@ from tcx.messages import (
     pack_floats,
 )
 from tcx.module import Module
-from tcx.params import MODULE_NAME, Param
+from tcx.params import MAP, MODULE_NAME, Param
 from world.checkpoint import CHECKPOINT, Checkpoint
 from world.scenario import ScenarioError, load_scenario
 from world.sim import World
@@ -66,7 +66,7 @@ class _Every:
 
 
 class WorldNode(Module):
-    """The emulated B21 and the A-wing office, paced against the wall clock."""
+    """The emulated B21 and its building (the A-wing office, or the museum), paced against the wall clock."""
 
     NAME = "world"
     OWNS_CLOCK = True
@@ -75,7 +75,7 @@ class WorldNode(Module):
         "speed": Param(None, type=float, min=0.001, max=MAX_SPEED, doc="sim s per wall s (null: scenario's)"),
         "scenario": Param(None, type=str, doc="scenario file; null or empty: the bare office"),
         "seed": Param(0, min=0, nullable=True, doc="noise and sampled events; 0 or null: the scenario's"),
-        "map": "a-wing",
+        "map": MAP,
         # a longer step lets the base pass through thin obstacles between two collision checks
         "physics_dt": Param(0.02, min=0.001, max=0.05, doc="sim s per physics step"),
         "tick": Param(0.01, min=0.001, max=0.1, doc="wall s between pacing ticks"),

@@ -2,7 +2,8 @@
 
 Top-down 2-D physics in metres. Static boxes come from the map (everything a 1 m tall body
 hits, table tops included); door leaves are kinematic segments turned about their hinges;
-people are static circles while present. The robot is a dynamic circle with infinite moment
+people are static circles while present, museum visitors kinematic circles that walk at the
+velocity their last decision gave them (world/visitors.py). The robot is a dynamic circle with infinite moment
 (a synchro drive turns its wheels, not its body, when it touches something); its velocity is
 set every substep by the base, and the solver takes away whatever a contact forbids.
 
@@ -19,7 +20,7 @@ import pymunk
 
 from maps import b21
 from maps.satd import SatdMap
-from world.geometry import PERSON_RADIUS, body_boxes, obstacle_kind
+from world.geometry import PERSON_RADIUS, VISITOR_RADIUS, body_boxes, obstacle_kind
 
 ROBOT, OBSTACLE = 1, 2
 ROBOT_MASS = 120.0  # kg
@@ -66,6 +67,7 @@ class Physics:
             self.door_bodies[name] = body
             self._door_sign[name] = sign
         self.people_shapes: dict[str, pymunk.Shape] = {}
+        self.visitor_bodies: dict[str, pymunk.Body] = {}
 
         self.robot = pymunk.Body(ROBOT_MASS, math.inf)
         self.robot.position = pose[:2]
@@ -103,6 +105,29 @@ class Physics:
                 shape = pymunk.Circle(self.space.static_body, PERSON_RADIUS, (x, y))
                 self._add_obstacle(shape, "person", name)
                 self.people_shapes[name] = shape
+
+    # ---------------------------------------------------------------- visitors
+    def set_visitors(self, bodies: dict[str, tuple[float, float, float, float]]) -> None:
+        """Make exactly these visitors (id -> x, y, vx, vy) moving obstacles: kinematic circles
+        that walk on at their velocity between two calls (the robot cannot push them)."""
+        for name in [n for n in self.visitor_bodies if n not in bodies]:
+            body = self.visitor_bodies.pop(name)
+            for shape in body.shapes:
+                self._touching.pop(shape, None)
+                self._what.pop(shape, None)
+            self.space.remove(body, *body.shapes)
+        for name, (x, y, vx, vy) in bodies.items():
+            body = self.visitor_bodies.get(name)
+            if body is None:
+                body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+                body.position = (x, y)
+                self.space.add(body)
+                shape = pymunk.Circle(body, VISITOR_RADIUS)
+                self._add_obstacle(shape, "person", name)
+                self.visitor_bodies[name] = body
+            body.position = (x, y)
+            body.velocity = (vx, vy)
+            self.space.reindex_shapes_for_body(body)
 
     # ---------------------------------------------------------------- contacts
     def _segment_of(self, arbiter: pymunk.Arbiter) -> int:

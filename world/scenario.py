@@ -16,7 +16,7 @@ from pathlib import Path
 
 from maps import b21
 from maps.satd import MapError, SatdMap
-from world.geometry import obstacle_at
+from world.geometry import VISITOR_RADIUS, obstacle_at
 from world.yamlnodes import DAY, Node, ScenarioError, compose, format_clock
 
 __all__ = [
@@ -39,6 +39,7 @@ __all__ = [
     "MailAction",
     "RequestAction",
     "KillAction",
+    "VisitorSetup",
     "Action",
     "EXTERNAL_ACTIONS",
     "load_scenario",
@@ -46,6 +47,7 @@ __all__ = [
 ]
 
 ITEM_KINDS = ("letter", "book")
+MAX_VISITORS = 100  # in the building at once
 END_WHEN = ("idle", "time")
 NAME_RE = re.compile(r"^[a-z_][a-z0-9_-]*$")
 
@@ -87,6 +89,29 @@ class ItemSetup:
     kind: str  # letter | book
     color: str  # one of b21.BUTTONS
     at: str  # furniture name, or "robot" (in the container from the start)
+
+
+@dataclass(frozen=True)
+class VisitorSetup:
+    """Museum visitors (`visitors:`; world/visitors.py): how many are in the building by time of
+    day, the share the robot attracts, and where they come in and go out."""
+
+    schedule: tuple[tuple[int, int], ...]  # (seconds after midnight, count), times increasing
+    attracted: float = 0.3  # share of the visitors drawn to the robot
+    seed_offset: int = 0  # added to the scenario seed for the visitors' own random stream
+    entrance: str = "entrance"  # a place of the map
+    entrance_pose: tuple[float, float] = (0.0, 0.0)
+
+    def count_at(self, clock_seconds: float) -> int:
+        """The visitors wanted at this time of day: piecewise constant, the latest entry at or
+        before it; before the day's first entry the last one still holds (the schedule repeats
+        every day: write ["00:00", 0] for an empty museum at night)."""
+        c = clock_seconds % DAY
+        count = self.schedule[-1][1]
+        for start, n in self.schedule:
+            if start <= c:
+                count = n
+        return count
 
 
 @dataclass(frozen=True)
@@ -223,6 +248,7 @@ class Scenario:
     events: tuple[Event, ...] = ()
     end: EndCondition = EndCondition()
     source: str = "<scenario>"
+    visitors: VisitorSetup | None = None  # museum visitors (only the world knows of them)
 
     def clock_of_day(self, t: float) -> str:
         return format_clock(self.clock_seconds + t)
@@ -264,6 +290,7 @@ def parse_scenario(text: str, source: str = "<scenario>", satd: SatdMap | None =
             "items",
             "events",
             "end",
+            "visitors",
         ),
         required=("name",),
     )
@@ -305,6 +332,7 @@ def parse_scenario(text: str, source: str = "<scenario>", satd: SatdMap | None =
         else (),
         end=_end(top["end"]) if "end" in top else EndCondition(),
         source=source,
+        visitors=_visitors(top["visitors"], satd) if "visitors" in top else None,
     )
 
 
@@ -444,6 +472,43 @@ def _items(node: Node, ctx: _Context) -> tuple[ItemSetup, ...]:
             )
         )
     return tuple(out)
+
+
+def _visitors(node: Node, satd: SatdMap) -> VisitorSetup:
+    m = node.mapping(("seed_offset", "attracted", "schedule", "entrance"), required=("schedule",))
+    if not satd.exhibits:
+        raise node.error(f"visitors walk between exhibits: map {satd.name} has none")
+    where = m.get("entrance", node)
+    entrance = m["entrance"].string() if "entrance" in m else "entrance"
+    if entrance not in satd.places:
+        raise where.error(
+            f"visitors enter and leave at a place: map {satd.name} has no place {entrance!r}"
+            f" (places: {', '.join(satd.places)})"
+        )
+    ex, ey, _ = satd.places[entrance].pose
+    blocker = obstacle_at(satd, ex, ey, VISITOR_RADIUS)
+    if blocker:
+        raise where.error(f"the entrance {entrance!r} is not free: it overlaps {blocker}")
+    entries = m["schedule"].sequence()
+    if not entries:
+        raise m["schedule"].error('needs at least one ["HH:MM", COUNT] entry')
+    schedule: list[tuple[int, int]] = []
+    for entry in entries:
+        pair = entry.sequence()
+        if len(pair) != 2:
+            raise entry.error('must be a pair ["HH:MM", COUNT]')
+        start = pair[0].clock()
+        if schedule and start <= schedule[-1][0]:
+            before = format_clock(schedule[-1][0])[:5]
+            raise pair[0].error(f"times must increase: {format_clock(start)[:5]} is not after {before}")
+        schedule.append((start, pair[1].integer(0, MAX_VISITORS)))
+    return VisitorSetup(
+        schedule=tuple(schedule),
+        attracted=m["attracted"].number(0.0, 1.0) if "attracted" in m else 0.3,
+        seed_offset=m["seed_offset"].integer(0, 2**31 - 1) if "seed_offset" in m else 0,
+        entrance=entrance,
+        entrance_pose=(float(ex), float(ey)),
+    )
 
 
 def _end(node: Node) -> EndCondition:

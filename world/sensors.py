@@ -203,3 +203,26 @@ def square_segments(centres: list[tuple[float, float]], half: float) -> Segments
         x0, y0, x1, y1 = x - half, y - half, x + half, y + half
         lines += [(x0, y0, x1, y0), (x1, y0, x1, y1), (x1, y1, x0, y1), (x0, y1, x0, y0)]
     return Segments.from_lines(lines, 0) if lines else Segments.empty()
+
+
+OCTAGON = np.arange(8) * (np.pi / 4) + np.pi / 8  # corner angles, counter-clockwise
+_CORNER = np.stack([np.cos(OCTAGON), np.sin(OCTAGON)], axis=1)  # (8, 2)
+_NEXT = np.roll(_CORNER, -1, axis=0)
+_NORMAL = np.stack(
+    [np.cos(OCTAGON + np.pi / 8), np.sin(OCTAGON + np.pi / 8)], axis=1
+)  # faces' outward normals
+
+
+def circle_segments(centres: np.ndarray, radius: float, viewer: tuple[float, float]) -> Segments:
+    """Round bodies (museum visitors) as octagons with their corners on the circle, only the
+    faces a sensor at `viewer` can see (the far half of a convex body is never hit first)."""
+    if len(centres) == 0:
+        return Segments.empty()
+    rel = np.asarray(viewer, dtype=float)[None, :] - centres  # (N, 2) from each centre to the viewer
+    apothem = radius * math.cos(math.pi / 8)
+    keep = rel @ _NORMAL.T > apothem  # (N, 8): the viewer is outside that face's line
+    rows, faces = np.nonzero(keep)
+    base = centres[rows]
+    return Segments(
+        base + radius * _CORNER[faces], base + radius * _NEXT[faces], np.zeros(len(rows), dtype=np.int64)
+    )

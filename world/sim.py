@@ -1,7 +1,7 @@
-"""`World`: the emulated B21 in the A-wing — one object the world process steps and queries.
+"""`World`: the emulated B21 in the A-wing (or the museum) — one object the world process steps and queries.
 
-It composes the parts (physics, base and odometry, sensors, doors, people, items, battery,
-pan-tilt, buttons, scenario events) and owns sim time `t`. Nothing here knows the bus: the
+It composes the parts (physics, base and odometry, sensors, doors, people, museum visitors,
+items, battery, pan-tilt, buttons, scenario events) and owns sim time `t`. Nothing here knows the bus: the
 process wrapper calls `step` at its rate, reads sensors at theirs, forwards commands, and
 routes what `drain_external_events` / `drain_world_events` hand back.
 """
@@ -22,7 +22,7 @@ from world.battery import Battery
 from world.devices import Buttons, PanTilt
 from world.doors import Doors, parse_door_state
 from world.events import EventRunner
-from world.geometry import PERSON_RADIUS, distance_to_furniture, obstacle_at
+from world.geometry import PERSON_RADIUS, VISITOR_RADIUS, distance_to_furniture, obstacle_at
 from world.items import ROBOT, Items
 from world.people import PendingAct, People
 from world.physics import LEAF_THICKNESS, Physics
@@ -35,7 +35,8 @@ from world.scenario import (
     Scenario,
     parse_scenario,
 )
-from world.sensors import Laser, Sonar, leaf_segments, square_segments
+from world.sensors import Laser, Sonar, circle_segments, leaf_segments, square_segments
+from world.visitors import Visitors
 
 SUBSTEP = 0.01  # s: 9.5 mm per substep at full speed, far below the 0.05 m leaf + 0.26 m radius
 REACH = 1.5  # m: a person hands over an item only while the robot is this close to the furniture
@@ -65,7 +66,9 @@ class World:
     def __init__(self, satd: SatdMap, scenario: Scenario | None = None, seed: int | None = None) -> None:
         self.satd = satd
         self.scenario = (
-            scenario if scenario is not None else parse_scenario("name: default\n", "<default>", satd)
+            scenario
+            if scenario is not None
+            else parse_scenario(f"name: default\nmap: {satd.name}\n", "<default>", satd)
         )
         self.seed = self.scenario.seed if seed is None else seed
         odo_rng, laser_rng, sonar_rng = (
@@ -98,6 +101,11 @@ class World:
         self._dyn_laser = self._dyn_sonar = Segments.empty()
         self._dyn_diffuse = np.zeros(0, dtype=bool)
         self._camera: Any = None
+        self.visitors: Visitors | None = None
+        if self.scenario.visitors is not None:  # museum visitors: only the world knows of them
+            self.visitors = Visitors(satd, self.scenario.visitors, seed=self.seed)
+            self.visitors.populate(self.t, self._clock_seconds())
+            self._step_visitors()
         self._update_presence()
         self._fire_events()
 
@@ -157,6 +165,8 @@ class World:
         self.velocity = (math.copysign(moved, ds) / h, dth / h)
         self.battery_state.update(h, moved, x1, y1)
         self.t += h
+        if self.visitors is not None:
+            self._step_visitors()
         for act in self.people.due(self.t):
             self._carry_out(act)
         self._fire_events()
@@ -202,17 +212,31 @@ class World:
             self._dyn_key = key
         return self._dyn_laser, self._dyn_sonar, self._dyn_diffuse
 
+    def _visitor_segments(self, pose: tuple[float, float, float]) -> Segments:
+        """The visitors where they are now, as the sensor at `pose` sees them."""
+        if self.visitors is None or not self.visitors.people:
+            return Segments.empty()
+        return circle_segments(self.visitors.positions_at(self.t), VISITOR_RADIUS, pose[:2])
+
     def laser_scan(self, noise: bool = True) -> np.ndarray:
         """float32 (360,) ranges (m) at b21.laser_angles(); LASER_RANGE where nothing is in range.
 
         `noise=False` gives the ideal scan of the same scene (for tests and sensor models).
         """
-        return self.laser.scan(self.truth_pose(), self._dynamic()[0], noise)
+        pose = self.truth_pose()
+        segs = self._dynamic()[0]
+        if self.visitors is not None:
+            segs = segs + self._visitor_segments(pose)
+        return self.laser.scan(pose, segs, noise)
 
     def sonar_scan(self) -> np.ndarray:
         """float32 (24,) ranges (m from the centre) at b21.sonar_angles(); SONAR_RANGE for no echo."""
+        pose = self.truth_pose()
         _, segs, diffuse = self._dynamic()
-        return self.sonar.scan(self.truth_pose(), segs, diffuse)
+        if self.visitors is not None:  # people scatter sound back: never specular
+            crowd = self._visitor_segments(pose)
+            segs, diffuse = segs + crowd, np.r_[diffuse, np.ones(len(crowd.label), bool)]
+        return self.sonar.scan(pose, segs, diffuse)
 
     # ================================================================ doors
     def set_door(self, room: str, state: str | float) -> None:
@@ -265,6 +289,12 @@ class World:
             for i, ix, iy, iz in self.items_state.positions()
         )
         people = tuple(camera.PersonView(name, px, py) for name, (px, py) in self._present.items())
+        if self.visitors is not None:
+            ids = [v.id for v in self.visitors.people]
+            people += tuple(
+                camera.PersonView(i, float(px), float(py))
+                for i, (px, py) in zip(ids, self.visitors.positions_at(self.t))
+            )
         return CameraScene(self.t, view, self.door_angles(), items, people)
 
     def render_scene(
@@ -365,6 +395,22 @@ class World:
         """Name -> position of everyone present now."""
         return dict(self._present)
 
+    # ================================================================ museum visitors
+    def _step_visitors(self) -> None:
+        assert self.visitors is not None
+        if not self.visitors.due(self.t):
+            return
+        x, y, th = self.truth_pose()
+        if self.visitors.advance(self.t, self._clock_seconds(), (x, y, th, max(self.velocity[0], 0.0))):
+            self.physics.set_visitors(self.visitors.bodies())
+
+    def visitor_positions(self) -> dict[str, tuple[float, float]]:
+        """Visitor id -> where the visitor is now (none without a `visitors:` section)."""
+        if self.visitors is None:
+            return {}
+        ids = [v.id for v in self.visitors.people]
+        return {i: (float(px), float(py)) for i, (px, py) in zip(ids, self.visitors.positions_at(self.t))}
+
     # ================================================================ scenario events
     def notify_event(self, kind: str) -> None:
         """Report an SRC trace event kind, for scenario events `when: {event: KIND}`."""
@@ -429,4 +475,5 @@ class World:
             "collisions": len(self.collisions),
             "distance": round(self.distance, 3),
             "present": sorted(self._present),
+            **({"visitors": self.visitors.truth(self.t)} if self.visitors is not None else {}),
         }

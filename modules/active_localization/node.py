@@ -40,7 +40,7 @@ from tcx import keys, topics
 from tcx.actions import ActionClient, ActionServer, GoalHandle
 from tcx.messages import ActionResult, DoorState, PoseEstimate
 from tcx.module import Module
-from tcx.params import Param
+from tcx.params import MAP, Param
 
 log = logging.getLogger(__name__)
 
@@ -66,7 +66,7 @@ class ActiveLocalization(Module):
 
     NAME = "active_localization"
     PARAMS = {
-        "map": "a-wing",
+        "map": MAP,
         "max_steps": Param(6, min=0, max=50, doc="moves per goal when the goal does not say (as a goal's)"),
         "settle": Param(1.5, min=0.0, max=30.0, doc="sim s the belief takes in scans after a move"),
         "settle_global": Param(3.0, min=0.0, max=60.0, doc="sim s after a global relocalization began"),

@@ -1,6 +1,8 @@
 """The colli process: ROBOT-GOTO by the dynamic window, following the planner's policy (book §2.3.1, §3.2.1).
 
-Action `rhino/colli/act/goto` — goal {goal: [x, y, theta|null], via: [[x, y], ...], tolerance?: m,
+Action `rhino/colli/act/goto` — goal {goal: [x, y, theta|null] or place: NAME (a name of the map,
+resolved by `SatdMap.resolve_pose`: furniture at its approach pose, a place, a room, a person's
+desk, an exhibit at its presentation pose), via: [[x, y], ...], tolerance?: m,
 require_localized?: bool (default true), subplans?: [{name, region, parameters}] (an SRNP's
 parameterizations by region, `nav_params`)} → accepted → feedback {remaining
 (NR-OF-REMAINING-DESTS), phase, mode, subplan (the active one's name or null), x, y, theta} →
@@ -60,7 +62,7 @@ from typing import Any
 import numpy as np
 
 from maps.poses import OdometryHistory, Pose, Stamped, wrap_angle
-from maps.satd import SatdMap
+from maps.satd import SatdMap, resolve_place
 from modules.colli.controller import ColliController, ControlParams, Goto, StepInput
 from modules.colli.dwa import GotoParams, GotoTracker
 from modules.colli.nav_params import parse_subplans
@@ -70,7 +72,7 @@ from tcx import keys, topics
 from tcx.actions import ActionServer, GoalHandle
 from tcx.messages import Bumpers, LaserScan, Odometry, PoseEstimate, Replan, SonarScan, Velocity, floats
 from tcx.module import Module
-from tcx.params import Param
+from tcx.params import MAP, Param
 
 log = logging.getLogger(__name__)
 
@@ -90,7 +92,7 @@ class Colli(Module):
 
     NAME = "colli"
     PARAMS = {
-        "map": "a-wing",
+        "map": MAP,
         "travel_mode": Param("auto", choices=TRAVEL_MODES, doc="travel mode at start (auto: by position)"),
         # sim s lost (see lost_accuracy) before a goto fails with localization-lost: longer drives blind
         "lost_grace": Param(2.0, min=0.0, max=30.0, doc="sim s lost before a goto fails"),
@@ -171,6 +173,10 @@ class Colli(Module):
     def _on_goal(self, handle: GoalHandle) -> None:
         args = handle.args
         goal = args.get("goal")
+        if "place" in args:  # a name of the map: furniture, place, room, person, exhibit
+            if goal is not None:
+                raise ValueError("give goal or place, not both")
+            goal = list(resolve_place(self.satd, args["place"]))
         if (
             not isinstance(goal, (list, tuple))
             or len(goal) not in (2, 3)

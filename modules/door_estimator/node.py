@@ -36,7 +36,7 @@ from modules.door_estimator.templates import DoorEstimator, DoorParams, DoorUpda
 from tcx import keys, topics
 from tcx.messages import DoorState, LaserScan, PoseEstimate, floats
 from tcx.module import Module
-from tcx.params import Param
+from tcx.params import MAP, Param
 
 log = logging.getLogger(__name__)
 
@@ -48,7 +48,7 @@ class DoorEstimatorNode(Module):
 
     NAME = "door_estimator"
     PARAMS = {
-        "map": "a-wing",
+        "map": MAP,
         "min_period": Param(0.4, min=0.05, max=10.0, doc="sim s between looks while moving"),
         "idle_period": Param(2.0, min=0.1, max=60.0, doc="sim s between looks while standing"),
         "min_move": Param(0.2, min=0.0, max=5.0, doc="m driven that make a look due"),

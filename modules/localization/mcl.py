@@ -111,6 +111,13 @@ class MclParams:
         0.02  # a seed must fit better than the anchor by this (mean log-likelihood per beam)
     )
     reset_spread: tuple[float, float] = (0.08, math.radians(3.0))  # std of the particles seeded at a peak
+    # The distance filter (Fox, Burgard & Thrun 1999; RHINO and MINERVA in their museums): while
+    # the belief tracks one pose, a beam much shorter than the map lets it be from that pose, whose
+    # end point is far from every surface, hit something the map does not hold (a visitor) and is
+    # left out — it neither weighs the particles nor spoils the fit that triggers recovery.
+    distance_filter: bool = False
+    filter_gap: float = 0.3  # m: shorter than expected by this, and this far from any surface
+    filter_track: float = 2.0  # m: the best maximum must be this narrow (and hold half the mass) to filter
     cluster_bin: tuple[float, float] = (0.5, math.radians(30.0))
     cluster_bin_mass: float = 0.002  # histogram bins lighter than this belong to no maximum
     cluster_weight: float = 0.05  # a maximum counts towards the ambiguity above this mass
@@ -196,6 +203,7 @@ class Mcl:
         self._lost_spell = 0  # consecutive resamplings with injection
         self._hyps: list[Hypothesis] | None = None  # the maxima of the current particle set, once computed
         self.resets = 0  # correlative searches made for sensor resetting
+        self.filtered = 0  # readings the distance filter left out
         self.rechecks = 0  # global spells whose look-alikes were put back (recheck_rivals)
         self._rivals: list[
             list[float]
@@ -414,6 +422,8 @@ class Mcl:
         # A large (spread-out) set is weighted with a third of the beams: the cost stays bounded
         # and, with at most `independent_beams` counted, the weights hardly change.
         step = self.p.beam_step * (3 if self.xs.size > self.p.n_max else 1)
+        if self.p.distance_filter:
+            ranges = self.distance_filtered(ranges, angles, step)
         n_beams = int(
             np.count_nonzero(np.asarray(ranges)[::step] < self.p.max_range - self.p.max_range_margin)
         )
@@ -447,6 +457,37 @@ class Mcl:
             self._anchor = (best.x, best.y, best.theta)
         if self._recheck:
             self._remember_rivals(hyps)
+
+    def distance_filtered(self, ranges: np.ndarray, angles: np.ndarray, step: int = 1) -> np.ndarray:
+        """The scan with the readings the distance filter leaves out set to max range (no return):
+        only while the belief tracks one pose, and only every `step`-th beam is looked at (the
+        ones the sensor model uses)."""
+        hyps = self._hyps if self._hyps is not None else self._clusters()
+        if not hyps or hyps[0].weight < 0.5 or hyps[0].diameter > self.p.filter_track:
+            return ranges
+        best = hyps[0]
+        r = np.array(ranges, dtype=float)
+        idx = np.arange(0, r.size, step)
+        ri, ai = r[idx], np.asarray(angles, dtype=float)[idx]
+        hit = (ri < self.p.max_range - self.p.max_range_margin) & (ri > 0.05)
+        if not hit.any():
+            return ranges
+        idx, ri, ai = idx[hit], ri[hit], ai[hit]
+        h = best.theta + ai
+        ex, ey = best.x + ri * np.cos(h), best.y + ri * np.sin(h)
+        far = self._distance(ex, ey) > self.p.filter_gap  # the end point is on no surface of the map
+        if not far.any():
+            return ranges
+        idx, ri, h = idx[far], ri[far], h[far]
+        marks = np.arange(1, int(self.p.max_range / self.resolution) + 1) * self.resolution
+        px = best.x + marks[None, :] * np.cos(h)[:, None]
+        py = best.y + marks[None, :] * np.sin(h)[:, None]
+        occ = self._lookup(self.grid, px, py)
+        expected = np.where(occ.any(axis=1), marks[occ.argmax(axis=1)], self.p.max_range)
+        short = ri < expected - self.p.filter_gap
+        r[idx[short]] = self.p.max_range
+        self.filtered += int(short.sum())
+        return r
 
     def _remember_rivals(self, hyps: Sequence[Hypothesis]) -> None:
         """Keep the heaviest maxima of the global spell (at their latest pose). The best counts too:

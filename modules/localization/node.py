@@ -22,6 +22,10 @@ the odometry pose it belongs to) as its configuration; after a restart the HLI h
 and `restore` resumes tracking there, moved on by the odometry since — no global search.
 
 The map comes from `maps/<map>.yaml` directly (the SATD file is static), not over the bus.
+
+Crowds: on a map with exhibits (a museum, book §6.2) the distance filter is on (`distance_filter`
+auto): the visitors around the robot block many beams, and without it the fit dropped, the
+recovery injected particles and the belief settled at a look-alike place of the large hall.
 """
 
 from __future__ import annotations
@@ -42,7 +46,7 @@ from modules.localization.trust import LEVELS, BudgetGovernor, TrustMonitor, Tru
 from tcx import keys, topics
 from tcx.messages import LaserScan, PoseEstimate, floats
 from tcx.module import Module
-from tcx.params import Param
+from tcx.params import MAP, Param
 
 log = logging.getLogger(__name__)
 
@@ -71,7 +75,7 @@ class Localization(Module):
 
     NAME = "localization"
     PARAMS = {
-        "map": "a-wing",
+        "map": MAP,
         "initial_pose": Param(
             None, type=list, item=float, length=3, doc="[x, y, theta] to track from; null: global (at start)"
         ),
@@ -93,6 +97,11 @@ class Localization(Module):
         "retest_move": Param(0.5, min=0.0, max=20.0, doc="m driven that confirm a regained belief"),
         "budget": Param(0.6, min=0.05, max=1.0, doc="share of a scan period the sensor update may take"),
         "config_period": Param(1.0, min=0.05, max=60.0, doc="sim s between published configurations"),
+        # Fox et al.'s distance filter (MclParams.distance_filter): readings much shorter than the
+        # map allows, people in front of the robot, are left out while it tracks its pose
+        "distance_filter": Param(
+            "auto", choices=("auto", "on", "off"), doc="auto: on for a map with exhibits (a museum's crowds)"
+        ),
     }
 
     def setup(self) -> None:
@@ -123,7 +132,11 @@ class Localization(Module):
         self.bus.serve(keys.srv(self.NAME, "global"), self._global)
 
     def _mcl_params(self) -> MclParams:
-        return MclParams(beam_step=self.governor.beam_step, n_max=self.governor.n_max)
+        mode = self.params["distance_filter"]
+        crowded = mode == "on" or (mode == "auto" and bool(self.satd.exhibits))
+        return MclParams(
+            beam_step=self.governor.beam_step, n_max=self.governor.n_max, distance_filter=crowded
+        )
 
     def on_params_changed(self, names: set[str]) -> None:
         self.trust.params = TrustParams.from_params(self.params)
@@ -288,4 +301,5 @@ class Localization(Module):
             "trusted": self.trust.trusted,
             "sensor_resets": self.mcl.resets,
             "rival_rechecks": self.mcl.rechecks,
+            "filtered": self.mcl.filtered,
         }

@@ -21,6 +21,7 @@ from maps.satd import LASER_HEIGHT, MapError, SatdMap
 from tcx import keys, topics
 from tcx.messages import MapDescription
 from tcx.module import Module
+from tcx.params import MAP
 
 GRID_CACHE = 8  # grids kept (~200 kB each at 0.02 m), least recently asked dropped
 MIN_RESOLUTION, MAX_RESOLUTION = 0.02, 1.0  # m per cell
@@ -70,7 +71,7 @@ class MapServer(Module):
     """Serves the SATD map of the environment to every other module."""
 
     NAME = "map_server"
-    PARAMS = {"map": "a-wing"}
+    PARAMS = {"map": MAP}
 
     def setup(self) -> None:
         self.satd = SatdMap.load(self.params["map"])

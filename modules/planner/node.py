@@ -2,7 +2,9 @@
 
 Services:
 
-* `srv/plan` {start: [x, y], goal: [x, y, theta|null], via: [[x, y], ...], values: bool} →
+* `srv/plan` {start: [x, y], goal: [x, y, theta|null] or place: NAME (a name of the map, as
+  `SatdMap.resolve_pose` resolves it: an exhibit at its presentation pose), via: [[x, y], ...],
+  values: bool} →
   {reachable, cost, path: [[x, y], ...], stages}. With `values`, `stages` holds one entry per
   navigation function (via-points first, the goal last): {rows, cols, resolution, origin,
   goal, radius, data, target}, `data` the float32 cost-to-go grid (row-major, rows = y, inf =
@@ -42,12 +44,12 @@ from typing import Any
 
 import numpy as np
 
-from maps.satd import SatdMap
+from maps.satd import SatdMap, resolve_place
 from modules.planner.navfn import NavFn, Plan, Planner, PlannerParams
 from tcx import keys, topics
 from tcx.messages import DoorState, Replan
 from tcx.module import Module
-from tcx.params import Param
+from tcx.params import MAP, Param
 
 log = logging.getLogger(__name__)
 
@@ -110,7 +112,7 @@ class PlannerNode(Module):
 
     NAME = "planner"
     PARAMS = {
-        "map": "a-wing",
+        "map": MAP,
         "resolution": Param(0.1, min=0.02, max=0.5, doc="m per cell of the navigation grid (read at start)"),
         "angle_change": Param(
             math.radians(10.0), min=0.0, max=math.pi, doc="rad a door must swing to be planned with anew"
@@ -205,6 +207,10 @@ class PlannerNode(Module):
     # ------------------------------------------------------------------ services
     def _plan(self, args: dict[str, Any]) -> dict[str, Any]:
         start = _point(args["start"], "start")
+        if "place" in args:  # a name of the map (an exhibit: its presentation pose)
+            if args.get("goal") is not None:
+                raise ValueError("give goal or place, not both")
+            args = {**args, "goal": list(resolve_place(self.satd, args["place"]))}
         goal = _point(args["goal"], "goal", (2, 3))
         via_arg = args.get("via") or []
         if not isinstance(via_arg, list) or len(via_arg) > 20:

@@ -16,6 +16,7 @@ from modules.recipe.operators.colour import HUE_BANDS
 from modules.recipe.tasks.camera import CameraModel
 from modules.recipe.tasks.furniture import model_edges, occluders_of, predict, recognize_furniture, rois
 from modules.recipe.tasks.letter import check_letter_colour, letters_on_desk
+from tcx.params import system_map
 
 
 @lru_cache(maxsize=2)
@@ -31,7 +32,7 @@ def _pose_args(inp: OpInput, p: Params) -> tuple[tuple[float, ...], tuple[float,
     pan = p.num("pan", float(inp.meta.get("pan", 0.0)), -math.pi, math.pi)
     tilt = p.num("tilt", float(inp.meta.get("tilt", 0.0)), -math.pi / 2, math.pi / 2)
     try:
-        satd = _map(p.text("map", "a-wing"))
+        satd = _map(p.text("map", system_map()))
     except MapError as exc:
         raise ValueError(f"{p.operator}: {exc}") from None
     return pose, sigma, pan, tilt, satd

@@ -19,7 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tcx.module import Module, parse_params
-from tcx.params import Param, defaults, describe, schema_of, spec_of, validate
+from tcx.params import MAP, Param, defaults, describe, schema_of, spec_of, system_map, validate
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -322,11 +322,9 @@ def test_every_module_declares_a_checkable_schema(path):
 
 
 def _scenario_clocks() -> list[str]:
-    from maps.satd import SatdMap
     from world.scenario import load_scenario
 
-    satd = SatdMap.load()
-    return [load_scenario(p, satd).clock_of_day(0)[:5] for p in sorted((ROOT / "scenarios").glob("*.yaml"))]
+    return [load_scenario(p).clock_of_day(0)[:5] for p in sorted((ROOT / "scenarios").glob("*.yaml"))]
 
 
 # What the repository sets: deploy/supervisord.conf (`rhino up` with and without --speed,
@@ -367,3 +365,27 @@ def test_run_time_sets_the_tests_make_are_valid():
 
     validate(schema_of(CaptureServer.PARAMS), {"hang_timeout": 2.5})
     validate(schema_of(SonarServer.PARAMS), {"enabled": False})
+
+
+# ---------------------------------------------------------------------- the system's map
+class MapReader(Module):
+    """A module that reads the map: its `map` parameter is the shared `MAP` declaration."""
+
+    NAME = "map_reader"
+    PARAMS = {"map": MAP, "rate": 10}
+
+
+def test_the_shared_map_parameter_starts_from_rhino_map(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("RHINO_MAP", raising=False)
+    assert MapReader(FakeBus()).params["map"] == "a-wing" and system_map() == "a-wing"
+    monkeypatch.setenv("RHINO_MAP", "museum")
+    assert MapReader(FakeBus()).params["map"] == "museum" and system_map() == "museum"
+    assert MapReader(FakeBus(), {"map": "a-wing"}).params["map"] == "a-wing"  # --set wins
+    assert describe(schema_of(MapReader.PARAMS), {"map": "museum"})["map"]["env"] == "RHINO_MAP"
+    monkeypatch.setenv("RHINO_MAP", "")  # empty: not set
+    assert MapReader(FakeBus()).params["map"] == "a-wing"
+    monkeypatch.setenv("RHINO_MAP", "../etc/passwd")
+    with pytest.raises(ValueError, match=r"^map_reader: map: RHINO_MAP: expected a string matching"):
+        MapReader(FakeBus())
+    with pytest.raises(TypeError, match="string parameters only"):
+        Param(3, env="RHINO_RATE")

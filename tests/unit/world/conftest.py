@@ -1,4 +1,4 @@
-"""Fixtures for the world tests: the A-wing map (loaded once) and worlds built from scenario text."""
+"""Fixtures for the world tests: the A-wing and museum maps (loaded once), worlds from scenario text."""
 
 from __future__ import annotations
 
@@ -14,6 +14,11 @@ from world.sim import World
 @pytest.fixture(scope="session")
 def satd() -> SatdMap:
     return SatdMap.load("a-wing")
+
+
+@pytest.fixture(scope="session")
+def museum() -> SatdMap:
+    return SatdMap.load("museum")
 
 
 @pytest.fixture()

@@ -225,6 +225,7 @@ BAD = [
     ("name: t\nclock: noon\n", 2, "clock", "time of day"),
     ("name: t\nmap: atlantis\n", 2, "map", "world runs map 'a-wing'"),
     ("name: t\nmap: ../etc\n", 2, "map", "map name"),
+    ('name: t\nvisitors: {schedule: [["10:00", 3]]}\n', 2, "visitors", "map a-wing has none"),
     ("name: t\nseed: -1\n", 2, "seed", "between"),
     ("speed: 3\n", 1, "(document)", "missing required key 'name'"),
     ("name: t\nname: u\n", 2, "name", "duplicate"),
@@ -241,6 +242,56 @@ def test_errors_name_the_key_and_the_line(satd, text, line, key, words):
     err = info.value
     assert (err.line, err.key) == (line, key), str(err)
     assert words in str(err) and str(err).startswith(f"bad.yaml:{line}: {key}: ")
+
+
+# the `visitors:` section, on the museum (the A-wing has no exhibits to visit)
+V = "name: t\nmap: museum\nvisitors:\n"
+BAD_VISITORS = [
+    (V + "  crowd: 3\n", 4, "visitors.crowd", "unknown key"),
+    (V + "  attracted: 0.5\n", 4, "visitors", "missing required key 'schedule'"),
+    (V + "  schedule: []\n", 4, "visitors.schedule", "at least one"),
+    (V + "  schedule: 12\n", 4, "visitors.schedule", "must be a list"),
+    (V + '  schedule: [["10:00", -3]]\n', 4, "visitors.schedule[0][1]", "between 0 and 100"),
+    (V + '  schedule: [["10:00", 2.5]]\n', 4, "visitors.schedule[0][1]", "whole number"),
+    (V + '  schedule: [["10:00", 101]]\n', 4, "visitors.schedule[0][1]", "between 0 and 100"),
+    (V + '  schedule: [["25:00", 3]]\n', 4, "visitors.schedule[0][0]", "time of day"),
+    (V + '  schedule: [["10:00"]]\n', 4, "visitors.schedule[0]", "pair"),
+    (
+        V + '  schedule:\n    - ["12:00", 3]\n    - ["10:00", 5]\n',
+        6,
+        "visitors.schedule[1][0]",
+        "must increase",
+    ),
+    (V + '  schedule: [["12:00", 3], ["12:00", 5]]\n', 4, "visitors.schedule[1][0]", "must increase"),
+    (V + '  attracted: 1.5\n  schedule: [["10:00", 3]]\n', 4, "visitors.attracted", "<= 1"),
+    (V + '  seed_offset: -1\n  schedule: [["10:00", 3]]\n', 4, "visitors.seed_offset", "between"),
+    (V + '  entrance: back-door\n  schedule: [["10:00", 3]]\n', 4, "visitors.entrance", "no place"),
+    ("name: t\nmap: museum\nvisitors: many\n", 3, "visitors", "mapping"),
+]
+
+
+@pytest.mark.parametrize(
+    "text, line, key, words", BAD_VISITORS, ids=[b[2] + ":" + b[3] for b in BAD_VISITORS]
+)
+def test_visitor_errors_name_the_key_and_the_line(museum, text, line, key, words):
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(text, "bad.yaml", museum)
+    err = info.value
+    assert (err.line, err.key) == (line, key), str(err)
+    assert words in str(err) and str(err).startswith(f"bad.yaml:{line}: {key}: ")
+
+
+def test_the_visitors_section(museum):
+    sc = parse_scenario(
+        V + '  attracted: 0.5\n  seed_offset: 3\n  schedule: [["10:00", 4], ["12:00", 15], ["15:00", 8]]\n',
+        "v.yaml",
+        museum,
+    )
+    v = sc.visitors
+    assert v is not None and (v.attracted, v.seed_offset, v.entrance) == (0.5, 3, "entrance")
+    assert v.schedule == ((36000, 4), (43200, 15), (54000, 8))
+    assert v.entrance_pose == museum.places["entrance"].pose[:2]
+    assert parse_scenario("name: t\nmap: museum\n", "v.yaml", museum).visitors is None
 
 
 def test_an_unknown_map_is_named():
@@ -305,6 +356,11 @@ KEYS = st.sampled_from(
         "seed",
         "A-113",
         "bogus",
+        "visitors",
+        "schedule",
+        "attracted",
+        "seed_offset",
+        "entrance",
     ]
 )
 TREES = st.recursive(
@@ -362,5 +418,28 @@ def test_mutated_example_only_raises_scenario_error(satd, data):
     lines[i] = lines[i][:cut] + junk + lines[i][cut:]
     try:
         parse_scenario("\n".join(lines), "fuzz.yaml", satd)
+    except ScenarioError:
+        pass
+
+
+VISITOR_SCALARS = st.one_of(SCALARS, st.sampled_from(["10:00", "24:00", "entrance", "charger", "-1", "0.5"]))
+VISITOR_TREES = st.recursive(
+    VISITOR_SCALARS,
+    lambda kids: (
+        st.lists(kids, max_size=4)
+        | st.dictionaries(
+            st.sampled_from(["schedule", "attracted", "seed_offset", "entrance", "bogus"]), kids, max_size=4
+        )
+    ),
+    max_leaves=20,
+)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(VISITOR_TREES)
+def test_garbage_visitor_sections_only_raise_scenario_error(museum, tree):
+    text = yaml.safe_dump({"name": "fuzz", "map": "museum", "visitors": tree}, allow_unicode=True)
+    try:
+        parse_scenario(text, "fuzz.yaml", museum)
     except ScenarioError:
         pass
