@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from src_agent.knowledge import HALLWAY_Y, MapKnowledge
+from src_agent.knowledge import MapKnowledge
 from src_agent.rpl import Fluent, Interpreter, fl_and, fl_apply, fl_or
 
 ROBOT_X, ROBOT_Y, ROBOT_O = "ROBOT-X", "ROBOT-Y", "ROBOT-O"
@@ -86,7 +86,8 @@ def install(ip: Interpreter, km: MapKnowledge) -> list[Fluent]:
         return (n or 1) > 1 or (a is not None and a > LOST_ACCURACY)
 
     in_doorway = fl_apply(near_door, x, y, name=IN_DOORWAY, none_passthrough=False)
-    in_hallway = fl_and((y > HALLWAY_Y[0]), (y < HALLWAY_Y[1]), ~in_doorway)  # Fig. 2.11: 780 < y < 1330
+    hy0, hy1 = km.hallway_y  # the A-wing's HALLWAY_Y
+    in_hallway = fl_and((y > hy0), (y < hy1), ~in_doorway)  # Fig. 2.11: 780 < y < 1330
     in_hallway.name = IN_HALLWAY
     in_office = ~fl_or(in_hallway, in_doorway)
     in_office.name = IN_OFFICE

@@ -60,6 +60,15 @@ class MapKnowledge:
 
         return cls(SatdMap.load(name).to_dict())
 
+    @property
+    def hallway_y(self) -> tuple[float, float]:
+        """The y range of the hallway's interior (the A-wing's is HALLWAY_Y, Fig. 2.11; the
+        museum's exhibition hall is most of the building)."""
+        for r in self.regions.values():
+            if r["kind"] == "hallway":
+                return (float(r["rect"][1]), float(r["rect"][3]))
+        return HALLWAY_Y
+
     def place(self, name: str) -> Place:
         if name in self.places:
             return self.places[name]

@@ -1,12 +1,20 @@
-"""The `src_agent` process: the courier's Structured Reactive Controller on the bus.
+"""The `src_agent` process: the Structured Reactive Controller on the bus.
 
-It runs the RPL interpreter on its own thread, on the world's sim clock, binds the fluent
-table and the process modules to the bus, and serves requests:
+Its `role` (a parameter; `RHINO_SRC_ROLE` when no `--set role=` is given) is the office courier
+(`courier`, the default) or the museum's tour guide (`guide`, book §6.2: `src_agent.guide`). It
+runs the RPL interpreter on its own thread, on the world's sim clock, binds the fluent table and
+the process modules to the bus (the same binding for both roles), and serves requests:
 
     srv/request {item, to, at?, before?|deadline?, from?, id?}  → {id, status}
     srv/revise {id, to?, at?, before?|deadline?}   srv/cancel {id}
     srv/trace  → [events]     srv/fluents → {name: value}     srv/requests → [requests]
-    srv/plan   → the running plan as RPL text     srv/state → {idle, parked, t, mail_waiting}
+    srv/plan   → the running plan as RPL text     srv/state → {idle, parked, t, mail_waiting, role}
+    srv/tours  → [{id, exhibits, duration, budget, ended, ...}]   (the guide's tours; [] for the courier)
+
+In the guide role `srv/tour {topic?, budget_s?, exhibits?}` → {id, ...} asks for a tour (an
+unknown topic is refused with the known ones), `srv/cancel {id}` cancels one, a press of a
+robot's button while the guide is free asks for a tour, and mail asking for one ("give us a
+tour about steam engines, 10 minutes") does too; `srv/request` is refused.
 
 Mail comes from `rhino/email_server/mail` (NEW-EMAIL?) and is answered through the
 NEW-EMAIL plan adaptor (src_agent/adaptors/new_email.py) and the bus mail channel.
@@ -21,11 +29,13 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import threading
 import time
 from collections.abc import Callable
 from typing import Any
 
+from maps.satd import MapError, SatdMap
 from src_agent.adaptors.new_email import NewEmailAdaptor
 from src_agent.beliefs import ROBOT_X, ROBOT_Y
 from src_agent.binding.courier_modules import courier_process_modules
@@ -34,6 +44,7 @@ from src_agent.binding.mail_channel import BusMailChannel
 from src_agent.binding.services import fetch_unacked_mail, register_doors
 from src_agent.courier import Courier
 from src_agent.dialogue.jobs import Calendar
+from src_agent.guide import Guide
 from src_agent.journal import Journal
 from src_agent.knowledge import MapKnowledge
 from src_agent.learning.navigation import LearnedNavigation
@@ -54,6 +65,14 @@ from tcx.schema import plain
 log = logging.getLogger(__name__)
 JOURNAL = "src_agent.journal"
 TRACE_LOG = "src_agent.trace"  # the event trace, kept across restarts of the process
+ROLES = ("courier", "guide")
+
+
+def default_role() -> str:
+    """The role when no `--set role=` is given: `RHINO_SRC_ROLE` (as `rhino up` passes the
+    RHINO_SRC_* settings on), else the courier."""
+    role = os.environ.get("RHINO_SRC_ROLE", "").strip().lower()
+    return role if role in ROLES else "courier"
 
 
 def clock_of_day_parser(start: str) -> Callable[[str], float]:
@@ -70,7 +89,7 @@ def clock_of_day_parser(start: str) -> Callable[[str], float]:
 
 
 class SrcAgent(Module):
-    """The Structured Reactive Controller of the office courier."""
+    """The Structured Reactive Controller of the office courier or of the museum's tour guide."""
 
     NAME = "src_agent"
     PARAMS = {  # read at start
@@ -82,12 +101,18 @@ class SrcAgent(Module):
         "plans": Param(
             "", doc="plan library of learned navigation plans (SRNPs); empty or none: the default plans"
         ),
+        "role": Param(
+            default_role(),
+            choices=ROLES,
+            doc="courier: the office courier; guide: the museum's tour guide (env RHINO_SRC_ROLE)",
+        ),
+        "tour_budget": Param(360.0, min=30.0, max=3600.0, doc="sim s a tour takes unless asked otherwise"),
     }
 
     def setup(self) -> None:
         description = self._map()
         self.km = MapKnowledge(description)
-        self.planner = PlanningWorker(description)  # RUNTIME-PLAN's worker process (PPSD)
+        self.role = str(self.params["role"])
         self.clock_rt = RealtimeClock(self.clock.now, rate_hint=max(self.clock.speed, 1e-3))
         self._clock_synced = threading.Event()  # a restarted SRC plans on the world's sim time, not from 0
         self.clock.on_tick(lambda _t: self._on_tick())
@@ -100,33 +125,32 @@ class SrcAgent(Module):
         self._interpreting = False  # the interpreter thread runs the plans (and sends the heartbeat)
         self._restarts = 0  # of the top-level plan
         clock_of_day = clock_of_day_parser(self.params["clock"])
-        searcher = PlaceSearch(self.km, str(description.get("name") or "a-wing"))  # §6.4.3
-        threading.Thread(target=searcher.warm, name="search-warm-up", daemon=True).start()
-        self.courier = Courier(
-            self.ip,
-            self.km,
-            self.trace,
-            clock_of_day,
-            adaptive=bool(self.params["adaptive"]),
-            journal=self.journal,
-            # PPSD through RUNTIME-PLAN: the strategic method of the plan adaptors
-            debugger=ScheduleDebugger(self.km, background=True) if self.params["strategic"] else None,
-            searcher=searcher,
-        )
         self.mail = BusMailChannel(self.bus, self.loop, self.ip.post, self.trace)
-        self.dialogue = NewEmailAdaptor(
-            self.courier, self.mail, Calendar(-clock_of_day("00:00")), self.journal.append
-        )
+        self.planner: PlanningWorker | None = None
+        self.guide: Guide | None = None
+        self.controller: Courier | Guide
+        if self.role == "guide":
+            self.controller = self.guide = self._guide(str(description.get("name") or ""))
+            self.dialogue = NewEmailAdaptor(
+                self.guide, self.mail, Calendar(-clock_of_day("00:00")), self.journal.append, tours=self.guide
+            )
+        else:
+            self.controller = self.courier = self._courier(description, clock_of_day)
+            self.dialogue = NewEmailAdaptor(
+                self.courier, self.mail, Calendar(-clock_of_day("00:00")), self.journal.append
+            )
         records = self.journal.replay()
-        recovered = self.courier.recover(records)
+        recovered = self.controller.recover(records)
         self.dialogue.restore(records)
         self._report_damage()
         if recovered:
-            log.info("recovered %d requests from the journal", recovered)
-            self.trace("recovered", requests=recovered)
+            what = "tours" if self.guide is not None else "requests"
+            log.info("recovered %d %s from the journal", recovered, what)
+            self.trace("recovered", **{what: recovered})
         for pm in courier_process_modules(self.bus, self.km, self.trace, self._learned_navigation()):
             self.ip.register_process_module(pm)
-        self.ip.register_process_module(RuntimePlan(self.planner))
+        if self.planner is not None:
+            self.ip.register_process_module(RuntimePlan(self.planner))
         self.table = courier_fluent_table(self.ip.fluents)
         self.bus.on(topics.POSE, self._feed, latest=True)
         self.bus.on(topics.DOOR, self._feed)
@@ -138,34 +162,109 @@ class SrcAgent(Module):
         self._bumped = False
         self._module_states: dict[str, str] = {}
         self._door_states: dict[str, str] = {}
-        for name, handler in (
-            ("request", self.courier.add_request),
-            ("revise", self._revise),
-            ("cancel", self._cancel),
-        ):
-            self.bus.serve(keys.srv(self.NAME, name), self._on_interpreter(handler))
+        if self.guide is not None:
+            self._serve_guide(self.guide)
+        else:
+            for name, handler in (
+                ("request", self.courier.add_request),
+                ("revise", self._revise),
+                ("cancel", self._cancel),
+            ):
+                self.bus.serve(keys.srv(self.NAME, name), self._on_interpreter(handler))
+            self.bus.serve(keys.srv(self.NAME, "tours"), lambda _a: [])
         self.bus.serve(keys.srv(self.NAME, "trace"), lambda _a: self.trace_log.replay())
         self.bus.serve(keys.srv(self.NAME, "fluents"), self._on_interpreter(lambda _a: self._fluent_values()))
         self.bus.serve(keys.srv(self.NAME, "requests"), self._on_interpreter(lambda _a: self._requests()))
-        self.bus.serve(keys.srv(self.NAME, "plan"), self._on_interpreter(lambda _a: self.courier.plan_text()))
+        self.bus.serve(
+            keys.srv(self.NAME, "plan"), self._on_interpreter(lambda _a: self.controller.plan_text())
+        )
         self.bus.serve(
             keys.srv(self.NAME, "tasks"),
-            self._on_interpreter(lambda _a: format_task_tree(self.courier.top) if self.courier.top else ""),
-        )
-        self.bus.serve(
-            keys.srv(self.NAME, "state"),
             self._on_interpreter(
-                lambda _a: {
-                    "idle": self.courier.idle() and not self._mail_waiting(),
-                    "parked": self.courier.parked,
-                    "t": self.ip.now,
-                    "mail_waiting": self._mail_waiting(),
-                }
+                lambda _a: format_task_tree(self.controller.top) if self.controller.top else ""
             ),
         )
+        self.bus.serve(keys.srv(self.NAME, "state"), self._on_interpreter(lambda _a: self._state()))
         register_doors(self.bus, self.NAME, self._door_belief)
         self._thread = threading.Thread(target=self._run_interpreter, name="rpl", daemon=True)
         self._thread.start()
+
+    def _courier(self, description: dict[str, Any], clock_of_day: Callable[[str], float]) -> Courier:
+        """The office courier, with its schedule debugger (PPSD in RUNTIME-PLAN's worker process)
+        and its search planner."""
+        self.planner = PlanningWorker(description)  # RUNTIME-PLAN's worker process (PPSD)
+        searcher = PlaceSearch(self.km, str(description.get("name") or "a-wing"))  # §6.4.3
+        threading.Thread(target=searcher.warm, name="search-warm-up", daemon=True).start()
+        return Courier(
+            self.ip,
+            self.km,
+            self.trace,
+            clock_of_day,
+            adaptive=bool(self.params["adaptive"]),
+            journal=self.journal,
+            # PPSD through RUNTIME-PLAN: the strategic method of the plan adaptors
+            debugger=ScheduleDebugger(self.km, background=True) if self.params["strategic"] else None,
+            searcher=searcher,
+        )
+
+    def _guide(self, name: str) -> Guide:
+        """The museum's tour guide: the exhibits and their tour pairs from the map the map server
+        serves (its description names it; the pairs are not in the description), the learned
+        travel times in RHINO_DATA_DIR. `adaptive=false`: static tours (the baseline)."""
+        try:
+            satd = SatdMap.load(name)
+        except MapError as exc:
+            why = f"the guide needs the museum's exhibits and tour pairs: {exc}"
+            raise SystemExit(f"src_agent: {why}") from None
+        if not satd.exhibits:
+            raise SystemExit(f"src_agent: map {name!r} has no exhibits: the guide role needs a museum map")
+        return Guide(
+            self.ip,
+            self.km,
+            satd.exhibits,
+            satd.tour_pairs,
+            self.trace,
+            budget_s=float(self.params["tour_budget"]),
+            adaptive=bool(self.params["adaptive"]),
+            journal=self.journal.append,
+        )
+
+    def _serve_guide(self, guide: Guide) -> None:
+        """The guide's services, and tours asked for by a press of a free button."""
+
+        def tour(args: dict[str, Any]) -> dict[str, Any]:
+            tid = guide.request_tour(
+                topic=args.get("topic"),
+                budget_s=args.get("budget_s"),
+                source="request",
+                requester=args.get("from"),
+                exhibits=args.get("exhibits"),
+            )
+            return guide.tour(tid)
+
+        self.bus.serve(keys.srv(self.NAME, "tour"), self._on_interpreter(tour))
+        self.bus.serve(keys.srv(self.NAME, "tours"), self._on_interpreter(lambda _a: guide.tours()))
+        cancel = self._on_interpreter(lambda a: guide.cancel_tour(_id(a)))
+        self.bus.serve(keys.srv(self.NAME, "cancel"), cancel)
+        self.bus.serve(keys.srv(self.NAME, "request"), self._on_interpreter(guide.add_request))
+        self.bus.on(topics.PRESS, lambda msg, _k: self.ip.post(self._pressed, guide, msg.colour))
+
+    def _pressed(self, guide: Guide, colour: str) -> None:
+        tid = guide.button_pressed(colour)
+        if tid is not None:
+            self._publish_state()
+
+    def _state(self) -> dict[str, Any]:
+        state = {
+            "idle": self.controller.idle() and not self._mail_waiting(),
+            "parked": self.controller.parked,
+            "t": self.ip.now,
+            "mail_waiting": self._mail_waiting(),
+            "role": self.role,
+        }
+        if self.guide is not None:
+            state["tour"] = self.guide.current.id if self.guide.current is not None else None
+        return state
 
     def _learned_navigation(self) -> LearnedNavigation | None:
         """The plan library's learned SRNPs for ROBOT-GOTO; a library that cannot be read is
@@ -211,7 +310,7 @@ class SrcAgent(Module):
                     bytes=d.bytes,
                     quarantine=d.quarantine,
                 )
-        unfit = self.courier.dropped_records + self.dialogue.dropped_records
+        unfit = self.controller.dropped_records + self.dialogue.dropped_records
         if unfit:
             log.error("%d journal records did not fit and were skipped", unfit)
             self.trace(
@@ -247,7 +346,7 @@ class SrcAgent(Module):
         """Run the top-level plan; whenever it ends (it should not), report and start it anew after
         a back-off (requests and execution state live outside the plan, so nothing is lost)."""
         backoff = RestartBackoff(self.trace)
-        top, started = self.courier.start(), self.ip.now
+        top, started = self.controller.start(), self.ip.now
         while self.state != "stopping":
             stable = self.ip.call_at(
                 started + STABLE_AFTER, lambda s=started: backoff.running(s, self.ip.now)
@@ -259,7 +358,7 @@ class SrcAgent(Module):
             ended = f"failed: {top.failure}" if top.failure is not None else f"ended ({top.status})"
             self.ip.run_for(backoff.ended(f"top-level plan {ended}", started, self.ip.now))
             self._restarts += 1
-            top, started = self.courier.start(), self.ip.now
+            top, started = self.controller.start(), self.ip.now
             self.ip.fluents["NEW-REQUEST?"].set(True)
             self.ip.fluents["NEW-EMAIL?"].set(
                 True
@@ -299,7 +398,7 @@ class SrcAgent(Module):
                 open=state == "open",
                 state=state,
             )
-        self.courier.door_seen(door, state)
+        self.controller.door_seen(door, state)
 
     def _on_modules(self, msg: ModuleStates, key: str) -> None:
         for name, info in msg.modules.items():
@@ -383,11 +482,10 @@ class SrcAgent(Module):
             self._publish_state()
 
     def _publish_state(self) -> None:
-        views = [r.view() for r in self.courier.requests.values()]
-        self.bus.send(
-            topics.SRC_REQUESTS, SrcRequests(views, self.courier.idle(), self.courier.door_beliefs())
-        )
-        self.bus.send(topics.SRC_PLAN, PlanText(self.courier.plan_text()))
+        c = self.controller
+        views = [r.view() for r in c.requests.values()]
+        self.bus.send(topics.SRC_REQUESTS, SrcRequests(views, c.idle(), c.door_beliefs()))
+        self.bus.send(topics.SRC_PLAN, PlanText(c.plan_text()))
 
     def _mail_waiting(self) -> int:
         """Mails not yet handled, questions not yet answered, replies not yet sent: the dialogue is
@@ -396,7 +494,7 @@ class SrcAgent(Module):
         return len(d.inbox) + sum(q.open for q in d.questions.values()) + self.mail.pending()
 
     def _requests(self) -> list[dict[str, Any]]:
-        return [r.result() for r in self.courier.requests.values()]
+        return [r.result() for r in self.controller.requests.values()]
 
     def _fluent_values(self) -> dict[str, Any]:
         return {
@@ -406,19 +504,31 @@ class SrcAgent(Module):
 
     def info(self) -> dict[str, Any]:
         return {
-            "requests": len(self.courier.requests),
-            "idle": self.courier.idle(),
+            "role": self.role,
+            "requests": len(self.controller.requests),
+            "idle": self.controller.idle(),
             "events": self._events,
             "top_level_restarts": self._restarts,
             "table_dropped": sum(self.table.dropped.values()),
+            **({"tours": len(self.guide.tours())} if self.guide is not None else {}),
         }
 
     def teardown(self) -> None:
         self.ip.stop()
         self._thread.join(timeout=1.0)
-        self.planner.close()
+        if self.planner is not None:
+            self.planner.close()
+        if self.guide is not None:
+            self.guide.close()
         self.journal.close()
         self.trace_log.close()
+
+
+def _id(args: dict[str, Any]) -> str:
+    tid = args.get("id")
+    if not isinstance(tid, str) or not tid:
+        raise ValueError(f"needs 'id', the tour's id (a text such as 'tour-1'), got {tid!r}")
+    return tid
 
 
 def _request_id(args: dict[str, Any]) -> str:

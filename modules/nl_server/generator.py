@@ -67,7 +67,11 @@ class Generator:
             return self.tell(t)
         if h == "COMMIT":
             what = _term(t, 0)
+            if what.head == "TOUR":
+                return "I will " + self.tour(what)
             return "I will " + (self.find(what) if what.head == "FIND" else self.achieve(what))
+        if h == "TOUR":
+            return self.tour(t)
         if h == "FAILED":
             reasons = [self.clause(s) for s in t.args[1:] if isinstance(s, Term)]
             return (
@@ -113,6 +117,17 @@ class Generator:
         obj, dest = _term(goal, 0), _term(goal, 1)
         words = ["deliver", self.np(obj), self.destination(dest)]
         words += [self.tspec(s) for s in t.args[1:] if isinstance(s, Term)]
+        return " ".join(words)
+
+    def tour(self, t: Term) -> str:
+        """'give a tour about steam engines for 10 minutes' (the museum, §6.2)."""
+        words = ["give a tour"]
+        topic = t.value("TOPIC")
+        if topic is not None:
+            words.append("about " + str(topic).lower().replace("-", " "))
+        length = t.get("FOR")
+        if length is not None:
+            words.append(self.tspec(length))
         return " ".join(words)
 
     def find(self, t: Term) -> str:

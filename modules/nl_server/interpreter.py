@@ -79,7 +79,7 @@ class Interpreter:
     def __init__(self, objects: Iterable[dict[str, Any]], robot: str = "rhino") -> None:
         self.robot = robot
         self.resolver = Resolver(objects, robot)
-        self.parser = Parser([*self.resolver.people, robot, "nobody"])
+        self.parser = Parser([*self.resolver.people, robot, "nobody"], keep=self.resolver.topic_words)
         self._questions: OrderedDict[str, list[Term]] = OrderedDict()
 
     def interpret(self, mail: Mail, context: list[Term] | None = None) -> Interpretation:

@@ -179,6 +179,7 @@ def normalize(sentence: str, speller: Speller | None = None) -> str:
         s = pattern.sub(repl, s)
     s = re.sub(r"(\w)'s\b", r"\1 's", s)
     s = re.sub(r"(\d)(am|pm)\b", r"\1 \2", s)
+    s = re.sub(r"\b([a-z]+|\d+)-(minutes?|mins?|hours?|hrs?)\b", r"\1 \2", s)  # "a ten-minute tour"
     s = re.sub(r"[^a-z0-9:' -]+", " ", s)
     words: list[str] = []
     for w in s.split():

@@ -60,6 +60,7 @@ _HINTS = frozenset(
     "was probably maybe perhaps possibly might may should must think left lost misplaced percent".split()
 )
 _QUERY_START = frozenset("where what is are".split())
+_TOUR = frozenset("tour show".split())
 # Word classes open to any word (names, numbers): not a vocabulary to correct typing errors to.
 _OPEN_CLASSES = frozenset({"NAME", "NUMBER", "TIME", "ROOM"})
 
@@ -85,16 +86,19 @@ def grammar() -> Lark:
         parser="earley",
         lexer="basic",
         ambiguity="explicit",
-        start=["start", "request_s", "chain_s", "find_s", "state_s", "query_s", "answer_s"],
+        start=["start", "request_s", "chain_s", "find_s", "state_s", "query_s", "answer_s", "tour_s"],
         ordered_sets=False,
     )
 
 
 class Parser:
-    def __init__(self, known_names: Iterable[str] = ()) -> None:
+    def __init__(self, known_names: Iterable[str] = (), keep: Iterable[str] = ()) -> None:
+        """`known_names`: the people (and the robot) the mail may name; `keep`: other words to
+        read as written, never repaired (the museum's topic words)."""
         self.lark = grammar()
         self.known_names = {n.lower() for n in known_names}
-        self.speller = speller(self.lark, self.known_names)
+        self.keep = {w.lower() for w in keep}
+        self.speller = speller(self.lark, self.known_names, self.keep)
 
     def parse(self, text: str, speaker: Term, addressee: Term) -> ParseResult:
         """All sentences of `text` (a cleaned mail body): greetings dropped, 'OK' kept only alone."""
@@ -192,23 +196,27 @@ class Parser:
             tokens = list(self.lark.lex(sentence))
         except LarkError:
             return []
-        return [str(t) for t in tokens if t.type == "NAME" and str(t) not in self.known_names]
+        known = self.known_names | self.keep
+        return [str(t) for t in tokens if t.type == "NAME" and str(t) not in known]
 
 
-def speller(lark: Lark, names: Iterable[str]) -> Speller:
-    """The typing-error repair of a grammar: its literal words, its closed word classes, the names."""
+def speller(lark: Lark, names: Iterable[str], keep: Iterable[str] = ()) -> Speller:
+    """The typing-error repair of a grammar: its literal words, its closed word classes, the names
+    (and `keep`, words that are never repaired)."""
     words, classes = set(), []
     for t in lark.terminals:
         if isinstance(t.pattern, PatternStr):
             words.add(t.pattern.value)
         elif t.name not in _OPEN_CLASSES:
             classes.append(t.pattern.value)
-    return Speller(words, classes, names)
+    return Speller(words, classes, names, keep)
 
 
 def _start_for(words: list[str]) -> str:
     """The part of the grammar a sentence's words point to; 'start' when unsure."""
     ws = set(words)
+    if ws & _TOUR:
+        return "tour_s"
     if "mean" in ws or words[0] in _QUERY_START:
         return "query_s"
     if ws & _SEARCH or ("need" in ws and not ws & _VERBS and "not" not in ws):

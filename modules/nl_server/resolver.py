@@ -164,6 +164,12 @@ class Resolver:
         self.by_name = {str(o["name"]): o for o in self.objects}
         self.robot = {"name": robot, "category": "robot"}
         self.people = sorted(str(o["name"]) for o in self.objects if o["category"] == "person")
+        # the museum's topics (book §6.2), in the order of their first exhibit: what tours are about
+        self.topics = list(
+            dict.fromkeys(
+                str(o["topic"]) for o in self.objects if o["category"] == "exhibit" and o.get("topic")
+            )
+        )
         self._memo: OrderedDict[Term, list[dict[str, Any]]] = OrderedDict()
 
     # ------------------------------------------------------------------ entry point
@@ -177,6 +183,8 @@ class Resolver:
             return self._answer(content, context or [], date)
         if content.head == "AND":
             return self._conjunction(content, date)
+        if content.head == "TOUR":
+            return self._tour(content)
         if content.head == "FIND" and content.args[:1] == (IT,):
             return Resolution("impossible", [], "you did not say what I should look for")
         hints = [a for a in content.args if isinstance(a, Term) and a.head == "PROBABILITY"]
@@ -352,6 +360,38 @@ class Resolver:
             return f"I do not know a room {number}"
         return self.explain(d)
 
+    # ------------------------------------------------------------------ tours (the museum, §6.2)
+    @property
+    def topic_words(self) -> list[str]:
+        """The words of the topics: the parser keeps them as written (no typing-error repair)."""
+        words = {w for t in self.topics for w in t.lower().split("-")}
+        return sorted(words | {w[:-1] for w in words if w.endswith("s")} | {w + "s" for w in words})
+
+    def _tour(self, content: Term) -> Resolution:
+        """A tour request: its topic one of the map's exhibit topics (the answer to one that is
+        not names them), its length at most an hour. A resolved reading's job is
+        {"kind": "tour", "topic": "steam-engines" | None, "budget_s": 600 | None}."""
+        if not self.topics:
+            return Resolution("impossible", [], "there are no exhibits in my map, so I give no tours here")
+        said = content.value("TOPIC")
+        topic = None
+        if said is not None:
+            topic = _topic_of(str(said), self.topics)
+            if topic is None:
+                words = str(said).lower().replace("-", " ")
+                known = ", ".join(t.replace("-", " ") for t in self.topics)
+                return Resolution(
+                    "impossible", [], f"I know no exhibits about {words}; my tours are about {known}"
+                )
+        length = content.get("FOR")
+        seconds = int(_span(_term0(length)).total_seconds()) if length is not None else None
+        if seconds is not None and not 0 < seconds <= 3600:
+            return Resolution("impossible", [], "a tour takes an hour at most")
+        job = {"kind": "tour", "topic": topic, "budget_s": seconds}
+        refs = {"topic": topic} if topic else {}
+        times = {"duration_s": seconds} if seconds is not None else {}
+        return Resolution("resolved", [Reading(content, refs, Generator().text(content), times, job)])
+
     # ------------------------------------------------------------------ answers and conjunctions
     def _answer(self, content: Term, context: list[Term], date: datetime) -> Resolution:
         if not context:
@@ -490,6 +530,21 @@ def _search_job(
         "deadline": times.get("deadline"),
         "deliver_to": refs.get("destination"),
     }
+
+
+def _topic_of(said: str, topics: list[str]) -> str | None:
+    """The map's topic that `said` (STEAM-ENGINES, STEAM-ENGINE, STEAM) names: the same words up
+    to a plural s, or the only topic with all of them."""
+
+    def words(t: str) -> list[str]:
+        return [w[:-1] if w.endswith("s") and len(w) > 3 else w for w in t.lower().split("-") if w]
+
+    given = words(said)
+    exact = [t for t in topics if words(t) == given]
+    if exact:
+        return exact[0]
+    fits = [t for t in topics if set(given) <= set(words(t))]
+    return fits[0] if len(fits) == 1 else None
 
 
 def _term0(p: Term | None) -> Term:

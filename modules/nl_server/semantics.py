@@ -124,6 +124,13 @@ class _Hints:
     hints: tuple[Term, ...]
 
 
+@dataclass(frozen=True)
+class _Topic:
+    """What a tour is to be about, as said: its words ("steam engines")."""
+
+    words: tuple[str, ...]
+
+
 def _where(prep: str, place: Term, what: str) -> str:
     """The relation a preposition and the kind of place give (ON a desk, IN a room, AT a person)."""
     group = kind_group(place)
@@ -284,7 +291,7 @@ class Semantics(Transformer):  # type: ignore[type-arg]
         (content,) = _terms(children)
         return content
 
-    start = request_s = chain_s = find_s = state_s = query_s = answer_s = _sentence
+    start = request_s = chain_s = find_s = state_s = query_s = answer_s = tour_s = _sentence
 
     def noise(self, _c: list[Any]) -> Term:
         return Term("NOISE")
@@ -293,6 +300,7 @@ class Semantics(Transformer):  # type: ignore[type-arg]
         return Discard
 
     suffix = modal = forget = be = away_w = and_then = find_v = left_v = hint_sep = prefix
+    tour_give = tour_for = prefix
 
     # ------------------------------------------------------------------ requests
     def request(self, c: list[Any]) -> Term:
@@ -474,6 +482,48 @@ class Semantics(Transformer):  # type: ignore[type-arg]
 
     def dest_on(self, c: list[Any]) -> _Dest:
         return _Dest("ON", c[0])
+
+    # ------------------------------------------------------------------ tours (the museum, §6.2)
+    def tour(self, c: list[Any]) -> Term:
+        """(TOUR (TOPIC STEAM-ENGINES) (FOR (DURATION 10 MINUTES))): both parts optional."""
+        topics = [x for x in c if isinstance(x, _Topic)]
+        lengths = [x for x in c if isinstance(x, Term) and x.head == "FOR"]
+        if len(topics) > 1:
+            raise SemanticError("the sentence asks for a tour about two topics; name one")
+        if len(lengths) > 1:
+            raise SemanticError("the sentence gives two lengths for the tour; name one")
+        args: list[Term] = []
+        if topics:
+            args.append(Term("TOPIC", ("-".join(topics[0].words).upper(),)))
+        return Term("TOUR", (*args, *lengths))
+
+    tour_show = tour
+
+    def tour_np(self, c: list[Any]) -> Any:
+        return next((x for x in c if isinstance(x, Term)), Discard)
+
+    def tour_minutes(self, c: list[Any]) -> Term:
+        return Term("FOR", (self.duration(c),))
+
+    def tour_arg(self, c: list[Any]) -> Any:
+        return c[0]
+
+    def tour_topic_of(self, c: list[Any]) -> _Topic:
+        topics = [x for x in c if isinstance(x, _Topic)]
+        if len(topics) > 1:
+            raise SemanticError("I give a tour about one topic at a time; name one")
+        return topics[0]
+
+    def tour_topic(self, c: list[Any]) -> _Topic:
+        return _Topic(tuple(str(x) for x in c if isinstance(x, str) and not isinstance(x, Token)))
+
+    def topic_word(self, c: list[Any]) -> str:
+        # a NAME, or the one literal alternative ("transport", a verb of deliveries), which the
+        # parse tree keeps no token of
+        return str(c[0]) if c else "transport"
+
+    def tour_length(self, c: list[Any]) -> Term:
+        return Term("FOR", tuple(_terms(c)))
 
     # ------------------------------------------------------------------ noun phrases
     def item(self, c: list[Any]) -> Term:

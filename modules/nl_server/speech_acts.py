@@ -29,6 +29,7 @@ _BY_HEAD = {
     "FIND": "REQUEST",
     "CANCEL": "REQUEST",
     "REVISE": "REQUEST",
+    "TOUR": "REQUEST",
     "WHERE": "QUERY",
     "WHETHER": "QUERY",
     "STATUS": "QUERY",

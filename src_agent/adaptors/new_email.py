@@ -16,7 +16,10 @@ SPEECH-ACT) and answered by mail (EXECUTE-SPEECH-ACT on the :EMAIL channel):
 - cancellations and revisions go to the courier's cancel and revise paths;
 - an inform about an absence becomes a belief about the person; a job that needs that person
   before its deadline is then impossible, and its sender gets the book's failure mail;
-- completion and failure of every mail request are mailed to its sender.
+- completion and failure of every mail request are mailed to its sender;
+- in the museum (the tour guide's controller, `src_agent.guide`) a TOUR request ("give us a
+  tour about steam engines, 10 minutes") becomes a tour request (`request_tour`); one about a
+  topic the museum has no exhibits for is answered with the topics it has.
 
 Nothing is lost or done twice: a mail is acknowledged to the email server only once what it
 caused is in the journal, and a re-announced mail whose outcome is journaled is only
@@ -32,7 +35,7 @@ bus is behind a `MailChannel`; this class runs on the interpreter thread.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -65,13 +68,56 @@ from src_agent.rpl import (
 )
 
 if TYPE_CHECKING:
-    from src_agent.courier import Courier
+    from src_agent.knowledge import MapKnowledge
+    from src_agent.rpl import Interpreter, Task
 
 REMIND_AFTER = 600.0  # sim s without an answer before the robot reminds the sender of its question
 REMINDERS = 2  # reminders before the robot drops the job
 RETRY_AFTER = 5.0  # sim s before a mail the language server could not take is interpreted again
 
 Done = Callable[[dict[str, Any] | None, str | None], None]
+
+
+class Controller(Protocol):
+    """What the adaptor needs of the controller it serves: the office courier (`Courier`), or the
+    museum's tour guide (`Guide`: no delivery requests; it refuses them)."""
+
+    ip: Interpreter
+    km: MapKnowledge
+    trace: Callable[..., None]
+    top: Task | None
+    adaptors: list[Callable[[Node], Node]]
+
+    @property
+    def requests(self) -> dict[str, Request]: ...
+
+    @property
+    def on_saved(self) -> list[Callable[[Request], None]]: ...
+
+    def add_request(self, args: dict[str, Any]) -> Request: ...
+
+    def record_rejected(self, args: dict[str, Any], reason: str) -> Request: ...
+
+    def cancel_request(self, rid: str) -> Request: ...
+
+    def revise_request(self, rid: str, changes: dict[str, Any]) -> Request: ...
+
+    def fail_request(self, rid: str, reason: str, **data: Any) -> Request: ...
+
+
+class TourDesk(Protocol):
+    """Where tour requests go (the tour guide, `src_agent.guide.Guide`)."""
+
+    def request_tour(
+        self,
+        topic: str | None = None,
+        budget_s: float | None = None,
+        source: str = "button",
+        requester: str | None = None,
+        exhibits: Sequence[str] | None = None,
+    ) -> str: ...
+
+    def topics(self) -> list[str]: ...
 
 
 class MailChannel(Protocol):
@@ -118,12 +164,16 @@ class Question:
 class NewEmailAdaptor:
     def __init__(
         self,
-        courier: Courier,
+        courier: Controller,
         channel: MailChannel,
         calendar: Calendar,
         journal: Callable[[dict[str, Any]], None],
+        tours: TourDesk | None = None,
     ) -> None:
+        """`courier`: the controller the mail is for; `tours`: where tour requests go (the
+        museum's tour guide; None: the robot gives no tours)."""
         self.courier, self.ip, self.km = courier, courier.ip, courier.km
+        self.tours = tours
         self.channel, self.calendar, self.journal = channel, calendar, journal
         self.trace = courier.trace
         self.inbox: dict[str, dict[str, Any]] = {}  # announced, not yet handled
@@ -279,6 +329,8 @@ class NewEmailAdaptor:
             return self._reply_to_question(mail, q, res)
         if head == "AND":
             return self._reject(mail, "please send me one job per mail")
+        if head == "TOUR":
+            return self._tour(mail, res)
         if head == "ACHIEVE":
             if res["status"] == "resolved":
                 return self._accept(mail, res["readings"][0], mail)
@@ -304,18 +356,18 @@ class NewEmailAdaptor:
     def _accept(self, mail: dict[str, Any], reading: dict[str, Any], original: dict[str, Any]) -> str:
         try:
             args = request_args(reading, self.km, self.calendar)
-        except JobError as exc:
+            r = self.courier.add_request(
+                {
+                    **args,
+                    "from": mail["sender"],
+                    "address": mail["sender"],
+                    "source": "mail",
+                    "text": original.get("body", "").strip(),
+                    "mail": original["id"],
+                }
+            )
+        except (JobError, ValueError) as exc:  # (the tour guide takes no deliveries)
             return self._reject(original, str(exc))
-        r = self.courier.add_request(
-            {
-                **args,
-                "from": mail["sender"],
-                "address": mail["sender"],
-                "source": "mail",
-                "text": original.get("body", "").strip(),
-                "mail": original["id"],
-            }
-        )
         if r.status == "rejected":
             self._say(original, text=f"I can't do that: {r.reason}.")
             return f"rejected {r.id}"
@@ -345,6 +397,29 @@ class NewEmailAdaptor:
             return f"rejected {r.id}"
         self._say(mail, term=f"(COMMIT {reading['term']})")
         return f"request {r.id}"
+
+    def _tour(self, mail: dict[str, Any], res: dict[str, Any]) -> str:
+        """A tour request (the museum, §6.2): to the tour guide, with its topic and length."""
+        if res["status"] != "resolved":
+            return self._reject(mail, res["reason"] or "I did not understand which tour you mean")
+        if self.tours is None:
+            return self._reject(mail, "I give no tours: I am the office courier")
+        job = res["readings"][0].get("job") or {}
+        topic, budget = job.get("topic"), job.get("budget_s")
+        try:
+            tid = self.tours.request_tour(
+                topic=topic, budget_s=budget, source="mail", requester=str(mail["sender"])
+            )
+        except ValueError as exc:  # an UnknownTopic names the topics the museum has
+            return self._reject(mail, str(exc))
+        about = f" about {str(topic).replace('-', ' ')}" if topic else ""
+        length = f" of about {round(budget / 60)} minutes" if budget else ""
+        self._say(
+            mail,
+            text=f"I will give you a tour{about}{length} ({tid}). It starts at the central area "
+            "as soon as I am free: please meet me there.",
+        )
+        return f"tour {tid}"
 
     def _reject(
         self, mail: dict[str, Any], reason: str, examples: bool = False, said: str | None = None

@@ -71,8 +71,15 @@ LOST_CONFIRM = 1.0  # sim s that LOST? must hold before the robot relocalizes
 
 @lru_cache(maxsize=1)  # plans are immutable data: one tree, shared by every controller
 def stabilizers() -> Node:
+    return par(relocalization(), recharging("parking"))
+
+
+def relocalization(on_start: tuple[Node, ...] = (), on_end: tuple[Node, ...] = ()) -> Node:
+    """Relocalize when lost (for LOST_CONFIRM s, nobody handing an item over): take WHEELS,
+    localize actively. `on_start`/`on_end`: steps of a controller of its own around it (the tour
+    guide tells its visitors and notes the interruption); none for the courier."""
     lost = ref("LOST?") & ref("BUTTONS-FREE?")
-    relocalize = whenever(
+    return whenever(
         lost,
         seq(
             pursue(wait_time(LOST_CONFIRM), wait_for(~lost)),
@@ -82,27 +89,34 @@ def stabilizers() -> Node:
                     "WHEELS",
                     seq(
                         prim("EVENT", "relocalize-start"),
+                        *on_start,
                         _guarded("RELOCALIZE", pm_call("ACTIVE-LOCALIZE")),
                         prim("EVENT", "relocalize-end"),
+                        *on_end,
                     ),
                     priority=RELOCALIZE_PRIORITY,
                 ),
             ),
         ),
     )
-    recharge = whenever(
+
+
+def recharging(place: str, on_start: tuple[Node, ...] = ()) -> Node:
+    """Reload the battery when it is low: take WHEELS, wait at `place` (the courier's parking
+    position, the museum's charger) until it is full. `on_start`: as for `relocalization`."""
+    return whenever(
         ref("BATTERY-LOW?") & ref("BUTTONS-FREE?"),
         with_valve(
             "WHEELS",
             seq(
                 prim("EVENT", "battery-reload"),
-                at_location("parking", wait_for(ref("BATTERY-FULL?"))),
+                *on_start,
+                at_location(place, wait_for(ref("BATTERY-FULL?"))),
                 prim("EVENT", "battery-full"),
             ),
             priority=RECHARGE_PRIORITY,
         ),
     )
-    return par(relocalize, recharge)
 
 
 def _guarded(adaptor: str, body: Node) -> Node:

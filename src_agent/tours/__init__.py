@@ -9,5 +9,5 @@
 
 The exhibits and their pairs come from the museum's SATD map (`maps/museum.yaml`,
 `SatdMap.exhibits` and `SatdMap.tour_pairs`); docs/museum.md describes it all. The SRC's tour
-plans and plan adaptor that use these are later work.
+guide uses them (`src_agent.guide`, `src_agent.plans.tour`).
 """

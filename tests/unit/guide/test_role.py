@@ -1,0 +1,25 @@
+"""The SRC's role: the office courier unless `role=guide` or RHINO_SRC_ROLE say the tour guide."""
+
+from __future__ import annotations
+
+import pytest
+
+from src_agent import node
+from tcx.module import parse_params
+from tcx.params import schema_of, validate
+
+
+def test_the_role_defaults_to_the_courier_and_follows_rhino_src_role(monkeypatch):
+    monkeypatch.delenv("RHINO_SRC_ROLE", raising=False)
+    assert node.default_role() == "courier"
+    monkeypatch.setenv("RHINO_SRC_ROLE", "Guide")
+    assert node.default_role() == "guide"
+    monkeypatch.setenv("RHINO_SRC_ROLE", "juggler")  # not a role: the courier, as before
+    assert node.default_role() == "courier"
+
+
+def test_the_role_parameter_admits_the_two_roles():
+    schema = schema_of(node.SrcAgent.PARAMS)
+    assert validate(schema, parse_params(["role=guide"], node.SrcAgent.PARAMS))["role"] == "guide"
+    with pytest.raises(ValueError, match="role"):
+        validate(schema, parse_params(["role=juggler"], node.SrcAgent.PARAMS))
