@@ -14,6 +14,7 @@ import sys
 from rhino_cli import (
     batch_cmd,
     bus_cmd,
+    certs_cmd,
     chaos_cmd,
     console_cmd,
     drive_cmd,
@@ -54,6 +55,7 @@ COMMANDS = (
     bus_cmd,
     mail_cmd,
     nl_cmd,
+    certs_cmd,  # certs init, rotate, show
 )
 
 

@@ -157,7 +157,7 @@ class _Subscription:
         max_payload: int,
     ) -> None:
         self.bus, self.key, self.cls, self.handler, self.max_payload = bus, key, cls, handler, max_payload
-        self.fixed = "*" not in key and "$" not in key  # a concrete key: every sample's key is `key`
+        self.fixed = "*" not in key and "$" not in key  # a concrete key: one slot for its newest sample
         self.trace = bus.trace  # instrumented (bench/bus.py) if the bus traced when it subscribed
         self._post, self._post_latest = bus.loop.post, bus.loop.post_latest
         traced = self.trace is not None
@@ -181,7 +181,10 @@ class _Subscription:
         if size > self.max_payload:
             self._too_big(sample, size)
             return
-        key = self.key if self.fixed else str(sample.key_expr)
+        key = str(sample.key_expr)
+        if "*" in key:
+            self.bus.refuse_wildcard(key)
+            return
         self._post(self._deliver, payload.to_bytes(), key)
 
     def _on_sample_latest(self, sample: zenoh.Sample) -> None:
@@ -190,10 +193,12 @@ class _Subscription:
         if size > self.max_payload:
             self._too_big(sample, size)
             return
-        if self.fixed:
-            self._post_latest(self, self._deliver, payload.to_bytes(), self.key)
+        key = str(sample.key_expr)
+        if "*" in key:
+            self.bus.refuse_wildcard(key)
+        elif self.fixed:
+            self._post_latest(self, self._deliver, payload.to_bytes(), key)
         else:
-            key = str(sample.key_expr)
             self._post_latest((self, key), self._deliver, payload.to_bytes(), key)
 
     def _on_sample_traced(self, sample: zenoh.Sample) -> None:
@@ -203,7 +208,10 @@ class _Subscription:
         if size > self.max_payload:
             self._too_big(sample, size)
             return
-        key = self.key if self.fixed else str(sample.key_expr)
+        key = str(sample.key_expr)
+        if "*" in key:
+            self.bus.refuse_wildcard(key)
+            return
         self._post(self._deliver, payload.to_bytes(), key, t_arrived)
 
     def deliver(self, data: bytes, key: str) -> None:
@@ -541,6 +549,9 @@ class Bus:
             payload = sample.payload
             if len(payload) > MAX_PAYLOAD:
                 return
+            if "*" in (key := str(sample.key_expr)):
+                self.refuse_wildcard(key)
+                return
             try:
                 msg = decode(payload.to_bytes(), cls)
             except DecodeError as exc:
@@ -552,6 +563,13 @@ class Bus:
                 self._count_soon(topic.key, exc)
 
         self._declared.append(self.session.declare_subscriber(topic.key, on_sample))
+
+    def refuse_wildcard(self, key: str) -> None:
+        """Drop a sample put on a key expression with wildcards (`rhino/**`), counted as malformed:
+        no module publishes one, and zenoh would deliver it to every subscriber it covers, past
+        the router's access rules, which match a put by the keys a rule's expression includes
+        (docs/security.md)."""
+        self._count_soon(key, ValueError(f"a put on the wildcard key expression {key!r}"))
 
     def count_malformed(self, key: str, exc: Exception, what: str = "dropped malformed message") -> None:
         """Count a bad message on `key`; log it once per key and kind of error (on the loop)."""

@@ -14,6 +14,7 @@ ALL = "rhino/**"  # everything on the bus (the recorder's and replay's default)
 ALIVE_CHANNEL = "rhino/alive"  # the recorder's channel of liveliness tokens appearing and vanishing
 
 # The world's side of the emulated hardware (only world and the hardware servers use these).
+HW_ALL = "rhino/hw/**"  # every hardware (world / robot host) key
 HW_BASE_CMD = "rhino/hw/base/cmd"
 HW_ODOMETRY = "rhino/hw/base/odometry"
 HW_BUMPERS = "rhino/hw/base/bumpers"

@@ -17,6 +17,7 @@ from tests.support import BusThread, wait_until
 KEY = "rhino/refused_test/light"
 BUG = "rhino/refused_test/bug"
 LIGHTS = ("red", "blue")
+WILDCARDS = ("rhino/**", "rhino/refused_test/*", "rhino/refused_test/li$*")
 
 
 def set_light(msg: ButtonLight, _key: str) -> None:
@@ -56,3 +57,20 @@ def test_bad_values_are_counted_and_logged_once_without_a_traceback(server, test
     wait_until(lambda: server.loop.errors == 1, 5.0, "the bug counted as a loop error")
     assert any(r.exc_info and r.exc_info[0] is ZeroDivisionError for r in caplog.records)
     assert server.malformed[BUG] == 0
+
+
+def test_a_put_on_a_wildcard_key_reaches_no_handler_and_is_counted(server, test_bus):
+    """`put("rhino/**")` would reach every subscriber below it, past the router's access rules
+    (they match the keys a rule includes); a module takes only samples of concrete keys."""
+    heard: list[tuple[str, str]] = []
+    server.subscribe(KEY, ButtonLight, lambda m, k: heard.append((m.colour, k)))
+    server.subscribe(KEY, ButtonLight, lambda m, k: heard.append((m.colour, k)), latest=True)
+    server.subscribe("rhino/refused_test/*", ButtonLight, lambda m, k: heard.append((m.colour, k)))
+    assert test_bus.wait_routable(KEY, 5.0)
+    for wildcard in WILDCARDS:
+        test_bus.publish(wildcard, ButtonLight("red", "on"))
+    test_bus.publish(KEY, ButtonLight("blue", "on"))
+    wait_until(lambda: len(heard) >= 3, 5.0, "the concrete put heard by all three subscriptions")
+    time.sleep(0.2)
+    assert heard == [("blue", KEY)] * 3
+    assert [server.malformed[w] for w in WILDCARDS] == [3, 3, 3]

@@ -19,6 +19,7 @@ import pytest
 from rhino_cli import (
     batch_cmd,
     bus_cmd,
+    certs_cmd,
     chaos_cmd,
     console_cmd,
     drive_cmd,
@@ -41,7 +42,8 @@ from rhino_cli.main import build_parser, main
 from rhino_cli.paths import ROOT
 
 SCENARIO = "scenarios/fig-1-3-b.yaml"
-UP = {"speed": None, "scenario": None, "seed": None, "inproc": False, "record": None, "timeout": 20.0}
+UP = {"speed": None, "scenario": None, "map": None, "seed": None, "inproc": False, "record": None}
+UP |= {"timeout": 20.0}
 RUN = {
     "scenario": SCENARIO,
     "speed": None,
@@ -98,6 +100,7 @@ EXAMPLES: list[tuple[str | list[str], Callable[[argparse.Namespace], int], dict[
         RUN | {"record": "run.mcap", "report": "report.html"},
     ),
     ("up", launch_cmd.up, UP),
+    ("up --map museum", launch_cmd.up, UP | {"map": "museum"}),
     ("up --record", launch_cmd.up, UP | {"record": "recording.mcap"}),
     ("up --record r.mcap", launch_cmd.up, UP | {"record": "r.mcap"}),
     ("replay run.mcap", replay_cmd.replay, REPLAY),
@@ -266,6 +269,19 @@ EXAMPLES: list[tuple[str | list[str], Callable[[argparse.Namespace], int], dict[
         {"runs": ["a.jsonl", "b.json"], "out": "c.yaml", "map": "a-wing"},
     ),
     ("down", launch_cmd.down, {}),
+    ("certs init", certs_cmd.init, {"certs_command": "init", "dir": None, "days": 365, "force": False}),
+    (
+        "certs init --dir d --days 30 --force",
+        certs_cmd.init,
+        {"certs_command": "init", "dir": "d", "days": 30, "force": True},
+    ),
+    ("certs rotate", certs_cmd.rotate, {"certs_command": "rotate", "dir": None, "role": None, "days": 365}),
+    (
+        "certs rotate --role robot",
+        certs_cmd.rotate,
+        {"certs_command": "rotate", "dir": None, "role": "robot", "days": 365},
+    ),
+    ("certs show --json", certs_cmd.show, {"certs_command": "show", "dir": None, "json": True}),
 ]
 
 
@@ -323,8 +339,9 @@ def test_every_leaf_parser_has_a_handler() -> None:
 
     found = dict(leaves(build_parser(), "rhino", None))
     assert (
-        len(found) == 31
-    )  # 19 commands without verbs; world has 1 verb, bus 4, mail 2, nl 1, learn 2, recording 1, tours 1
+        len(found) == 34
+    )  # 19 commands without verbs; world has 1 verb, bus 4, mail 2, nl 1, learn 2, recording 1, tours 1,
+    # certs 3
     assert all(callable(handler) for handler in found.values()), found
 
 
@@ -372,6 +389,8 @@ positional arguments:
     bus       bus introspection
     mail      mail to and from the robot through the SMTP stub
     nl        natural-language interpretation of mail (in-process)
+    certs     certificates of the secure bus (TLS, mTLS): a CA and one per
+              role
 
 options:
   -h, --help  show this help message and exit
@@ -400,10 +419,10 @@ CHOICES = (
     "'up', 'down', 'status', 'kill', 'chaos', 'world', 'drive', 'run', 'replay', 'recording', 'report', "
 )
 CHOICES += "'batch', 'project', 'calibrate', 'learn', 'tours', 'request', 'trace', 'fluents', "
-CHOICES += "'plan', 'tasks', 'console', 'foxglove', 'bus', 'mail', 'nl'"
+CHOICES += "'plan', 'tasks', 'console', 'foxglove', 'bus', 'mail', 'nl', 'certs'"
 UP_USAGE = """\
-usage: rhino up [-h] [--speed SPEED] [--scenario SCENARIO] [--seed SEED]
-                [--inproc] [--record [FILE]] [--timeout TIMEOUT]
+usage: rhino up [-h] [--speed SPEED] [--scenario SCENARIO] [--map NAME]
+                [--seed SEED] [--inproc] [--record [FILE]] [--timeout TIMEOUT]
 """
 CHAOS_USAGE = """\
 usage: rhino chaos [-h] --rate RATE [--modules MODULES]
@@ -503,8 +522,13 @@ REQUEST = {"item": "red-letter", "to": "michael-desk", "at": "meeting-table"}
 
 # what each handler calls with what (the if-chain's calls): argv, "module.function", its arguments
 CALLS: list[tuple[str, str, tuple[Any, ...]]] = [
-    (f"up --speed 5 --scenario {SCENARIO} --seed 7 --inproc", "launch.up", (5.0, SCENARIO, 7, True, 20.0)),
-    ("up --timeout 3", "launch.up", (None, None, None, False, 3.0)),
+    (
+        f"up --speed 5 --scenario {SCENARIO} --seed 7 --inproc",
+        "launch.up",
+        (5.0, SCENARIO, 7, True, 20.0, None),
+    ),
+    ("up --timeout 3", "launch.up", (None, None, None, False, 3.0, None)),
+    ("up --map museum", "launch.up", (None, None, None, False, 20.0, "museum")),
     ("down", "launch.down", ()),
     ("status --json", "launch.status", (True,)),
     ("kill colli --signal STOP", "launch.kill", ("colli", "STOP")),
