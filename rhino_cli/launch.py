@@ -89,6 +89,7 @@ def up(
             if os.environ.get("RHINO_SRC_STRATEGIC", "true").lower() in ("0", "false", "no")
             else "true",
             "RHINO_SRC_PLANS": _plan_library(),
+            "RHINO_SRC_ROLE": _src_role(chosen),
             **_recording(),
             "RHINO_SPLIT": "false" if inproc else "true",
             "RHINO_INPROC": "true" if inproc else "false",
@@ -161,6 +162,17 @@ def select_map(map_name: str | None, scenario: str | None) -> tuple[str, Any]:
         return sc.map, sc
     chosen = map_name or DEFAULT_MAP
     return chosen, parse_scenario(f"name: default\nmap: {chosen}\n", "<default>", SatdMap.load(chosen))
+
+
+def _src_role(map_name: str) -> str:
+    """The SRC's role: `RHINO_SRC_ROLE` when set, else the tour guide on a map with exhibits
+    (the museum) and the office courier elsewhere."""
+    from maps.satd import SatdMap
+
+    role = os.environ.get("RHINO_SRC_ROLE", "").strip().lower()
+    if role:
+        return role
+    return "guide" if SatdMap.load(map_name).exhibits else "courier"
 
 
 def _tell_start_pose(bus: Any, pose: tuple[float, float, float]) -> None:

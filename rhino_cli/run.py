@@ -51,7 +51,7 @@ class Harness:
         self.pending_inputs = sum(
             1
             for e in scenario.events
-            if e.kind in ("request", "mail") and type(e.trigger).__name__ == "AtTime"
+            if e.kind in ("request", "mail", "tour") and type(e.trigger).__name__ == "AtTime"
         )
         self.truth: dict[str, Any] = {}
         self.truth_log: list[dict[str, Any]] = []
@@ -127,6 +127,11 @@ class Harness:
                 "deadline": d.get("deadline"),
             }
             self._hand_over({k: v for k, v in args.items() if v is not None})
+        elif ev.kind == "scenario-tour":
+            args = {k: d[k] for k in ("topic", "budget_s") if d.get(k) is not None}
+            self.bus.call_async(
+                keys.srv("src_agent", "tour"), args, lambda r: self._toured(args, r), timeout=5.0
+            )
         elif ev.kind == "scenario-kill":
             _say(f"  t={ev.t:7.1f}  fault injection: kill {d['module']}")
             threading.Thread(target=launch.kill, args=(d["module"],), daemon=True).start()
@@ -206,6 +211,15 @@ class Harness:
             )
         else:
             _say(f"  request {reply.data['id']}: {args['item']} from {args.get('at')} to {args['to']}")
+
+    def _toured(self, args: dict[str, Any], reply: Reply | None) -> None:
+        self.pending_inputs = max(0, self.pending_inputs - 1)
+        if reply is None or not reply.ok:
+            self.errors.append(
+                f"tour {args} not accepted: {reply.error if reply else 'src_agent unavailable'}"
+            )
+        else:
+            _say(f"  tour {reply.data['id']}: {args or 'any topic'}")
 
     def sim_time(self) -> float:
         return self.clock.t if self.clock else 0.0
@@ -289,6 +303,7 @@ def run(
             _say(f"end: {reason} at t={h.sim_time():.1f}")
             requests = h.src("requests", None)
             events = h.src("trace", None)
+            tours = h.src("tours", [])  # the tour guide's (book §6.2); [] for the courier
             modules = (
                 plain(client.bus.last(topics.MODULES).modules)
                 if "hli" in client.bus.alive_modules(0.3)
@@ -314,6 +329,7 @@ def run(
             "achieved_speed": round(world["t"] / max(wall, 1e-6), 2),
             "requests": requests,
             "events": events,
+            "tours": tours,
             "mail_out": [
                 {k: e.get(k) for k in ("t", "to", "subject", "body")}
                 for e in events or []

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import logging
 import math
-import os
 import threading
 import time
 from collections.abc import Callable
@@ -68,13 +67,6 @@ TRACE_LOG = "src_agent.trace"  # the event trace, kept across restarts of the pr
 ROLES = ("courier", "guide")
 
 
-def default_role() -> str:
-    """The role when no `--set role=` is given: `RHINO_SRC_ROLE` (as `rhino up` passes the
-    RHINO_SRC_* settings on), else the courier."""
-    role = os.environ.get("RHINO_SRC_ROLE", "").strip().lower()
-    return role if role in ROLES else "courier"
-
-
 def clock_of_day_parser(start: str) -> Callable[[str], float]:
     """'HH:MM' → sim seconds, given the clock of day at sim t = 0."""
 
@@ -102,8 +94,9 @@ class SrcAgent(Module):
             "", doc="plan library of learned navigation plans (SRNPs); empty or none: the default plans"
         ),
         "role": Param(
-            default_role(),
+            "courier",
             choices=ROLES,
+            env="RHINO_SRC_ROLE",
             doc="courier: the office courier; guide: the museum's tour guide (env RHINO_SRC_ROLE)",
         ),
         "tour_budget": Param(360.0, min=30.0, max=3600.0, doc="sim s a tour takes unless asked otherwise"),

@@ -2,8 +2,8 @@
 
 Calibrated so that a full battery lasts about two hours of office driving (0.5 m/s on
 average): idle electronics alone would empty it in four hours, each metre driven costs as
-much as two idle seconds. Docked (within DOCK_RADIUS of the `parking` place) it charges
-from empty to full in 90 minutes. At level 0 the motors get no power.
+much as two idle seconds. Docked (within DOCK_RADIUS of the map's charger place: the A-wing's
+`parking`) it charges from empty to full in 90 minutes. At level 0 the motors get no power.
 """
 
 from __future__ import annotations

@@ -38,6 +38,7 @@ __all__ = [
     "BatteryAction",
     "MailAction",
     "RequestAction",
+    "TourAction",
     "KillAction",
     "VisitorSetup",
     "Action",
@@ -192,7 +193,25 @@ class KillAction:
     module: str
 
 
-Action = DoorAction | KidnapAction | MoveItemAction | BatteryAction | MailAction | RequestAction | KillAction
+@dataclass(frozen=True)
+class TourAction:
+    """A visitor asks the tour guide for a tour (book §6.2): about a topic, or any; to a time
+    budget in sim s, or the guide's default."""
+
+    topic: str | None = None
+    budget_s: float | None = None
+
+
+Action = (
+    DoorAction
+    | KidnapAction
+    | MoveItemAction
+    | BatteryAction
+    | MailAction
+    | RequestAction
+    | KillAction
+    | TourAction
+)
 ACTION_KEYS = {
     "door": DoorAction,
     "kidnap": KidnapAction,
@@ -201,8 +220,10 @@ ACTION_KEYS = {
     "mail": MailAction,
     "request": RequestAction,
     "kill": KillAction,
+    "tour": TourAction,
 }
-EXTERNAL_ACTIONS = (MailAction, RequestAction, KillAction)  # routed by the caller, not done by the world
+# routed by the caller, not done by the world
+EXTERNAL_ACTIONS = (MailAction, RequestAction, KillAction, TourAction)
 
 
 @dataclass(frozen=True)
@@ -609,6 +630,14 @@ def _action(key: str, m: dict[str, Node], event: Node, ctx: _Context) -> Action:
             before, deadline = format_clock(clock_s), ctx.sim_time(clock_s)
         sender = _person_or_address(k["from"], ctx) if "from" in k else None
         return RequestAction(k["item"].choice(sorted(ctx.items), "item"), to, sender, before, deadline)
+    if key == "tour":
+        k = node.mapping(("topic", "budget_s"))
+        topics = sorted({e.topic for e in ctx.satd.exhibits.values()})
+        if not topics:
+            raise node.error(f"a tour needs a map with exhibits (map {ctx.satd.name} has none)")
+        topic = k["topic"].choice(topics, "topic") if "topic" in k else None
+        budget = k["budget_s"].number(30.0, 3600.0) if "budget_s" in k else None
+        return TourAction(topic, budget)
     module = node.string()
     if not re.match(r"^[a-z_][a-z0-9_]*$", module):
         raise node.error(f"must be a module name like colli, got {module!r}")

@@ -84,7 +84,7 @@ class World:
         self.sonar = Sonar(satd, sonar_rng)
         self.people = People(satd, self.scenario.people)
         self.items_state = Items(satd, self.scenario.items)
-        dock = satd.places["parking"].pose[:2] if "parking" in satd.places else None
+        dock = next((p.pose[:2] for p in satd.places.values() if p.role == "charger"), None)
         self.battery_state = Battery(self.scenario.robot.battery, dock)
         self.pan_tilt = PanTilt()
         self.button_panel = Buttons()

@@ -174,7 +174,9 @@ class TravelTimes:
 
     # ------------------------------------------------------------------ opening
     def _connect(self) -> sqlite3.Connection:
-        db = sqlite3.connect(self.path, timeout=BUSY_TIMEOUT, isolation_level=None)
+        # One connection, used by one thread at a time: the SRC opens the table while it sets up
+        # and its interpreter thread records and reads; sqlite's per-thread check would refuse that.
+        db = sqlite3.connect(self.path, timeout=BUSY_TIMEOUT, isolation_level=None, check_same_thread=False)
         try:
             db.execute("PRAGMA journal_mode=WAL")
             db.execute("PRAGMA synchronous=NORMAL")  # an example lost in a power cut costs one trip

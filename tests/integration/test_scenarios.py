@@ -6,11 +6,12 @@ import json
 
 import pytest
 
+from maps.satd import SatdMap
 from modules.recorder.recording import Recording
 from tcx import keys, topics
 from tcx.codec import DecodeError, decode
 from tcx.messages import SrcEvent
-from tests.support import rhino
+from tests.support import ROOT, rhino
 
 
 def run(name: str, *flags: str) -> dict:
@@ -207,3 +208,34 @@ def test_chapter_6_4_3_the_robot_searches_elsewhere_when_the_likely_room_is_clos
     bodies = [m["body"] for m in r["mail_out"]]
     assert bodies[0].startswith("I will look for your red letter within 10 minutes")
     assert bodies[-1].startswith("I have delivered the red letter to Hanno's desk")
+
+
+def test_museum_tour_the_guide_presents_a_topic_within_its_budget_learns_and_returns(tmp_path):
+    """Book §6.2: a visitor asks the tour guide (the SRC's role on the museum map) for a tour about
+    steam engines; the guide composes it from its travel times, presents each exhibit once,
+    revises the rest of the tour after every presentation (TOUR-COMPOSITION), records every trip
+    between two exhibits in its travel-time table and ends the tour at the central area. (A
+    3.5-minute budget instead of the file's six minutes keeps the suite short.)"""
+    text = (ROOT / "scenarios" / "museum-tour.yaml").read_text().replace("budget_s: 360", "budget_s: 210")
+    scenario = tmp_path / "museum-tour.yaml"
+    scenario.write_text(text)
+    data = tmp_path / "data"
+    res = rhino("run", str(scenario), "--json", timeout=600, env={"RHINO_DATA_DIR": str(data)})
+    assert res.returncode == 0, res.stderr[-3000:]
+    r = json.loads(res.stdout)
+    assert r["ok"] and r["end"] == "idle", r.get("harness_errors")
+    (tour,) = r["tours"]
+    assert tour["ended"] == "completed" and tour["topic"] == "steam-engines" and tour["budget"] == 210.0
+    steam = {n for n, e in SatdMap.load("museum").exhibits.items() if e.topic == "steam-engines"}
+    assert len(tour["exhibits"]) >= 2 and set(tour["exhibits"]) <= steam
+    assert len(set(tour["exhibits"])) == len(tour["exhibits"])  # each presented once
+    assert tour["duration"] <= 210.0 * 1.15
+    presented = [e["exhibit"] for e in r["events"] if e["kind"] == "presentation-start"]
+    assert presented == tour["exhibits"]
+    adaptations = [e for e in r["events"] if e.get("adaptor") == "TOUR-COMPOSITION"]
+    assert len(adaptations) >= len(tour["exhibits"]) - 1
+    trips = [(e["from"], e["to"]) for e in r["events"] if e["kind"] == "travel-time"]
+    assert trips == list(zip(tour["exhibits"], tour["exhibits"][1:]))
+    stats = rhino("tours", "stats", "--db", str(data / "travel-times.sqlite"), "--json")
+    assert json.loads(stats.stdout)["examples"] == len(trips)  # the table outlives the run
+    assert r["robot"]["collisions"] == 0

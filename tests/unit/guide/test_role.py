@@ -10,12 +10,14 @@ from tcx.params import schema_of, validate
 
 
 def test_the_role_defaults_to_the_courier_and_follows_rhino_src_role(monkeypatch):
+    role = node.SrcAgent.PARAMS["role"]
     monkeypatch.delenv("RHINO_SRC_ROLE", raising=False)
-    assert node.default_role() == "courier"
-    monkeypatch.setenv("RHINO_SRC_ROLE", "Guide")
-    assert node.default_role() == "guide"
-    monkeypatch.setenv("RHINO_SRC_ROLE", "juggler")  # not a role: the courier, as before
-    assert node.default_role() == "courier"
+    assert role.start_value() == "courier"
+    monkeypatch.setenv("RHINO_SRC_ROLE", "guide")
+    assert role.start_value() == "guide"
+    monkeypatch.setenv("RHINO_SRC_ROLE", "juggler")  # not a role: refused, naming the variable
+    with pytest.raises(ValueError, match="RHINO_SRC_ROLE"):
+        role.start_value()
 
 
 def test_the_role_parameter_admits_the_two_roles():
