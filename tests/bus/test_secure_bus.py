@@ -192,11 +192,15 @@ def test_the_operators_base_command_is_denied_but_it_watches_the_pose(
     pose = Inbox(operator, POSE)
     pub = robot.declare_publisher(POSE)
     _matching(pub)
-    pub.put(b"x=1")
-    assert pose.wait_for(b"x=1") == [b"x=1"]
+    # the publisher matches once the router has the operator's subscription; the router may
+    # still be settling its route to the operator's session then: put until it arrives
+    wait_until(lambda: pub.put(b"x=1") or b"x=1" in pose.got, ROUTE, "the pose at the operator", step=0.1)
     token = robot.liveliness().declare_token(keys.alive("colli"))
-    alive = [str(r.ok.key_expr) for r in operator.liveliness().get(keys.ALIVE_ALL, timeout=1.0) if r.ok]
-    assert alive == [keys.alive("colli")]
+
+    def alive() -> list[str]:
+        return [str(r.ok.key_expr) for r in operator.liveliness().get(keys.ALIVE_ALL, timeout=1.0) if r.ok]
+
+    wait_until(lambda: alive() == [keys.alive("colli")], ROUTE, "the token seen by the operator")
     token.undeclare()
 
 

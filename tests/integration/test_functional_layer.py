@@ -117,6 +117,7 @@ def test_up_brings_every_module_alive_status_lists_them_and_down_leaves_nothing(
         )
 
 
+@pytest.mark.slow  # ~10 s; the recording tests run the in-process host in the default run
 def test_inproc_hosts_every_module_in_one_process():
     res = rhino("up", "--inproc", "--speed", "10", "--timeout", "30")
     try:
@@ -218,6 +219,7 @@ def test_loading_a_letter_by_button_press_moves_it_into_the_robot(up):
     wait_until(lambda: truth.latest().data["items"]["red-letter"] == "robot", 5, "the letter in the robot")
 
 
+@pytest.mark.slow  # ~11 s; colli's goto along places is in the navigation and museum tests
 def test_rhino_drive_takes_the_robot_along_a_route(up):
     up("robot:\n  pose: [24.0, 6.0, 90]\n", speed=20)
     res = rhino("drive", "hallway-east", "parking", timeout=120)

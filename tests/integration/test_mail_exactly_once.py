@@ -125,6 +125,7 @@ def test_a_mail_job_survives_a_killed_email_server_and_is_done_once(courier_syst
     assert len([b for b in replies if b.startswith("I have delivered the red letter")]) == 1
 
 
+@pytest.mark.slow  # ~11 s; the killed email server above keeps exactly-once in the default run
 def test_a_mail_job_survives_a_killed_language_server_and_is_done_once(courier_system):
     r = mail_job(courier_system, GREEN, "nl_server", "green-book")
     assert (r["status"], r["source"], r["at"], r["to"]) == (

@@ -278,6 +278,7 @@ def test_active_localization_repairs_a_70_degree_kidnap(tmp_path, while_driving)
     kidnap_and_localize(tmp_path, "{rotate: 70}", while_driving)
 
 
+@pytest.mark.slow  # ~14 s; the kidnap tests above keep active localization in the default run
 def test_active_localization_from_a_uniform_belief_finds_a_carried_robot(tmp_path):
     """Turned and carried 3 m west and 1.5 m north, beyond the tracking's own search: the SRC's
     relocalization (`global: true`, book §6.4.4) starts from a uniform belief and moves until one

@@ -187,6 +187,7 @@ def test_chapter_6_4_4_turned_by_70_degrees_the_robot_relocalizes_and_completes_
     assert r["robot"]["collisions"] == 0, [e for e in r["world_log"] if e["kind"] == "collision"]
 
 
+@pytest.mark.slow  # ~32 s; bench/search.py and tests/unit/src_agent keep the search in the default run
 def test_chapter_6_4_3_the_robot_searches_elsewhere_when_the_likely_room_is_closed_and_delivers():
     """Book §6.4.3: Hanno's mail with hints and a deadline; A-120 (the likeliest room) is closed.
     The robot sets off for Michael's desk, meets the closed door, plans the search anew without
