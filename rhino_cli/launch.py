@@ -18,7 +18,7 @@ from rhino_cli.client import BusClient
 from tcx import keys, topics
 from tcx.keeper import await_modules, expected_modules
 from tcx.messages import Status
-from tcx.params import DEFAULT_MAP, MAP_ENV
+from tcx.params import DEFAULT_MAP, MAIL_DOMAIN_ENV, MAP_ENV, ROBOT_MAILBOX_ENV
 from tcx.process import live_pids, pid_alive
 from tcx.supervisor import Supervisor, SupervisorDown
 
@@ -90,6 +90,7 @@ def up(
             else "true",
             "RHINO_SRC_PLANS": _plan_library(),
             "RHINO_SRC_ROLE": _src_role(chosen),
+            **_mail_of(chosen),
             **_recording(),
             "RHINO_SPLIT": "false" if inproc else "true",
             "RHINO_INPROC": "true" if inproc else "false",
@@ -162,6 +163,14 @@ def select_map(map_name: str | None, scenario: str | None) -> tuple[str, Any]:
         return sc.map, sc
     chosen = map_name or DEFAULT_MAP
     return chosen, parse_scenario(f"name: default\nmap: {chosen}\n", "<default>", SatdMap.load(chosen))
+
+
+def _mail_of(map_name: str) -> dict[str, str]:
+    """The map's mail domain and the robot's mailbox, for the mail stub and the email server."""
+    from maps.satd import SatdMap
+
+    satd = SatdMap.load(map_name)
+    return {MAIL_DOMAIN_ENV: satd.mail_domain, ROBOT_MAILBOX_ENV: satd.robot_mail.partition("@")[0]}
 
 
 def _src_role(map_name: str) -> str:

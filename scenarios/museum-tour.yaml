@@ -1,4 +1,4 @@
-# Book §6.2 (MINERVA): a visitor asks the tour guide for a six-minute tour about steam engines
+# Book §6.2 (MINERVA): a visitor mails the tour guide for a six-minute tour about steam engines
 # in the quiet hour before noon, with a few visitors in the hall (one in ten drawn to the robot).
 # (A crowd that surrounds the presenting robot still makes the localization lose it: see
 # docs/museum.md, "Not built yet".) The guide composes the tour on the fly from its travel times (learned ones when the
@@ -17,7 +17,8 @@ visitors:
   schedule: [["10:00", 4], ["12:00", 12], ["15:00", 8]]
 events:
   - at: 5
-    tour: {topic: steam-engines, budget_s: 360}
+    mail: {from: ada@museum.local, subject: Tour, body: "Please give us a tour about steam engines, 6 minutes."}
+  # (without mail: `tour: {topic: steam-engines, budget_s: 360}` asks through srv/tour)
 end:
   max_time: 1200
   when: idle

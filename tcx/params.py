@@ -30,7 +30,8 @@ when that variable is set and not empty, its text is the start value instead of 
 that reads the SATD map declares `"map": MAP`, and `rhino up` sets `RHINO_MAP` for every
 program it starts, so the world and all modules run on the same map (`rhino up --map museum`,
 or a scenario's `map:`) without a `--set` per program; the modules the in-process host starts
-(which get no `--set`) follow it too.
+(which get no `--set`) follow it too. The map's mail domain and the robot's mailbox travel the
+same way (`MAIL_DOMAIN`, `ROBOT_MAILBOX`).
 """
 
 from __future__ import annotations
@@ -307,6 +308,18 @@ MAP = Param(
     pattern=MAP_NAME,
     env=MAP_ENV,
     doc="SATD map maps/<name>.yaml (at start; default: the system's, RHINO_MAP, else a-wing)",
+)
+
+
+# The mail the robot gets (`"domain": MAIL_DOMAIN`, `"robot": ROBOT_MAILBOX` in the mail stub and the
+# email server): the system map's `mail_domain` and the local part of its `robot_mail`, which
+# `rhino up` sets for every program; else the A-wing's.
+MAIL_DOMAIN_ENV, ROBOT_MAILBOX_ENV = "RHINO_MAIL_DOMAIN", "RHINO_ROBOT_MAILBOX"
+MAIL_DOMAIN = Param(
+    "a-wing.local", pattern=HOSTNAME, env=MAIL_DOMAIN_ENV, doc="the mail domain (default: the map's)"
+)
+ROBOT_MAILBOX = Param(
+    "rhino", pattern=MAILBOX, env=ROBOT_MAILBOX_ENV, doc="the robot's mailbox, its address's local part"
 )
 
 

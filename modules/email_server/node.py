@@ -26,7 +26,7 @@ from tcx import keys, topics
 from tcx.bus import Deferred
 from tcx.messages import Email, MailDelivered, MailSent
 from tcx.module import Module
-from tcx.params import HOSTNAME, MAILBOX, PORT_MAX, Param
+from tcx.params import MAIL_DOMAIN, PORT_MAX, ROBOT_MAILBOX, Param
 
 
 class EmailServer(Module):
@@ -34,8 +34,8 @@ class EmailServer(Module):
 
     NAME = "email_server"
     PARAMS = {  # read at start
-        "robot": Param("rhino", pattern=MAILBOX, doc="the robot's mailbox (its address's local part)"),
-        "domain": Param("a-wing.local", pattern=HOSTNAME, doc="the mail domain"),
+        "robot": ROBOT_MAILBOX,
+        "domain": MAIL_DOMAIN,
         "smtp_port": Param(0, min=0, max=PORT_MAX, doc="the stub's SMTP port; 0: RHINO_SMTP_PORT, else 2525"),
         "rescan": Param(5.0, min=0.1, max=3600.0, doc="wall s between scans of the Maildir"),
     }

@@ -18,7 +18,7 @@ from modules.mail_stub.smtp import MAX_SIZE, StubHandler
 from tcx import topics
 from tcx.messages import MailDelivered
 from tcx.module import Module
-from tcx.params import HOSTNAME, PORT_MAX, Param
+from tcx.params import MAIL_DOMAIN, PORT_MAX, Param
 
 
 def _check_free(port: int) -> None:
@@ -28,12 +28,13 @@ def _check_free(port: int) -> None:
 
 
 class MailStub(Module):
-    """The A-wing's mail server: accepts mail for a-wing.local only, stores it durably."""
+    """The building's mail server: accepts mail for its domain only (the map's: a-wing.local on the
+    A-wing), stores it durably."""
 
     NAME = "mail_stub"
     PARAMS = {
         "port": Param(0, min=0, max=PORT_MAX, doc="SMTP port; 0: RHINO_SMTP_PORT, else 2525"),
-        "domain": Param("a-wing.local", pattern=HOSTNAME, doc="the mail domain it accepts"),
+        "domain": MAIL_DOMAIN,
         "max_size": Param(MAX_SIZE, min=1024, max=64 * 2**20, doc="bytes: larger mail is refused (552)"),
     }
 

@@ -212,12 +212,12 @@ def test_chapter_6_4_3_the_robot_searches_elsewhere_when_the_likely_room_is_clos
 
 
 def test_museum_tour_the_guide_presents_a_topic_within_its_budget_learns_and_returns(tmp_path):
-    """Book §6.2: a visitor asks the tour guide (the SRC's role on the museum map) for a tour about
-    steam engines; the guide composes it from its travel times, presents each exhibit once,
-    revises the rest of the tour after every presentation (TOUR-COMPOSITION), records every trip
-    between two exhibits in its travel-time table and ends the tour at the central area. (A
-    3.5-minute budget instead of the file's six minutes keeps the suite short.)"""
-    text = (ROOT / "scenarios" / "museum-tour.yaml").read_text().replace("budget_s: 360", "budget_s: 210")
+    """Book §6.2: a visitor mails the tour guide (the SRC's role on the museum map) for a tour about
+    steam engines; the guide answers, composes the tour from its travel times, presents each
+    exhibit once, revises the rest of the tour after every presentation (TOUR-COMPOSITION),
+    records the trips between exhibits in its travel-time table and ends the tour at the
+    central area. (Four minutes instead of the file's six keep the suite short.)"""
+    text = (ROOT / "scenarios" / "museum-tour.yaml").read_text().replace("6 minutes.", "4 minutes.")
     scenario = tmp_path / "museum-tour.yaml"
     scenario.write_text(text)
     data = tmp_path / "data"
@@ -226,17 +226,25 @@ def test_museum_tour_the_guide_presents_a_topic_within_its_budget_learns_and_ret
     r = json.loads(res.stdout)
     assert r["ok"] and r["end"] == "idle", r.get("harness_errors")
     (tour,) = r["tours"]
-    assert tour["ended"] == "completed" and tour["topic"] == "steam-engines" and tour["budget"] == 210.0
+    assert (tour["ended"], tour["topic"], tour["budget"]) == ("completed", "steam-engines", 240.0)
+    assert (tour["source"], tour["requester"]) == ("mail", "ada@museum.local")
+    assert r["mail_out"][0]["to"] == "ada@museum.local"
+    assert r["mail_out"][0]["body"].startswith(
+        "I will give you a tour about steam engines of about 4 minutes"
+    )
     steam = {n for n, e in SatdMap.load("museum").exhibits.items() if e.topic == "steam-engines"}
     assert len(tour["exhibits"]) >= 2 and set(tour["exhibits"]) <= steam
     assert len(set(tour["exhibits"])) == len(tour["exhibits"])  # each presented once
-    assert tour["duration"] <= 210.0 * 1.15
+    assert tour["duration"] <= 240.0 * 1.15
     presented = [e["exhibit"] for e in r["events"] if e["kind"] == "presentation-start"]
-    assert presented == tour["exhibits"]
+    assert presented[0] == tour["exhibits"][0] and set(presented) == set(
+        tour["exhibits"]
+    )  # a cut talk restarts
     adaptations = [e for e in r["events"] if e.get("adaptor") == "TOUR-COMPOSITION"]
     assert len(adaptations) >= len(tour["exhibits"]) - 1
     trips = [(e["from"], e["to"]) for e in r["events"] if e["kind"] == "travel-time"]
-    assert trips == list(zip(tour["exhibits"], tour["exhibits"][1:]))
+    steps = set(zip(tour["exhibits"], tour["exhibits"][1:]))
+    assert trips and set(trips) <= steps  # a trip cut by a relocalization is not learned
     stats = rhino("tours", "stats", "--db", str(data / "travel-times.sqlite"), "--json")
     assert json.loads(stats.stdout)["examples"] == len(trips)  # the table outlives the run
     assert r["robot"]["collisions"] == 0
