@@ -354,16 +354,45 @@ class NewEmailAdaptor:
         return "noted"
 
     def _accept(self, mail: dict[str, Any], reading: dict[str, Any], original: dict[str, Any]) -> str:
+        return self._add_from_mail(
+            mail["sender"],
+            original,
+            reading,
+            lambda: request_args(reading, self.km, self.calendar),
+            after=self._check_absences,
+        )
+
+    def _search(self, mail: dict[str, Any], reading: dict[str, Any]) -> str:
+        """A search request (§6.4.3): the courier orders the places from the hints and looks."""
+        return self._add_from_mail(
+            mail["sender"],
+            mail,
+            reading,
+            lambda: find_args(reading["job"], str(mail["sender"]), self.km, self.calendar),
+            term=reading.get("term"),
+        )
+
+    def _add_from_mail(
+        self,
+        sender: str,
+        original: dict[str, Any],
+        reading: dict[str, Any],
+        args_of: Callable[[], dict[str, Any]],
+        after: Callable[[], Any] | None = None,
+        **extra: Any,
+    ) -> str:
+        """Hand the courier the request a mail's reading asks for (its arguments from `args_of`,
+        which may refuse with JobError) and answer the mail: refused, rejected, or committed."""
         try:
-            args = request_args(reading, self.km, self.calendar)
             r = self.courier.add_request(
                 {
-                    **args,
-                    "from": mail["sender"],
-                    "address": mail["sender"],
+                    **args_of(),
+                    "from": sender,
+                    "address": sender,
                     "source": "mail",
                     "text": original.get("body", "").strip(),
                     "mail": original["id"],
+                    **extra,
                 }
             )
         except (JobError, ValueError) as exc:  # (the tour guide takes no deliveries)
@@ -372,30 +401,8 @@ class NewEmailAdaptor:
             self._say(original, text=f"I can't do that: {r.reason}.")
             return f"rejected {r.id}"
         self._say(original, term=f"(COMMIT {reading['term']})")
-        self._check_absences()
-        return f"request {r.id}"
-
-    def _search(self, mail: dict[str, Any], reading: dict[str, Any]) -> str:
-        """A search request (§6.4.3): the courier orders the places from the hints and looks."""
-        try:
-            args = find_args(reading["job"], str(mail["sender"]), self.km, self.calendar)
-            r = self.courier.add_request(
-                {
-                    **args,
-                    "from": mail["sender"],
-                    "address": mail["sender"],
-                    "source": "mail",
-                    "text": mail.get("body", "").strip(),
-                    "mail": mail["id"],
-                    "term": reading.get("term"),
-                }
-            )
-        except (JobError, ValueError) as exc:
-            return self._reject(mail, str(exc))
-        if r.status == "rejected":
-            self._say(mail, text=f"I can't do that: {r.reason}.")
-            return f"rejected {r.id}"
-        self._say(mail, term=f"(COMMIT {reading['term']})")
+        if after is not None:
+            after()
         return f"request {r.id}"
 
     def _tour(self, mail: dict[str, Any], res: dict[str, Any]) -> str:
