@@ -121,7 +121,13 @@ def test_a_recorder_killed_with_sigkill_leaves_a_part_that_reads_back(recorded):
         "rhino/alive",
     ):
         assert info.counts[topic] > 0, topic
-    assert info.counts["json/" + topics.POSE.key] == info.counts[topics.POSE.key]
+    # The pose's JSON view beside every raw pose: exactly so in the part `rhino down` closed; the
+    # SIGKILLed part may end between the two (the raw pose in its last finished chunk, the view
+    # in the chunk the kill cut off).
+    pose, view = topics.POSE.key, "json/" + topics.POSE.key
+    closed = Recording(part_path(recorded["path"], 1)).info()
+    assert closed.counts[view] == closed.counts[pose] > 0
+    assert abs(info.counts[view] - info.counts[pose]) <= 1
     assert info.counts[topics.STATUS.of("colli").key] > 0 and info.counts[topics.WORLD_TRUTH.key] > 0
 
 
