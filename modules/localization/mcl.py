@@ -443,10 +443,10 @@ class Mcl:
         inject = max(0.0, 1.0 - self.w_fast / self.w_slow)
         inject = inject if inject >= self.p.min_inject else 0.0
         n_eff = 1.0 / float(np.sum(self.w**2))
-        if n_eff < self.p.ess_threshold * self.xs.size or inject > 0.0:
-            self._resample(inject, ranges, angles)
+        # The belief after this scan is the weighted set: its maxima are taken before resampling,
+        # whose injected particles are a hedge for the next scan (they have not been weighed yet)
+        # and would otherwise widen the best maximum of a robot that is where it thinks it is.
         hyps = self._clusters()
-        self._hyps = hyps  # estimate() right after a scan reuses them (until the particles move)
         self._update_spread(hyps)
         best = hyps[0]
         if (
@@ -457,6 +457,9 @@ class Mcl:
             self._anchor = (best.x, best.y, best.theta)
         if self._recheck:
             self._remember_rivals(hyps)
+        if n_eff < self.p.ess_threshold * self.xs.size or inject > 0.0:
+            self._resample(inject, ranges, angles)
+        self._hyps = hyps  # estimate() right after a scan reuses them (until the particles move)
 
     def distance_filtered(self, ranges: np.ndarray, angles: np.ndarray, step: int = 1) -> np.ndarray:
         """The scan with the readings the distance filter leaves out set to max range (no return):

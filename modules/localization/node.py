@@ -26,6 +26,8 @@ The map comes from `maps/<map>.yaml` directly (the SATD file is static), not ove
 Crowds: on a map with exhibits (a museum, book §6.2) the distance filter is on (`distance_filter`
 auto): the visitors around the robot block many beams, and without it the fit dropped, the
 recovery injected particles and the belief settled at a look-alike place of the large hall.
+With the filter on, a drop of the fit alone no longer makes the estimate lost (see
+`TrustMonitor`): among visitors the fit measures the crowd, not the pose.
 """
 
 from __future__ import annotations
@@ -111,7 +113,9 @@ class Localization(Module):
             self.satd, float(self.params["resolution"]), self._mcl_params(), seed=int(self.params["seed"])
         )
         self.pending: tuple[str, Any] | None = None  # (set_pose|restore, pose) applied at the next scan
-        self.trust = TrustMonitor(TrustParams.from_params(self.params), self.mcl)  # see TrustMonitor.assess
+        self.trust = TrustMonitor(  # see TrustMonitor.assess
+            TrustParams.from_params(self.params), self.mcl, fit_tells_lost=not self.mcl.p.distance_filter
+        )
         initial = self.params["initial_pose"]
         if initial not in (None, "", []):
             self.pending = ("set_pose", (_pose3(initial, "initial_pose"), (0.1, math.radians(5.0))))

@@ -8,7 +8,11 @@ belief narrowed); `trusted` says whether the belief is a pose to act on:
 * told a pose (`told`: set_pose, a restored pose): trusted at once;
 * lost (several maxima, one wider than `lost_accuracy`, or scans that suddenly fit much worse
   than they used to — the fit ratio w_fast / w_slow falling below `lost_ratio`, as after a
-  kidnap): not trusted;
+  kidnap): not trusted. Among crowds (`fit_tells_lost` false: the distance filter is on) the
+  fit is no sign of a wrong pose: in the museum's hall it stays 10-15 % below its average for up
+  to 13 s at a time while the belief is narrow and within centimetres of the truth (visitors
+  next to plinths and walls, few returns in the open hall), so only the shape of the belief
+  counts there; the filter's own recovery still follows the fit;
 * narrow again (ambiguity 1, accuracy below `localized_accuracy`): trusted only once tested
   from another standpoint, `retest_move` m driven since it narrowed — a belief that collapsed
   while standing in a look-alike place is not yet a pose to act on; and a belief that
@@ -76,9 +80,12 @@ class TrustParams:
 class TrustMonitor:
     """Whether the belief is trusted (`localized`), and whether it is a global search or tracking."""
 
-    def __init__(self, params: TrustParams, belief: Belief, mode: str = "global") -> None:
+    def __init__(
+        self, params: TrustParams, belief: Belief, mode: str = "global", fit_tells_lost: bool = True
+    ) -> None:
         self.params = params
         self.belief = belief
+        self.fit_tells_lost = fit_tells_lost  # a fit drop means lost (not among crowds)
         self.mode = mode  # global | tracking
         self.trusted = False  # the belief is a pose to act on
         self.regained_at: Pose | None = None  # odometry where the belief narrowed again
@@ -109,6 +116,7 @@ class TrustMonitor:
         self.rivals = 0
         dropped = e.likelihood_ratio < p.lost_ratio and not self.low_fit  # the fit just got worse
         self.low_fit = e.likelihood_ratio < p.lost_ratio
+        dropped = dropped and self.fit_tells_lost
         if e.ambiguity != 1 or e.accuracy >= p.lost_accuracy or dropped:
             if self.trusted:
                 log.info(

@@ -112,6 +112,17 @@ def test_a_fit_that_stays_low_is_no_new_loss() -> None:
     assert m.assess(Est(likelihood_ratio=0.85), at(0.8)) is False  # a new drop
 
 
+def test_among_crowds_a_fit_drop_alone_keeps_the_trust_but_a_second_maximum_does_not() -> None:
+    """With the distance filter on (a museum) visitors make the scans fit worse for seconds on
+    end while the belief is right: only the belief's shape can take the trust there."""
+    m = TrustMonitor(PARAMS, Belief(), mode="tracking", fit_tells_lost=False)
+    m.told()
+    assert m.assess(Est(likelihood_ratio=0.8), at(0.0)) is True
+    assert m.assess(Est(likelihood_ratio=0.6), at(0.1)) is True
+    assert m.assess(Est(likelihood_ratio=0.8, ambiguity=2), at(0.2)) is False
+    assert not m.trusted
+
+
 def test_a_belief_a_little_too_wide_is_not_localized_but_keeps_the_trust() -> None:
     m = monitor()
     m.told()
