@@ -128,7 +128,9 @@ class Harness:
             }
             self._hand_over({k: v for k, v in args.items() if v is not None})
         elif ev.kind == "scenario-tour":
-            args = {k: d[k] for k in ("topic", "budget_s") if d.get(k) is not None}
+            args = {k: d[k] for k in ("topic", "budget_s", "exhibits") if d.get(k) is not None}
+            if d.get("rehearsal"):
+                args["rehearsal"] = True
             self.bus.call_async(
                 keys.srv("src_agent", "tour"), args, lambda r: self._toured(args, r), timeout=5.0
             )

@@ -19,6 +19,7 @@ the tests — the plans are the same. Everything here runs on the interpreter th
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import sqlite3
@@ -113,6 +114,7 @@ class TourRecord:
     planned: list[str] = field(default_factory=list)  # the tour as it stands: done + the rest
     predicted_s: float | None = None  # at its start
     compositions: int = 0
+    rehearsal: bool = False  # driven without the talks (a training tour: its trips are learned)
 
     @property
     def duration(self) -> float | None:
@@ -138,6 +140,7 @@ class TourRecord:
             "planned": list(self.planned),
             "predicted": None if self.predicted_s is None else round(self.predicted_s, 1),
             "static": self.fixed is not None,
+            "rehearsal": self.rehearsal,
         }
 
 
@@ -255,6 +258,8 @@ class Guide:
     def _presentation_plan(self, exh: str) -> Node:
         if exh not in self.exhibits:
             raise _failure(":unknown-exhibit", exhibit=exh)
+        if self.current is not None and self.current.rehearsal:
+            return achieve_presented(dataclasses.replace(self.exhibits[exh], talk_s=0.0))
         return achieve_presented(self.exhibits[exh])
 
     # ------------------------------------------------------------------ the plan
@@ -305,10 +310,13 @@ class Guide:
         source: str = "button",
         requester: str | None = None,
         exhibits: Sequence[str] | None = None,
+        rehearsal: bool = False,
     ) -> str:
         """A tour request; its id. `topic`: only exhibits about it (an unknown one raises
         UnknownTopic, a ValueError naming the known topics); `budget_s`: the time it should take
-        (default six minutes); `exhibits`: a static tour of these exhibits, in this order."""
+        (default six minutes); `exhibits`: a static tour of these exhibits, in this order;
+        `rehearsal`: drive it naming each exhibit but without its talk — the training day of
+        `bench/tours.py`, whose trips between exhibits are what the travel-time table learns."""
         budget = self.budget_s if budget_s is None else budget_s
         if isinstance(budget, bool) or not isinstance(budget, (int, float)) or not math.isfinite(budget):
             raise ValueError(f"budget_s must be a number of seconds, got {budget!r}")
@@ -328,9 +336,19 @@ class Guide:
             if unknown or not exhibits:
                 raise ValueError(f"a static tour needs exhibits of the museum, not {unknown or 'none'}")
             fixed = tuple(exhibits)
+        if not isinstance(rehearsal, bool):
+            raise ValueError(f"rehearsal must be true or false, got {rehearsal!r}")
         tid = f"tour-{len(self._tours) + 1}"
         tour = TourRecord(
-            tid, float(budget), source, topic, requester, among, fixed, requested_at=self.ip.now
+            tid,
+            float(budget),
+            source,
+            topic,
+            requester,
+            among,
+            fixed,
+            requested_at=self.ip.now,
+            rehearsal=rehearsal,
         )
         self._tours[tid] = tour
         self._queue.append(tid)
@@ -344,6 +362,7 @@ class Guide:
             source=source,
             requester=requester,
             **({"exhibits": list(fixed)} if fixed else {}),
+            **({"rehearsal": True} if rehearsal else {}),
         )
         self.ip.fluents["TOUR-REQUESTED?"].set(True)
         return tid
@@ -496,7 +515,8 @@ class Guide:
         tour.started_at = self.ip.now
         self._save(tour)
         self.parked = False
-        self._departure = None
+        # the leg from the central area, where a tour starts, is learned like any other trip
+        self._departure = (CENTRAL_AREA, self.ip.now, self.epoch) if self.at == CENTRAL_AREA else None
         state = self.ip.state
         for name in self.exhibits:
             if state.get(name, TO_BE_PRESENTED) != TO_BE_PRESENTED:
@@ -510,6 +530,9 @@ class Guide:
         """TOUR-ENDED: the tour is over, the robot back at the central area."""
         tour = self._tours.get(tid)
         if tour is not None and tour.status == "running":
+            dep, self._departure = self._departure, None
+            if dep is not None and dep[2] == self.epoch and dep[0] != CENTRAL_AREA:
+                self._record_trip(dep[0], CENTRAL_AREA, self.ip.now - dep[1])  # the leg back
             self._finish(tour, reason.lstrip(":"))
 
     def _end_tour(self, ctx: Any, reason: str) -> None:
@@ -593,21 +616,24 @@ class Guide:
             or dep[0] == exh
             or dep[2] != self.epoch
             or self._round.get(exh) != self.epoch
-            or dep[0] not in self.exhibits
+            or (dep[0] not in self.exhibits and dep[0] != CENTRAL_AREA)
         ):
             return
-        seconds = self.ip.now - dep[1]
+        self._record_trip(dep[0], exh, self.ip.now - dep[1])
+
+    def _record_trip(self, a: str, b: str, seconds: float) -> None:
+        """One example of the travel time from `a` to `b`: stored, the pair's MLE updated."""
         try:
-            est = self.times.record(dep[0], exh, seconds, at=self.ip.now)
+            est = self.times.record(a, b, seconds, at=self.ip.now)
         except (ValueError, sqlite3.Error) as exc:
-            log.warning("travel time %s -> %s not recorded: %s", dep[0], exh, exc)
+            log.warning("travel time %s -> %s not recorded: %s", a, b, exc)
             self.trace("failure", reason=f"travel time not recorded: {exc}")
             return
         self.learned += 1
         self.trace(
             "travel-time",
-            **{"from": dep[0]},
-            to=exh,
+            **{"from": a},
+            to=b,
             seconds=round(seconds, 1),
             mean=round(est.mean, 1),
             std=round(est.std, 1),

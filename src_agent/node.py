@@ -11,7 +11,7 @@ the process modules to the bus (the same binding for both roles), and serves req
     srv/plan   → the running plan as RPL text     srv/state → {idle, parked, t, mail_waiting, role}
     srv/tours  → [{id, exhibits, duration, budget, ended, ...}]   (the guide's tours; [] for the courier)
 
-In the guide role `srv/tour {topic?, budget_s?, exhibits?}` → {id, ...} asks for a tour (an
+In the guide role `srv/tour {topic?, budget_s?, exhibits?, rehearsal?}` → {id, ...} asks for a tour (an
 unknown topic is refused with the known ones), `srv/cancel {id}` cancels one, a press of a
 robot's button while the guide is free asks for a tour, and mail asking for one ("give us a
 tour about steam engines, 10 minutes") does too; `srv/request` is refused.
@@ -232,6 +232,7 @@ class SrcAgent(Module):
                 source="request",
                 requester=args.get("from"),
                 exhibits=args.get("exhibits"),
+                rehearsal=args.get("rehearsal", False),
             )
             return guide.tour(tid)
 

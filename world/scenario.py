@@ -196,10 +196,13 @@ class KillAction:
 @dataclass(frozen=True)
 class TourAction:
     """A visitor asks the tour guide for a tour (book §6.2): about a topic, or any; to a time
-    budget in sim s, or the guide's default."""
+    budget in sim s, or the guide's default. `exhibits`: a static tour of these, in this order
+    (the baseline of Fig. 6.10); `rehearsal`: driven without the talks (a training tour)."""
 
     topic: str | None = None
     budget_s: float | None = None
+    exhibits: tuple[str, ...] | None = None
+    rehearsal: bool = False
 
 
 Action = (
@@ -631,13 +634,20 @@ def _action(key: str, m: dict[str, Node], event: Node, ctx: _Context) -> Action:
         sender = _person_or_address(k["from"], ctx) if "from" in k else None
         return RequestAction(k["item"].choice(sorted(ctx.items), "item"), to, sender, before, deadline)
     if key == "tour":
-        k = node.mapping(("topic", "budget_s"))
+        k = node.mapping(("topic", "budget_s", "exhibits", "rehearsal"))
         topics = sorted({e.topic for e in ctx.satd.exhibits.values()})
         if not topics:
             raise node.error(f"a tour needs a map with exhibits (map {ctx.satd.name} has none)")
         topic = k["topic"].choice(topics, "topic") if "topic" in k else None
         budget = k["budget_s"].number(30.0, 3600.0) if "budget_s" in k else None
-        return TourAction(topic, budget)
+        exhibits = None
+        if "exhibits" in k:
+            names = sorted(ctx.satd.exhibits)
+            exhibits = tuple(item.choice(names, "exhibit") for item in k["exhibits"].sequence())
+            if not exhibits:
+                raise k["exhibits"].error("a static tour needs at least one exhibit")
+        rehearsal = k["rehearsal"].boolean() if "rehearsal" in k else False
+        return TourAction(topic, budget, exhibits, rehearsal)
     module = node.string()
     if not re.match(r"^[a-z_][a-z0-9_]*$", module):
         raise node.error(f"must be a module name like colli, got {module!r}")

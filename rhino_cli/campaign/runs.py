@@ -33,9 +33,17 @@ from rhino_cli.paths import ROOT
 KEPT = (
     *("ok", "error", "end", "sim_time", "wall_time", "achieved_speed", "requests", "mail_out"),
     *("robot", "modules", "items", "same_colour_letters_on_board", "harness_errors", "events", "world_log"),
+    "tours",
 )
 # environment a variant may set (anything else is refused: a variant is not a shell)
-VARIANT_ENV = ("RHINO_SRC_ADAPTIVE", "RHINO_SRC_STRATEGIC", "RHINO_SRC_PLANS", "RHINO_LOG_LEVEL")
+# (RHINO_DATA_DIR: where the tour guide's travel-time table is learned and read, bench/tours.py)
+VARIANT_ENV = (
+    "RHINO_SRC_ADAPTIVE",
+    "RHINO_SRC_STRATEGIC",
+    "RHINO_SRC_PLANS",
+    "RHINO_LOG_LEVEL",
+    "RHINO_DATA_DIR",
+)
 FALLBACK_ROOT = Path(tempfile.gettempdir()) / "rhino-batch"
 MAX_ROOT = 70  # characters: root/<seed>-xxxxxxxx/run/supervisor.sock then fits in a unix socket path
 

@@ -35,9 +35,11 @@ def test_a_tour_presents_its_exhibits_in_order_and_learns_the_travel_times(tmp_p
     composed = m.kinds("tour-composed")[0]["exhibits"]
     assert tour["ended"] == "completed" and len(composed) >= 3
     assert tour["exhibits"] == composed == presented(m) == m.presentations() == m.announcements()
-    # every move from one exhibit to the next is an example: recorded, the pair's MLE updated
+    # every move from one exhibit to the next is an example: recorded, the pair's MLE updated;
+    # so are the legs from the central area, where the tour starts, and back there at its end
     trips = [(e["from"], e["to"]) for e in m.kinds("travel-time")]
-    assert trips == list(zip(composed, composed[1:]))
+    legs = ["central-area", *composed, "central-area"]
+    assert trips == list(zip(legs, legs[1:]))
     assert m.times.examples() == len(trips)
     for e in m.kinds("travel-time"):
         est = m.times.estimate(e["from"], e["to"])
@@ -105,7 +107,8 @@ def test_a_presentation_cut_mid_drive_resumes_driving_and_does_not_learn_the_int
         m.ip.run_until(m.ip.now + 1.0)
     m.ip.run_until(m.ip.now + 5.0)  # on the way to the second exhibit
     second = m.guide.current.planned[1]
-    assert m.guide.current.planned[:1] == presented(m) and not m.kinds("travel-time")
+    trips = [(e["from"], e["to"]) for e in m.kinds("travel-time")]
+    assert m.guide.current.planned[:1] == presented(m) and trips == [("central-area", presented(m)[0])]
     assert m.goto.log[-1][1:] == ("start", second)
     m.ip.fluents["POS-AMBIGUITY"].set(2)
     m.ip.call_later(0.5, m.ip.fluents["POS-AMBIGUITY"].set, 1)  # a flicker: not lost

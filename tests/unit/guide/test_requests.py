@@ -73,7 +73,7 @@ def test_a_corrupt_travel_time_table_is_rebuilt_and_the_guide_keeps_guiding(tmp_
         times = TravelTimes.for_map(SATD, db)
     m = Museum(db, times=times).start()
     tour = m.run_until_ended(m.guide.request_tour())
-    assert tour["ended"] == "completed" and times.rebuilt and times.examples() == len(tour["exhibits"]) - 1
+    assert tour["ended"] == "completed" and times.rebuilt and times.examples() == len(tour["exhibits"]) + 1
 
 
 # ---------------------------------------------------------------- mail
