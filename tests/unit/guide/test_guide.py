@@ -177,6 +177,23 @@ def test_a_static_tour_presents_its_fixed_exhibits_without_the_adaptor(tmp_path)
     assert not m.kinds("plan-adaptation")
 
 
+def test_a_rehearsal_drives_its_tour_without_the_talks_and_learns_every_leg(tmp_path):
+    """The training day of bench/tours.py: each exhibit named, none talked about, every trip of
+    the walk (from the central area, between exhibits, back) an example of the table."""
+    m = museum(tmp_path)
+    fixed = ["corliss-engine", "watt-engine", "newcomen-engine"]
+    talks = sum(m.guide.exhibits[e].talk_s for e in fixed)
+    full = m.run_until_ended(m.guide.request_tour(exhibits=fixed))
+    rehearsed = m.run_until_ended(m.guide.request_tour(exhibits=fixed, rehearsal=True))
+    assert rehearsed["exhibits"] == fixed and rehearsed["rehearsal"] and rehearsed["ended"] == "completed"
+    assert rehearsed["duration"] < full["duration"] - 0.8 * talks  # the talks are left out
+    legs = ["central-area", *fixed, "central-area"]
+    trips = [(e["from"], e["to"]) for e in m.kinds("travel-time")]
+    assert trips == 2 * list(zip(legs, legs[1:]))
+    with pytest.raises(ValueError, match="rehearsal must be true or false"):
+        m.guide.request_tour(rehearsal="yes")
+
+
 def test_tours_run_one_at_a_time_in_the_order_asked(tmp_path):
     m = museum(tmp_path)
     first = m.guide.request_tour(topic="computing", budget_s=240)

@@ -22,6 +22,7 @@ from world.scenario import (
     RobotIn,
     RobotNear,
     ScenarioError,
+    TourAction,
     load_scenario,
     parse_scenario,
 )
@@ -292,6 +293,32 @@ def test_the_visitors_section(museum):
     assert v.schedule == ((36000, 4), (43200, 15), (54000, 8))
     assert v.entrance_pose == museum.places["entrance"].pose[:2]
     assert parse_scenario("name: t\nmap: museum\n", "v.yaml", museum).visitors is None
+
+
+T = "name: t\nmap: museum\nevents:\n  - at: 5\n    tour: "
+BAD_TOURS = [
+    (T + "{exhibits: [watt-engine, the-mona-lisa]}\n", 5, "events[0].tour.exhibits[1]", "exhibit"),
+    (T + "{exhibits: []}\n", 5, "events[0].tour.exhibits", "at least one exhibit"),
+    (T + "{exhibits: watt-engine}\n", 5, "events[0].tour.exhibits", "list"),
+    (T + "{rehearsal: maybe}\n", 5, "events[0].tour.rehearsal", "true or false"),
+    (T + "{topic: opera}\n", 5, "events[0].tour.topic", "one of"),
+]
+
+
+@pytest.mark.parametrize("text, line, key, words", BAD_TOURS, ids=[b[2] + ":" + b[3] for b in BAD_TOURS])
+def test_tour_action_errors_name_the_key_and_the_line(museum, text, line, key, words):
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(text, "bad.yaml", museum)
+    err = info.value
+    assert (err.line, err.key) == (line, key), str(err)
+    assert words in str(err)
+
+
+def test_a_static_and_a_rehearsal_tour_action(museum):
+    sc = parse_scenario(T + "{exhibits: [watt-engine, newcomen-engine], rehearsal: true}\n", "t.yaml", museum)
+    (ev,) = sc.events
+    assert ev.action == TourAction(None, None, ("watt-engine", "newcomen-engine"), True)
+    assert ev.as_dict()["exhibits"] == ("watt-engine", "newcomen-engine") and ev.as_dict()["rehearsal"]
 
 
 def test_an_unknown_map_is_named():

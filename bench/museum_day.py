@@ -1,0 +1,282 @@
+"""A museum day (book §6.2: MINERVA's 13 days, 620 tours, > 44 km): the tour guide on the whole
+system for `--hours` sim hours with crowds, tours asked for all day, and one random module
+killed per sim hour.
+
+    .venv/bin/python bench/museum_day.py [--hours 8] [--seed 1] [--tour-every 480] [--json]
+
+The day is one `rhino run` of a generated scenario (`--print-scenario` shows it): the museum
+opens at nine, its visitors follow a schedule (a few in the morning, a crowd at noon, fewer late),
+and a visitor asks for a tour every `--tour-every` sim s on average (600: the guide is busy about
+two thirds of the day; the day ends once the last tour has) (through `srv/tour` and, one
+in four, by mail: SMTP stub -> email server -> language server -> NEW-EMAIL), about a random
+topic or any, for four to ten minutes. Beside it `rhino chaos --rate 1/60` kills a random module
+about once a sim hour (never the world, the router or the mail stub), and a sampler reads the RSS
+of every supervised process (psutil) every few wall seconds.
+
+It prints the tours by how they ended (every tour must end completed | battery | lost |
+cancelled, none may hang), the km driven, the plan adaptations, the kills survived and the
+modules not back, and per program the RSS growth of every process that lived through at least
+half the day (from the end of its first tenth to its end; target <= 10 %).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import random
+import signal
+import statistics
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import psutil
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from navsystem import rhino  # noqa: E402
+from system import isolate  # noqa: E402
+
+from maps.satd import SatdMap  # noqa: E402
+from tcx.supervisor import Supervisor, SupervisorDown  # noqa: E402
+
+OPEN = 9 * 3600  # the museum opens at nine
+VISITORS = [["09:00", 3], ["10:00", 8], ["12:00", 14], ["14:00", 10], ["16:00", 5]]
+ENDINGS = ("completed", "battery", "lost", "cancelled")
+RSS_TARGET = 0.10
+
+
+def say(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def clock(seconds: float) -> str:
+    s = int(seconds) % 86400
+    return f"{s // 3600:02d}:{s % 3600 // 60:02d}"
+
+
+def day_scenario(hours: float, seed: int, every: float) -> dict[str, Any]:
+    """The day: tour requests at random times (exponential gaps of mean `every`)."""
+    rng = random.Random(seed)
+    topics = sorted({e.topic for e in SatdMap.load("museum").exhibits.values()})
+    events: list[dict[str, Any]] = []
+    t, horizon = 20.0, hours * 3600.0 - 900.0  # the last request 15 min before closing
+    while t < horizon:
+        minutes = rng.randint(4, 10)
+        topic = rng.choice([None, None, *topics])
+        if rng.random() < 0.25:
+            about = f" about {topic.replace('-', ' ')}" if topic else ""
+            body = f"Please give us a tour{about}, {minutes} minutes."
+            sender = f"visitor{len(events) + 1}@museum.local"
+            events.append({"at": round(t), "mail": {"from": sender, "subject": "Tour", "body": body}})
+        else:
+            tour: dict[str, Any] = {"budget_s": 60 * minutes}
+            if topic:
+                tour["topic"] = topic
+            events.append({"at": round(t), "tour": tour})
+        t += rng.expovariate(1.0 / every)
+    return {
+        "name": "museum-day",
+        "map": "museum",
+        "speed": 20,
+        "clock": clock(OPEN),
+        "seed": seed,
+        "robot": {"pose": [38.2, 12.5, 180]},
+        "visitors": {"attracted": 0.2, "schedule": VISITORS},
+        "events": events,
+        # the day ends once the last tour has ended (at most half an hour after closing)
+        "end": {"max_time": hours * 3600.0 + 1800.0, "when": "idle"},
+    }
+
+
+class RssSampler:
+    """RSS of every supervised process (by pid) every `period` wall s, with the time it was read."""
+
+    def __init__(self, run_dir: Path, period: float = 5.0) -> None:
+        self.run_dir, self.period = run_dir, period
+        self.samples: dict[int, list[tuple[float, int]]] = {}
+        self.names: dict[int, str] = {}
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join()
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.period):
+            try:
+                procs = Supervisor(self.run_dir).processes()
+            except (SupervisorDown, OSError):
+                continue
+            now = time.monotonic()
+            for info in procs:
+                pid = int(info.get("pid") or 0)
+                try:
+                    rss = psutil.Process(pid).memory_info().rss if pid else 0
+                except psutil.Error:
+                    continue
+                if rss:
+                    self.names[pid] = str(info["name"])
+                    self.samples.setdefault(pid, []).append((now, rss))
+
+    def growth(self) -> dict[str, dict[str, float]]:
+        """Per program: RSS (MB) at the end of the first tenth of each long-lived process's life and
+        at its end, and the growth; processes that lived less than half the day are left out."""
+        starts = [s[0][0] for s in self.samples.values() if s]
+        ends = [s[-1][0] for s in self.samples.values() if s]
+        if not starts:
+            return {}
+        day = max(ends) - min(starts)
+        out: dict[str, dict[str, float]] = {}
+        for pid, s in self.samples.items():
+            life = s[-1][0] - s[0][0]
+            if life < 0.5 * day or len(s) < 20:
+                continue
+            tenth = s[0][0] + 0.1 * life
+            early = [r for t, r in s if tenth - 0.05 * life <= t <= tenth + 0.05 * life]
+            late = [r for t, r in s if t >= s[-1][0] - 0.05 * life]
+            first, last = statistics.median(early), statistics.median(late)
+            out[self.names[pid]] = {
+                "rss_mb": round(last / 2**20, 1),
+                "from_mb": round(first / 2**20, 1),
+                "growth": round(last / first - 1.0, 3),
+            }
+        return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--hours", type=float, default=8.0, help="sim hours of the day (default 8)")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--tour-every", type=float, default=600.0, help="mean sim s between tour requests")
+    ap.add_argument("--kills-per-hour", type=float, default=1.0)
+    ap.add_argument("--print-scenario", action="store_true", help="print the day's scenario and stop")
+    ap.add_argument("--json", action="store_true", help="print only the figures as JSON on stdout")
+    args = ap.parse_args()
+    if args.hours <= 0 or args.tour_every <= 0 or args.kills_per_hour < 0:
+        ap.error("--hours and --tour-every must be > 0, --kills-per-hour >= 0")
+    scn = day_scenario(args.hours, args.seed, args.tour_every)
+    if args.print_scenario:
+        print(yaml.safe_dump(scn, sort_keys=False))
+        return 0
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # the finally below stops the day
+    run_dir = isolate()
+    path = run_dir.parent / f"{run_dir.name}-museum-day.yaml"
+    path.write_text(yaml.safe_dump(scn, sort_keys=False))
+    say(f"museum day: {args.hours:g} sim h, {len(scn['events'])} tour requests, run dir {run_dir}")
+    sampler = RssSampler(run_dir)
+    sampler.start()
+    t0 = time.monotonic()
+    run = subprocess.Popen(
+        [sys.executable, "-m", "rhino_cli.main", "run", str(path), "--json"],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        out, killed, lines = _watch(run, args.kills_per_hour)
+    finally:  # also on Ctrl-C: nothing of the day may outlive the bench
+        for proc in (run,):
+            if proc.poll() is None:
+                proc.terminate()
+                proc.wait(timeout=60)
+        sampler.stop()
+        rhino("down")
+    try:
+        result = json.loads(out)
+    except json.JSONDecodeError:
+        say("".join(lines[-40:]))
+        raise SystemExit("the day's run gave no result") from None
+    report(result, killed, sampler, time.monotonic() - t0, args.json)
+    return 0
+
+
+def _watch(run: subprocess.Popen[str], kills_per_hour: float) -> tuple[str, dict[str, Any], list[str]]:
+    """Follow the day's run to its end, with `rhino chaos` beside it once the system is up; the
+    run's JSON, the chaos summary and the run's stderr."""
+    assert run.stderr is not None
+    chaos: subprocess.Popen[str] | None = None
+    lines: list[str] = []
+    for line in run.stderr:
+        lines.append(line)
+        if chaos is None and "rhino is up" in line and kills_per_hour > 0:
+            rate = kills_per_hour / 60.0
+            chaos = subprocess.Popen(
+                [sys.executable, "-m", "rhino_cli.main", "chaos", "--rate", f"{rate:.6f}", "--json"],
+                cwd=ROOT,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+            )
+        if "fault injection" in line or "tour-ended" in line or "end:" in line:
+            say(line.rstrip())
+    out = run.communicate()[0]
+    killed: dict[str, Any] = {}
+    if chaos is not None:
+        if chaos.poll() is None:
+            chaos.send_signal(signal.SIGINT)
+        try:
+            killed = json.loads(chaos.communicate(timeout=60)[0] or "{}")
+        except (json.JSONDecodeError, subprocess.TimeoutExpired):
+            chaos.kill()
+            killed = {"error": "rhino chaos gave no summary"}
+    return out, killed, lines
+
+
+def report(
+    result: dict[str, Any], killed: dict[str, Any], sampler: RssSampler, wall: float, as_json: bool
+) -> None:
+    """Print the day's figures (a table on stderr, or one JSON object on stdout)."""
+    tours = result.get("tours") or []
+    events = result.get("events") or []
+    ended = {e: sum(1 for t in tours if t.get("ended") == e) for e in ENDINGS}
+    undefined = [t["id"] for t in tours if t.get("ended") not in ENDINGS]
+    rss = sampler.growth()
+    worst = max((v["growth"] for v in rss.values()), default=0.0)
+    figures = {
+        "sim_hours": round(float(result.get("sim_time") or 0) / 3600, 2),
+        "wall_s": round(wall, 1),
+        "tours": len(tours),
+        "ended": ended,
+        "not_ended": undefined,
+        "km": round(float((result.get("robot") or {}).get("distance") or 0) / 1000, 2),
+        "collisions": (result.get("robot") or {}).get("collisions"),
+        "plan_adaptations": sum(1 for e in events if e.get("kind") == "plan-adaptation"),
+        "relocalizations": sum(1 for e in events if e.get("kind") == "relocalize-start"),
+        "kills": killed.get("kills"),
+        "kills_survived": killed.get("survived"),
+        "not_back": killed.get("not_back"),
+        "restarts": (result.get("modules") or {}).get("restarts"),
+        "rss": rss,
+        "rss_worst_growth": worst,
+        "ok": bool(result.get("ok")),
+        "error": result.get("error"),
+    }
+    if as_json:
+        print(json.dumps(figures))
+        return
+    say(f"\nmuseum day: {figures['sim_hours']} sim h in {figures['wall_s']} wall s")
+    how = ", ".join(f"{k} {v}" for k, v in ended.items())
+    say(f"  tours {len(tours)}: {how}; not ended {undefined}")
+    say(f"  {figures['km']} km driven, {figures['collisions']} collisions")
+    adaptations, relocs = figures["plan_adaptations"], figures["relocalizations"]
+    say(f"  plan adaptations {adaptations}, relocalizations {relocs}")
+    say(f"  kills {figures['kills']}, survived {figures['kills_survived']}, not back {figures['not_back']}")
+    for name, v in sorted(rss.items()):
+        say(f"  {name:<22} RSS {v['from_mb']:7.1f} -> {v['rss_mb']:7.1f} MB ({100 * v['growth']:+.1f} %)")
+    verdict = "PASS" if worst <= RSS_TARGET else "MISS"
+    say(f"  worst RSS growth {100 * worst:+.1f} % (target <= {100 * RSS_TARGET:.0f} %) {verdict}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
