@@ -1,7 +1,7 @@
 # Book §6.2 (MINERVA): a visitor mails the tour guide for a six-minute tour about steam engines
-# in the quiet hour before noon, with a few visitors in the hall (one in ten drawn to the robot).
-# (A crowd that surrounds the presenting robot still makes the localization lose it: see
-# docs/museum.md, "Not built yet".) The guide composes the tour on the fly from its travel times (learned ones when the
+# in the quiet hour before noon, with a few visitors in the hall (one in ten drawn to the robot;
+# the same tour at noon among 12-20 visitors: docs/museum.md, "A crowd around a presenting
+# robot"). The guide composes the tour on the fly from its travel times (learned ones when the
 # table under RHINO_DATA_DIR has them, the prior otherwise), presents each exhibit, revises the
 # rest of the tour after each presentation to fit the budget, and returns to the central area.
 # `rhino run scenarios/museum-tour.yaml --json` reports the tour under "tours".

@@ -54,3 +54,32 @@ def test_a_corrupt_table_is_rebuilt_with_a_warning(
     code, out, err = run(db, True, capsys)
     assert code == 0 and json.loads(out)["examples"] == 0
     assert "warning" in err and str(db) in err and "t.sqlite.corrupt-1" in err
+
+
+def project(capsys: pytest.CaptureFixture[str], db: Path, **kw: object) -> tuple[int, str, str]:
+    args = {"budget": 360.0, "topic": None, "exhibits": None, "n": 5, "seed": 0, "db": str(db), "json": True}
+    code = tours_cmd.project(argparse.Namespace(**{**args, **kw}))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_project_from_a_table_and_from_the_prior(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    db = tmp_path / "t.sqlite"
+    code, out, _ = project(capsys, db)  # no table yet: the prior
+    assert code == 0 and json.loads(out)["examples"] == 0 and not db.exists()
+    with TravelTimes(db) as times:
+        times.record("central-area", "watt-engine", 20.0)
+        times.record("watt-engine", "central-area", 18.0)
+    code, out, _ = project(capsys, db, exhibits="watt-engine")
+    data = json.loads(out)
+    assert code == 0 and data["examples"] == 2 and data["n"] == 5
+    assert data["mean"] == pytest.approx(20.0 + 90.0 + 18.0, abs=0.5)  # the watt engine's talk is 90 s
+    with TravelTimes(db) as times:
+        assert times.examples() == 2  # projecting wrote nothing
+
+
+def test_project_refuses_an_unknown_topic_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code, out, err = project(capsys, tmp_path / "t.sqlite", topic="opera")
+    assert code == 2 and not out and err.count("\n") == 1 and "unknown topic 'opera'" in err
