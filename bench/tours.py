@@ -21,7 +21,9 @@ world with visitors, twenty modules, the guide SRC) that share one travel-time t
    run, run k of either kind with the same seed and hour (the same crowd).
 
 The durations are those the guide reports (`rhino run --json` "tours": start to return to the
-central area); only tours that ended `completed` count, the others are listed. The table puts the
+central area); only tours that ended `completed` count, the others are listed. Beside them, what
+projection predicted from the table as the evaluation began (`src_agent.projection.tours`: the
+guide's plans on sampled trips), to be checked against these real tours. The table puts the
 book's figures beside ours; `--plot` draws both histograms (matplotlib); `--json` prints exactly
 `{"budget", "static": {"n", "mean", "std", "min", "max"}, "learned": {...}}`.
 """
@@ -45,7 +47,8 @@ sys.path.insert(0, str(ROOT))
 from maps.satd import SatdMap  # noqa: E402
 from rhino_cli.campaign.executor import execute  # noqa: E402
 from rhino_cli.campaign.runs import RunSpec  # noqa: E402
-from src_agent.tours.compose import static_tours  # noqa: E402
+from src_agent.projection.tours import project_tours  # noqa: E402
+from src_agent.tours.compose import Tour, static_tours  # noqa: E402
 from src_agent.tours.travel_times import PriorTimes, TravelTimes, positions_of  # noqa: E402
 
 # Fig. 6.10: tour durations in seconds, static (before learning) and learned
@@ -143,14 +146,29 @@ def train(satd: SatdMap, data: Path, trips: int, workers: int, out: Path) -> int
     return have
 
 
-def evaluate(
-    satd: SatdMap, data: Path, n: int, per_run: int, budget: float, workers: int, out: Path
-) -> dict[str, list[dict[str, Any]]]:
-    """`n` static and `n` learned tours; the tours each kind's runs reported."""
+def static_set(satd: SatdMap, n: int, budget: float) -> list[Tour]:
+    """The `n` static tours (fixed by their seed): each fits the budget under the prior."""
     prior = PriorTimes(positions_of(satd))
     fixed = static_tours(satd.exhibits, satd.tour_pairs, n, seed=6, times=prior, budget_s=budget)
     if len(fixed) < n:
         raise SystemExit(f"only {len(fixed)} different static tours fit the budget, {n} asked for")
+    return fixed
+
+
+def projected(satd: SatdMap, data: Path, fixed: list[Tour], budget: float) -> dict[str, dict[str, Any]]:
+    """What projection predicts from the table as the evaluation starts (`src_agent.projection.tours`):
+    200 executions of the on-the-fly tour, 10 of each static tour (its durations pooled)."""
+    with TravelTimes.for_map(satd, data / "travel-times.sqlite") as table:
+        learned = project_tours(satd, table, budget_s=budget, n=200, seed=1)
+        static = [project_tours(satd, table, exhibits=t.exhibits, n=10, seed=2).durations for t in fixed]
+    return {"static": stats([d for ds in static for d in ds]), "learned": stats(learned.durations)}
+
+
+def evaluate(
+    data: Path, fixed: list[Tour], per_run: int, budget: float, workers: int, out: Path
+) -> dict[str, list[dict[str, Any]]]:
+    """The static tours `fixed` and as many learned ones; the tours each kind's runs reported."""
+    n = len(fixed)
     specs = []
     for r in range(math.ceil(n / per_run)):
         chunk = fixed[r * per_run : (r + 1) * per_run]
@@ -184,12 +202,28 @@ def completed(tours: list[dict[str, Any]]) -> list[float]:
     return [float(t["duration"]) for t in tours if t.get("ended") == "completed" and t.get("duration")]
 
 
-def print_table(budget: float, figures: dict[str, dict[str, Any]], tours: dict[str, list[dict]]) -> None:
+def print_table(
+    budget: float,
+    figures: dict[str, dict[str, Any]],
+    tours: dict[str, list[dict]],
+    predicted: dict[str, dict[str, Any]],
+) -> None:
     from rich.console import Console
     from rich.table import Table
 
     table = Table(title=f"Tour durations (s), budget {budget:g} s — book Fig. 6.10 beside this system")
-    for col in ("tours", "n", "mean ± std", "min", "max", "book: mean ± std", "book: min", "book: max"):
+    columns = (
+        "tours",
+        "n",
+        "mean ± std",
+        "min",
+        "max",
+        "projected",
+        "book: mean ± std",
+        "book: min",
+        "book: max",
+    )
+    for col in columns:
         table.add_column(col, justify="right" if col != "tours" else "left")
     for kind in ("static", "learned"):
         f, b = figures[kind], BOOK[kind]
@@ -200,6 +234,7 @@ def print_table(budget: float, figures: dict[str, dict[str, Any]], tours: dict[s
             mean,
             "-" if f["min"] is None else f"{f['min']:.0f}",
             "-" if f["max"] is None else f"{f['max']:.0f}",
+            f"{predicted[kind]['mean']:.0f} ± {predicted[kind]['std']:.0f}" if predicted[kind]["n"] else "-",
             f"{b['mean']:.0f} ± {b['std']:.0f}",
             f"{b['min']:.0f}",
             f"{b['max']:.0f}",
@@ -265,13 +300,16 @@ def main() -> int:
             f.unlink()
     out = data / "runs.jsonl"
     learned_from = train(satd, data, args.training_trips, args.workers, out)
-    tours = evaluate(satd, data, args.tours, args.per_run, args.budget, args.workers, out)
+    fixed = static_set(satd, args.tours, args.budget)
+    predicted = projected(satd, data, fixed, args.budget)  # before the evaluation adds its trips
+    tours = evaluate(data, fixed, args.per_run, args.budget, args.workers, out)
     figures = {kind: stats(completed(ts)) for kind, ts in tours.items()}
     say(f"the learned tours were composed from a table of >= {learned_from} trips")
-    print_table(args.budget, figures, tours)
+    print_table(args.budget, figures, tours, predicted)
     plot(args.budget, tours, args.plot)
     result = {"budget": args.budget, "static": figures["static"], "learned": figures["learned"]}
-    (data / "figures.json").write_text(json.dumps({**result, "tours": tours}, indent=1) + "\n")
+    record = {**result, "projected": predicted, "training_trips": learned_from, "tours": tours}
+    (data / "figures.json").write_text(json.dumps(record, indent=1) + "\n")
     if args.json:
         print(json.dumps(result))
     return 0
