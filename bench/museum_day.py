@@ -184,7 +184,7 @@ def main() -> int:
         text=True,
     )
     try:
-        out, killed, lines = _watch(run, args.kills_per_hour)
+        out, killed, lines = _watch(run, args.kills_per_hour, run_dir.parent / f"{run_dir.name}-chaos.log")
     finally:  # also on Ctrl-C: nothing of the day may outlive the bench
         for proc in (run,):
             if proc.poll() is None:
@@ -201,26 +201,35 @@ def main() -> int:
     return 0
 
 
-def _watch(run: subprocess.Popen[str], kills_per_hour: float) -> tuple[str, dict[str, Any], list[str]]:
-    """Follow the day's run to its end, with `rhino chaos` beside it once the system is up; the
-    run's JSON, the chaos summary and the run's stderr."""
-    assert run.stderr is not None
+def _watch(
+    run: subprocess.Popen[str], kills_per_hour: float, chaos_log: Path
+) -> tuple[str, dict[str, Any], list[str]]:
+    """Follow the day's run to its end, with `rhino chaos` beside it once the system is up
+    (its messages in `chaos_log`); the run's JSON, the chaos summary and the run's stderr."""
+    assert run.stderr is not None and run.stdout is not None
+    stdout = run.stdout
+    chunks: list[str] = []
+    reader = threading.Thread(target=lambda: chunks.extend(stdout), daemon=True)  # a full pipe would
+    reader.start()  # block the run's final JSON while this reads its stderr
     chaos: subprocess.Popen[str] | None = None
     lines: list[str] = []
     for line in run.stderr:
         lines.append(line)
         if chaos is None and "rhino is up" in line and kills_per_hour > 0:
             rate = kills_per_hour / 60.0
-            chaos = subprocess.Popen(
-                [sys.executable, "-m", "rhino_cli.main", "chaos", "--rate", f"{rate:.6f}", "--json"],
-                cwd=ROOT,
-                stdout=subprocess.PIPE,
-                stderr=subprocess.PIPE,
-                text=True,
-            )
+            with open(chaos_log, "w") as log:
+                chaos = subprocess.Popen(
+                    [sys.executable, "-m", "rhino_cli.main", "chaos", "--rate", f"{rate:.6f}", "--json"],
+                    cwd=ROOT,
+                    stdout=subprocess.PIPE,
+                    stderr=log,
+                    text=True,
+                )
         if "fault injection" in line or "tour-ended" in line or "end:" in line:
             say(line.rstrip())
-    out = run.communicate()[0]
+    run.wait()
+    reader.join(timeout=30)
+    out = "".join(chunks)
     killed: dict[str, Any] = {}
     if chaos is not None:
         if chaos.poll() is None:
@@ -229,7 +238,7 @@ def _watch(run: subprocess.Popen[str], kills_per_hour: float) -> tuple[str, dict
             killed = json.loads(chaos.communicate(timeout=60)[0] or "{}")
         except (json.JSONDecodeError, subprocess.TimeoutExpired):
             chaos.kill()
-            killed = {"error": "rhino chaos gave no summary"}
+            killed = {"error": f"rhino chaos gave no summary (exit {chaos.returncode}; see {chaos_log})"}
     return out, killed, lines
 
 
