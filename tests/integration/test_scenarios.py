@@ -243,7 +243,8 @@ def test_museum_tour_the_guide_presents_a_topic_within_its_budget_learns_and_ret
     adaptations = [e for e in r["events"] if e.get("adaptor") == "TOUR-COMPOSITION"]
     assert len(adaptations) >= len(tour["exhibits"]) - 1
     trips = [(e["from"], e["to"]) for e in r["events"] if e["kind"] == "travel-time"]
-    steps = set(zip(tour["exhibits"], tour["exhibits"][1:]))
+    legs = ["central-area", *tour["exhibits"], "central-area"]  # the legs from and back there count
+    steps = set(zip(legs, legs[1:]))
     assert trips and set(trips) <= steps  # a trip cut by a relocalization is not learned
     stats = rhino("tours", "stats", "--db", str(data / "travel-times.sqlite"), "--json")
     assert json.loads(stats.stdout)["examples"] == len(trips)  # the table outlives the run

@@ -339,8 +339,8 @@ def test_every_leaf_parser_has_a_handler() -> None:
 
     found = dict(leaves(build_parser(), "rhino", None))
     assert (
-        len(found) == 34
-    )  # 19 commands without verbs; world has 1 verb, bus 4, mail 2, nl 1, learn 2, recording 1, tours 1,
+        len(found) == 35
+    )  # 19 commands without verbs; world has 1 verb, bus 4, mail 2, nl 1, learn 2, recording 1, tours 2,
     # certs 3
     assert all(callable(handler) for handler in found.values()), found
 
