@@ -287,8 +287,14 @@ class Guide:
 
     # ------------------------------------------------------------------ door beliefs
     def door_seen(self, room: str, state: str | None) -> None:
-        """The door estimator's word on a door (the museum's stand open): DOOR-<room>-STATE."""
+        """The door estimator's word on a door: DOOR-<room>-STATE. A doorway the map says always
+        stands open (P(open) 1: the museum's galleries) is never believed closed — among visitors
+        standing in it the estimator has read one "closed", and the guide skipped the exhibits
+        behind it; such a reading is noted (`door-misread`) and the belief left as it was."""
         name = beliefs.door_state(room)
+        if state == "closed" and float(self.km.doors.get(room, {}).get("p_open", 0.5)) >= 1.0:
+            self.trace("door-misread", door=room, state=state)
+            return
         if name in self.ip.fluents and self.ip.fluents[name].value != state:
             self.ip.fluents[name].set(state)
 

@@ -217,3 +217,18 @@ def test_a_cancelled_tour_ends_and_the_robot_parks(tmp_path):
     tour = m.run_until_ended(tid)
     assert tour["ended"] == "cancelled" and near(m, "central-area")
     assert [t["status"] for t in m.guide.tours()] == ["ended", "ended"] and m.guide.idle()
+
+
+def test_a_doorway_that_always_stands_open_is_never_believed_closed(tmp_path):
+    """Visitors in the east gallery's doorway once made the door estimator read it closed, and
+    the guide skipped the exhibits behind it; the map says the doorway always stands open."""
+    m = museum(tmp_path)
+    m.guide.door_seen("east-gallery", "closed")
+    assert [(e["door"], e["state"]) for e in m.kinds("door-misread")] == [("east-gallery", "closed")]
+    assert m.guide.door_beliefs() == {}
+    m.guide.door_seen("east-gallery", "ajar")  # what is not "closed" is taken as it is
+    assert m.guide.door_beliefs() == {"east-gallery": {"state": "ajar"}}
+    behind = [e for e, x in m.guide.exhibits.items() if m.guide.km.room_of_place(e) == "east-gallery"][:2]
+    m.guide.door_seen("east-gallery", "closed")
+    tour = m.run_until_ended(m.guide.request_tour(exhibits=behind))
+    assert tour["exhibits"] == behind and not tour["skipped"]
