@@ -33,17 +33,15 @@ import time
 from pathlib import Path
 from typing import Any
 
-import psutil
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from navsystem import rhino  # noqa: E402
-from system import isolate  # noqa: E402
+from system import Sampler, Usage, isolate  # noqa: E402
 
 from maps.satd import SatdMap  # noqa: E402
-from tcx.supervisor import Supervisor, SupervisorDown  # noqa: E402
 
 OPEN = 9 * 3600  # the museum opens at nine
 VISITORS = [["09:00", 3], ["10:00", 8], ["12:00", 14], ["14:00", 10], ["16:00", 5]]
@@ -94,63 +92,28 @@ def day_scenario(hours: float, seed: int, every: float) -> dict[str, Any]:
     }
 
 
-class RssSampler:
-    """RSS of every supervised process (by pid) every `period` wall s, with the time it was read."""
-
-    def __init__(self, run_dir: Path, period: float = 5.0) -> None:
-        self.run_dir, self.period = run_dir, period
-        self.samples: dict[int, list[tuple[float, int]]] = {}
-        self.names: dict[int, str] = {}
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-
-    def start(self) -> None:
-        self._thread.start()
-
-    def stop(self) -> None:
-        self._stop.set()
-        self._thread.join()
-
-    def _run(self) -> None:
-        while not self._stop.wait(self.period):
-            try:
-                procs = Supervisor(self.run_dir).processes()
-            except (SupervisorDown, OSError):
-                continue
-            now = time.monotonic()
-            for info in procs:
-                pid = int(info.get("pid") or 0)
-                try:
-                    rss = psutil.Process(pid).memory_info().rss if pid else 0
-                except psutil.Error:
-                    continue
-                if rss:
-                    self.names[pid] = str(info["name"])
-                    self.samples.setdefault(pid, []).append((now, rss))
-
-    def growth(self) -> dict[str, dict[str, float]]:
-        """Per program: RSS (MB) at the end of the first tenth of each long-lived process's life and
-        at its end, and the growth; processes that lived less than half the day are left out."""
-        starts = [s[0][0] for s in self.samples.values() if s]
-        ends = [s[-1][0] for s in self.samples.values() if s]
-        if not starts:
-            return {}
-        day = max(ends) - min(starts)
-        out: dict[str, dict[str, float]] = {}
-        for pid, s in self.samples.items():
-            life = s[-1][0] - s[0][0]
-            if life < 0.5 * day or len(s) < 20:
-                continue
-            tenth = s[0][0] + 0.1 * life
-            early = [r for t, r in s if tenth - 0.05 * life <= t <= tenth + 0.05 * life]
-            late = [r for t, r in s if t >= s[-1][0] - 0.05 * life]
-            first, last = statistics.median(early), statistics.median(late)
-            out[self.names[pid]] = {
-                "rss_mb": round(last / 2**20, 1),
-                "from_mb": round(first / 2**20, 1),
-                "growth": round(last / first - 1.0, 3),
-            }
-        return out
+def rss_growth(usage: dict[str, Usage]) -> dict[str, dict[str, float]]:
+    """Per program: RSS (MB) at the end of the first tenth of each long-lived process's life and
+    at its end, and the growth; processes that lived less than half the day are left out."""
+    series = [(name, s) for name, u in usage.items() for s in u.rss_series.values() if s]
+    if not series:
+        return {}
+    day = max(s[-1][0] for _, s in series) - min(s[0][0] for _, s in series)
+    out: dict[str, dict[str, float]] = {}
+    for name, s in series:
+        life = s[-1][0] - s[0][0]
+        if life < 0.5 * day or len(s) < 20:
+            continue
+        tenth = s[0][0] + 0.1 * life
+        early = [r for t, r in s if tenth - 0.05 * life <= t <= tenth + 0.05 * life]
+        late = [r for t, r in s if t >= s[-1][0] - 0.05 * life]
+        first, last = statistics.median(early), statistics.median(late)
+        out[name] = {
+            "rss_mb": round(last / 2**20, 1),
+            "from_mb": round(first / 2**20, 1),
+            "growth": round(last / first - 1.0, 3),
+        }
+    return out
 
 
 def main() -> int:
@@ -173,7 +136,7 @@ def main() -> int:
     path = run_dir.parent / f"{run_dir.name}-museum-day.yaml"
     path.write_text(yaml.safe_dump(scn, sort_keys=False))
     say(f"museum day: {args.hours:g} sim h, {len(scn['events'])} tour requests, run dir {run_dir}")
-    sampler = RssSampler(run_dir)
+    sampler = Sampler(run_dir, period=5.0)
     sampler.start()
     t0 = time.monotonic()
     run = subprocess.Popen(
@@ -186,10 +149,9 @@ def main() -> int:
     try:
         out, killed, lines = _watch(run, args.kills_per_hour, run_dir.parent / f"{run_dir.name}-chaos.log")
     finally:  # also on Ctrl-C: nothing of the day may outlive the bench
-        for proc in (run,):
-            if proc.poll() is None:
-                proc.terminate()
-                proc.wait(timeout=60)
+        if run.poll() is None:
+            run.terminate()
+            run.wait(timeout=60)
         sampler.stop()
         rhino("down")
     try:
@@ -197,7 +159,7 @@ def main() -> int:
     except json.JSONDecodeError:
         say("".join(lines[-40:]))
         raise SystemExit("the day's run gave no result") from None
-    report(result, killed, sampler, time.monotonic() - t0, args.json)
+    report(result, killed, sampler.usage, time.monotonic() - t0, args.json)
     return 0
 
 
@@ -243,14 +205,14 @@ def _watch(
 
 
 def report(
-    result: dict[str, Any], killed: dict[str, Any], sampler: RssSampler, wall: float, as_json: bool
+    result: dict[str, Any], killed: dict[str, Any], usage: dict[str, Usage], wall: float, as_json: bool
 ) -> None:
     """Print the day's figures (a table on stderr, or one JSON object on stdout)."""
     tours = result.get("tours") or []
     events = result.get("events") or []
     ended = {e: sum(1 for t in tours if t.get("ended") == e) for e in ENDINGS}
     undefined = [t["id"] for t in tours if t.get("ended") not in ENDINGS]
-    rss = sampler.growth()
+    rss = rss_growth(usage)
     worst = max((v["growth"] for v in rss.values()), default=0.0)
     figures = {
         "sim_hours": round(float(result.get("sim_time") or 0) / 3600, 2),

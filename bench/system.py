@@ -85,6 +85,7 @@ class Usage:
     cpu: dict[int, float] = field(default_factory=dict)  # pid → CPU s (latest reading)
     wake: dict[int, int] = field(default_factory=dict)
     rss: int = 0
+    rss_series: dict[int, list[tuple[float, int]]] = field(default_factory=dict)  # pid → (monotonic, RSS)
 
     def total_cpu(self) -> float:
         return sum(self.cpu.values())
@@ -145,6 +146,7 @@ class Sampler:
             u.cpu[pid] = cpu - base_cpu
             u.wake[pid] = wakeups(pid) - base_wake
             u.rss = max(u.rss, rss)
+            u.rss_series.setdefault(pid, []).append((time.monotonic(), rss))
 
 
 def sim_time() -> float:

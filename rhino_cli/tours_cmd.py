@@ -121,13 +121,18 @@ def project(args: argparse.Namespace) -> int:
         print(f"rhino tours project: {path} is not a file", file=sys.stderr)
         return 2
     exhibits = [e.strip() for e in args.exhibits.split(",") if e.strip()] if args.exhibits else None
+    table = None
     try:
-        times = (
-            _open(path, "project", positions_of(satd)) if path.is_file() else PriorTimes(positions_of(satd))
-        )
-        learned = times.examples() if hasattr(times, "examples") else 0
+        table = _open(path, "project", positions_of(satd)) if path.is_file() else None
+        learned = table.examples() if table is not None else 0
         result = project_tours(
-            satd, times, budget_s=args.budget, topic=args.topic, exhibits=exhibits, n=args.n, seed=args.seed
+            satd,
+            table if table is not None else PriorTimes(positions_of(satd)),
+            budget_s=args.budget,
+            topic=args.topic,
+            exhibits=exhibits,
+            n=args.n,
+            seed=args.seed,
         )
     except ValueError as exc:  # an unknown topic or exhibit, a budget out of range
         print(f"rhino tours project: {exc}", file=sys.stderr)
@@ -135,6 +140,9 @@ def project(args: argparse.Namespace) -> int:
     except sqlite3.Error as exc:
         print(f"rhino tours project: cannot read {path}: {exc}", file=sys.stderr)
         return 1
+    finally:
+        if table is not None:
+            table.close()
     summary = {**result.summary(), "examples": learned, "db": str(path)}
     if args.json:
         print(json.dumps(summary))

@@ -59,7 +59,7 @@ from src_agent.rpl import (
 )
 from src_agent.tours.compose import END_THRESHOLD_S, Tour, compose_tour, predicted_duration, should_end
 from src_agent.tours.topics import exhibits_about, topics
-from src_agent.tours.travel_times import Estimate, PriorTimes, TravelTimes
+from src_agent.tours.travel_times import Estimate, NotLearning, PriorTimes, TravelTimes
 
 log = logging.getLogger(__name__)
 Tracer = Callable[..., None]  # trace(kind, **data)
@@ -77,19 +77,6 @@ class TravelLog(Protocol):
     def estimate(self, a: str, b: str) -> Estimate: ...
 
     def record(self, a: str, b: str, seconds: float, at: float | None = None) -> Estimate: ...
-
-
-class _PriorOnly:
-    """The prior alone, learning nothing (the table could not be opened)."""
-
-    def __init__(self, prior: PriorTimes) -> None:
-        self.prior = prior
-
-    def estimate(self, a: str, b: str) -> Estimate:
-        return self.prior.estimate(a, b)
-
-    def record(self, a: str, b: str, seconds: float, at: float | None = None) -> Estimate:
-        return self.prior.estimate(a, b)
 
 
 @dataclass
@@ -204,7 +191,7 @@ class Guide:
         except (OSError, sqlite3.Error) as exc:  # (a corrupt file TravelTimes rebuilds itself)
             log.warning("travel-time table unavailable (%s): tours are composed with the prior", exc)
             self.trace("travel-times-unavailable", error=str(exc))
-            return _PriorOnly(PriorTimes(self.positions))
+            return NotLearning(PriorTimes(self.positions))
 
     # ------------------------------------------------------------------ library, primitives, functions
     def _register(self) -> None:

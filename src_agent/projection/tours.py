@@ -12,7 +12,7 @@ are instantaneous (on the real system an exhibit's presentation starts within 0.
 arrival: the goal pose faces it), relocalization and the battery are not modelled.
 
 Each sample composes its tour as the guide would at its start and again after every
-presentation (with the same table: a projection learns nothing, `_ReadOnly`), so an adaptive
+presentation (with the same table: a projection learns nothing, `NotLearning`), so an adaptive
 tour's projected spread is what the composition leaves of the trips' spread; a static tour keeps
 its exhibits whatever the trips take. `project_tours` returns every sample's duration and
 exhibits; `summary` the figures `rhino tours project` prints. Compare it with real tours
@@ -33,24 +33,11 @@ from src_agent.guide import Guide
 from src_agent.knowledge import MapKnowledge
 from src_agent.rpl import Interpreter, VirtualClock
 from src_agent.rpl.process_modules import Activation, ProcessModule
-from src_agent.tours.travel_times import Estimate, TravelModel
+from src_agent.tours.travel_times import NotLearning, TravelModel
 
 CENTRAL_AREA = "central-area"
 MIN_SHARE = 0.5  # a sampled trip takes at least this share of its mean
 STEP_S = 10.0  # sim s the interpreter runs between looks at the tour
-
-
-class _ReadOnly:
-    """The table as a projection uses it: estimates, and trips that are not recorded."""
-
-    def __init__(self, times: TravelModel) -> None:
-        self.times = times
-
-    def estimate(self, a: str, b: str) -> Estimate:
-        return self.times.estimate(a, b)
-
-    def record(self, a: str, b: str, seconds: float, at: float | None = None) -> Estimate:
-        return self.times.estimate(a, b)
 
 
 class SampledGoto(ProcessModule):
@@ -135,7 +122,7 @@ def project_tours(
     for i in range(n):
         rng = random.Random(seed * 1_000_003 + i)
         ip = Interpreter(VirtualClock(), seed=seed + i)
-        guide = Guide(ip, km, satd.exhibits, satd.tour_pairs, lambda kind, **data: None, _ReadOnly(times))
+        guide = Guide(ip, km, satd.exhibits, satd.tour_pairs, lambda kind, **data: None, NotLearning(times))
         for pm in (
             SampledGoto(km, times, rng, CENTRAL_AREA),
             _Instant("EXECUTE-SPEECH-ACT"),

@@ -96,6 +96,20 @@ class TravelModel(Protocol):
     def estimate(self, a: str, b: str) -> Estimate: ...
 
 
+class NotLearning:
+    """A travel model's estimates, with trips that are not recorded: the prior alone when the
+    table cannot be opened (the guide), the table as a projection reads it."""
+
+    def __init__(self, times: TravelModel) -> None:
+        self.times = times
+
+    def estimate(self, a: str, b: str) -> Estimate:
+        return self.times.estimate(a, b)
+
+    def record(self, a: str, b: str, seconds: float, at: float | None = None) -> Estimate:
+        return self.times.estimate(a, b)
+
+
 class CorruptTable(Exception):
     """The file is an SQLite database, but not a travel-time table of this schema."""
 

@@ -271,17 +271,6 @@ BAD_VISITORS = [
 ]
 
 
-@pytest.mark.parametrize(
-    "text, line, key, words", BAD_VISITORS, ids=[b[2] + ":" + b[3] for b in BAD_VISITORS]
-)
-def test_visitor_errors_name_the_key_and_the_line(museum, text, line, key, words):
-    with pytest.raises(ScenarioError) as info:
-        parse_scenario(text, "bad.yaml", museum)
-    err = info.value
-    assert (err.line, err.key) == (line, key), str(err)
-    assert words in str(err) and str(err).startswith(f"bad.yaml:{line}: {key}: ")
-
-
 def test_the_visitors_section(museum):
     sc = parse_scenario(
         V + '  attracted: 0.5\n  seed_offset: 3\n  schedule: [["10:00", 4], ["12:00", 15], ["15:00", 8]]\n',
@@ -305,13 +294,16 @@ BAD_TOURS = [
 ]
 
 
-@pytest.mark.parametrize("text, line, key, words", BAD_TOURS, ids=[b[2] + ":" + b[3] for b in BAD_TOURS])
-def test_tour_action_errors_name_the_key_and_the_line(museum, text, line, key, words):
+MUSEUM_BAD = BAD_VISITORS + BAD_TOURS
+
+
+@pytest.mark.parametrize("text, line, key, words", MUSEUM_BAD, ids=[b[2] + ":" + b[3] for b in MUSEUM_BAD])
+def test_visitor_and_tour_errors_name_the_key_and_the_line(museum, text, line, key, words):
     with pytest.raises(ScenarioError) as info:
         parse_scenario(text, "bad.yaml", museum)
     err = info.value
     assert (err.line, err.key) == (line, key), str(err)
-    assert words in str(err)
+    assert words in str(err) and str(err).startswith(f"bad.yaml:{line}: {key}: ")
 
 
 def test_a_static_and_a_rehearsal_tour_action(museum):
