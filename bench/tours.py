@@ -67,12 +67,14 @@ def say(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-def scenario(name: str, seed: int, clock: str, tours: list[dict[str, Any]], max_time: float) -> dict:
+def scenario(
+    name: str, seed: int, clock: str, tours: list[dict[str, Any]], max_time: float, speed: float = 20
+) -> dict:
     """A museum scenario asking for `tours` one after another (they queue at the guide)."""
     return {
         "name": name,
         "map": "museum",
-        "speed": 20,
+        "speed": speed,
         "clock": clock,
         "seed": seed,
         "robot": {"pose": START_POSE},
@@ -123,6 +125,7 @@ def train(satd: SatdMap, data: Path, trips: int, workers: int, out: Path) -> int
         neighbours[b].append(a)
     with TravelTimes.for_map(satd, data / "travel-times.sqlite") as table:
         have = table.examples()
+    done = past_training_runs(out)  # a resumed day goes on with new seeds, hours and walks
     round_no = 0
     while have < trips:
         runs = max(1, min(workers, math.ceil((trips - have) / TRIPS_PER_RUN)))
@@ -131,11 +134,14 @@ def train(satd: SatdMap, data: Path, trips: int, workers: int, out: Path) -> int
         )
         specs = []
         for i in range(runs):
-            k = round_no * workers + i
+            k = done + round_no * workers + i
             rng = random.Random(1000 + k)
             walks = [random_walk(rng, neighbours, WALK) for _ in range(math.ceil(TRIPS_PER_RUN / (WALK + 1)))]
             tours = [{"exhibits": w, "rehearsal": True} for w in walks]
-            scn = scenario(f"training-{k}", 100 + k, HOURS[k % len(HOURS)], tours, 25 * TRIPS_PER_RUN)
+            # speed 10, not 20: `rhino run` gives up after max_time / (0.2 * speed) wall s, and two
+            # rehearsal systems on two cores reach only ~2x (all driving, no talks)
+            max_time = 25 * TRIPS_PER_RUN
+            scn = scenario(f"training-{k}", 100 + k, HOURS[k % len(HOURS)], tours, max_time, speed=10)
             specs.append(spec(scn, "training", data, 3600.0))
         campaign(specs, out, workers)
         with TravelTimes.for_map(satd, data / "travel-times.sqlite") as table:
@@ -144,6 +150,14 @@ def train(satd: SatdMap, data: Path, trips: int, workers: int, out: Path) -> int
             raise SystemExit("training: no trip was learned in a whole round (see the runs' errors above)")
         have, round_no = now, round_no + 1
     return have
+
+
+def past_training_runs(out: Path) -> int:
+    """How many training runs the campaign log `out` already holds."""
+    if not out.exists():
+        return 0
+    lines = out.read_text().splitlines()
+    return sum(1 for line in lines if line.strip() and json.loads(line).get("variant") == "training")
 
 
 def static_set(satd: SatdMap, n: int, budget: float) -> list[Tour]:
