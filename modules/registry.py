@@ -11,6 +11,13 @@
 * **infrastructure**: supervisord programs that are not modules (no liveliness token) — the
   zenoh router (restarted by supervisord) and the in-process host of `rhino up --inproc`.
 
+`host` is where a program runs in a deployment on two computers (book §2.3.1: Rhino's on-board
+computers and off-board workstations): the **robot** host has the hardware and what must run
+next to it (the world standing in for the hardware, the hardware servers, localization, door
+estimator, planner, colli, active localization, Recipe, the router and its HLI); the **station**
+has the map server, the SRC, the mail and language servers and the mail stub. On one computer
+it is the role a module's bus session takes under `rhino up --secure` (docs/security.md).
+
 `entry` names the class a module runs ("package.module:Class"): the in-process host
 (`python -m tcx.host modules.registry`) starts the modules that have one in one process.
 `critical` modules are those the world holds sim time for when they lag (its `critical`
@@ -23,6 +30,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 MODULE, WATCHDOG, ENVIRONMENT, INFRASTRUCTURE = "module", "watchdog", "environment", "infrastructure"
+ROBOT, STATION = "robot", "station"
 
 
 @dataclass(frozen=True)
@@ -32,6 +40,7 @@ class Program:
     entry: str | None = None  # "package.module:Class" (hosted by `--inproc`); None: its own process only
     critical: bool = False
     switch: str | None = None  # the environment variable that starts it ("true"); None: always started
+    host: str = ROBOT  # ROBOT | STATION
 
 
 PROGRAMS: tuple[Program, ...] = (
@@ -39,7 +48,7 @@ PROGRAMS: tuple[Program, ...] = (
     Program("inproc", INFRASTRUCTURE),
     Program("world", ENVIRONMENT),
     Program("hli", WATCHDOG),
-    Program("map_server", MODULE, "modules.map_server.node:MapServer"),
+    Program("map_server", MODULE, "modules.map_server.node:MapServer", host=STATION),
     Program("base_server", MODULE, "modules.base_server.node:BaseServer"),
     Program("laser_server", MODULE, "modules.laser_server.node:LaserServer"),
     Program("sonar_server", MODULE, "modules.sonar_server.node:SonarServer"),
@@ -47,17 +56,18 @@ PROGRAMS: tuple[Program, ...] = (
     Program("pantilt_server", MODULE, "modules.pantilt_server.node:PanTiltServer"),
     Program("buttons_server", MODULE, "modules.buttons_server.node:ButtonsServer"),
     Program("speech_server", MODULE, "modules.speech_server.node:SpeechServer"),
-    Program("mail_stub", ENVIRONMENT, "modules.mail_stub.node:MailStub"),
-    Program("email_server", MODULE, "modules.email_server.node:EmailServer"),
-    Program("nl_server", MODULE, "modules.nl_server.node:NlServer"),
+    Program("mail_stub", ENVIRONMENT, "modules.mail_stub.node:MailStub", host=STATION),
+    Program("email_server", MODULE, "modules.email_server.node:EmailServer", host=STATION),
+    Program("nl_server", MODULE, "modules.nl_server.node:NlServer", host=STATION),
     Program("localization", MODULE, "modules.localization.node:Localization", critical=True),
     Program("door_estimator", MODULE, "modules.door_estimator.node:DoorEstimatorNode", critical=True),
     Program("planner", MODULE, "modules.planner.node:PlannerNode"),
     Program("colli", MODULE, "modules.colli.node:Colli", critical=True),
     Program("active_localization", MODULE, "modules.active_localization.node:ActiveLocalization"),
     Program("recipe", MODULE, "modules.recipe.capture.node:CaptureServer"),
-    Program("src_agent", MODULE, "src_agent.node:SrcAgent", critical=True),
-    Program("recorder", MODULE, switch="RHINO_RECORD"),  # `--record` only, in a process of its own
+    Program("src_agent", MODULE, "src_agent.node:SrcAgent", critical=True, host=STATION),
+    # `--record` only, in a process of its own
+    Program("recorder", MODULE, switch="RHINO_RECORD", host=STATION),
 )
 BY_NAME: dict[str, Program] = {p.name: p for p in PROGRAMS}
 
@@ -67,6 +77,7 @@ MODULES: tuple[str, ...] = tuple(p.name for p in PROGRAMS if p.role == MODULE)  
 INFRA: tuple[str, ...] = tuple(p.name for p in PROGRAMS if p.role == INFRASTRUCTURE)  # no liveliness token
 NEVER_KILLED: tuple[str, ...] = tuple(p.name for p in PROGRAMS if p.role in (ENVIRONMENT, INFRASTRUCTURE))
 CRITICAL: tuple[str, ...] = tuple(p.name for p in PROGRAMS if p.critical)
+HOST_OF: dict[str, str] = {p.name: p.host for p in PROGRAMS}
 
 
 def role(name: str) -> str:

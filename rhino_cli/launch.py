@@ -12,10 +12,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from modules.registry import BY_NAME, HOSTED, INFRA
+from modules.registry import BY_NAME, HOST_OF, HOSTED, INFRA, ROBOT, STATION
 from rhino_cli import paths
 from rhino_cli.client import BusClient
-from tcx import keys, topics
+from tcx import certs, keys, secure_run, topics
 from tcx.keeper import await_modules, expected_modules
 from tcx.messages import Status
 from tcx.params import DEFAULT_MAP, MAIL_DOMAIN_ENV, MAP_ENV, ROBOT_MAILBOX_ENV
@@ -24,6 +24,18 @@ from tcx.supervisor import Supervisor, SupervisorDown
 
 FRESH_START = ("src_agent.journal*", "src_agent.trace*", "world.checkpoint", "hli.configs.json")
 
+
+# The bus sessions of the tools that run a system rather than watch it, by their names: under
+# `rhino up --secure` they take the station's role (they set the start pose, unpause the world,
+# play a scenario's events); every other tool is an operator (`tcx.secure_run`).
+TOOL_ROLES = {
+    "keeper": ROBOT,
+    "rhino-up": STATION,
+    "rhino-run": STATION,
+    "rhino-chaos": STATION,
+    "rhino-learn": STATION,
+    "rhino-replay": STATION,
+}
 
 MAX_SOCKET_PATH = 107  # bytes of a unix socket's path (AF_UNIX), the terminating NUL aside
 
@@ -39,9 +51,11 @@ def up(
     inproc: bool,
     timeout: float = 20.0,
     map_name: str | None = None,
+    secure: bool = False,
 ) -> int:
     """Start the system. The map (`map_name`, `rhino up --map`) is the scenario's when none is
-    given, else the A-wing; every program gets it as `RHINO_MAP` (`tcx.params.MAP`)."""
+    given, else the A-wing; every program gets it as `RHINO_MAP` (`tcx.params.MAP`). `secure`:
+    on the authenticated, authorised bus (`tcx.secure_run`; its certificates checked first)."""
     run = paths.run_dir()
     if len(str(run / "supervisor.sock")) > MAX_SOCKET_PATH:
         _say(f"rhino up: run directory path too long for supervisord's socket: {run} (set RHINO_RUN_DIR)")
@@ -65,6 +79,11 @@ def up(
         chosen, start = select_map(map_name, scenario)
     except ValueError as exc:
         _say(f"rhino up: {exc}")
+        return 2
+    try:  # before anything is made: a certificate that cannot be used starts nothing
+        router = _bus_of(run, secure)
+    except certs.CertError as exc:
+        _say(f"rhino up --secure: {exc}" + ("" if "rhino certs" in str(exc) else " (see `rhino certs show`)"))
         return 2
     run.mkdir(mode=0o700, parents=True, exist_ok=True)
     run.chmod(0o700)  # journal, trace, Maildirs and the supervisor socket are nobody else's business
@@ -98,10 +117,15 @@ def up(
             if inproc or os.environ.get("RHINO_SRC", "true").lower() in ("0", "false", "no")
             else "true",
             "PYTHONPATH": os.pathsep.join(filter(None, [str(paths.ROOT), os.environ.get("PYTHONPATH")])),
+            "RHINO_ROUTER": router,
         }
     )
     t0 = time.monotonic()
-    _say(f"starting supervisord ({'in-process modules' if inproc else 'one process per module'})")
+    _say(
+        f"starting supervisord ({'in-process modules' if inproc else 'one process per module'}"
+        + (f"; secure bus on {router}" if secure else "")
+        + ")"
+    )
     env["RHINO_GENERATION"] = "1"
     with open(run / "logs" / "keeper.log", "ab") as log_file:
         keeper = subprocess.Popen(
@@ -119,6 +143,9 @@ def up(
             return 1
         time.sleep(0.05)
     expected = set(expected_modules(sup, HOSTED, INFRA)) | {"world"}
+    if secure and not _await_port(router, t0 + timeout):
+        _say(f"the secure router did not come up on {router}; see the run directory's logs/router.log")
+        return 1
     with BusClient("rhino-up") as client:
         missing, dead = await_modules(sup, client.bus, expected, timeout - (time.monotonic() - t0))
         if missing:
@@ -135,6 +162,37 @@ def up(
         )  # sim time starts when everybody is there
     _say(f"rhino is up: {len(expected)} modules alive after {time.monotonic() - t0:.1f} s")
     return 0
+
+
+def _bus_of(run: Path, secure: bool) -> str:
+    """The router endpoint of the system starting in `run`. On the open bus, the configured one
+    (a secure bus's files left by an earlier system are removed); `secure`: its TLS twin, with
+    the secure bus's files written from the certificates (`CertError` if they cannot be used)."""
+    from tcx.config import router_endpoint
+
+    if not secure:
+        secure_run.clear(run)
+        return router_endpoint()
+    where = certs.default_dir()
+    if not (where / certs.CA_CERT).exists():
+        raise certs.CertError(f"no certificates in {where}: run `rhino certs init` first")
+    secure_run.write(run, where, router_endpoint(), {**HOST_OF, **TOOL_ROLES})
+    return secure_run.tls_endpoint(router_endpoint())
+
+
+def _await_port(endpoint: str, deadline: float) -> bool:
+    """Whether a router listens on `endpoint` (tls/HOST:PORT) before `deadline` (monotonic): a
+    client session fails to open when its router is not there yet, where a peer waits."""
+    import socket
+
+    host, _, port = endpoint.partition("/")[2].rpartition(":")
+    while time.monotonic() < deadline:
+        try:
+            with socket.create_connection((host, int(port)), timeout=0.5):
+                return True
+        except OSError:
+            time.sleep(0.1)
+    return False
 
 
 def select_map(map_name: str | None, scenario: str | None) -> tuple[str, Any]:
@@ -306,7 +364,7 @@ def collect_status(listen: float = 1.3) -> dict[str, Any]:
     names = [n for n in procs if n not in INFRA and not _switched_off(n, procs[n])] + (
         list(HOSTED) if inproc_pid else []
     )
-    out: dict[str, Any] = {"up": True, "modules": []}
+    out: dict[str, Any] = {"up": True, "secure": secure_run.endpoint(paths.run_dir()), "modules": []}
     for name in dict.fromkeys(names):
         p = procs["inproc"] if inproc_pid and name in HOSTED else procs[name]
         beat = beats.get(name)
@@ -320,7 +378,8 @@ def collect_status(listen: float = 1.3) -> dict[str, Any]:
                 "heartbeat_seq": beat.seq if beat else None,
                 "lag": round(beat.lag, 4) if beat else None,
                 "malformed": beat.malformed if beat else None,
-                "host": "inproc" if name in HOSTED and inproc_pid else "process",
+                "hosted": "inproc" if name in HOSTED and inproc_pid else "process",
+                "host": HOST_OF.get(name, ROBOT),
             }
         )
     return out
@@ -346,12 +405,18 @@ def status(as_json: bool) -> int:
     if not st["up"]:
         Console(stderr=True).print("rhino is not up")
         return 0
-    table = Table(title="rhino modules")
-    for col in ("module", "pid", "process", "alive", "state", "heartbeat", "lag ms", "malformed"):
-        table.add_column(col)
+    bus = f"secure bus on {st['secure']}" if st.get("secure") else "open bus"
+    table = Table(title=f"rhino modules ({bus})")
+    widest = {  # never cut the names short in a narrow terminal; the figures give way first
+        "module": max((len(m["name"]) for m in st["modules"]), default=6),
+        "host": max((len(m["host"]) for m in st["modules"]), default=4),
+    }
+    for col in ("module", "host", "pid", "process", "alive", "state", "heartbeat", "lag ms", "malformed"):
+        table.add_column(col, min_width=widest.get(col), no_wrap=col in widest)
     for m in st["modules"]:
         table.add_row(
             m["name"],
+            m["host"],
             str(m["pid"] or "-"),
             m["process"],
             "yes" if m["alive"] else "NO",

@@ -32,6 +32,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="FILE",
         help="record the bus to MCAP (default FILE: recording.mcap; `rhino replay`, `rhino report`)",
     )
+    s.add_argument(
+        "--secure",
+        action="store_true",
+        help="on the authenticated, authorised bus: TLS, mutual TLS, access control by role "
+        "(certificates from `rhino certs init`; docs/security.md)",
+    )
     s.add_argument("--timeout", type=float, default=20.0, help="seconds to wait for every module to be alive")
     s.set_defaults(handler=up)
 
@@ -56,7 +62,7 @@ def up(args: argparse.Namespace) -> int:
     if args.record:  # read by `launch.up`, as `rhino run --record` sets it
         os.environ["RHINO_RECORD"] = args.record
 
-    return launch.up(args.speed, args.scenario, args.seed, args.inproc, args.timeout, args.map)
+    return launch.up(args.speed, args.scenario, args.seed, args.inproc, args.timeout, args.map, args.secure)
 
 
 def down(args: argparse.Namespace) -> int:

@@ -266,9 +266,11 @@ def run(
     seed: int | None,
     inproc: bool,
     result: dict[str, Any] | None = None,
+    secure: bool = False,
 ) -> int:
     """Run the scenario and print its result; `result`, if given, is filled with it too (for a
-    caller that goes on with it once the system is down: `--report`)."""
+    caller that goes on with it once the system is down: `--report`); `secure`: on the secure
+    bus (`rhino up --secure`)."""
     from world.scenario import ScenarioError, load_scenario
 
     try:
@@ -290,10 +292,13 @@ def run(
         }
     )
     try:
-        started = launch.up(speed, path, seed, inproc, timeout=UP_TIMEOUT)
+        started = launch.up(speed, path, seed, inproc, timeout=UP_TIMEOUT, secure=secure)
     except BaseException:  # SIGTERM or Ctrl-C while it starts: nothing is left running
         launch.down()
         raise
+    if started == 2:  # refused before anything started (its reason is on stderr)
+        result["error"] = "the system was not started (see above)"
+        return _finish(result, as_json, 2)
     if started != 0:
         launch.down()
         result["error"] = "the system did not start (see the run directory's logs)"

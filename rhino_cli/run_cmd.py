@@ -15,6 +15,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     s.add_argument("--seed", type=int)
     s.add_argument("--json", action="store_true", help="print only the result JSON on stdout")
     s.add_argument("--inproc", action="store_true", help="host all modules in one process")
+    s.add_argument("--secure", action="store_true", help="on the secure bus, as `rhino up --secure`")
     s.add_argument(
         "--no-strategic",
         action="store_true",
@@ -50,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     if args.record:
         os.environ["RHINO_RECORD"] = args.record
     result: dict[str, Any] = {}
-    code = run_scenario(args.scenario, args.speed, args.json, args.seed, args.inproc, result)
+    code = run_scenario(args.scenario, args.speed, args.json, args.seed, args.inproc, result, args.secure)
     if not args.report or not result:  # no report asked for, or the scenario did not load
         return code
     return _report(args, result, code)

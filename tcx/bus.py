@@ -35,10 +35,10 @@ import zenoh
 
 from tcx import keys
 from tcx.codec import DecodeError, decode, encode
-from tcx.config import session_config
 from tcx.loop import EventLoop
 from tcx.messages import Call, Reply
 from tcx.schema import Message
+from tcx.secure_run import session_config
 from tcx.topics import Topic
 
 log = logging.getLogger(__name__)
@@ -311,7 +311,7 @@ class Bus:
     def __init__(self, name: str, loop: EventLoop | None = None, mode: str = "peer") -> None:
         self.name = name
         self.loop = loop or EventLoop(name)
-        self.session = zenoh.open(session_config(mode))
+        self.session = zenoh.open(session_config(mode, name))
         self.malformed: Counter[str] = Counter()
         self._logged: set[tuple[str, str]] = set()
         self._publishers: dict[str, zenoh.Publisher] = {}

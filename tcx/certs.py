@@ -24,6 +24,7 @@ import datetime as dt
 import ipaddress
 import os
 import re
+import secrets
 import stat
 import tempfile
 from collections.abc import Iterable, Mapping, Sequence
@@ -44,6 +45,7 @@ HOSTS = ("localhost", "127.0.0.1", "127.0.0.2", "127.0.0.3", "::1")
 DAYS = 365
 CA_NAME = "Rhino SRC CA"
 CA_CERT = "ca.pem"
+USERS = "users"  # zenoh's user:password dictionary of the roles (`rhino certs init`)
 CA_KEY = "ca.key"
 CA_DAYS = 3650  # the CA outlives many rotations of the role certificates
 SKEW = dt.timedelta(minutes=5)  # certificates are valid from a little before now: clocks differ
@@ -126,6 +128,8 @@ def init_certs(
     written = [_write_key(where / CA_KEY, ca_key), _write_cert(where / CA_CERT, ca)]
     for role in roles:
         written += _issue(where, role, ca, ca_key, days, sans, now)
+    # a second factor beside the certificate: one user a role, named as the role, a random password
+    written.append(write_users(where / USERS, {role: secrets.token_urlsafe(24) for role in roles}))
     return written
 
 

@@ -1,7 +1,8 @@
 """The loopback zenoh router: started first, so peers find each other without multicast.
 
 `python -m tcx.router` opens a zenoh session in router mode on `RHINO_ROUTER`
-(default tcp/127.0.0.1:7447) and keeps it open until SIGTERM/SIGINT. supervisord restarts it
+(default tcp/127.0.0.1:7447; under `rhino up --secure` the TLS router of the run directory's
+secure bus, `tcx.secure_run`) and keeps it open until SIGTERM/SIGINT. supervisord restarts it
 when it dies; the peers reconnect to it by themselves (zenoh retries its connect endpoints),
 so a module restarted afterwards can join again.
 """
@@ -15,8 +16,9 @@ import threading
 
 import zenoh
 
-from tcx.config import router_endpoint, run_dir, session_config
+from tcx.config import router_endpoint, run_dir
 from tcx.process import die_with_parent, remove_pid_file, write_pid_file
+from tcx.secure_run import session_config
 
 
 def main() -> None:
@@ -26,7 +28,7 @@ def main() -> None:
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     signal.signal(signal.SIGINT, lambda *_: stop.set())
-    session = zenoh.open(session_config("router"))
+    session = zenoh.open(session_config("router", "router"))
     logging.info("zenoh router listening on %s", router_endpoint())
     stop.wait()
     try:

@@ -79,6 +79,7 @@ class Rule:
 
 
 HW = keys.HW_ALL
+BASE = topics.CMD_VEL.key  # the base server's velocity command: colli's (on the robot's host)
 TRUTH = keys.WORLD_TRUTH + "/**"  # includes rhino/world/truth itself
 ALIVE = keys.ALIVE_CHANNEL + "/**"
 # The services the operator console asks (rhino_cli/console: its keys.srv calls) — reading, and
@@ -103,7 +104,7 @@ RULES: tuple[Rule, ...] = (
     Rule("robot", ("live", "watch"), (ALIVE,)),
     Rule("station", ("publish", "subscribe", "serve", "ask"), (keys.ALL,)),
     Rule("station", ("live", "watch"), (ALIVE,)),
-    Rule("station", ("publish",), (HW,), "deny"),
+    Rule("station", ("publish",), (HW, BASE), "deny"),
     Rule("operator", ("subscribe",), (keys.ALL,)),
     Rule("operator", ("ask",), LATCHED + CONSOLE_SERVICES),
     Rule("operator", ("watch",), (ALIVE,)),
@@ -226,15 +227,23 @@ def client_json5(
     role: str,
     user: str | None = None,
     password: str | None = None,
+    wait_s: float = 0.0,
 ) -> str:
-    """The client's configuration as JSON5 text (see `client_config`)."""
+    """The client's configuration as JSON5 text (see `client_config`); `wait_s`: how long its
+    session waits for the router to answer before it fails to open (0: it fails at once, zenoh's
+    default for clients; a system's programs wait, as they may start with the router)."""
     _tls_endpoint(endpoint)
     where = Path(check(certs_dir, role)).resolve()
     if (user is None) != (password is None):
         raise CertError("user/password authentication needs both a user and a password")
     cfg: dict[str, Any] = {
         "mode": "client",
-        "connect": {"endpoints": [endpoint]},
+        # wait up to `wait_s` for the router, trying every 0.1..1 s; then fail to open
+        "connect": {
+            "endpoints": [endpoint],
+            "timeout_ms": int(wait_s * 1000),
+            "retry": {"period_init_ms": 100, "period_max_ms": 1000, "period_increase_factor": 2.0},
+        },
         "listen": {"endpoints": []},
         "scouting": {"multicast": {"enabled": False}},
         "transport": {

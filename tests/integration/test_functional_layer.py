@@ -127,7 +127,7 @@ def test_inproc_hosts_every_module_in_one_process():
 
         hosted = [m for n, m in mods.items() if n in MODULES]
         assert len(hosted) == len(MODULES) and all(
-            m["alive"] and m["host"] == "inproc" and m["process"] == "RUNNING" for m in hosted
+            m["alive"] and m["hosted"] == "inproc" and m["process"] == "RUNNING" for m in hosted
         ), hosted
         assert len({m["pid"] for m in hosted}) == 1 and mods["world"]["pid"] != hosted[0]["pid"]
     finally:

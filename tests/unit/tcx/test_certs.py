@@ -17,7 +17,7 @@ from cryptography.hazmat.primitives.asymmetric import ec
 from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
 
 from rhino_cli.main import main
-from tcx import certs
+from tcx import certs, security
 from tcx.certs import CertError
 
 
@@ -44,11 +44,14 @@ def test_init_writes_a_ca_and_a_key_and_certificate_per_role_with_private_modes(
     where = tmp_path / "data" / "certs"
     written = certs.init_certs(where)
     names = {p.name for p in written}
-    assert names == {"ca.pem", "ca.key"} | {f"{r}.{ext}" for r in certs.ROLES for ext in ("pem", "key")}
+    roles = {f"{r}.{ext}" for r in certs.ROLES for ext in ("pem", "key")}
+    assert names == {"ca.pem", "ca.key", "users"} | roles
     assert sorted(p.name for p in where.iterdir()) == sorted(names)  # no temporary file left behind
     assert _mode(where) == 0o700
     for path in written:
-        assert _mode(path) == (0o600 if path.suffix == ".key" else 0o644), path
+        assert _mode(path) == (0o644 if path.suffix == ".pem" else 0o600), path
+    users = security.read_users(where / "users")  # a user a role, each its own password
+    assert sorted(users) == sorted(certs.ROLES) and len(set(users.values())) == len(certs.ROLES)
 
 
 def test_init_tightens_an_existing_directory(tmp_path: Path) -> None:

@@ -52,7 +52,7 @@ def test_the_role_table_becomes_rules_by_flow_and_message() -> None:
     acl = security.access_control()
     assert _allowed(acl, "robot", "ingress", "put") == {"rhino/**"}
     assert _allowed(acl, "station", "ingress", "put") == {"rhino/**"}
-    assert _allowed(acl, "station", "ingress", "put", "deny") == {"rhino/hw/**"}
+    assert _allowed(acl, "station", "ingress", "put", "deny") == {"rhino/hw/**", "rhino/base_server/cmd_vel"}
     assert _allowed(acl, "operator", "ingress", "put") == set()  # the operator publishes nothing
     assert _allowed(acl, "operator", "ingress", "declare_subscriber") == {"rhino/**"}
     assert _allowed(acl, "operator", "egress", "put", "deny") == {"rhino/world/truth/**"}
