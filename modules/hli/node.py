@@ -20,6 +20,7 @@ from typing import Any
 
 from modules import registry
 from modules.hli.configs import STORE, ConfigStore
+from modules.hli.heartbeats import HeartbeatCheck
 from modules.hli.watchdog import Watchdog
 from tcx import keys, topics
 from tcx.config import run_dir
@@ -60,6 +61,7 @@ class Hli(Module):
         if inproc:  # all hosted modules live and die with the one inproc process
             self.program_of.update({name: INPROC_PROGRAM for name in registry.HOSTED})
         self.watchdog = Watchdog(list(self.program_of), self.params["hang_after"])
+        self.heartbeats = HeartbeatCheck()
         self.store = ConfigStore(run_dir() / STORE, int(os.environ.get("RHINO_GENERATION") or 1))
         self.configs: dict[str, Any] = self.store.load()  # a new generation: the last one's, to restore
         self.pending_restore: set[str] = set(self.configs) & set(self.program_of)
@@ -85,6 +87,7 @@ class Hli(Module):
             return
         before = self.watchdog.health[name].state
         self.watchdog.on_alive(name, up, time.monotonic())
+        self._jobs.put(("pid", name))  # the process it runs in now: its heartbeats must come from there
         if up and name in self.pending_restore:
             self.pending_restore.discard(name)
             self._restore(name)
@@ -96,7 +99,14 @@ class Hli(Module):
             log.info("%s: %s -> %s", name, before, self.watchdog.health[name].state)
             self._publish()
 
-    def _on_status(self, msg: Status, _key: str) -> None:
+    def _on_status(self, msg: Status, key: str) -> None:
+        module = keys.module_of(key)
+        reason = self.heartbeats.refuse(msg, module)
+        if reason is not None:
+            n = self.heartbeats.refused[module]
+            if n in (1, 10, 100, 1000):  # a flood is not a flood of log lines
+                log.warning("not believed: %s (%d so far)", reason, n)
+            return
         self.watchdog.on_heartbeat(msg.name, time.monotonic())
 
     def _on_config(self, msg: ModuleConfig, key: str) -> None:
@@ -171,6 +181,10 @@ class Hli(Module):
             program = self.program_of.get(name, name)
             try:
                 info = self.supervisor.process(program)
+                if action == "pid":
+                    pid = info["pid"] if info["statename"] == "RUNNING" else None
+                    self.loop.post(lambda n=name, p=pid: self.heartbeats.learn(n, p))
+                    continue
                 if action == "kill":
                     _kill(info["pid"])
                     continue
@@ -210,7 +224,10 @@ class Hli(Module):
         self._jobs.put(None)
 
     def info(self) -> dict[str, Any]:
-        return {"modules": {n: h["state"] for n, h in self.watchdog.summary().items()}}
+        return {
+            "modules": {n: h["state"] for n, h in self.watchdog.summary().items()},
+            "heartbeats_refused": dict(self.heartbeats.refused),
+        }
 
 
 def _kill(pid: int) -> None:

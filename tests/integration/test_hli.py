@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import threading
 import time
 
 import pytest
 
 from tcx import keys, topics
 from tcx.bus import Unavailable
+from tcx.messages import Status
 from tcx.schema import plain
 from tests.support import BusThread, rhino, wait_until
 
@@ -87,19 +89,37 @@ def test_every_watched_module_killed_at_once_is_back_in_a_new_process(system):
     assert all(new[n] != old[n] for n in WATCHED), (old, new)
 
 
-def test_a_hung_module_is_detected_and_restarted(system):
+def test_a_hung_module_is_detected_and_restarted_whatever_heartbeats_others_forge_for_it(system):
+    """While speech_server is stopped, another process publishes heartbeats in its name (on its
+    own key with another pid, and on another module's key): the HLI believes none of them."""
     wait_until(lambda: modules(system)["speech_server"]["state"] == "up", 10, "speech_server up")
     before = modules(system)["speech_server"]["restarts"]
     t0 = time.monotonic()
     assert rhino("kill", "speech_server", "--signal", "STOP").returncode == 0
-    wait_until(
-        lambda: (
-            modules(system)["speech_server"]["restarts"] > before
-            and modules(system)["speech_server"]["state"] == "up"
-        ),
-        10,
-        "restart of the hung module",
-    )
+    forging = threading.Event()
+
+    def forge() -> None:
+        seq = 10**6
+        while not forging.wait(0.2):
+            seq += 1
+            fake = Status(name="speech_server", seq=seq, state="running", pid=1, lag=0.0, uptime=9.0)
+            system.send(topics.STATUS.of("speech_server"), fake)
+            system.send(topics.STATUS.of("pantilt_server"), fake)
+
+    forger = threading.Thread(target=forge, daemon=True)
+    forger.start()
+    try:
+        wait_until(
+            lambda: (
+                modules(system)["speech_server"]["restarts"] > before
+                and modules(system)["speech_server"]["state"] == "up"
+            ),
+            10,
+            "restart of the hung module",
+        )
+    finally:
+        forging.set()
+        forger.join(1.0)
     took = time.monotonic() - t0
     # never before the 3 s heartbeat timeout; the upper bound leaves room for a slow start under load
     assert 3.0 <= took < 10.0, f"hang handled after {took:.2f} s (heartbeat timeout 3 s)"
