@@ -5,7 +5,8 @@ its travel-time table) runs on a virtual clock against process-module models ins
 bus, once per sampled execution scenario. The model that matters is navigation: ROBOT-GOTO
 from one place to the next lasts a trip time drawn from the learned table's maximum-likelihood
 estimate for that pair — a normal of its mean and standard deviation, truncated at half the
-mean (the prior's straight-line estimate where the table has no example) — which is what makes
+mean (the prior's straight-line estimate where the table has no example), its spread pooled with
+the table's typical one where the pair has few examples (`TripSpread`) — which is what makes
 the projection the table's client the book describes (the table "is shared by projection").
 Talks last their known `talk_s` (the plan waits for them), speech acts, travel modes and facing
 are instantaneous (on the real system an exhibit's presentation starts within 0.1 s of the
@@ -33,11 +34,39 @@ from src_agent.guide import Guide
 from src_agent.knowledge import MapKnowledge
 from src_agent.rpl import Interpreter, VirtualClock
 from src_agent.rpl.process_modules import Activation, ProcessModule
-from src_agent.tours.travel_times import NotLearning, TravelModel
+from src_agent.tours.travel_times import Estimate, NotLearning, TravelModel
 
 CENTRAL_AREA = "central-area"
 MIN_SHARE = 0.5  # a sampled trip takes at least this share of its mean
+PSEUDO_EXAMPLES = 2.0  # weight of the table's typical spread beside a pair's own examples
+FALLBACK_CV = 0.25  # a trip's coefficient of variation when no pair has examples enough to tell
 STEP_S = 10.0  # sim s the interpreter runs between looks at the tour
+
+
+@dataclass(frozen=True)
+class TripSpread:
+    """The standard deviation a trip is drawn with. A pair's maximum-likelihood std from a few
+    examples understates its spread (from one example it is 0: bench/tours.py's projection of
+    learned tours came out 6x too narrow), so it is pooled with the table's typical coefficient
+    of variation `cv`, weighted as PSEUDO_EXAMPLES examples, and widened by the uncertainty of
+    the pair's mean (a predictive spread: var·(1 + 1/n)). Many examples: the pair's own std."""
+
+    cv: float
+
+    @classmethod
+    def of(cls, times: TravelModel) -> TripSpread:
+        """The median coefficient of variation of the table's pairs with >= 3 examples (FALLBACK_CV
+        for a model without such pairs)."""
+        pairs = getattr(times, "pairs", None)
+        rows = [p for p in pairs() if p.n >= 3 and p.mean > 0] if callable(pairs) else []
+        return cls(statistics.median(p.std / p.mean for p in rows) if rows else FALLBACK_CV)
+
+    def std(self, est: Estimate) -> float:
+        if est.n == 0:  # the prior's own spread
+            return est.std
+        k = PSEUDO_EXAMPLES
+        pooled = math.sqrt((est.n * est.std**2 + k * (self.cv * est.mean) ** 2) / (est.n + k))
+        return pooled * math.sqrt(1.0 + 1.0 / est.n)
 
 
 class SampledGoto(ProcessModule):
@@ -45,15 +74,17 @@ class SampledGoto(ProcessModule):
 
     exclusive = True
 
-    def __init__(self, km: MapKnowledge, times: TravelModel, rng: random.Random, at: str) -> None:
+    def __init__(
+        self, km: MapKnowledge, times: TravelModel, rng: random.Random, at: str, spread: TripSpread
+    ) -> None:
         super().__init__("ROBOT-GOTO")
-        self.km, self.times, self.rng, self.at = km, times, rng, at
+        self.km, self.times, self.rng, self.at, self.spread = km, times, rng, at, spread
 
     def trip(self, a: str, b: str) -> float:
         if a == b:
             return 0.0
         est = self.times.estimate(a, b)
-        return max(MIN_SHARE * est.mean, self.rng.gauss(est.mean, est.std))
+        return max(MIN_SHARE * est.mean, self.rng.gauss(est.mean, self.spread.std(est)))
 
     def activate(self, activation: Activation) -> None:
         ip = self._kernel()
@@ -119,12 +150,13 @@ def project_tours(
         raise ValueError(f"n must be at least 1, got {n}")
     km = MapKnowledge(satd.to_dict())
     out = TourProjection(float(budget_s))
+    spread = TripSpread.of(times)
     for i in range(n):
         rng = random.Random(seed * 1_000_003 + i)
         ip = Interpreter(VirtualClock(), seed=seed + i)
         guide = Guide(ip, km, satd.exhibits, satd.tour_pairs, lambda kind, **data: None, NotLearning(times))
         for pm in (
-            SampledGoto(km, times, rng, CENTRAL_AREA),
+            SampledGoto(km, times, rng, CENTRAL_AREA, spread),
             _Instant("EXECUTE-SPEECH-ACT"),
             _Instant("SET-TRAVEL-MODE"),
         ):

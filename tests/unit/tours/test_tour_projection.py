@@ -8,8 +8,8 @@ import math
 import pytest
 
 from maps.satd import SatdMap
-from src_agent.projection.tours import project_tours
-from src_agent.tours.travel_times import Estimate
+from src_agent.projection.tours import FALLBACK_CV, PSEUDO_EXAMPLES, TripSpread, project_tours
+from src_agent.tours.travel_times import Estimate, PairStats
 
 SATD = SatdMap.load("museum")
 STATIC = ["newcomen-engine", "watt-engine", "corliss-engine"]
@@ -23,6 +23,9 @@ class Table:
 
     def estimate(self, a: str, b: str) -> Estimate:
         return Estimate(self.mean, self.std, 5)
+
+    def pairs(self) -> list[PairStats]:
+        return [PairStats("a", "b", 5, self.mean, self.std)]
 
     def record(self, a: str, b: str, seconds: float, at: float | None = None) -> Estimate:
         self.recorded += 1
@@ -52,3 +55,19 @@ def test_bad_requests_are_refused_as_the_guide_refuses_them():
         project_tours(SATD, Table(20.0, 0.0), topic="opera", n=1)
     with pytest.raises(ValueError, match="n must be at least 1"):
         project_tours(SATD, Table(20.0, 0.0), n=0)
+
+
+def test_a_pairs_spread_from_few_examples_is_pooled_with_the_tables_and_many_keep_their_own():
+    spread = TripSpread(cv=0.1)
+    assert spread.std(Estimate(20.0, 0.0, 1)) == pytest.approx(
+        math.sqrt(PSEUDO_EXAMPLES * 2.0**2 / (1 + PSEUDO_EXAMPLES)) * math.sqrt(2.0)
+    )  # one example says std 0; the table's 10 % of 20 s, and the mean itself uncertain
+    assert spread.std(Estimate(20.0, 3.0, 10_000)) == pytest.approx(3.0, rel=1e-3)
+    assert spread.std(Estimate(30.0, 12.0, 0, prior=True)) == 12.0  # the prior keeps its own
+    assert TripSpread.of(Table(20.0, 4.0)).cv == pytest.approx(0.2)  # the median over pairs with n >= 3
+
+    class PriorOnly:  # a model without examples to pool
+        def estimate(self, a: str, b: str) -> Estimate:
+            return Estimate(20.0, 20.0, 0, prior=True)
+
+    assert TripSpread.of(PriorOnly()).cv == FALLBACK_CV
