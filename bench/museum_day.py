@@ -25,10 +25,7 @@ import argparse
 import json
 import random
 import signal
-import statistics
-import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -38,7 +35,7 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from navsystem import rhino  # noqa: E402
+from longrun import rss_growth, run_with_chaos  # noqa: E402
 from system import Sampler, Usage, isolate  # noqa: E402
 
 from maps.satd import SatdMap  # noqa: E402
@@ -92,30 +89,6 @@ def day_scenario(hours: float, seed: int, every: float) -> dict[str, Any]:
     }
 
 
-def rss_growth(usage: dict[str, Usage]) -> dict[str, dict[str, float]]:
-    """Per program: RSS (MB) at the end of the first tenth of each long-lived process's life and
-    at its end, and the growth; processes that lived less than half the day are left out."""
-    series = [(name, s) for name, u in usage.items() for s in u.rss_series.values() if s]
-    if not series:
-        return {}
-    day = max(s[-1][0] for _, s in series) - min(s[0][0] for _, s in series)
-    out: dict[str, dict[str, float]] = {}
-    for name, s in series:
-        life = s[-1][0] - s[0][0]
-        if life < 0.5 * day or len(s) < 20:
-            continue
-        tenth = s[0][0] + 0.1 * life
-        early = [r for t, r in s if tenth - 0.05 * life <= t <= tenth + 0.05 * life]
-        late = [r for t, r in s if t >= s[-1][0] - 0.05 * life]
-        first, last = statistics.median(early), statistics.median(late)
-        out[name] = {
-            "rss_mb": round(last / 2**20, 1),
-            "from_mb": round(first / 2**20, 1),
-            "growth": round(last / first - 1.0, 3),
-        }
-    return out
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--hours", type=float, default=8.0, help="sim hours of the day (default 8)")
@@ -131,77 +104,18 @@ def main() -> int:
     if args.print_scenario:
         print(yaml.safe_dump(scn, sort_keys=False))
         return 0
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # the finally below stops the day
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # run_with_chaos then stops the day
     run_dir = isolate()
     path = run_dir.parent / f"{run_dir.name}-museum-day.yaml"
     path.write_text(yaml.safe_dump(scn, sort_keys=False))
     say(f"museum day: {args.hours:g} sim h, {len(scn['events'])} tour requests, run dir {run_dir}")
     sampler = Sampler(run_dir, period=5.0)
-    sampler.start()
     t0 = time.monotonic()
-    run = subprocess.Popen(
-        [sys.executable, "-m", "rhino_cli.main", "run", str(path), "--json"],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
+    result, killed = run_with_chaos(
+        path, args.kills_per_hour, run_dir, lambda line: "tour-ended" in line, sampler
     )
-    try:
-        out, killed, lines = _watch(run, args.kills_per_hour, run_dir.parent / f"{run_dir.name}-chaos.log")
-    finally:  # also on Ctrl-C: nothing of the day may outlive the bench
-        if run.poll() is None:
-            run.terminate()
-            run.wait(timeout=60)
-        sampler.stop()
-        rhino("down")
-    try:
-        result = json.loads(out)
-    except json.JSONDecodeError:
-        say("".join(lines[-40:]))
-        raise SystemExit("the day's run gave no result") from None
     report(result, killed, sampler.usage, time.monotonic() - t0, args.json)
     return 0
-
-
-def _watch(
-    run: subprocess.Popen[str], kills_per_hour: float, chaos_log: Path
-) -> tuple[str, dict[str, Any], list[str]]:
-    """Follow the day's run to its end, with `rhino chaos` beside it once the system is up
-    (its messages in `chaos_log`); the run's JSON, the chaos summary and the run's stderr."""
-    assert run.stderr is not None and run.stdout is not None
-    stdout = run.stdout
-    chunks: list[str] = []
-    reader = threading.Thread(target=lambda: chunks.extend(stdout), daemon=True)  # a full pipe would
-    reader.start()  # block the run's final JSON while this reads its stderr
-    chaos: subprocess.Popen[str] | None = None
-    lines: list[str] = []
-    for line in run.stderr:
-        lines.append(line)
-        if chaos is None and "rhino is up" in line and kills_per_hour > 0:
-            rate = kills_per_hour / 60.0
-            with open(chaos_log, "w") as log:
-                chaos = subprocess.Popen(
-                    [sys.executable, "-m", "rhino_cli.main", "chaos", "--rate", f"{rate:.6f}", "--json"],
-                    cwd=ROOT,
-                    stdout=subprocess.PIPE,
-                    stderr=log,
-                    text=True,
-                )
-        if "fault injection" in line or "tour-ended" in line or "end:" in line:
-            say(line.rstrip())
-    run.wait()
-    reader.join(timeout=30)
-    out = "".join(chunks)
-    killed: dict[str, Any] = {}
-    if chaos is not None:
-        if chaos.poll() is None:
-            chaos.send_signal(signal.SIGINT)
-        try:
-            killed = json.loads(chaos.communicate(timeout=60)[0] or "{}")
-        except (json.JSONDecodeError, subprocess.TimeoutExpired):
-            chaos.kill()
-            killed = {"error": f"rhino chaos gave no summary (exit {chaos.returncode}; see {chaos_log})"}
-    return out, killed, lines
 
 
 def report(
