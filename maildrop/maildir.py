@@ -8,6 +8,11 @@ unique name (the part before `:2,`) is the message's id for its whole life. A me
 acknowledged without being anyone's business (the email server's duplicates) gets `:2,ST`
 (seen, trashed), so readers can tell it from mail that was read.
 
+A Maildir may have sub-folders in the Maildir++ way: `<person>/.<Folder>/{tmp,new,cur}`
+(`Maildir(root, person, folder="Refused")`), which a mail client shows as folders and which
+the folders of the Maildir itself never list. `move_to` puts a message of `new/` into one,
+with a trace header in front (the email server's refused mail: `.Refused/cur/<id>:2,`).
+
 Mail is private: every Maildir directory and the mail root are 0700 and every message file is
 0600, set explicitly rather than left to the process umask (a supervisor's or shell's umask is
 often 022, which would make everyone's mail world-readable).
@@ -18,6 +23,7 @@ from __future__ import annotations
 import itertools
 import os
 import re
+import shutil
 import socket
 import stat
 import time
@@ -26,6 +32,8 @@ from pathlib import Path
 _SEQ = itertools.count(1)
 _PERSON = re.compile(r"[a-z0-9][a-z0-9._-]{0,63}")  # always fullmatch: `$` would let "rhino\n" in
 _ID = re.compile(r"[A-Za-z0-9._-]{1,200}")
+_FOLDER = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}")  # a sub-folder: no dots, so never `..`
+INFO_NONE = ":2,"  # moved out of new/, flagged nothing: not read
 INFO_SEEN = ":2,S"
 INFO_TRASHED = ":2,ST"
 DIR_MODE = 0o700
@@ -92,17 +100,21 @@ def _fsync_dir(path: Path) -> None:
 
 
 class Maildir:
-    """One person's Maildir: `<root>/<person>/{tmp,new,cur}`."""
+    """One person's Maildir: `<root>/<person>/{tmp,new,cur}`; with `folder`, its Maildir++
+    sub-folder `<root>/<person>/.<folder>/{tmp,new,cur}`."""
 
-    def __init__(self, root: Path, person: str, create: bool = True) -> None:
+    def __init__(self, root: Path, person: str, create: bool = True, folder: str = "") -> None:
         if not isinstance(person, str) or not _PERSON.fullmatch(person) or ".." in person:
             raise MaildirError(f"{person!r} is not a valid mailbox name")
-        self.person = person
-        self.path = Path(root) / person
+        if folder and (not isinstance(folder, str) or not _FOLDER.fullmatch(folder)):
+            raise MaildirError(f"{folder!r} is not a valid folder name")
+        self.person, self.folder = person, folder
+        top = Path(root) / person
+        self.path = top / f".{folder}" if folder else top
         self.tmp, self.new, self.cur = self.path / "tmp", self.path / "new", self.path / "cur"
         if create:
             make_root(Path(root))
-            for d in (self.path, self.tmp, self.new, self.cur):
+            for d in (top, self.path, self.tmp, self.new, self.cur):
                 _private_dir(d)
 
     @property
@@ -142,6 +154,33 @@ class Maildir:
         _fsync_dir(self.new)
         return True
 
+    def move_to(self, msg_id: str, dest: Maildir, header: bytes = b"") -> bool:
+        """Move a message from `new/` to `dest`'s `cur/` as `<id>:2,` (unflagged: nobody read it),
+        with `header` (whole header lines) in front; False if it is there already.
+
+        Durable, and never losing the message: the copy is fsynced in `dest` before the original
+        goes, and a crash between the two leaves both, the second move then replacing the first
+        copy (same name). Raises `KeyError` for an id in neither place.
+        """
+        src = self._find(self.new, msg_id)
+        if src is None:
+            if dest._find(dest.cur, msg_id) is not None:
+                return False
+            raise KeyError(msg_id)
+        tmp = dest.tmp / msg_id
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, FILE_MODE)
+        with os.fdopen(fd, "wb") as out, open(src, "rb") as original:
+            os.fchmod(out.fileno(), FILE_MODE)
+            out.write(header)
+            shutil.copyfileobj(original, out)
+            out.flush()
+            os.fsync(out.fileno())
+        os.rename(tmp, dest.cur / (msg_id + INFO_NONE))
+        _fsync_dir(dest.cur)
+        os.unlink(src)
+        _fsync_dir(self.new)
+        return True
+
     # ------------------------------------------------------------------ reading
     def new_ids(self) -> list[str]:
         return self._ids(self.new)
@@ -177,7 +216,7 @@ class Maildir:
     def _find(folder: Path, msg_id: str) -> Path | None:
         if not isinstance(msg_id, str) or not _ID.fullmatch(msg_id):
             raise MaildirError(f"{msg_id!r} is not a Maildir message id")
-        for name in (msg_id, msg_id + INFO_SEEN, msg_id + INFO_TRASHED):  # the names written here
+        for name in (msg_id, msg_id + INFO_SEEN, msg_id + INFO_TRASHED, msg_id + INFO_NONE):  # written here
             if (folder / name).exists():
                 return folder / name
         try:  # flags another Maildir reader set

@@ -77,8 +77,8 @@ def send(msg: EmailMessage, host: str = HOST, port: int = 0, timeout: float = 5.
         )
         raise SendError(f"the mail stub refused the recipient ({answers})") from None
     except smtplib.SMTPResponseException as exc:
-        raise SendError(
-            f"the mail stub refused the message: {exc.smtp_code} {exc.smtp_error.decode(errors='replace')}"
-        ) from None
+        error = exc.smtp_error
+        text = error.decode(errors="replace") if isinstance(error, bytes) else str(error)
+        raise SendError(f"the mail stub refused the message: {exc.smtp_code} {text}") from None
     except (OSError, smtplib.SMTPException) as exc:
         raise SendError(f"the mail stub on {host}:{port} is not reachable ({exc})") from None

@@ -13,6 +13,10 @@ New mail is noticed when the stub publishes `rhino/mail_stub/delivered`, at star
 a rescan every `rescan` wall seconds in case a notification was lost. A copy of a mail it had
 before (same Message-ID, announced or acknowledged, also before a restart) is never announced:
 it is acknowledged quietly (`inbox`, `dedupe`), so one mail is one job however often it came.
+Mail from someone the robot takes no jobs from (`senders`: the envelope sender must be the
+`From:` and a person of the map, parameter `map`) is never announced: it is moved to the
+Maildir folder `.Refused` with its reason, logged at WARNING and counted (`refused` in the
+status; `rhino mail refused` lists them).
 """
 
 from __future__ import annotations
@@ -21,12 +25,14 @@ import threading
 from typing import Any
 
 from maildrop import Maildir, MaildirError, SendError, compose, mail_root, send, smtp_port
+from maps.satd import SatdMap
 from modules.email_server.inbox import Inbox
+from modules.email_server.senders import Senders
 from tcx import keys, topics
 from tcx.bus import Deferred
 from tcx.messages import Email, MailDelivered, MailSent
 from tcx.module import Module
-from tcx.params import MAIL_DOMAIN, PORT_MAX, ROBOT_MAILBOX, Param
+from tcx.params import MAIL_DOMAIN, MAP, PORT_MAX, ROBOT_MAILBOX, Param
 
 
 class EmailServer(Module):
@@ -36,6 +42,7 @@ class EmailServer(Module):
     PARAMS = {  # read at start
         "robot": ROBOT_MAILBOX,
         "domain": MAIL_DOMAIN,
+        "map": MAP,  # whose mail is a request: its people (or, with none, its mail domain)
         "smtp_port": Param(0, min=0, max=PORT_MAX, doc="the stub's SMTP port; 0: RHINO_SMTP_PORT, else 2525"),
         "rescan": Param(5.0, min=0.1, max=3600.0, doc="wall s between scans of the Maildir"),
     }
@@ -43,7 +50,8 @@ class EmailServer(Module):
     def setup(self) -> None:
         self.address = f"{self.params['robot']}@{self.params['domain']}"
         self.port = smtp_port(self.params["smtp_port"])
-        self.inbox = Inbox(Maildir(mail_root(), self.params["robot"]))
+        senders = Senders.of_map(SatdMap.load(self.params["map"]))
+        self.inbox = Inbox(Maildir(mail_root(), self.params["robot"]), senders)
         self.announced = 0
         self.sent = 0
         self._pending: list[dict[str, Any]] = []
@@ -157,4 +165,5 @@ class EmailServer(Module):
             "waiting_for_listener": len(self._pending),
             "duplicates": self.inbox.duplicates,
             "unreadable": self.inbox.unreadable,
+            "refused": self.inbox.refused,
         }

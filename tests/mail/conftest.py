@@ -11,7 +11,16 @@ from pathlib import Path
 import pytest
 
 from maildrop import Maildir
+from maps.satd import SatdMap
+from modules.email_server.senders import Senders
 from tests.support import BusThread, free_port, spawn, terminate, wait_until
+
+AWING = Senders.of_map(SatdMap.load("a-wing"))  # whom the A-wing's robot takes jobs from
+
+
+def stored(raw: bytes, sender: str = "wolfram@a-wing.local", to: str = "rhino@a-wing.local") -> bytes:
+    """`raw` as the stub stores it, its envelope sender on top: for mail put into a Maildir directly."""
+    return f"Return-Path: <{sender}>\nDelivered-To: {to}\n".encode() + raw
 
 
 @pytest.fixture(scope="module")

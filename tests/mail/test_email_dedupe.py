@@ -12,7 +12,7 @@ from maildrop import Maildir
 from modules.email_server.inbox import Inbox
 from tcx import keys, topics
 from tcx.messages import Email
-from tests.mail.conftest import box, send, wait_alive
+from tests.mail.conftest import AWING, box, send, stored, wait_alive
 from tests.support import spawn, terminate, wait_until
 
 
@@ -32,11 +32,12 @@ def ids(mails: list[dict]) -> list[str]:
 # ---------------------------------------------------------------- the inbox, in this process
 def test_a_repeated_message_id_is_not_announced_and_quietly_acknowledged(tmp_path, caplog):
     maildir = Maildir(tmp_path, "rhino")
-    inbox = Inbox(maildir)
-    a = maildir.deliver(mail("first", "<q1@a-wing.local>"))
+    inbox = Inbox(maildir, AWING)
+    a = maildir.deliver(stored(mail("first", "<q1@a-wing.local>")))
     assert ids(inbox.scan()) == [a]
-    b = maildir.deliver(mail("again", "<q1@a-wing.local>"))
-    c = maildir.deliver(b"From: jan@a-wing.local\nSubject: folded\nMessage-ID:\n  <q1@a-wing.local> \n\nx\n")
+    b = maildir.deliver(stored(mail("again", "<q1@a-wing.local>")))
+    folded = b"From: jan@a-wing.local\nSubject: folded\nMessage-ID:\n  <q1@a-wing.local> \n\nx\n"
+    c = maildir.deliver(stored(folded, "jan@a-wing.local"))
     with caplog.at_level(logging.INFO, logger="modules.email_server"):
         assert inbox.scan() == []
         assert inbox.scan() == []
@@ -50,37 +51,37 @@ def test_a_repeated_message_id_is_not_announced_and_quietly_acknowledged(tmp_pat
 
 def test_mail_without_a_message_id_is_never_merged(tmp_path):
     maildir = Maildir(tmp_path, "rhino")
-    inbox = Inbox(maildir)
-    a, b = maildir.deliver(mail("same")), maildir.deliver(mail("same"))
-    c, d = maildir.deliver(mail("empty", "")), maildir.deliver(mail("empty", "  "))
+    inbox = Inbox(maildir, AWING)
+    a, b = maildir.deliver(stored(mail("same"))), maildir.deliver(stored(mail("same")))
+    c, d = maildir.deliver(stored(mail("empty", ""))), maildir.deliver(stored(mail("empty", "  ")))
     assert ids(inbox.scan()) == [a, b, c, d]
 
 
 def test_the_memory_of_message_ids_survives_a_restart(tmp_path):
     maildir = Maildir(tmp_path, "rhino")
-    a = maildir.deliver(mail("first", "<q1@a-wing.local>"))
-    first = Inbox(maildir)
+    a = maildir.deliver(stored(mail("first", "<q1@a-wing.local>")))
+    first = Inbox(maildir, AWING)
     assert ids(first.scan()) == [a] and first.ack(a)
-    maildir.deliver(mail("retry", "<q1@a-wing.local>"))
-    assert Inbox(maildir).scan() == []  # acknowledged before the restart: its copy stays quiet
-    c = maildir.deliver(mail("second", "<q2@a-wing.local>"))
-    second = Inbox(maildir)
+    maildir.deliver(stored(mail("retry", "<q1@a-wing.local>")))
+    assert Inbox(maildir, AWING).scan() == []  # acknowledged before the restart: its copy stays quiet
+    c = maildir.deliver(stored(mail("second", "<q2@a-wing.local>")))
+    second = Inbox(maildir, AWING)
     assert ids(second.scan()) == [c]
-    maildir.deliver(mail("retry", "<q2@a-wing.local>"))
+    maildir.deliver(stored(mail("retry", "<q2@a-wing.local>")))
     assert second.scan() == []
     # killed before anyone acknowledged c: c is announced again, its quietly dropped copy is not
-    assert ids(Inbox(maildir).scan()) == [c]
+    assert ids(Inbox(maildir, AWING).scan()) == [c]
 
 
 def test_the_memory_is_bounded(tmp_path):
     maildir = Maildir(tmp_path, "rhino")
-    inbox = Inbox(maildir, remember=3)
-    sent = [maildir.deliver(mail(f"m{n}", f"<m{n}@a-wing.local>")) for n in range(5)]
+    inbox = Inbox(maildir, AWING, remember=3)
+    sent = [maildir.deliver(stored(mail(f"m{n}", f"<m{n}@a-wing.local>"))) for n in range(5)]
     assert ids(inbox.scan()) == sent
     assert len(inbox.message_ids) == 3
     for msg_id in sent:
         inbox.ack(msg_id)
-    assert len(Inbox(maildir, remember=3).message_ids) == 3
+    assert len(Inbox(maildir, AWING, remember=3).message_ids) == 3
 
 
 # ---------------------------------------------------------------- the email server process

@@ -30,7 +30,7 @@ def test_unacknowledged_mail_survives_a_crash_and_acknowledged_mail_stays_quiet(
     bus.on(topics.MAIL, on_mail)
     first = spawn("-m", "modules.email_server", env=mail_env)
     wait_alive(bus, ["email_server"])
-    send(mail_env, MSG)  # 250: the mail is in the Maildir
+    send(mail_env, MSG, sender="librarian@a-wing.local")  # 250: the mail is in the Maildir
     (msg_id,) = box(mail_env, "rhino").new_ids()
     wait_until(lambda: announced(msg_id) == 1, 5.0, "the first announcement")
 

@@ -10,9 +10,10 @@ from email.message import EmailMessage
 
 import pytest
 
+from modules.email_server.inbox import refused_folder
 from tcx import keys, topics
 from tcx.messages import Email, MailDelivered, MailSent
-from tests.mail.conftest import box, send, wait_alive
+from tests.mail.conftest import box, send, stored, wait_alive
 from tests.support import spawn, terminate, wait_until
 
 SRV = {name: keys.srv("email_server", name) for name in ("ack", "unacked", "send")}
@@ -113,7 +114,8 @@ def test_binary_attachments_and_raw_8bit_mail(server, mail_env):
     send(mail_env, msg.as_bytes())
     mail = heard.wait(lambda m: m.subject == "attached", "the mail with an attachment")
     assert mail.body.strip() == "see the plan" and any("attachment" in n for n in mail.notes)
-    send(mail_env, b"From: jan@a-wing.local\r\nSubject: raw\r\n\r\nGr\xfc\xdfe \xff\xfe\r\n")
+    raw_8bit = b"From: jan@a-wing.local\r\nSubject: raw\r\n\r\nGr\xfc\xdfe \xff\xfe\r\n"
+    send(mail_env, raw_8bit, "jan@a-wing.local")
     raw = heard.wait(lambda m: m.subject == "raw", "the raw 8-bit mail")
     assert raw.body.startswith("Gr\ufffd")
 
@@ -121,12 +123,18 @@ def test_binary_attachments_and_raw_8bit_mail(server, mail_env):
 def test_a_file_that_is_no_mail_does_not_kill_the_server(server, mail_env, bus):
     proc, heard, _ = server
     rhino = box(mail_env, "rhino")
-    msg_id = rhino.deliver(os.urandom(3000))  # as if someone dropped garbage into the Maildir
+    # as if someone dropped garbage into the Maildir: no envelope sender, so it is refused and kept
+    garbage = rhino.deliver(os.urandom(3000))
+    bus.publish("rhino/mail_stub/delivered", MailDelivered("rhino", garbage))
+    refused = refused_folder(rhino, create=False)
+    wait_until(lambda: garbage in refused.cur_ids(), 5.0, "the garbage file in .Refused")
+    # a known person's envelope and From, and garbage after them: announced
+    msg_id = rhino.deliver(stored(b"From: wolfram@a-wing.local\n\n" + os.urandom(3000)))
     bus.publish("rhino/mail_stub/delivered", MailDelivered("rhino", msg_id))
-    heard.wait(lambda m: m.id == msg_id, "the garbage file's announcement")
+    heard.wait(lambda m: m.id == msg_id, "the garbage body's announcement")
     bus.publish_raw("rhino/mail_stub/delivered", b"\x93not a message")
     assert bus.call(SRV["ack"], {"id": msg_id}).ok
-    assert proc.poll() is None
+    assert proc.poll() is None and not any(m.id == garbage for m in heard.items)
 
 
 def test_acknowledge_and_list_the_unacknowledged(server, mail_env, bus):

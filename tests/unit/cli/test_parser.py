@@ -43,13 +43,14 @@ from rhino_cli.paths import ROOT
 
 SCENARIO = "scenarios/fig-1-3-b.yaml"
 UP = {"speed": None, "scenario": None, "map": None, "seed": None, "inproc": False, "record": None}
-UP |= {"timeout": 20.0}
+UP |= {"timeout": 20.0, "secure": False}
 RUN = {
     "scenario": SCENARIO,
     "speed": None,
     "seed": None,
     "json": False,
     "inproc": False,
+    "secure": False,
     "no_strategic": False,
     "plans": None,
     "no_learned": False,
@@ -74,6 +75,7 @@ EXAMPLES: list[tuple[str | list[str], Callable[[argparse.Namespace], int], dict[
     (f"run {SCENARIO}", run_cmd.run, RUN),
     (f"run {SCENARIO} --speed 20 --json", run_cmd.run, RUN | {"speed": 20.0, "json": True}),
     (f"run {SCENARIO} --seed 3 --inproc", run_cmd.run, RUN | {"seed": 3, "inproc": True}),
+    (f"run {SCENARIO} --secure", run_cmd.run, RUN | {"secure": True}),
     (f"run {SCENARIO} --no-strategic", run_cmd.run, RUN | {"no_strategic": True}),
     (f"run {SCENARIO} --plans data/nav-plans.json", run_cmd.run, RUN | {"plans": "data/nav-plans.json"}),
     (f"run {SCENARIO} --no-learned", run_cmd.run, RUN | {"no_learned": True}),
@@ -130,6 +132,7 @@ EXAMPLES: list[tuple[str | list[str], Callable[[argparse.Namespace], int], dict[
         UP | {"speed": 5.0, "scenario": SCENARIO, "seed": 7, "inproc": True},
     ),
     ("up --timeout 30", launch_cmd.up, UP | {"timeout": 30.0}),
+    ("up --secure", launch_cmd.up, UP | {"secure": True}),
     ("status", launch_cmd.status, {"json": False}),
     ("status --json", launch_cmd.status, {"json": True}),
     (
@@ -181,6 +184,12 @@ EXAMPLES: list[tuple[str | list[str], Callable[[argparse.Namespace], int], dict[
         "mail inbox wolfram --json",
         mail_cmd.run,
         {"mail_command": "inbox", "address": "wolfram", "json": True},
+    ),
+    ("mail refused", mail_cmd.run, {"mail_command": "refused", "address": "rhino", "json": False}),
+    (
+        "mail refused rhino --json",
+        mail_cmd.run,
+        {"mail_command": "refused", "address": "rhino", "json": True},
     ),
     ("nl parse 'Forget the green book' --from wolfram", nl_cmd.run, NL | {"json": False}),
     ("nl parse 'Forget the green book' --from wolfram --json", nl_cmd.run, NL | {"json": True}),
@@ -339,8 +348,8 @@ def test_every_leaf_parser_has_a_handler() -> None:
 
     found = dict(leaves(build_parser(), "rhino", None))
     assert (
-        len(found) == 35
-    )  # 19 commands without verbs; world has 1 verb, bus 4, mail 2, nl 1, learn 2, recording 1, tours 2,
+        len(found) == 36
+    )  # 19 commands without verbs; world has 1 verb, bus 4, mail 3, nl 1, learn 2, recording 1, tours 2,
     # certs 3
     assert all(callable(handler) for handler in found.values()), found
 
@@ -422,7 +431,8 @@ CHOICES += "'batch', 'project', 'calibrate', 'learn', 'tours', 'request', 'trace
 CHOICES += "'plan', 'tasks', 'console', 'foxglove', 'bus', 'mail', 'nl', 'certs'"
 UP_USAGE = """\
 usage: rhino up [-h] [--speed SPEED] [--scenario SCENARIO] [--map NAME]
-                [--seed SEED] [--inproc] [--record [FILE]] [--timeout TIMEOUT]
+                [--seed SEED] [--inproc] [--record [FILE]] [--secure]
+                [--timeout TIMEOUT]
 """
 CHAOS_USAGE = """\
 usage: rhino chaos [-h] --rate RATE [--modules MODULES]
@@ -431,7 +441,7 @@ usage: rhino chaos [-h] --rate RATE [--modules MODULES]
 """
 RUN_USAGE = """\
 usage: rhino run [-h] [--speed SPEED] [--seed SEED] [--json] [--inproc]
-                 [--no-strategic] [--plans FILE | --no-learned]
+                 [--secure] [--no-strategic] [--plans FILE | --no-learned]
                  [--record FILE] [--report FILE]
                  scenario
 """
@@ -525,10 +535,11 @@ CALLS: list[tuple[str, str, tuple[Any, ...]]] = [
     (
         f"up --speed 5 --scenario {SCENARIO} --seed 7 --inproc",
         "launch.up",
-        (5.0, SCENARIO, 7, True, 20.0, None),
+        (5.0, SCENARIO, 7, True, 20.0, None, False),
     ),
-    ("up --timeout 3", "launch.up", (None, None, None, False, 3.0, None)),
-    ("up --map museum", "launch.up", (None, None, None, False, 20.0, "museum")),
+    ("up --timeout 3", "launch.up", (None, None, None, False, 3.0, None, False)),
+    ("up --map museum", "launch.up", (None, None, None, False, 20.0, "museum", False)),
+    ("up --secure", "launch.up", (None, None, None, False, 20.0, None, True)),
     ("down", "launch.down", ()),
     ("status --json", "launch.status", (True,)),
     ("kill colli --signal STOP", "launch.kill", ("colli", "STOP")),
@@ -540,8 +551,13 @@ CALLS: list[tuple[str, str, tuple[Any, ...]]] = [
     ("chaos --rate 3", "chaos.chaos_main", (3.0, None, "KILL", None, None, None, False)),
     ("world door A-120 close", "bus_tools.call", ("rhino/world/srv/door", DOOR, 3.0)),
     ("drive A-117 parking", "drive.drive", (["A-117", "parking"],)),
-    (f"run {SCENARIO} --speed 20 --json --seed 3 --inproc", "run.run", (SCENARIO, 20.0, True, 3, True, {})),
-    (f"run {SCENARIO}", "run.run", (SCENARIO, None, False, None, False, {})),
+    (
+        f"run {SCENARIO} --speed 20 --json --seed 3 --inproc",
+        "run.run",
+        (SCENARIO, 20.0, True, 3, True, {}, False),
+    ),
+    (f"run {SCENARIO}", "run.run", (SCENARIO, None, False, None, False, {}, False)),
+    (f"run {SCENARIO} --secure", "run.run", (SCENARIO, None, False, None, False, {}, True)),
     (
         "request red-letter michael-desk --at meeting-table",
         "bus_tools.call",
@@ -565,6 +581,7 @@ CALLS: list[tuple[str, str, tuple[Any, ...]]] = [
     ("bus call K", "bus_tools.call", ("K", "{}", 3.0)),
     ("bus call K '{\"a\": 1}' --timeout 1", "bus_tools.call", ("K", '{"a": 1}', 1.0)),
     ("mail inbox wolfram --json", "mail_cmd.inbox", ("wolfram", True)),
+    ("mail refused --json", "mail_cmd.refused", ("rhino", True)),
 ]
 
 
