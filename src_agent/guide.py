@@ -32,7 +32,7 @@ from maps.satd import Exhibit
 from src_agent import beliefs
 from src_agent.knowledge import MapKnowledge
 from src_agent.plans.guide_top_level import tour_guide
-from src_agent.plans.navigation import achieve_loc
+from src_agent.plans.navigation import achieve_loc_relocalizing
 from src_agent.plans.tour import (
     CENTRAL_AREA,
     FACING_TOLERANCE,
@@ -196,7 +196,12 @@ class Guide:
     # ------------------------------------------------------------------ library, primitives, functions
     def _register(self) -> None:
         ip = self.ip
-        ip.library.register("achieve", ("LOC", "ROBOT", "?loc"), achieve_loc, name="ACHIEVE-LOC")
+        ip.library.register(  # in a museum every place is reachable: "unreachable" means lost
+            "achieve",
+            ("LOC", "ROBOT", "?loc"),
+            achieve_loc_relocalizing,
+            name="ACHIEVE-LOC",
+        )
         ip.library.register(
             "achieve", ("PRESENTED", "?exh"), self._presentation_plan, name="ACHIEVE-PRESENTED"
         )

@@ -66,19 +66,39 @@ def travel_mode_policy() -> Node:
 
 
 @lru_cache(maxsize=512)  # plans are immutable data: one tree per arguments, shared
-def achieve_loc(loc: str) -> Node:
-    done = "arrived?"
+def achieve_loc(loc: str, relocalize_first: bool = False) -> Node:
+    """`relocalize_first`: a destination the planner finds unreachable though no door to it is
+    believed closed makes the robot relocalize (globally) once and try again before the plan
+    fails — for a map whose places are all reachable by construction (the museum: the tour
+    guide), where that verdict means the robot is not where it believes (a relocalization among
+    visitors that converged on a wrong pose left the guide retrying an "unreachable" central
+    area for ever). The courier's offices close their doors, so it keeps failing at once."""
+    done, relocalized = "arrived?", "relocalized?"
     drive = seq(pm_call("ROBOT-GOTO", place=loc), set_fluent(done, True))
     retry = seq(
         prim("NAV-TROUBLE", loc, value_of(ref("FAILURE"))), wait_for(ref("NAV-MODULES-UP?")), wait_time(1.0)
     )
+    unreachable = fail(":unreachable", place=loc)
+    if relocalize_first:
+        unreachable = if_(
+            ref(relocalized),
+            unreachable,
+            seq(
+                set_fluent(relocalized, True),
+                prim("EVENT", "relocalize-start", reason="unreachable", place=loc),
+                with_failure_handler(
+                    pm_call("ACTIVE-LOCALIZE"), prim("NAV-TROUBLE", loc, value_of(ref("FAILURE")))
+                ),
+                prim("EVENT", "relocalize-end"),
+            ),
+        )
     closed = if_(
         fcall("BELIEVED-CLOSED?", loc),
         seq(prim("REPORT-CLOSED-DOOR", loc), wait_time(BLOCKED_WAIT), fail(":door-closed", place=loc)),
-        fail(":unreachable", place=loc),
+        unreachable,
     )
     return with_local_fluents(
-        [(done, False)],
+        [(done, False), (relocalized, False)] if relocalize_first else [(done, False)],
         with_policy(
             travel_mode_policy(),
             seq(
@@ -94,3 +114,8 @@ def achieve_loc(loc: str) -> Node:
             ),
         ),
     )
+
+
+def achieve_loc_relocalizing(loc: str) -> Node:
+    """ACHIEVE-LOC on a map whose places are all reachable: `achieve_loc(loc, relocalize_first=True)`."""
+    return achieve_loc(loc, relocalize_first=True)

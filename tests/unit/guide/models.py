@@ -32,6 +32,7 @@ class Goto(ProcessModule):
         self.factor: Callable[[str], float] = lambda _place: 1.0  # the visitors on the way
         self.on_arrive: list[Callable[[str], None]] = []
         self.log: list[tuple[float, str, str]] = []  # (t, start|arrived|stopped, place)
+        self.unreachable: set[str] = set()  # the planner finds no path to these (a wrong belief)
 
     def _xy(self) -> tuple[float, float]:
         f = self._kernel().fluents
@@ -40,6 +41,16 @@ class Goto(ProcessModule):
     def activate(self, activation: Activation) -> None:
         ip = self._kernel()
         goal = self.km.place(activation.params["place"])
+        if goal.name in self.unreachable:
+            self.log.append((ip.now, "unreachable", goal.name))
+            activation.handle = (
+                ip.call_later(0.2, lambda: activation.fail(":unreachable")),
+                0,
+                0,
+                (0, 0),
+                goal,
+            )
+            return
         x0, y0 = self._xy()
         dist = math.hypot(goal.x - x0, goal.y - y0)
         duration = dist / self.speed * self.factor(goal.name) if dist > 1e-6 else 0.5  # a turn in place
@@ -85,6 +96,7 @@ class Localize(ProcessModule):
         self.duration = duration
         self.calls = 0
         self.fails = False  # the robot stays lost
+        self.on_found: list[Callable[[], None]] = []
 
     def activate(self, activation: Activation) -> None:
         ip = self._kernel()
@@ -96,6 +108,8 @@ class Localize(ProcessModule):
                 return
             ip.fluents["POS-AMBIGUITY"].set(1)
             ip.fluents["POS-ACCURACY"].set(0.1)
+            for fn in self.on_found:
+                fn()
             activation.succeed(True)
 
         activation.handle = ip.call_later(self.duration, found)

@@ -177,6 +177,21 @@ def test_a_static_tour_presents_its_fixed_exhibits_without_the_adaptor(tmp_path)
     assert not m.kinds("plan-adaptation")
 
 
+def test_a_place_found_unreachable_makes_the_guide_relocalize_once_and_go_on(tmp_path):
+    """In the museum every place is reachable: the planner's "unreachable" means a wrong belief
+    (a relocalization among visitors that converged on the wrong pose). The guide relocalizes
+    and drives on, instead of retrying the unreachable goal for ever."""
+    m = museum(tmp_path)
+    m.goto.unreachable.add("central-area")  # from where the robot wrongly believes it is
+    m.localize.on_found.append(m.goto.unreachable.clear)
+    tid = m.guide.request_tour(exhibits=["corliss-engine", "watt-engine"])
+    tour = m.run_until_ended(tid)
+    assert tour["ended"] == "completed" and near(m, "central-area")
+    assert m.localize.calls == 1
+    (start,) = [e for e in m.kinds("relocalize-start") if e.get("reason") == "unreachable"]
+    assert start["place"] == "central-area" and m.kinds("relocalize-end")
+
+
 def test_a_rehearsal_drives_its_tour_without_the_talks_and_learns_every_leg(tmp_path):
     """The training day of bench/tours.py: each exhibit named, none talked about, every trip of
     the walk (from the central area, between exhibits, back) an example of the table."""

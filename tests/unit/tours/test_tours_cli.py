@@ -67,15 +67,16 @@ def test_project_from_a_table_and_from_the_prior(tmp_path: Path, capsys: pytest.
     db = tmp_path / "t.sqlite"
     code, out, _ = project(capsys, db)  # no table yet: the prior
     assert code == 0 and json.loads(out)["examples"] == 0 and not db.exists()
-    with TravelTimes(db) as times:
-        times.record("central-area", "watt-engine", 20.0)
-        times.record("watt-engine", "central-area", 18.0)
+    with TravelTimes(db) as times:  # each trip three times alike: a table that knows them exactly
+        for _ in range(3):
+            times.record("central-area", "watt-engine", 20.0)
+            times.record("watt-engine", "central-area", 18.0)
     code, out, _ = project(capsys, db, exhibits="watt-engine")
     data = json.loads(out)
-    assert code == 0 and data["examples"] == 2 and data["n"] == 5
+    assert code == 0 and data["examples"] == 6 and data["n"] == 5
     assert data["mean"] == pytest.approx(20.0 + 90.0 + 18.0, abs=0.5)  # the watt engine's talk is 90 s
     with TravelTimes(db) as times:
-        assert times.examples() == 2  # projecting wrote nothing
+        assert times.examples() == 6  # projecting wrote nothing
 
 
 def test_project_refuses_an_unknown_topic_in_one_line(
