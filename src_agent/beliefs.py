@@ -21,6 +21,7 @@ from src_agent.rpl import Fluent, Interpreter, fl_and, fl_apply, fl_or
 
 ROBOT_X, ROBOT_Y, ROBOT_O = "ROBOT-X", "ROBOT-Y", "ROBOT-O"
 POS_ACCURACY, POS_AMBIGUITY = "POS-ACCURACY", "POS-AMBIGUITY"
+POS_LOCALIZED = "POS-LOCALIZED"  # the localization's own verdict (its `localized` flag), None if not told
 BATTERY_LEVEL = "BATTERY-LEVEL"
 NR_OF_REMAINING_DESTS, PRESSED_BUTTON = "NR-OF-REMAINING-DESTS", "PRESSED-BUTTON"
 NEW_REQUEST, DOOR_BELIEF_CHANGED, SHUTDOWN = "NEW-REQUEST?", "DOOR-BELIEF-CHANGED?", "SHUTDOWN?"
@@ -57,6 +58,7 @@ def install(ip: Interpreter, km: MapKnowledge) -> list[Fluent]:
     x, y = ip.fluent(ROBOT_X, None), ip.fluent(ROBOT_Y, None)
     ip.fluent(ROBOT_O, None)
     acc, amb = ip.fluent(POS_ACCURACY, None), ip.fluent(POS_AMBIGUITY, 1)
+    trusted = ip.fluent(POS_LOCALIZED, None)
     battery = ip.fluent(BATTERY_LEVEL, 1.0)
     ip.fluent(NR_OF_REMAINING_DESTS, 0)
     ip.fluent(PRESSED_BUTTON, None)
@@ -82,8 +84,10 @@ def install(ip: Interpreter, km: MapKnowledge) -> list[Fluent]:
             and any(math.hypot(px - dx, py - dy) < DOORWAY_RADIUS for dx, dy in doors)
         )
 
-    def lost(n: Any, a: Any) -> bool:
-        return (n or 1) > 1 or (a is not None and a > LOST_ACCURACY)
+    def lost(n: Any, a: Any, localized: Any) -> bool:
+        """Several maxima or a wide one (§3.1.1), unless the localization still trusts its belief
+        (it does so for a belief that widened among visitors while the robot stood still)."""
+        return ((n or 1) > 1 or (a is not None and a > LOST_ACCURACY)) and localized is not True
 
     in_doorway = fl_apply(near_door, x, y, name=IN_DOORWAY, none_passthrough=False)
     hy0, hy1 = km.hallway_y  # the A-wing's HALLWAY_Y
@@ -91,7 +95,7 @@ def install(ip: Interpreter, km: MapKnowledge) -> list[Fluent]:
     in_hallway.name = IN_HALLWAY
     in_office = ~fl_or(in_hallway, in_doorway)
     in_office.name = IN_OFFICE
-    is_lost = fl_apply(lost, amb, acc, name=LOST, none_passthrough=False)
+    is_lost = fl_apply(lost, amb, acc, trusted, name=LOST, none_passthrough=False)
     low, full = battery < 0.2, battery > 0.95
     low.name, full.name = BATTERY_LOW, BATTERY_FULL
     holder = ip.valves["BUTTONS"].holder

@@ -12,7 +12,9 @@ belief narrowed); `trusted` says whether the belief is a pose to act on:
   fit is no sign of a wrong pose: in the museum's hall it stays 10-15 % below its average for up
   to 13 s at a time while the belief is narrow and within centimetres of the truth (visitors
   next to plinths and walls, few returns in the open hall), so only the shape of the belief
-  counts there; the filter's own recovery still follows the fit;
+  counts there, and a belief that widens while the robot stands still (odometry unchanged
+  since it was last trusted: a parked or presenting robot among visitors) keeps the trust;
+  the filter's own recovery still follows the fit;
 * narrow again (ambiguity 1, accuracy below `localized_accuracy`): trusted only once tested
   from another standpoint, `retest_move` m driven since it narrowed — a belief that collapsed
   while standing in a look-alike place is not yet a pose to act on; and a belief that
@@ -77,6 +79,10 @@ class TrustParams:
         return cls(**{f.name: params[f.name] for f in dataclasses.fields(cls)})
 
 
+STILL_MOVE = 0.05  # m of odometry since the last trusted assessment: the robot has not moved
+STILL_TURN = math.radians(3.0)
+
+
 class TrustMonitor:
     """Whether the belief is trusted (`localized`), and whether it is a global search or tracking."""
 
@@ -91,6 +97,8 @@ class TrustMonitor:
         self.regained_at: Pose | None = None  # odometry where the belief narrowed again
         self.low_fit = False  # the last estimate fitted worse than lost_ratio
         self.rivals = 0  # look-alike places the last assessment put back (its estimate is stale then)
+        self.trusted_at: Pose | None = None  # odometry at the last assessment that trusted the belief
+        self.kept_still = 0  # widenings while standing still that did not take the trust (crowds)
 
     def track(self) -> None:
         """A pose was given (set_pose, restore, initial_pose): tracking from there."""
@@ -103,7 +111,7 @@ class TrustMonitor:
     def search(self) -> None:
         """A global search from a uniform belief starts: nothing to trust yet."""
         self.mode = "global"
-        self.trusted = False
+        self.trusted, self.trusted_at = False, None
 
     def assess(self, e: BeliefEstimate, odom: Pose) -> bool:
         """Is the estimate `e` (at odometry `odom`) localized: one narrow maximum that is trusted?
@@ -117,7 +125,11 @@ class TrustMonitor:
         dropped = e.likelihood_ratio < p.lost_ratio and not self.low_fit  # the fit just got worse
         self.low_fit = e.likelihood_ratio < p.lost_ratio
         dropped = dropped and self.fit_tells_lost
-        if e.ambiguity != 1 or e.accuracy >= p.lost_accuracy or dropped:
+        widened = e.ambiguity != 1 or e.accuracy >= p.lost_accuracy
+        if widened and not dropped and self._standing_still(odom):
+            self.kept_still += 1  # among crowds a robot that has not moved cannot have got lost
+            return True
+        if widened or dropped:
             if self.trusted:
                 log.info(
                     "lost: ambiguity %d, accuracy %.2f m, fit ratio %.2f",
@@ -158,7 +170,19 @@ class TrustMonitor:
                 )
         if self.trusted:
             self.mode = "tracking"
+            self.trusted_at = odom
         return self.trusted
+
+    def _standing_still(self, odom: Pose) -> bool:
+        """Among crowds (`fit_tells_lost` false), a trusted belief that widens while the odometry
+        has not moved since it was last trusted keeps the trust: visitors crowding a parked or
+        presenting robot scatter the particles' weights, but the robot is where it was; acting
+        on that widening (a global relocalization among the crowd) is what lost it. Elsewhere,
+        or once the robot moves, a widened belief is lost as before."""
+        if self.fit_tells_lost or not self.trusted or self.trusted_at is None:
+            return False
+        dx, dy, dth = relative(self.trusted_at, odom)
+        return math.hypot(dx, dy) < STILL_MOVE and abs(dth) < STILL_TURN
 
 
 class BudgetGovernor:

@@ -1,6 +1,6 @@
 """The courier's declarative table of bus keys → fluents (the book's fluent names).
 
-    rhino/localization/pose        → ROBOT-X, ROBOT-Y, ROBOT-O, POS-ACCURACY, POS-AMBIGUITY
+    rhino/localization/pose        → ROBOT-X, ROBOT-Y, ROBOT-O, POS-ACCURACY, POS-AMBIGUITY, POS-LOCALIZED
     rhino/door_estimator/door/ROOM → DOOR-ROOM-ANGLE (DOOR-ROOM-STATE is the courier's door belief,
                                      `Courier.door_seen`, fed by the same messages)
     rhino/base_server/battery      → BATTERY-LEVEL
@@ -26,6 +26,7 @@ def courier_fluent_table(fluents: FluentRegistry) -> FluentTable:
         (topics.POSE.key, "theta", "ROBOT-O"),
         (topics.POSE.key, "accuracy", "POS-ACCURACY"),
         (topics.POSE.key, "ambiguity", "POS-AMBIGUITY"),
+        (topics.POSE.key, "localized", "POS-LOCALIZED"),
         (topics.DOOR.key, "angle", "DOOR-{0}-ANGLE"),
         (topics.BATTERY.key, "level", "BATTERY-LEVEL"),
         *module_status_rows(),

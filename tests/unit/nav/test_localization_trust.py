@@ -123,6 +123,23 @@ def test_among_crowds_a_fit_drop_alone_keeps_the_trust_but_a_second_maximum_does
     assert not m.trusted
 
 
+def test_among_crowds_a_belief_that_widens_while_the_robot_stands_still_keeps_the_trust() -> None:
+    """Visitors crowding a parked robot scatter its particles' weights (two maxima, a wide one):
+    a robot that has not moved cannot have got lost, so the trust stays until it moves."""
+    m = TrustMonitor(PARAMS, Belief(), mode="tracking", fit_tells_lost=False)
+    m.told()
+    assert m.assess(Est(), at(3.0)) is True
+    assert m.assess(Est(ambiguity=2), at(3.01)) is True  # the crowd; odometry still
+    assert m.assess(Est(accuracy=2.0), at(3.02)) is True
+    assert m.kept_still == 2
+    assert m.assess(Est(ambiguity=2), at(3.3)) is False  # moving with a widened belief: lost
+    assert not m.trusted
+    office = monitor()  # without the distance filter (the A-wing) a widening is lost as before
+    office.told()
+    assert office.assess(Est(), at(0.0)) is True
+    assert office.assess(Est(ambiguity=2), at(0.0)) is False
+
+
 def test_a_belief_a_little_too_wide_is_not_localized_but_keeps_the_trust() -> None:
     m = monitor()
     m.told()
