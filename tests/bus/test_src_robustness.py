@@ -94,7 +94,7 @@ def trace(bus) -> list[dict]:
 
 def test_a_forged_clock_reading_is_ignored_and_the_interpreter_goes_on(src):
     bus, clock, proc, _run = src
-    wait_until(lambda: state(bus), 30.0, "src_agent up")
+    wait_until(lambda: up(bus), 30.0, "src_agent up")
     beats: list[Status] = []
     bus.subscribe(keys.status("src_agent"), Status, lambda m, _k: beats.append(m))
     clock.forge(1e12)
@@ -109,7 +109,7 @@ def test_a_forged_clock_reading_is_ignored_and_the_interpreter_goes_on(src):
 
 def test_requests_without_an_id_are_answered_with_the_reason(src):
     bus, *_ = src
-    wait_until(lambda: state(bus), 30.0, "src_agent up")
+    wait_until(lambda: up(bus), 30.0, "src_agent up")
     t0 = time.monotonic()
     for name in ("revise", "cancel"):
         reply = bus.call(keys.srv("src_agent", name), {}, timeout=3.0)
@@ -121,7 +121,7 @@ def test_requests_without_an_id_are_answered_with_the_reason(src):
 
 def test_a_top_level_plan_that_keeps_failing_backs_off_and_is_reported_once(src):
     bus, clock, proc, _run = src
-    wait_until(lambda: state(bus), 30.0, "src_agent up")
+    wait_until(lambda: up(bus), 30.0, "src_agent up")
     beats: list[Status] = []
     bus.subscribe(keys.status("src_agent"), Status, lambda m, _k: beats.append(m))
     t0 = clock.t

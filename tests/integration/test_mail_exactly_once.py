@@ -103,6 +103,8 @@ def mail_job(bus, body: str, module: str, item: str) -> dict:
     return done[0] | {"mail_id": mail_id}
 
 
+@pytest.mark.slow  # ~30 s with its system; the default run keeps mail across a crashed email server
+# in tests/mail (test_email_restart, test_email_dedupe: unacknowledged mail survives, once)
 def test_a_mail_job_survives_a_killed_email_server_and_is_done_once(courier_system):
     r = mail_job(courier_system, RED, "email_server", "red-letter")
     assert (r["status"], r["source"], r["from"], r["text"], r["at"], r["to"]) == (

@@ -272,7 +272,11 @@ def kidnap_and_localize(tmp_path: Path, kidnap: str, while_driving: bool = False
         rhino("down")
 
 
-@pytest.mark.parametrize("while_driving", [False, True], ids=["standing", "driving"])
+@pytest.mark.parametrize(
+    "while_driving",
+    [False, pytest.param(True, marks=pytest.mark.slow)],  # driving: -m slow (the suite's budget)
+    ids=["standing", "driving"],
+)
 def test_active_localization_repairs_a_70_degree_kidnap(tmp_path, while_driving):
     """The robot is turned by 70 degrees behind odometry's back (the book's §6.4.4 incident)."""
     kidnap_and_localize(tmp_path, "{rotate: 70}", while_driving)
