@@ -248,3 +248,25 @@ def test_a_job_mailed_by_a_person_is_acknowledged_and_delivered_on_the_secure_bu
     )
     assert done[0].startswith("I have delivered the red letter to Michael's desk")
     assert any(b.startswith("I will deliver the red letter") for b in replies())
+
+
+def test_the_mail_stub_and_supervisord_are_reachable_only_from_this_machine_and_this_user(
+    secure: SecureSystem,
+) -> None:
+    """Beside the bus: the SMTP stub listens on 127.0.0.1 only and takes mail only for the local
+    domain; supervisord's control socket is a unix socket only its user may use."""
+    import smtplib
+    import socket
+    import stat
+
+    port = int(secure.env["RHINO_SMTP_PORT"])
+    with pytest.raises(OSError), socket.create_connection(("127.0.0.2", port), timeout=2.0):
+        pass  # another loopback address: nobody listens there
+    with smtplib.SMTP("127.0.0.1", port, timeout=5.0) as smtp:
+        smtp.ehlo()
+        smtp.mail("wolfram@a-wing.local")
+        code, _ = smtp.rcpt("someone@example.com")
+        assert code == 550  # no relay
+    sock = secure.run / "supervisor.sock"
+    assert stat.S_ISSOCK(sock.stat().st_mode) and stat.S_IMODE(sock.stat().st_mode) & 0o077 == 0
+    assert stat.S_IMODE(secure.run.stat().st_mode) == 0o700
