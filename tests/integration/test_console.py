@@ -118,6 +118,7 @@ def big(courier):
     pane.close()
 
 
+@pytest.mark.slow  # ~35 s of a delivery at speed 20; the console's actions stay in the default run
 def test_the_console_scales_to_the_terminal_and_follows_the_robot_at_speed_20(courier, big):
     small = Pane(CONSOLE, *SIZES[0])
     try:

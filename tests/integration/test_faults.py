@@ -126,6 +126,8 @@ def test_fig_1_3_a_survives_kills_of_colli_planner_localization_and_the_src():
         run.close()
 
 
+@pytest.mark.slow  # ~45 s: a whole delivery; the journal's recovery is unit-tested, the SRC killed
+# with the router and supervisord in test_infrastructure_faults (also -m slow)
 def test_an_src_killed_while_the_person_answers_knows_on_restart_that_the_letter_was_taken():
     """SIGKILL the SRC the moment Michael hears the unload request: he takes the letter and presses
     the button while no controller listens. The restarted SRC asks with the journaled time of
