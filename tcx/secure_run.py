@@ -27,7 +27,11 @@ from typing import Any
 
 import zenoh
 
-from tcx import certs, config, security
+from tcx import config
+
+# tcx.certs and tcx.security (cryptography) are imported only where a secure bus is written or
+# found broken: every module's bus opens through `session_config`, and on the open bus that
+# must not cost the import of a cryptography library in twenty processes starting at once.
 
 FOLDER = "zenoh"  # in the run directory
 ROLES_FILE = "roles.json"
@@ -43,6 +47,8 @@ def tls_endpoint(endpoint: str) -> str:
     `tls/127.0.0.1:7447`)."""
     m = re.match(r"^(?:tcp|tls)/([^/\s]+:\d+)$", endpoint)
     if not m:
+        from tcx import certs
+
         raise certs.CertError(f"not a router endpoint: {endpoint!r} (tcp/HOST:PORT)")
     return f"tls/{m.group(1)}"
 
@@ -51,6 +57,8 @@ def write(run: Path, certs_dir: Path, endpoint: str, roles: Mapping[str, str]) -
     """Check the certificates of every role in `roles` and write the system's secure bus files
     into `run`; raises `CertError` (one line) before writing anything if a certificate, key or
     the users file is missing or unusable. Returns the folder."""
+    from tcx import certs, security
+
     tls = tls_endpoint(endpoint)
     needed = sorted({*roles.values(), LEAST})
     unknown = [r for r in needed if r not in certs.ROLES]
@@ -122,6 +130,8 @@ def session_file(run: Path, mode: str, name: str | None) -> Path | None:
         return None
     path = run / FOLDER / f"{role}.json5"
     if not path.exists():
+        from tcx import certs
+
         raise certs.CertError(f"no bus configuration for role {role!r} in {path.parent}")
     return path
 
@@ -142,7 +152,11 @@ def _table(run: Path) -> dict[str, Any] | None:
     except FileNotFoundError:
         return None
     except (OSError, ValueError) as exc:
+        from tcx import certs
+
         raise certs.CertError(f"{path}: unreadable ({exc})") from None
     if not isinstance(table, dict) or not isinstance(table.get("programs"), dict):
+        from tcx import certs
+
         raise certs.CertError(f"{path}: not a roles table")
     return table
