@@ -29,6 +29,28 @@ def say(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
+def long_run(
+    scn: dict[str, Any], what: str, kills_per_hour: float, echo: Callable[[str], bool]
+) -> tuple[dict[str, Any], dict[str, Any], Sampler, float]:
+    """Run scenario `scn` (written beside an isolated run directory) with chaos and the sampler:
+    the result, the chaos summary, the sampler and the wall time. SIGTERM stops it cleanly."""
+    import signal as _signal
+    import time
+
+    import yaml
+    from system import isolate
+
+    _signal.signal(_signal.SIGTERM, lambda *_: sys.exit(143))  # run_with_chaos then stops the run
+    run_dir = isolate()
+    path = run_dir.parent / f"{run_dir.name}-{what}.yaml"
+    path.write_text(yaml.safe_dump(scn, sort_keys=False))
+    say(f"{what}: {len(scn['events'])} requests, run dir {run_dir}")
+    sampler = Sampler(run_dir, period=5.0)
+    t0 = time.monotonic()
+    result, killed = run_with_chaos(path, kills_per_hour, run_dir, echo, sampler)
+    return result, killed, sampler, time.monotonic() - t0
+
+
 def run_with_chaos(
     scenario: Path,
     kills_per_hour: float,

@@ -24,9 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import random
-import signal
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -35,8 +33,8 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from longrun import rss_growth, run_with_chaos  # noqa: E402
-from system import Sampler, Usage, isolate  # noqa: E402
+from longrun import long_run, rss_growth  # noqa: E402
+from system import Usage  # noqa: E402
 
 from maps.satd import SatdMap  # noqa: E402
 
@@ -104,17 +102,10 @@ def main() -> int:
     if args.print_scenario:
         print(yaml.safe_dump(scn, sort_keys=False))
         return 0
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # run_with_chaos then stops the day
-    run_dir = isolate()
-    path = run_dir.parent / f"{run_dir.name}-museum-day.yaml"
-    path.write_text(yaml.safe_dump(scn, sort_keys=False))
-    say(f"museum day: {args.hours:g} sim h, {len(scn['events'])} tour requests, run dir {run_dir}")
-    sampler = Sampler(run_dir, period=5.0)
-    t0 = time.monotonic()
-    result, killed = run_with_chaos(
-        path, args.kills_per_hour, run_dir, lambda line: "tour-ended" in line, sampler
+    result, killed, sampler, wall = long_run(
+        scn, "museum-day", args.kills_per_hour, lambda line: "tour-ended" in line
     )
-    report(result, killed, sampler.usage, time.monotonic() - t0, args.json)
+    report(result, killed, sampler.usage, wall, args.json)
     return 0
 
 

@@ -28,9 +28,7 @@ import collections
 import json
 import math
 import random
-import signal
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -39,8 +37,8 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from longrun import rss_slopes, run_with_chaos, say  # noqa: E402
-from system import Sampler, isolate  # noqa: E402
+from longrun import long_run, rss_slopes, say  # noqa: E402
+from system import Sampler  # noqa: E402
 
 from maps.satd import SatdMap  # noqa: E402
 
@@ -118,17 +116,9 @@ def main() -> int:
     if args.print_scenario:
         print(yaml.safe_dump(scn, sort_keys=False))
         return 0
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # run_with_chaos then stops the soak
-    run_dir = isolate()
-    path = run_dir.parent / f"{run_dir.name}-soak.yaml"
-    path.write_text(yaml.safe_dump(scn, sort_keys=False))
-    say(f"soak: {args.hours:g} sim h, {len(scn['events'])} requests, run dir {run_dir}")
-    sampler = Sampler(run_dir, period=5.0)
-    t0 = time.monotonic()
-    result, killed = run_with_chaos(
-        path, args.kills_per_hour, run_dir, lambda line: "request-ended" in line, sampler
+    result, killed, sampler, wall = long_run(
+        scn, "soak", args.kills_per_hour, lambda line: "request-ended" in line
     )
-    wall = time.monotonic() - t0
     figures = summarize(scn, result, killed, sampler, wall)
     if args.json:
         print(json.dumps(figures))
