@@ -69,11 +69,13 @@ ENTRY_GAP = 1.5  # s between two visitors coming in
 EXIT = 0.6  # m from the entrance: a leaving visitor is gone
 ARRIVED = 0.15  # m from a destination
 LOOKAHEAD = 3  # route cells a walking visitor aims ahead
-FIELDS = 96  # distance fields kept (about 25k cells each on the museum)
+FIELDS = 96  # distance fields kept (about 25k cells, 25 kB, each on the museum)
 TURNS = (0.5, -0.5, 1.0, -1.0, 1.6, -1.6)  # rad tried when the way ahead is not free
 BIG = np.iinfo(np.int32).max
 STATES = ("walking", "viewing", "gathering", "following", "blocking", "leaving")
 _NEIGHBOURS = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1)]
+_STAY = _NEIGHBOURS.index((0, 0))
+UNREACHED = 255  # a _Field's step from a cell it cannot be reached from
 
 
 @dataclass
@@ -155,7 +157,9 @@ class _Grid:
 
 
 class _Field:
-    """Breadth-first steps (8-connected) to one route cell, and each cell's next cell on the way."""
+    """Breadth-first steps (8-connected) to one route cell: each cell's step toward it, one byte a
+    cell (an index into _NEIGHBOURS, UNREACHED off its component). A world keeps FIELDS of them
+    and meets new goals all day (the robot's places), so their size is the world's memory growth."""
 
     def __init__(self, free: np.ndarray, goal: tuple[int, int]) -> None:
         ny, nx = free.shape
@@ -182,24 +186,23 @@ class _Field:
         score = np.where(dist < BIG, dist + 1e-4 * np.hypot(rows - goal[0], cols - goal[1]), np.inf)
         padded = np.pad(score, 1, constant_values=np.inf)
         best = np.full((ny, nx), np.inf)
-        nxt = (rows * nx + cols).astype(np.int32)
-        for dr, dc in _NEIGHBOURS:
+        step_to = np.full((ny, nx), _STAY, dtype=np.uint8)
+        for k, (dr, dc) in enumerate(_NEIGHBOURS):
             cand = padded[1 + dr : 1 + dr + ny, 1 + dc : 1 + dc + nx]
             better = cand < best
             best = np.where(better, cand, best)
-            nxt = np.where(better, (rows + dr) * nx + (cols + dc), nxt).astype(np.int32)
-        self.dist = dist
-        self.next = nxt.ravel()
-        self.nx = nx
+            step_to[better] = k
+        step_to[dist == BIG] = UNREACHED
+        self.step_to = step_to
 
     def reachable(self, r: int, c: int) -> bool:
-        return bool(self.dist[r, c] < BIG)
+        return bool(self.step_to[r, c] != UNREACHED)
 
     def ahead(self, r: int, c: int, steps: int) -> tuple[int, int]:
-        i = r * self.nx + c
         for _ in range(steps):
-            i = int(self.next[i])
-        return divmod(i, self.nx)
+            dr, dc = _NEIGHBOURS[self.step_to[r, c]]
+            r, c = r + dr, c + dc
+        return r, c
 
 
 @dataclass
