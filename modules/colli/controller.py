@@ -197,7 +197,10 @@ class ColliController:
                     "brake", outcome="failed", reason="module-down", data={"module": "localization"}
                 )
             return BRAKE
-        lost = est.ambiguity != 1 or est.accuracy > p.lost_accuracy
+        # lost as the SRC's LOST? fluent has it: the belief's shape, unless the localization still
+        # trusts it (a parked robot among visitors whose belief widened has not moved, see
+        # modules/localization/trust.py); the trust ends as soon as the robot moves on a wide belief
+        lost = not est.localized and (est.ambiguity != 1 or est.accuracy > p.lost_accuracy)
         if lost and g.require_localized:
             g.lost_since = t if g.lost_since is None else g.lost_since
             if t - g.lost_since > p.lost_grace:

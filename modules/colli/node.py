@@ -37,11 +37,12 @@ How a goto runs:
 Failures because a module is down: localization, laser_server, sonar_server or base_server
 losing its liveliness during a goto, no scan for `scan_timeout` or no pose estimate for
 `pose_timeout` sim seconds, the planner not answering a (re)plan. `localization-lost`: the estimate
-has more than one maximum, or one wider than `lost_accuracy`, for `lost_grace` sim seconds (an
-estimate a little too wide to count as `localized`, as when looking through a doorway, still
-drives; goals with `require_localized: false`, such as
-active localization's moves, drive on: the dynamic window works in the robot's own frame, so it
-stays collision-free whatever the estimate).
+has more than one maximum, or one wider than `lost_accuracy`, and the localization no longer
+trusts it (`localized` false), for `lost_grace` sim seconds (an estimate a little too wide to
+count as `localized`, as when looking through a doorway, still drives, and so does a parked
+robot's belief scattered by visitors that the localization still trusts; goals with
+`require_localized: false`, such as active localization's moves, drive on: the dynamic window
+works in the robot's own frame, so it stays collision-free whatever the estimate).
 
 Desk and table tops, which the low lasers pass under, join the dynamic window's obstacles as
 outline points from the static map (a map-based virtual sensor). `srv/stop` {} cancels the

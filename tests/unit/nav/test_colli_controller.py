@@ -197,9 +197,21 @@ def test_lost_for_less_than_the_grace_drives_on_afterwards(satd: SatdMap, planne
     c = ColliController(satd, PARAMS)
     g = goto(planner, (12.0, HALLWAY_Y, None))
     pose = (20.0, HALLWAY_Y, math.pi)
-    assert c.step(g, inputs(10.0, pose, estimate=Estimate(9.9, *pose, ambiguity=2))) == Command("brake")
+    lost = Estimate(9.9, *pose, ambiguity=2, localized=False)
+    assert c.step(g, inputs(10.0, pose, estimate=lost)) == Command("brake")
     cmd = c.step(g, inputs(10.1, pose))
     assert cmd.action == "drive" and g.lost_since is None
+
+
+def test_a_widened_belief_the_localization_still_trusts_drives(satd: SatdMap, planner: Planner) -> None:
+    """Visitors crowding a parked robot scatter its belief while it stands where it was: the
+    localization keeps its trust (`localized`), and so do colli and the SRC's LOST?."""
+    c = ColliController(satd, PARAMS)
+    g = goto(planner, (12.0, HALLWAY_Y, None))
+    pose = (20.0, HALLWAY_Y, math.pi)
+    for t in (10.0, 11.0, 12.5):
+        cmd = c.step(g, inputs(t, pose, estimate=Estimate(t - 0.1, *pose, accuracy=1.6, ambiguity=2)))
+        assert cmd.action == "drive" and cmd.outcome is None and g.lost_since is None
 
 
 def test_a_goal_that_does_not_require_localization_drives_lost_in_office_mode(
