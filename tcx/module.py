@@ -35,6 +35,7 @@ from tcx.bus import Bus
 from tcx.clock import Clock
 from tcx.config import run_dir
 from tcx.loop import EventLoop
+from tcx.memtrace import install as trace_memory
 from tcx.messages import ModuleConfig, Progress, Status
 from tcx.params import Schema, describe, schema_of, spec_of, validate
 from tcx.params import defaults as param_defaults
@@ -126,7 +127,7 @@ class Module:
         The HLI caches it and, after restarting this module, hands it back to `restore`, so
         a restarted module resumes where it was instead of starting from scratch.
         """
-        self.bus.send(topics.CONFIG.of(self.name), ModuleConfig(self.name, config))
+        self.bus.send(topics.CONFIG.of(self.name), ModuleConfig(self.name, config, os.getpid()))
 
     def restore(self, config: dict[str, Any]) -> None:
         """Take back a configuration published before a restart (override)."""
@@ -251,6 +252,8 @@ def run_module(cls: type[Module], argv: list[str] | None = None) -> None:
         format=f"%(asctime)s {cls.NAME} %(levelname)s %(message)s",
         stream=sys.stderr,
     )
+    if trace_memory(cls.NAME, run_dir()):
+        log.info("%s traces its allocations (RHINO_TRACEMALLOC): SIGUSR2 writes a report", cls.NAME)
     loop = EventLoop(cls.NAME)
     bus = Bus(cls.NAME, loop)
     try:
