@@ -244,11 +244,8 @@ class DoorEstimatorNode(Module):
                 angle, state = float(b["angle"]), str(b["state"])
             except (KeyError, TypeError, ValueError):
                 continue
-            belief = self.estimator.beliefs[name]
-            if belief.reported is None:  # not seen since the restart: take the old belief back
-                p = np.exp(-0.5 * ((belief.angles - angle) / math.radians(5.0)) ** 2) + 1e-3
-                belief.p = p / p.sum()
-                belief.reported = state
+            if self.estimator.beliefs[name].reported is None:  # not seen since the restart
+                self.estimator.take_back(name, angle, state)
         for name, b in self.estimator.beliefs.items():
             if b.reported is not None and self._wanted(name):
                 st = self._belief(name)

@@ -100,7 +100,12 @@ class DoorEstimator:
         self._in_state = {s: self._states == s for s in ("open", "ajar", "closed")}  # template masks
         self._angle_of: dict[str, tuple[np.ndarray, float]] = {}  # door -> (belief it is of, angle)
         self._static = Segments.from_boxes([b for b in satd.boxes() if b.seen_at(LASER_HEIGHT)])
-        self.beliefs = {name: DoorBelief(self.angles, np.full(n, 1.0 / n)) for name in satd.doors}
+        # the angles a door may have: all, but only the open ones for a door the map says always
+        # stands open (P(open) 1: the museum's galleries) and the closed ones for one never open —
+        # visitors standing in a 2 m doorway match the closed templates now and then, and a
+        # doorway believed closed cuts the planner's routes through it
+        self.support = {name: self._support(d.p_open) for name, d in satd.doors.items()}
+        self.beliefs = {name: DoorBelief(self.angles, self._flat(name)) for name in satd.doors}
         self._leaf_ends = {
             name: np.array([d.leaf_end(float(a)) for a in self.angles]) for name, d in satd.doors.items()
         }
@@ -109,6 +114,18 @@ class DoorEstimator:
         self._cull_spread = math.atan2(
             max(map(abs, params.lateral_offsets), default=0.0), 0.5
         ) + math.radians(2.0)
+
+    def _support(self, p_open: float) -> np.ndarray:
+        if p_open >= 1.0:
+            return self._in_state["open"]
+        if p_open <= 0.0:
+            return self._in_state["closed"]
+        return np.ones(self.angles.size, dtype=bool)
+
+    def _flat(self, door: str) -> np.ndarray:
+        """The uninformed belief over the angles `door` may have."""
+        support = self.support[door]
+        return np.where(support, 1.0 / support.sum(), 0.0)
 
     # ---------------------------------------------------------------- queries
     def belief(self, door: str) -> DoorBelief:
@@ -143,6 +160,15 @@ class DoorEstimator:
         """
         return {name: self.angle(name) for name, b in self.beliefs.items() if b.reported is not None}
 
+    def take_back(self, door: str, angle: float, state: str) -> None:
+        """Believe `door` at about `angle` in `state` again (kept across a restart), within the
+        angles it may have."""
+        b = self.beliefs[door]
+        p = (np.exp(-0.5 * ((b.angles - angle) / math.radians(5.0)) ** 2) + 1e-3) * self.support[door]
+        b.p = p / p.sum()
+        probs = self.state_probabilities(door)
+        b.reported = state if probs.get(state, 0.0) > 0.0 else max(probs, key=probs.get)  # type: ignore[arg-type]
+
     # ---------------------------------------------------------------- update
     def update(
         self, pose: tuple[float, float, float], ranges: np.ndarray, angles: np.ndarray, t: float
@@ -165,8 +191,9 @@ class DoorEstimator:
         b = self.beliefs[name]
         if b.t is not None and t > b.t:  # exogenous change since the last look
             q = 1.0 - math.exp(-self.p.change_rate * (t - b.t))
-            b.p = (1.0 - q) * b.p + q / b.p.size
-        logp = np.log(np.maximum(b.p, 1e-300)) + ll
+            b.p = (1.0 - q) * b.p + q * self._flat(name)
+        with np.errstate(divide="ignore"):
+            logp = np.where(self.support[name], np.log(np.maximum(b.p, 1e-300)), -np.inf) + ll
         b.p = np.exp(logp - logsumexp(logp))
         b.t = t
         probs = self.state_probabilities(name)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import math
 
 import numpy as np
@@ -151,3 +153,30 @@ def test_a_door_that_changed_is_seen_while_passing_at_hallway_speed(
                 seen_at = x
     print(f"{before:.0f} -> {after:.0f} deg: reported {want} at x = {seen_at}")
     assert seen_at is not None and seen_at <= satd.doors[DOOR].centre[0]
+
+
+def test_visitors_standing_in_a_doorway_that_always_stands_open_never_close_it() -> None:
+    """Three visitors across the museum's 2 m east-gallery doorway match the closed templates
+    (an estimator that did not know better, P(open) 0.5, reads `closed` with certainty); the map
+    says the doorway always stands open (P(open) 1), so the estimator keeps it open."""
+    museum = SatdMap.load("museum")
+    door = museum.doors["east-gallery"]
+    cx, cy = door.centre
+    crowd = [
+        Box(x - 0.2, cy - 0.2, x + 0.2, cy + 0.2, 0.0, 1.8, f"v{i}", "visitor")
+        for i, x in enumerate((29.3, 29.9, 30.5))
+    ]
+    segs = synth.segments(museum, {n: math.radians(90.0) for n in museum.doors}, extra=crowd)
+    unsure = copy.copy(museum)
+    unsure.doors = {**museum.doors, door.name: dataclasses.replace(door, p_open=0.5)}
+    seen: dict[float, set[str]] = {}
+    for satd in (museum, unsure):
+        rng = np.random.default_rng(1)
+        est = DoorEstimator(satd)
+        for k, (x, y) in enumerate([(30.0, 14.5), (29.0, 14.0), (31.2, 14.8), (30.4, 13.6)]):
+            pose = (x, y, math.atan2(cy - y, cx - x))
+            updates = est.update(pose, *synth.scan(segs, pose, rng), t=0.5 * k)
+            seen.setdefault(satd.doors[door.name].p_open, set()).update(
+                u.state for u in updates if u.door == door.name and u.confidence >= 0.8
+            )
+    assert seen == {1.0: {"open"}, 0.5: {"closed"}}
