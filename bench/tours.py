@@ -2,7 +2,7 @@
 static tours, on the whole system in the museum.
 
     .venv/bin/python bench/tours.py [--tours 30] [--budget 360] [--training-trips 1000]
-                                    [--data DIR] [--fresh] [--workers 2] [--json] [--plot PNG]
+                                    [--data DIR] [--fresh] [--workers N] [--json] [--plot PNG]
 
 Everything runs as `rhino batch` campaigns (dask; each run a whole system of its own: router,
 world with visitors, twenty modules, the guide SRC) that share one travel-time table,
@@ -33,6 +33,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import random
 import statistics
 import sys
@@ -61,6 +62,9 @@ HOURS = ("10:00", "11:30", "12:00", "13:30", "14:30", "15:30")  # when the runs 
 START_POSE = [20.0, 8.5, 0.0]  # the central area: tours start and end there
 WALK = 12  # exhibits per rehearsal tour (13 trips with the legs from and back to the centre)
 TRIPS_PER_RUN = 260
+# a whole system (twenty processes) runs the museum at ~10x on two cores; two of them on two cores
+# reached only 2.3x and 1.3x each (training runs 102/103): one run per two cores is the most trips
+WORKERS = max(1, (os.cpu_count() or 2) // 2)
 
 
 def say(msg: str) -> None:
@@ -300,7 +304,9 @@ def main() -> int:
     ap.add_argument("--training-trips", type=int, default=1000, help="examples the table must hold first")
     ap.add_argument("--data", type=Path, default=ROOT / "data" / "bench-tours", help="the shared data dir")
     ap.add_argument("--fresh", action="store_true", help="start from an empty travel-time table")
-    ap.add_argument("--workers", type=int, default=2, help="runs at once (default 2)")
+    ap.add_argument(
+        "--workers", type=int, default=WORKERS, help=f"runs at once (default {WORKERS}: one per two cores)"
+    )
     ap.add_argument("--plot", type=Path, default=ROOT / "docs" / "img" / "tours-fig-6-10.png")
     ap.add_argument("--json", action="store_true", help="print only the figures as JSON on stdout")
     args = ap.parse_args()
