@@ -15,6 +15,11 @@ from pathlib import Path
 import zenoh
 
 DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
+# zenoh 1.x puts every message over 3 KB into a 16 MiB shared-memory pool of its sender (lazily,
+# per process), and a receiver keeps a dead sender's segment mapped: colli's RSS grew 16 MiB each
+# time the planner was restarted. The messages that big here (plans, maps, images) are few a
+# second, so the copies TCP costs are cheap; the pools and their growth under restarts are not.
+SHARED_MEMORY = {"enabled": False}
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -41,6 +46,7 @@ def session_config(mode: str = "peer") -> zenoh.Config:
     cfg = zenoh.Config()
     cfg.insert_json5("mode", json.dumps(mode))
     cfg.insert_json5("scouting/multicast/enabled", "false")
+    cfg.insert_json5("transport/shared_memory", json.dumps(SHARED_MEMORY))
     if mode == "router":
         cfg.insert_json5("listen/endpoints", json.dumps([router_endpoint()]))
     else:

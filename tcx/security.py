@@ -39,6 +39,7 @@ import zenoh
 
 from tcx import keys, topics
 from tcx.certs import CA_CERT, CertError, cert_path, check, check_private, key_path
+from tcx.config import SHARED_MEMORY
 
 # What a verb lets a role do, as the (flow, message) pairs of zenoh's access control seen from
 # the router: ingress is what the client sends, egress what the router hands it. Publishing
@@ -175,6 +176,7 @@ def router_json5(
         "connect": {"endpoints": list(connect)},
         "scouting": {"multicast": {"enabled": False}},
         "transport": {
+            "shared_memory": SHARED_MEMORY,
             "link": {
                 "protocols": ["tls"],
                 "tls": {
@@ -185,7 +187,7 @@ def router_json5(
                     "connect_certificate": str(cert_path(where, role)),
                     "connect_private_key": str(key_path(where, role)),
                 },
-            }
+            },
         },
     }
     if users_file is not None:
@@ -247,6 +249,7 @@ def client_json5(
         "listen": {"endpoints": []},
         "scouting": {"multicast": {"enabled": False}},
         "transport": {
+            "shared_memory": SHARED_MEMORY,
             "link": {
                 "protocols": ["tls"],
                 "tls": {
@@ -254,7 +257,7 @@ def client_json5(
                     "connect_certificate": str(cert_path(where, role)),
                     "connect_private_key": str(key_path(where, role)),
                 },
-            }
+            },
         },
     }
     if user is not None:
