@@ -376,3 +376,4 @@ class ModuleConfig(Message):
 
     module: str
     config: dict[str, Any]
+    pid: int = 0  # the publishing process: the HLI believes only the module's own (modules/hli/sources.py)

@@ -20,7 +20,7 @@ from typing import Any
 
 from modules import registry
 from modules.hli.configs import STORE, ConfigStore
-from modules.hli.heartbeats import HeartbeatCheck
+from modules.hli.sources import SourceCheck
 from modules.hli.watchdog import Watchdog
 from tcx import keys, topics
 from tcx.config import run_dir
@@ -61,7 +61,7 @@ class Hli(Module):
         if inproc:  # all hosted modules live and die with the one inproc process
             self.program_of.update({name: INPROC_PROGRAM for name in registry.HOSTED})
         self.watchdog = Watchdog(list(self.program_of), self.params["hang_after"])
-        self.heartbeats = HeartbeatCheck()
+        self.sources = SourceCheck()
         self.store = ConfigStore(run_dir() / STORE, int(os.environ.get("RHINO_GENERATION") or 1))
         self.configs: dict[str, Any] = self.store.load()  # a new generation: the last one's, to restore
         self.pending_restore: set[str] = set(self.configs) & set(self.program_of)
@@ -101,17 +101,23 @@ class Hli(Module):
 
     def _on_status(self, msg: Status, key: str) -> None:
         module = keys.module_of(key)
-        reason = self.heartbeats.refuse(msg, module)
-        if reason is not None:
-            n = self.heartbeats.refused[module]
-            if n in (1, 10, 100, 1000):  # a flood is not a flood of log lines
-                log.warning("not believed: %s (%d so far)", reason, n)
-            return
-        self.watchdog.on_heartbeat(msg.name, time.monotonic())
+        if self._believed("heartbeat", self.sources.refuse_heartbeat(msg, module), module):
+            self.watchdog.on_heartbeat(msg.name, time.monotonic())
 
     def _on_config(self, msg: ModuleConfig, key: str) -> None:
-        self.configs[keys.module_of(key)] = msg.config
-        self._save_soon()
+        module = keys.module_of(key)
+        if self._believed("config", self.sources.refuse_config(msg, module), module):
+            self.configs[module] = msg.config
+            self._save_soon()
+
+    def _believed(self, kind: str, reason: str | None, module: str) -> bool:
+        """Whether a heartbeat or configuration is believed; a refusal is logged at 1, 10, 100..."""
+        if reason is None:
+            return True
+        n = self.sources.refused[kind][module]
+        if n in (1, 10, 100, 1000):  # a flood is not a flood of log lines
+            log.warning("not believed: %s (%d so far)", reason, n)
+        return False
 
     def _save_soon(self) -> None:
         """Keep the configurations in the run directory, at most once a wall second."""
@@ -127,7 +133,7 @@ class Hli(Module):
             log.warning("could not keep the module configurations: %s", exc)
 
     def _fetched_config(self, name: str, msg: ModuleConfig | None) -> None:
-        if msg is not None:
+        if msg is not None and self._believed("config", self.sources.refuse_config(msg, name), name):
             self.configs.setdefault(name, msg.config)  # a newer publication may have come first
             self._save_soon()
 
@@ -183,7 +189,7 @@ class Hli(Module):
                 info = self.supervisor.process(program)
                 if action == "pid":
                     pid = info["pid"] if info["statename"] == "RUNNING" else None
-                    self.loop.post(lambda n=name, p=pid: self.heartbeats.learn(n, p))
+                    self.loop.post(lambda n=name, p=pid: self.sources.learn(n, p))
                     continue
                 if action == "kill":
                     _kill(info["pid"])
@@ -226,7 +232,8 @@ class Hli(Module):
     def info(self) -> dict[str, Any]:
         return {
             "modules": {n: h["state"] for n, h in self.watchdog.summary().items()},
-            "heartbeats_refused": dict(self.heartbeats.refused),
+            "heartbeats_refused": dict(self.sources.refused["heartbeat"]),
+            "configs_refused": dict(self.sources.refused["config"]),
         }
 
 

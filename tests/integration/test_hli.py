@@ -10,7 +10,7 @@ import pytest
 
 from tcx import keys, topics
 from tcx.bus import Unavailable
-from tcx.messages import Status
+from tcx.messages import ModuleConfig, Status
 from tcx.schema import plain
 from tests.support import BusThread, rhino, wait_until
 
@@ -127,12 +127,23 @@ def test_a_hung_module_is_detected_and_restarted_whatever_heartbeats_others_forg
     assert reply.ok
 
 
-def test_a_restarted_module_gets_its_configuration_back(system):
+def test_a_restarted_module_gets_its_own_configuration_back_not_a_forged_one(system):
+    """Another process publishes a configuration in sonar_server's name (on its own key with
+    another pid) after the module's own: the HLI restores the module's own."""
     wait_until(lambda: modules(system)["sonar_server"]["state"] == "up", 10, "sonar_server up")
     assert (
         system.call(keys.srv("sonar_server", "params"), {"set": {"enabled": False}}).data["enabled"] is False
     )
     time.sleep(0.3)  # the HLI caches the published configuration
+    hli: list[Status] = []
+    system.on(topics.STATUS.of("hli"), lambda msg, _key: hli.append(msg))
+    forged = ModuleConfig(module="sonar_server", config={"enabled": True}, pid=1)
+    system.send(topics.CONFIG.of("sonar_server"), forged)
+    wait_until(
+        lambda: hli and (hli[-1].info or {}).get("configs_refused", {}).get("sonar_server"),
+        5,
+        "the HLI to refuse the forged configuration",
+    )
     before = modules(system)["sonar_server"]["restarts"]
     assert rhino("kill", "sonar_server").returncode == 0
     wait_until(
