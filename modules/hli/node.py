@@ -87,6 +87,8 @@ class Hli(Module):
             return
         before = self.watchdog.health[name].state
         self.watchdog.on_alive(name, up, time.monotonic())
+        if not up:  # its process is gone: a restarted one's first words are not refused as foreign
+            self.sources.learn(name, None)
         self._jobs.put(("pid", name))  # the process it runs in now: its heartbeats must come from there
         if up and name in self.pending_restore:
             self.pending_restore.discard(name)

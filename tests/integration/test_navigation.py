@@ -176,6 +176,7 @@ class TestOffice:
 
 
 # ---------------------------------------------------------------------------- closed door
+@pytest.mark.slow  # ~14 s; Fig. 1.3 (b) keeps a closed door in the default run
 def test_goto_behind_a_closed_door_fails_unreachable_and_succeeds_once_it_opens(tmp_path):
     tb, rec, client = start_system(tmp_path, "robot:\n  pose: [13.5, 10.6, 0]\ndoors:\n  A-120: closed\n")
     try:
