@@ -196,12 +196,34 @@ def evaluate(
         horizon = 3 * budget * len(chunk) + 300
         specs.append(spec(scenario(f"static-{r}", seed, clock, static, horizon), "static", data, 3600.0))
         specs.append(spec(scenario(f"learned-{r}", seed, clock, learned, horizon), "learned", data, 3600.0))
-    say(f"evaluation: {n} static and {n} learned tours of {budget:g} s in {len(specs)} runs")
-    results = campaign(specs, out, workers)
+    kept = evaluation_so_far(out)
+    todo = [sp for sp in specs if sp.id not in kept]
+    say(
+        f"evaluation: {n} static and {n} learned tours of {budget:g} s in {len(specs)} runs"
+        + (f" ({len(specs) - len(todo)} of them already run, kept)" if len(todo) < len(specs) else "")
+    )
+    results = [kept[sp.id] for sp in specs if sp.id in kept] + campaign(todo, out, workers)
     return {
         kind: [t for r in results if r.get("variant") == kind for t in (r.get("tours") or [])]
         for kind in ("static", "learned")
     }
+
+
+def evaluation_so_far(out: Path) -> dict[str, dict[str, Any]]:
+    """The evaluation runs the campaign log `out` holds since its last training run, by id (a
+    stopped evaluation goes on where it stopped; one begun before more training is not kept)."""
+    if not out.exists():
+        return {}
+    kept: dict[str, dict[str, Any]] = {}
+    for line in out.read_text().splitlines():
+        if not line.strip():
+            continue
+        res = json.loads(line)
+        if res.get("variant") == "training":
+            kept.clear()
+        elif res.get("variant") in ("static", "learned") and res.get("ok"):
+            kept[res["id"]] = res
+    return kept
 
 
 def stats(durations: list[float]) -> dict[str, Any]:
