@@ -197,12 +197,12 @@ def evaluate(
         specs.append(spec(scenario(f"static-{r}", seed, clock, static, horizon), "static", data, 3600.0))
         specs.append(spec(scenario(f"learned-{r}", seed, clock, learned, horizon), "learned", data, 3600.0))
     kept = evaluation_so_far(out)
-    todo = [sp for sp in specs if sp.id not in kept]
+    to_run = [sp for sp in specs if sp.id not in kept]
     say(
         f"evaluation: {n} static and {n} learned tours of {budget:g} s in {len(specs)} runs"
-        + (f" ({len(specs) - len(todo)} of them already run, kept)" if len(todo) < len(specs) else "")
+        + (f" ({len(specs) - len(to_run)} of them already run, kept)" if len(to_run) < len(specs) else "")
     )
-    results = [kept[sp.id] for sp in specs if sp.id in kept] + campaign(todo, out, workers)
+    results = [kept[sp.id] for sp in specs if sp.id in kept] + campaign(to_run, out, workers)
     return {
         kind: [t for r in results if r.get("variant") == kind for t in (r.get("tours") or [])]
         for kind in ("static", "learned")
