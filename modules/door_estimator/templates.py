@@ -105,7 +105,9 @@ class DoorEstimator:
         # visitors standing in a 2 m doorway match the closed templates now and then, and a
         # doorway believed closed cuts the planner's routes through it
         self.support = {name: self._support(d.p_open) for name, d in satd.doors.items()}
-        self.beliefs = {name: DoorBelief(self.angles, self._flat(name)) for name in satd.doors}
+        # the uninformed belief over those angles (where an exogenous change drifts toward)
+        self.flat = {name: np.where(m, 1.0 / m.sum(), 0.0) for name, m in self.support.items()}
+        self.beliefs = {name: DoorBelief(self.angles, self.flat[name].copy()) for name in satd.doors}
         self._leaf_ends = {
             name: np.array([d.leaf_end(float(a)) for a in self.angles]) for name, d in satd.doors.items()
         }
@@ -121,11 +123,6 @@ class DoorEstimator:
         if p_open <= 0.0:
             return self._in_state["closed"]
         return np.ones(self.angles.size, dtype=bool)
-
-    def _flat(self, door: str) -> np.ndarray:
-        """The uninformed belief over the angles `door` may have."""
-        support = self.support[door]
-        return np.where(support, 1.0 / support.sum(), 0.0)
 
     # ---------------------------------------------------------------- queries
     def belief(self, door: str) -> DoorBelief:
@@ -191,7 +188,7 @@ class DoorEstimator:
         b = self.beliefs[name]
         if b.t is not None and t > b.t:  # exogenous change since the last look
             q = 1.0 - math.exp(-self.p.change_rate * (t - b.t))
-            b.p = (1.0 - q) * b.p + q * self._flat(name)
+            b.p = (1.0 - q) * b.p + q * self.flat[name]
         with np.errstate(divide="ignore"):
             logp = np.where(self.support[name], np.log(np.maximum(b.p, 1e-300)), -np.inf) + ll
         b.p = np.exp(logp - logsumexp(logp))
