@@ -156,12 +156,16 @@ def train(satd: SatdMap, data: Path, trips: int, workers: int, out: Path) -> int
     return have
 
 
+def logged(out: Path) -> list[dict[str, Any]]:
+    """The results the campaign log `out` holds, in the order the runs ended."""
+    if not out.exists():
+        return []
+    return [json.loads(line) for line in out.read_text().splitlines() if line.strip()]
+
+
 def past_training_runs(out: Path) -> int:
     """How many training runs the campaign log `out` already holds."""
-    if not out.exists():
-        return 0
-    lines = out.read_text().splitlines()
-    return sum(1 for line in lines if line.strip() and json.loads(line).get("variant") == "training")
+    return sum(1 for res in logged(out) if res.get("variant") == "training")
 
 
 def static_set(satd: SatdMap, n: int, budget: float) -> list[Tour]:
@@ -212,13 +216,8 @@ def evaluate(
 def evaluation_so_far(out: Path) -> dict[str, dict[str, Any]]:
     """The evaluation runs the campaign log `out` holds since its last training run, by id (a
     stopped evaluation goes on where it stopped; one begun before more training is not kept)."""
-    if not out.exists():
-        return {}
     kept: dict[str, dict[str, Any]] = {}
-    for line in out.read_text().splitlines():
-        if not line.strip():
-            continue
-        res = json.loads(line)
+    for res in logged(out):
         if res.get("variant") == "training":
             kept.clear()
         elif res.get("variant") in ("static", "learned") and res.get("ok"):
